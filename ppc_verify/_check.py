@@ -1,0 +1,228 @@
+"""``check``: the exact verdict of Theorem 1 on one design (SPEC §1, §4). Never prints."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+from ._conditions import POSITIVE_GAINS, evaluate_conditions
+from ._design import Design, load_design
+from ._errors import InputError, Problem
+from ._numbers import format_exact
+from ._performance import (
+    distinct_functions,
+    edge_functions,
+    rho_at_zero_exceeds,
+    rho_at_zero_float,
+)
+from ._report import (
+    AlphaReport,
+    AssumptionA2,
+    AssumptionA3,
+    Assumptions,
+    CheckReport,
+    ConditionReport,
+    ErrorReport,
+    SimulationReport,
+)
+from ._topology import joint_connectivity, signal_of
+
+if TYPE_CHECKING:
+    from ._alpha import AlphaBar
+
+__all__ = ["check", "check_file", "design_alpha_bars", "missing_gains"]
+
+
+def missing_gains(design: Design) -> list[str]:
+    """Required gains the design leaves out."""
+    given = design.gains.given()
+    return [name for name in POSITIVE_GAINS if name not in given]
+
+
+def design_alpha_bars(design: Design, *, budget_seconds: float = 10.0) -> dict[str, AlphaBar]:
+    """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of its edges."""
+    from ._alpha import alpha_bar, combine_max
+
+    result: dict[str, AlphaBar] = {}
+    for which in ("y", "z"):
+        bars = []
+        for func in distinct_functions(design, which):  # type: ignore[arg-type]
+            try:
+                bars.append(alpha_bar(func.spec, budget_seconds=budget_seconds))
+            except InputError as exc:
+                # re-anchor the parser's message at the function's own JSON path
+                raise InputError(
+                    [Problem(p.path if p.path.startswith("performance") else f"{func.path}.expr", p.message)
+                     for p in exc.problems]
+                ) from None
+        result[which] = combine_max(bars) if len(bars) > 1 else bars[0]
+    return result
+
+
+def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> AlphaReport:
+    claim_ok: bool | None = None
+    if claimed is not None:
+        if bar.problem is not None or bar.upper_bound is None:
+            claim_ok = False
+        elif bar.upper_bound <= claimed:
+            claim_ok = True
+        else:
+            sign = bar.compare(claimed)
+            claim_ok = sign is not None and sign <= 0
+    data = bar.to_json()
+    return AlphaReport(
+        sup=data["sup"], value=data["value"], upper_bound=data["upper_bound"],
+        method=data["method"], tail_proven=data["tail_proven"], argmax=data["argmax"],
+        problem=data["problem"], claimed=None if claimed is None else format_exact(claimed),
+        claim_ok=claim_ok, functions=functions,
+    )
+
+
+def _state_rows(values: list[Fraction | tuple[Fraction, ...]]) -> list[tuple[Fraction, ...]]:
+    """Each agent's coordinates as a tuple (one coordinate when ``dimension == 1``)."""
+    return [v if isinstance(v, tuple) else (v,) for v in values]
+
+
+def assumption3_initial(design: Design) -> AssumptionA3:
+    """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels."""
+    state = design.initial_state
+    if state is None:
+        return AssumptionA3(
+            holds=None,
+            reason="no initial_state: validation samples random initial states inside the funnels",
+        )
+    signal = signal_of(design)
+    first = signal.cycle[0].graph
+    xs = _state_rows(state.x)
+    vs = _state_rows(state.v)
+    worst: dict[str, float] = {"y": 0.0, "z": 0.0}
+    for which, rows in (("y", xs), ("z", vs)):
+        funcs = edge_functions(design, which)  # type: ignore[arg-type]
+        for i, j in design.graphs[first]:
+            func = funcs[frozenset((i, j))]
+            rho0 = rho_at_zero_float(func)
+            for a, b in zip(rows[i - 1], rows[j - 1], strict=True):
+                magnitude = abs(a - b)
+                worst[which] = max(worst[which], float(magnitude) / rho0 if rho0 > 0 else float("inf"))
+                inside = rho_at_zero_exceeds(func, magnitude)
+                if not inside:
+                    symbol = "ŷ" if which == "y" else "ẑ"
+                    why = (
+                        f"|{symbol}| = {float(magnitude) / rho0:.6g} ≥ 1 on edge [{i}, {j}] of {first} at t = 0"
+                        if inside is not None
+                        else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
+                    )
+                    return AssumptionA3(
+                        holds=False, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"],
+                        edge=[i, j], which=which, reason=why,  # type: ignore[arg-type]
+                    )
+    return AssumptionA3(holds=True, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"])
+
+
+def check(
+    design: Design,
+    *,
+    simulate: bool = True,
+    file: str | None = None,
+    budget_seconds: float = 10.0,
+) -> CheckReport:
+    """The exact verdict of Theorem 1 on ``design`` (SPEC §1): ᾱ, C0–C5, A2, A3 at t = 0.
+
+    Raises :class:`InputError` when the design cannot be checked (missing gains, a refused
+    expression); every failing property is a result in the report instead.
+    """
+    missing = missing_gains(design)
+    if missing:
+        raise InputError(
+            [
+                Problem(f"gains.{name}", "required by check (ppc-verify synthesize can fill it)")
+                for name in missing
+            ]
+        )
+    bars = design_alpha_bars(design, budget_seconds=budget_seconds)
+    claims = design.alpha_bar
+    alpha_reports = {
+        which: _alpha_report(
+            bars[which],
+            getattr(claims, which) if claims is not None else None,
+            len(distinct_functions(design, which)),  # type: ignore[arg-type]
+        )
+        for which in ("y", "z")
+    }
+    gains = design.gains.given()
+    conditions = [
+        ConditionReport(
+            id=c.id, text=c.text, slack=c.slack, slack_value=c.slack_value, holds=c.holds,
+            exact=c.exact, message=c.message, suggestion=c.suggestion,
+        )
+        for c in evaluate_conditions(gains, bars["y"], bars["z"])
+    ]
+    signal = signal_of(design)
+    a2 = joint_connectivity(design, signal)
+    a2_report = AssumptionA2(
+        holds=a2.holds,
+        nu=None if a2.nu is None else format_exact(a2.nu),
+        nu_shortest=None if a2.nu_shortest is None else format_exact(a2.nu_shortest),
+        dwell_time=None if a2.dwell_time is None else format_exact(a2.dwell_time),
+        periodic=signal.periodic,
+        reason=a2.reason,
+    )
+    a3 = assumption3_initial(design)
+    simulation = SimulationReport(status="skipped", message="simulation is not run" if simulate else None)
+    report = CheckReport(
+        file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
+        conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
+        simulation=simulation,
+    )
+    report.failures = failures_of(report)
+    report.verdict = "fail" if report.failures else "pass"
+    return report
+
+
+def failures_of(report: CheckReport) -> list[str]:
+    """One line for each failed item of a report, in a fixed order."""
+    lines: list[str] = []
+    for which, bar in (report.alpha_bar or {}).items():
+        if bar.problem:
+            lines.append(f"rho_{which}: {bar.problem}")
+        if bar.claim_ok is False:
+            lines.append(
+                f"alpha_bar.{which}: claimed {bar.claimed} is below the supremum {bar.sup or bar.upper_bound}"
+            )
+    for c in report.conditions:
+        if not c.holds:
+            detail = f"slack {c.slack}" if c.slack is not None else (c.message or "")
+            lines.append(f"{c.id} fails: {c.text} ({detail})")
+    if report.assumptions is not None:
+        if not report.assumptions.A2.holds:
+            lines.append(f"A2 fails: {report.assumptions.A2.reason}")
+        if report.assumptions.A3_initial.holds is False:
+            lines.append(f"A3 fails: {report.assumptions.A3_initial.reason}")
+    sim = report.simulation
+    if sim.status not in ("ok", "skipped"):
+        lines.append(f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else ""))
+    return lines
+
+
+def error_report(file: str | None, error: InputError, name: str = "") -> CheckReport:
+    """The report of a design that could not be checked (verdict ``error``, exit code 2)."""
+    return CheckReport(
+        file=file, name=name, verdict="error",
+        errors=[ErrorReport(path=p.path, message=p.message) for p in error.problems],
+        failures=[str(p) for p in error.problems],
+    )
+
+
+def check_file(path: str | Path, *, simulate: bool = True, budget_seconds: float = 10.0) -> CheckReport:
+    """Load and check one file; invalid input becomes a report with verdict ``error``."""
+    name = ""
+    try:
+        design = load_design(path)
+        name = design.name
+        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds)
+    except InputError as exc:
+        return error_report(str(path), exc, name)
+
+
+Verdict = Literal["pass", "fail", "error"]

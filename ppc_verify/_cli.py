@@ -1,0 +1,154 @@
+"""The ``ppc-verify`` command line: parses arguments, calls the core, prints, exits.
+
+Exit codes: 0 every design passes, 1 a design fails, 2 invalid input (SPEC §4).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+
+EXIT_PASS, EXIT_FAIL, EXIT_INVALID = 0, 1, 2
+
+_DESCRIPTION = """\
+Verify multi-agent consensus designs against Theorem 1 of Hou & Cheng (2024):
+exact bounds alpha_bar from the performance functions, conditions C0-C5 with exact
+slacks, the switching-topology assumptions, and the closed-loop simulation.
+
+exit codes: 0 every design passes, 1 a design fails, 2 invalid input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that exits with code 2 and a one-line hint (its default is also 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="ppc-verify", description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"ppc-verify {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    check = commands.add_parser(
+        "check", help="verify design files against Theorem 1",
+        description="Verify each design file: alpha_bar, C0-C5, Assumptions 2 and 3, simulation. "
+        "Exit 0 if every design passes, 1 if one fails, 2 if an input is invalid.",
+    )
+    check.add_argument("files", nargs="+", metavar="FILE", help="design files (JSON, SPEC §3)")
+    check.add_argument("--format", choices=["text", "json"], default="text",
+                       help="output format (default: text)")
+    check.add_argument("--no-simulate", action="store_true",
+                       help="skip the closed-loop validation simulation")
+    check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
+                       help="time budget for symbolic work per performance function (default: 10)")
+    check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+
+    alpha = commands.add_parser(
+        "alpha", help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
+        description="Compute alpha_bar = sup_{t>=0} -rho'(t)/rho(t) for an expression in t, "
+        "exactly when possible, else as a certified rational upper bound. "
+        "Exit 0 when a bound is certified, 1 when rho is not usable or no bound is proven, "
+        "2 when the expression is refused.",
+    )
+    alpha.add_argument("expr", metavar="EXPR", help='performance function, e.g. "4.9*exp(-1.5*t) + 0.1"')
+    alpha.add_argument("--format", choices=["text", "json"], default="text")
+    alpha.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
+                       help="time budget (default: 10)")
+
+    schema = commands.add_parser(
+        "schema", help="print a JSON Schema",
+        description="Print the JSON Schema of the design file or of the check report.",
+    )
+    schema.add_argument("which", nargs="?", choices=["design", "report"], default="design")
+    return parser
+
+
+def _write(text: str) -> None:
+    try:
+        sys.stdout.write(text)
+    except UnicodeEncodeError:
+        sys.stdout.write(text.encode("ascii", "replace").decode("ascii"))
+    sys.stdout.flush()
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from ._check import check_file
+    from ._reporters import reporter_named
+
+    reports = [
+        check_file(path, simulate=not args.no_simulate, budget_seconds=args.budget)
+        for path in args.files
+    ]
+    ascii_only = args.ascii or not _stdout_is_unicode()
+    _write(reporter_named(args.format, ascii_only=ascii_only).render(reports))
+    if any(r.verdict == "error" for r in reports):
+        return EXIT_INVALID
+    return EXIT_FAIL if any(r.verdict == "fail" for r in reports) else EXIT_PASS
+
+
+def _stdout_is_unicode() -> bool:
+    encoding = (getattr(sys.stdout, "encoding", None) or "").lower()
+    return "utf" in encoding
+
+
+def _cmd_alpha(args: argparse.Namespace) -> int:
+    from ._alpha import alpha_bar
+    from ._errors import InputError
+
+    try:
+        bar = alpha_bar(args.expr, budget_seconds=args.budget)
+    except InputError as exc:
+        sys.stderr.write(f"ppc-verify alpha: {exc}\n")
+        return EXIT_INVALID
+    data = {"expr": args.expr, **bar.to_json()}
+    if args.format == "json":
+        _write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+    else:
+        if bar.problem:
+            _write(f"alpha_bar: not available: {bar.problem}\n")
+        else:
+            _write(
+                f"sup         {data['sup'] if data['sup'] is not None else '(not known exactly)'}\n"
+                f"value       {data['value']!r}\n"
+                f"upper bound {data['upper_bound']}\n"
+                f"argmax      {data['argmax']}\n"
+                f"method      {data['method']}\n"
+            )
+    return EXIT_FAIL if bar.problem or bar.upper_bound is None else EXIT_PASS
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from ._schemas import schema_of
+
+    _write(json.dumps(schema_of(args.which), indent=2, ensure_ascii=False) + "\n")
+    return EXIT_PASS
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_INVALID
+    handler = {"check": _cmd_check, "alpha": _cmd_alpha, "schema": _cmd_schema}[args.command]
+    try:
+        return handler(args)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return EXIT_PASS
+
+
+def console_main() -> None:
+    """Entry point of the ``ppc-verify`` console script."""
+    sys.exit(main())

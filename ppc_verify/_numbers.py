@@ -1,0 +1,120 @@
+"""Exact numbers: the decimal a design file writes is the number it means.
+
+JSON numbers are read from their text (``0.1`` is ``1/10``), strings ``"p/q"`` are rationals.
+Sizes are bounded so that ``1e999999999`` or a 10⁵-digit literal is refused instead of built.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from fractions import Fraction
+
+MAX_NUMBER_CHARS = 100
+"""Longest accepted numeric literal (digits, sign, point, exponent), in characters."""
+
+MAX_DECIMAL_EXPONENT = 400
+"""Largest accepted |exponent| written in a decimal literal (``1e401`` is refused)."""
+
+_DECIMAL = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
+_RATIONAL = re.compile(r"\s*([+-]?\d+)\s*/\s*([+-]?\d+)\s*")
+
+
+@dataclass(frozen=True)
+class BadNumber:
+    """A JSON number that could not be accepted; kept so the schema can report it by path."""
+
+    text: str
+    reason: str
+
+
+def _check_size(text: str) -> str | None:
+    if len(text) > MAX_NUMBER_CHARS:
+        return f"number with {len(text)} characters is too long (limit {MAX_NUMBER_CHARS})"
+    return None
+
+
+def parse_decimal(text: str) -> Fraction:
+    """The exact value of a decimal literal such as ``-1.5e-3``; ValueError if not one."""
+    text = text.strip()
+    problem = _check_size(text)
+    if problem:
+        raise ValueError(problem)
+    match = _DECIMAL.fullmatch(text)
+    if not match:
+        raise ValueError(f"{text!r} is not a decimal number")
+    mantissa = text[: match.start(3)] if match.group(3) else text
+    exponent = int(match.group(3)[1:]) if match.group(3) else 0
+    if abs(exponent) > MAX_DECIMAL_EXPONENT:
+        raise ValueError(f"{text!r} is out of range (decimal exponent beyond ±{MAX_DECIMAL_EXPONENT})")
+    return Fraction(mantissa) * (Fraction(10) ** exponent)
+
+
+def parse_exact(value: object) -> Fraction:
+    """Turn a design-file number into an exact Fraction.
+
+    Accepts int, Fraction, a decimal string (``"0.1"``), a rational string (``"3/10"``), or a
+    Python float (read as the shortest decimal that prints it, so ``0.1`` is ``1/10``).
+    Raises ValueError (or TypeError) with a message fit for a user.
+    """
+    if isinstance(value, BadNumber):
+        raise ValueError(value.reason)
+    if isinstance(value, bool):
+        raise TypeError("expected a number, got a boolean")
+    if isinstance(value, Fraction):
+        return value
+    if isinstance(value, int):
+        if value.bit_length() > MAX_NUMBER_CHARS * 4:
+            raise ValueError("integer is too large")
+        return Fraction(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"{value} is not a finite number")
+        return parse_decimal(repr(value))
+    if isinstance(value, str):
+        problem = _check_size(value.strip())
+        if problem:
+            raise ValueError(problem)
+        match = _RATIONAL.fullmatch(value)
+        if match:
+            den = int(match.group(2))
+            if den == 0:
+                raise ValueError(f"{value!r}: division by zero")
+            return Fraction(int(match.group(1)), den)
+        try:
+            return parse_decimal(value)
+        except ValueError:
+            raise ValueError(
+                f"{value!r} is not a number (write a decimal like 0.1 or a rational like \"1/10\")"
+            ) from None
+    raise TypeError(f"expected a number, got {type(value).__name__}")
+
+
+def json_float(text: str) -> Fraction | BadNumber:
+    """``parse_float`` hook for :func:`json.loads`: exact, size-bounded."""
+    try:
+        return parse_decimal(text)
+    except ValueError as exc:
+        return BadNumber(text[:40], str(exc))
+
+
+def json_int(text: str) -> int | BadNumber:
+    """``parse_int`` hook for :func:`json.loads`: refuses integers with too many digits."""
+    problem = _check_size(text)
+    if problem:
+        return BadNumber(text[:40], problem)
+    return int(text)
+
+
+def json_constant(text: str) -> BadNumber:
+    """``parse_constant`` hook: ``NaN`` and ``Infinity`` are not numbers a design may use."""
+    return BadNumber(text, f"{text} is not a finite number")
+
+
+def format_exact(value: Fraction | int) -> str:
+    """``"p/q"``, or ``"p"`` when integral: the exact spelling used in every report."""
+    value = Fraction(value)
+    if value.denominator == 1:
+        return str(value.numerator)
+    return f"{value.numerator}/{value.denominator}"

@@ -1,0 +1,101 @@
+"""Performance functions of a design: which ρ applies to which edge, and ρ(0) decided exactly."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import TYPE_CHECKING, Literal
+
+from ._design import Design, ExponentialPerformance, ExpressionPerformance, parse_edge_key
+
+if TYPE_CHECKING:
+    import sympy
+
+__all__ = ["PerformanceFunction", "edge_functions", "rho_at_zero_exceeds"]
+
+Spec = ExponentialPerformance | ExpressionPerformance
+
+
+@dataclass(frozen=True)
+class PerformanceFunction:
+    """One ρ(t) with the JSON path where it was written."""
+
+    spec: Spec
+    path: str
+
+    @property
+    def key(self) -> str:
+        """Identity of the function (two edges with the same text share one ᾱ)."""
+        return self.spec.describe()
+
+    def sympy_expr(self) -> sympy.Expr:
+        """ρ as a sympy expression in the shared time symbol (parsed safely)."""
+        import sympy
+
+        from ._expressions import T, parse_expression
+
+        if isinstance(self.spec, ExponentialPerformance):
+            s = self.spec
+            r0, ri, g = (sympy.Rational(v.numerator, v.denominator) for v in (s.rho0, s.rho_inf, s.rate))
+            return (r0 - ri) * sympy.exp(-g * T) + ri
+        return parse_expression(self.spec.expr, path=f"{self.path}.expr")
+
+    def exact_rational_at_zero(self) -> Fraction | None:
+        """ρ(0) when it is rational and known without sympy (the exponential family)."""
+        if isinstance(self.spec, ExponentialPerformance):
+            return self.spec.rho0
+        return None
+
+
+def edge_functions(design: Design, which: Literal["y", "z"]) -> dict[frozenset[int], PerformanceFunction]:
+    """The ρ of every edge that appears in some graph (default or per-edge override)."""
+    default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
+    overrides: dict[frozenset[int], PerformanceFunction] = {}
+    for key, override in design.performance.edges.items():
+        spec = getattr(override, which)
+        pair = parse_edge_key(key)
+        if spec is not None and pair is not None:
+            overrides[pair] = PerformanceFunction(spec, f"performance.edges.{key}.{which}")
+    result: dict[frozenset[int], PerformanceFunction] = {}
+    for edges in design.graphs.values():
+        for i, j in edges:
+            pair = frozenset((i, j))
+            result[pair] = overrides.get(pair, default)
+    return result
+
+
+def distinct_functions(design: Design, which: Literal["y", "z"]) -> list[PerformanceFunction]:
+    """The distinct ρ used by the design's edges (the default one if there are no edges)."""
+    funcs: dict[str, PerformanceFunction] = {}
+    for func in edge_functions(design, which).values():
+        funcs.setdefault(func.key, func)
+    if not funcs:
+        default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
+        funcs[default.key] = default
+    return list(funcs.values())
+
+
+def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool | None:
+    """Exactly whether ρ(0) > magnitude (None when it cannot be decided)."""
+    exact = func.exact_rational_at_zero()
+    if exact is not None:
+        return exact > magnitude
+    import sympy
+
+    from ._expressions import T
+    from ._interval import sign_of_constant
+
+    value = func.sympy_expr().subs(T, 0)
+    difference = value - sympy.Rational(magnitude.numerator, magnitude.denominator)
+    sign = sign_of_constant(difference)
+    return None if sign is None else sign > 0
+
+
+def rho_at_zero_float(func: PerformanceFunction) -> float:
+    """ρ(0) as a float, for reporting only."""
+    exact = func.exact_rational_at_zero()
+    if exact is not None:
+        return float(exact)
+    from ._expressions import T
+
+    return float(func.sympy_expr().subs(T, 0).evalf(20))

@@ -1,0 +1,129 @@
+"""Reporters: turn check reports into text a person reads or JSON a machine reads."""
+
+from __future__ import annotations
+
+import json
+from typing import ClassVar
+
+from ._report import CheckReport
+
+__all__ = ["JsonReporter", "Reporter", "TextReporter", "reporter_named"]
+
+
+class Reporter:
+    """Base class: ``render`` returns the whole output for a list of reports."""
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, *, ascii_only: bool = False) -> None:
+        self.ascii_only = ascii_only
+
+    def render(self, reports: list[CheckReport]) -> str:
+        raise NotImplementedError
+
+
+def _mark(ok: bool | None, ascii_only: bool) -> str:
+    if ok is None:
+        return "-"
+    if ascii_only:
+        return "ok" if ok else "XX"
+    return "✓" if ok else "✗"
+
+
+class TextReporter(Reporter):
+    """One block per design: ᾱ with its method, one line per condition, assumptions, verdict."""
+
+    name = "text"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        blocks = [self.render_one(r) for r in reports]
+        if len(reports) > 1:
+            blocks.append(summary_line(reports))
+        return "\n\n".join(blocks) + "\n"
+
+    def render_one(self, r: CheckReport) -> str:
+        a = self.ascii_only
+        alpha = "alpha" if a else "ᾱ"
+        title = r.name or "(unnamed design)"
+        lines = [f"{title}" + (f"  [{r.file}]" if r.file else "")]
+        if r.verdict == "error":
+            lines += [f"  error  {e.path + ': ' if e.path else ''}{e.message}" for e in r.errors]
+            lines.append("  INVALID INPUT")
+            return "\n".join(lines)
+        for which, bar in (r.alpha_bar or {}).items():
+            if bar.problem:
+                lines.append(f"  {_mark(False, a)} {alpha}_{which}: {bar.problem}")
+                continue
+            shown = bar.sup if bar.sup is not None else f"<= {bar.upper_bound}"
+            approx = f" ≈ {bar.value:.10g}" if bar.value is not None and not a else (
+                f" ~ {bar.value:.10g}" if bar.value is not None else "")
+            claim = ""
+            if bar.claimed is not None:
+                claim = f"; claimed {bar.claimed} {_mark(bar.claim_ok, a)}"
+            lines.append(f"    {alpha}_{which} = {shown}{approx}  ({bar.method}){claim}")
+        for c in r.conditions:
+            slack = c.slack if c.slack is not None else "n/a"
+            lines.append(f"  {_mark(c.holds, a)} {c.id}  {c.text:<44} slack {slack}")
+            if c.message:
+                lines.append(f"        {c.message}")
+            if c.suggestion and not c.holds:
+                lines.append(f"        fix: {c.suggestion}")
+        if r.assumptions is not None:
+            a2 = r.assumptions.A2
+            if a2.holds:
+                nu = f"nu = {a2.nu}" if a2.nu is not None else "static connected graph"
+                short = f" (shortest {a2.nu_shortest})" if a2.nu_shortest not in (None, a2.nu) else ""
+                tau = f", dwell time {a2.dwell_time}" if a2.dwell_time is not None else ""
+                lines.append(f"  {_mark(True, a)} A2  jointly connected: {nu}{short}{tau}")
+            else:
+                lines.append(f"  {_mark(False, a)} A2  {a2.reason}")
+            a3 = r.assumptions.A3_initial
+            if a3.holds is None:
+                lines.append(f"  {_mark(None, a)} A3  at t = 0: {a3.reason}")
+            elif a3.holds:
+                lines.append(
+                    f"  {_mark(True, a)} A3  at t = 0: max |y^| = {a3.max_abs_yhat:.4g}, "
+                    f"max |z^| = {a3.max_abs_zhat:.4g}"
+                )
+            else:
+                lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
+        sim = r.simulation
+        if sim.status == "skipped":
+            lines.append(f"  {_mark(None, a)} simulation skipped" + (f" ({sim.message})" if sim.message else ""))
+        else:
+            ok = sim.status == "ok"
+            detail = ""
+            if sim.max_abs_yhat is not None:
+                detail = f": max |y^| = {sim.max_abs_yhat:.4g}, max |z^| = {sim.max_abs_zhat:.4g}"
+            if sim.message:
+                detail += f" ({sim.message})"
+            lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
+        lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
+        return "\n".join(lines)
+
+
+def summary_line(reports: list[CheckReport]) -> str:
+    """``12 designs: 10 pass, 1 fail, 1 invalid``."""
+    n_pass = sum(r.verdict == "pass" for r in reports)
+    n_fail = sum(r.verdict == "fail" for r in reports)
+    n_err = sum(r.verdict == "error" for r in reports)
+    noun = "design" if len(reports) == 1 else "designs"
+    return f"{len(reports)} {noun}: {n_pass} pass, {n_fail} fail, {n_err} invalid"
+
+
+class JsonReporter(Reporter):
+    """One JSON object per file; a JSON array when there are several (SPEC §4)."""
+
+    name = "json"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        data = [r.model_dump(mode="json") for r in reports]
+        return json.dumps(data[0] if len(data) == 1 else data, indent=2, ensure_ascii=False) + "\n"
+
+
+REPORTERS: dict[str, type[Reporter]] = {cls.name: cls for cls in (TextReporter, JsonReporter)}
+
+
+def reporter_named(name: str, **options: bool) -> Reporter:
+    """The reporter for ``--format NAME``."""
+    return REPORTERS[name](**options)
