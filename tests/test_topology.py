@@ -1,0 +1,100 @@
+"""Switching signals, dwell time and Assumption 2 on hand-worked cases."""
+
+from __future__ import annotations
+
+import copy
+import json
+from fractions import Fraction
+from typing import Any
+
+from ppc_verify._design import Design
+from ppc_verify._topology import is_connected, joint_connectivity, signal_of
+
+from .conftest import EXAMPLE
+
+BASE: dict[str, Any] = json.loads(EXAMPLE.read_text())
+
+
+def design(**changes: Any) -> Design:
+    data = copy.deepcopy(BASE)
+    data.update(changes)
+    return Design.model_validate(data)
+
+
+def test_reference_signal() -> None:
+    d = design()
+    signal = signal_of(d)
+    assert signal.periodic and signal.period == Fraction(3, 10)
+    assert signal.dwell_time == Fraction(1, 10)
+    assert [signal.graph_at(Fraction(k, 20)) for k in range(8)] == [
+        "G1", "G1", "G2", "G2", "G3", "G3", "G1", "G1"
+    ]
+    a2 = joint_connectivity(d)
+    # one period (G1 ∪ G2 ∪ G3) is connected: nu = 3/10; G1 ∪ G2 is already connected: 1/5
+    assert a2.holds and a2.nu == Fraction(3, 10) and a2.nu_shortest == Fraction(1, 5)
+
+
+def test_connectivity() -> None:
+    assert is_connected(1, set())
+    assert not is_connected(2, set())
+    assert is_connected(3, {frozenset((1, 2)), frozenset((2, 3))})
+    assert not is_connected(4, {frozenset((1, 2)), frozenset((3, 4))})
+
+
+def test_repeated_graph_merges_into_one_dwell_interval() -> None:
+    d = design(switching={"sequence": ["G1", "G1", "G2", "G3"], "dwell_time": 0.1})
+    signal = signal_of(d)
+    assert [s.graph for s in signal.cycle] == ["G1", "G2", "G3"]
+    assert signal.dwell_time == Fraction(1, 10)
+    # wrap-around: G3 at the end runs on into G3 at the start of the next period
+    d = design(switching={"sequence": ["G3", "G1", "G2", "G3"], "dwell_time": 0.1})
+    assert signal_of(d).dwell_time == Fraction(1, 10)
+    d = design(switching={"sequence": ["G3", "G1", "G1", "G2", "G2", "G3"], "dwell_time": 0.1})
+    assert signal_of(d).dwell_time == Fraction(2, 10)
+
+
+def test_schedule_with_period() -> None:
+    d = design(switching={"schedule": [{"at": 0, "graph": "G1"}, {"at": 0.3, "graph": "G2"},
+                                       {"at": 0.35, "graph": "G3"}], "period": 1})
+    signal = signal_of(d)
+    assert signal.period == 1
+    assert signal.dwell_time == Fraction(1, 20)
+    assert signal.switching_instants(Fraction(3, 2)) == [
+        Fraction(3, 10), Fraction(7, 20), Fraction(1), Fraction(13, 10), Fraction(27, 20)
+    ]
+    assert joint_connectivity(d).nu == 1
+
+
+def test_disconnected_union_fails() -> None:
+    d = design(graphs={"G1": [[1, 2]], "G2": [[2, 3]], "G3": [[4, 5]]})
+    a2 = joint_connectivity(d)
+    assert not a2.holds and "not connected" in (a2.reason or "")
+
+
+def test_non_repeating_tail() -> None:
+    graphs = {**BASE["graphs"], "P": [[1, 2], [2, 3], [3, 4], [4, 5]]}
+    d = design(graphs=graphs, switching={"sequence": ["G1", "P"], "dwell_time": 0.5, "repeat": False})
+    a2 = joint_connectivity(d)
+    # G1 alone is not connected: the run [0, 0.5) joins a piece of the tail of length tau
+    assert a2.holds and a2.nu == 1
+    d = design(switching={"sequence": ["G1", "G2", "G3"], "dwell_time": 0.1, "repeat": False})
+    a2 = joint_connectivity(d)
+    assert not a2.holds and "'G3' forever" in (a2.reason or "")
+
+
+def test_static_connected_graph() -> None:
+    d = design(graphs={"P": [[1, 2], [2, 3], [3, 4], [4, 5]]},
+               switching={"sequence": ["P"], "dwell_time": 1})
+    signal = signal_of(d)
+    assert signal.dwell_time is None and signal.switching_instants(Fraction(10)) == []
+    assert joint_connectivity(d).holds
+
+
+def test_greedy_nu_with_transient() -> None:
+    # A, B, C each 1 s: A∪B disconnected, A∪B∪C connected, C∪A connected.
+    graphs = {"A": [[1, 2]], "B": [[3, 4]], "C": [[2, 3], [4, 5]]}
+    d = design(graphs=graphs, switching={"sequence": ["A", "B", "C"], "dwell_time": 1})
+    a2 = joint_connectivity(d)
+    assert a2.holds and a2.nu == 3
+    # runs from 0: [A B C] (3 s), then [A B C] again: shortest is 3
+    assert a2.nu_shortest == 3
