@@ -31,7 +31,7 @@ from ._topology import joint_connectivity, signal_of
 if TYPE_CHECKING:
     from ._alpha import AlphaBar
 
-__all__ = ["check", "check_file", "design_alpha_bars", "missing_gains"]
+__all__ = ["check", "check_file", "check_files", "design_alpha_bars", "missing_gains"]
 
 
 def missing_gains(design: Design) -> list[str]:
@@ -223,6 +223,37 @@ def check_file(path: str | Path, *, simulate: bool = True, budget_seconds: float
         return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds)
     except InputError as exc:
         return error_report(str(path), exc, name)
+
+
+def _check_one(path: str, simulate: bool, budget_seconds: float) -> CheckReport:
+    return check_file(path, simulate=simulate, budget_seconds=budget_seconds)
+
+
+def check_files(
+    arguments: list[str], *, simulate: bool = True, budget_seconds: float = 10.0, jobs: int = 1
+) -> list[CheckReport]:
+    """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
+
+    An argument that matches no file becomes a report with verdict ``error``.
+    """
+    from functools import partial
+
+    from ._inputs import expand_inputs
+
+    items = expand_inputs(arguments)
+    files = [path for path, matched in items if matched]
+    work = partial(_check_one, simulate=simulate, budget_seconds=budget_seconds)
+    if jobs > 1 and len(files) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
+            done = iter(list(pool.map(work, files)))
+    else:
+        done = iter([work(f) for f in files])
+    return [
+        next(done) if matched else error_report(path, InputError(f"no design file matches {path!r}"))
+        for path, matched in items
+    ]
 
 
 Verdict = Literal["pass", "fail", "error"]

@@ -43,9 +43,15 @@ def build_parser() -> argparse.ArgumentParser:
         description="Verify each design file: alpha_bar, C0-C5, Assumptions 2 and 3, simulation. "
         "Exit 0 if every design passes, 1 if one fails, 2 if an input is invalid.",
     )
-    check.add_argument("files", nargs="+", metavar="FILE", help="design files (JSON, SPEC §3)")
-    check.add_argument("--format", choices=["text", "json"], default="text",
-                       help="output format (default: text)")
+    check.add_argument("files", nargs="+", metavar="FILE",
+                       help="design files, directories (every *.json below, sorted) or globs")
+    check.add_argument("--format", choices=["text", "json", "junit", "github"], default="text",
+                       help="output format (default: text): json (SPEC §4), junit (JUnit XML), "
+                       "github (GitHub Actions ::error commands plus the text report)")
+    check.add_argument("--output", metavar="OUT",
+                       help="write the chosen format to OUT; the terminal gets the text report")
+    check.add_argument("--jobs", type=int, default=1, metavar="N",
+                       help="check N designs in parallel (results keep the input order)")
     check.add_argument("--no-simulate", action="store_true",
                        help="skip the closed-loop validation simulation")
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
@@ -81,15 +87,27 @@ def _write(text: str) -> None:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from ._check import check_file
+    from ._check import check_files
     from ._reporters import reporter_named
 
-    reports = [
-        check_file(path, simulate=not args.no_simulate, budget_seconds=args.budget)
-        for path in args.files
-    ]
+    if args.jobs < 1:
+        sys.stderr.write("ppc-verify check: --jobs must be at least 1\n")
+        return EXIT_INVALID
+    reports = check_files(
+        args.files, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs
+    )
     ascii_only = args.ascii or not _stdout_is_unicode()
-    _write(reporter_named(args.format, ascii_only=ascii_only).render(reports))
+    if args.output:
+        rendered = reporter_named(args.format).render(reports)
+        try:
+            with open(args.output, "w", encoding="utf-8") as handle:
+                handle.write(rendered)
+        except OSError as exc:
+            sys.stderr.write(f"ppc-verify check: cannot write {args.output}: {exc.strerror or exc}\n")
+            return EXIT_INVALID
+        _write(reporter_named("text", ascii_only=ascii_only).render(reports))
+    else:
+        _write(reporter_named(args.format, ascii_only=ascii_only).render(reports))
     if any(r.verdict == "error" for r in reports):
         return EXIT_INVALID
     return EXIT_FAIL if any(r.verdict == "fail" for r in reports) else EXIT_PASS

@@ -7,7 +7,16 @@ from typing import ClassVar
 
 from ._report import CheckReport
 
-__all__ = ["JsonReporter", "Reporter", "TextReporter", "reporter_named"]
+__all__ = [
+    "GitHubReporter",
+    "JUnitReporter",
+    "JsonReporter",
+    "Reporter",
+    "TextReporter",
+    "failed_ids",
+    "reporter_named",
+    "summary_line",
+]
 
 
 class Reporter:
@@ -121,7 +130,99 @@ class JsonReporter(Reporter):
         return json.dumps(data[0] if len(data) == 1 else data, indent=2, ensure_ascii=False) + "\n"
 
 
-REPORTERS: dict[str, type[Reporter]] = {cls.name: cls for cls in (TextReporter, JsonReporter)}
+def failed_ids(report: CheckReport) -> list[str]:
+    """Short ids of what failed: condition ids, A2, A3, alpha_bar.y, rho_z, simulation."""
+    ids: list[str] = []
+    for which, bar in (report.alpha_bar or {}).items():
+        if bar.problem:
+            ids.append(f"rho_{which}")
+        if bar.claim_ok is False:
+            ids.append(f"alpha_bar.{which}")
+    ids += [c.id for c in report.conditions if not c.holds]
+    if report.assumptions is not None:
+        if not report.assumptions.A2.holds:
+            ids.append("A2")
+        if report.assumptions.A3_initial.holds is False:
+            ids.append("A3")
+    if report.simulation.status not in ("ok", "skipped"):
+        ids.append("simulation")
+    return ids
+
+
+class JUnitReporter(Reporter):
+    """JUnit XML: one ``testsuite``, one ``testcase`` per design; ``failure`` lists what failed
+    with slacks, ``error`` marks invalid input."""
+
+    name = "junit"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        import xml.etree.ElementTree as ET
+
+        suite = ET.Element(
+            "testsuite",
+            name="ppc-verify",
+            tests=str(len(reports)),
+            failures=str(sum(r.verdict == "fail" for r in reports)),
+            errors=str(sum(r.verdict == "error" for r in reports)),
+            skipped="0",
+        )
+        for r in reports:
+            case = ET.SubElement(
+                suite, "testcase", classname="ppc-verify", name=r.file or r.name or "design"
+            )
+            if r.file:
+                case.set("file", r.file)
+            if r.verdict == "fail":
+                ids = failed_ids(r)
+                failure = ET.SubElement(case, "failure", message="fails: " + ", ".join(ids), type="fail")
+                failure.text = "\n".join(r.failures)
+            elif r.verdict == "error":
+                error = ET.SubElement(
+                    case, "error", message="invalid input: " + "; ".join(r.failures)[:500], type="invalid"
+                )
+                error.text = "\n".join(r.failures)
+        ET.indent(suite)
+        return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
+
+
+def _escape_property(text: str) -> str:
+    return (
+        text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+        .replace(":", "%3A").replace(",", "%2C")
+    )
+
+
+def _escape_message(text: str) -> str:
+    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+class GitHubReporter(Reporter):
+    """GitHub Actions workflow commands (one ``::error`` per failing or invalid design) followed
+    by the text report."""
+
+    name = "github"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        lines = []
+        for r in reports:
+            if r.verdict == "pass":
+                continue
+            file = _escape_property(r.file or r.name or "design")
+            if r.verdict == "error":
+                title = "ppc-verify invalid input"
+            else:
+                title = "ppc-verify " + " ".join(failed_ids(r))
+            message = _escape_message("\n".join(r.failures) or r.verdict)
+            lines.append(f"::error file={file},title={_escape_property(title)}::{message}")
+        text = TextReporter(ascii_only=self.ascii_only).render(reports)
+        if len(reports) == 1:
+            text += summary_line(reports) + "\n"
+        return "\n".join(lines) + ("\n" if lines else "") + text
+
+
+REPORTERS: dict[str, type[Reporter]] = {
+    cls.name: cls for cls in (TextReporter, JsonReporter, JUnitReporter, GitHubReporter)
+}
 
 
 def reporter_named(name: str, **options: bool) -> Reporter:

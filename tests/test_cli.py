@@ -1,0 +1,135 @@
+"""The command line: exit codes, formats, help, and the installed console script."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from ppc_verify import __version__
+from ppc_verify._cli import main
+
+from .conftest import EXAMPLE
+
+
+def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_reference_json_report(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(EXAMPLE)], capsys)
+    assert code == 0
+    report = json.loads(out)
+    assert report["verdict"] == "pass"
+    assert report["alpha_bar"]["y"]["sup"] == "147/100"
+    assert report["alpha_bar"]["z"]["sup"] == "98/125"
+    assert report["alpha_bar"]["y"]["claim_ok"] and report["alpha_bar"]["z"]["claim_ok"]
+    assert report["alpha_bar"]["y"]["claimed"] == "3/2"
+    conditions = {c["id"]: c for c in report["conditions"]}
+    assert list(conditions) == ["C0", "C1", "C2", "C3", "C4", "C5"]
+    assert all(c["holds"] for c in conditions.values())
+    assert conditions["C1"]["slack"] == "35"
+    assert report["assumptions"]["A2"] == {
+        "holds": True, "nu": "3/10", "nu_shortest": "1/5", "dwell_time": "1/10",
+        "periodic": True, "reason": None,
+    }
+    a3 = report["assumptions"]["A3_initial"]
+    assert a3["holds"] is True
+    # |y| on G1 at t = 0: |x1 - x2| = 1.5, |x3 - x4| = 1 over rho_y(0) = 5
+    assert a3["max_abs_yhat"] == pytest.approx(0.3)
+    assert a3["max_abs_zhat"] == pytest.approx(0.4)   # |v1 - v2| = 2 over 5
+    assert report["simulation"]["status"] == "skipped"
+    assert report["file"] == str(EXAMPLE) and report["name"] == "hou-cheng-2024"
+
+
+def test_text_report_reads_at_a_glance(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["check", "--no-simulate", str(EXAMPLE)], capsys)
+    assert code == 0
+    lines = out.splitlines()
+    assert any(line.strip().startswith("✓ C1") and "slack 35" in line for line in lines)
+    assert "147/100" in out and "PASS" in out
+    code, out, _ = run(["check", "--no-simulate", "--ascii", str(EXAMPLE)], capsys)
+    assert out.isascii()
+
+
+def test_several_files_give_an_array_and_the_worst_exit(
+    tmp_path: pytest.TempPathFactory, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.json"  # type: ignore[operator]
+    bad.write_text("{}")
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(EXAMPLE), str(bad)], capsys)
+    assert code == 2
+    data = json.loads(out)
+    assert [r["verdict"] for r in data] == ["pass", "error"]
+    code, out, _ = run(["check", "--no-simulate", str(EXAMPLE), str(bad)], capsys)
+    assert "2 designs: 1 pass, 0 fail, 1 invalid" in out
+
+
+def test_missing_file_is_invalid_input(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["check", "--no-simulate", "/nonexistent/design.json"], capsys)
+    assert code == 2 and "cannot read" in out
+
+
+def test_alpha_command(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["alpha", "--format", "json", "(5 - 0.1)*exp(-1.5*t) + 0.1"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) >= {"expr", "sup", "value", "upper_bound", "method", "argmax"}
+    assert data["sup"] == "147/100" and data["upper_bound"] == "147/100"
+    assert data["argmax"] == 0
+    code, out, _ = run(["alpha", "5*exp(-t)"], capsys)
+    assert code == 1 and "not available" in out
+    code, out, err = run(["alpha", "__import__('os')"], capsys)
+    assert code == 2 and "not allowed" in err and not out
+
+
+def test_schema_command(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["schema", "design"], capsys)
+    schema = json.loads(out)
+    assert code == 0 and schema["additionalProperties"] is False
+    code, out, _ = run(["schema", "report"], capsys)
+    assert code == 0 and "verdict" in json.loads(out)["properties"]
+
+
+def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in (["check"], ["frobnicate"], ["check", "--format", "xml", str(EXAMPLE)], []):
+        with pytest.raises(SystemExit) as info:
+            code = main(argv)
+            raise SystemExit(code)
+        assert info.value.code == 2
+        capsys.readouterr()
+
+
+def test_help_and_version(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in (["--help"], ["check", "--help"], ["alpha", "--help"], ["schema", "--help"]):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 0
+        assert "usage" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert __version__ in capsys.readouterr().out
+
+
+@pytest.mark.skipif(shutil.which("ppc-verify") is None, reason="console script not installed")
+def test_console_script_end_to_end() -> None:
+    result = subprocess.run(
+        ["ppc-verify", "check", "--no-simulate", "--format", "json", str(EXAMPLE)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["verdict"] == "pass"
+
+
+def test_python_dash_m() -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", str(EXAMPLE)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
