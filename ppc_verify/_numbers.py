@@ -56,12 +56,12 @@ def parse_exact(value: object) -> Fraction:
 
     Accepts int, Fraction, a decimal string (``"0.1"``), a rational string (``"3/10"``), or a
     Python float (read as the shortest decimal that prints it, so ``0.1`` is ``1/10``).
-    Raises ValueError (or TypeError) with a message fit for a user.
+    Raises ValueError with a message fit for a user.
     """
     if isinstance(value, BadNumber):
         raise ValueError(value.reason)
     if isinstance(value, bool):
-        raise TypeError("expected a number, got a boolean")
+        raise ValueError("expected a number, got a boolean")
     if isinstance(value, Fraction):
         return value
     if isinstance(value, int):
@@ -88,7 +88,7 @@ def parse_exact(value: object) -> Fraction:
             raise ValueError(
                 f"{value!r} is not a number (write a decimal like 0.1 or a rational like \"1/10\")"
             ) from None
-    raise TypeError(f"expected a number, got {type(value).__name__}")
+    raise ValueError(f"expected a number, got {type(value).__name__}")
 
 
 def json_float(text: str) -> Fraction | BadNumber:

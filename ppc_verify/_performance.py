@@ -104,7 +104,7 @@ def sign_of_constant(value: sympy.Expr, *, max_bits: int = 4096) -> int | None:
     from ._interval import Undefined, const_arb, working_precision
 
     if value.is_Rational:
-        return (value > 0) - (value < 0)
+        return 1 if value.is_positive else (-1 if value.is_negative else 0)
     bits = 64
     while bits <= max_bits:
         try:
