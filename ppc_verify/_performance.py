@@ -16,7 +16,6 @@ __all__ = [
     "distinct_functions",
     "edge_functions",
     "rho_at_zero_exceeds",
-    "sign_of_constant",
 ]
 
 Spec = ExponentialPerformance | ExpressionPerformance
@@ -89,35 +88,12 @@ def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool 
     import sympy
 
     from ._expressions import T
+    from ._interval import sign_of_constant
 
     value = func.sympy_expr().subs(T, 0)
     difference = value - sympy.Rational(magnitude.numerator, magnitude.denominator)
     sign = sign_of_constant(difference)
     return None if sign is None else sign > 0
-
-
-def sign_of_constant(value: sympy.Expr, *, max_bits: int = 4096) -> int | None:
-    """The exact sign of a constant sympy expression: balls at rising precision, and a symbolic
-    zero test when they keep containing 0. None when it cannot be decided."""
-    import sympy
-
-    from ._interval import Undefined, const_arb, working_precision
-
-    if value.is_Rational:
-        return 1 if value.is_positive else (-1 if value.is_negative else 0)
-    bits = 64
-    while bits <= max_bits:
-        try:
-            with working_precision(bits):
-                ball = const_arb(value)
-        except Undefined:
-            return None
-        if ball > 0:
-            return 1
-        if ball < 0:
-            return -1
-        bits *= 4
-    return 0 if sympy.simplify(value) == 0 else None
 
 
 def rho_at_zero_float(func: PerformanceFunction) -> float:

@@ -1,0 +1,212 @@
+"""Rigorous enclosures: arb balls and half-infinite ExtIntervals contain every true value."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import mpmath
+import pytest
+import sympy
+from flint import arb, ctx
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ppc_verify._interval import (
+    ArbFunction,
+    ExtInterval,
+    T,
+    Undefined,
+    UnsupportedExpression,
+    arb_to_fraction,
+    const_arb,
+    eval_ext,
+    fraction_to_arb,
+    sign_of_constant,
+    working_precision,
+)
+
+t = T
+R = sympy.Rational
+
+# expressions defined (and real) for every t >= 0
+EXPRESSIONS = [
+    R(49, 10) * sympy.exp(-t**2) + R(1, 10),
+    (5 - R(1, 10)) * sympy.exp(-R(3, 2) * t) + R(1, 10),
+    1 / (t + 1) + R(1, 10),
+    t * sympy.exp(-t),
+    sympy.sqrt(t + 1) - t ** R(3, 2),
+    (t - 1) ** 2 * (t - 3) ** 3,
+    sympy.sin(3 * t) * sympy.cos(t) + sympy.tan(t / 4),
+    sympy.atan(t - 2) + sympy.tanh(t - 1) + sympy.sinh(t / 2) - sympy.cosh(t - 1),
+    sympy.log(t + R(1, 3)) * sympy.pi + sympy.E ** (-t),
+    (t + 2) ** (t / 3) + 2**t,
+    sympy.Piecewise((R(49, 10) * (1 - t / 2) ** 2 + R(1, 10), t < 2), (R(1, 10), True)),
+]
+
+
+def _mp_value(expr: sympy.Expr, x: Fraction) -> mpmath.mpf:
+    """expr at the exact point x, to 35 digits."""
+    with mpmath.workdps(40):
+        value = expr.evalf(40, subs={t: R(x.numerator, x.denominator)})
+        return mpmath.mpf(str(value))
+
+
+def _frac_mp(q: Fraction) -> mpmath.mpf:
+    with mpmath.workdps(40):
+        return mpmath.mpf(q.numerator) / q.denominator
+
+
+def _inside(v: mpmath.mpf, ball: arb) -> bool:
+    with mpmath.workdps(40):
+        lo = _frac_mp(arb_to_fraction(ball.lower()))
+        hi = _frac_mp(arb_to_fraction(ball.upper()))
+        slack = mpmath.mpf(10) ** -25 * (1 + abs(v))
+        return bool(lo - slack <= v <= hi + slack)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    k=st.integers(0, len(EXPRESSIONS) - 1),
+    lo=st.fractions(min_value=0, max_value=6, max_denominator=64),
+    width=st.fractions(min_value=0, max_value=2, max_denominator=64),
+    u=st.floats(0, 1),
+)
+def test_arb_enclosure_contains_values(k: int, lo: Fraction, width: Fraction, u: float) -> None:
+    expr = EXPRESSIONS[k]
+    f = ArbFunction(expr)
+    box = fraction_to_arb(lo).union(fraction_to_arb(lo + width))
+    try:
+        enclosure = f(box)
+    except Undefined:
+        return  # no information is allowed; a wrong finite ball is not
+    x = lo + width * Fraction(u)
+    assert _inside(_mp_value(expr, x), enclosure)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    k=st.sampled_from([0, 1, 2, 3, 7, 9, 10]),
+    lo=st.fractions(min_value=0, max_value=5, max_denominator=16),
+    offsets=st.lists(st.floats(0, 50), min_size=1, max_size=5),
+)
+def test_ext_enclosure_contains_tail_values(k: int, lo: Fraction, offsets: list[float]) -> None:
+    expr = EXPRESSIONS[k]
+    try:
+        r = eval_ext(expr, lo)
+    except Undefined:
+        return
+    for off in offsets:
+        v = _mp_value(expr, lo + Fraction(off))
+        with mpmath.workdps(40):
+            slack = mpmath.mpf(10) ** -25 * (1 + abs(v))
+            assert r.lo == -math.inf or _frac_mp(r.lo) <= v + slack
+            assert r.hi == math.inf or _frac_mp(r.hi) >= v - slack
+
+
+def test_ext_infinite_endpoint_rules() -> None:
+    # exp on (-inf, 0] is within [0, 1]
+    r = eval_ext(sympy.exp(-t), 0)
+    assert r.lo == 0 and r.hi == 1
+    # t*exp(-t) on [1, inf): true range (0, 1/e]; natural extension must contain it
+    r = eval_ext(t * sympy.exp(-t), 1)
+    assert r.lo <= 0 and r.hi >= Fraction(3678794411714423, 10**16)
+    # 0 * inf = 0 (closed-interval convention), signs of infinite products
+    one, zero, inf = Fraction(1), Fraction(0), math.inf
+    assert ExtInterval(zero, one) * ExtInterval(one, inf) == ExtInterval(zero, inf)
+    assert ExtInterval(-one, zero) * ExtInterval(one, inf) == ExtInterval(-inf, zero)
+    assert ExtInterval(Fraction(2), inf).reciprocal() == ExtInterval(zero, Fraction(1, 2))
+    assert ExtInterval(-math.inf, Fraction(-2)).reciprocal() == ExtInterval(
+        Fraction(-1, 2), Fraction(0)
+    )
+    # even powers of intervals containing 0, odd powers of unbounded ones
+    assert ExtInterval(Fraction(-2), Fraction(1)).ipow(2) == ExtInterval(Fraction(0), Fraction(4))
+    assert ExtInterval(-math.inf, Fraction(1)).ipow(3) == ExtInterval(-math.inf, Fraction(1))
+    # monotone functions at infinity
+    assert eval_ext(sympy.tanh(t), 0).hi == 1
+    atan = eval_ext(sympy.atan(t), 0)
+    assert atan.hi >= Fraction(314159265358979, 2 * 10**14) and atan.lo == 0
+    assert eval_ext(sympy.sin(t), 0) == ExtInterval(Fraction(-1), Fraction(1))
+    cosh = eval_ext(sympy.cosh(t - 3), 1)
+    assert cosh.lo == 1 and cosh.hi == math.inf
+    assert eval_ext(1 / (t + 1) + R(1, 10), 0).lo == Fraction(1, 10)
+    assert eval_ext(sympy.sqrt(t), 4).lo == 2
+
+
+@pytest.mark.parametrize(
+    ("expr", "lo", "hi"),
+    [
+        (sympy.log(t - 1), Fraction(1, 2), Fraction(3, 2)),
+        (sympy.log(t), Fraction(0), Fraction(1)),
+        (1 / (t - 1), Fraction(0), Fraction(2)),
+        (sympy.sqrt(t - 1), Fraction(0), Fraction(2)),
+        ((t - 1) ** R(1, 3), Fraction(0), Fraction(2)),
+        (sympy.tan(t), Fraction(1), Fraction(2)),
+        (t ** R(-1, 2), Fraction(0), Fraction(1)),
+    ],
+)
+def test_domain_violations_are_flagged(expr: sympy.Expr, lo: Fraction, hi: Fraction) -> None:
+    box = fraction_to_arb(lo).union(fraction_to_arb(hi))
+    with pytest.raises(Undefined):
+        ArbFunction(expr)(box)
+    with pytest.raises(Undefined):
+        eval_ext(expr, lo, hi)
+
+
+def test_ext_domain_violations_on_tails() -> None:
+    for expr in (sympy.log(t - 1), 1 / (t - 3), sympy.tan(t), sympy.sqrt(2 - t)):
+        with pytest.raises(Undefined):
+            eval_ext(expr, 0)
+
+
+def test_exact_points_and_tight_values() -> None:
+    with working_precision(96):
+        v = ArbFunction(R(49, 10) * sympy.exp(-R(3, 2) * t) + R(1, 10))(arb(0))
+        assert v.contains(5) and v.rad() < 1e-25
+        assert ArbFunction(sympy.sqrt(t))(arb(0)) == 0
+        s = ArbFunction(t**2)(fraction_to_arb(Fraction(-3)).union(fraction_to_arb(Fraction(-1))))
+        # box radii are stored with 30 bits: relative widening ~1e-9 of the radius
+        assert s.lower() >= 1 - 1e-7 and s.upper() <= 9 + 1e-7
+
+
+def test_piecewise_enclosure_uses_both_branches() -> None:
+    pw = EXPRESSIONS[-1]
+    v = ArbFunction(pw)(fraction_to_arb(Fraction(1)).union(fraction_to_arb(Fraction(3))))
+    assert arb_to_fraction(v.lower()) <= Fraction(1, 10)
+    assert arb_to_fraction(v.upper()) >= Fraction(49, 40) + Fraction(1, 10)
+    assert eval_ext(pw, 2) == ExtInterval(Fraction(1, 10), Fraction(1, 10))
+
+
+def test_unsupported_nodes() -> None:
+    x = sympy.Symbol("x")
+    with pytest.raises(UnsupportedExpression):
+        ArbFunction(sympy.gamma(t))(arb(1))
+    with pytest.raises(UnsupportedExpression):
+        ArbFunction(x + t)(arb(1))
+
+
+def test_working_precision_is_restored() -> None:
+    before = ctx.prec
+    with working_precision(300):
+        assert ctx.prec == 300
+        const_arb(sympy.pi)
+    assert ctx.prec == before
+
+
+def test_conversions_are_exact() -> None:
+    q = Fraction(3, 8)
+    assert arb_to_fraction(fraction_to_arb(q)) == q
+    third = fraction_to_arb(Fraction(1, 3))
+    assert arb_to_fraction(third.lower()) < Fraction(1, 3) < arb_to_fraction(third.upper())
+    with pytest.raises(ValueError):
+        arb_to_fraction(third)
+
+
+def test_sign_of_constant() -> None:
+    assert sign_of_constant(sympy.sqrt(2) - R(141421356, 10**8)) == 1
+    assert sign_of_constant(sympy.pi - R(314159266, 10**8)) == -1
+    assert sign_of_constant(R(-3, 7)) == -1
+    assert sign_of_constant(sympy.Integer(0)) == 0
+    # not simplified automatically; balls overlap at every precision, sympy proves the zero
+    assert sign_of_constant(sympy.log(6) - sympy.log(2) - sympy.log(3)) == 0
+    assert sign_of_constant(sympy.log(-1 + 0 * sympy.pi)) is None
