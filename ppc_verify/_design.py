@@ -22,6 +22,7 @@ from pydantic import (
     model_validator,
 )
 
+from ._certificate import CertificateRecord
 from ._errors import InputError, Problem
 from ._jsonload import read_json_file
 from ._numbers import format_exact, parse_exact
@@ -254,6 +255,22 @@ class SimulationSettings(_Model):
     horizon: Exact = DEFAULT_HORIZON
     samples: Annotated[StrictInt, Field(ge=1, le=1000)] = DEFAULT_SAMPLES
     seed: Annotated[StrictInt, Field(ge=0, le=2**63 - 1)] = 0
+    # integrator settings (ppc_verify._simulation): tolerances, scipy method, work budget
+    rtol: Exact = Fraction(1, 10**8)
+    atol: Exact = Fraction(1, 10**10)
+    method: Literal["auto", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"] = "auto"
+    max_steps: Annotated[StrictInt, Field(ge=1, le=10**9)] = 200_000
+    wall_time: Exact = Fraction(120)
+    """Seconds for the whole validation (all runs)."""
+
+    @model_validator(mode="after")
+    def _positive_settings(self) -> SimulationSettings:
+        for name in ("rtol", "atol", "wall_time"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"simulation.{name} must be > 0")
+        if self.rtol >= 1:
+            raise ValueError("simulation.rtol must be < 1")
+        return self
 
 
 Edge = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
@@ -276,6 +293,7 @@ class Design(_Model):
     alpha_bar: AlphaBarClaim | None = None
     initial_state: InitialState | None = None
     simulation: SimulationSettings = Field(default_factory=SimulationSettings)
+    certificate: CertificateRecord | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> Design:

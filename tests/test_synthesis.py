@@ -1,0 +1,635 @@
+"""Gain synthesis: hand-derived optima, exact certificates, explained infeasibility, every solver path."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from ppc_verify._certificate import CertificateRecord
+from ppc_verify._conditions import evaluate_conditions
+from ppc_verify._design import Design, Gains, design_from_data, load_design
+from ppc_verify._errors import InputError
+from ppc_verify._synthesis import (
+    Certificate,
+    certificate_json,
+    parse_bound,
+    parse_fix,
+    render_certificate,
+    synthesize,
+)
+
+F = Fraction
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024.json"
+GP_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
+
+
+@dataclass(frozen=True)
+class RationalAlpha:
+    """A ᾱ known exactly as a rational (what the closed form gives)."""
+
+    q: Fraction
+    problem: str | None = None
+
+    @property
+    def sup(self) -> str:
+        return f"{self.q.numerator}/{self.q.denominator}"
+
+    @property
+    def upper_bound(self) -> Fraction:
+        return self.q
+
+    def compare(self, other: Fraction) -> int:
+        return (self.q > other) - (self.q < other)
+
+
+AY, AZ = F(147, 100), F(98, 125)          # the exact suprema of the paper's example (SPEC §2)
+ALPHA = {"y": RationalAlpha(AY), "z": RationalAlpha(AZ)}
+
+
+def alpha(ay: Fraction, az: Fraction) -> dict[str, RationalAlpha]:
+    return {"y": RationalAlpha(ay), "z": RationalAlpha(az)}
+
+
+@pytest.fixture(scope="module")
+def example() -> Design:
+    return load_design(EXAMPLE)
+
+
+@pytest.fixture(scope="module")
+def bare(example: Design) -> Design:
+    """The paper's example with every gain removed."""
+    return example.model_copy(update={"gains": Gains()})
+
+
+def with_gains(design: Design, **gains: object) -> Design:
+    return design.model_copy(update={"gains": Gains.model_validate({**design.gains.given(), **gains})})
+
+
+def independent_check(g: dict[str, Fraction], ay: Fraction, az: Fraction) -> bool:
+    """C0–C5 straight from SPEC §1, in exact arithmetic (independent of _conditions.py)."""
+    d = g["h3"] - g["h2"]
+    return (
+        all(g[n] > 0 for n in GP_GAINS)
+        and all(g[n] > 0 for n in ("a1", "a3") if n in g)
+        and 4 * g["h1"] * g["h4"] > d * d
+        and d - 2 * g["h5"] * ay > 0
+        and g["h4"] * g["phi"] - g["h6"] * az > 0
+        and 2 * g["h6"] * g["phi"] - g["a2"] * g["phi"] * d - 2 * g["h6"] * g["a4"] > 0
+        and g["h5"] > g["h4"]
+    )
+
+
+def assert_certified(cert: Certificate, ay: Fraction = AY, az: Fraction = AZ) -> None:
+    assert cert.outcome == "certified", (cert.message, cert.conflicts, cert.notes)
+    assert cert.feasible
+    assert set(GP_GAINS) <= set(cert.gains)
+    assert all(isinstance(v, Fraction) for v in cert.gains.values())
+    assert independent_check(cert.gains, ay, az)
+    again = evaluate_conditions(cert.gains, RationalAlpha(ay), RationalAlpha(az))
+    assert all(c.holds for c in again)
+    assert [c.slack for c in again] == [c.slack for c in cert.conditions]
+    assert cert.margin is not None and cert.margin > 1
+
+
+# --------------------------------------------------------------------------- hand-derived optima
+
+
+def test_max_margin_with_phi_fixed_matches_the_hand_derived_optimum(bare: Design) -> None:
+    # With phi = 1 and default bounds [1e-3, 1e3], C2, C3, C5 chain into C4:
+    # a2 d/(2 h6) >= a2 ay az s^3, so C4 reads (a2 ay az s^3 + a4) s <= 1 with a2 = a4 = 1e-3.
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.gains["phi"] == 1
+    c = float(AY * AZ)
+    s_star = _bisect(lambda s: 1e-3 * (c * s**4 + s) - 1, 1.0, 100.0)
+    assert cert.solver_value == pytest.approx(s_star, rel=1e-6)
+    assert s_star * 0.995 <= float(cert.margin) <= s_star * (1 + 1e-9)
+    assert cert.objective_value == cert.margin
+    assert cert.gains["a2"] == cert.gains["a4"] == F(1, 1000)
+    assert cert.solver == "CLARABEL" and cert.status == "optimal" and cert.method == "solver"
+    assert any("a2 at its lower bound" in n for n in cert.notes)
+
+
+def _bisect(f, lo: float, hi: float) -> float:  # type: ignore[no-untyped-def]
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
+    return (lo + hi) / 2
+
+
+def test_min_phi_matches_the_hand_derived_optimum(bare: Design) -> None:
+    # C4 >= (a2 ay az m^3 + a4)/phi along the chain C2, C3, C5 at margin m, a2 = a4 = 1e-3
+    m = 1.01
+    phi_star = m * (1e-3 + 1e-3 * float(AY * AZ) * m**3)
+    cert = synthesize(bare, objective="min-phi", alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.objective_value == cert.gains["phi"]
+    assert phi_star <= float(cert.gains["phi"]) <= phi_star * 1.003
+    assert cert.margin >= F(101, 100)
+    assert any("every phi > 0" in n for n in cert.notes)
+
+
+def test_min_phi_on_its_own_lower_bound_says_so(bare: Design) -> None:
+    cert = synthesize(bare, objective="min-phi", bounds={"phi": (F(1, 10), None)}, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.gains["phi"] == F(1, 10)
+    assert any("phi sits on its lower bound" in n for n in cert.notes)
+
+
+def test_min_phi_ignores_the_design_phi_and_refuses_a_fixed_phi(example: Design) -> None:
+    failing = with_gains(example, h6=F(3))     # C3 fails: 1.5 - 3*0.784 < 0
+    cert = synthesize(failing, objective="min-phi", alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.gains["h6"] == 3 and cert.gains["h1"] == 10
+    assert any("phi = 1 is ignored" in n for n in cert.notes)
+    with pytest.raises(InputError, match="min-phi"):
+        synthesize(example, objective="min-phi", fixed={"phi": 1}, alpha=ALPHA)
+
+
+def test_repair_of_the_paper_example_with_h5_lowered(example: Design) -> None:
+    # h5 = 1.4 < h4 = 1.5 breaks C5. Scaling h5 up and h4 down by t needs t^2 h5/h4 >= m, so
+    # t* = sqrt(m h4/h5); the other conditions keep their margin at t* (C3: 1.226, C2: 1.168).
+    broken = with_gains(example, h5=F(7, 5))
+    t_star = math.sqrt(1.01 * 1.5 / 1.4)
+    cert = synthesize(broken, objective="repair", alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.margin >= F(101, 100)
+    assert t_star * (1 - 1e-9) <= float(cert.objective_value) <= t_star * 1.002
+    changed = {n for n in GP_GAINS if cert.gains[n] != example.gains.given()[n] and n != "h5"}
+    assert changed == {"h4"}                  # nothing else moves
+    assert cert.gains["h5"] > F(7, 5) and cert.gains["h4"] < F(3, 2)
+    assert cert.gains["a3"] == F(1, 2)
+
+
+def test_repair_that_shrinks_h3(example: Design) -> None:
+    # C1 fails with h1 = 4: 4*4*1.5 = 24 < 25. Raising h1 alone needs the ratio 25*1.01/24;
+    # the minimax repair may also lower h3 (so d) and raise h4: it can only do better.
+    broken = with_gains(example, h1=F(4))
+    cert = synthesize(broken, objective="repair", alpha=ALPHA)
+    assert_certified(cert)
+    assert float(cert.objective_value) <= 25 * 1.01 / 24 * 1.002
+    assert cert.gains["h2"] == 1                       # only d matters: h2 stays
+
+
+def test_repair_with_h3_fixed_moves_h2(example: Design) -> None:
+    broken = with_gains(example, h1=F(4))
+    cert = synthesize(broken, objective="repair", fixed={"h3": 6}, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.gains["h3"] == 6
+    assert float(cert.objective_value) <= 25 * 1.01 / 24 * 1.002
+
+
+def test_repair_of_a_passing_design_changes_nothing(example: Design) -> None:
+    cert = synthesize(example, objective="repair", alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.method == "unchanged" and cert.objective_value == 1
+    assert {n: cert.gains[n] for n in GP_GAINS} == {n: example.gains.given()[n] for n in GP_GAINS}
+
+
+def test_repair_with_an_explicit_margin_moves_a_passing_design(example: Design) -> None:
+    # the paper's gains have margin 625/588 = 1.063 (C2); asking for 1.1 forces a change
+    cert = synthesize(example, objective="repair", margin=F(11, 10), alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.margin >= F(11, 10) and cert.objective_value > 1
+
+
+def test_design_gains_count_as_fixed(example: Design) -> None:
+    partial = with_gains(example.model_copy(update={"gains": Gains()}), h4=F(3, 2), h2=F(1))
+    cert = synthesize(partial, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.gains["h4"] == F(3, 2) and cert.gains["h2"] == 1
+    assert set(cert.fixed) == {"h4", "h2"}
+
+
+def test_every_gain_fixed_is_a_verification(example: Design) -> None:
+    cert = synthesize(example, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.method == "unchanged" and cert.status == "not-solved"
+    # C2 has the smallest margin: (h3 - h2)/(2 h5 ay) = 5/4.704 (C5: 1.6/1.5 = 1.0667)
+    assert cert.margin == F(625, 588)
+
+
+def test_alpha_zero_and_negative(bare: Design) -> None:
+    zero = alpha(F(0), F(0))
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=zero)
+    assert_certified(cert, F(0), F(0))
+    # with alpha_y < 0 C2 holds even for h3 <= h2 (C2 reads 2 h5 |alpha_y| > h2 - h3)
+    negative = alpha(F(-1), F(1, 2))
+    cert = synthesize(bare, fixed={"h2": 2, "h3": 1, "phi": 1}, alpha=negative)
+    assert_certified(cert, F(-1), F(1, 2))
+    assert cert.gains["h3"] - cert.gains["h2"] == -1
+    # h3 = h2 with alpha_y = 0: C2 reads 0 > 0
+    cert = synthesize(bare, fixed={"h2": 1, "h3": 1}, alpha=zero)
+    assert cert.outcome == "infeasible" and "C2 cannot hold" in cert.conflicts[0]
+
+
+# --------------------------------------------------------------------------- infeasibility explained
+
+
+def test_c5_conflict_names_both_fixed_gains(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"h5": 1, "h4": 2}, alpha=ALPHA)
+    assert cert.outcome == "infeasible" and not cert.feasible
+    assert any("C5 cannot hold: h5 = 1 and h4 = 2 are both fixed" in c for c in cert.conflicts)
+    assert cert.gains == {} and cert.margin is None
+    with pytest.raises(InputError, match="no certificate"):
+        cert.to_record()
+    assert "C5 cannot hold" in render_certificate(cert)
+
+
+def test_h3_not_above_h2_is_a_c2_conflict(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"h2": 2, "h3": 1}, alpha=ALPHA)
+    assert cert.outcome == "infeasible"
+    assert "C2 cannot hold: h3 - h2 = -1 <= 0" in cert.conflicts[0]
+    assert "h3 = 1" in cert.conflicts[0] and "h2 = 2" in cert.conflicts[0]
+
+
+def test_bounds_that_leave_no_room_for_d(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"h2": 5}, bounds={"h3": (None, 4)}, alpha=ALPHA)
+    assert cert.outcome == "infeasible"
+    assert cert.conflicts[0].startswith("C2 cannot hold") and "h3 <= 4" in cert.conflicts[0]
+
+
+def test_non_positive_fixed_gain_is_a_c0_conflict(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"phi": -1}, alpha=ALPHA)
+    assert cert.outcome == "infeasible" and cert.conflicts[0].startswith("C0 cannot hold: phi = -1 is fixed")
+
+
+def test_conflict_through_bounds_is_located_by_the_elastic_problem(bare: Design) -> None:
+    # C3 needs h4 phi > alpha_z h6 but h6 >= 10 and h4 <= 1, phi = 1: h4 phi/(az h6) <= 1/7.84
+    cert = synthesize(bare, fixed={"phi": 1}, bounds={"h6": (10, None), "h4": (None, 1)}, alpha=ALPHA)
+    assert cert.outcome == "infeasible"
+    assert "C3" in cert.relaxations and cert.relaxations["C3"] == pytest.approx(7.84, rel=1e-4)
+    text = " ".join(cert.conflicts)
+    assert "C3 cannot hold" in text and "phi = 1 (fixed)" in text and "h6 at its lower bound 10" in text
+
+
+def test_margin_on_the_boundary_is_explained(bare: Design) -> None:
+    # h5 = 1 fixed and h4 >= 1: C5 can at best hold with equality
+    cert = synthesize(bare, fixed={"h5": 1}, bounds={"h4": (1, 2)}, alpha=ALPHA)
+    assert cert.outcome == "infeasible"
+    assert any("C5 can at best hold with equality" in c and "h5 = 1 (fixed)" in c for c in cert.conflicts)
+
+
+def test_min_phi_margin_out_of_reach(bare: Design) -> None:
+    # h4, h5 in [1, 2] cap C5's margin h5/h4 at 2, whatever the other gains
+    bounds = {"h4": (1, 2), "h5": (1, 2)}
+    cert = synthesize(bare, objective="min-phi", margin=100, bounds=bounds, alpha=ALPHA)
+    assert cert.outcome == "infeasible" and cert.status == "infeasible"
+    assert "not with margin 100" in cert.conflicts[0]
+    assert "largest margin within the constraints is 2" in cert.conflicts[0]
+    assert cert.relaxations["C5"] == pytest.approx(50, rel=1e-4)
+    assert any("also infeasible with default bounds [1/1000000000, 1000000000]" in n for n in cert.notes)
+
+
+def test_large_alpha_widens_the_default_bounds(bare: Design) -> None:
+    # with alpha_y = alpha_z = 1e4 the chain C2, C5, C3 forces h6 < 1e3/(2e4 * 1e4) < 1e-3
+    big = alpha(F(10**4), F(10**4))
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=big)
+    assert_certified(cert, F(10**4), F(10**4))
+    assert "default bounds [1/1000, 1000]" in cert.notes[0]
+    assert cert.gains["h6"] < F(1, 1000)
+
+
+def test_fixed_condition_with_too_little_margin(example: Design) -> None:
+    # repair with h4, h5 fixed: C5 holds (1.6 > 1.5) but only with margin 1.0667 < 1.1
+    cert = synthesize(example, objective="repair", fixed={"h4": F(3, 2), "h5": F(8, 5)}, margin=F(11, 10),
+                      alpha=ALPHA)
+    assert cert.outcome == "infeasible"
+    assert cert.conflicts[0].startswith("C5 holds but only with margin 1.06667 < 1.1")
+
+
+def test_unusable_alpha_is_reported(bare: Design) -> None:
+    bad = {"y": RationalAlpha(F(1), problem="alpha(t) is unbounded above"), "z": RationalAlpha(AZ)}
+    cert = synthesize(bare, alpha=bad)
+    assert cert.outcome == "infeasible"
+    assert cert.conflicts[0].startswith("C2 cannot be evaluated: rho_y: alpha(t) is unbounded above")
+
+
+# --------------------------------------------------------------------------- solver outcomes
+
+
+def test_user_limit_is_verified_or_falls_back(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"phi": 1}, solver_options={"max_iter": 1}, alpha=ALPHA)
+    assert cert.outcome in ("certified", "failed")
+    if cert.feasible:
+        assert_certified(cert)
+        assert cert.method in ("solver", "witness")
+        assert cert.gains["phi"] == 1
+
+
+def _patch_solve(monkeypatch: pytest.MonkeyPatch, behaviour: str) -> None:
+    import cvxpy as cp
+
+    original = cp.Problem.solve
+
+    def fake(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        if behaviour == "error":
+            raise cp.SolverError("Clarabel crashed")
+        if behaviour == "none":
+            return None
+        result = original(self, *args, **kwargs)
+        self._status = behaviour
+        return result
+
+    monkeypatch.setattr(cp.Problem, "solve", fake)
+
+
+@pytest.mark.parametrize("behaviour", ["error", "none", "unbounded"])
+def test_solver_failure_uses_the_constructive_witness(
+    bare: Design, monkeypatch: pytest.MonkeyPatch, behaviour: str
+) -> None:
+    _patch_solve(monkeypatch, behaviour)
+    for objective in ("max-margin", "min-phi"):
+        fixed = {"phi": 1} if objective == "max-margin" else {}
+        cert = synthesize(bare, fixed=fixed, objective=objective, alpha=ALPHA)
+        assert_certified(cert)
+        assert cert.method == "witness"
+        assert any("constructive witness" in n for n in cert.notes)
+        if behaviour == "error":
+            assert cert.status == "solver_error"
+
+
+def test_solver_failure_without_a_fitting_witness_fails_honestly(
+    bare: Design, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _patch_solve(monkeypatch, "error")
+    cert = synthesize(bare, fixed={"phi": 1, "h4": 3}, alpha=ALPHA)
+    assert cert.outcome == "failed" and not cert.feasible and cert.gains == {}
+    assert "Clarabel crashed" in cert.message
+
+
+def test_inaccurate_status_is_verified_and_noted(bare: Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    _patch_solve(monkeypatch, "optimal_inaccurate")
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.status == "optimal_inaccurate"
+    assert any("may not be optimal" in n for n in cert.notes)
+
+
+def test_infeasible_status_from_the_solver_is_explained(
+    bare: Design, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _patch_solve(monkeypatch, "infeasible")
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    assert cert.outcome == "infeasible" and cert.status == "infeasible"
+    assert cert.conflicts
+
+
+def test_unverifiable_candidates_are_never_certified(bare: Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    # if the exact check rejected every candidate (and the witness), nothing may come out certified
+    import ppc_verify._synthesis as synthesis
+
+    def rejecting(gains, alpha_y, alpha_z):  # type: ignore[no-untyped-def]
+        results = evaluate_conditions(gains, alpha_y, alpha_z)
+        return [replace(r, holds=False) if r.id == "C2" else r for r in results]
+
+    monkeypatch.setattr(synthesis, "evaluate_conditions", rejecting)
+    for objective in ("max-margin", "min-phi", "repair"):
+        cert = synthesize(bare, fixed={"phi": 1} if objective != "min-phi" else {}, objective=objective,
+                          alpha=ALPHA)
+        assert cert.outcome == "failed" and not cert.feasible and cert.gains == {}
+        assert "never verified exactly" in cert.message
+
+
+def test_rounding_pulls_into_the_interior(bare: Design) -> None:
+    # the largest margin is 1/(1 - 1e-7): 3 significant digits would round h4 up to 1
+    lo = F(9999999, 10**7)
+    cert = synthesize(bare, fixed={"h5": 1}, bounds={"h4": (lo, 2)}, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.gains["h4"] == lo
+
+
+def test_compiled_problems_are_reused(bare: Design) -> None:
+    first = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    second = synthesize(bare, fixed={"phi": 2}, alpha=ALPHA)   # same structure, other numbers
+    assert_certified(first)
+    assert_certified(second)
+    assert second.gains["phi"] == 2 and first.gains != second.gains
+
+
+# --------------------------------------------------------------------------- misuse is an exception
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"objective": "fastest"}, "unknown objective"),
+        ({"fixed": {"h7": 1}}, "unknown gain 'h7'"),
+        ({"fixed": {"phi": "abc"}}, "not a number"),
+        ({"fixed": {"phi": 10**20}}, "beyond what the solver can use"),
+        ({"bounds": {"h1": (2, 1)}}, "above upper bound"),
+        ({"bounds": {"h1": (0, 1)}}, "must be > 0"),
+        ({"bounds": {"a3": (1, 2)}}, "a3 enters no condition"),
+        ({"bounds": {"h1": 5}}, "expected a pair"),
+        ({"fixed": {"h1": 5}, "bounds": {"h1": (1, 2)}}, "outside its bounds"),
+        ({"margin": F(1, 2)}, "margin must be >= 1"),
+    ],
+)
+def test_malformed_calls_raise_input_error(bare: Design, kwargs: dict, message: str) -> None:
+    with pytest.raises(InputError, match=message):
+        synthesize(bare, alpha=ALPHA, **kwargs)
+
+
+def test_parse_fix_and_bound() -> None:
+    assert parse_fix("phi=1") == ("phi", F(1))
+    assert parse_fix(" h5 = 0.1 ") == ("h5", F(1, 10))
+    assert parse_fix("a3=1/3") == ("a3", F(1, 3))
+    assert parse_bound("h1=0.1:100") == ("h1", (F(1, 10), F(100)))
+    assert parse_bound("h1=:100") == ("h1", (None, F(100)))
+    assert parse_bound("h6=2:") == ("h6", (F(2), None))
+    for bad, message in [("phi", "NAME=VALUE"), ("phi=", "NAME=VALUE"), ("x=1", "unknown gain"),
+                         ("phi=1e999", "not a number")]:
+        with pytest.raises(InputError, match=message):
+            parse_fix(bad)
+    for bad, message in [("h1=1", "NAME=LO:HI"), ("h1=3:2", "above upper bound"), ("a1=1:2", "a1 enters"),
+                         ("h1=-1:2", "must be > 0"), ("h1=a:2", "lower bound")]:
+        with pytest.raises(InputError, match=message):
+            parse_bound(bad)
+
+
+# --------------------------------------------------------------------------- the certificate block
+
+
+def test_design_with_gains_and_record_round_trip(bare: Design, tmp_path: Path) -> None:
+    cert = synthesize(bare, fixed={"phi": 1}, bounds={"h1": (1, 100)}, alpha=ALPHA)
+    assert_certified(cert)
+    out = cert.design_with_gains(bare)
+    assert out.gains.given() == {n: cert.gains[n] for n in cert.gains}
+    record = out.certificate
+    assert isinstance(record, CertificateRecord)
+    assert record.objective == "max-margin"
+    assert record.margin == f"{cert.margin.numerator}/{cert.margin.denominator}"
+    assert record.alpha_bar.y == "147/100" and record.alpha_bar.z == "98/125"
+    assert record.conditions["C5"] == cert.conditions[5].slack
+    assert record.fixed == ["phi"] and record.bounds == {"h1": ["1", "100"]}
+    assert record.validation is None and record.ppc_verify_version
+    data = out.model_dump(mode="json", by_alias=True, exclude_none=True)
+    path = tmp_path / "out.json"
+    path.write_text(json.dumps(data))
+    loaded = load_design(path)                 # JSON floats come back as Fractions: still valid
+    assert loaded.certificate == record
+    assert loaded.gains.given() == out.gains.given()
+
+
+def test_certificate_block_is_strict(example: Design) -> None:
+    data = json.loads(EXAMPLE.read_text())
+    good = {"objective": "max-margin", "objective_value": "5", "margin": 5, "margin_value": 5.0,
+            "solver": "CLARABEL", "status": "optimal", "solve_time_s": 0.01,
+            "alpha_bar": {"y": "147/100", "z": 0.784}, "conditions": {"C1": "35"},
+            "ppc_verify_version": "0.1.0"}
+    design = design_from_data({**data, "certificate": good})
+    assert design.certificate is not None and design.certificate.margin == "5"
+    assert design.certificate.alpha_bar.z == "98/125"
+    for change in ({"colour": "red"}, {"objective": "fastest"}, {"margin": "abc"}, {"fixed": ["h7"]},
+                   {"conditions": {"C9": "1"}}, {"solve_time_s": -1}):
+        with pytest.raises(InputError):
+            design_from_data({**data, "certificate": {**good, **change}})
+
+
+def test_render_and_json(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    text = render_certificate(cert)
+    assert "margin" in text and "✓ C5" in text and "phi = 1" in text and "CLARABEL" in text
+    plain = render_certificate(cert, ascii_only=True)
+    assert plain.isascii() and "ok C5" in plain
+    data = certificate_json(cert)
+    json.dumps(data)
+    assert data["outcome"] == "certified" and data["gains"]["phi"] == "1"
+    assert data["margin"] == f"{cert.margin.numerator}/{cert.margin.denominator}"
+    assert [c["id"] for c in data["conditions"]] == ["C0", "C1", "C2", "C3", "C4", "C5"]
+    infeasible = synthesize(bare, fixed={"h5": 1, "h4": 2}, alpha=ALPHA)
+    assert "✗ C5 cannot hold" in render_certificate(infeasible)
+    assert render_certificate(infeasible, ascii_only=True).isascii()
+    assert certificate_json(infeasible)["conflicts"]
+
+
+# --------------------------------------------------------------------------- property tests
+
+ratios = st.fractions(min_value=F(6, 5), max_value=F(3), max_denominator=20)
+unit = st.fractions(min_value=F(1, 10), max_value=F(1), max_denominator=20)
+spread = st.fractions(min_value=F(1, 5), max_value=F(5), max_denominator=20)
+alphas = st.one_of(st.just(F(0)), st.fractions(min_value=F(1, 100), max_value=F(5), max_denominator=100))
+
+
+@st.composite
+def satisfiable(draw: st.DrawFn) -> tuple[Fraction, Fraction, dict[str, Fraction]]:
+    """ᾱ values and a point satisfying C0–C5 with margin >= 1.2 (built along the conditions)."""
+    ay, az = draw(alphas), draw(alphas)
+    phi = draw(st.fractions(min_value=F(1, 10), max_value=F(10), max_denominator=20))
+    h4 = draw(spread)
+    h5 = h4 * draw(ratios)
+    d = 2 * ay * h5 * draw(ratios) if ay > 0 else draw(spread)
+    h1 = d * d / (4 * h4) * draw(ratios)
+    h6 = h4 * phi / (az * draw(ratios)) if az > 0 else draw(spread)
+    a4 = phi * F(2, 5) * draw(unit)
+    a2 = 2 * h6 * F(2, 5) * draw(unit) / d
+    h2 = draw(spread)
+    point = {"h1": h1, "h2": h2, "h3": h2 + d, "h4": h4, "h5": h5, "h6": h6, "a2": a2, "a4": a4, "phi": phi}
+    point = {n: v.limit_denominator(10**4) if v > F(1, 100) else v for n, v in point.items()}
+    assume(all(F(1, 100) <= v <= 100 for v in point.values()))
+    assume(independent_check(point, ay, az))
+    return ay, az, point
+
+
+SLOW_OK = [HealthCheck.too_slow, HealthCheck.filter_too_much]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=SLOW_OK)
+@given(case=satisfiable(), names=st.sets(st.sampled_from(GP_GAINS)), min_phi=st.booleans())
+def test_certificates_pass_the_exact_check_and_keep_fixed_values(
+    bare: Design, case: tuple[Fraction, Fraction, dict[str, Fraction]], names: set[str], min_phi: bool
+) -> None:
+    ay, az, point = case
+    fixed = {n: point[n] for n in names}
+    objective = "min-phi" if min_phi and "phi" not in fixed else "max-margin"
+    cert = synthesize(bare, fixed=fixed, objective=objective, alpha=alpha(ay, az))
+    assert_certified(cert, ay, az)
+    for name, value in fixed.items():
+        assert cert.gains[name] == value
+    for name in set(GP_GAINS) - set(fixed) - {"h2", "h3"}:
+        assert F(1, 1000) <= cert.gains[name] <= 1000
+    if objective == "min-phi":
+        assert cert.margin >= F(101, 100)
+        assert cert.gains["phi"] <= point["phi"] * F(1002, 1000)    # the point is feasible for min-phi
+    out = cert.design_with_gains(bare)
+    assert out.gains.given() == cert.gains
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=SLOW_OK)
+@given(case=satisfiable(), broken=st.sampled_from(("h1", "h4", "h5", "h6", "a2", "a4", "phi")),
+       factor=st.sampled_from((F(1, 4), F(1, 2), F(2), F(4))),
+       names=st.sets(st.sampled_from(GP_GAINS), max_size=2))
+def test_repair_certifies_and_changes_only_free_gains(
+    bare: Design, case: tuple[Fraction, Fraction, dict[str, Fraction]], broken: str, factor: Fraction,
+    names: set[str],
+) -> None:
+    ay, az, point = case
+    start = {**point, broken: point[broken] * factor}
+    fixed = {n: start[n] for n in names if n != broken}
+    design = bare.model_copy(update={"gains": Gains.model_validate(start)})
+    cert = synthesize(design, objective="repair", fixed=fixed, alpha=alpha(ay, az))
+    assert_certified(cert, ay, az)
+    for name, value in fixed.items():
+        assert cert.gains[name] == value
+    # the unbroken point is a repair with ratio 1/factor or factor: the optimum is no worse
+    if broken not in fixed and cert.method == "solver":
+        assert float(cert.objective_value) <= float(max(factor, 1 / factor)) * 1.002
+
+
+# --------------------------------------------------------------------------- end to end, with the real ᾱ
+
+
+def _real_alpha_available() -> bool:
+    try:
+        from ppc_verify._check import design_alpha_bars
+
+        design_alpha_bars(load_design(EXAMPLE))
+    except Exception:
+        return False
+    return True
+
+
+needs_alpha = pytest.mark.skipif(not _real_alpha_available(), reason="ppc_verify._alpha is not usable yet")
+
+
+@needs_alpha
+def test_end_to_end_synthesized_design_passes_check(bare: Design) -> None:
+    import ppc_verify
+
+    cert = synthesize(bare, fixed={"phi": 1})
+    assert_certified(cert)
+    assert cert.alpha_bar == {"y": AY, "z": AZ}
+    out = cert.design_with_gains(bare)
+    report = ppc_verify.check(out, simulate=False)
+    assert report.verdict == "pass", report.failures
+    assert [c.slack for c in report.conditions] == [c.slack for c in cert.conditions]
+
+
+@needs_alpha
+@pytest.mark.parametrize("objective", ["max-margin", "min-phi", "repair"])
+def test_end_to_end_every_objective(example: Design, bare: Design, objective: str) -> None:
+    import ppc_verify
+
+    design = with_gains(example, h5=F(7, 5)) if objective == "repair" else bare
+    cert = synthesize(design, objective=objective)
+    assert_certified(cert)
+    report = ppc_verify.check(cert.design_with_gains(design), simulate=False)
+    assert report.verdict == "pass", report.failures
+
+
+def test_importing_synthesis_does_not_import_cvxpy() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, ppc_verify._synthesis, ppc_verify._certificate, ppc_verify._design; "
+            "print('cvxpy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parent.parent)
+    assert out.stdout.strip() == "False"
