@@ -70,11 +70,33 @@ def build_parser() -> argparse.ArgumentParser:
     alpha.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget (default: 10)")
 
+    synth = commands.add_parser(
+        "synthesize", help="gains that satisfy Theorem 1 with the largest margin",
+        description="Find gains satisfying C0-C5 (a geometric program solved by Clarabel), "
+        "round them to short rationals and re-verify them exactly. Gains already in the design "
+        "are kept fixed (except with --objective repair). Exit 0 when a certificate is found, "
+        "1 when the constraints are infeasible (the conflicting conditions are named), "
+        "2 on invalid input.",
+    )
+    synth.add_argument("file", metavar="FILE", help="design file (gains may be partial or absent)")
+    synth.add_argument("-o", "--output", metavar="OUT",
+                       help="write the whole design with the gains and a certificate block to OUT")
+    synth.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
+                       help="fix a gain to an exact value, e.g. --fix phi=1 (repeatable)")
+    synth.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
+                       help="bound a gain, e.g. --bound h1=0.1:100 (repeatable; default 1e-3:1e3)")
+    synth.add_argument("--objective", choices=["max-margin", "min-phi", "repair"], default="max-margin",
+                       help="max-margin (default), min-phi (smallest phi with --margin), or repair "
+                       "(smallest change of the design's gains)")
+    synth.add_argument("--margin", metavar="M", help="required margin (default 1.01 for min-phi/repair)")
+    synth.add_argument("--format", choices=["text", "json"], default="text")
+    synth.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+
     schema = commands.add_parser(
         "schema", help="print a JSON Schema",
         description="Print the JSON Schema of the design file or of the check report.",
     )
-    schema.add_argument("which", nargs="?", choices=["design", "report"], default="design")
+    schema.add_argument("which", nargs="?", choices=["design", "report", "certificate"], default="design")
     return parser
 
 
@@ -144,6 +166,50 @@ def _cmd_alpha(args: argparse.Namespace) -> int:
     return EXIT_FAIL if bar.problem or bar.upper_bound is None else EXIT_PASS
 
 
+def _cmd_synthesize(args: argparse.Namespace) -> int:
+    from ._design import load_design
+    from ._errors import InputError
+    from ._numbers import parse_exact
+    from ._synthesis import certificate_json, parse_bound, parse_fix, render_certificate, synthesize
+
+    try:
+        design = load_design(args.file)
+        fixed = dict(parse_fix(item) for item in args.fix)
+        bounds = dict(parse_bound(item) for item in args.bound)
+        try:
+            margin = None if args.margin is None else parse_exact(args.margin)
+        except ValueError as exc:
+            raise InputError(f"--margin: {exc}") from None
+        cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
+        if cert.feasible and args.output:
+            _write_design(cert.design_with_gains(design), args.output)
+    except InputError as exc:
+        sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
+        return EXIT_INVALID
+    if args.format == "json":
+        _write(json.dumps(certificate_json(cert), indent=2, ensure_ascii=False) + "\n")
+    else:
+        ascii_only = args.ascii or not _stdout_is_unicode()
+        text = render_certificate(cert, ascii_only=ascii_only)
+        if cert.feasible and args.output:
+            text += f"\nwrote {args.output}"
+        _write(text.rstrip("\n") + "\n")
+    return EXIT_PASS if cert.feasible else EXIT_FAIL
+
+
+def _write_design(design: object, path: str) -> None:
+    """Write a design file with exact numbers (as strings where not integral)."""
+    from ._errors import InputError
+
+    data = design.model_dump(mode="json", by_alias=True, exclude_unset=True)  # type: ignore[attr-defined]
+    try:
+        with open(path, "w", encoding="utf-8") as handle:
+            json.dump(data, handle, indent=2, ensure_ascii=False)
+            handle.write("\n")
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     from ._schemas import schema_of
 
@@ -158,7 +224,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_INVALID
-    handler = {"check": _cmd_check, "alpha": _cmd_alpha, "schema": _cmd_schema}[args.command]
+    handler = {
+        "check": _cmd_check,
+        "alpha": _cmd_alpha,
+        "synthesize": _cmd_synthesize,
+        "schema": _cmd_schema,
+    }[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:

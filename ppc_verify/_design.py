@@ -25,7 +25,7 @@ from pydantic import (
 from ._certificate import CertificateRecord
 from ._errors import InputError, Problem
 from ._jsonload import read_json_file
-from ._numbers import format_exact, parse_exact
+from ._numbers import exact_to_json, format_exact, parse_exact
 
 __all__ = [
     "Design",
@@ -51,7 +51,7 @@ _NUMBER_SCHEMA = {
 Exact = Annotated[
     Fraction,
     PlainValidator(parse_exact),
-    PlainSerializer(format_exact, return_type=str, when_used="json"),
+    PlainSerializer(exact_to_json, when_used="json"),
     WithJsonSchema(_NUMBER_SCHEMA),
 ]
 """A number read exactly (see :func:`ppc_verify._numbers.parse_exact`)."""
@@ -232,7 +232,7 @@ Coordinate = Annotated[
     Fraction | tuple[Fraction, ...],
     PlainValidator(_coordinate),
     PlainSerializer(
-        lambda v: [format_exact(c) for c in v] if isinstance(v, tuple) else format_exact(v),
+        lambda v: [exact_to_json(c) for c in v] if isinstance(v, tuple) else exact_to_json(v),
         when_used="json",
     ),
     WithJsonSchema({"anyOf": [_NUMBER_SCHEMA, {"type": "array", "items": _NUMBER_SCHEMA}]}),

@@ -118,3 +118,35 @@ def format_exact(value: Fraction | int) -> str:
     if value.denominator == 1:
         return str(value.numerator)
     return f"{value.numerator}/{value.denominator}"
+
+
+def _decimal_text(value: Fraction) -> str | None:
+    """The finite decimal spelling of ``value`` (None if its expansion does not terminate)."""
+    den, twos, fives = value.denominator, 0, 0
+    while den % 2 == 0:
+        den //= 2
+        twos += 1
+    while den % 5 == 0:
+        den //= 5
+        fives += 1
+    if den != 1:
+        return None
+    places = max(twos, fives)
+    scaled = abs(value.numerator) * (10**places // value.denominator)
+    digits = str(scaled).rjust(places + 1, "0")
+    text = digits[: len(digits) - places] + ("." + digits[len(digits) - places:] if places else "")
+    return ("-" if value < 0 else "") + text
+
+
+def exact_to_json(value: Fraction | int) -> int | float | str:
+    """A JSON value that reads back as exactly ``value``: an integer, a short decimal written as
+    a JSON number (its float prints as that same decimal), else the string ``"p/q"``."""
+    value = Fraction(value)
+    if value.denominator == 1 and abs(value.numerator) < 10**15:
+        return value.numerator
+    text = _decimal_text(value)
+    if text is not None and len(text.lstrip("-").replace(".", "").lstrip("0")) <= 15:
+        as_float = float(text)
+        if repr(as_float) == text or Fraction(repr(as_float)) == value:
+            return as_float
+    return format_exact(value)

@@ -8,7 +8,8 @@ SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
 
 def schema_of(which: str) -> dict[str, Any]:
-    """The JSON Schema of ``design`` (input) or ``report`` (``check --format json`` output)."""
+    """The JSON Schema of ``design`` (input), ``report`` (``check --format json`` output) or
+    ``certificate`` (the block ``synthesize`` writes)."""
     if which == "design":
         from ._design import Design
 
@@ -19,6 +20,11 @@ def schema_of(which: str) -> dict[str, Any]:
 
         schema = CheckReport.model_json_schema(mode="serialization")
         schema["title"] = "ppc-verify check report"
+    elif which == "certificate":
+        from ._certificate import CertificateRecord
+
+        schema = CertificateRecord.model_json_schema(mode="validation")
+        schema["title"] = "ppc-verify certificate block"
     else:
         raise ValueError(f"unknown schema {which!r}")
     return {"$schema": SCHEMA_DIALECT, **schema}

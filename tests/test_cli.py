@@ -133,3 +133,35 @@ def test_python_dash_m() -> None:
     )
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_synthesize_writes_a_design_that_check_passes(
+    tmp_path, capsys: pytest.CaptureFixture[str]  # noqa: ANN001
+) -> None:
+    data = json.loads(EXAMPLE.read_text())
+    del data["gains"]
+    source = tmp_path / "nogains.json"
+    source.write_text(json.dumps(data))
+    out = tmp_path / "out.json"
+    code, text, _ = run(["synthesize", str(source), "-o", str(out), "--fix", "phi=1"], capsys)
+    assert code == 0, text
+    assert "certified" in text and f"wrote {out}" in text
+    written = json.loads(out.read_text())
+    assert written["gains"]["phi"] == 1 and "certificate" in written
+    code, report, _ = run(["check", "--no-simulate", "--format", "json", str(out)], capsys)
+    assert code == 0 and json.loads(report)["verdict"] == "pass"
+
+
+def test_synthesize_infeasible_and_bad_input(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # noqa: ANN001
+    data = json.loads(EXAMPLE.read_text())
+    del data["gains"]
+    source = tmp_path / "nogains.json"
+    source.write_text(json.dumps(data))
+    code, text, _ = run(["synthesize", str(source), "--fix", "h5=1", "--fix", "h4=2"], capsys)
+    assert code == 1 and "C5 cannot hold: h5 = 1 and h4 = 2 are both fixed" in text
+    code, _, err = run(["synthesize", str(source), "--fix", "h9=1"], capsys)
+    assert code == 2 and "--fix" in err
+    code, _, err = run(["synthesize", str(source), "--margin", "lots"], capsys)
+    assert code == 2 and "--margin" in err
+    code, out, _ = run(["synthesize", "--format", "json", str(source), "--fix", "phi=1"], capsys)
+    assert code == 0 and json.loads(out)["feasible"] is True
