@@ -1,0 +1,212 @@
+"""Plots and files of a simulation: the paper's Figs. 2–3 and ``.npz``/``.csv`` exports.
+
+matplotlib (the ``plot`` extra) is imported only inside `plot_simulation`, through its
+object-oriented API with the Agg canvas, so the caller's pyplot backend is never touched.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+
+from ._design import Design
+from ._errors import InputError, PPCVerifyError
+from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["PlotDependencyError", "plot_simulation", "save_simulation"]
+
+MAX_LINES = 60
+"""At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
+
+
+class PlotDependencyError(PPCVerifyError, ImportError):
+    """matplotlib is not installed."""
+
+
+def _trajectories(result: SimulationResult) -> Trajectories:
+    if result.trajectories is None:
+        raise InputError(
+            "this result has no trajectories: simulate with keep_trajectories=True to plot or save it"
+        )
+    return result.trajectories
+
+
+def plot_simulation(
+    result: SimulationResult,
+    design: Design,
+    path: str | Path,
+    *,
+    panels: Literal["all", "relative", "states"] = "all",
+    dpi: int = 150,
+) -> Path:
+    """Draw the simulation like the paper's figures and save it to ``path`` (PNG, PDF, SVG …).
+
+    ``panels="relative"`` is Fig. 2 (relative positions ``y_l`` with ``±ρ_y``, relative velocities
+    ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions and
+    velocities of the agents), ``"all"`` both side by side. Switching instants are dotted
+    vertical lines; a breach or violation is marked; the title carries the status."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise PlotDependencyError(
+            "plotting needs matplotlib: pip install 'ppc-verify[plot]'"
+        ) from None
+    traj = _trajectories(result)
+    columns = {"all": 2, "relative": 1, "states": 1}[panels]
+    fig = Figure(figsize=(6.4 * columns, 6.4), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, columns, sharex=True, squeeze=False)
+    if panels in ("all", "relative"):
+        _relative(axes[0][0], result, design, traj, "y")
+        _relative(axes[1][0], result, design, traj, "z")
+    if panels in ("all", "states"):
+        col = columns - 1
+        _states(axes[0][col], traj.times, traj.x, "position $x_i$")
+        _states(axes[1][col], traj.times, traj.v, "velocity $v_i$")
+    for ax in (a for row in axes for a in row):
+        for t in traj.switching_instants:
+            ax.axvline(t, color="0.6", lw=0.4, ls=":", zorder=0)
+        if result.t_event is not None:
+            ax.axvline(result.t_event, color="red", lw=1.0, ls="--", zorder=3)
+        ax.set_xlim(0.0, result.horizon)
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    name = design.name or "design"
+    where = ""
+    if result.edge is not None:
+        where = f" — edge {result.edge}, {result.which}, t = {result.t_event:.4g}"
+    fig.suptitle(
+        f"{name} ({design.jacobian} J): {result.status}{where}\n"
+        f"max |ŷ| = {result.max_abs_yhat:.3f}, max |ẑ| = {result.max_abs_zhat:.3f}",
+        color="black" if result.ok else "red",
+    )
+    out = Path(path)
+    fig.savefig(out, dpi=dpi)
+    return out
+
+
+def _relative(ax: Axes, result: SimulationResult, design: Design, traj: Trajectories, which: Which) -> None:
+    worst = result.edge_max_abs_yhat if which == "y" else result.edge_max_abs_zhat
+    shown = np.argsort(-np.where(result.edge_active, worst, -1.0), kind="stable")[:MAX_LINES]
+    shown = shown[result.edge_active[shown]]
+    colors = _colors(len(result.edges))
+    codes, table = funnel_widths(design, which, traj.times)
+    row = 0
+    wanted = {int(k) for k in shown}
+    labelled: set[int] = set()
+    for seg in traj.segments:
+        rows = slice(row, row + len(seg.times))
+        row += len(seg.times)
+        values = seg.yhat if which == "y" else seg.zhat
+        for col, union in enumerate(seg.edge_index):
+            if int(union) not in wanted:
+                continue
+            rho = table[rows, codes[union]]
+            for k in range(values.shape[2]):
+                label = None
+                if len(wanted) <= 10 and int(union) not in labelled:
+                    labelled.add(int(union))
+                    i, j = result.edges[int(union)]
+                    label = f"edge ({i}, {j})"
+                ax.plot(seg.times, values[:, col, k] * rho, color=colors[int(union)], lw=0.9, label=label)
+    # the funnels: one ±ρ per distinct function among the drawn edges
+    for code in sorted({int(codes[k]) for k in shown}):
+        ax.plot(traj.times, table[:, code], color="black", lw=1.2, ls="--")
+        ax.plot(traj.times, -table[:, code], color="black", lw=1.2, ls="--")
+    _mark_event(ax, result, design, which)
+    if labelled:
+        ax.legend(fontsize=7, loc="upper right", ncols=2)
+    label = "relative position $y_l$ and $\\pm\\rho_y$" if which == "y" else (
+        "relative velocity $z_l$ and $\\pm\\rho_z$"
+    )
+    if len(shown) < int(result.edge_active.sum()):
+        label += f" ({len(shown)} worst of {int(result.edge_active.sum())} edges)"
+    ax.set_title(label, fontsize=10)
+
+
+def _mark_event(ax: Axes, result: SimulationResult, design: Design, which: Which) -> None:
+    """A red cross where the breach or the Assumption 3 violation happened (in real units)."""
+    if result.which != which or result.edge is None or result.t_event is None or result.value is None:
+        return
+    pair = sorted(result.edge)
+    rows = np.flatnonzero((np.sort(result.edges, axis=1) == pair).all(axis=1))
+    if rows.size == 0:
+        return
+    codes, table = funnel_widths(design, which, np.array([result.t_event]))
+    rho = float(table[0, codes[rows[0]]])
+    # the reported value is as written in the graph; the drawn lines use the first-written orientation
+    flip = 1.0 if list(result.edges[rows[0]]) == list(result.edge) else -1.0
+    ax.plot([result.t_event], [flip * result.value * rho], marker="x", color="red", ms=9, mew=2, zorder=5)
+
+
+def _states(ax: Axes, times: np.ndarray, values: np.ndarray, label: str) -> None:
+    n = values.shape[1]
+    agents = np.unique(np.linspace(0, n - 1, min(n, MAX_LINES)).round().astype(int))
+    colors = _colors(n)
+    for a in agents:
+        for k in range(values.shape[2]):
+            label_a = f"agent {a + 1}" if k == 0 else None
+            ax.plot(times, values[:, a, k], color=colors[a], lw=0.9, label=label_a)
+    if len(agents) <= 10:
+        ax.legend(fontsize=7, loc="upper right")
+    suffix = f" ({len(agents)} of {n} agents)" if len(agents) < n else ""
+    ax.set_title(label + suffix, fontsize=10)
+
+
+def _colors(n: int) -> list[Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if n <= 10 else "viridis"]
+    return [cmap(k % 10) if n <= 10 else cmap(k / max(n - 1, 1)) for k in range(n)]
+
+
+def save_simulation(result: SimulationResult, path: str | Path) -> Path:
+    """Write the trajectories to ``.npz`` (arrays) or ``.csv`` (one row per instant), by suffix.
+
+    Both hold ``t``, ``x``, ``v`` and the normalized errors ``ŷ``, ``ẑ`` of every edge; in the npz
+    an ``active`` mask tells where an edge was active (its ŷ, ẑ are 0 elsewhere), in the csv the
+    cells of inactive edges are empty."""
+    out = Path(path)
+    traj = _trajectories(result)
+    m = len(result.edges)
+    yhat, zhat, active = traj.normalized_errors(m)
+    if out.suffix.lower() == ".npz":
+        np.savez_compressed(
+            out, t=traj.times, x=traj.x, v=traj.v, yhat=yhat, zhat=zhat, active=active,
+            edges=np.array(result.edges, dtype=np.int64).reshape(m, 2),
+            switching_instants=np.array(traj.switching_instants),
+            edge_max_abs_yhat=result.edge_max_abs_yhat, edge_max_abs_zhat=result.edge_max_abs_zhat,
+            status=np.array(result.status), message=np.array(result.message),
+        )
+        return out
+    if out.suffix.lower() != ".csv":
+        raise InputError(f"cannot save to {out.name!r}: use a .npz or .csv file name")
+    n, d = traj.x.shape[1], traj.x.shape[2]
+
+    def coords(prefix: str, label: str) -> list[str]:
+        return [f"{prefix}{label}" if d == 1 else f"{prefix}{label}[{k + 1}]" for k in range(d)]
+
+    header = ["t"]
+    header += [c for a in range(n) for c in coords("x", str(a + 1))]
+    header += [c for a in range(n) for c in coords("v", str(a + 1))]
+    header += [c for i, j in result.edges for c in coords("yhat", f"{i}-{j}")]
+    header += [c for i, j in result.edges for c in coords("zhat", f"{i}-{j}")]
+    with out.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        handle.write(f"# ppc-verify simulation: status {result.status}; {result.message}\n")
+        writer.writerow(header)
+        for r, t in enumerate(traj.times):
+            mask = np.repeat(active[r], d)
+            ys = [repr(float(v)) if on else "" for v, on in zip(yhat[r].ravel(), mask, strict=True)]
+            zs = [repr(float(v)) if on else "" for v, on in zip(zhat[r].ravel(), mask, strict=True)]
+            xs = [repr(v) for v in traj.x[r].ravel().tolist()]
+            vs = [repr(v) for v in traj.v[r].ravel().tolist()]
+            writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs])
+    return out
