@@ -169,7 +169,9 @@ def check(
         reason=a2.reason,
     )
     a3 = assumption3_initial(design)
-    simulation = SimulationReport(status="skipped", message="simulation is not run" if simulate else None)
+    simulation = validation_report(design) if simulate else SimulationReport(
+        status="skipped", message="--no-simulate"
+    )
     report = CheckReport(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
@@ -178,6 +180,20 @@ def check(
     report.failures = failures_of(report)
     report.verdict = "fail" if report.failures else "pass"
     return report
+
+
+def validation_report(design: Design) -> SimulationReport:
+    """Run the validation simulation (SPEC §3: the design's ``initial_state``, else seeded random
+    initial states inside the funnels) and summarize it for the report."""
+    from ._simulation import validate
+
+    try:
+        outcome = validate(design)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
+        return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
+    return SimulationReport(**outcome.to_json())
 
 
 def failures_of(report: CheckReport) -> list[str]:

@@ -90,7 +90,22 @@ def build_parser() -> argparse.ArgumentParser:
                        "(smallest change of the design's gains)")
     synth.add_argument("--margin", metavar="M", help="required margin (default 1.01 for min-phi/repair)")
     synth.add_argument("--format", choices=["text", "json"], default="text")
+    synth.add_argument("--no-simulate", action="store_true",
+                       help="skip the validation simulation of the certificate")
     synth.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+
+    sim = commands.add_parser(
+        "simulate", help="the closed loop of protocol (u1), with plots like the paper's Figs. 2-3",
+        description="Simulate the closed loop from the design's initial_state (or, without one, "
+        "the first seeded random state inside the funnels), checking Assumption 3 at every switch "
+        "and the funnels throughout. Exit 0 when the funnels hold, 1 on a funnel breach, an "
+        "Assumption 3 violation or an integrator error, 2 on invalid input.",
+    )
+    sim.add_argument("file", metavar="FILE", help="design file")
+    sim.add_argument("--horizon", metavar="T", help="simulated time in seconds (default: simulation.horizon)")
+    sim.add_argument("--plot", metavar="OUT.png", help="draw relative errors with their funnels and the states")
+    sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz or OUT.csv")
+    sim.add_argument("--format", choices=["text", "json"], default="text")
 
     schema = commands.add_parser(
         "schema", help="print a JSON Schema",
@@ -181,20 +196,33 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise InputError(f"--margin: {exc}") from None
         cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
-        if cert.feasible and args.output:
-            _write_design(cert.design_with_gains(design), args.output)
+        validation = None
+        if cert.feasible:
+            result, validation = cert.validated_design(design, simulate=not args.no_simulate)
+            if args.output:
+                _write_design(result, args.output)
     except InputError as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID
     if args.format == "json":
-        _write(json.dumps(certificate_json(cert), indent=2, ensure_ascii=False) + "\n")
+        data = certificate_json(cert)
+        data["validation"] = validation
+        _write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     else:
         ascii_only = args.ascii or not _stdout_is_unicode()
         text = render_certificate(cert, ascii_only=ascii_only)
+        if validation is not None:
+            status = validation["status"]
+            text += f"\nvalidation simulation: {status}" + (
+                "" if status == "ok" else f" - the conditions hold but the closed loop does not: "
+                f"{validation.get('message') or ''}"
+            )
         if cert.feasible and args.output:
             text += f"\nwrote {args.output}"
         _write(text.rstrip("\n") + "\n")
-    return EXIT_PASS if cert.feasible else EXIT_FAIL
+    if not cert.feasible:
+        return EXIT_FAIL
+    return EXIT_PASS if validation is None or validation["status"] == "ok" else EXIT_FAIL
 
 
 def _write_design(design: object, path: str) -> None:
@@ -208,6 +236,54 @@ def _write_design(design: object, path: str) -> None:
             handle.write("\n")
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from ._design import load_design
+    from ._errors import InputError, PPCVerifyError
+    from ._numbers import parse_exact
+
+    try:
+        design = load_design(args.file)
+        try:
+            horizon = None if args.horizon is None else parse_exact(args.horizon)
+        except ValueError as exc:
+            raise InputError(f"--horizon: {exc}") from None
+        if args.save and not args.save.endswith((".npz", ".csv")):
+            raise InputError("--save: the file name must end in .npz or .csv")
+        from ._simulation import sample_initial_states, simulate
+
+        initial = None
+        if design.initial_state is None:
+            initial = sample_initial_states(design, 1, design.simulation.seed)[0]
+        result = simulate(
+            design, horizon=horizon, initial_state=initial, keep_trajectories=bool(args.plot or args.save)
+        )
+        if args.save:
+            from ._plot import save_simulation
+
+            save_simulation(result, args.save)
+        if args.plot:
+            from ._plot import plot_simulation
+
+            plot_simulation(result, design, args.plot)
+    except InputError as exc:
+        sys.stderr.write(f"ppc-verify simulate: {exc}\n")
+        return EXIT_INVALID
+    except PPCVerifyError as exc:  # e.g. matplotlib missing for --plot
+        sys.stderr.write(f"ppc-verify simulate: {exc}\n")
+        return EXIT_INVALID
+    if args.format == "json":
+        _write(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
+    else:
+        text = result.summary()
+        if initial is not None:
+            text += "\n  (no initial_state in the design: simulated the first seeded sample inside the funnels)"
+        for label, path in (("plot", args.plot), ("trajectories", args.save)):
+            if path:
+                text += f"\n  wrote {label} to {path}"
+        _write(text.rstrip("\n") + "\n")
+    return EXIT_PASS if result.status == "ok" else EXIT_FAIL
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
@@ -228,6 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "check": _cmd_check,
         "alpha": _cmd_alpha,
         "synthesize": _cmd_synthesize,
+        "simulate": _cmd_simulate,
         "schema": _cmd_schema,
     }[args.command]
     try:

@@ -101,11 +101,13 @@ class TextReporter(Reporter):
             lines.append(f"  {_mark(None, a)} simulation skipped" + (f" ({sim.message})" if sim.message else ""))
         else:
             ok = sim.status == "ok"
+            runs = f" ({sim.runs} run{'s' if sim.runs != 1 else ''})" if sim.runs else ""
             detail = ""
             if sim.max_abs_yhat is not None:
                 detail = f": max |y^| = {sim.max_abs_yhat:.4g}, max |z^| = {sim.max_abs_zhat:.4g}"
-            if sim.message:
-                detail += f" ({sim.message})"
+            if sim.message and not ok:
+                detail += f" - {sim.message}"
+            detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
         return "\n".join(lines)

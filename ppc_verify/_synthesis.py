@@ -233,11 +233,28 @@ class Certificate:
             ppc_verify_version=__version__,
         )
 
-    def design_with_gains(self, design: Design) -> Design:
-        """``design`` with the synthesized gains filled in and the ``certificate`` block set."""
+    def design_with_gains(self, design: Design, *, validation: dict[str, Any] | None = None) -> Design:
+        """``design`` with the synthesized gains filled in and the ``certificate`` block set
+        (``validation``: the outcome of the validation simulation, recorded in the block)."""
         record = self.to_record()
+        if validation is not None:
+            record = record.model_copy(update={"validation": validation})
         gains = Gains.model_validate({n: self.gains[n] for n in _WRITTEN if n in self.gains})
         return design.model_copy(update={"gains": gains, "certificate": record})
+
+    def validated_design(self, design: Design, *, simulate: bool = True) -> tuple[Design, dict[str, Any] | None]:
+        """The design with the gains, validated by the same simulation ``check`` runs.
+
+        Returns the design (its certificate block records the validation outcome) and that
+        outcome, ``None`` when ``simulate`` is false. A closed loop that fails is reported in
+        the outcome (the conditions hold, the validation does not), never hidden."""
+        candidate = self.design_with_gains(design)
+        if not simulate:
+            return candidate, None
+        from ._check import validation_report
+
+        outcome = validation_report(candidate).model_dump(mode="json")
+        return self.design_with_gains(design, validation=outcome), outcome
 
 
 # --------------------------------------------------------------------------- problem setup
