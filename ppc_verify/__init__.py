@@ -6,6 +6,8 @@ import ppc_verify as pv
 design = pv.load_design("design.json")
 report = pv.check(design)
 bound = pv.alpha_bar("4.9*exp(-1.5*t) + 0.1")
+cert = pv.synthesize(design, fixed={"phi": 1}, objective="max-margin")
+result = pv.simulate(design)
 ```
 """
 
@@ -25,18 +27,45 @@ from ._errors import InputError as InputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
 from ._report import CheckReport as CheckReport
+from ._synthesis import Certificate as Certificate
+from ._synthesis import synthesize as synthesize
+
+_LAZY = {
+    # numpy/scipy load only when the simulation is used
+    "simulate": ("._simulation", "simulate"),
+    "validate": ("._simulation", "validate"),
+    "SimulationResult": ("._simulation", "SimulationResult"),
+    "ValidationOutcome": ("._simulation", "ValidationOutcome"),
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        from importlib import import_module
+
+        module, attribute = _LAZY[name]
+        value = getattr(import_module(module, __name__), attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'ppc_verify' has no attribute {name!r}")
 
 __all__ = [
     "AlphaBar",
     "BudgetExceeded",
+    "Certificate",
     "CheckReport",
     "Design",
     "ExpressionError",
     "InputError",
     "PPCVerifyError",
     "Problem",
+    "SimulationResult",
+    "ValidationOutcome",
     "alpha_bar",
     "check",
     "check_file",
     "load_design",
+    "simulate",
+    "synthesize",
+    "validate",
 ]
