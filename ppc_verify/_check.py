@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Literal
 from ._conditions import POSITIVE_GAINS, evaluate_conditions
 from ._design import Design, load_design
 from ._errors import InputError, Problem
+from ._jsonload import MAX_FILE_BYTES
 from ._numbers import format_exact
 from ._performance import (
     distinct_functions,
@@ -230,23 +231,34 @@ def error_report(file: str | None, error: InputError, name: str = "") -> CheckRe
     )
 
 
-def check_file(path: str | Path, *, simulate: bool = True, budget_seconds: float = 10.0) -> CheckReport:
+def check_file(
+    path: str | Path,
+    *,
+    simulate: bool = True,
+    budget_seconds: float = 10.0,
+    max_file_bytes: int = MAX_FILE_BYTES,
+) -> CheckReport:
     """Load and check one file; invalid input becomes a report with verdict ``error``."""
     name = ""
     try:
-        design = load_design(path)
+        design = load_design(path, max_bytes=max_file_bytes)
         name = design.name
         return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds)
     except InputError as exc:
         return error_report(str(path), exc, name)
 
 
-def _check_one(path: str, simulate: bool, budget_seconds: float) -> CheckReport:
-    return check_file(path, simulate=simulate, budget_seconds=budget_seconds)
+def _check_one(path: str, simulate: bool, budget_seconds: float, max_file_bytes: int) -> CheckReport:
+    return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
 
 
 def check_files(
-    arguments: list[str], *, simulate: bool = True, budget_seconds: float = 10.0, jobs: int = 1
+    arguments: list[str],
+    *,
+    simulate: bool = True,
+    budget_seconds: float = 10.0,
+    jobs: int = 1,
+    max_file_bytes: int = MAX_FILE_BYTES,
 ) -> list[CheckReport]:
     """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
 
@@ -258,7 +270,9 @@ def check_files(
 
     items = expand_inputs(arguments)
     files = [path for path, matched in items if matched]
-    work = partial(_check_one, simulate=simulate, budget_seconds=budget_seconds)
+    work = partial(
+        _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes
+    )
     if jobs > 1 and len(files) > 1:
         from concurrent.futures import ProcessPoolExecutor
 

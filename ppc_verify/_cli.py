@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+    check.add_argument("--max-file-bytes", type=int, default=1_000_000, metavar="BYTES",
+                       help="refuse design files larger than this (default: 1000000)")
 
     alpha = commands.add_parser(
         "alpha", help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
@@ -130,8 +132,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         sys.stderr.write("ppc-verify check: --jobs must be at least 1\n")
         return EXIT_INVALID
+    if not 0 < args.budget < 1e6 or args.max_file_bytes < 1:
+        sys.stderr.write("ppc-verify check: --budget and --max-file-bytes must be positive\n")
+        return EXIT_INVALID
     reports = check_files(
-        args.files, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs
+        args.files, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
+        max_file_bytes=args.max_file_bytes,
     )
     ascii_only = args.ascii or not _stdout_is_unicode()
     if args.output:
@@ -159,6 +165,9 @@ def _cmd_alpha(args: argparse.Namespace) -> int:
     from ._alpha import alpha_bar
     from ._errors import InputError
 
+    if not 0 < args.budget < 1e6:
+        sys.stderr.write("ppc-verify alpha: --budget must be a positive number of seconds\n")
+        return EXIT_INVALID
     try:
         bar = alpha_bar(args.expr, budget_seconds=args.budget)
     except InputError as exc:

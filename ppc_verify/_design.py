@@ -24,7 +24,7 @@ from pydantic import (
 
 from ._certificate import CertificateRecord
 from ._errors import InputError, Problem
-from ._jsonload import read_json_file
+from ._jsonload import MAX_FILE_BYTES, read_json_file
 from ._numbers import exact_to_json, format_exact, parse_exact
 
 __all__ = [
@@ -466,6 +466,6 @@ def design_from_data(data: Any) -> Design:
         raise InputError("design is nested too deeply") from None
 
 
-def load_design(path: str | Path) -> Design:
+def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:
     """Read a design file (SPEC §3). Raises :class:`InputError` naming each JSON path."""
-    return design_from_data(read_json_file(path))
+    return design_from_data(read_json_file(path, max_bytes=max_bytes))
