@@ -147,8 +147,9 @@ def main(argv: list[str] | None = None) -> int:
 
                 factor = (row["seconds"] / previous["seconds"]) ** (1 / math.log10(row["n"] / previous["n"]))
                 growth = f"x{factor:.1f} per 10x N ({'linear or better' if factor <= 10.5 else 'SUPERLINEAR'})"
+            memory = f"peak RSS {row['peak_mib']:.0f} MiB (+{row['delta_mib']:.0f})"
             rows.append((f"simulate N = {row['n']:,} agents, 5 s ({row['status']})",
-                         f"{row['seconds']:.2f} s, peak RSS {row['peak_mib']:.0f} MiB (+{row['delta_mib']:.0f})", growth))
+                         f"{row['seconds']:.2f} s, {memory}", growth))
             previous = row
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -48,7 +48,7 @@ def design_alpha_bars(design: Design, *, budget_seconds: float = 10.0) -> dict[s
     result: dict[str, AlphaBar] = {}
     for which in ("y", "z"):
         bars = []
-        for func in distinct_functions(design, which):  # type: ignore[arg-type]
+        for func in distinct_functions(design, which):
             try:
                 bars.append(alpha_bar(func.spec, budget_seconds=budget_seconds))
             except InputError as exc:
@@ -90,7 +90,7 @@ def assumption3_initial(design: Design) -> AssumptionA3:
     state = design.initial_state
     if state is None:
         return AssumptionA3(
-            holds=None,
+            holds=None, edge=None,
             reason="no initial_state: validation samples random initial states inside the funnels",
         )
     signal = signal_of(design)
@@ -118,7 +118,7 @@ def assumption3_initial(design: Design) -> AssumptionA3:
                         holds=False, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"],
                         edge=[i, j], which=which, reason=why,  # type: ignore[arg-type]
                     )
-    return AssumptionA3(holds=True, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"])
+    return AssumptionA3(holds=True, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"], edge=None)
 
 
 def check(
@@ -147,7 +147,7 @@ def check(
         which: _alpha_report(
             bars[which],
             getattr(claims, which) if claims is not None else None,
-            len(distinct_functions(design, which)),  # type: ignore[arg-type]
+            len(distinct_functions(design, which)),
         )
         for which in ("y", "z")
     }

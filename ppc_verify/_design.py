@@ -98,19 +98,20 @@ class ExpressionPerformance(_Model):
 def _performance_tag(value: Any) -> str | None:
     if isinstance(value, dict):
         if "family" in value:
-            return "family"
+            return "exponential-family"
         if "expr" in value:
-            return "expr"
+            return "expression"
         return None
     if isinstance(value, ExponentialPerformance):
-        return "family"
+        return "exponential-family"
     if isinstance(value, ExpressionPerformance):
-        return "expr"
+        return "expression"
     return None
 
 
 Performance = Annotated[
-    Annotated[ExponentialPerformance, Tag("family")] | Annotated[ExpressionPerformance, Tag("expr")],
+    Annotated[ExponentialPerformance, Tag("exponential-family")]
+    | Annotated[ExpressionPerformance, Tag("expression")],
     Discriminator(
         _performance_tag,
         custom_error_type="performance",
@@ -157,19 +158,20 @@ class ScheduleSwitching(_Model):
 def _switching_tag(value: Any) -> str | None:
     if isinstance(value, dict):
         if "sequence" in value:
-            return "sequence"
+            return "sequence-switching"
         if "schedule" in value:
-            return "schedule"
+            return "schedule-switching"
         return None
     if isinstance(value, SequenceSwitching):
-        return "sequence"
+        return "sequence-switching"
     if isinstance(value, ScheduleSwitching):
-        return "schedule"
+        return "schedule-switching"
     return None
 
 
 Switching = Annotated[
-    Annotated[SequenceSwitching, Tag("sequence")] | Annotated[ScheduleSwitching, Tag("schedule")],
+    Annotated[SequenceSwitching, Tag("sequence-switching")]
+    | Annotated[ScheduleSwitching, Tag("schedule-switching")],
     Discriminator(
         _switching_tag,
         custom_error_type="switching",
@@ -419,14 +421,22 @@ def _initial_state_problems(design: Design) -> list[Problem]:
     return problems
 
 
+_UNION_TAGS = frozenset(
+    {"exponential-family", "expression", "sequence-switching", "schedule-switching"}
+)
+_VALIDATOR_PARTS = re.compile(r"(function-\w+|list|tuple|union|nullable|lax-or-strict)\[.*\]|int|str|float|bool")
+
+
+def _is_internal(part: int | str) -> bool:
+    """Parts of a pydantic error location that name a union member or validator, not a key."""
+    return isinstance(part, str) and (part in _UNION_TAGS or _VALIDATOR_PARTS.fullmatch(part) is not None)
+
+
 def _format_loc(loc: tuple[int | str, ...]) -> str:
     path = ""
     for part in loc:
         if isinstance(part, int):
             path += f"[{part}]"
-        elif part in ("family", "expr", "sequence", "schedule", "function-plain[parse_exact()]") and path:
-            # discriminator tags and validator names are not part of the user's JSON path
-            continue
         else:
             path += f".{part}" if path else str(part)
     return path
@@ -444,7 +454,7 @@ def validation_problems(error: ValidationError) -> list[Problem]:
                 path, _, text = line.partition(": ")
                 problems.append(Problem(path, text))
             continue
-        loc = tuple(p for p in item["loc"] if not (isinstance(p, str) and p.startswith(("function-", "list[", "int", "str"))))
+        loc = tuple(p for p in item["loc"] if not _is_internal(p))
         path = _format_loc(loc)
         if item["type"] == "extra_forbidden":
             message = "unknown key (not in schema_version 1)"

@@ -123,26 +123,6 @@ def signal_of(design: Design) -> SwitchingSignal:
     return SwitchingSignal(_merge(raw), sw.period is not None)
 
 
-def is_connected(agents: int, edges: set[frozenset[int]]) -> bool:
-    """Whether the graph on nodes 1..agents with these edges is connected (union-find)."""
-    parent = list(range(agents + 1))
-
-    def find(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    components = agents
-    for edge in edges:
-        i, j = tuple(edge)
-        ri, rj = find(i), find(j)
-        if ri != rj:
-            parent[ri] = rj
-            components -= 1
-    return components <= 1
-
-
 @dataclass(frozen=True)
 class JointConnectivity:
     """Assumption 2. ``nu`` is the interval length reported: one period for a repeating signal
