@@ -1338,12 +1338,13 @@ def _sup_string(e: sympy.Expr) -> str:
 
 
 def _prepare_expr(expr: Any) -> sympy.Expr:
-    """sympify, Floats to the decimals they print as, the time symbol unified."""
+    """The expression as sympy (never parsing a string), Floats to the decimals they print as,
+    the time symbol unified."""
     import sympy
 
-    from ._interval import T
+    from ._interval import T, as_expr
 
-    e = sympy.sympify(expr)
+    e = as_expr(expr)
     floats = e.atoms(sympy.Float)
     if floats:
         e = e.xreplace({f: sympy.Rational(str(f)) for f in floats})

@@ -37,6 +37,7 @@ __all__ = [
     "arb_to_fraction",
     "const_arb",
     "eval_ext",
+    "as_expr",
     "fraction_to_arb",
     "sign_of_constant",
     "working_precision",
@@ -47,6 +48,19 @@ INF = math.inf
 
 Endpoint = Fraction | float  # a float endpoint is always +inf or -inf
 ArbFn = Callable[[arb], arb]
+
+
+def as_expr(value: object) -> sympy.Expr:
+    """A sympy object as it is, or an exact number converted; never a string (untrusted text
+    goes through ``parse_expression``, which never hands it to sympy's parser)."""
+    if isinstance(value, sympy.Basic):
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | Fraction | float):
+        raise TypeError(f"expected a sympy expression or a number, not {type(value).__name__}")
+    if isinstance(value, float):
+        return sympy.Float(value)
+    q = Fraction(value)
+    return sympy.Rational(q.numerator, q.denominator)
 
 
 class Undefined(ArithmeticError):
@@ -288,7 +302,7 @@ class ArbFunction:
     """
 
     def __init__(self, expr: sympy.Expr, t: sympy.Symbol = T) -> None:
-        self.expr = sympy.sympify(expr)
+        self.expr = as_expr(expr)
         self.t = t
         self._cache: dict[int, ArbFn] = {}
 
@@ -302,7 +316,7 @@ class ArbFunction:
 
 def const_arb(expr: sympy.Expr) -> arb:
     """Ball of a constant expression at the current precision (raises `Undefined`)."""
-    return _compile(sympy.sympify(expr), T)(arb(0))
+    return _compile(as_expr(expr), T)(arb(0))
 
 
 def _const(v: arb) -> ArbFn:
@@ -656,7 +670,7 @@ def eval_ext(
     hi_e: Endpoint = hi if isinstance(hi, float) else Fraction(hi)
     if isinstance(hi_e, float) and hi_e != INF:
         hi_e = Fraction(hi_e)
-    return _ext(sympy.sympify(expr), ExtInterval(Fraction(lo), hi_e), t)
+    return _ext(as_expr(expr), ExtInterval(Fraction(lo), hi_e), t)
 
 
 def _ext(e: sympy.Expr, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
@@ -719,7 +733,7 @@ def sign_of_constant(
     from ._budget import time_limit
     from ._errors import BudgetExceeded
 
-    e = sympy.sympify(expr)
+    e = as_expr(expr)
     if e.free_symbols:
         raise ValueError(f"not a constant: {e}")
     if isinstance(e, sympy.Rational):
