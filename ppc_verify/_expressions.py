@@ -34,8 +34,18 @@ Decisions (documented for users of design files):
   ``Piecewise`` may appear anywhere in the tree, but not inside another ``Piecewise``.
 - Nesting depth counts levels of the tree, but a chain of ``+``/``-`` (or of ``*``/``/``)
   operators counts as one level, so long sums are limited by ``max_nodes`` only.
+- Constants may nest at most ``max_constant_nesting`` function applications
+  (``sin(2*sin(2*sin(2*sin(2))))`` is the most): sympy evaluates constants numerically while
+  building, at a cost exponential in that nesting.
 - Whitespace and newlines may appear anywhere between tokens; comments, backslashes, strings
   and non-ASCII characters are refused.
+- As a last line of defence, building the sympy expression runs under a wall-clock limit
+  (``max_seconds``, main thread only): an input that still makes sympy slow is refused.
+
+The returned expression is an ordinary sympy expression in :data:`T` (``diff``, ``lambdify``
+and ``solve`` work on it). Non-constant exponents and arguments are kept symbolic, so exact
+substitution of large values for ``t`` (``(2**(1000*t)).subs(t, 10**6)``) can still be costly:
+evaluate numerically, or with the rigorous evaluators of ``_interval``, instead.
 """
 
 from __future__ import annotations
@@ -52,7 +62,8 @@ import sympy
 from mpmath.ctx_iv import MPIntervalContext
 from mpmath.ctx_mp import MPContext
 
-from ppc_verify._errors import ExpressionError
+from ppc_verify._budget import time_limit
+from ppc_verify._errors import BudgetExceeded, ExpressionError
 
 __all__ = [
     "ALLOWED_CONSTANTS",
@@ -127,6 +138,10 @@ class ExpressionLimits:
         Nested function applications inside one constant subexpression (``sin(2*sin(3))`` is
         2). Sympy evaluates constants numerically while building them, at a cost that grows
         exponentially with this nesting.
+    max_seconds:
+        Wall-clock backstop for building the sympy expression (main thread only, see
+        :func:`ppc_verify._budget.time_limit`): sympy's automatic simplification can still
+        meet a pathological case the rules above do not foresee; it is refused, not waited for.
     """
 
     max_length: int = 2000
@@ -138,10 +153,14 @@ class ExpressionLimits:
     max_magnitude_bits: int = 1024
     max_root_work: int = 1024
     max_constant_nesting: int = 4
+    max_seconds: float = 2.0
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            if name == "max_seconds":
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+                    raise ValueError("ExpressionLimits.max_seconds must be a positive number")
+            elif not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"ExpressionLimits.{name} must be a positive integer")
 
 
@@ -225,6 +244,14 @@ def _short(expr: object, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def _suggest(ident: str) -> str:
+    """`` (did you mean 'log'?)`` for a near miss of an allowed name, else empty."""
+    allowed = (TIME_NAME, *sorted(ALLOWED_CONSTANTS), *sorted(ALLOWED_FUNCTIONS))
+    lowered = ident.lower()
+    close = _SUGGESTIONS.get(ident) or next((a for a in allowed if a.lower() == lowered), None)
+    return f" (did you mean '{close}'?)" if close is not None and close != ident else ""
+
+
 def _rational_bits(value: sympy.Rational) -> int:
     return max(abs(int(value.p)).bit_length(), int(value.q).bit_length())
 
@@ -236,7 +263,7 @@ class _Parser:
         self.text = text.replace("\r\n", "\n").replace("\r", "\n")
         self.path = path
         self.limits = limits
-        self.multiline = "\n" in self.text.strip()
+        self.multiline = "\n" in self.text
         # Wrapping in brackets lets newlines appear anywhere; the bracket pre-check guarantees
         # the user's text is balanced, so the wrapper cannot join two fragments.
         self.wrapped = "(" + self.text + "\n)"
@@ -374,13 +401,18 @@ class _Parser:
         except (RecursionError, MemoryError, ValueError, OverflowError) as exc:
             self.fail(f"expression could not be parsed ({type(exc).__name__}); "
                       "it is too large or too deeply nested")
+        seconds = self.limits.max_seconds
         try:
-            result = self.build(tree.body, 1, False)
+            with time_limit(None if math.isinf(seconds) else seconds, "building an expression"):
+                result = self.build(tree.body, 1, False)
         except ExpressionError:
             raise
+        except BudgetExceeded:
+            self.fail(f"expression is too expensive to build (more than {seconds:g} s); "
+                      "simplify it")
         except RecursionError:
             self.fail("expression is nested too deeply to process")
-        except Exception as exc:  # noqa: BLE001 - sympy/mpmath may raise anything on odd input
+        except Exception as exc:  # sympy/mpmath may raise anything on hostile input
             self.fail(f"expression could not be built ({type(exc).__name__}: {_short(exc, 80)})")
         if not isinstance(result, sympy.Expr):
             self.fail("expression is not a number-valued function of t")
@@ -485,14 +517,8 @@ class _Parser:
             return sympy.E
         if ident in ALLOWED_FUNCTIONS:
             self.fail(f"function '{ident}' must be called{self.at(node)}, e.g. {ident}(t)")
-        hint = ""
-        allowed = (TIME_NAME, "pi", "E", *ALLOWED_FUNCTIONS)
-        close = _SUGGESTIONS.get(ident) or next(
-            (a for a in allowed if a.lower() == ident.lower()), None
-        )
-        if close is not None:
-            hint = f" (did you mean '{close}'?)"
-        self.fail(f"name '{ident}' is not allowed{self.at(node)}{hint}; allowed: {_ALLOWED_LIST}")
+        self.fail(f"name '{ident}' is not allowed{self.at(node)}{_suggest(ident)}; "
+                  f"allowed: {_ALLOWED_LIST}")
 
     def binop(self, node: ast.BinOp, depth: int, in_piecewise: bool) -> sympy.Expr:
         op = type(node.op)
@@ -544,7 +570,7 @@ class _Parser:
         fname = func.id
         if fname not in ALLOWED_FUNCTIONS:
             kind = "name" if fname in (TIME_NAME, "pi", "E") else "function"
-            self.fail(f"{kind} '{fname}' cannot be called{self.at(node)}; "
+            self.fail(f"{kind} '{fname}' cannot be called{self.at(node)}{_suggest(fname)}; "
                       f"allowed functions: {', '.join(_FUNCTION_ORDER)}, Piecewise")
         for keyword in node.keywords:
             if keyword.arg is None:
@@ -784,7 +810,11 @@ class _Parser:
         hit = self.enclosures.get(expr, _MISSING)
         if hit is not _MISSING:
             return hit
-        result = self._scan(expr)
+        try:
+            result = self._scan(expr)
+        except (ArithmeticError, ValueError) as exc:  # mpmath on an odd interval
+            raise _Refusal(f"the constant '{_short(expr)}' cannot be bounded "
+                           f"({type(exc).__name__})") from exc
         self.enclosures[expr] = result
         return result
 
