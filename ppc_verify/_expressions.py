@@ -22,7 +22,10 @@ Decisions (documented for users of design files):
   tiny string demand a gigantic integer power.
 - A constant exponent must be a rational ``p/q`` with ``|p|, q <= max_int_power``; nested powers
   may not combine into a larger exponent (``(t**64)**64`` is refused). Non-constant exponents are
-  allowed (``2**(-t)``); their constant base must be provably positive.
+  allowed (``2**(-t)``); their constant base must be provably positive. Integer powers of
+  constants are refused before sympy computes them when the result would exceed
+  ``max_constant_bits``; fractional powers share a budget (``max_root_work``), because sympy
+  factorizes the base to extract exact roots.
 - Every constant subexpression must be provably real and bounded: a rigorous interval enclosure
   (mpmath interval arithmetic, 256 bits) must lie within ``±2**max_magnitude_bits``. This also
   refuses ``log`` of a constant not provably positive, fractional powers of constants not
@@ -31,7 +34,8 @@ Decisions (documented for users of design files):
 - ``Piecewise`` takes positional pairs ``(expr, t < c)`` or ``(expr, t <= c)`` with a constant
   ``c``; the last condition must be ``True`` and only the last. Break points must be positive
   and strictly increasing (decided exactly; undecidable comparisons are refused). A
-  ``Piecewise`` may appear anywhere in the tree, but not inside another ``Piecewise``.
+  ``Piecewise`` may appear anywhere in the tree, but not inside another ``Piecewise`` (nor in a
+  condition). Neighbouring branches with equal expressions are merged into one.
 - Nesting depth counts levels of the tree, but a chain of ``+``/``-`` (or of ``*``/``/``)
   operators counts as one level, so long sums are limited by ``max_nodes`` only.
 - Constants may nest at most ``max_constant_nesting`` function applications
@@ -43,9 +47,12 @@ Decisions (documented for users of design files):
   (``max_seconds``, main thread only): an input that still makes sympy slow is refused.
 
 The returned expression is an ordinary sympy expression in :data:`T` (``diff``, ``lambdify``
-and ``solve`` work on it). Non-constant exponents and arguments are kept symbolic, so exact
-substitution of large values for ``t`` (``(2**(1000*t)).subs(t, 10**6)``) can still be costly:
-evaluate numerically, or with the rigorous evaluators of ``_interval``, instead.
+and ``solve`` work on it) built only from numbers, ``pi``, ``E``, ``t``, ``Add``, ``Mul``,
+``Pow``, the functions above (sympy's ``cot`` from ``tan(t + pi/2)`` is rewritten as
+``cos/sin``), ``Piecewise`` and, should sympy produce it, ``Abs``. Non-constant exponents and
+arguments are kept symbolic, so exact substitution of large values for ``t``
+(``(2**(1000*t)).subs(t, 10**6)``) can still be costly: evaluate numerically, or with the
+rigorous evaluators of ``_interval``, instead.
 """
 
 from __future__ import annotations
@@ -401,6 +408,11 @@ class _Parser:
         except (RecursionError, MemoryError, ValueError, OverflowError) as exc:
             self.fail(f"expression could not be parsed ({type(exc).__name__}); "
                       "it is too large or too deeply nested")
+        # Count first, so an oversized tree is refused before any sympy work.
+        total = sum(isinstance(node, ast.expr) for node in ast.walk(tree.body))
+        if total > self.limits.max_nodes:
+            self.fail(f"expression has too many parts ({total} syntax-tree nodes; "
+                      f"at most {self.limits.max_nodes})")
         seconds = self.limits.max_seconds
         try:
             with time_limit(None if math.isinf(seconds) else seconds, "building an expression"):
@@ -701,7 +713,13 @@ class _Parser:
                 self.bounded(self.interval_function(fname, self.scan(arg), arg), None)
             except _Refusal as exc:
                 self.refuse(str(exc), where)
-        return self.checked(_SYMPY_FUNCTIONS[fname](arg), node, where)
+        result = _SYMPY_FUNCTIONS[fname](arg)
+        if result.has(sympy.cot, sympy.sec, sympy.csc):
+            # sympy turns tan(t + pi/2) into -cot(t): keep to the documented node set
+            result = result.replace(sympy.cot, lambda x: sympy.cos(x) / sympy.sin(x))
+            result = result.replace(sympy.sec, lambda x: 1 / sympy.cos(x))
+            result = result.replace(sympy.csc, lambda x: 1 / sympy.sin(x))
+        return self.checked(result, node, where)
 
     def piecewise(self, node: ast.Call, depth: int) -> sympy.Expr:
         if not node.args:

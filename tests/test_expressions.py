@@ -210,6 +210,7 @@ def test_results_are_ordinary_sympy_expressions() -> None:
         ("atan(1)*4", sympy.pi),
         ("log(E**2)", sympy.Integer(2)),
         ("10**64", sympy.Integer(10**64)),
+        ("tan(t + pi/2)", -sympy.cos(T) / sympy.sin(T)),  # not sympy's cot: see the docstring
     ],
 )
 def test_accepted_forms(text: str, expected: sympy.Expr) -> None:
@@ -429,7 +430,7 @@ def test_deep_nesting_is_refused_before_parsing() -> None:
 def test_tree_depth_and_node_limits() -> None:
     refused("-sin(" * 21 + "t" + ")" * 21, "nested too deeply")
     assert parse_expression("sin(" * 20 + "t" + ")" * 20).has(sympy.sin)
-    refused("+".join(["t"] * 201), "too many parts", "at most 400")
+    refused("+".join(["t"] * 201), "too many parts (401 syntax-tree nodes; at most 400)")
     refused("t" + "**t" * 40, "nested too deeply")
     deep = ExpressionLimits(max_depth=3)
     refused("exp(exp(exp(t)))", "nested too deeply", limits=deep)
@@ -532,6 +533,12 @@ def test_exact_constant_bit_limit() -> None:
     assert parse_expression("*".join([factor] * 5)) == exact**5
 
 
+# The backstop is a SIGALRM interrupt: when it lands inside a gc callback (hypothesis installs
+# some), Python reports it as unraisable before _budget re-arms and raises it again.
+_ALARM_MAY_HIT_GC = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+
+
+@_ALARM_MAY_HIT_GC
 def test_wall_clock_backstop(monkeypatch: pytest.MonkeyPatch) -> None:
     def slow(self: object, *args: object) -> sympy.Expr:
         time.sleep(5)
@@ -542,6 +549,7 @@ def test_wall_clock_backstop(monkeypatch: pytest.MonkeyPatch) -> None:
         refused("t", "too expensive", limits=ExpressionLimits(max_seconds=0.2))
 
 
+@_ALARM_MAY_HIT_GC
 def test_pathological_sympy_case_is_bounded() -> None:
     # sympy's tanh assumptions run a polynomial gcd of degree ~10**8.5 here
     limits = ExpressionLimits(max_seconds=0.5)
@@ -576,7 +584,8 @@ def test_random_token_strings_only_raise_expression_error(text: str) -> None:
     assert time.perf_counter() - start < 2.5
 
 
-_NUMBERS = ["0", "1", "2", "0.5", "0.1", "3", "1e-17", "1e10", "1e300", "64", "1/3", "-1"]
+_RESULT_FUNCTIONS = (ALLOWED_FUNCTIONS - {"sqrt"}) | {"Abs"}
+_NUMBERS = ["0", "1", "2", "0.5", "0.1", "3", "1e-17", "1e10", "1e300", "64", "1/3", "-1", "pi/2"]
 _LEAVES = st.sampled_from([*_NUMBERS, "t", "t", "pi", "E"])
 
 
@@ -604,4 +613,5 @@ def test_grammatical_expressions_are_real_or_refused(text: str) -> None:
     else:
         assert isinstance(result, sympy.Expr) and result.free_symbols <= {T}
         assert not result.has(sympy.I, sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
+        assert {type(f).__name__ for f in result.atoms(sympy.Function)} <= _RESULT_FUNCTIONS
     assert time.perf_counter() - start < 2.5
