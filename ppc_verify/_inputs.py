@@ -1,4 +1,5 @@
-"""Which files ``check`` reads: files, directories (every ``*.json`` below, sorted), globs."""
+"""Which files ``check`` reads: files, directories (every ``*.json`` below, sorted, skipping
+hidden folders such as ``.git`` and ``.venv``), globs."""
 
 from __future__ import annotations
 
@@ -8,6 +9,11 @@ from pathlib import Path
 __all__ = ["expand_inputs"]
 
 _GLOB_CHARS = set("*?[")
+
+
+def _hidden(relative: Path) -> bool:
+    """Inside a hidden folder (``.git``, ``.venv``) or a hidden file: not a design."""
+    return any(part.startswith(".") for part in relative.parts)
 
 
 def expand_inputs(arguments: list[str]) -> list[tuple[str, bool]]:
@@ -28,7 +34,10 @@ def expand_inputs(arguments: list[str]) -> list[tuple[str, bool]]:
     for argument in arguments:
         path = Path(argument)
         if path.is_dir():
-            found = sorted(str(p) for p in path.rglob("*.json") if p.is_file())
+            found = sorted(
+                str(p) for p in path.rglob("*.json")
+                if p.is_file() and not _hidden(p.relative_to(path))
+            )
             if not found:
                 items.append((argument, False))
             for item in found:
