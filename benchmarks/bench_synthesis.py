@@ -28,25 +28,6 @@ EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
 TARGET_MS = 50.0
 
 
-class _ExactAlpha:
-    """Fallback ᾱ (the exact suprema of SPEC §2) when ``ppc_verify._alpha`` cannot run."""
-
-    def __init__(self, q: Fraction) -> None:
-        self.q = q
-        self.problem = None
-
-    @property
-    def sup(self) -> str:
-        return f"{self.q.numerator}/{self.q.denominator}"
-
-    @property
-    def upper_bound(self) -> Fraction:
-        return self.q
-
-    def compare(self, other: Fraction) -> int:
-        return (self.q > other) - (self.q < other)
-
-
 def _median_ms(work: Callable[[], object], runs: int) -> tuple[float, float, float]:
     work()                                   # warm-up: imports cvxpy, compiles the GP
     times = []
@@ -61,17 +42,10 @@ def in_process(runs: int) -> None:
     design = load_design(EXAMPLE)
     bare = design.model_copy(update={"gains": Gains()})
     broken = design.model_copy(update={"gains": design.gains.model_copy(update={"h5": Fraction(7, 5)})})
-    try:
-        from ppc_verify._check import design_alpha_bars
+    from ppc_verify._check import design_alpha_bars
 
-        alpha = design_alpha_bars(bare)
-        source = "ppc_verify._alpha"
-        full = True
-    except Exception as exc:  # the ᾱ module is developed in parallel
-        alpha = {"y": _ExactAlpha(Fraction(147, 100)), "z": _ExactAlpha(Fraction(98, 125))}
-        source = f"exact SPEC §2 values (ppc_verify._alpha unavailable: {type(exc).__name__})"
-        full = False
-    print(f"input: {EXAMPLE.name} without gains; alpha from {source}; median of {runs} runs after warm-up")
+    alpha = design_alpha_bars(bare)
+    print(f"input: {EXAMPLE.name} without gains; alpha from the design; median of {runs} runs after warm-up")
     cases: list[tuple[str, Callable[[], object]]] = [
         ("max-margin, phi = 1 fixed, alpha precomputed",
          lambda: synthesize(bare, fixed={"phi": 1}, alpha=alpha)),
@@ -79,9 +53,8 @@ def in_process(runs: int) -> None:
         ("repair of h5 = 1.4, alpha precomputed",
          lambda: synthesize(broken, objective="repair", alpha=alpha)),
     ]
-    if full:
-        cases.append(("max-margin, phi = 1 fixed, alpha from the design",
-                      lambda: synthesize(bare, fixed={"phi": 1})))
+    cases.append(("max-margin, phi = 1 fixed, alpha from the design",
+                  lambda: synthesize(bare, fixed={"phi": 1})))
     cert = synthesize(bare, fixed={"phi": 1}, alpha=alpha)
     print(f"  (certificate: {cert.outcome}, margin {float(cert.margin or 0):.6g}, solver {cert.solver})")
     for label, work in cases:
@@ -100,9 +73,9 @@ sys.path[:0] = [{str(ROOT)!r}, {str(Path(__file__).parent)!r}]
 from fractions import Fraction
 from ppc_verify._design import Gains, load_design
 from ppc_verify._synthesis import synthesize
-from bench_synthesis import _ExactAlpha
+from ppc_verify._alpha import AlphaBar
 d = load_design({str(EXAMPLE)!r}); bare = d.model_copy(update={{'gains': Gains()}})
-a = {{'y': _ExactAlpha(Fraction(147, 100)), 'z': _ExactAlpha(Fraction(98, 125))}}
+a = {{'y': AlphaBar.from_rational(Fraction(147, 100)), 'z': AlphaBar.from_rational(Fraction(98, 125))}}
 t0 = time.perf_counter(); import cvxpy; t1 = time.perf_counter()
 synthesize(bare, fixed={{'phi': 1}}, alpha=a); t2 = time.perf_counter()
 print((t1 - t0) * 1e3, (t2 - t1) * 1e3)

@@ -87,6 +87,16 @@ class AlphaBar:
     def valid(self) -> bool:
         return self.problem is None and self.upper_bound is not None
 
+    @classmethod
+    def from_rational(cls, sup: Fraction, *, method: str = "given exactly") -> AlphaBar:
+        """A ᾱ known exactly as a rational (e.g. from the closed form, or for tests)."""
+        return _rational_bar(Fraction(sup), method, 0.0)
+
+    @classmethod
+    def invalid(cls, problem: str, *, method: str = "given") -> AlphaBar:
+        """A ᾱ that is not available: ``problem`` says why ρ cannot be used."""
+        return _invalid(problem, method)
+
     def compare(self, q: Fraction | int | str) -> int | None:
         """Rigorous sign of ``sup − q``: −1, 0, +1, or None when it cannot be decided."""
         q = Fraction(q)

@@ -32,7 +32,15 @@ from ._topology import joint_connectivity, signal_of
 if TYPE_CHECKING:
     from ._alpha import AlphaBar
 
-__all__ = ["check", "check_file", "check_files", "design_alpha_bars", "missing_gains"]
+__all__ = [
+    "check",
+    "check_file",
+    "check_files",
+    "design_alpha_bars",
+    "failure_items",
+    "failures_of",
+    "missing_gains",
+]
 
 
 def missing_gains(design: Design) -> list[str]:
@@ -197,29 +205,36 @@ def validation_report(design: Design) -> SimulationReport:
     return SimulationReport(**outcome.to_json())
 
 
-def failures_of(report: CheckReport) -> list[str]:
-    """One line for each failed item of a report, in a fixed order."""
-    lines: list[str] = []
+def failure_items(report: CheckReport) -> list[tuple[str, str]]:
+    """``(id, line)`` for each failed item of a report, in a fixed order; the ids are short
+    (``C2``, ``A2``, ``A3``, ``alpha_bar.y``, ``rho_z``, ``simulation``)."""
+    items: list[tuple[str, str]] = []
     for which, bar in (report.alpha_bar or {}).items():
         if bar.problem:
-            lines.append(f"rho_{which}: {bar.problem}")
+            items.append((f"rho_{which}", f"rho_{which}: {bar.problem}"))
         if bar.claim_ok is False:
-            lines.append(
-                f"alpha_bar.{which}: claimed {bar.claimed} is below the supremum {bar.sup or bar.upper_bound}"
-            )
+            items.append((
+                f"alpha_bar.{which}",
+                f"alpha_bar.{which}: claimed {bar.claimed} is below the supremum {bar.sup or bar.upper_bound}",
+            ))
     for c in report.conditions:
         if not c.holds:
             detail = f"slack {c.slack}" if c.slack is not None else (c.message or "")
-            lines.append(f"{c.id} fails: {c.text} ({detail})")
+            items.append((c.id, f"{c.id} fails: {c.text} ({detail})"))
     if report.assumptions is not None:
         if not report.assumptions.A2.holds:
-            lines.append(f"A2 fails: {report.assumptions.A2.reason}")
+            items.append(("A2", f"A2 fails: {report.assumptions.A2.reason}"))
         if report.assumptions.A3_initial.holds is False:
-            lines.append(f"A3 fails: {report.assumptions.A3_initial.reason}")
+            items.append(("A3", f"A3 fails: {report.assumptions.A3_initial.reason}"))
     sim = report.simulation
     if sim.status not in ("ok", "skipped"):
-        lines.append(f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else ""))
-    return lines
+        items.append(("simulation", f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
+    return items
+
+
+def failures_of(report: CheckReport) -> list[str]:
+    """One line for each failed item of a report, in a fixed order."""
+    return [line for _, line in failure_items(report)]
 
 
 def error_report(file: str | None, error: InputError, name: str = "") -> CheckReport:

@@ -134,21 +134,9 @@ class JsonReporter(Reporter):
 
 def failed_ids(report: CheckReport) -> list[str]:
     """Short ids of what failed: condition ids, A2, A3, alpha_bar.y, rho_z, simulation."""
-    ids: list[str] = []
-    for which, bar in (report.alpha_bar or {}).items():
-        if bar.problem:
-            ids.append(f"rho_{which}")
-        if bar.claim_ok is False:
-            ids.append(f"alpha_bar.{which}")
-    ids += [c.id for c in report.conditions if not c.holds]
-    if report.assumptions is not None:
-        if not report.assumptions.A2.holds:
-            ids.append("A2")
-        if report.assumptions.A3_initial.holds is False:
-            ids.append("A3")
-    if report.simulation.status not in ("ok", "skipped"):
-        ids.append("simulation")
-    return ids
+    from ._check import failure_items
+
+    return [item_id for item_id, _ in failure_items(report)]
 
 
 class JUnitReporter(Reporter):

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from ppc_verify._alpha import AlphaBar
 from ppc_verify._conditions import evaluate_conditions
 
 F = Fraction
@@ -18,29 +18,10 @@ REFERENCE = {
 }
 
 
-@dataclass(frozen=True)
-class RationalAlpha:
-    """A ᾱ known exactly as a rational (what the closed form gives)."""
-
-    q: Fraction
-    problem: str | None = None
-
-    @property
-    def sup(self) -> str:
-        return f"{self.q.numerator}/{self.q.denominator}"
-
-    @property
-    def upper_bound(self) -> Fraction:
-        return self.q
-
-    def compare(self, other: Fraction) -> int:
-        return (self.q > other) - (self.q < other)
+AY, AZ = AlphaBar.from_rational(F(147, 100)), AlphaBar.from_rational(F(98, 125))
 
 
-AY, AZ = RationalAlpha(F(147, 100)), RationalAlpha(F(98, 125))
-
-
-def by_id(gains: dict[str, Fraction], ay: RationalAlpha = AY, az: RationalAlpha = AZ) -> dict:
+def by_id(gains: dict[str, Fraction], ay: AlphaBar = AY, az: AlphaBar = AZ) -> dict:
     return {c.id: c for c in evaluate_conditions(gains, ay, az)}
 
 
@@ -92,14 +73,14 @@ def test_c0_names_the_bad_gain() -> None:
 
 
 def test_invalid_alpha_makes_c2_fail_with_reason() -> None:
-    bad = RationalAlpha(F(0), problem="inf rho = 0")
+    bad = AlphaBar.invalid("inf rho = 0")
     c = by_id(REFERENCE, ay=bad)
     assert not c["C2"].holds and "inf rho = 0" in (c["C2"].message or "")
     assert c["C3"].holds
 
 
 def test_nonpositive_alpha_is_used_as_it_is() -> None:
-    c = by_id(REFERENCE, ay=RationalAlpha(F(-1)), az=RationalAlpha(F(0)))
+    c = by_id(REFERENCE, ay=AlphaBar.from_rational(F(-1)), az=AlphaBar.from_rational(F(0)))
     assert c["C2"].slack == "41/5" and c["C3"].slack == "3/2"
 
 
@@ -110,6 +91,6 @@ def test_nonpositive_alpha_is_used_as_it_is() -> None:
 )
 def test_c2_matches_its_definition(d: Fraction, h5: Fraction, alpha: Fraction) -> None:
     gains = {**REFERENCE, "h2": F(1), "h3": 1 + d, "h5": h5}
-    c = by_id(gains, ay=RationalAlpha(alpha))
+    c = by_id(gains, ay=AlphaBar.from_rational(alpha))
     assert c["C2"].holds == (d - 2 * h5 * alpha > 0)
     assert F(c["C2"].slack) == d - 2 * h5 * alpha

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -12,6 +12,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from ppc_verify._alpha import AlphaBar
 from ppc_verify._certificate import CertificateRecord
 from ppc_verify._conditions import evaluate_conditions
 from ppc_verify._design import Design, Gains, design_from_data, load_design
@@ -30,31 +31,12 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024.
 GP_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
 
 
-@dataclass(frozen=True)
-class RationalAlpha:
-    """A ᾱ known exactly as a rational (what the closed form gives)."""
-
-    q: Fraction
-    problem: str | None = None
-
-    @property
-    def sup(self) -> str:
-        return f"{self.q.numerator}/{self.q.denominator}"
-
-    @property
-    def upper_bound(self) -> Fraction:
-        return self.q
-
-    def compare(self, other: Fraction) -> int:
-        return (self.q > other) - (self.q < other)
-
-
 AY, AZ = F(147, 100), F(98, 125)          # the exact suprema of the paper's example (SPEC §2)
-ALPHA = {"y": RationalAlpha(AY), "z": RationalAlpha(AZ)}
+ALPHA = {"y": AlphaBar.from_rational(AY), "z": AlphaBar.from_rational(AZ)}
 
 
-def alpha(ay: Fraction, az: Fraction) -> dict[str, RationalAlpha]:
-    return {"y": RationalAlpha(ay), "z": RationalAlpha(az)}
+def alpha(ay: Fraction, az: Fraction) -> dict[str, AlphaBar]:
+    return {"y": AlphaBar.from_rational(ay), "z": AlphaBar.from_rational(az)}
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +74,7 @@ def assert_certified(cert: Certificate, ay: Fraction = AY, az: Fraction = AZ) ->
     assert set(GP_GAINS) <= set(cert.gains)
     assert all(isinstance(v, Fraction) for v in cert.gains.values())
     assert independent_check(cert.gains, ay, az)
-    again = evaluate_conditions(cert.gains, RationalAlpha(ay), RationalAlpha(az))
+    again = evaluate_conditions(cert.gains, AlphaBar.from_rational(ay), AlphaBar.from_rational(az))
     assert all(c.holds for c in again)
     assert [c.slack for c in again] == [c.slack for c in cert.conditions]
     assert cert.margin is not None and cert.margin > 1
@@ -306,7 +288,7 @@ def test_fixed_condition_with_too_little_margin(example: Design) -> None:
 
 
 def test_unusable_alpha_is_reported(bare: Design) -> None:
-    bad = {"y": RationalAlpha(F(1), problem="alpha(t) is unbounded above"), "z": RationalAlpha(AZ)}
+    bad = {"y": AlphaBar.invalid("alpha(t) is unbounded above"), "z": AlphaBar.from_rational(AZ)}
     cert = synthesize(bare, alpha=bad)
     assert cert.outcome == "infeasible"
     assert cert.conflicts[0].startswith("C2 cannot be evaluated: rho_y: alpha(t) is unbounded above")
