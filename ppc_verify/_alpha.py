@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from ._budget import Deadline, time_limit
 from ._errors import BudgetExceeded, InputError
+from ._numbers import finite_float, log_of
 
 if TYPE_CHECKING:
     import sympy
@@ -159,7 +160,7 @@ def _invalid(problem: str, method: str) -> AlphaBar:
 def _rational_bar(
     sup: Fraction, method: str, argmax: float | str, exact: sympy.Expr | None = None
 ) -> AlphaBar:
-    return AlphaBar(format_fraction(sup), float(sup), sup, sup, method, True, argmax, exact=exact)
+    return AlphaBar(format_fraction(sup), finite_float(sup), sup, sup, method, True, argmax, exact=exact)
 
 
 # --------------------------------------------------------------------------- closed form
@@ -197,9 +198,8 @@ def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
     at_zero = g * a / r0
     if g > 0:
         if ri < 0:
-            t0 = math.log(a / -ri) / g
             return _invalid(
-                f"rho(t) <= 0 at t = {t0:.6g} (rho reaches 0: rho_inf = {format_fraction(ri)} < 0)",
+                f"rho(t) <= 0 at t = {_crossing(a / -ri, g)} (rho reaches 0: rho_inf = {format_fraction(ri)} < 0)",
                 CLOSED_FORM,
             )
         if ri == 0:
@@ -212,9 +212,8 @@ def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
             True, "inf",
         )
     if a < 0:
-        t0 = math.log(ri / (ri - r0)) / -g
         return _invalid(
-            f"rho(t) <= 0 at t = {t0:.6g} (rho reaches 0: rate < 0 and rho0 < rho_inf)",
+            f"rho(t) <= 0 at t = {_crossing(ri / (ri - r0), -g)} (rho reaches 0: rate < 0 and rho0 < rho_inf)",
             CLOSED_FORM,
         )
     if ri >= 0:
@@ -222,10 +221,16 @@ def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
             at_zero, f"{CLOSED_FORM}: rate < 0, alpha decreases, sup at t = 0", 0.0
         )
     return AlphaBar(
-        format_fraction(g), float(g), g, g,
+        format_fraction(g), finite_float(g), g, g,
         f"{CLOSED_FORM}: rate < 0 and rho_inf < 0, alpha increases to the rate (not attained)",
         True, "inf",
     )
+
+
+def _crossing(ratio: Fraction, rate: Fraction) -> str:
+    """``ln(ratio)/rate`` (the instant ρ reaches 0) as text, for any sizes."""
+    t0 = finite_float(Fraction(log_of(ratio)) / rate)
+    return f"{t0:.6g}" if t0 is not None else "a finite instant beyond float range"
 
 
 # --------------------------------------------------------------------------- helpers

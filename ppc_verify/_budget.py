@@ -55,6 +55,20 @@ _ACTIVE: list[float] = []
 _REARM_SECONDS = 0.05
 
 
+def _in_finalizer(frame: FrameType | None) -> bool:
+    """Whether the interrupted code runs inside ``__del__`` or a ``gc.callbacks`` function."""
+    import gc
+
+    callback_codes = {getattr(cb, "__code__", None) for cb in gc.callbacks}
+    depth = 0
+    while frame is not None and depth < 200:
+        if frame.f_code.co_name == "__del__" or frame.f_code in callback_codes:
+            return True
+        frame = frame.f_back
+        depth += 1
+    return False
+
+
 @contextmanager
 def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
     """Interrupt the enclosed block with `BudgetExceeded` after ``seconds``.
@@ -90,6 +104,11 @@ def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
         if time.monotonic() >= foreign_end and callable(old_handler):
             # A timer that was armed before us (not one of ours) is due: let its owner act.
             old_handler(signum, frame)
+            return
+        if _in_finalizer(frame):
+            # An exception raised in a finalizer or gc callback cannot propagate (Python prints
+            # it as "Exception ignored"): try again as soon as that code has returned.
+            signal.setitimer(signal.ITIMER_REAL, _REARM_SECONDS)
             return
         fired = True
         signal.setitimer(signal.ITIMER_REAL, _REARM_SECONDS)

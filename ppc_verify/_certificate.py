@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-from ._numbers import format_exact, parse_exact
+from ._numbers import finite_float, format_exact, parse_exact
 
 __all__ = ["CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
 
@@ -31,9 +31,12 @@ def _exact_string(value: Any) -> str:
 def _float(value: Any) -> Any:
     # the design loader reads JSON decimals as Fractions; these fields are informative floats
     if isinstance(value, bool):
-        raise TypeError("expected a number, got a boolean")
+        raise ValueError("expected a number, got a boolean")
     if isinstance(value, Fraction):
-        return float(value)
+        result = finite_float(value)
+        if result is None:
+            raise ValueError("number is outside the range of a float")
+        return result
     return value
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
@@ -10,7 +11,7 @@ from ._conditions import POSITIVE_GAINS, evaluate_conditions
 from ._design import Design, load_design
 from ._errors import InputError, Problem
 from ._jsonload import MAX_FILE_BYTES
-from ._numbers import format_exact
+from ._numbers import finite_float, format_exact
 from ._performance import (
     distinct_functions,
     edge_functions,
@@ -106,26 +107,40 @@ def assumption3_initial(design: Design) -> AssumptionA3:
     xs = _state_rows(state.x)
     vs = _state_rows(state.v)
     worst: dict[str, float] = {"y": 0.0, "z": 0.0}
+
+    def failed(edge: list[int], which: str, why: str) -> AssumptionA3:
+        return AssumptionA3(
+            holds=False, max_abs_yhat=finite_float(worst["y"]), max_abs_zhat=finite_float(worst["z"]),
+            edge=edge, which=which, reason=why,  # type: ignore[arg-type]
+        )
+
     for which, rows in (("y", xs), ("z", vs)):
         funcs = edge_functions(design, which)  # type: ignore[arg-type]
+        symbol = "ŷ" if which == "y" else "ẑ"
         for i, j in design.graphs[first]:
             func = funcs[frozenset((i, j))]
+            exact0 = func.exact_rational_at_zero()
             rho0 = rho_at_zero_float(func)
+            if not (exact0 > 0 if exact0 is not None else rho0 is not None and rho0 > 0):
+                return failed([i, j], which, f"rho_{which}(0) of edge [{i}, {j}] is not a positive real number")
             for a, b in zip(rows[i - 1], rows[j - 1], strict=True):
                 magnitude = abs(a - b)
-                worst[which] = max(worst[which], float(magnitude) / rho0 if rho0 > 0 else float("inf"))
+                if exact0 is not None:
+                    ratio = finite_float(magnitude / exact0)
+                else:
+                    assert rho0 is not None
+                    top = finite_float(magnitude)
+                    ratio = None if top is None else finite_float(top / rho0)
+                worst[which] = max(worst[which], ratio if ratio is not None else math.inf)
                 inside = rho_at_zero_exceeds(func, magnitude)
                 if not inside:
-                    symbol = "ŷ" if which == "y" else "ẑ"
+                    shown = f"{ratio:.6g}" if ratio is not None else "a huge value"
                     why = (
-                        f"|{symbol}| = {float(magnitude) / rho0:.6g} ≥ 1 on edge [{i}, {j}] of {first} at t = 0"
+                        f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {first} at t = 0"
                         if inside is not None
                         else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
                     )
-                    return AssumptionA3(
-                        holds=False, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"],
-                        edge=[i, j], which=which, reason=why,  # type: ignore[arg-type]
-                    )
+                    return failed([i, j], which, why)
     return AssumptionA3(holds=True, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"], edge=None)
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Protocol
 
-from ._numbers import format_exact
+from ._numbers import finite_float, format_exact
 
 __all__ = ["CONDITION_TEXT", "ConditionResult", "evaluate_conditions", "Bound"]
 
@@ -62,7 +62,7 @@ def _fmt(q: Fraction) -> str:
     return format_exact(q)
 
 
-def _alpha_term(alpha: Bound, coefficient: Fraction, constant: Fraction) -> tuple[str, float, bool]:
+def _alpha_term(alpha: Bound, coefficient: Fraction, constant: Fraction) -> tuple[str, float | None, bool]:
     """Slack ``constant − coefficient·ᾱ`` as text: exact when ᾱ's sup is rational."""
     sup = alpha.sup
     if sup is not None:
@@ -72,7 +72,7 @@ def _alpha_term(alpha: Bound, coefficient: Fraction, constant: Fraction) -> tupl
             q = None
         if q is not None:
             slack = constant - coefficient * q
-            return _fmt(slack), float(slack), True
+            return _fmt(slack), finite_float(slack), True
     ub = alpha.upper_bound
     assert ub is not None
     lower = constant - coefficient * ub
@@ -80,7 +80,7 @@ def _alpha_term(alpha: Bound, coefficient: Fraction, constant: Fraction) -> tupl
         text = f"{_fmt(constant)} - {_fmt(coefficient)}*({sup})"
     else:
         text = f">= {_fmt(lower)}"
-    return text, float(lower), False
+    return text, finite_float(lower), False
 
 
 def _decide_alpha_below(alpha: Bound, threshold: Fraction) -> bool | None:
@@ -105,7 +105,7 @@ def evaluate_conditions(
     c1 = 4 * g["h1"] * g["h4"] - d * d
     results.append(
         ConditionResult(
-            "C1", CONDITION_TEXT["C1"], c1 > 0, _fmt(c1), float(c1),
+            "C1", CONDITION_TEXT["C1"], c1 > 0, _fmt(c1), finite_float(c1),
             suggestion=None if c1 > 0 else _suggest_c1(g, d),
         )
     )
@@ -116,14 +116,14 @@ def evaluate_conditions(
     c4 = 2 * g["h6"] * g["phi"] - g["a2"] * g["phi"] * d - 2 * g["h6"] * g["a4"]
     results.append(
         ConditionResult(
-            "C4", CONDITION_TEXT["C4"], c4 > 0, _fmt(c4), float(c4),
+            "C4", CONDITION_TEXT["C4"], c4 > 0, _fmt(c4), finite_float(c4),
             suggestion=None if c4 > 0 else _suggest_c4(g, d),
         )
     )
     c5 = g["h5"] - g["h4"]
     results.append(
         ConditionResult(
-            "C5", CONDITION_TEXT["C5"], c5 > 0, _fmt(c5), float(c5),
+            "C5", CONDITION_TEXT["C5"], c5 > 0, _fmt(c5), finite_float(c5),
             suggestion=None if c5 > 0 else f"increase h5 above h4 = {_fmt(g['h4'])} (or lower h4)",
         )
     )
@@ -136,7 +136,7 @@ def _c0(g: dict[str, Fraction]) -> ConditionResult:
     bad = [n for n in names if g[n] <= 0]
     slack = g[smallest]
     return ConditionResult(
-        "C0", CONDITION_TEXT["C0"], not bad, _fmt(slack), float(slack),
+        "C0", CONDITION_TEXT["C0"], not bad, _fmt(slack), finite_float(slack),
         message=None if not bad else "not positive: " + ", ".join(f"{n} = {_fmt(g[n])}" for n in bad),
         suggestion=None if not bad else "every gain must be > 0",
         details={"smallest": smallest},

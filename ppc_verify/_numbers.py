@@ -150,3 +150,19 @@ def exact_to_json(value: Fraction | int) -> int | float | str:
         if repr(as_float) == text or Fraction(repr(as_float)) == value:
             return as_float
     return format_exact(value)
+
+
+def finite_float(value: Fraction | int | float) -> float | None:
+    """``float(value)``, or None when it overflows (reports never carry inf or NaN)."""
+    try:
+        result = float(value)
+    except OverflowError:
+        return None
+    return result if math.isfinite(result) else None
+
+
+def log_of(value: Fraction) -> float:
+    """Natural logarithm of a positive Fraction of any size (no float overflow)."""
+    if value <= 0:
+        raise ValueError("log of a non-positive number")
+    return math.log(value.numerator) - math.log(value.denominator)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING, Literal
 
 from ._design import Design, ExponentialPerformance, ExpressionPerformance, parse_edge_key
+from ._numbers import finite_float
 
 if TYPE_CHECKING:
     import sympy
@@ -96,11 +98,18 @@ def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool 
     return None if sign is None else sign > 0
 
 
-def rho_at_zero_float(func: PerformanceFunction) -> float:
-    """ρ(0) as a float, for reporting only."""
+def rho_at_zero_float(func: PerformanceFunction) -> float | None:
+    """ρ(0) as a float for reporting, or None when it is not a finite real number."""
     exact = func.exact_rational_at_zero()
     if exact is not None:
-        return float(exact)
+        return finite_float(exact)
     from ._expressions import T
 
-    return float(func.sympy_expr().subs(T, 0).evalf(20))
+    value = func.sympy_expr().subs(T, 0)
+    if not value.is_extended_real or not value.is_finite:
+        return None
+    try:
+        result = float(value.evalf(20))
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return result if math.isfinite(result) else None

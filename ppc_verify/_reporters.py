@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from typing import ClassVar
 
 from ._report import CheckReport
@@ -29,6 +30,21 @@ class Reporter:
 
     def render(self, reports: list[CheckReport]) -> str:
         raise NotImplementedError
+
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+_NOT_XML = re.compile(r"[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters (newlines included) shown as escapes, so data from a
+    design file can never start a new output line (e.g. a forged ``::error::`` command)."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
+
+
+def xml_safe(text: str) -> str:
+    """``text`` without the characters XML 1.0 cannot carry, shown as escapes instead."""
+    return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", text)
 
 
 def _mark(ok: bool | None, ascii_only: bool) -> str:
@@ -58,7 +74,7 @@ class TextReporter(Reporter):
         if r.verdict == "error":
             lines += [f"  error  {e.path + ': ' if e.path else ''}{e.message}" for e in r.errors]
             lines.append("  INVALID INPUT")
-            return "\n".join(lines)
+            return "\n".join(one_line(line) for line in lines)
         for which, bar in (r.alpha_bar or {}).items():
             if bar.problem:
                 lines.append(f"  {_mark(False, a)} {alpha}_{which}: {bar.problem}")
@@ -110,7 +126,7 @@ class TextReporter(Reporter):
             detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
-        return "\n".join(lines)
+        return "\n".join(one_line(line) for line in lines)
 
 
 def summary_line(reports: list[CheckReport]) -> str:
@@ -158,19 +174,22 @@ class JUnitReporter(Reporter):
         )
         for r in reports:
             case = ET.SubElement(
-                suite, "testcase", classname="ppc-verify", name=r.file or r.name or "design"
+                suite, "testcase", classname="ppc-verify", name=xml_safe(r.file or r.name or "design")
             )
             if r.file:
-                case.set("file", r.file)
+                case.set("file", xml_safe(r.file))
             if r.verdict == "fail":
                 ids = failed_ids(r)
-                failure = ET.SubElement(case, "failure", message="fails: " + ", ".join(ids), type="fail")
-                failure.text = "\n".join(r.failures)
+                failure = ET.SubElement(
+                    case, "failure", message=xml_safe("fails: " + ", ".join(ids)), type="fail"
+                )
+                failure.text = xml_safe("\n".join(r.failures))
             elif r.verdict == "error":
                 error = ET.SubElement(
-                    case, "error", message="invalid input: " + "; ".join(r.failures)[:500], type="invalid"
+                    case, "error", message=xml_safe("invalid input: " + "; ".join(r.failures)[:500]),
+                    type="invalid",
                 )
-                error.text = "\n".join(r.failures)
+                error.text = xml_safe("\n".join(r.failures))
         ET.indent(suite)
         return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
 

@@ -1026,6 +1026,21 @@ def _involved(cid: str, s: _Setup, values: Mapping[str, float]) -> str:
 # --------------------------------------------------------------------------- synthesis
 
 
+GP_RANGE = Fraction(10) ** 100
+"""Largest magnitude (and inverse of the smallest nonzero one) the geometric program accepts."""
+
+
+def _check_range(values: Mapping[str, Fraction]) -> None:
+    """Refuse numbers a floating-point solver cannot represent meaningfully (|x| > 1e100 or
+    0 < |x| < 1e-100): the exact check handles them, the GP does not."""
+    for name, value in values.items():
+        if abs(value) > GP_RANGE or (value != 0 and abs(value) < 1 / GP_RANGE):
+            raise InputError(
+                f"{format_exact(value)[:40]} is outside the range the geometric program can represent "
+                "(1e-100 to 1e100 in magnitude)", name,
+            )
+
+
 def synthesize(
     design: Design,
     *,
@@ -1076,6 +1091,9 @@ def synthesize(
     problems = _alpha_conflicts(bars)
     ay = used["y"] if used["y"] is not None else Fraction(0)
     az = used["z"] if used["z"] is not None else Fraction(0)
+    _check_range({"alpha_bar.y": ay, "alpha_bar.z": az, **{f"gains.{n}": v for n, v in user_fixed.items()},
+                  **{f"bounds.{n}": e for n, (lo, hi) in user_bounds.items() for e in (lo, hi) if e is not None},
+                  **{f"gains.{n}": v for n, v in design.gains.given().items()}})
     options = dict(solver_options or {})
     cert = _synthesize(design, user_fixed, user_bounds, obj, m, ay, az, DEFAULT_BOUNDS, options, bars,
                        used, problems, started)
