@@ -318,7 +318,7 @@ class _Piece:
 
 @dataclass(order=True)
 class _Box:
-    key: float
+    key: Fraction | float  # minus the exact upper bound (-inf: no bound yet), so the heap is exact
     seq: int
     lo: arb = field(compare=False)
     hi: arb = field(compare=False)
@@ -1062,7 +1062,7 @@ class _Analysis:
         """Branch-and-bound: (upper, lower, argmax point, remaining boxes) of α over regions."""
         from flint import arb as Arb
 
-        from ._interval import Undefined
+        from ._interval import Undefined, arb_to_fraction
 
         seq = itertools.count()
         lb: arb | None = lb0
@@ -1079,7 +1079,7 @@ class _Analysis:
 
         def evaluate(k: int, lo: arb, hi: arb) -> _Box:
             up, leaf = self.bound_box(k, lo, hi, witness)
-            key = -math.inf if up is None else -float(up)
+            key: Fraction | float = -math.inf if up is None else -arb_to_fraction(up.upper())
             return _Box(key, next(seq), lo, hi, up, leaf, k)
 
         for k, lo, hi in regions:
@@ -1093,8 +1093,10 @@ class _Analysis:
             self.check("branch-and-bound on alpha")
             top = heap[0]
             if top.upper is not None and lb is not None:
-                tol = max(rel_tol * abs(float(lb)), ABS_TOL)
-                if float(top.upper) <= float(lb) + tol or top.leaf is not None:
+                # exact comparison: the heap's top has the largest upper bound of all boxes
+                lb_q = arb_to_fraction(lb.lower())
+                tol = Fraction(max(rel_tol * abs(float(lb_q)), ABS_TOL * (rel_tol / REL_TOL)))
+                if -top.key <= lb_q + tol or top.leaf is not None:
                     break
             box = heapq.heappop(heap)
             m = ((box.lo + box.hi) / 2).mid()
