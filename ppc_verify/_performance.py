@@ -12,6 +12,7 @@ from ._numbers import finite_float
 
 if TYPE_CHECKING:
     import sympy
+    from flint import arb
 
 __all__ = [
     "PerformanceFunction",
@@ -82,19 +83,51 @@ def distinct_functions(design: Design, which: Literal["y", "z"]) -> list[Perform
     return list(funcs.values())
 
 
+def _rho0_ball(func: PerformanceFunction, bits: int) -> arb | None:
+    """A ball containing ρ(0) at ``bits`` of precision, by interval evaluation (never by sympy
+    substitution, which can build astronomically large exact constants)."""
+    from flint import arb
+
+    from ._interval import ArbFunction, Undefined, UnsupportedExpression, working_precision
+
+    try:
+        with working_precision(bits):
+            ball = ArbFunction(func.sympy_expr())(arb(0))
+    except (Undefined, UnsupportedExpression, ValueError, ZeroDivisionError):
+        return None
+    return ball if ball.is_finite() else None
+
+
 def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool | None:
     """Exactly whether ρ(0) > magnitude (None when it cannot be decided)."""
     exact = func.exact_rational_at_zero()
     if exact is not None:
         return exact > magnitude
+    from ._interval import fraction_to_arb
+
+    for bits in (64, 256, 1024):
+        ball = _rho0_ball(func, bits)
+        if ball is None:
+            return None
+        difference = ball - fraction_to_arb(magnitude)
+        if difference > 0:
+            return True
+        if difference < 0:
+            return False
+    # the balls keep containing |s|: decide equality symbolically, under a time limit
     import sympy
 
+    from ._budget import time_limit
+    from ._errors import BudgetExceeded
     from ._expressions import T
     from ._interval import sign_of_constant
 
-    value = func.sympy_expr().subs(T, 0)
-    difference = value - sympy.Rational(magnitude.numerator, magnitude.denominator)
-    sign = sign_of_constant(difference)
+    try:
+        with time_limit(2.0, "rho(0)"):
+            value = func.sympy_expr().subs(T, 0)
+            sign = sign_of_constant(value - sympy.Rational(magnitude.numerator, magnitude.denominator))
+    except BudgetExceeded:
+        return None
     return None if sign is None else sign > 0
 
 
@@ -103,13 +136,8 @@ def rho_at_zero_float(func: PerformanceFunction) -> float | None:
     exact = func.exact_rational_at_zero()
     if exact is not None:
         return finite_float(exact)
-    from ._expressions import T
-
-    value = func.sympy_expr().subs(T, 0)
-    if not value.is_extended_real or not value.is_finite:
+    ball = _rho0_ball(func, 64)
+    if ball is None:
         return None
-    try:
-        result = float(value.evalf(20))
-    except (TypeError, ValueError, OverflowError):
-        return None
+    result = float(ball.mid())
     return result if math.isfinite(result) else None
