@@ -120,7 +120,9 @@ def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
     signal.setitimer(signal.ITIMER_REAL, max(delay, 1e-6))
     try:
         yield
-    except BudgetExceeded:
+    except (BudgetExceeded, GeneratorExit):
+        # GeneratorExit: the context manager itself is being closed (abandoned); never turn
+        # that into a budget error, which Python would print as "Exception ignored"
         raise
     except BaseException as exc:
         if fired:

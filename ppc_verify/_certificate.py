@@ -75,7 +75,7 @@ class CertificateRecord(_Record):
     method: Literal["solver", "witness", "unchanged"] = "solver"
     solver: Annotated[str, Field(max_length=100)]
     status: Annotated[str, Field(max_length=100)]
-    solve_time_s: Annotated[InfoFloat, Field(ge=0)]
+    solve_time_s: Annotated[float, Field(ge=0), BeforeValidator(_float)]
     alpha_bar: AlphaUsed
     conditions: Annotated[
         dict[Annotated[str, Field(pattern=r"^C[0-5]$")], Text], Field(max_length=6)

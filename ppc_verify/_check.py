@@ -44,6 +44,12 @@ __all__ = [
 ]
 
 
+DESIGN_BUDGET_FACTOR = 2.0
+"""ᾱ of all of a design's performance functions together gets this many times ``--budget``."""
+MIN_FUNCTION_BUDGET = 0.5
+"""Seconds every performance function gets even when the design's budget is spent."""
+
+
 def missing_gains(design: Design) -> list[str]:
     """Required gains the design leaves out."""
     given = design.gains.given()
@@ -54,12 +60,17 @@ def design_alpha_bars(design: Design, *, budget_seconds: float = 10.0) -> dict[s
     """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of its edges."""
     from ._alpha import alpha_bar, combine_max
 
+    import time
+
+    # one budget for the whole design (however many performance functions it has), shared in turn
+    ends = time.monotonic() + DESIGN_BUDGET_FACTOR * budget_seconds
     result: dict[str, AlphaBar] = {}
     for which in ("y", "z"):
         bars = []
         for func in distinct_functions(design, which):
+            share = min(budget_seconds, max(ends - time.monotonic(), MIN_FUNCTION_BUDGET))
             try:
-                bars.append(alpha_bar(func.spec, budget_seconds=budget_seconds))
+                bars.append(alpha_bar(func.spec, budget_seconds=share))
             except InputError as exc:
                 # re-anchor the parser's message at the function's own JSON path
                 raise InputError(
@@ -230,7 +241,9 @@ def failure_items(report: CheckReport) -> list[tuple[str, str]]:
         if bar.claim_ok is False:
             items.append((
                 f"alpha_bar.{which}",
-                f"alpha_bar.{which}: claimed {bar.claimed} is below the supremum {bar.sup or bar.upper_bound}",
+                f"alpha_bar.{which}: claimed {bar.claimed} is below the supremum {bar.sup or bar.upper_bound}"
+                if bar.problem is None
+                else f"alpha_bar.{which}: claimed {bar.claimed} cannot be confirmed ({bar.problem})",
             ))
     for c in report.conditions:
         if not c.holds:

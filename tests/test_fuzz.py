@@ -18,6 +18,7 @@ many examples for every test without simulation; ``PPC_FUZZ_SIM_EXAMPLES`` for t
 
 from __future__ import annotations
 
+import faulthandler
 import io
 import json
 import math
@@ -47,7 +48,8 @@ except ImportError:  # pragma: no cover - the test extra provides it
 
 SCHEMA: dict[str, Any] = json.loads((ROOT / "schemas" / "design.schema.json").read_text(encoding="utf-8"))
 BASE: dict[str, Any] = json.loads(EXAMPLE.read_text(encoding="utf-8"))
-SECONDS = float(os.environ.get("PPC_FUZZ_SECONDS", "5"))
+SECONDS = float(os.environ.get("PPC_FUZZ_SECONDS", "12"))
+"""Per-input wall-time limit: the default symbolic budget is 10 s per performance function."""
 COLLECT = os.environ.get("PPC_FUZZ_COLLECT")
 """Bug-hunting mode: append each law violation to this JSON-lines file and keep going."""
 SLOW_LOG = os.environ.get("PPC_FUZZ_SLOW_LOG")
@@ -79,23 +81,10 @@ class Violation(AssertionError):
     """The law was broken (kept apart from hypothesis's own assertion errors)."""
 
 
-KNOWN_BUGS = {
-    # (exception, module, function) of the innermost ppc_verify frame: reported bugs, each pinned by a
-    # strict-xfail case in tests/adversarial/ (remove the entry when the case's xfail is removed).
-    ("OverflowError", "_conditions.py", "evaluate_conditions"),  # big-gain-not-inf
-    ("OverflowError", "_conditions.py", "_c0"),  # big-gain-not-inf
-    ("OverflowError", "_conditions.py", "_alpha_term"),  # big-gain-not-inf
-    ("OverflowError", "_performance.py", "rho_at_zero_float"),  # big-rho0-family
-    ("OverflowError", "_check.py", "assumption3_initial"),  # huge-initial-error
-    ("ZeroDivisionError", "_check.py", "assumption3_initial"),  # rho-family-rho0-zero, tiny-rho0-family
-    ("ZeroDivisionError", "_alpha.py", "alpha_bar_exponential"),  # family-tiny-rate-crossing
-    ("OverflowError", "_alpha.py", "alpha_bar_exponential"),  # family-huge-ratio-crossing
-    ("OverflowError", "_alpha.py", "_rational_bar"),  # family-huge-rate
-    ("TypeError", "_performance.py", "rho_at_zero_float"),  # rho-log-undefined-at-zero
-    ("OverflowError", "_certificate.py", "_float"),  # certificate-margin-value-out-of-float-range
-    ("ParseError", "_reporters.py", "junit control character"),  # control-char-in-key-junit
-    # the SIGALRM budget raises inside a finalizer / gc callback: test_budget_alarm_in_a_finalizer
-    ("unraisable BudgetExceeded", "_budget.py", "handler"),
+KNOWN_BUGS: set[tuple[str, str, str]] = {
+    # (exception, module, function) of the innermost ppc_verify frame of an open bug, each pinned by a
+    # strict-xfail case in tests/adversarial/; the fuzzer skips those inputs so CI stays green until the
+    # fix lands (remove the entry with the case's xfail). Empty: every bug found so far is fixed.
 }
 KNOWN_SEEN: dict[tuple[str, str, str], int] = {}
 
@@ -167,6 +156,9 @@ def _run_cli(argv: list[str], seconds: float) -> Outcome:
         # an exception raised where Python cannot propagate it (a finalizer, a gc callback) is printed
         # by the default hook as "Exception ignored in ... Traceback": that breaks the law too
         sys.unraisablehook = unraisable.append
+        # last line of defence against a hang inside C code (no signal gets through): dump the stacks
+        # and end the run instead of blocking CI forever
+        faulthandler.dump_traceback_later(max(60.0, 5 * seconds), exit=True, file=sys.__stderr__)
         try:
             code = main(argv)
         except SystemExit as exc:  # argparse usage errors, and nothing else
@@ -179,6 +171,7 @@ def _run_cli(argv: list[str], seconds: float) -> Outcome:
                 f"exception escaped main for argv={_short(argv)}:\n{''.join(traceback.format_exception(exc))}"
             ) from None
         finally:
+            faulthandler.cancel_dump_traceback_later()
             sys.unraisablehook = previous_hook
     for item in unraisable:
         if item.exc_value is not None and _signature(item.exc_value, "unraisable ") in KNOWN_BUGS:
@@ -222,8 +215,6 @@ def assert_report(result: Outcome, fmt: str) -> None:
         try:
             ElementTree.fromstring(result.out)
         except ElementTree.ParseError as exc:
-            if any(ord(c) < 32 and c not in "\t\n\r" for c in result.out):
-                raise KnownBug(("ParseError", "_reporters.py", "junit control character")) from None
             raise AssertionError(f"the JUnit report is not well-formed XML: {exc}") from None
 
 
