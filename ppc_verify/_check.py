@@ -58,9 +58,9 @@ def missing_gains(design: Design) -> list[str]:
 
 def design_alpha_bars(design: Design, *, budget_seconds: float = 10.0) -> dict[str, AlphaBar]:
     """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of its edges."""
-    from ._alpha import alpha_bar, combine_max
-
     import time
+
+    from ._alpha import alpha_bar, combine_max
 
     # one budget for the whole design (however many performance functions it has), shared in turn
     ends = time.monotonic() + DESIGN_BUDGET_FACTOR * budget_seconds
