@@ -475,27 +475,31 @@ class _Model:
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def normalized(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Raw ŷ, ẑ (shape (M, d), union orientation) at one state."""
+    def _errors(
+        self, g: _GraphSystem, t: float, state: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Raw ŷ, ẑ (shape (M, d), union orientation) and the edges' ρ_y, ρ_z (shape (M, 1))."""
         nd = self.n * self.d
         x = state[:nd].reshape(self.n, self.d)
         v = state[nd:].reshape(self.n, self.d)
         ry = self.table_y.values(t)[g.code_y][:, None]
         rz = self.table_z.values(t)[g.code_z][:, None]
         with np.errstate(all="ignore"):
-            return (g.Bt @ x) / ry, (g.Bt @ v) / rz
+            return (g.Bt @ x) / ry, (g.Bt @ v) / rz, ry, rz
+
+    def normalized(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Raw ŷ, ẑ (shape (M, d), union orientation) at one state."""
+        yhat, zhat, _, _ = self._errors(g, t, state)
+        return yhat, zhat
 
     def rhs(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
         if not np.isfinite(state).all():
             raise _Abort(f"the state became non-finite at t = {t:.12g}")
         nd = self.n * self.d
-        x = state[:nd].reshape(self.n, self.d)
-        v = state[nd:].reshape(self.n, self.d)
-        ry = self.table_y.values(t)[g.code_y][:, None]
-        rz = self.table_z.values(t)[g.code_z][:, None]
+        yhat, zhat, ry, rz = self._errors(g, t, state)
         with np.errstate(all="ignore"):
-            fy = _force((g.Bt @ x) / ry)
-            fz = _force((g.Bt @ v) / rz)
+            fy = _force(yhat)
+            fz = _force(zhat)
             if self.chain:
                 fy /= ry
                 fz /= rz
@@ -508,13 +512,10 @@ class _Model:
     def jacobian(self, g: _GraphSystem, t: float, state: np.ndarray) -> sp.csc_matrix:
         """Sparse Jacobian ``[[0, I], [−L_y, −φ L_z]]`` with edge-weighted Laplacians."""
         nd = self.n * self.d
-        x = state[:nd].reshape(self.n, self.d)
-        v = state[nd:].reshape(self.n, self.d)
-        ry = self.table_y.values(t)[g.code_y][:, None]
-        rz = self.table_z.values(t)[g.code_z][:, None]
+        yhat, zhat, ry, rz = self._errors(g, t, state)
         with np.errstate(all="ignore"):
-            wy = _force_slope((g.Bt @ x) / ry) / ry
-            wz = self.phi * _force_slope((g.Bt @ v) / rz) / rz
+            wy = _force_slope(yhat) / ry
+            wz = self.phi * _force_slope(zhat) / rz
             if self.chain:
                 wy /= ry
                 wz /= rz
