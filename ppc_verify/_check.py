@@ -28,7 +28,7 @@ from ._report import (
     ErrorReport,
     SimulationReport,
 )
-from ._topology import joint_connectivity, signal_of
+from ._topology import SwitchingSignal, joint_connectivity, signal_of
 
 if TYPE_CHECKING:
     from ._alpha import AlphaBar
@@ -105,7 +105,7 @@ def _state_rows(values: list[Fraction | tuple[Fraction, ...]]) -> list[tuple[Fra
     return [v if isinstance(v, tuple) else (v,) for v in values]
 
 
-def assumption3_initial(design: Design) -> AssumptionA3:
+def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -> AssumptionA3:
     """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels."""
     state = design.initial_state
     if state is None:
@@ -113,8 +113,7 @@ def assumption3_initial(design: Design) -> AssumptionA3:
             holds=None, edge=None,
             reason="no initial_state: validation samples random initial states inside the funnels",
         )
-    signal = signal_of(design)
-    first = signal.cycle[0].graph
+    first = (signal or signal_of(design)).cycle[0].graph
     xs = _state_rows(state.x)
     vs = _state_rows(state.v)
     worst: dict[str, float] = {"y": 0.0, "z": 0.0}
@@ -203,7 +202,7 @@ def check(
         periodic=signal.periodic,
         reason=a2.reason,
     )
-    a3 = assumption3_initial(design)
+    a3 = assumption3_initial(design, signal)
     simulation = validation_report(design) if simulate else SimulationReport(
         status="skipped", message="--no-simulate"
     )

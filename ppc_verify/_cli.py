@@ -276,10 +276,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             from ._plot import plot_simulation
 
             plot_simulation(result, design, args.plot)
-    except InputError as exc:
-        sys.stderr.write(f"ppc-verify simulate: {exc}\n")
-        return EXIT_INVALID
-    except PPCVerifyError as exc:  # e.g. matplotlib missing for --plot
+    except PPCVerifyError as exc:  # invalid input, or matplotlib missing for --plot
         sys.stderr.write(f"ppc-verify simulate: {exc}\n")
         return EXIT_INVALID
     if args.format == "json":
