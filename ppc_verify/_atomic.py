@@ -1,0 +1,88 @@
+"""Atomic file output: every file the tool writes goes through here.
+
+The content is written to a temporary file in the target's own directory, flushed to disk,
+and renamed over the target with :func:`os.replace`, so a reader sees either the old file or
+the whole new one — never a truncated file (a full disk, a crash, Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import BinaryIO
+
+__all__ = ["atomic_path", "check_writable", "write_bytes_atomic", "write_text_atomic"]
+
+
+def check_writable(path: str | os.PathLike[str]) -> str | None:
+    """Why ``path`` cannot be written (one line), or ``None`` when its directory accepts files.
+
+    Used before long work starts, so that a run does not end in a write error.
+    """
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        return f"{target}: is a directory"
+    if not parent.exists():
+        return f"{target}: directory {parent} does not exist"
+    if not parent.is_dir():
+        return f"{target}: {parent} is not a directory"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"{target}: directory {parent} is not writable"
+    return None
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically.
+
+    For writers that want a file name (``savefig``, ``np.savez``). ``suffix`` defaults to the
+    target's own suffix so that writers choosing a format by extension pick the right one.
+    On any exception the temporary file is removed and ``path`` is left untouched.
+    """
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    handle, temporary = tempfile.mkstemp(
+        prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix, dir=directory
+    )
+    os.close(handle)
+    try:
+        yield Path(temporary)
+        with open(temporary, "rb") as written:
+            os.fsync(written.fileno())
+        _keep_mode(target, temporary)
+        os.replace(temporary, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
+
+
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file + ``os.replace``)."""
+    _write(path, lambda handle: handle.write(data))
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically."""
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def _write(path: str | os.PathLike[str], fill: Callable[[BinaryIO], object]) -> None:
+    with atomic_path(path) as temporary, open(temporary, "wb") as handle:
+        fill(handle)
+        handle.flush()
+
+
+def _keep_mode(target: Path, temporary: str) -> None:
+    """A replaced file keeps its permissions; a new one gets the umask's default."""
+    try:
+        mode = target.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
+    os.chmod(temporary, mode)
