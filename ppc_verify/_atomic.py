@@ -2,7 +2,8 @@
 
 The content is written to a temporary file in the target's own directory, flushed to disk,
 and renamed over the target with :func:`os.replace`, so a reader sees either the old file or
-the whole new one — never a truncated file (a full disk, a crash, Ctrl-C).
+the whole new one — never a truncated file (a full disk, a crash, Ctrl-C). A failure is an
+:class:`~ppc_verify._errors.OutputError` (an ``OSError``) naming the target.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import BinaryIO
 
+from ._errors import OutputError
+
 __all__ = ["atomic_path", "check_writable", "write_bytes_atomic", "write_text_atomic"]
 
 
@@ -24,12 +27,15 @@ def check_writable(path: str | os.PathLike[str]) -> str | None:
     """
     target = Path(path)
     parent = target.parent if str(target.parent) else Path(".")
-    if target.is_dir():
-        return f"{target}: is a directory"
-    if not parent.exists():
-        return f"{target}: directory {parent} does not exist"
-    if not parent.is_dir():
-        return f"{target}: {parent} is not a directory"
+    try:
+        if target.is_dir():
+            return f"{target}: is a directory"
+        if not parent.exists():
+            return f"{target}: directory {parent} does not exist"
+        if not parent.is_dir():
+            return f"{target}: {parent} is not a directory"
+    except OSError as exc:  # e.g. a directory on the way that may not be searched
+        return f"{target}: cannot look into {parent}: {exc.strerror or exc}"
     if not os.access(parent, os.W_OK | os.X_OK):
         return f"{target}: directory {parent} is not writable"
     return None
@@ -41,13 +47,17 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
 
     For writers that want a file name (``savefig``, ``np.savez``). ``suffix`` defaults to the
     target's own suffix so that writers choosing a format by extension pick the right one.
-    On any exception the temporary file is removed and ``path`` is left untouched.
+    On any exception the temporary file is removed and ``path`` is left untouched; an
+    ``OSError`` becomes an :class:`OutputError` naming ``path``.
     """
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(
-        prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix, dir=directory
-    )
+    try:
+        handle, temporary = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix, dir=directory
+        )
+    except OSError as exc:
+        raise _output_error(target, exc) from None
     os.close(handle)
     try:
         yield Path(temporary)
@@ -55,10 +65,16 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
             os.fsync(written.fileno())
         _keep_mode(target, temporary)
         os.replace(temporary, target)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(temporary)
+        if isinstance(exc, OSError) and not isinstance(exc, OutputError):
+            raise _output_error(target, exc) from None
         raise
+
+
+def _output_error(target: Path, exc: OSError) -> OutputError:
+    return OutputError(f"cannot write {target}: {exc.strerror or exc}")
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:

@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from ._conditions import POSITIVE_GAINS, evaluate_conditions
-from ._design import Design, load_design
+from ._design import Design, declared_name, design_from_data
 from ._errors import InputError, Problem
-from ._jsonload import MAX_FILE_BYTES
+from ._jsonload import MAX_FILE_BYTES, read_json_file
 from ._numbers import finite_float, format_exact
 from ._performance import (
     distinct_functions,
@@ -283,15 +283,13 @@ def check_file(
     """Load and check one file; invalid input becomes a report with verdict ``error``."""
     name = ""
     try:
-        design = load_design(path, max_bytes=max_file_bytes)
+        data = read_json_file(path, max_bytes=max_file_bytes)
+        name = declared_name(data)
+        design = design_from_data(data)
         name = design.name
         return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds)
     except InputError as exc:
         return error_report(str(path), exc, name)
-
-
-def _check_one(path: str, simulate: bool, budget_seconds: float, max_file_bytes: int) -> CheckReport:
-    return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
 
 
 def check_files(
@@ -304,28 +302,16 @@ def check_files(
 ) -> list[CheckReport]:
     """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
 
-    An argument that matches no file becomes a report with verdict ``error``.
+    An argument that matches no file, and a path below a directory that cannot be read,
+    become reports with verdict ``error``. One report at a time: ``ppc_verify._batch``.
     """
-    from functools import partial
-
+    from ._batch import check_inputs
     from ._inputs import expand_inputs
 
-    items = expand_inputs(arguments)
-    files = [path for path, matched in items if matched]
-    work = partial(
-        _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes
-    )
-    if jobs > 1 and len(files) > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
-            done = iter(list(pool.map(work, files)))
-    else:
-        done = iter([work(f) for f in files])
-    return [
-        next(done) if matched else error_report(path, InputError(f"no design file matches {path!r}"))
-        for path, matched in items
-    ]
+    return list(check_inputs(
+        expand_inputs(arguments), simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
+        max_file_bytes=max_file_bytes,
+    ))
 
 
 Verdict = Literal["pass", "fail", "error"]

@@ -11,15 +11,32 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
+from ._cli_output import (
+    EXIT_FAIL,
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    EXIT_PASS,
+    emit_reports,
+    exit_code_of,
+    output_problem,
+    silence_stdout,
+    stdout_is_unicode,
+    write_file,
+    write_stdout,
+)
+from ._errors import OutputError
 
-EXIT_PASS, EXIT_FAIL, EXIT_INVALID = 0, 1, 2
+__all__ = ["EXIT_FAIL", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_PASS", "build_parser", "main"]
+
+_ALPHA_VALUE_OPTIONS = ("--format", "--budget")
+"""The options of ``alpha`` that take a value (see :func:`_expression_after_dashes`)."""
 
 _DESCRIPTION = """\
 Verify multi-agent consensus designs against Theorem 1 of Hou & Cheng (2024):
 exact bounds alpha_bar from the performance functions, conditions C0-C5 with exact
 slacks, the switching-topology assumptions, and the closed-loop simulation.
 
-exit codes: 0 every design passes, 1 a design fails, 2 invalid input."""
+exit codes: 0 every design passes, 1 a design fails, 2 invalid input, 130 interrupted."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -49,7 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="output format (default: text): json (SPEC §4), junit (JUnit XML), "
                        "github (GitHub Actions ::error commands plus the text report)")
     check.add_argument("--output", metavar="OUT",
-                       help="write the chosen format to OUT; the terminal gets the text report")
+                       help="write the chosen format to OUT (atomically, at the end; never one of the "
+                       "input designs); the terminal gets the text report, design by design")
     check.add_argument("--jobs", type=int, default=1, metavar="N",
                        help="check N designs in parallel (results keep the input order)")
     check.add_argument("--no-simulate", action="store_true",
@@ -57,8 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
-    check.add_argument("--max-file-bytes", type=int, default=1_000_000, metavar="BYTES",
-                       help="refuse design files larger than this (default: 1000000)")
+    _add_max_file_bytes(check)
 
     alpha = commands.add_parser(
         "alpha", help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
@@ -67,7 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
         "Exit 0 when a bound is certified, 1 when rho is not usable or no bound is proven, "
         "2 when the expression is refused.",
     )
-    alpha.add_argument("expr", metavar="EXPR", help='performance function, e.g. "4.9*exp(-1.5*t) + 0.1"')
+    alpha.add_argument("expr", metavar="EXPR", help='performance function, e.g. "4.9*exp(-1.5*t) + 0.1"; '
+                       'it may start with a minus sign ("-exp(-t) + 2")')
     alpha.add_argument("--format", choices=["text", "json"], default="text")
     alpha.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget (default: 10)")
@@ -95,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--no-simulate", action="store_true",
                        help="skip the validation simulation of the certificate")
     synth.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+    _add_max_file_bytes(synth)
 
     sim = commands.add_parser(
         "simulate", help="the closed loop of protocol (u1), with plots like the paper's Figs. 2-3",
@@ -105,9 +124,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("file", metavar="FILE", help="design file")
     sim.add_argument("--horizon", metavar="T", help="simulated time in seconds (default: simulation.horizon)")
-    sim.add_argument("--plot", metavar="OUT.png", help="draw relative errors with their funnels and the states")
+    sim.add_argument("--plot", metavar="OUT.png",
+                     help="draw relative errors with their funnels and the states (format by extension: "
+                     "png, pdf, svg, ...)")
     sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz or OUT.csv")
     sim.add_argument("--format", choices=["text", "json"], default="text")
+    _add_max_file_bytes(sim)
 
     schema = commands.add_parser(
         "schema", help="print a JSON Schema",
@@ -117,57 +139,53 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _write(text: str) -> None:
-    try:
-        sys.stdout.write(text)
-    except UnicodeEncodeError:
-        sys.stdout.write(text.encode("ascii", "replace").decode("ascii"))
-    sys.stdout.flush()
+def _add_max_file_bytes(parser: argparse.ArgumentParser) -> None:
+    from ._jsonload import MAX_FILE_BYTES
+
+    parser.add_argument("--max-file-bytes", type=int, default=MAX_FILE_BYTES, metavar="BYTES",
+                        help=f"refuse design files larger than this (default: {MAX_FILE_BYTES})")
+
+
+def _usage_problem(args: argparse.Namespace) -> str | None:
+    """A bad value of a numeric option shared by several subcommands."""
+    if getattr(args, "max_file_bytes", 1) < 1:
+        return "--max-file-bytes must be positive"
+    budget = getattr(args, "budget", 1.0)
+    if not 0 < budget < 1e6:
+        return "--budget must be a positive number of seconds"
+    if getattr(args, "jobs", 1) < 1:
+        return "--jobs must be at least 1"
+    return None
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from ._check import check_files
-    from ._reporters import reporter_named
+    from ._batch import check_inputs
+    from ._inputs import expand_inputs
 
-    if args.jobs < 1:
-        sys.stderr.write("ppc-verify check: --jobs must be at least 1\n")
-        return EXIT_INVALID
-    if not 0 < args.budget < 1e6 or args.max_file_bytes < 1:
-        sys.stderr.write("ppc-verify check: --budget and --max-file-bytes must be positive\n")
-        return EXIT_INVALID
-    reports = check_files(
-        args.files, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
+    items = expand_inputs(args.files)
+    if args.output:
+        problem = output_problem(args.output, inputs=[item.path for item in items if item.ok])
+        if problem:
+            sys.stderr.write(f"ppc-verify check: --output {problem}\n")
+            return EXIT_INVALID
+    reports = check_inputs(
+        items, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
         max_file_bytes=args.max_file_bytes,
     )
-    ascii_only = args.ascii or not _stdout_is_unicode()
-    if args.output:
-        rendered = reporter_named(args.format).render(reports)
-        try:
-            with open(args.output, "w", encoding="utf-8") as handle:
-                handle.write(rendered)
-        except OSError as exc:
-            sys.stderr.write(f"ppc-verify check: cannot write {args.output}: {exc.strerror or exc}\n")
-            return EXIT_INVALID
-        _write(reporter_named("text", ascii_only=ascii_only).render(reports))
-    else:
-        _write(reporter_named(args.format, ascii_only=ascii_only).render(reports))
-    if any(r.verdict == "error" for r in reports):
-        return EXIT_INVALID
-    return EXIT_FAIL if any(r.verdict == "fail" for r in reports) else EXIT_PASS
-
-
-def _stdout_is_unicode() -> bool:
-    encoding = (getattr(sys.stdout, "encoding", None) or "").lower()
-    return "utf" in encoding
+    done, interrupted = emit_reports(
+        reports, total=len(items), fmt=args.format, output=args.output,
+        ascii_only=args.ascii or not stdout_is_unicode(),
+    )
+    if interrupted:
+        sys.stderr.write("ppc-verify check: interrupted\n")
+        return EXIT_INTERRUPTED
+    return exit_code_of(done)
 
 
 def _cmd_alpha(args: argparse.Namespace) -> int:
     from ._alpha import alpha_bar
     from ._errors import InputError
 
-    if not 0 < args.budget < 1e6:
-        sys.stderr.write("ppc-verify alpha: --budget must be a positive number of seconds\n")
-        return EXIT_INVALID
     try:
         bar = alpha_bar(args.expr, budget_seconds=args.budget)
     except InputError as exc:
@@ -175,12 +193,12 @@ def _cmd_alpha(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     data = {"expr": args.expr, **bar.to_json()}
     if args.format == "json":
-        _write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+        write_stdout(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     else:
         if bar.problem:
-            _write(f"alpha_bar: not available: {bar.problem}\n")
+            write_stdout(f"alpha_bar: not available: {bar.problem}\n")
         else:
-            _write(
+            write_stdout(
                 f"sup         {data['sup'] if data['sup'] is not None else '(not known exactly)'}\n"
                 f"value       {data['value']!r}\n"
                 f"upper bound {data['upper_bound']}\n"
@@ -197,28 +215,32 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
     from ._synthesis import certificate_json, parse_bound, parse_fix, render_certificate, synthesize
 
     try:
-        design = load_design(args.file)
+        design = load_design(args.file, max_bytes=args.max_file_bytes)
         fixed = dict(parse_fix(item) for item in args.fix)
         bounds = dict(parse_bound(item) for item in args.bound)
         try:
             margin = None if args.margin is None else parse_exact(args.margin)
         except ValueError as exc:
             raise InputError(f"--margin: {exc}") from None
+        # -o may name the input itself (the design gains its gains); the write is atomic
+        problem = output_problem(args.output) if args.output else None
+        if problem:
+            raise InputError(f"--output {problem}")
         cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
         validation = None
         if cert.feasible:
             result, validation = cert.validated_design(design, simulate=not args.no_simulate)
             if args.output:
-                _write_design(result, args.output)
-    except InputError as exc:
+                write_file(args.output, design_json(result))
+    except (InputError, OutputError) as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID
     if args.format == "json":
         data = certificate_json(cert)
         data["validation"] = validation
-        _write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+        write_stdout(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     else:
-        ascii_only = args.ascii or not _stdout_is_unicode()
+        ascii_only = args.ascii or not stdout_is_unicode()
         text = render_certificate(cert, ascii_only=ascii_only)
         if validation is not None:
             status = validation["status"]
@@ -228,23 +250,33 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
             )
         if cert.feasible and args.output:
             text += f"\nwrote {args.output}"
-        _write(text.rstrip("\n") + "\n")
+        write_stdout(text.rstrip("\n") + "\n")
     if not cert.feasible:
         return EXIT_FAIL
     return EXIT_PASS if validation is None or validation["status"] == "ok" else EXIT_FAIL
 
 
-def _write_design(design: object, path: str) -> None:
-    """Write a design file with exact numbers (as strings where not integral)."""
-    from ._errors import InputError
-
+def design_json(design: object) -> str:
+    """A design file's text, with exact numbers (as strings where not integral)."""
     data = design.model_dump(mode="json", by_alias=True, exclude_unset=True)  # type: ignore[attr-defined]
-    try:
-        with open(path, "w", encoding="utf-8") as handle:
-            json.dump(data, handle, indent=2, ensure_ascii=False)
-            handle.write("\n")
-    except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+
+
+def _simulate_outputs_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with ``--save`` and ``--plot``, found before the simulation runs."""
+    if args.save:
+        problem = output_problem(args.save, inputs=[args.file], suffixes=(".npz", ".csv"))
+        if problem:
+            return f"--save {problem}"
+    if args.plot:
+        from ._plot import plot_format_problem
+
+        problem = plot_format_problem(args.plot) or output_problem(args.plot, inputs=[args.file])
+        if problem:
+            return f"--plot {problem}"
+        if args.save and output_problem(args.plot, inputs=[args.save]):
+            return "--plot and --save name the same file"
+    return None
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -252,14 +284,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from ._errors import InputError, PPCVerifyError
     from ._numbers import parse_exact
 
+    written: list[tuple[str, str]] = []
     try:
-        design = load_design(args.file)
+        design = load_design(args.file, max_bytes=args.max_file_bytes)
         try:
             horizon = None if args.horizon is None else parse_exact(args.horizon)
         except ValueError as exc:
             raise InputError(f"--horizon: {exc}") from None
-        if args.save and not args.save.endswith((".npz", ".csv")):
-            raise InputError("--save: the file name must end in .npz or .csv")
+        problem = _simulate_outputs_problem(args)
+        if problem:
+            raise InputError(problem)
         from ._simulation import sample_initial_states, simulate
 
         initial = None
@@ -268,43 +302,71 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate(
             design, horizon=horizon, initial_state=initial, keep_trajectories=bool(args.plot or args.save)
         )
-        if args.save:
-            from ._plot import save_simulation
+        if result.trajectories is not None:
+            if args.save:
+                from ._plot import save_simulation
 
-            save_simulation(result, args.save)
-        if args.plot:
-            from ._plot import plot_simulation
+                written.append(("trajectories", str(save_simulation(result, args.save))))
+            if args.plot:
+                from ._plot import plot_simulation
 
-            plot_simulation(result, design, args.plot)
-    except PPCVerifyError as exc:  # invalid input, or matplotlib missing for --plot
+                written.append(("plot", str(plot_simulation(result, design, args.plot))))
+    except PPCVerifyError as exc:  # invalid input, an output that cannot be written, matplotlib missing
         sys.stderr.write(f"ppc-verify simulate: {exc}\n")
         return EXIT_INVALID
     if args.format == "json":
-        _write(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
+        write_stdout(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
     else:
         text = result.summary()
         if initial is not None:
             text += "\n  (no initial_state in the design: simulated the first seeded sample inside the funnels)"
-        for label, path in (("plot", args.plot), ("trajectories", args.save)):
-            if path:
-                text += f"\n  wrote {label} to {path}"
-        _write(text.rstrip("\n") + "\n")
+        if (args.plot or args.save) and result.trajectories is None:
+            text += "\n  nothing to plot or save: the run stopped before its first step"
+        for label, path in written:
+            text += f"\n  wrote {label} to {path}"
+        write_stdout(text.rstrip("\n") + "\n")
     return EXIT_PASS if result.status == "ok" else EXIT_FAIL
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
     from ._schemas import schema_of
 
-    _write(json.dumps(schema_of(args.which), indent=2, ensure_ascii=False) + "\n")
+    write_stdout(json.dumps(schema_of(args.which), indent=2, ensure_ascii=False) + "\n")
     return EXIT_PASS
+
+
+def _expression_after_dashes(argv: list[str]) -> list[str]:
+    """``alpha -exp(-t)+2``: argparse would take the expression for an option, so an argument
+    of ``alpha`` that starts with a single ``-`` (other than ``-h``) is moved behind ``--``."""
+    command = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
+    if command is None or argv[command] != "alpha" or "--" in argv[command:]:
+        return argv
+    kept, expressions = argv[: command + 1], []
+    rest = iter(argv[command + 1:])
+    for token in rest:
+        if token.startswith("--"):
+            kept.append(token)
+            if "=" not in token and any(o.startswith(token) for o in _ALPHA_VALUE_OPTIONS):
+                value = next(rest, None)
+                if value is not None:
+                    kept.append(value)
+        elif token.startswith("-") and len(token) > 1 and token != "-h":
+            expressions.append(token)
+        else:
+            kept.append(token)
+    return kept + ["--", *expressions] if expressions else kept
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_expression_after_dashes(list(sys.argv[1:] if argv is None else argv)))
     if args.command is None:
         parser.print_help()
+        return EXIT_INVALID
+    problem = _usage_problem(args)
+    if problem:
+        sys.stderr.write(f"ppc-verify {args.command}: {problem}\n")
         return EXIT_INVALID
     handler = {
         "check": _cmd_check,
@@ -316,9 +378,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return handler(args)
     except KeyboardInterrupt:
-        return 130
-    except BrokenPipeError:
-        return EXIT_PASS
+        sys.stderr.write(f"ppc-verify {args.command}: interrupted\n")
+        return EXIT_INTERRUPTED
+    except OutputError as exc:  # standard output closed or full: one line, no traceback
+        silence_stdout()
+        sys.stderr.write(f"ppc-verify {args.command}: {exc}\n")
+        return EXIT_INVALID
 
 
 def console_main() -> None:

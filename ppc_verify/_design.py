@@ -24,7 +24,7 @@ from pydantic import (
 
 from ._certificate import CertificateRecord
 from ._errors import InputError, Problem
-from ._jsonload import MAX_FILE_BYTES, read_json_file
+from ._jsonload import MAX_EXPRESSION_LENGTH, MAX_FILE_BYTES, read_json_file
 from ._numbers import exact_to_json, format_exact, parse_exact
 
 __all__ = [
@@ -89,7 +89,7 @@ class ExponentialPerformance(_Model):
 class ExpressionPerformance(_Model):
     """Any allow-listed expression in ``t`` (parsed safely, never evaluated as Python)."""
 
-    expr: Annotated[str, Field(max_length=10_000)]
+    expr: Annotated[str, Field(max_length=MAX_EXPRESSION_LENGTH)]
 
     def describe(self) -> str:
         return self.expr
@@ -474,6 +474,13 @@ def design_from_data(data: Any) -> Design:
         raise InputError(validation_problems(exc)) from None
     except RecursionError:
         raise InputError("design is nested too deeply") from None
+
+
+def declared_name(data: Any) -> str:
+    """The ``name`` a parsed design file declares, when it is a usable one, even if the rest of
+    the file is invalid (so that an error report can say which design it is)."""
+    name = data.get("name") if isinstance(data, dict) else None
+    return name if isinstance(name, str) and len(name) <= MAX_NAME else ""
 
 
 def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:

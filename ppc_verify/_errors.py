@@ -39,5 +39,10 @@ class ExpressionError(InputError):
     """A performance expression was refused (not on the allow-list, too large, malformed)."""
 
 
+class OutputError(PPCVerifyError, OSError):
+    """An output cannot be written (a missing folder, a full disk, a closed standard output):
+    exit code 2, with one line naming the output and the reason."""
+
+
 class BudgetExceeded(PPCVerifyError, TimeoutError):
     """Symbolic or numerical work ran out of its time or size budget."""

@@ -71,6 +71,7 @@ from mpmath.ctx_mp import MPContext
 
 from ppc_verify._budget import time_limit
 from ppc_verify._errors import BudgetExceeded, ExpressionError
+from ppc_verify._jsonload import MAX_EXPRESSION_LENGTH
 
 __all__ = [
     "ALLOWED_CONSTANTS",
@@ -151,7 +152,7 @@ class ExpressionLimits:
         meet a pathological case the rules above do not foresee; it is refused, not waited for.
     """
 
-    max_length: int = 2000
+    max_length: int = MAX_EXPRESSION_LENGTH
     max_depth: int = 40
     max_nodes: int = 400
     max_literal_digits: int = 60

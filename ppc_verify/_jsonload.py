@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,10 @@ MAX_FILE_BYTES = 1_000_000
 
 MAX_NESTING = 64
 """Deepest accepted nesting of JSON arrays and objects."""
+
+MAX_EXPRESSION_LENGTH = 2000
+"""Longest performance expression, in characters: the design schema's ``maxLength`` and the
+expression parser's default limit are this one number."""
 
 
 def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -60,8 +65,9 @@ def parse_json_text(text: str, *, source: str = "") -> Any:
             object_pairs_hook=_no_duplicate_keys,
         )
     except json.JSONDecodeError as exc:
-        where = f"line {exc.lineno} column {exc.colno}"
-        raise InputError(f"not valid JSON ({exc.msg} at {where})") from None
+        # some of json's messages already end in "at" ("Invalid control character at")
+        what = exc.msg.removesuffix(" at")
+        raise InputError(f"not valid JSON ({what} at line {exc.lineno} column {exc.colno})") from None
     except RecursionError:
         raise InputError(f"JSON nesting deeper than {MAX_NESTING} levels") from None
 
@@ -70,7 +76,11 @@ def read_json_file(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Any:
     """Read and parse one design file; every failure is an :class:`InputError` (exit code 2)."""
     path = Path(path)
     try:
-        size = path.stat().st_size
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            what = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+            raise InputError(f"{path} is {what}")
+        size = info.st_size
         if size > max_bytes:
             raise InputError(f"file is {size} bytes, over the limit of {max_bytes} bytes")
         with path.open("rb") as handle:

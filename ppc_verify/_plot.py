@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, TextIO
 
 import numpy as np
 
+from ._atomic import atomic_path
 from ._design import Design
 from ._errors import InputError, PPCVerifyError
 from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
@@ -19,7 +20,7 @@ from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PlotDependencyError", "plot_simulation", "save_simulation"]
+__all__ = ["PlotDependencyError", "plot_format_problem", "plot_formats", "plot_simulation", "save_simulation"]
 
 MAX_LINES = 60
 """At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
@@ -27,6 +28,39 @@ MAX_LINES = 60
 
 class PlotDependencyError(PPCVerifyError, ImportError):
     """matplotlib is not installed."""
+
+
+_NEEDS_MORE = frozenset({"pgf"})
+"""Formats matplotlib names but cannot write without more software (pgf needs LaTeX)."""
+
+
+def _matplotlib_figure() -> Any:
+    try:
+        from matplotlib.figure import Figure
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise PlotDependencyError(
+            "plotting needs matplotlib: pip install 'ppc-verify[plot]'"
+        ) from None
+    return Figure
+
+
+def plot_formats() -> list[str]:
+    """The file extensions :func:`plot_simulation` writes (``png``, ``pdf``, ``svg`` …)."""
+    _matplotlib_figure()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return sorted(set(FigureCanvasBase.get_supported_filetypes()) - _NEEDS_MORE)
+
+
+def plot_format_problem(path: str | Path) -> str | None:
+    """Why ``path`` names no image format :func:`plot_simulation` can write, or ``None``.
+    Raises :class:`PlotDependencyError` without matplotlib (both checked before a run)."""
+    formats = plot_formats()
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix in formats:
+        return None
+    what = f"unknown image format {suffix!r}" if suffix else "no file extension to choose the image format"
+    return f"{path}: {what}; use one of .{', .'.join(formats)}"
 
 
 def _trajectories(result: SimulationResult) -> Trajectories:
@@ -51,13 +85,12 @@ def plot_simulation(
     ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions and
     velocities of the agents), ``"all"`` both side by side. Switching instants are dotted
     vertical lines; a breach or violation is marked; the title carries the status."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise PlotDependencyError(
-            "plotting needs matplotlib: pip install 'ppc-verify[plot]'"
-        ) from None
+    Figure = _matplotlib_figure()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    problem = plot_format_problem(path)
+    if problem:
+        raise InputError(problem)
     traj = _trajectories(result)
     columns = {"all": 2, "relative": 1, "states": 1}[panels]
     fig = Figure(figsize=(6.4 * columns, 6.4), layout="constrained")
@@ -88,7 +121,8 @@ def plot_simulation(
         color="black" if result.ok else "red",
     )
     out = Path(path)
-    fig.savefig(out, dpi=dpi)
+    with atomic_path(out) as temporary:
+        fig.savefig(temporary, dpi=dpi, format=out.suffix.lower().lstrip("."))
     return out
 
 
@@ -178,16 +212,30 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
     m = len(result.edges)
     yhat, zhat, active = traj.normalized_errors(m)
     if out.suffix.lower() == ".npz":
-        np.savez_compressed(
-            out, t=traj.times, x=traj.x, v=traj.v, yhat=yhat, zhat=zhat, active=active,
-            edges=np.array(result.edges, dtype=np.int64).reshape(m, 2),
-            switching_instants=np.array(traj.switching_instants),
-            edge_max_abs_yhat=result.edge_max_abs_yhat, edge_max_abs_zhat=result.edge_max_abs_zhat,
-            status=np.array(result.status), message=np.array(result.message),
-        )
+        with atomic_path(out, suffix=".npz") as temporary:
+            _save_npz(temporary, result, traj, (yhat, zhat, active))
         return out
     if out.suffix.lower() != ".csv":
         raise InputError(f"cannot save to {out.name!r}: use a .npz or .csv file name")
+    with atomic_path(out) as temporary, temporary.open("w", newline="", encoding="utf-8") as handle:
+        _write_csv(handle, result, traj, (yhat, zhat, active))
+    return out
+
+
+def _save_npz(path: Path, result: SimulationResult, traj: Trajectories, errors: tuple[np.ndarray, ...]) -> None:
+    yhat, zhat, active = errors
+    m = len(result.edges)
+    np.savez_compressed(
+        path, t=traj.times, x=traj.x, v=traj.v, yhat=yhat, zhat=zhat, active=active,
+        edges=np.array(result.edges, dtype=np.int64).reshape(m, 2),
+        switching_instants=np.array(traj.switching_instants),
+        edge_max_abs_yhat=result.edge_max_abs_yhat, edge_max_abs_zhat=result.edge_max_abs_zhat,
+        status=np.array(result.status), message=np.array(result.message),
+    )
+
+
+def _write_csv(handle: TextIO, result: SimulationResult, traj: Trajectories, errors: tuple[np.ndarray, ...]) -> None:
+    yhat, zhat, active = errors
     n, d = traj.x.shape[1], traj.x.shape[2]
 
     def coords(prefix: str, label: str) -> list[str]:
@@ -198,15 +246,13 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
     header += [c for a in range(n) for c in coords("v", str(a + 1))]
     header += [c for i, j in result.edges for c in coords("yhat", f"{i}-{j}")]
     header += [c for i, j in result.edges for c in coords("zhat", f"{i}-{j}")]
-    with out.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        handle.write(f"# ppc-verify simulation: status {result.status}; {result.message}\n")
-        writer.writerow(header)
-        for r, t in enumerate(traj.times):
-            mask = np.repeat(active[r], d)
-            ys = [repr(float(v)) if on else "" for v, on in zip(yhat[r].ravel(), mask, strict=True)]
-            zs = [repr(float(v)) if on else "" for v, on in zip(zhat[r].ravel(), mask, strict=True)]
-            xs = [repr(v) for v in traj.x[r].ravel().tolist()]
-            vs = [repr(v) for v in traj.v[r].ravel().tolist()]
-            writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs])
-    return out
+    writer = csv.writer(handle)
+    handle.write(f"# ppc-verify simulation: status {result.status}; {result.message}\n")
+    writer.writerow(header)
+    for r, t in enumerate(traj.times):
+        mask = np.repeat(active[r], d)
+        ys = [repr(float(v)) if on else "" for v, on in zip(yhat[r].ravel(), mask, strict=True)]
+        zs = [repr(float(v)) if on else "" for v, on in zip(zhat[r].ravel(), mask, strict=True)]
+        xs = [repr(v) for v in traj.x[r].ravel().tolist()]
+        vs = [repr(v) for v in traj.v[r].ravel().tolist()]
+        writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs])

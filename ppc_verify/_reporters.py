@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 from typing import ClassVar
 
 from ._report import CheckReport
@@ -21,14 +22,31 @@ __all__ = [
 
 
 class Reporter:
-    """Base class: ``render`` returns the whole output for a list of reports."""
+    """Base class: ``render`` returns the whole output for a list of reports.
+
+    A reporter whose format can be written one design at a time (``streams``) builds
+    ``render`` from ``render_item`` (the text of the ``index``-th report, written as soon as it
+    is known) and ``render_end`` (what follows the last one), so a streamed run prints exactly
+    what ``render`` returns.
+    """
 
     name: ClassVar[str] = ""
+    streams: ClassVar[bool] = False
 
     def __init__(self, *, ascii_only: bool = False) -> None:
         self.ascii_only = ascii_only
 
     def render(self, reports: list[CheckReport]) -> str:
+        if not self.streams:
+            raise NotImplementedError
+        items = "".join(self.render_item(r, k) for k, r in enumerate(reports))
+        return items + self.render_end(reports)
+
+    def render_item(self, report: CheckReport, index: int) -> str:
+        raise NotImplementedError
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        """After the last report; ``unchecked`` designs were not reached (an interrupted run)."""
         raise NotImplementedError
 
 
@@ -59,17 +77,20 @@ class TextReporter(Reporter):
     """One block per design: ᾱ with its method, one line per condition, assumptions, verdict."""
 
     name = "text"
+    streams = True
 
-    def render(self, reports: list[CheckReport]) -> str:
-        blocks = [self.render_one(r) for r in reports]
-        if len(reports) > 1:
-            blocks.append(summary_line(reports))
-        return "\n\n".join(blocks) + "\n"
+    def render_item(self, report: CheckReport, index: int) -> str:
+        return ("\n" if index else "") + self.render_one(report) + "\n"
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        if len(reports) > 1 or unchecked:
+            return ("\n" if reports else "") + summary_line(reports, unchecked=unchecked) + "\n"
+        return ""
 
     def render_one(self, r: CheckReport) -> str:
         a = self.ascii_only
         alpha = "alpha" if a else "ᾱ"
-        title = r.name or "(unnamed design)"
+        title = r.name or (Path(r.file).name if r.file else "(unnamed design)")
         lines = [f"{title}" + (f"  [{r.file}]" if r.file else "")]
         if r.verdict == "error":
             lines += [f"  error  {e.path + ': ' if e.path else ''}{e.message}" for e in r.errors]
@@ -129,13 +150,15 @@ class TextReporter(Reporter):
         return "\n".join(one_line(line) for line in lines)
 
 
-def summary_line(reports: list[CheckReport]) -> str:
-    """``12 designs: 10 pass, 1 fail, 1 invalid``."""
+def summary_line(reports: list[CheckReport], *, unchecked: int = 0) -> str:
+    """``12 designs: 10 pass, 1 fail, 1 invalid``, and ``(interrupted: N not checked)`` after
+    a run that stopped early."""
     n_pass = sum(r.verdict == "pass" for r in reports)
     n_fail = sum(r.verdict == "fail" for r in reports)
     n_err = sum(r.verdict == "error" for r in reports)
     noun = "design" if len(reports) == 1 else "designs"
-    return f"{len(reports)} {noun}: {n_pass} pass, {n_fail} fail, {n_err} invalid"
+    line = f"{len(reports)} {noun}: {n_pass} pass, {n_fail} fail, {n_err} invalid"
+    return line + (f" (interrupted: {unchecked} not checked)" if unchecked else "")
 
 
 class JsonReporter(Reporter):
@@ -210,23 +233,28 @@ class GitHubReporter(Reporter):
     by the text report."""
 
     name = "github"
+    streams = True
 
-    def render(self, reports: list[CheckReport]) -> str:
-        lines = []
-        for r in reports:
-            if r.verdict == "pass":
-                continue
-            file = _escape_property(r.file or r.name or "design")
-            if r.verdict == "error":
-                title = "ppc-verify invalid input"
-            else:
-                title = "ppc-verify " + " ".join(failed_ids(r))
-            message = _escape_message("\n".join(r.failures) or r.verdict)
-            lines.append(f"::error file={file},title={_escape_property(title)}::{message}")
-        text = TextReporter(ascii_only=self.ascii_only).render(reports)
-        if len(reports) == 1:
-            text += summary_line(reports) + "\n"
-        return "\n".join(lines) + ("\n" if lines else "") + text
+    def render_item(self, report: CheckReport, index: int) -> str:
+        text = TextReporter(ascii_only=self.ascii_only).render_item(report, index)
+        return self.annotation(report) + text
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        end = TextReporter(ascii_only=self.ascii_only).render_end(reports, unchecked=unchecked)
+        return end or summary_line(reports) + "\n"
+
+    @staticmethod
+    def annotation(r: CheckReport) -> str:
+        """The ``::error`` line of a failing or invalid design (``""`` for a pass)."""
+        if r.verdict == "pass":
+            return ""
+        file = _escape_property(r.file or r.name or "design")
+        if r.verdict == "error":
+            title = "ppc-verify invalid input"
+        else:
+            title = "ppc-verify " + " ".join(failed_ids(r))
+        message = _escape_message("\n".join(r.failures) or r.verdict)
+        return f"::error file={file},title={_escape_property(title)}::{message}\n"
 
 
 REPORTERS: dict[str, type[Reporter]] = {

@@ -220,14 +220,17 @@ class SimulationResult:
             f"simulation: {self.status} ({self.jacobian} J, horizon {self.horizon:g} s)",
             f"  {self.message}",
             f"  max |ŷ| = {self.max_abs_yhat:.6g}, max |ẑ| = {self.max_abs_zhat:.6g}",
-            "  spread x: " + ", ".join(f"{a:.3g} → {b:.3g}" for a, b in zip(
-                self.initial_spread_x, self.spread_x, strict=True)),
-            "  spread v: " + ", ".join(f"{a:.3g} → {b:.3g}" for a, b in zip(
-                self.initial_spread_v, self.spread_v, strict=True)),
+            self._spread_line("x", self.initial_spread_x, self.spread_x),
+            self._spread_line("v", self.initial_spread_v, self.spread_v),
             f"  integrator: {s.method}, {s.steps} steps, {s.nfev} evaluations, {s.segments} segments, "
             f"{s.wall_time:.3g} s",
         ]
         return "\n".join(lines)
+
+    def _spread_line(self, which: str, start: tuple[float, ...], end: tuple[float, ...]) -> str:
+        if self.t_final <= 0:  # the run stopped before its first step: no "3 → 3"
+            return f"  spread {which}: " + ", ".join(f"{a:.3g}" for a in start) + " (at t = 0; the run did not start)"
+        return f"  spread {which}: " + ", ".join(f"{a:.3g} → {b:.3g}" for a, b in zip(start, end, strict=True))
 
     def to_json(self, *, per_edge: bool | None = None) -> dict[str, Any]:
         """JSON-ready dict (no trajectories; every number finite). ``per_edge`` (default: when
@@ -323,7 +326,7 @@ class _FunnelTable:
             bad = int(np.flatnonzero(~(np.isfinite(out) & (out > 0)))[0])
             raise _Abort(
                 f"ρ given at {self.paths[bad]} is not a positive finite number at t = {t:.12g} "
-                f"(value {out[bad]!r}); a performance function must satisfy ρ(t) > 0"
+                f"(value {float(out[bad])!r}); a performance function must satisfy ρ(t) > 0"
             )
         return out
 
@@ -724,6 +727,8 @@ def _as_fraction(value: Any, what: str) -> Fraction:
         return value
     if isinstance(value, bool) or not isinstance(value, int | float | str):
         raise InputError(f"{what} must be a number, got {value!r}")
+    if isinstance(value, float):
+        value = float(value)  # a numpy float's repr is "np.float64(...)", not a number
     try:
         return Fraction(repr(value)) if isinstance(value, float) else Fraction(value)
     except (ValueError, ZeroDivisionError, OverflowError):
@@ -882,13 +887,8 @@ def simulate(
         status, message, t_end, state, where = outcome_or_result
         return result(status, message, t_end, state, **where)
     state = outcome_or_result
-    worst_y, worst_z = float(run.max_y.max(initial=0.0)), float(run.max_z.max(initial=0.0))
-    return result(
-        "ok",
-        f"every active edge stayed inside both funnels on [0, {horizon_f:g}] "
-        f"(max |ŷ| = {worst_y:.4g}, max |ẑ| = {worst_z:.4g})",
-        horizon_f, state,
-    )
+    # the maxima are fields of the result (and a line of its summary), not part of the message
+    return result("ok", f"every active edge stayed inside both funnels on [0, {horizon_f:g}]", horizon_f, state)
 
 
 def _single_threaded_blas() -> Any:

@@ -1431,7 +1431,9 @@ def _marks(ascii_only: bool) -> tuple[str, str]:
 def render_certificate(cert: Certificate, *, ascii_only: bool = False) -> str:
     """The text the CLI prints: gains, margin, each condition's slack, solve time, conflicts."""
     ok, bad = _marks(ascii_only)
-    lines = [f"synthesis ({cert.objective}): {cert.outcome} - {cert.message}"]
+    # a message that already starts with the outcome ("certified: margin ...") is not repeated
+    head = cert.message if cert.message.startswith(cert.outcome) else f"{cert.outcome} - {cert.message}"
+    lines = [f"synthesis ({cert.objective}): {head}"]
     if cert.feasible:
         assert cert.margin is not None and cert.objective_value is not None
         lines.append(f"  margin {float(cert.margin):.6g} (exact {format_exact(cert.margin)}): every "
