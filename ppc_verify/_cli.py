@@ -274,8 +274,6 @@ def _simulate_outputs_problem(args: argparse.Namespace) -> str | None:
         problem = plot_format_problem(args.plot) or output_problem(args.plot, inputs=[args.file])
         if problem:
             return f"--plot {problem}"
-        if args.save and output_problem(args.plot, inputs=[args.save]):
-            return "--plot and --save name the same file"
     return None
 
 

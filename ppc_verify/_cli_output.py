@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -90,6 +92,20 @@ def write_file(path: str, text: str) -> None:
     write_text_atomic(path, text)
 
 
+@contextlib.contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold Ctrl-C back for the duration (it is delivered right after), where available."""
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    mask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        mask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def exit_code_of(reports: Iterable[CheckReport]) -> int:
     """2 if any input is invalid, else 1 if any design fails, else 0."""
     verdicts = {r.verdict for r in reports}
@@ -120,9 +136,10 @@ def emit_reports(
     interrupted = False
     try:
         for report in reports:
-            if stream is not None:
-                write_stdout(stream.render_item(report, len(done)))
-            done.append(report)
+            with _sigint_deferred():   # a result is counted exactly when it was printed
+                if stream is not None:
+                    write_stdout(stream.render_item(report, len(done)))
+                done.append(report)
     except KeyboardInterrupt:
         interrupted = True
     finally:

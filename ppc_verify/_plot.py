@@ -7,12 +7,13 @@ object-oriented API with the Agg canvas, so the caller's pyplot backend is never
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, TextIO
 
 import numpy as np
 
-from ._atomic import atomic_path
+from ._atomic import atomic_path, write_text_atomic
 from ._design import Design
 from ._errors import InputError, PPCVerifyError
 from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
@@ -217,8 +218,9 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
         return out
     if out.suffix.lower() != ".csv":
         raise InputError(f"cannot save to {out.name!r}: use a .npz or .csv file name")
-    with atomic_path(out) as temporary, temporary.open("w", newline="", encoding="utf-8") as handle:
-        _write_csv(handle, result, traj, (yhat, zhat, active))
+    text = io.StringIO(newline="")
+    _write_csv(text, result, traj, (yhat, zhat, active))
+    write_text_atomic(out, text.getvalue())
     return out
 
 

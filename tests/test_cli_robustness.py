@@ -1,0 +1,556 @@
+"""The CLI neither fails open nor loses data: unreadable inputs are errors, outputs are checked
+before the work and written atomically, no tracebacks, results stream and survive Ctrl-C.
+
+Permission tests run as any user: as root (who bypasses permissions) the refusal is simulated by
+making the relevant ``os`` calls raise ``PermissionError`` for the protected folder.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ppc_verify import _atomic
+from ppc_verify._cli import main
+from ppc_verify._inputs import expand_inputs
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+NO_GAINS = ROOT / "examples" / "hou-cheng-2024-no-gains.json"
+A3_AT_ZERO = ROOT / "tests" / "cases" / "fail-a3-on-boundary" / "design.json"
+DESTROYS = "is one of the input designs; writing it would destroy the design"
+
+
+def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def design(name: str, **gains: Any) -> dict[str, Any]:
+    data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
+    data["name"] = name
+    data["gains"].update(gains)
+    return data
+
+
+def write(path: Path, data: dict[str, Any] | str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(data if isinstance(data, str) else json.dumps(data), encoding="utf-8")
+    return path
+
+
+def _under(path: Any, folder: Path) -> bool:
+    try:
+        text = os.fsdecode(path) if not isinstance(path, int) else ""
+    except TypeError:
+        return False
+    resolved = os.path.abspath(text)
+    return resolved == str(folder) or resolved.startswith(str(folder) + os.sep)
+
+
+def deny(monkeypatch: pytest.MonkeyPatch, folder: Path, *, search: bool) -> None:
+    """Make ``folder`` unreadable (``search=False``: it cannot be listed) or unsearchable
+    (``search=True``: nothing inside it can even be looked at)."""
+    folder.chmod(0o000 if search else 0o300)
+    if os.geteuid() != 0:
+        return
+    denied = PermissionError(errno.EACCES, "Permission denied")
+
+    def wrap(function: Callable[..., Any], test: Callable[[Any], bool]) -> Callable[..., Any]:
+        def guarded(path: Any, *args: Any, **kwargs: Any) -> Any:
+            if test(path):
+                raise PermissionError(denied.errno, denied.strerror, os.fsdecode(path))
+            return function(path, *args, **kwargs)
+        return guarded
+
+    def inside(path: Any) -> bool:
+        return _under(path, folder) and os.path.abspath(os.fsdecode(path)) != str(folder)
+
+    monkeypatch.setattr(os, "scandir", wrap(os.scandir, lambda p: _under(p, folder)))
+    if search:
+        real_access = os.access
+        monkeypatch.setattr(os, "stat", wrap(os.stat, inside))
+        monkeypatch.setattr(os, "access", lambda p, mode, **kw: not _under(p, folder) and real_access(p, mode, **kw))
+
+
+def _unlock(folder: Path) -> None:
+    folder.chmod(0o755)
+    for child in folder.iterdir():
+        if child.is_dir() and not child.is_symlink():
+            _unlock(child)
+
+
+@pytest.fixture
+def restore_modes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """Give the folders back their permissions, so that pytest can remove them."""
+    yield
+    monkeypatch.undo()
+    _unlock(tmp_path)
+
+
+# --------------------------------------------------------------------- inputs that cannot be read
+
+
+def test_unreadable_subfolder_is_an_error_not_a_skipped_failure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], restore_modes: None
+) -> None:
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    write(root / "locked" / "b-fails.json", design("b-fails", h3=4.5))   # C2 fails
+    deny(monkeypatch, root / "locked", search=False)
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(root)], capsys)
+    assert code == 2
+    reports = json.loads(out)
+    assert [(r["file"], r["verdict"]) for r in reports] == [
+        (str(root / "a.json"), "pass"), (str(root / "locked"), "error"),
+    ]
+    assert "cannot read folder" in reports[1]["errors"][0]["message"]
+    assert "Permission denied" in reports[1]["errors"][0]["message"]
+
+
+def test_unreadable_hidden_folder_is_not_examined(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], restore_modes: None
+) -> None:
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    write(root / ".git" / "x.json", "{}")
+    deny(monkeypatch, root / ".git", search=False)
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(root)], capsys)
+    assert code == 0 and json.loads(out)["file"] == str(root / "a.json")
+
+
+def test_dangling_links_and_link_loops_are_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    (root / "gone.json").symlink_to(root / "missing.json")
+    (root / "folder-gone").symlink_to(tmp_path / "no-such-folder")  # might have held designs
+    (root / "loop.json").symlink_to(root / "loop.json")
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(root)], capsys)
+    assert code == 2
+    by_file = {r["file"]: r for r in json.loads(out)}
+    assert by_file[str(root / "a.json")]["verdict"] == "pass"
+    for name in ("gone.json", "folder-gone", "loop.json"):
+        report = by_file[str(root / name)]
+        assert report["verdict"] == "error"
+        assert report["errors"][0]["message"].startswith(f"dangling symbolic link {root / name}")
+    assert "loop of links" in by_file[str(root / "loop.json")]["errors"][0]["message"]
+    assert "no-such-folder" in by_file[str(root / "folder-gone")]["errors"][0]["message"]
+
+
+def test_glob_reports_dangling_matches_and_unreadable_folders(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, restore_modes: None
+) -> None:
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    write(root / "deep" / "locked" / "b.json", design("b"))
+    (root / "gone.json").symlink_to(root / "missing.json")
+    (root / "gone.txt").symlink_to(root / "missing.txt")   # not examined by *.json
+    deny(monkeypatch, root / "deep" / "locked", search=False)
+    flat = expand_inputs([f"{root}/*.json"])
+    assert [(i.path, i.ok) for i in flat] == [(f"{root}/a.json", True), (f"{root}/gone.json", False)]
+    deep = expand_inputs([f"{root}/**/*.json"])
+    # under ** any dangling link might have been a folder to descend into
+    assert [(i.path, i.ok) for i in deep] == [
+        (f"{root}/a.json", True), (f"{root}/deep/locked", False), (f"{root}/gone.json", False),
+        (f"{root}/gone.txt", False),
+    ]
+
+
+def test_links_to_folders_are_followed_once(tmp_path: Path) -> None:
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    write(tmp_path / "elsewhere" / "b.json", design("b"))
+    (root / "linked").symlink_to(tmp_path / "elsewhere")
+    (root / "back").symlink_to(root)   # a cycle: must end
+    items = expand_inputs([str(root)])
+    assert [i.path for i in items] == [str(root / "a.json"), str(root / "linked" / "b.json")]
+    assert all(i.ok for i in items)
+    globbed = expand_inputs([f"{root}/**/*.json"])
+    assert [i.path for i in globbed] == [str(root / "a.json"), str(root / "linked" / "b.json")]
+
+
+def test_input_below_an_unsearchable_folder_is_one_error_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], restore_modes: None
+) -> None:
+    locked = tmp_path / "locked"
+    target = write(locked / "d.json", design("d"))
+    deny(monkeypatch, locked, search=True)
+    code, out, err = run(["check", "--no-simulate", str(target)], capsys)
+    assert code == 2 and "Traceback" not in err
+    assert f"cannot read {target}: Permission denied" in out
+    for command in (["simulate"], ["synthesize"]):
+        code, out, err = run([*command, str(target)], capsys)
+        assert code == 2 and not out
+        assert err.count("\n") == 1 and "Permission denied" in err
+
+
+def test_a_fifo_is_not_read(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    os.mkfifo(root / "pipe.json")     # reading it would block forever
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(root)], capsys)
+    assert code == 2
+    assert [r["verdict"] for r in json.loads(out)] == ["pass", "error"]
+    code, out, _ = run(["check", "--no-simulate", str(root / "pipe.json")], capsys)
+    assert code == 2 and "not a regular file" in out
+
+
+# ------------------------------------------------------------------ outputs: atomic, checked first
+
+
+def full_disk_after(monkeypatch: pytest.MonkeyPatch, limit: int = 4096) -> None:
+    """Every file ``_atomic`` opens for writing takes ``limit`` bytes, then the disk is full."""
+    real_open = open
+
+    class Full:
+        def __init__(self, handle: Any) -> None:
+            self.handle, self.written = handle, 0
+
+        def write(self, data: bytes) -> int:
+            room = limit - self.written
+            self.handle.write(data[:room])
+            self.written += min(room, len(data))
+            if len(data) > room:
+                self.handle.flush()
+                raise OSError(errno.ENOSPC, "No space left on device")
+            return len(data)
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(self.handle, name)
+
+        def __enter__(self) -> Full:
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            self.handle.close()
+
+    def fake_open(file: Any, mode: str = "r", *args: Any, **kwargs: Any) -> Any:
+        handle = real_open(file, mode, *args, **kwargs)
+        return Full(handle) if "w" in mode else handle
+
+    monkeypatch.setattr(_atomic, "open", fake_open, raising=False)
+
+
+def test_synthesize_onto_its_own_input_on_a_full_disk_keeps_the_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    source = tmp_path / "design.json"
+    data = json.loads(NO_GAINS.read_text(encoding="utf-8"))
+    data["description"] = "x" * 5000          # the written design is longer than 4096 bytes
+    source.write_text(json.dumps(data), encoding="utf-8")
+    before = source.read_bytes()
+    full_disk_after(monkeypatch)
+    code, out, err = run(["synthesize", str(source), "--fix", "phi=1", "--no-simulate", "-o", str(source)], capsys)
+    assert code == 2 and not out
+    assert err == f"ppc-verify synthesize: cannot write {source}: No space left on device\n"
+    assert source.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.json"]   # no temporary file left
+    monkeypatch.undo()
+    code, out, _ = run(["synthesize", str(source), "--fix", "phi=1", "--no-simulate", "-o", str(source)], capsys)
+    assert code == 0 and json.loads(source.read_text())["gains"]["phi"] == 1
+
+
+def test_check_output_on_a_full_disk_keeps_the_old_report(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    report = tmp_path / "report.json"
+    report.write_text("old report\n")
+    full_disk_after(monkeypatch, limit=100)
+    code, out, err = run(["check", "--no-simulate", "--format", "json", "--output", str(report), str(EXAMPLE)], capsys)
+    assert code == 2 and "PASS" in out                 # the terminal got the streamed text
+    assert err == f"ppc-verify check: cannot write {report}: No space left on device\n"
+    assert report.read_text() == "old report\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json"]
+
+
+def test_simulate_save_and_plot_on_a_full_disk_keep_the_old_files(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    csv = tmp_path / "t.csv"
+    csv.write_text("old\n")
+    full_disk_after(monkeypatch, limit=1000)
+    code, _, err = run(["simulate", str(EXAMPLE), "--horizon", "1/2", "--save", str(csv)], capsys)
+    assert code == 2 and err == f"ppc-verify simulate: cannot write {csv}: No space left on device\n"
+    assert csv.read_text() == "old\n"
+    monkeypatch.undo()
+    from matplotlib.figure import Figure
+
+    png = tmp_path / "f.png"
+    png.write_bytes(b"old")
+    real_savefig = Figure.savefig
+
+    def savefig_then_full(self: Figure, fname: Any, **kwargs: Any) -> None:
+        real_savefig(self, fname, **kwargs)
+        Path(fname).write_bytes(Path(fname).read_bytes()[:64])
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", savefig_then_full)
+    code, _, err = run(["simulate", str(EXAMPLE), "--horizon", "1/2", "--plot", str(png)], capsys)
+    assert code == 2 and err == f"ppc-verify simulate: cannot write {png}: No space left on device\n"
+    assert png.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png", "t.csv"]
+
+
+def test_simulate_writes_whole_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import numpy as np
+
+    code, out, _ = run(["simulate", str(EXAMPLE), "--horizon", "1/2", "--save", str(tmp_path / "t.npz"),
+                        "--plot", str(tmp_path / "f.svg")], capsys)
+    assert code == 0 and f"wrote trajectories to {tmp_path / 't.npz'}" in out
+    with np.load(tmp_path / "t.npz") as saved:
+        assert saved["t"][0] == 0 and saved["t"][-1] == pytest.approx(0.5)
+    assert (tmp_path / "f.svg").read_text().rstrip().endswith("</svg>")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.svg", "t.npz"]
+
+
+def test_output_naming_an_input_design_is_refused_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "designs"
+    target = write(folder / "a.json", design("a"))
+    before = target.read_bytes()
+    for inputs in ([str(target)], [str(folder)], [f"{folder}/*.json"]):
+        code, out, err = run(["check", "--no-simulate", "--format", "json", "--output", str(target), *inputs], capsys)
+        assert code == 2 and not out
+        assert err == f"ppc-verify check: --output {target} {DESTROYS}\n"
+        assert target.read_bytes() == before
+    (tmp_path / "alias.json").symlink_to(target)
+    code, _, err = run(["check", "--no-simulate", "--output", str(tmp_path / "alias.json"), str(target)], capsys)
+    assert code == 2 and "one of the input designs" in err
+    odd = write(tmp_path / "design.csv", design("odd"))     # a design under a name --save accepts
+    code, _, err = run(["simulate", str(odd), "--save", str(odd)], capsys)
+    assert code == 2 and err == f"ppc-verify simulate: --save {odd} {DESTROYS}\n"
+    assert json.loads(odd.read_text())["name"] == "odd"
+
+
+@pytest.fixture
+def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The long work must not start when an output is unusable."""
+    from ppc_verify import _simulation
+
+    def refuse(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("the simulation ran although its output cannot be written")
+
+    monkeypatch.setattr(_simulation, "simulate", refuse)
+
+
+@pytest.mark.parametrize(("option", "value", "message"), [
+    ("--save", "{tmp}/missing/dir/t.csv", "--save {tmp}/missing/dir/t.csv: directory {tmp}/missing/dir does not exist"),
+    ("--save", "{tmp}/t.txt", "--save {tmp}/t.txt: the file name must end in .npz or .csv"),
+    ("--plot", "{tmp}/missing/f.png", "--plot {tmp}/missing/f.png: directory {tmp}/missing does not exist"),
+    ("--plot", "{tmp}/f.txt", "--plot {tmp}/f.txt: unknown image format 'txt'; use one of "),
+    ("--plot", "{tmp}/figure", "--plot {tmp}/figure: no file extension to choose the image format"),
+    ("--plot", "{tmp}", "--plot {tmp}: no file extension"),
+    ("--plot", "{tmp}/f.pgf", "--plot {tmp}/f.pgf: unknown image format 'pgf'"),
+])
+def test_simulate_outputs_are_checked_before_the_run(
+    option: str, value: str, message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], no_simulation: None,
+) -> None:
+    code, out, err = run(["simulate", str(EXAMPLE), option, value.format(tmp=tmp_path)], capsys)
+    assert code == 2 and not out
+    assert err.startswith("ppc-verify simulate: " + message.format(tmp=tmp_path)) and err.count("\n") == 1
+
+
+def test_outputs_in_an_unsearchable_folder_are_refused_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+    no_simulation: None, restore_modes: None,
+) -> None:
+    locked = tmp_path / "locked"
+    (locked / "inner").mkdir(parents=True)
+    deny(monkeypatch, locked, search=True)
+    code, _, err = run(["simulate", str(EXAMPLE), "--save", str(locked / "inner" / "t.csv")], capsys)
+    assert code == 2 and err.startswith(f"ppc-verify simulate: --save {locked / 'inner' / 't.csv'}: ")
+    assert "Traceback" not in err and err.count("\n") == 1
+    code, out, err = run(["check", "--no-simulate", "--output", str(locked / "r.xml"), str(EXAMPLE)], capsys)
+    assert code == 2 and not out and err.startswith(f"ppc-verify check: --output {locked / 'r.xml'}: ")
+
+
+def test_simulate_that_never_starts_says_so_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, out, _ = run(["simulate", str(A3_AT_ZERO), "--save", str(tmp_path / "t.csv")], capsys)
+    assert code == 1 and "assumption3-violated" in out
+    assert "nothing to plot or save: the run stopped before its first step" in out
+    spread = [line for line in out.splitlines() if "spread" in line]
+    assert spread == [
+        "  spread x: 5 (at t = 0; the run did not start)", "  spread v: 4.5 (at t = 0; the run did not start)",
+    ]
+    assert not list(tmp_path.iterdir())
+
+
+# -------------------------------------------------------------------------- standard output
+
+
+class FailingStdout:
+    def __init__(self, error: OSError) -> None:
+        self.error = error
+        self.encoding = "utf-8"
+
+    def write(self, text: str) -> int:
+        raise self.error
+
+    def flush(self) -> None:
+        raise self.error
+
+
+@pytest.mark.parametrize(("error", "reason"), [
+    (OSError(errno.ENOSPC, "No space left on device"), "No space left on device"),
+    (BrokenPipeError(errno.EPIPE, "Broken pipe"), "it was closed"),
+])
+def test_stdout_that_cannot_be_written_is_exit_2(
+    error: OSError, reason: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(sys, "stdout", FailingStdout(error))
+    code = main(["check", "--no-simulate", str(EXAMPLE)])
+    assert code == 2     # a pass that was never shown is not a pass
+    assert capsys.readouterr().err == f"ppc-verify check: cannot write to standard output: {reason}\n"
+
+
+@pytest.mark.parametrize("command", [
+    ["check", "--no-simulate", str(EXAMPLE)],
+    ["check", "--no-simulate", "--format", "json", str(EXAMPLE)],
+    ["schema", "design"],
+    ["alpha", "4.9*exp(-1.5*t) + 0.1"],
+])
+def test_stdout_on_a_full_device_is_one_line_and_exit_2(command: list[str]) -> None:
+    with open("/dev/full", "w") as full:
+        result = subprocess.run(
+            [sys.executable, "-m", "ppc_verify", *command], stdout=full, stderr=subprocess.PIPE,
+            text=True, timeout=120, check=False, cwd=ROOT,
+        )
+    assert result.returncode == 2
+    assert result.stderr == (
+        f"ppc-verify {command[0]}: cannot write to standard output: No space left on device\n"
+    )
+
+
+# ------------------------------------------------------------------------- streaming and Ctrl-C
+
+
+def test_check_prints_each_design_before_checking_the_next(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from ppc_verify import _batch
+
+    files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
+    events: list[str] = []
+    real_check = _batch.check_file
+
+    def recording_check(path: str, **kwargs: Any) -> Any:
+        events.append(f"check {Path(path).stem}")
+        return real_check(path, **kwargs)
+
+    class RecordingStdout:
+        encoding = "utf-8"
+
+        def write(self, text: str) -> int:
+            events.extend(f"print {line.split()[0]}" for line in text.splitlines() if line.startswith("d"))
+            events.extend("print summary" for line in text.splitlines() if line.startswith("3 designs"))
+            return len(text)
+
+        def flush(self) -> None:
+            pass
+
+    monkeypatch.setattr(_batch, "check_file", recording_check)
+    monkeypatch.setattr(sys, "stdout", RecordingStdout())
+    assert main(["check", "--no-simulate", *files]) == 0
+    assert events == [
+        "check d0", "print d0", "check d1", "print d1", "check d2", "print d2", "print summary",
+    ]
+
+
+def test_streamed_text_equals_the_whole_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from ppc_verify._check import check_files
+    from ppc_verify._reporters import reporter_named
+
+    files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=4.5))),
+             str(tmp_path / "missing.json")]
+    reports = check_files(files, simulate=False)
+    for fmt in ("text", "github"):
+        code, out, _ = run(["check", "--no-simulate", "--format", fmt, "--ascii", *files], capsys)
+        assert code == 2 and out == reporter_named(fmt, ascii_only=True).render(reports)
+    assert out.index("::error file=" + files[1]) < out.index("b  [" + files[1])
+
+
+def test_jobs_keep_the_input_order_although_the_first_design_finishes_last(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The first design waits (in its worker) until every other one has finished."""
+    from ppc_verify import _batch
+    from ppc_verify._batch import check_inputs
+
+    files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(4)]
+    finished = tmp_path / "finished.log"
+    real_check = _batch.check_file
+
+    def ordered_check(path: str, **kwargs: Any) -> Any:
+        import time
+
+        if path == files[0]:
+            for _ in range(600):     # at most 60 s, then the test fails on the order below
+                done = finished.read_text().split() if finished.exists() else []
+                if len(done) == len(files) - 1:
+                    break
+                time.sleep(0.1)
+        report = real_check(path, **kwargs)
+        with open(finished, "a") as log:
+            log.write(Path(path).stem + "\n")
+        return report
+
+    monkeypatch.setattr(_batch, "check_file", ordered_check)   # the forked workers inherit it
+    reports = list(check_inputs(expand_inputs(files), simulate=False, jobs=2))
+    assert [r.name for r in reports] == ["d0", "d1", "d2", "d3"]
+    assert finished.read_text().split() == ["d1", "d2", "d3", "d0"]
+
+
+def _interrupted_run(tmp_path: Path, extra: list[str], count: int = 300) -> tuple[int, str, str]:
+    folder = tmp_path / "many"
+    for k in range(count):
+        write(folder / f"d{k:03d}.json", design(f"d{k:03d}"))
+    with subprocess.Popen(
+        [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", "--ascii", *extra, str(folder)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+    ) as process:
+        assert process.stdout is not None and process.stderr is not None
+        seen = []
+        for line in process.stdout:
+            seen.append(line)
+            if line.strip() == "PASS":
+                break
+        process.send_signal(signal.SIGINT)
+        rest, err = process.stdout.read(), process.stderr.read()   # read() keeps what the loop read ahead
+        return process.wait(timeout=120), "".join(seen) + rest, err
+
+
+def test_ctrl_c_prints_what_finished_and_exits_130(tmp_path: Path) -> None:
+    code, out, err = _interrupted_run(tmp_path, [])
+    assert code == 130, err
+    assert "Traceback" not in err and err.endswith("ppc-verify check: interrupted\n")
+    finished = out.count("\n  PASS\n")
+    summary = out.splitlines()[-1]
+    assert 1 <= finished < 300
+    noun = "design" if finished == 1 else "designs"
+    interrupted = f"(interrupted: {300 - finished} not checked)"
+    assert summary == f"{finished} {noun}: {finished} pass, 0 fail, 0 invalid {interrupted}"
+
+
+def test_ctrl_c_with_jobs_and_an_output_file_keeps_the_finished_reports(tmp_path: Path) -> None:
+    report = tmp_path / "report.json"
+    code, out, err = _interrupted_run(tmp_path, ["--jobs", "2", "--format", "json", "--output", str(report)])
+    assert code == 130 and "Traceback" not in err, err
+    written = json.loads(report.read_text())
+    written = [written] if isinstance(written, dict) else written
+    assert 1 <= len(written) < 300 and all(r["verdict"] == "pass" for r in written)
+    assert [r["name"] for r in written] == [f"d{k:03d}" for k in range(len(written))]
+    assert out.count("\n  PASS\n") == len(written)
+    assert f"(interrupted: {300 - len(written)} not checked)" in out.splitlines()[-1]
