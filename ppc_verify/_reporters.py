@@ -229,8 +229,8 @@ def _escape_message(text: str) -> str:
 
 
 class GitHubReporter(Reporter):
-    """GitHub Actions workflow commands (one ``::error`` per failing or invalid design) followed
-    by the text report."""
+    """GitHub Actions workflow commands (one ``::error`` per failing or invalid design), each
+    just before that design's block of the text report, then the summary."""
 
     name = "github"
     streams = True

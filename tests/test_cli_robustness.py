@@ -554,3 +554,37 @@ def test_ctrl_c_with_jobs_and_an_output_file_keeps_the_finished_reports(tmp_path
     assert [r["name"] for r in written] == [f"d{k:03d}" for k in range(len(written))]
     assert out.count("\n  PASS\n") == len(written)
     assert f"(interrupted: {300 - len(written)} not checked)" in out.splitlines()[-1]
+
+
+def test_a_worker_that_dies_fails_its_design_closed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ppc_verify import _batch
+    from ppc_verify._batch import check_inputs
+
+    files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
+    real_check = _batch.check_file
+
+    def dying_check(path: str, **kwargs: Any) -> Any:
+        if path == files[1]:
+            os._exit(9)          # the worker is killed (out of memory, a signal)
+        return real_check(path, **kwargs)
+
+    monkeypatch.setattr(_batch, "check_file", dying_check)
+    reports = list(check_inputs(expand_inputs(files), simulate=False, jobs=2))
+    assert [r.file for r in reports] == files
+    assert reports[1].verdict == "error" and "ended abruptly" in reports[1].errors[0].message
+    assert all(r.verdict == "pass" or "ended abruptly" in r.errors[0].message for r in reports)
+
+
+def test_synthesize_output_is_checked_before_the_solve(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from ppc_verify import _synthesis
+
+    def refuse(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("synthesis ran although its output cannot be written")
+
+    monkeypatch.setattr(_synthesis, "synthesize", refuse)
+    target = tmp_path / "missing" / "out.json"
+    code, out, err = run(["synthesize", str(NO_GAINS), "--fix", "phi=1", "-o", str(target)], capsys)
+    assert code == 2 and not out
+    assert err == f"ppc-verify synthesize: --output {target}: directory {target.parent} does not exist\n"
