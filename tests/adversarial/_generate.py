@@ -168,7 +168,7 @@ EXTRA_CONTAINS: dict[str, list[str]] = {
     "alpha-pole": ["not available"],
     "alpha-sqrt-not-c1": ["not available", "C^1"],
     "alpha-kink": ["not available", "C^1"],
-    "alpha-leading-minus-option-like": ["usage"],
+    "alpha-leading-minus-option-like": ["not available", "<= 0"],
 }
 REFUSED_FRAGMENT = {
     "semicolon-statement": "syntax error",
@@ -1001,9 +1001,10 @@ def generate() -> None:
     )
     alpha(
         "alpha-leading-minus-option-like",
-        2,
+        1,
         "-t",
-        note="argparse takes '-t' for an unknown option: a usage error, exit 2 without a traceback",
+        note="an expression may start with a minus sign, with or without a space (not taken for an "
+        "option): rho = -t is 0 at t = 0 -> not usable, 1",
     )
 
 
