@@ -24,6 +24,7 @@ from ._design import load_design as load_design
 from ._errors import BudgetExceeded as BudgetExceeded
 from ._errors import ExpressionError as ExpressionError
 from ._errors import InputError as InputError
+from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
 from ._report import CheckReport as CheckReport
@@ -57,6 +58,7 @@ __all__ = [
     "Design",
     "ExpressionError",
     "InputError",
+    "OutputError",
     "PPCVerifyError",
     "Problem",
     "SimulationResult",
