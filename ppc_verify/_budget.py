@@ -120,9 +120,10 @@ def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
     signal.setitimer(signal.ITIMER_REAL, max(delay, 1e-6))
     try:
         yield
-    except (BudgetExceeded, GeneratorExit):
+    except (BudgetExceeded, GeneratorExit, KeyboardInterrupt):
         # GeneratorExit: the context manager itself is being closed (abandoned); never turn
-        # that into a budget error, which Python would print as "Exception ignored"
+        # that into a budget error, which Python would print as "Exception ignored".
+        # KeyboardInterrupt: Ctrl-C stops the run (see docs/cli.md), it is not a budget verdict
         raise
     except BaseException as exc:
         if fired:

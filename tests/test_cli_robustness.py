@@ -588,3 +588,21 @@ def test_synthesize_output_is_checked_before_the_solve(
     code, out, err = run(["synthesize", str(NO_GAINS), "--fix", "phi=1", "-o", str(target)], capsys)
     assert code == 2 and not out
     assert err == f"ppc-verify synthesize: --output {target}: directory {target.parent} does not exist\n"
+
+
+def test_ctrl_c_inside_a_time_limit_stays_ctrl_c() -> None:
+    """A budget that expired (and whose interrupt some library swallowed) must not turn a later
+    Ctrl-C into a budget verdict: the run stops instead of reporting the design."""
+    import time
+
+    from ppc_verify._budget import time_limit
+
+    with pytest.raises(KeyboardInterrupt):
+        with time_limit(0.02):
+            end = time.monotonic() + 5
+            try:
+                while time.monotonic() < end:
+                    pass
+            except Exception:  # noqa: BLE001 - library code that swallows everything
+                pass
+            raise KeyboardInterrupt
