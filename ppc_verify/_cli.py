@@ -11,6 +11,7 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
+from ._atomic import write_text_atomic
 from ._cli_output import (
     EXIT_FAIL,
     EXIT_INTERRUPTED,
@@ -21,7 +22,6 @@ from ._cli_output import (
     output_problem,
     silence_stdout,
     stdout_is_unicode,
-    write_file,
     write_stdout,
 )
 from ._errors import OutputError
@@ -231,7 +231,7 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
         if cert.feasible:
             result, validation = cert.validated_design(design, simulate=not args.no_simulate)
             if args.output:
-                write_file(args.output, design_json(result))
+                write_text_atomic(args.output, design_json(result))
     except (InputError, OutputError) as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID

@@ -29,7 +29,6 @@ __all__ = [
     "output_problem",
     "silence_stdout",
     "stdout_is_unicode",
-    "write_file",
     "write_stdout",
 ]
 
@@ -85,11 +84,6 @@ def output_problem(path: str, *, inputs: Iterable[str] = (), suffixes: Iterable[
         if _same_file(path, design):
             return f"{path} is one of the input designs; writing it would destroy the design"
     return check_writable(path)
-
-
-def write_file(path: str, text: str) -> None:
-    """Write an output file atomically (the old file stays whole if the write fails)."""
-    write_text_atomic(path, text)
 
 
 @contextlib.contextmanager
@@ -150,7 +144,7 @@ def emit_reports(
     if stream is not None:
         write_stdout(stream.render_end(done, unchecked=unchecked))
     if output:
-        write_file(output, machine.render(done))
+        write_text_atomic(output, machine.render(done))
     elif stream is None:
         write_stdout(machine.render(done))
         if interrupted:
