@@ -124,7 +124,8 @@ def emit_reports(
     run: what finished is still printed (and written), with the summary of the run. Returns
     the finished reports and whether the run was interrupted.
     """
-    machine = reporter_named(fmt, ascii_only=ascii_only)
+    # ``ascii_only`` is about the terminal; a file written with ``output`` is UTF-8
+    machine = reporter_named(fmt, ascii_only=ascii_only and not output)
     stream = reporter_named("text", ascii_only=ascii_only) if output else (machine if machine.streams else None)
     done: list[CheckReport] = []
     interrupted = False
