@@ -83,8 +83,11 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically."""
-    write_bytes_atomic(path, text.encode("utf-8"))
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically.
+
+    A character UTF-8 cannot carry (a lone surrogate from a file name that is not UTF-8) is
+    written as its ``\\udcff`` escape, which JSON reads back as the same string."""
+    write_bytes_atomic(path, text.encode("utf-8", "backslashreplace"))
 
 
 def _write(path: str | os.PathLike[str], fill: Callable[[BinaryIO], object]) -> None:

@@ -42,8 +42,9 @@ def write_stdout(text: str) -> None:
     try:
         try:
             sys.stdout.write(text)
-        except UnicodeEncodeError:
-            sys.stdout.write(text.encode("ascii", "replace").decode("ascii"))
+        except UnicodeEncodeError:  # a terminal that is not UTF-8, or a file name that is not
+            encoding = getattr(sys.stdout, "encoding", None) or "ascii"
+            sys.stdout.write(text.encode(encoding, "backslashreplace").decode(encoding))
         sys.stdout.flush()
     except OSError as exc:
         reason = "it was closed" if isinstance(exc, BrokenPipeError) else (exc.strerror or str(exc))

@@ -606,3 +606,20 @@ def test_ctrl_c_inside_a_time_limit_stays_ctrl_c() -> None:
             except Exception:  # noqa: BLE001 - library code that swallows everything
                 pass
             raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize("fmt", ["json", "junit", "github"])
+def test_a_file_name_that_is_not_utf8_is_written_as_an_escape(
+    fmt: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    root = tmp_path / "designs"
+    odd = root / os.fsdecode(b"\xff.json")       # a lone surrogate in Python's str
+    write(odd, design("odd"))
+    report = tmp_path / "report.out"
+    code, _, err = run(["check", "--no-simulate", "--format", fmt, "--output", str(report), str(root)], capsys)
+    assert code == 0, err
+    text = report.read_text(encoding="utf-8")      # valid UTF-8
+    if fmt == "json":
+        assert json.loads(text)["file"] == str(odd)  # the escape reads back as the same name
+    else:
+        assert "\\udcff.json" in text or "\\xdcff.json" in text
