@@ -480,7 +480,13 @@ def declared_name(data: Any) -> str:
     """The ``name`` a parsed design file declares, when it is a usable one, even if the rest of
     the file is invalid (so that an error report can say which design it is)."""
     name = data.get("name") if isinstance(data, dict) else None
-    return name if isinstance(name, str) and len(name) <= MAX_NAME else ""
+    if not isinstance(name, str) or len(name) > MAX_NAME:
+        return ""
+    try:
+        name.encode("utf-8")   # a lone surrogate is refused by the schema: not a usable name
+    except UnicodeEncodeError:
+        return ""
+    return name
 
 
 def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:

@@ -157,7 +157,9 @@ def test_an_invalid_design_is_called_by_its_name_or_its_file_name(
     broken.write_text("{")
     nameless = tmp_path / "nameless.json"
     nameless.write_text(json.dumps({"name": 7}))
-    for path in (broken, nameless):
+    surrogate = tmp_path / "surrogate.json"
+    surrogate.write_text('{"name": "x\\udcff"}')     # JSON can spell a lone surrogate; it is no name
+    for path in (broken, nameless, surrogate):
         code, out, _ = run(["check", str(path)], capsys)
         assert code == 2 and out.startswith(f"{path.name}  [{path}]\n")
     code, out, _ = run(["check", "--format", "json", str(typo)], capsys)
