@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -20,24 +21,36 @@ from ._errors import OutputError
 __all__ = ["atomic_path", "check_writable", "write_bytes_atomic", "write_text_atomic"]
 
 
+def _special(target: Path) -> bool:
+    """An existing target that is not a regular file (``/dev/null``, ``/dev/stdout``, a fifo):
+    it is written in place, never replaced (replacing would destroy the device node)."""
+    try:
+        return not stat.S_ISREG(os.stat(target).st_mode)
+    except OSError:
+        return False
+
+
 def check_writable(path: str | os.PathLike[str]) -> str | None:
     """Why ``path`` cannot be written (one line), or ``None`` when its directory accepts files.
 
     Used before long work starts, so that a run does not end in a write error.
     """
     target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
     try:
         if target.is_dir():
             return f"{target}: is a directory"
+        if _special(target):
+            return None if os.access(target, os.W_OK) else f"{target}: not writable"
+        target = Path(os.path.realpath(target))    # a link to a file: its target is replaced
+        parent = target.parent
         if not parent.exists():
-            return f"{target}: directory {parent} does not exist"
+            return f"{path}: directory {Path(path).parent} does not exist"
         if not parent.is_dir():
-            return f"{target}: {parent} is not a directory"
+            return f"{path}: {parent} is not a directory"
     except OSError as exc:  # e.g. a directory on the way that may not be searched
-        return f"{target}: cannot look into {parent}: {exc.strerror or exc}"
+        return f"{path}: cannot look into {Path(path).parent}: {exc.strerror or exc}"
     if not os.access(parent, os.W_OK | os.X_OK):
-        return f"{target}: directory {parent} is not writable"
+        return f"{path}: directory {parent} is not writable"
     return None
 
 
@@ -48,16 +61,26 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
     For writers that want a file name (``savefig``, ``np.savez``). ``suffix`` defaults to the
     target's own suffix so that writers choosing a format by extension pick the right one.
     On any exception the temporary file is removed and ``path`` is left untouched; an
-    ``OSError`` becomes an :class:`OutputError` naming ``path``.
+    ``OSError`` becomes an :class:`OutputError` naming ``path``. A symbolic link keeps
+    pointing where it did (the file it names is replaced); a device or fifo is written in
+    place.
     """
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
+    shown = Path(path)
+    if _special(shown):
+        try:
+            yield shown
+        except OSError as exc:
+            if isinstance(exc, OutputError):
+                raise
+            raise _output_error(shown, exc) from None
+        return
+    target = Path(os.path.realpath(shown))
     try:
         handle, temporary = tempfile.mkstemp(
-            prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix, dir=directory
+            prefix=f".{target.name}.", suffix=target.suffix if suffix is None else suffix, dir=target.parent
         )
     except OSError as exc:
-        raise _output_error(target, exc) from None
+        raise _output_error(shown, exc) from None
     os.close(handle)
     try:
         yield Path(temporary)
@@ -69,7 +92,7 @@ def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iter
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         if isinstance(exc, OSError) and not isinstance(exc, OutputError):
-            raise _output_error(target, exc) from None
+            raise _output_error(shown, exc) from None
         raise
 
 

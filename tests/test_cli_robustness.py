@@ -623,3 +623,32 @@ def test_a_file_name_that_is_not_utf8_is_written_as_an_escape(
         assert json.loads(text)["file"] == str(odd)  # the escape reads back as the same name
     else:
         assert "\\udcff.json" in text or "\\xdcff.json" in text
+
+
+def test_a_link_keeps_pointing_at_the_file_it_names(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    real = tmp_path / "reports" / "report.json"
+    write(real, "old")
+    link = tmp_path / "latest.json"
+    link.symlink_to(real)
+    code, _, _ = run(["check", "--no-simulate", "--format", "json", "--output", str(link), str(EXAMPLE)], capsys)
+    assert code == 0 and link.is_symlink() and os.readlink(link) == str(real)
+    assert json.loads(real.read_text())["verdict"] == "pass"
+    assert sorted(p.name for p in real.parent.iterdir()) == ["report.json"]
+
+
+def test_a_device_or_fifo_is_written_in_place_not_replaced(tmp_path: Path) -> None:
+    """``--output /dev/stdout`` must not replace the device node (the same code path as a fifo)."""
+    import stat
+    import threading
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    received: list[bytes] = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    _atomic.write_text_atomic(fifo, "whole report\n")
+    reader.join(timeout=10)
+    assert received == [b"whole report\n"]
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert _atomic.check_writable(fifo) is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
