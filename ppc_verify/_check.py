@@ -28,7 +28,7 @@ from ._report import (
     ErrorReport,
     SimulationReport,
 )
-from ._topology import SwitchingSignal, joint_connectivity, signal_of
+from ._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
 
 if TYPE_CHECKING:
     from ._alpha import AlphaBar
@@ -56,18 +56,22 @@ def missing_gains(design: Design) -> list[str]:
     return [name for name in POSITIVE_GAINS if name not in given]
 
 
-def design_alpha_bars(design: Design, *, budget_seconds: float = 10.0) -> dict[str, AlphaBar]:
-    """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of its edges."""
+def design_alpha_bars(
+    design: Design, *, budget_seconds: float = 10.0, signal: SwitchingSignal | None = None
+) -> dict[str, AlphaBar]:
+    """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of the edges of
+    the graphs its switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
     import time
 
     from ._alpha import alpha_bar, combine_max
 
+    active = reached_graphs(signal or signal_of(design))
     # one budget for the whole design (however many performance functions it has), shared in turn
     ends = time.monotonic() + DESIGN_BUDGET_FACTOR * budget_seconds
     result: dict[str, AlphaBar] = {}
     for which in ("y", "z"):
         bars = []
-        for func in distinct_functions(design, which):
+        for func in distinct_functions(design, which, active):
             share = min(budget_seconds, max(ends - time.monotonic(), MIN_FUNCTION_BUDGET))
             try:
                 bars.append(alpha_bar(func.spec, budget_seconds=share))
@@ -83,6 +87,7 @@ def design_alpha_bars(design: Design, *, budget_seconds: float = 10.0) -> dict[s
 
 def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> AlphaReport:
     claim_ok: bool | None = None
+    undecided = False
     if claimed is not None:
         if bar.problem is not None or bar.upper_bound is None:
             claim_ok = False
@@ -90,14 +95,31 @@ def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> Al
             claim_ok = True
         else:
             sign = bar.compare(claimed)
+            # an undecided comparison fails (conservative) and says so
+            undecided = sign is None
             claim_ok = sign is not None and sign <= 0
     data = bar.to_json()
     return AlphaReport(
         sup=data["sup"], value=data["value"], upper_bound=data["upper_bound"],
         method=data["method"], tail_proven=data["tail_proven"], argmax=data["argmax"],
         problem=data["problem"], claimed=None if claimed is None else format_exact(claimed),
-        claim_ok=claim_ok, functions=functions,
+        claim_ok=claim_ok, claim_undecided=undecided, functions=functions,
     )
+
+
+def _claim_failure(which: str, bar: AlphaReport) -> str:
+    """The line for a claimed ᾱ that failed: below the sup, undecided, or unconfirmable."""
+    head = f"alpha_bar.{which}: claimed {bar.claimed}"
+    if bar.problem is not None:
+        return f"{head} cannot be confirmed ({bar.problem})"
+    if bar.claim_undecided:
+        sup = bar.sup if bar.sup is not None else f"≈ {bar.value:.15g}" if bar.value is not None else "(unknown)"
+        return (
+            f"{head} could not be compared with the supremum {sup} (too close to "
+            f"decide; treated as failing): retry with a larger --budget, or claim a value further "
+            f"from the bound (any claim >= the certified upper bound {bar.upper_bound} is decided)"
+        )
+    return f"{head} is below the supremum {bar.sup or bar.upper_bound}"
 
 
 def _state_rows(values: list[Fraction | tuple[Fraction, ...]]) -> list[tuple[Fraction, ...]]:
@@ -174,13 +196,15 @@ def check(
                 for name in missing
             ]
         )
-    bars = design_alpha_bars(design, budget_seconds=budget_seconds)
+    signal = signal_of(design)
+    active = reached_graphs(signal)
+    bars = design_alpha_bars(design, budget_seconds=budget_seconds, signal=signal)
     claims = design.alpha_bar
     alpha_reports = {
         which: _alpha_report(
             bars[which],
             getattr(claims, which) if claims is not None else None,
-            len(distinct_functions(design, which)),
+            len(distinct_functions(design, which, active)),
         )
         for which in ("y", "z")
     }
@@ -192,7 +216,6 @@ def check(
         )
         for c in evaluate_conditions(gains, bars["y"], bars["z"])
     ]
-    signal = signal_of(design)
     a2 = joint_connectivity(design, signal)
     a2_report = AssumptionA2(
         holds=a2.holds,
@@ -201,6 +224,7 @@ def check(
         dwell_time=None if a2.dwell_time is None else format_exact(a2.dwell_time),
         periodic=signal.periodic,
         reason=a2.reason,
+        unused_graphs=unused_graphs(design, signal),
     )
     a3 = assumption3_initial(design, signal)
     simulation = validation_report(design) if simulate else SimulationReport(
@@ -238,12 +262,7 @@ def failure_items(report: CheckReport) -> list[tuple[str, str]]:
         if bar.problem:
             items.append((f"rho_{which}", f"rho_{which}: {bar.problem}"))
         if bar.claim_ok is False:
-            items.append((
-                f"alpha_bar.{which}",
-                f"alpha_bar.{which}: claimed {bar.claimed} is below the supremum {bar.sup or bar.upper_bound}"
-                if bar.problem is None
-                else f"alpha_bar.{which}: claimed {bar.claimed} cannot be confirmed ({bar.problem})",
-            ))
+            items.append((f"alpha_bar.{which}", _claim_failure(which, bar)))
     for c in report.conditions:
         if not c.holds:
             detail = f"slack {c.slack}" if c.slack is not None else (c.message or "")

@@ -21,7 +21,7 @@ CONDITION_TEXT = {
     "C1": "4 h1 h4 > (h3 - h2)^2",
     "C2": "h3 - h2 - 2 h5 alpha_y > 0",
     "C3": "h4 phi - h6 alpha_z > 0",
-    "C4": "2 h6 phi - a2 phi (h3 - h2) - 2 h6 a4 > 0",
+    "C4": "2 h6 phi - a2 phi |h3 - h2| - 2 h6 a4 > 0",
     "C5": "h5 > h4",
 }
 
@@ -113,11 +113,13 @@ def evaluate_conditions(
     results.append(
         _alpha_condition("C3", g["h4"] * g["phi"], g["h6"], alpha_z, _suggest_c3(g, alpha_z))
     )
-    c4 = 2 * g["h6"] * g["phi"] - g["a2"] * g["phi"] * d - 2 * g["h6"] * g["a4"]
+    # the proof's Young step bounds -(phi/2)(h3 - h2)(...) by its absolute value: C4 takes |d|
+    # (docs/theory.md, 'C4 and the sign of h3 − h2')
+    c4 = 2 * g["h6"] * g["phi"] - g["a2"] * g["phi"] * abs(d) - 2 * g["h6"] * g["a4"]
     results.append(
         ConditionResult(
             "C4", CONDITION_TEXT["C4"], c4 > 0, _fmt(c4), finite_float(c4),
-            suggestion=None if c4 > 0 else _suggest_c4(g, d),
+            suggestion=None if c4 > 0 else _suggest_c4(g, abs(d)),
         )
     )
     c5 = g["h5"] - g["h4"]
@@ -210,14 +212,15 @@ def _suggest_c3(g: dict[str, Fraction], alpha: Bound) -> str:
 
 
 def _suggest_c4(g: dict[str, Fraction], d: Fraction) -> str:
+    """Fixes for C4, where ``d`` is ``|h3 − h2|``."""
     phi, h6, a2, a4 = g["phi"], g["h6"], g["a2"], g["a4"]
     parts = []
     if phi > 0 and d > 0 and phi > a4:
-        parts.append(f"reduce a2 below 2 h6 (phi - a4)/(phi (h3 - h2)) = {_fmt(2 * h6 * (phi - a4) / (phi * d))}")
+        parts.append(f"reduce a2 below 2 h6 (phi - a4)/(phi |h3 - h2|) = {_fmt(2 * h6 * (phi - a4) / (phi * d))}")
     if h6 > 0:
         bound = phi * (2 * h6 - a2 * d) / (2 * h6)
         if bound > 0:
-            parts.append(f"reduce a4 below phi (2 h6 - a2 (h3 - h2))/(2 h6) = {_fmt(bound)}")
+            parts.append(f"reduce a4 below phi (2 h6 - a2 |h3 - h2|)/(2 h6) = {_fmt(bound)}")
     if phi > a4 and a2 * phi * d > 0:
-        parts.append(f"increase h6 above a2 phi (h3 - h2)/(2 (phi - a4)) = {_fmt(a2 * phi * d / (2 * (phi - a4)))}")
+        parts.append(f"increase h6 above a2 phi |h3 - h2|/(2 (phi - a4)) = {_fmt(a2 * phi * d / (2 * (phi - a4)))}")
     return ", or ".join(parts) or "make a2 and a4 small relative to h6 and phi"

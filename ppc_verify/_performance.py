@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from collections.abc import Collection
 from typing import TYPE_CHECKING, Literal
 
 from ._design import Design, ExponentialPerformance, ExpressionPerformance, parse_edge_key
@@ -55,8 +56,11 @@ class PerformanceFunction:
         return None
 
 
-def edge_functions(design: Design, which: Literal["y", "z"]) -> dict[frozenset[int], PerformanceFunction]:
-    """The ρ of every edge that appears in some graph (default or per-edge override)."""
+def edge_functions(
+    design: Design, which: Literal["y", "z"], graphs: Collection[str] | None = None
+) -> dict[frozenset[int], PerformanceFunction]:
+    """The ρ of every edge of the named graphs (all declared graphs when None): the default
+    function or the edge's override."""
     default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
     overrides: dict[frozenset[int], PerformanceFunction] = {}
     for key, override in design.performance.edges.items():
@@ -65,17 +69,23 @@ def edge_functions(design: Design, which: Literal["y", "z"]) -> dict[frozenset[i
         if spec is not None and pair is not None:
             overrides[pair] = PerformanceFunction(spec, f"performance.edges.{key}.{which}")
     result: dict[frozenset[int], PerformanceFunction] = {}
-    for edges in design.graphs.values():
+    for name, edges in design.graphs.items():
+        if graphs is not None and name not in graphs:
+            continue
         for i, j in edges:
             pair = frozenset((i, j))
             result[pair] = overrides.get(pair, default)
     return result
 
 
-def distinct_functions(design: Design, which: Literal["y", "z"]) -> list[PerformanceFunction]:
-    """The distinct ρ used by the design's edges (the default one if there are no edges)."""
+def distinct_functions(
+    design: Design, which: Literal["y", "z"], graphs: Collection[str] | None = None
+) -> list[PerformanceFunction]:
+    """The distinct ρ used by the edges of the named graphs (all declared graphs when None; the
+    default function if there are no edges). ᾱ is the sup over the edges of the graphs the
+    switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
     funcs: dict[str, PerformanceFunction] = {}
-    for func in edge_functions(design, which).values():
+    for func in edge_functions(design, which, graphs).values():
         funcs.setdefault(func.key, func)
     if not funcs:
         default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")

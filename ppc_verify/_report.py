@@ -33,6 +33,9 @@ class AlphaReport(_Out):
     problem: str | None = Field(None, description="why rho is not a usable performance function")
     claimed: str | None = None
     claim_ok: bool | None = None
+    claim_undecided: bool = Field(
+        False, description="the claim could not be compared with the supremum (claim_ok is false)"
+    )
     functions: int = Field(1, description="number of distinct performance functions (edges)")
 
 
@@ -54,6 +57,11 @@ class AssumptionA2(_Out):
     dwell_time: str | None
     periodic: bool
     reason: str | None = None
+    unused_graphs: list[str] = Field(
+        default_factory=list,
+        description="declared graphs the switching signal never activates (they enter neither "
+        "alpha_bar nor Assumption 2)",
+    )
 
 
 class AssumptionA3(_Out):

@@ -102,6 +102,9 @@ class TextReporter(Reporter):
                 lines.append(f"  {_mark(True, a)} A2  jointly connected: {nu}{short}{tau}")
             else:
                 lines.append(f"  {_mark(False, a)} A2  {a2.reason}")
+            if a2.unused_graphs:
+                unused = ", ".join(repr(g) for g in a2.unused_graphs)
+                lines.append(f"        never active (not in alpha_bar or A2): {unused}")
             a3 = r.assumptions.A3_initial
             if a3.holds is None:
                 lines.append(f"  {_mark(None, a)} A3  at t = 0: {a3.reason}")

@@ -19,7 +19,9 @@ __all__ = [
     "edge_sets",
     "is_connected",
     "joint_connectivity",
+    "reached_graphs",
     "signal_of",
+    "unused_graphs",
 ]
 
 
@@ -123,6 +125,18 @@ def signal_of(design: Design) -> SwitchingSignal:
     return SwitchingSignal(_merge(raw), sw.period is not None)
 
 
+def reached_graphs(signal: SwitchingSignal) -> tuple[str, ...]:
+    """The graphs the signal activates, in order of first activation (every segment of a valid
+    design has a positive length, so each graph of the cycle is active for some time)."""
+    return tuple(dict.fromkeys(s.graph for s in signal.cycle))
+
+
+def unused_graphs(design: Design, signal: SwitchingSignal) -> list[str]:
+    """Declared graphs the switching signal never activates, in declaration order."""
+    reached = set(reached_graphs(signal))
+    return [name for name in design.graphs if name not in reached]
+
+
 @dataclass(frozen=True)
 class JointConnectivity:
     """Assumption 2. ``nu`` is the interval length reported: one period for a repeating signal
@@ -190,12 +204,17 @@ def joint_connectivity(design: Design, signal: SwitchingSignal | None = None) ->
         nu = max(lengths)
         return JointConnectivity(True, nu, nu, tau)
     union: set[frozenset[int]] = set().union(*(edges[s.graph] for s in cycle))
+    names = ", ".join(reached_graphs(signal))
     if not is_connected(n, union):
-        names = ", ".join(dict.fromkeys(s.graph for s in cycle))
         return JointConnectivity(
             False, None, None, tau, f"the union of the graphs of one period ({names}) is not connected"
         )
-    return JointConnectivity(True, signal.period, _greedy_periodic(n, edges, signal), tau)
+    shortest = _greedy_periodic(n, edges, signal)
+    if shortest is None:  # cannot happen when the period's union is connected; never loop on it
+        return JointConnectivity(
+            False, None, None, tau, f"no run of one period ({names}) has a connected union"
+        )
+    return JointConnectivity(True, signal.period, shortest, tau)
 
 
 def _greedy_prefix(
@@ -217,11 +236,15 @@ def _greedy_prefix(
     return lengths, start
 
 
-def _greedy_periodic(n: int, edges: dict[str, set[frozenset[int]]], signal: SwitchingSignal) -> Fraction:
-    """Longest of the greedy runs from t = 0 of a periodic signal whose period is connected.
+def _greedy_periodic(
+    n: int, edges: dict[str, set[frozenset[int]]], signal: SwitchingSignal
+) -> Fraction | None:
+    """Longest of the greedy runs from t = 0 of a periodic signal, or None when a run of one
+    whole period is not connected.
 
-    A run starting at segment k spans at most one period; the start index modulo the cycle
-    length eventually repeats, after which the runs repeat."""
+    A run starting at segment k spans at most one period (m segments), so each run is cut after
+    m segments; the start index modulo m eventually repeats, after which the runs repeat: at most
+    m runs of at most m segments each."""
     cycle, period = signal.cycle, signal.period
     assert period is not None
     m = len(cycle)
@@ -235,12 +258,12 @@ def _greedy_periodic(n: int, edges: dict[str, set[frozenset[int]]], signal: Swit
     while k % m not in seen:
         seen.add(k % m)
         uf = _UnionFind(n)
-        j = k
-        while True:
+        for j in range(k, k + m):
             uf.add(edges[cycle[j % m].graph])
             if uf.components <= 1:
                 break
-            j += 1
+        else:
+            return None
         longest = max(longest, start_of(j + 1) - start_of(k))
         k = j + 1
     return longest
