@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Literal
 
 from ._conditions import POSITIVE_GAINS, evaluate_conditions
 from ._design import Design, load_design
-from ._errors import InputError, Problem
+from ._errors import InputError, Problem, shown_name
 from ._jsonload import MAX_FILE_BYTES
 from ._numbers import finite_float, format_exact
 from ._performance import (
@@ -168,7 +168,7 @@ def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -
                 if not inside:
                     shown = f"{ratio:.6g}" if ratio is not None else "a huge value"
                     why = (
-                        f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {first} at t = 0"
+                        f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {shown_name(first)} at t = 0"
                         if inside is not None
                         else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
                     )

@@ -23,7 +23,7 @@ from pydantic import (
 )
 
 from ._certificate import CertificateRecord
-from ._errors import InputError, Problem
+from ._errors import InputError, Problem, key_path, shown_name
 from ._jsonload import MAX_FILE_BYTES, read_json_file
 from ._numbers import exact_to_json, format_exact, parse_exact
 
@@ -301,12 +301,20 @@ class Design(_Model):
     def _consistent(self) -> Design:
         problems = semantic_problems(self)
         if problems:
-            raise ValueError(_SEMANTIC_MARK + _SEMANTIC_SEP.join(str(p) for p in problems))
+            raise _Inconsistent(problems)
         return self
 
 
-_SEMANTIC_MARK = "design is inconsistent:\n"
-_SEMANTIC_SEP = "\n"
+class _Inconsistent(ValueError):
+    """The cross-field problems of a design, carried as objects through pydantic (which keeps
+    the exception in the error's context): never joined into a string and split again, since a
+    graph name may hold any character, a newline included."""
+
+    def __init__(self, problems: list[Problem]) -> None:
+        self.problems = problems
+        super().__init__("design is inconsistent: " + "; ".join(str(p) for p in problems))
+
+
 _EDGE_KEY = re.compile(r"\s*(\d{1,7})\s*-\s*(\d{1,7})\s*")
 
 
@@ -326,7 +334,7 @@ def semantic_problems(design: Design) -> list[Problem]:
         seen: dict[frozenset[int], int] = {}
         total += len(edges)
         for k, (i, j) in enumerate(edges):
-            path = f"graphs.{name}[{k}]"
+            path = f"{key_path('graphs', name)}[{k}]"
             bad = [node for node in (i, j) if not 1 <= node <= n]
             if bad:
                 problems.append(Problem(path, f"node {bad[0]} is outside 1..{n}"))
@@ -337,7 +345,7 @@ def semantic_problems(design: Design) -> list[Problem]:
             key = frozenset((i, j))
             if key in seen:
                 problems.append(
-                    Problem(path, f"duplicate edge [{i}, {j}] (same as graphs.{name}[{seen[key]}])")
+                    Problem(path, f"duplicate edge [{i}, {j}] (same as {key_path('graphs', name)}[{seen[key]}])")
                 )
                 continue
             seen[key] = k
@@ -355,7 +363,7 @@ def semantic_problems(design: Design) -> list[Problem]:
 def _switching_problems(design: Design) -> list[Problem]:
     problems: list[Problem] = []
     sw = design.switching
-    known = ", ".join(sorted(design.graphs)) or "(none)"
+    known = ", ".join(shown_name(g) for g in sorted(design.graphs)) or "(none)"
     if isinstance(sw, SequenceSwitching):
         for k, g in enumerate(sw.sequence):
             if g not in design.graphs:
@@ -438,7 +446,7 @@ def _format_loc(loc: tuple[int | str, ...]) -> str:
         if isinstance(part, int):
             path += f"[{part}]"
         else:
-            path += f".{part}" if path else str(part)
+            path = key_path(path, part) if path or not part.isidentifier() else part
     return path
 
 
@@ -446,14 +454,13 @@ def validation_problems(error: ValidationError) -> list[Problem]:
     """Turn a pydantic ValidationError into problems with user-facing JSON paths."""
     problems: list[Problem] = []
     for item in error.errors(include_url=False):
+        cause = item.get("ctx", {}).get("error")
+        if isinstance(cause, _Inconsistent):
+            problems.extend(cause.problems)
+            continue
         message = item["msg"]
         if message.startswith("Value error, "):
             message = message[len("Value error, "):]
-        if message.startswith(_SEMANTIC_MARK):
-            for line in message[len(_SEMANTIC_MARK):].split(_SEMANTIC_SEP):
-                path, _, text = line.partition(": ")
-                problems.append(Problem(path, text))
-            continue
         loc = tuple(p for p in item["loc"] if not _is_internal(p))
         path = _format_loc(loc)
         if item["type"] == "extra_forbidden":

@@ -5,6 +5,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+def shown_name(name: str) -> str:
+    """A user-chosen name (a graph's) for a one-line message: as written when it is printable,
+    else quoted with its escapes (a name may hold a newline)."""
+    return name if name and name.isprintable() else repr(name)
+
+
+def key_path(parent: str, key: str) -> str:
+    """The JSON path of ``parent[key]``: ``graphs.G1``, or ``graphs["a\\nb"]`` for a key that
+    is not printable or holds a dot or bracket."""
+    import json
+
+    plain = key.isprintable() and key and not any(c in key for c in '.[]"')
+    if not parent:
+        return key if plain else f"[{json.dumps(key)}]"
+    return f"{parent}.{key}" if plain else f"{parent}[{json.dumps(key)}]"
+
+
 class PPCVerifyError(Exception):
     """Base class of every exception raised on purpose by ppc-verify."""
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 from fractions import Fraction
-from collections.abc import Collection
 from typing import TYPE_CHECKING, Literal
 
 from ._design import Design, ExponentialPerformance, ExpressionPerformance, parse_edge_key

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ._design import Design, SequenceSwitching
+from ._errors import shown_name
 
 __all__ = [
     "JointConnectivity",
@@ -204,7 +205,7 @@ def joint_connectivity(design: Design, signal: SwitchingSignal | None = None) ->
         nu = max(lengths)
         return JointConnectivity(True, nu, nu, tau)
     union: set[frozenset[int]] = set().union(*(edges[s.graph] for s in cycle))
-    names = ", ".join(reached_graphs(signal))
+    names = ", ".join(shown_name(g) for g in reached_graphs(signal))
     if not is_connected(n, union):
         return JointConnectivity(
             False, None, None, tau, f"the union of the graphs of one period ({names}) is not connected"
