@@ -94,3 +94,30 @@ def test_c2_matches_its_definition(d: Fraction, h5: Fraction, alpha: Fraction) -
     c = by_id(gains, ay=AlphaBar.from_rational(alpha))
     assert c["C2"].holds == (d - 2 * h5 * alpha > 0)
     assert F(c["C2"].slack) == d - 2 * h5 * alpha
+
+
+# rho_y = e^t gives alpha_y = -1, so C2 holds with h3 < h2: d = h3 - h2 = -2
+NEGATIVE_D = {**REFERENCE, "h2": F(6), "h3": F(4), "a2": F(100)}
+
+
+def test_c4_takes_the_absolute_value_of_h3_minus_h2() -> None:
+    c = by_id(NEGATIVE_D, ay=AlphaBar.from_rational(F(-1)))
+    assert c["C1"].holds and c["C2"].holds and c["C2"].slack == "6/5"   # -2 + 2·1.6
+    # 2·1.5·1 − 100·1·|−2| − 2·1.5·0.1 = 3 − 200 − 0.3 (the signed d would give +202.7)
+    assert not c["C4"].holds and c["C4"].slack == "-1973/10"
+    assert "|h3 - h2|" in c["C4"].text
+    # each fix, applied, makes C4 hold: a2 below 2 h6 (phi - a4)/(phi |d|) = 27/20
+    assert "= 27/20" in (c["C4"].suggestion or "")
+    assert by_id({**NEGATIVE_D, "a2": F(27, 20) - F(1, 10**9)}, ay=AlphaBar.from_rational(F(-1)))["C4"].holds
+    assert not by_id({**NEGATIVE_D, "a2": F(27, 20)}, ay=AlphaBar.from_rational(F(-1)))["C4"].holds
+
+
+@given(
+    st.fractions(min_value=-20, max_value=20, max_denominator=100),
+    st.fractions(min_value=F(1, 100), max_value=10, max_denominator=100),
+)
+def test_c4_matches_its_definition_for_either_sign(d: Fraction, a2: Fraction) -> None:
+    g = {**REFERENCE, "h2": F(30), "h3": 30 + d, "a2": a2}
+    c4 = by_id(g)["C4"]
+    expected = 2 * g["h6"] * g["phi"] - a2 * g["phi"] * abs(d) - 2 * g["h6"] * g["a4"]
+    assert F(c4.slack) == expected and c4.holds == (expected > 0)

@@ -8,7 +8,15 @@ from fractions import Fraction
 from typing import Any
 
 from ppc_verify._design import Design
-from ppc_verify._topology import is_connected, joint_connectivity, signal_of
+from ppc_verify._topology import (
+    _greedy_periodic,
+    edge_sets,
+    is_connected,
+    joint_connectivity,
+    reached_graphs,
+    signal_of,
+    unused_graphs,
+)
 
 from .conftest import EXAMPLE
 
@@ -98,3 +106,36 @@ def test_greedy_nu_with_transient() -> None:
     assert a2.holds and a2.nu == 3
     # runs from 0: [A B C] (3 s), then [A B C] again: shortest is 3
     assert a2.nu_shortest == 3
+
+
+# a signal over G1, G2 whose union leaves 4, 5 apart; the declared but unused G3 would join them
+UNUSED = {"graphs": {"G1": [[1, 2]], "G2": [[2, 3]], "G3": [[3, 4], [4, 5]]},
+          "switching": {"sequence": ["G1", "G2"], "dwell_time": 0.1}}
+
+
+def test_assumption2_uses_only_the_graphs_the_signal_reaches() -> None:
+    d = design(**UNUSED)
+    signal = signal_of(d)
+    assert reached_graphs(signal) == ("G1", "G2") and unused_graphs(d, signal) == ["G3"]
+    a2 = joint_connectivity(d, signal)
+    # the union of every declared graph is connected; the signal's is not
+    assert is_connected(5, set().union(*edge_sets(d).values()))
+    assert not a2.holds and a2.nu is None
+    assert a2.reason == "the union of the graphs of one period (G1, G2) is not connected"
+
+
+def test_greedy_runs_are_bounded_by_one_period() -> None:
+    # the input on which an unbounded greedy loop never ended: a period that is not connected
+    d = design(**UNUSED)
+    assert _greedy_periodic(5, edge_sets(d), signal_of(d)) is None
+    # connected period A, B, C (1 s each): runs [A B C] from every start, at most one period
+    d = design(graphs={"A": [[1, 2]], "B": [[3, 4]], "C": [[2, 3], [4, 5]]},
+               switching={"sequence": ["A", "B", "C"], "dwell_time": 1})
+    assert _greedy_periodic(5, edge_sets(d), signal_of(d)) == 3
+
+
+def test_schedule_reaches_each_scheduled_graph_in_order() -> None:
+    d = design(switching={"schedule": [{"at": 0, "graph": "G3"}, {"at": 0.5, "graph": "G1"}],
+                          "period": 1})
+    signal = signal_of(d)
+    assert reached_graphs(signal) == ("G3", "G1") and unused_graphs(d, signal) == ["G2"]
