@@ -121,3 +121,27 @@ def test_c4_matches_its_definition_for_either_sign(d: Fraction, a2: Fraction) ->
     c4 = by_id(g)["C4"]
     expected = 2 * g["h6"] * g["phi"] - a2 * g["phi"] * abs(d) - 2 * g["h6"] * g["a4"]
     assert F(c4.slack) == expected and c4.holds == (expected > 0)
+
+
+def test_phi_enters_c3_and_c4() -> None:
+    # phi = 2: C3 = 1.5·2 − 1.5·0.784 = 228/125; C4 = 2·1.5·2 − 0.1·2·5 − 2·1.5·0.1 = 47/10
+    c = by_id({**REFERENCE, "phi": F(2)})
+    assert c["C3"].slack == "228/125" and c["C4"].slack == "47/10"
+    # phi = 1/2: C3 = 0.75 − 1.176 < 0
+    c = by_id({**REFERENCE, "phi": F(1, 2)})
+    assert not c["C3"].holds and c["C3"].slack == "-213/500"
+
+
+def test_an_undecidable_c2_fails_and_says_so() -> None:
+    from ppc_verify._alpha import alpha_bar
+
+    from .test_verdict_paths import _atan_sup
+
+    ay = alpha_bar("3 - atan(t)")
+    sup = _atan_sup()
+    for offset, holds in ((F(1, 10**6), True), (-F(1, 10**6), False)):
+        d = 2 * REFERENCE["h5"] * (sup + offset)
+        assert by_id({**REFERENCE, "h3": 1 + d}, ay=ay)["C2"].holds is holds
+    # (h3 − h2)/(2 h5) = sup + 1e-28: true, but closer than the enclosure resolves
+    c2 = by_id({**REFERENCE, "h3": 1 + 2 * REFERENCE["h5"] * (sup + F(1, 10**28))}, ay=ay)["C2"]
+    assert not c2.holds and "could not be decided" in (c2.message or "")

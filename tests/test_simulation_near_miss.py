@@ -59,3 +59,15 @@ def test_a_near_miss_stays_ok() -> None:
     assert abs(result.max_abs_yhat - peak) < 1e-8
     # a threshold of 1 − 1e-4 would call this run a breach
     assert simulate(design, breach_margin=1e-4).status == "funnel-breach"
+
+
+def test_check_lists_a_breach_and_not_a_near_miss() -> None:
+    from ppc_verify._check import check, failure_items
+
+    near = check(design_from_data(NEAR_MISS))
+    assert near.simulation.status == "ok"
+    assert "simulation" not in [cid for cid, _ in failure_items(near)]
+    # 25 instead of 17.27: the barrier is reached (|ŷ| ≥ 1 − 1e-6), a breach inside the segment
+    breach = check(design_from_data({**NEAR_MISS, "initial_state": {"x": [0, 0], "v": [25, 0]}}))
+    assert breach.simulation.status == "funnel-breach"
+    assert "simulation" in [cid for cid, _ in failure_items(breach)] and breach.verdict == "fail"

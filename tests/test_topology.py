@@ -139,3 +139,12 @@ def test_schedule_reaches_each_scheduled_graph_in_order() -> None:
                           "period": 1})
     signal = signal_of(d)
     assert reached_graphs(signal) == ("G3", "G1") and unused_graphs(d, signal) == ["G2"]
+
+
+def test_a_cycle_does_not_count_as_joining_components() -> None:
+    triangle = {frozenset((1, 2)), frozenset((2, 3)), frozenset((1, 3))}
+    assert not is_connected(4, triangle)
+    assert is_connected(4, triangle | {frozenset((3, 4))})
+    d = design(graphs={"G1": [[1, 2], [2, 3], [3, 1]], "G2": [[4, 5]]},
+               switching={"sequence": ["G1", "G2"], "dwell_time": 0.1})
+    assert not joint_connectivity(d).holds

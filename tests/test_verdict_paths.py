@@ -148,3 +148,11 @@ def test_a_graph_named_newline_keeps_each_problem_whole() -> None:
         ('graphs["a\\nb"][0]', "self-loop [1, 1] is not allowed"),
         ("switching.sequence[2]", "unknown graph 'x\\n' (known: '\\n', G2, 'a\\nb')"),
     ]
+
+
+def test_a_claim_on_an_unusable_rho_fails() -> None:
+    # ρ_y → 0 (rho_inf = 0 with decay): not a performance function, so no claim can be confirmed
+    perf = {**BASE["performance"], "y": {"family": "exponential", "rho0": 5, "rho_inf": 0, "rate": 1}}
+    report = check(design(performance=perf), simulate=False)
+    assert report.alpha_bar is not None and report.alpha_bar["y"].claim_ok is False
+    assert any(f.startswith("alpha_bar.y: claimed 3/2 cannot be confirmed") for f in report.failures)

@@ -1,0 +1,303 @@
+"""Hand-written mutation run over the verdict modules of ppc-verify.
+
+    python benchmarks/mutation.py [--only NAME ...] [--list] [--timeout SECONDS] [--keep]
+
+Each mutant is a bug a developer could plausibly write: one exact snippet of a verdict module
+replaced by another. The script copies the repository into a temporary directory (the working
+tree is never touched), checks that the selected tests pass on the unmutated copy, then applies
+each mutant in turn, runs the tests selected for it (``pytest -x``) and restores the file. A
+mutant is *killed* when a test fails (or the run exceeds ``--timeout``: a hang is a detected
+change), *survived* when every selected test passes, *stale* when its snippet is no longer found
+exactly once (the code changed: update the mutant), *error* when pytest could not run the
+selection. The table ends with the kill rate, killed / (killed + survived).
+See benchmarks/README.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+_IGNORE = shutil.ignore_patterns(".git", "__pycache__", ".mypy_cache", ".ruff_cache", ".hypothesis",
+                                 "*.egg-info", "build", "dist", ".venv")
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """``original`` (found exactly once in ``file``) becomes ``replacement``; ``tests`` should
+    kill it. ``owner`` names the area whose own tests are expected to kill it (the ᾱ bounds
+    engine: interval arithmetic and branch and bound), shown beside a survivor."""
+
+    name: str
+    file: str
+    original: str
+    replacement: str
+    tests: tuple[str, ...]
+    owner: str = ""
+
+
+VP = "tests/test_verdict_paths.py"
+TOPO = "tests/test_topology.py"
+COND = "tests/test_conditions.py"
+CASES = "tests/test_cli_cases.py"
+INTERVAL = "tests/test_interval.py"
+ALPHA = "tests/test_alpha.py"
+C, CK, TP = "ppc_verify/_conditions.py", "ppc_verify/_check.py", "ppc_verify/_topology.py"
+PF = "ppc_verify/_performance.py"
+AL, IV, SIM = "ppc_verify/_alpha.py", "ppc_verify/_interval.py", "ppc_verify/_simulation.py"
+BOUNDS = "bounds-engine"
+
+MUTANTS: tuple[Mutant, ...] = (
+    # --- the audit's list ------------------------------------------------------------------------
+    Mutant("alpha-default-function-only", PF,
+           "result[pair] = overrides.get(pair, default)", "result[pair] = default", (VP, CASES)),
+    Mutant("alpha-first-function-only", CK,
+           "result[which] = combine_max(bars) if len(bars) > 1 else bars[0]", "result[which] = bars[0]",
+           (VP, CASES)),
+    Mutant("alpha-over-unused-graphs", CK,
+           "for func in distinct_functions(design, which, active):",
+           "for func in distinct_functions(design, which):", (VP,)),
+    Mutant("sign-ball-containing-0-is-0", IV,
+           "            if v.is_zero():\n                return 0",
+           "            if v.contains(0):\n                return 0", (INTERVAL, ALPHA, VP), BOUNDS),
+    Mutant("bnb-monotone-box-wrong-end", AL,
+           "end = lo if d is not None and d <= 0 else hi if d is not None and d >= 0 else None",
+           "end = hi if d is not None and d <= 0 else lo if d is not None and d >= 0 else None",
+           (ALPHA,), BOUNDS),
+    Mutant("interval-add-upper-rounded-down", IV,
+           "        return ExtInterval(_round_down(lo), _round_up(hi))\n\n    def __sub__",
+           "        return ExtInterval(_round_down(lo), _round_down(hi))\n\n    def __sub__",
+           (INTERVAL, ALPHA), BOUNDS),
+    Mutant("real-power-upper-rounded-down", IV,
+           "        return _finite(_box(low, _arb_point_pow(hi, r, q).upper()))",
+           "        return _finite(_box(low, _arb_point_pow(hi, r, q).lower()))",
+           (INTERVAL, ALPHA), BOUNDS),
+    Mutant("breach-threshold-1e-4", SIM,
+           "DEFAULT_BREACH_MARGIN = 1e-6", "DEFAULT_BREACH_MARGIN = 1e-4",
+           ("tests/test_simulation_near_miss.py",)),
+    Mutant("a2-over-all-declared-graphs", TP,
+           "union: set[frozenset[int]] = set().union(*(edges[s.graph] for s in cycle))",
+           "union: set[frozenset[int]] = set().union(*edges.values())", (TOPO, VP)),
+    Mutant("a3-skips-zhat-at-t0", CK,
+           'for which, rows in (("y", xs), ("z", vs)):', 'for which, rows in (("y", xs),):', (VP,)),
+    Mutant("claim-compared-as-float", CK,
+           "elif bar.upper_bound <= claimed:", "elif float(bar.upper_bound) <= float(claimed):",
+           (VP,)),
+    # --- soundness fixes of this branch ------------------------------------------------------------
+    Mutant("c4-signed-h3-minus-h2", C,
+           'g["a2"] * g["phi"] * abs(d) - 2 * g["h6"] * g["a4"]',
+           'g["a2"] * g["phi"] * d - 2 * g["h6"] * g["a4"]', (COND, VP)),
+    Mutant("claim-undecided-reported-as-below", CK,
+           "undecided = sign is None", "undecided = False", (VP,)),
+    Mutant("claim-undecided-passes", CK,
+           "claim_ok = sign is not None and sign <= 0", "claim_ok = sign is None or sign <= 0", (VP,)),
+    Mutant("greedy-run-one-segment-short", TP,
+           "for j in range(k, k + m):", "for j in range(k, k + m - 1):", (TOPO,)),
+    # --- conditions: comparisons, signs, dropped terms -----------------------------------------
+    Mutant("c1-non-strict", C,
+           'CONDITION_TEXT["C1"], c1 > 0,', 'CONDITION_TEXT["C1"], c1 >= 0,', (COND,)),
+    Mutant("c1-plus-d-squared", C,
+           'c1 = 4 * g["h1"] * g["h4"] - d * d', 'c1 = 4 * g["h1"] * g["h4"] + d * d', (COND,)),
+    Mutant("c2-threshold-non-strict", C,
+           "if ub is not None and ub < threshold:", "if ub is not None and ub <= threshold:", (COND,)),
+    Mutant("c2-equal-sign-holds", C, "    return sign < 0", "    return sign <= 0", (COND,)),
+    Mutant("c2-coefficient-h5", C,
+           '_alpha_condition("C2", d, 2 * g["h5"], alpha_y', '_alpha_condition("C2", d, g["h5"], alpha_y',
+           (COND,)),
+    Mutant("c3-drops-phi", C,
+           '_alpha_condition("C3", g["h4"] * g["phi"], g["h6"]', '_alpha_condition("C3", g["h4"], g["h6"]',
+           (COND,)),
+    Mutant("c3-uses-alpha-y", C,
+           'g["h6"], alpha_z, _suggest_c3(g, alpha_z)', 'g["h6"], alpha_y, _suggest_c3(g, alpha_z)',
+           (COND,)),
+    Mutant("c4-non-strict", C,
+           'CONDITION_TEXT["C4"], c4 > 0,', 'CONDITION_TEXT["C4"], c4 >= 0,', (COND,)),
+    Mutant("c4-drops-a4-term", C,
+           '* abs(d) - 2 * g["h6"] * g["a4"]', "* abs(d)", (COND,)),
+    Mutant("c5-non-strict", C,
+           'CONDITION_TEXT["C5"], c5 > 0,', 'CONDITION_TEXT["C5"], c5 >= 0,', (COND,)),
+    Mutant("c0-zero-gain-allowed", C,
+           "bad = [n for n in names if g[n] <= 0]", "bad = [n for n in names if g[n] < 0]", (COND,)),
+    Mutant("c0-ignores-a1-a3", C,
+           "names = list(POSITIVE_GAINS) + [n for n in OPTIONAL_POSITIVE if n in g]",
+           "names = list(POSITIVE_GAINS)", (COND,)),
+    Mutant("undecided-condition-holds", C,
+           "            cid, text, False, slack_text, value, exact,\n            message=\"the sign",
+           "            cid, text, True, slack_text, value, exact,\n            message=\"the sign",
+           (COND, VP)),
+    Mutant("exact-slack-wrong-sign", C,
+           "slack = constant - coefficient * q", "slack = constant + coefficient * q", (COND,)),
+    # --- check: failure list and verdict -------------------------------------------------------
+    Mutant("a2-failure-not-listed", CK,
+           "if not report.assumptions.A2.holds:", "if report.assumptions.A2.holds is None:", (VP, CASES)),
+    Mutant("a3-failure-not-listed", CK,
+           "if report.assumptions.A3_initial.holds is False:",
+           "if report.assumptions.A3_initial.holds is None:", (VP, CASES)),
+    Mutant("breach-not-a-failure", CK,
+           'if sim.status not in ("ok", "skipped"):', 'if sim.status not in ("ok", "skipped", "funnel-breach"):',
+           ("tests/test_simulation_near_miss.py", "tests/test_check_simulation.py")),
+    Mutant("a3-checks-the-last-graph", CK,
+           "first = (signal or signal_of(design)).cycle[0].graph",
+           "first = (signal or signal_of(design)).cycle[-1].graph", (VP, CASES)),
+    Mutant("a3-on-boundary-inside", PF,
+           "        return exact > magnitude", "        return exact >= magnitude", (CASES, VP)),
+    Mutant("unprovable-claim-passes", CK,
+           "        if bar.problem is not None or bar.upper_bound is None:\n            claim_ok = False",
+           "        if bar.problem is not None or bar.upper_bound is None:\n            claim_ok = True",
+           (VP, CASES)),
+    # --- topology ------------------------------------------------------------------------------
+    Mutant("connected-strictly-fewer-than-one", TP,
+           "    return uf.components <= 1\n", "    return uf.components < 1\n", (TOPO,)),
+    Mutant("union-find-counts-cycle-edges", TP,
+           "            if ri != rj:\n                self.parent[ri] = rj\n                self.components -= 1",
+           "            self.parent[ri] = rj\n            self.components -= 1", (TOPO,)),
+    Mutant("tail-checks-the-first-graph", TP,
+           "if not is_connected(n, edges[tail.graph]):", "if not is_connected(n, edges[cycle[0].graph]):",
+           (TOPO,)),
+    Mutant("tail-run-drops-the-prefix", TP,
+           "lengths.append(piece if leftover is None else tail.start - leftover + piece)",
+           "lengths.append(piece)", (TOPO,)),
+    Mutant("dwell-wraparound-not-joined", TP,
+           "lengths = [first + last, *lengths[1:-1]]", "lengths = [first, *lengths[1:-1]]", (TOPO,)),
+    Mutant("segments-not-merged", TP,
+           "return SwitchingSignal(_merge(raw), sw.repeat)", "return SwitchingSignal(tuple(raw), sw.repeat)",
+           (TOPO,)),
+    Mutant("graph-at-not-periodic", TP,
+           "            t = t - period * (t // period)\n", "", (TOPO,)),
+    Mutant("instant-at-every-period-start", TP,
+           "                if previous != seg.graph:\n                    instants.append(t)",
+           "                instants.append(t)", (TOPO,)),
+    # --- ᾱ ---------------------------------------------------------------------------------------
+    Mutant("closed-form-divides-by-rho-inf", AL,
+           "at_zero = g * a / r0", "at_zero = g * a / ri", (ALPHA, COND)),
+    Mutant("combine-max-takes-min-upper", AL,
+           "upper = max(u for u in uppers if u is not None)",
+           "upper = min(u for u in uppers if u is not None)", (ALPHA, VP)),
+    Mutant("compare-parts-any-below", AL,
+           "            if 1 in signs:\n                return 1",
+           "            if -1 in signs:\n                return -1", (ALPHA, VP)),
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    mutant: Mutant
+    result: str  # killed, killed (timeout), survived, stale, error
+    seconds: float
+    detail: str = ""
+
+
+def copy_repository(target: Path) -> Path:
+    """A copy of the working tree (without caches or .git) under ``target``."""
+    copy = target / "repo"
+    shutil.copytree(ROOT, copy, ignore=_IGNORE)
+    return copy
+
+
+def run_tests(repo: Path, tests: tuple[str, ...], timeout: float) -> tuple[str, float, str]:
+    """``(status, seconds, last line)``: pytest -x on ``tests`` inside ``repo``."""
+    env = {**os.environ, "PYTHONPATH": str(repo), "PYTHONDONTWRITEBYTECODE": "1",
+           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+    start = time.perf_counter()
+    try:
+        proc = subprocess.run(cmd, cwd=repo, env=env, capture_output=True, text=True, timeout=timeout,
+                              check=False)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.perf_counter() - start, ""
+    seconds = time.perf_counter() - start
+    lines = [line for line in (proc.stdout + proc.stderr).splitlines() if line.strip()]
+    last = lines[-1] if lines else ""
+    status = {0: "passed", 1: "failed"}.get(proc.returncode, f"pytest exit {proc.returncode}")
+    return status, seconds, last
+
+
+def apply_and_run(repo: Path, mutant: Mutant, timeout: float) -> Outcome:
+    """Apply one mutant in ``repo``, run its tests, restore the file."""
+    path = repo / mutant.file
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        return Outcome(mutant, "stale", 0.0, f"cannot read {mutant.file}: {exc.strerror}")
+    count = text.count(mutant.original)
+    if count != 1:
+        return Outcome(mutant, "stale", 0.0, f"snippet found {count} times in {mutant.file}")
+    path.write_text(text.replace(mutant.original, mutant.replacement))
+    try:
+        status, seconds, last = run_tests(repo, mutant.tests, timeout)
+    finally:
+        path.write_text(text)
+    result = {"failed": "killed", "timeout": "killed (timeout)", "passed": "survived"}.get(status, "error")
+    return Outcome(mutant, result, seconds, last if result == "error" else "")
+
+
+def table(outcomes: list[Outcome]) -> str:
+    """The result table and the kill rate."""
+    width = max(len(o.mutant.name) for o in outcomes)
+    rows = [f"{'mutant':<{width}}  {'module':<18} {'result':<17} {'seconds':>7}"]
+    for o in outcomes:
+        module = Path(o.mutant.file).name
+        note = f"  ({o.detail})" if o.detail else ""
+        owner = f"  [killed by the {o.mutant.owner} tests]" if o.result == "survived" and o.mutant.owner else ""
+        rows.append(f"{o.mutant.name:<{width}}  {module:<18} {o.result:<17} {o.seconds:7.1f}{note}{owner}")
+    killed = sum(o.result.startswith("killed") for o in outcomes)
+    survived = sum(o.result == "survived" for o in outcomes)
+    stale = sum(o.result == "stale" for o in outcomes)
+    errors = sum(o.result == "error" for o in outcomes)
+    decided = killed + survived
+    rate = f"{killed}/{decided} = {100 * killed / decided:.1f}%" if decided else "n/a"
+    rows.append("")
+    rows.append(f"kill rate {rate}  (stale {stale}, error {errors}, {len(outcomes)} mutants)")
+    return "\n".join(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--only", nargs="+", metavar="NAME", help="run only these mutants")
+    parser.add_argument("--list", action="store_true", help="list the mutants and exit")
+    parser.add_argument("--timeout", type=float, default=300.0, help="seconds per mutant (default 300)")
+    parser.add_argument("--keep", action="store_true", help="keep the temporary copy")
+    args = parser.parse_args(argv)
+    mutants = [m for m in MUTANTS if not args.only or m.name in args.only]
+    if args.list:
+        for m in MUTANTS:
+            print(f"{m.name:<36} {m.file:<28} {' '.join(m.tests)}")
+        return 0
+    unknown = set(args.only or ()) - {m.name for m in MUTANTS}
+    if unknown:
+        print(f"unknown mutant(s): {', '.join(sorted(unknown))}", file=sys.stderr)
+        return 2
+    workdir = Path(tempfile.mkdtemp(prefix="ppc-mutation-"))
+    try:
+        repo = copy_repository(workdir)
+        selection = tuple(dict.fromkeys(t for m in mutants for t in m.tests))
+        status, seconds, last = run_tests(repo, selection, 4 * args.timeout)
+        print(f"baseline: {' '.join(selection)}: {status} in {seconds:.1f} s", flush=True)
+        if status != "passed":
+            print(f"the selected tests must pass on the unmutated copy first: {last}", file=sys.stderr)
+            return 2
+        outcomes = []
+        for mutant in mutants:
+            outcome = apply_and_run(repo, mutant, args.timeout)
+            print(f"  {mutant.name}: {outcome.result} ({outcome.seconds:.1f} s)", flush=True)
+            outcomes.append(outcome)
+        print()
+        print(table(outcomes))
+    finally:
+        if args.keep:
+            print(f"copy kept in {workdir}")
+        else:
+            shutil.rmtree(workdir, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
