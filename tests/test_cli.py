@@ -36,7 +36,7 @@ def test_reference_json_report(capsys: pytest.CaptureFixture[str]) -> None:
     assert conditions["C1"]["slack"] == "35"
     assert report["assumptions"]["A2"] == {
         "holds": True, "nu": "3/10", "nu_shortest": "1/5", "dwell_time": "1/10",
-        "periodic": True, "reason": None,
+        "periodic": True, "reason": None, "unused_graphs": [],
     }
     a3 = report["assumptions"]["A3_initial"]
     assert a3["holds"] is True
