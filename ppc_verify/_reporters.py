@@ -86,6 +86,11 @@ class TextReporter(Reporter):
             if bar.claimed is not None:
                 claim = f"; claimed {bar.claimed} {_mark(bar.claim_ok, a)}"
             lines.append(f"    {alpha}_{which} = {shown}{approx}  ({bar.method}){claim}")
+            if bar.claim_undecided:
+                lines.append(
+                    "        the claim is too close to the supremum to be compared (treated as failing): "
+                    f"retry with a larger --budget, or claim a value >= {bar.upper_bound}"
+                )
         for c in r.conditions:
             slack = c.slack if c.slack is not None else "n/a"
             lines.append(f"  {_mark(c.holds, a)} {c.id}  {c.text:<44} slack {slack}")

@@ -10,6 +10,8 @@ from typing import Any
 
 import mpmath
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ppc_verify._check import _alpha_report, check, failures_of
 from ppc_verify._design import Design, design_from_data
@@ -156,3 +158,16 @@ def test_a_claim_on_an_unusable_rho_fails() -> None:
     report = check(design(performance=perf), simulate=False)
     assert report.alpha_bar is not None and report.alpha_bar["y"].claim_ok is False
     assert any(f.startswith("alpha_bar.y: claimed 3/2 cannot be confirmed") for f in report.failures)
+
+
+@given(st.text(min_size=1, max_size=20))
+@settings(max_examples=60, deadline=None)
+def test_any_graph_name_gives_one_line_problems(name: str) -> None:
+    data = copy.deepcopy(BASE)
+    data["graphs"] = {name: [[1, 9]], "G2": [[2, 3]]}
+    data["switching"] = {"sequence": [name, "G2", name + "?"], "dwell_time": 0.1}
+    with pytest.raises(InputError) as info:
+        design_from_data(data)
+    problems = info.value.problems
+    assert [p.message.split(" ")[0] for p in problems] == ["node", "unknown"]
+    assert all(p.path and p.message and "\n" not in str(p) for p in problems)
