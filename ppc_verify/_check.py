@@ -115,9 +115,10 @@ def _claim_failure(which: str, bar: AlphaReport) -> str:
     if bar.claim_undecided:
         sup = bar.sup if bar.sup is not None else f"≈ {bar.value:.15g}" if bar.value is not None else "(unknown)"
         return (
-            f"{head} could not be compared with the supremum {sup} (too close to "
-            f"decide; treated as failing): retry with a larger --budget, or claim a value further "
-            f"from the bound (any claim >= the certified upper bound {bar.upper_bound} is decided)"
+            f"{head} could not be compared with the supremum {sup} (too close to decide; treated "
+            f"as failing): claim a value further from the bound (any claim >= the certified upper "
+            f"bound {bar.upper_bound} is decided), or retry with a larger --budget (it helps when "
+            "refining the enclosure ran out of time)"
         )
     return f"{head} is below the supremum {bar.sup or bar.upper_bound}"
 

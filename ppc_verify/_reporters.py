@@ -89,7 +89,7 @@ class TextReporter(Reporter):
             if bar.claim_undecided:
                 lines.append(
                     "        the claim is too close to the supremum to be compared (treated as failing): "
-                    f"retry with a larger --budget, or claim a value >= {bar.upper_bound}"
+                    f"claim a value >= {bar.upper_bound}, or retry with a larger --budget"
                 )
         for c in r.conditions:
             slack = c.slack if c.slack is not None else "n/a"
