@@ -246,7 +246,7 @@ def table(outcomes: list[Outcome]) -> str:
     for o in outcomes:
         module = Path(o.mutant.file).name
         note = f"  ({o.detail})" if o.detail else ""
-        owner = f"  [killed by the {o.mutant.owner} tests]" if o.result == "survived" and o.mutant.owner else ""
+        owner = f"  [left to the {o.mutant.owner} tests]" if o.result == "survived" and o.mutant.owner else ""
         rows.append(f"{o.mutant.name:<{width}}  {module:<18} {o.result:<17} {o.seconds:7.1f}{note}{owner}")
     killed = sum(o.result.startswith("killed") for o in outcomes)
     survived = sum(o.result == "survived" for o in outcomes)
