@@ -171,3 +171,14 @@ def test_any_graph_name_gives_one_line_problems(name: str) -> None:
     problems = info.value.problems
     assert [p.message.split(" ")[0] for p in problems] == ["node", "unknown"]
     assert all(p.path and p.message and "\n" not in str(p) for p in problems)
+
+
+def test_schema_errors_quote_odd_keys_in_their_paths() -> None:
+    data = copy.deepcopy(BASE)
+    data["graphs"] = {"a.b": [[1, "x"]], "\n": [[1, 2]]}
+    data["switching"] = {"sequence": ["a.b", "\n"], "dwell_time": 0.1}
+    data["\tkey"] = 1
+    with pytest.raises(InputError) as info:
+        design_from_data(data)
+    paths = sorted(p.path for p in info.value.problems)
+    assert paths == ['["\\tkey"]', 'graphs["a.b"][0][1]']
