@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 _IGNORE = shutil.ignore_patterns(".git", "__pycache__", ".mypy_cache", ".ruff_cache", ".hypothesis",
-                                 "*.egg-info", "build", "dist", ".venv")
+                                 "*.egg-info", "build", "dist", ".venv*")
 
 
 @dataclass(frozen=True)
