@@ -124,14 +124,21 @@ def test_assumption2_uses_only_the_graphs_the_signal_reaches() -> None:
     assert a2.reason == "the union of the graphs of one period (G1, G2) is not connected"
 
 
+def _edges(d: Design) -> Any:
+    """The graphs' edges in the form joint_connectivity hands to the greedy runs."""
+    import ppc_verify._topology as topology
+
+    return getattr(topology, "edge_arrays", edge_sets)(d)
+
+
 def test_greedy_runs_are_bounded_by_one_period() -> None:
     # the input on which an unbounded greedy loop never ended: a period that is not connected
     d = design(**UNUSED)
-    assert _greedy_periodic(5, edge_sets(d), signal_of(d)) is None
+    assert _greedy_periodic(5, _edges(d), signal_of(d)) is None
     # connected period A, B, C (1 s each): runs [A B C] from every start, at most one period
     d = design(graphs={"A": [[1, 2]], "B": [[3, 4]], "C": [[2, 3], [4, 5]]},
                switching={"sequence": ["A", "B", "C"], "dwell_time": 1})
-    assert _greedy_periodic(5, edge_sets(d), signal_of(d)) == 3
+    assert _greedy_periodic(5, _edges(d), signal_of(d)) == 3
 
 
 def test_schedule_reaches_each_scheduled_graph_in_order() -> None:
