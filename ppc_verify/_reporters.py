@@ -107,6 +107,11 @@ class TextReporter(Reporter):
             if bar.claimed is not None:
                 claim = f"; claimed {bar.claimed} {_mark(bar.claim_ok, a)}"
             lines.append(f"    {alpha}_{which} = {shown}{approx}  ({bar.method}){claim}")
+            if bar.claim_undecided:
+                lines.append(
+                    "        the claim is too close to the supremum to be compared (treated as failing): "
+                    f"claim a value >= {bar.upper_bound}, or retry with a larger --budget"
+                )
         for c in r.conditions:
             slack = c.slack if c.slack is not None else "n/a"
             lines.append(f"  {_mark(c.holds, a)} {c.id}  {c.text:<44} slack {slack}")
@@ -123,6 +128,9 @@ class TextReporter(Reporter):
                 lines.append(f"  {_mark(True, a)} A2  jointly connected: {nu}{short}{tau}")
             else:
                 lines.append(f"  {_mark(False, a)} A2  {a2.reason}")
+            if a2.unused_graphs:
+                unused = ", ".join(repr(g) for g in a2.unused_graphs)
+                lines.append(f"        never active (not in alpha_bar or A2): {unused}")
             a3 = r.assumptions.A3_initial
             if a3.holds is None:
                 lines.append(f"  {_mark(None, a)} A3  at t = 0: {a3.reason}")
