@@ -45,9 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     check.add_argument("files", nargs="+", metavar="FILE",
                        help="design files, directories (every *.json below, sorted) or globs")
-    check.add_argument("--format", choices=["text", "json", "junit", "github"], default="text",
+    check.add_argument("--format", choices=["text", "json", "junit", "github", "sarif"], default="text",
                        help="output format (default: text): json (SPEC §4), junit (JUnit XML), "
-                       "github (GitHub Actions ::error commands plus the text report)")
+                       "github (GitHub Actions ::error commands plus the text report), sarif (SARIF 2.1.0)")
     check.add_argument("--output", metavar="OUT",
                        help="write the chosen format to OUT; the terminal gets the text report")
     check.add_argument("--jobs", type=int, default=1, metavar="N",

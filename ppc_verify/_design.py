@@ -24,8 +24,10 @@ from pydantic import (
 
 from ._certificate import CertificateRecord
 from ._errors import InputError, Problem
-from ._jsonload import MAX_FILE_BYTES, read_json_file
+from ._formats import read_design_file
+from ._jsonload import MAX_FILE_BYTES
 from ._numbers import exact_to_json, format_exact, parse_exact
+from ._pydata import plain_data
 
 __all__ = [
     "Design",
@@ -465,11 +467,12 @@ def validation_problems(error: ValidationError) -> list[Problem]:
 
 
 def design_from_data(data: Any) -> Design:
-    """Validate parsed JSON into a Design; every problem becomes an :class:`InputError`."""
+    """Validate parsed JSON (or Python data: numpy numbers and arrays are accepted, see
+    :mod:`ppc_verify._pydata`) into a Design; every problem becomes an :class:`InputError`."""
     if not isinstance(data, dict):
         raise InputError("a design file must be a JSON object")
     try:
-        return Design.model_validate(data)
+        return Design.model_validate(plain_data(data))
     except ValidationError as exc:
         raise InputError(validation_problems(exc)) from None
     except RecursionError:
@@ -477,5 +480,6 @@ def design_from_data(data: Any) -> Design:
 
 
 def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:
-    """Read a design file (SPEC §3). Raises :class:`InputError` naming each JSON path."""
-    return design_from_data(read_json_file(path, max_bytes=max_bytes))
+    """Read a design file: JSON, or YAML (``.yaml``/``.yml``) or TOML (``.toml``) with the same
+    schema (see docs/design-format.md). Raises :class:`InputError` naming each JSON path."""
+    return design_from_data(read_design_file(path, max_bytes=max_bytes))

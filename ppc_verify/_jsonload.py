@@ -66,8 +66,8 @@ def parse_json_text(text: str, *, source: str = "") -> Any:
         raise InputError(f"JSON nesting deeper than {MAX_NESTING} levels") from None
 
 
-def read_json_file(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Any:
-    """Read and parse one design file; every failure is an :class:`InputError` (exit code 2)."""
+def read_text_file(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of one design file, size-bounded; every failure is an :class:`InputError`."""
     path = Path(path)
     try:
         size = path.stat().st_size
@@ -82,7 +82,11 @@ def read_json_file(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Any:
     if len(raw) > max_bytes:
         raise InputError(f"file is over the limit of {max_bytes} bytes")
     try:
-        text = raw.decode("utf-8-sig")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise InputError(f"file is not UTF-8 text (byte {exc.start})") from None
-    return parse_json_text(text, source=str(path))
+
+
+def read_json_file(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Any:
+    """Read and parse one design file; every failure is an :class:`InputError` (exit code 2)."""
+    return parse_json_text(read_text_file(path, max_bytes=max_bytes), source=str(path))

@@ -7,6 +7,7 @@ Sizes are bounded so that ``1e999999999`` or a 10⁵-digit literal is refused in
 from __future__ import annotations
 
 import math
+import numbers
 import re
 from dataclasses import dataclass
 from fractions import Fraction
@@ -54,8 +55,10 @@ def parse_decimal(text: str) -> Fraction:
 def parse_exact(value: object) -> Fraction:
     """Turn a design-file number into an exact Fraction.
 
-    Accepts int, Fraction, a decimal string (``"0.1"``), a rational string (``"3/10"``), or a
-    Python float (read as the shortest decimal that prints it, so ``0.1`` is ``1/10``).
+    Accepts int, Fraction, a decimal string (``"0.1"``), a rational string (``"3/10"``), a
+    Python float (read as the shortest decimal that prints it, so ``0.1`` is ``1/10``), or a
+    numpy integer or float (the same rule at the float's own precision; see docs/api.md,
+    "Numbers from Python and numpy").
     Raises ValueError with a message fit for a user.
     """
     if isinstance(value, BadNumber):
@@ -71,7 +74,9 @@ def parse_exact(value: object) -> Fraction:
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ValueError(f"{value} is not a finite number")
-        return parse_decimal(repr(value))
+        return parse_decimal(float.__repr__(value))  # np.float64 is a float; its repr is not
+    if isinstance(value, numbers.Number) and hasattr(value, "dtype"):
+        return _numpy_scalar(value)
     if isinstance(value, str):
         problem = _check_size(value.strip())
         if problem:
@@ -89,6 +94,22 @@ def parse_exact(value: object) -> Fraction:
                 f"{value!r} is not a number (write a decimal like 0.1 or a rational like \"1/10\")"
             ) from None
     raise ValueError(f"expected a number, got {type(value).__name__}")
+
+
+def _numpy_scalar(value: object) -> Fraction:
+    """A numpy integer, or a numpy float read as the shortest decimal that round-trips at its own
+    precision (``np.float32(0.1)`` is ``1/10``, like the Python float ``0.1``)."""
+    import numpy as np
+
+    if isinstance(value, np.bool_):
+        raise ValueError("expected a number, got a boolean")
+    if isinstance(value, np.integer):
+        return parse_exact(int(value))
+    if isinstance(value, np.floating):
+        if not np.isfinite(value):
+            raise ValueError(f"{value} is not a finite number")
+        return parse_decimal(np.format_float_scientific(value, unique=True))
+    raise ValueError(f"expected a real number, got {type(value).__name__}")
 
 
 def json_float(text: str) -> Fraction | BadNumber:

@@ -234,6 +234,14 @@ REPORTERS: dict[str, type[Reporter]] = {
 }
 
 
+FORMATS = (*REPORTERS, "sarif")
+"""Every ``check --format`` name (``sarif`` lives in :mod:`ppc_verify._sarif`)."""
+
+
 def reporter_named(name: str, **options: bool) -> Reporter:
     """The reporter for ``--format NAME``."""
+    if name == "sarif":
+        from ._sarif import SarifReporter
+
+        return SarifReporter(**options)
     return REPORTERS[name](**options)

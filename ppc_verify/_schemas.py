@@ -2,9 +2,27 @@
 
 from __future__ import annotations
 
+from importlib import resources
 from typing import Any
 
+__all__ = ["SCHEMA_DIALECT", "SCHEMA_IDS", "schema_of", "shipped_schema_text"]
+
 SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
+SCHEMA_IDS = {
+    "design": "urn:ppc-verify:schema:design:1",
+    "report": "urn:ppc-verify:schema:report:1",
+    "certificate": "urn:ppc-verify:schema:certificate:1",
+}
+"""Stable ``$id`` of each schema: it changes only with an incompatible schema version."""
+
+
+def shipped_schema_text(which: str) -> str:
+    """The schema file shipped in the package (``ppc_verify/schemas/WHICH.schema.json``); it is
+    byte for byte what ``ppc-verify schema WHICH`` prints (the tests check it)."""
+    if which not in SCHEMA_IDS:
+        raise ValueError(f"unknown schema {which!r}")
+    return (resources.files("ppc_verify") / "schemas" / f"{which}.schema.json").read_text(encoding="utf-8")
 
 
 def schema_of(which: str) -> dict[str, Any]:
@@ -27,4 +45,4 @@ def schema_of(which: str) -> dict[str, Any]:
         schema["title"] = "ppc-verify certificate block"
     else:
         raise ValueError(f"unknown schema {which!r}")
-    return {"$schema": SCHEMA_DIALECT, **schema}
+    return {"$schema": SCHEMA_DIALECT, "$id": SCHEMA_IDS[which], **schema}

@@ -1,0 +1,99 @@
+"""``check --format sarif``: a SARIF 2.1.0 log validated against the official OASIS schema
+(tests/data/sarif-schema-2.1.0.json, the errata01 schema of the SARIF 2.1.0 standard), one
+result per failed item with the right rule id, line and help text."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import pytest
+
+from ppc_verify._cli import main
+from ppc_verify._sarif import RULES
+
+ROOT = Path(__file__).resolve().parent.parent
+SCHEMA = json.loads((ROOT / "tests" / "data" / "sarif-schema-2.1.0.json").read_text(encoding="utf-8"))
+CASES = "tests/cases"
+
+
+def sarif(args: list[str], capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> tuple[int, Any]:
+    monkeypatch.chdir(ROOT)
+    code = main(["check", "--no-simulate", "--format", "sarif", *args])
+    log = json.loads(capsys.readouterr().out)
+    jsonschema.Draft4Validator(SCHEMA, format_checker=jsonschema.FormatChecker()).validate(log)
+    return code, log
+
+
+def test_official_schema_is_the_sarif_2_1_0_schema() -> None:
+    assert SCHEMA["title"] == "Static Analysis Results Format (SARIF) Version 2.1.0 JSON Schema"
+    jsonschema.Draft4Validator.check_schema(SCHEMA)
+    with pytest.raises(jsonschema.ValidationError):  # the validator really rejects bad logs
+        jsonschema.Draft4Validator(SCHEMA).validate({"version": "2.1.0", "runs": [{"results": []}]})
+
+
+def test_every_rule_has_help(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    code, log = sarif(["examples/hou-cheng-2024.json"], capsys, monkeypatch)
+    run = log["runs"][0]
+    assert code == 0 and run["results"] == []
+    ids = [rule["id"] for rule in run["tool"]["driver"]["rules"]]
+    assert ids[:11] == ["C0", "C1", "C2", "C3", "C4", "C5", "A2", "A3", "ALPHA", "F1", "SIM"]
+    assert set(ids) == set(RULES)
+    for rule in run["tool"]["driver"]["rules"]:
+        assert rule["help"]["text"] and rule["fullDescription"]["text"].startswith(rule["id"] + ":")
+
+
+@pytest.mark.parametrize(
+    ("case", "rules"),
+    [
+        ("fail-c4", ["C4"]),
+        ("fail-c1-zero-slack", ["C1"]),
+        ("fail-a2-union-disconnected", ["A2"]),
+        ("fail-a3-on-boundary", ["A3"]),
+        ("invalid-gain-typo", ["INPUT"]),
+    ],
+)
+def test_one_result_per_failed_item(
+    case: str, rules: list[str], capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = f"{CASES}/{case}/design.json"
+    code, log = sarif([path], capsys, monkeypatch)
+    run = log["runs"][0]
+    results = run["results"]
+    assert [r["ruleId"] for r in results] == rules
+    assert code == (2 if rules == ["INPUT"] else 1)
+    lines = (ROOT / path).read_text(encoding="utf-8").splitlines()
+    for result in results:
+        location = result["locations"][0]["physicalLocation"]
+        assert location["artifactLocation"]["uri"] == path
+        assert run["tool"]["driver"]["rules"][result["ruleIndex"]]["id"] == result["ruleId"]
+        key = result["locations"][0]["logicalLocations"][0]["fullyQualifiedName"]
+        assert f'"{key}"' in lines[location["region"]["startLine"] - 1]
+
+
+def test_several_files_and_an_alpha_claim(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data = json.loads((ROOT / "examples" / "hou-cheng-2024.json").read_text(encoding="utf-8"))
+    data["alpha_bar"]["y"] = 1.4                      # below the supremum 147/100
+    data["gains"]["h5"] = 1.4                         # C5 now fails too (h5 > h4 = 1.5 is false)
+    bad = tmp_path / "my design.json"
+    bad.write_text(json.dumps(data, indent=2), encoding="utf-8")
+    code, log = sarif([str(bad), "tests/cases/fail-c4/design.json"], capsys, monkeypatch)
+    results = log["runs"][0]["results"]
+    assert code == 1
+    assert [r["ruleId"] for r in results] == ["ALPHA", "C5", "C4"]
+    assert results[0]["locations"][0]["physicalLocation"]["artifactLocation"]["uri"] == bad.as_uri()
+    assert "%20" in bad.as_uri()
+    assert "slack -1/10" in results[1]["message"]["text"]
+    assert len({r["partialFingerprints"]["ppcVerifyResult/v1"] for r in results}) == 3
+
+
+def test_sarif_to_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)
+    out = tmp_path / "results.sarif"
+    code = main(["check", "--no-simulate", "--format", "sarif", "--output", str(out), f"{CASES}/fail-c4/design.json"])
+    assert code == 1 and "FAIL" in capsys.readouterr().out
+    jsonschema.Draft4Validator(SCHEMA).validate(json.loads(out.read_text(encoding="utf-8")))
