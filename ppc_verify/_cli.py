@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("file", metavar="FILE", help="design file")
     sim.add_argument("--horizon", metavar="T", help="simulated time in seconds (default: simulation.horizon)")
     sim.add_argument("--plot", metavar="OUT.png", help="draw relative errors with their funnels and the states")
-    sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz or OUT.csv")
+    sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz, OUT.csv or OUT.mat (MATLAB)")
     sim.add_argument("--format", choices=["text", "json"], default="text")
 
     schema = commands.add_parser(
@@ -258,8 +258,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             horizon = None if args.horizon is None else parse_exact(args.horizon)
         except ValueError as exc:
             raise InputError(f"--horizon: {exc}") from None
-        if args.save and not args.save.endswith((".npz", ".csv")):
-            raise InputError("--save: the file name must end in .npz or .csv")
+        if args.save and not args.save.endswith((".npz", ".csv", ".mat")):
+            raise InputError("--save: the file name must end in .npz, .csv or .mat")
         from ._simulation import sample_initial_states, simulate
 
         initial = None

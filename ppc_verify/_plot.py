@@ -168,7 +168,8 @@ def _colors(n: int) -> list[Any]:
 
 
 def save_simulation(result: SimulationResult, path: str | Path) -> Path:
-    """Write the trajectories to ``.npz`` (arrays) or ``.csv`` (one row per instant), by suffix.
+    """Write the trajectories to ``.npz`` (arrays), ``.csv`` (one row per instant) or ``.mat``
+    (MATLAB, see :mod:`ppc_verify._matlab`), by suffix.
 
     Both hold ``t``, ``x``, ``v`` and the normalized errors ``ŷ``, ``ẑ`` of every edge; in the npz
     an ``active`` mask tells where an edge was active (its ŷ, ẑ are 0 elsewhere), in the csv the
@@ -186,8 +187,12 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
             status=np.array(result.status), message=np.array(result.message),
         )
         return out
+    if out.suffix.lower() == ".mat":
+        from ._matlab import save_mat
+
+        return save_mat(result, traj, out)
     if out.suffix.lower() != ".csv":
-        raise InputError(f"cannot save to {out.name!r}: use a .npz or .csv file name")
+        raise InputError(f"cannot save to {out.name!r}: use a .npz, .csv or .mat file name")
     n, d = traj.x.shape[1], traj.x.shape[2]
 
     def coords(prefix: str, label: str) -> list[str]:
