@@ -90,3 +90,9 @@ class CertificateRecord(_Record):
         None, description="the validation simulation's outcome, when it was run"
     )
     ppc_verify_version: Annotated[str, Field(max_length=100)]
+
+    def _repr_html_(self) -> str:
+        """Jupyter display: objective, margin and the slacks of the certificate block."""
+        from ._html import certificate_html
+
+        return certificate_html(self)

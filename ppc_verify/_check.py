@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
@@ -294,6 +295,12 @@ def _check_one(path: str, simulate: bool, budget_seconds: float, max_file_bytes:
     return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
 
 
+def _reported(report: CheckReport, on_report: Callable[[CheckReport], None] | None) -> CheckReport:
+    if on_report is not None:
+        on_report(report)
+    return report
+
+
 def check_files(
     arguments: list[str],
     *,
@@ -301,16 +308,21 @@ def check_files(
     budget_seconds: float = 10.0,
     jobs: int = 1,
     max_file_bytes: int = MAX_FILE_BYTES,
+    exclude: Sequence[str] = (),
+    exclude_root: Path | None = None,
+    on_report: Callable[[CheckReport], None] | None = None,
 ) -> list[CheckReport]:
     """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
 
-    An argument that matches no file becomes a report with verdict ``error``.
+    An argument that matches no file becomes a report with verdict ``error``. ``exclude``
+    drops expanded files (see :func:`ppc_verify._inputs.expand_inputs`); ``on_report`` is
+    called with each report as it is ready, in input order (for progress display).
     """
     from functools import partial
 
     from ._inputs import expand_inputs
 
-    items = expand_inputs(arguments)
+    items = expand_inputs(arguments, exclude=exclude, exclude_root=exclude_root)
     files = [path for path, matched in items if matched]
     work = partial(
         _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes
@@ -319,9 +331,9 @@ def check_files(
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
-            done = iter(list(pool.map(work, files)))
+            done = iter([_reported(r, on_report) for r in pool.map(work, files)])
     else:
-        done = iter([work(f) for f in files])
+        done = iter([_reported(work(f), on_report) for f in files])
     return [
         next(done) if matched else error_report(path, InputError(f"no design file matches {path!r}"))
         for path, matched in items

@@ -19,7 +19,7 @@ from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PlotDependencyError", "plot_simulation", "save_simulation"]
+__all__ = ["PlotDependencyError", "normalized_figure", "plot_simulation", "save_simulation", "simulation_figure"]
 
 MAX_LINES = 60
 """At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
@@ -37,6 +37,16 @@ def _trajectories(result: SimulationResult) -> Trajectories:
     return result.trajectories
 
 
+def _figure_class() -> Any:
+    try:
+        from matplotlib.figure import Figure
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise PlotDependencyError(
+            "plotting needs matplotlib: pip install 'ppc-verify[plot]'"
+        ) from None
+    return Figure
+
+
 def plot_simulation(
     result: SimulationResult,
     design: Design,
@@ -51,16 +61,22 @@ def plot_simulation(
     ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions and
     velocities of the agents), ``"all"`` both side by side. Switching instants are dotted
     vertical lines; a breach or violation is marked; the title carries the status."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise PlotDependencyError(
-            "plotting needs matplotlib: pip install 'ppc-verify[plot]'"
-        ) from None
+    fig = simulation_figure(result, design, panels=panels)
+    out = Path(path)
+    fig.savefig(out, dpi=dpi)
+    return out
+
+
+def simulation_figure(
+    result: SimulationResult, design: Design, *, panels: Literal["all", "relative", "states"] = "all"
+) -> Any:
+    """The matplotlib ``Figure`` that :func:`plot_simulation` saves (Agg canvas, no pyplot)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    figure_class = _figure_class()
     traj = _trajectories(result)
     columns = {"all": 2, "relative": 1, "states": 1}[panels]
-    fig = Figure(figsize=(6.4 * columns, 6.4), layout="constrained")
+    fig = figure_class(figsize=(6.4 * columns, 6.4), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, columns, sharex=True, squeeze=False)
     if panels in ("all", "relative"):
@@ -70,26 +86,53 @@ def plot_simulation(
         col = columns - 1
         _states(axes[0][col], traj.times, traj.x, "position $x_i$")
         _states(axes[1][col], traj.times, traj.v, "velocity $v_i$")
+    _finish(fig, axes, result, traj, f"{design.name or 'design'} ({design.jacobian} J)")
+    return fig
+
+
+def normalized_figure(result: SimulationResult) -> Any:
+    """The normalized errors ``ŷ_l = y_l/ρ_y``, ``ẑ_l = z_l/ρ_z`` of every active edge inside the
+    funnel ``(-1, 1)``: the funnel plot of a result alone (no design needed)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    traj = _trajectories(result)
+    fig = _figure_class()(figsize=(6.4, 5.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 1, sharex=True, squeeze=False)
+    colors = _colors(len(result.edges))
+    for ax, which in ((axes[0][0], "y"), (axes[1][0], "z")):
+        for seg in traj.segments:
+            values = seg.yhat if which == "y" else seg.zhat
+            for col, union in enumerate(seg.edge_index[:MAX_LINES]):
+                for k in range(values.shape[2]):
+                    ax.plot(seg.times, values[:, col, k], color=colors[int(union)], lw=0.9)
+        for bound in (1.0, -1.0):
+            ax.axhline(bound, color="black", lw=1.2, ls="--")
+        ax.set_ylim(-1.1, 1.1)
+        ax.set_title(f"normalized {'relative position' if which == 'y' else 'relative velocity'} "
+                     f"$\\hat{{{which}}}_l$ in the funnel (-1, 1)", fontsize=10)
+    _finish(fig, axes, result, traj, result.jacobian + " J")
+    return fig
+
+
+def _finish(fig: Any, axes: Any, result: SimulationResult, traj: Trajectories, name: str) -> None:
+    """Switching instants, the event line, axis labels and the status title."""
     for ax in (a for row in axes for a in row):
         for t in traj.switching_instants:
             ax.axvline(t, color="0.6", lw=0.4, ls=":", zorder=0)
         if result.t_event is not None:
             ax.axvline(result.t_event, color="red", lw=1.0, ls="--", zorder=3)
         ax.set_xlim(0.0, result.horizon)
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    name = design.name or "design"
     where = ""
-    if result.edge is not None:
+    if result.edge is not None and result.t_event is not None:
         where = f" — edge {result.edge}, {result.which}, t = {result.t_event:.4g}"
     fig.suptitle(
-        f"{name} ({design.jacobian} J): {result.status}{where}\n"
+        f"{name}: {result.status}{where}\n"
         f"max |ŷ| = {result.max_abs_yhat:.3f}, max |ẑ| = {result.max_abs_zhat:.3f}",
         color="black" if result.ok else "red",
     )
-    out = Path(path)
-    fig.savefig(out, dpi=dpi)
-    return out
 
 
 def _relative(ax: Axes, result: SimulationResult, design: Design, traj: Trajectories, which: Which) -> None:

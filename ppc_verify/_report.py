@@ -102,3 +102,9 @@ class CheckReport(_Out):
     @property
     def passed(self) -> bool:
         return self.verdict == "pass"
+
+    def _repr_html_(self) -> str:
+        """Jupyter display: the report's tables and its funnel usage (see docs/api.md)."""
+        from ._html import check_report_html
+
+        return check_report_html(self, heading="h3", usage_plot=True)

@@ -203,6 +203,12 @@ class SimulationResult:
     def ok(self) -> bool:
         return self.status == "ok"
 
+    def _repr_html_(self) -> str:
+        """Jupyter display: status, maxima and the funnel plot of the normalized errors."""
+        from ._html import simulation_html
+
+        return simulation_html(self)
+
     def per_edge(self) -> list[dict[str, Any]]:
         """Worst ``|ŷ|``, ``|ẑ|`` of every edge that was active at some time."""
         return [

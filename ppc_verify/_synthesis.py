@@ -207,6 +207,12 @@ class Certificate:
         """True when the gains are certified (exactly verified)."""
         return self.outcome == "certified"
 
+    def _repr_html_(self) -> str:
+        """Jupyter display: outcome, gains and every condition's exact slack."""
+        from ._html import certificate_html
+
+        return certificate_html(self)
+
     def to_record(self) -> CertificateRecord:
         """The ``certificate`` block written into the design file."""
         from . import __version__

@@ -1,0 +1,76 @@
+"""``ppc-verify report``: check designs and draw their funnels into one HTML page.
+
+The core of the command (it never prints): each file is checked exactly as ``check`` does,
+then — when it could be checked — simulated once more from its ``initial_state`` (or the
+first seeded sample inside the funnels) to draw the funnel plot. See docs/cli.md,
+"report: one HTML page".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from ._check import check_file
+from ._design import load_design
+from ._errors import PPCVerifyError
+from ._html import ReportEntry, figure_svg, html_page
+from ._inputs import expand_inputs
+from ._report import CheckReport
+
+__all__ = ["html_report", "report_entries"]
+
+
+def _plot(path: str, report: CheckReport, index: int) -> tuple[object | None, str | None, str]:
+    """(design, inline SVG, note) for one checked file."""
+    try:
+        design = load_design(path)
+    except PPCVerifyError:
+        return None, None, ""
+    if report.verdict == "error":
+        return design, None, ""
+    try:
+        from ._plot import simulation_figure
+        from ._simulation import sample_initial_states, simulate
+
+        initial = None
+        note = "closed loop from the design's initial_state"
+        if design.initial_state is None:
+            initial = sample_initial_states(design, 1, design.simulation.seed)[0]
+            note = "closed loop from the first seeded initial state inside the funnels (no initial_state)"
+        result = simulate(design, initial_state=initial, keep_trajectories=True)
+        svg = figure_svg(simulation_figure(result, design), f"design{index}")
+        return design, svg, f"{note}: {result.status} over [0, {result.horizon:g}] s"
+    except (PPCVerifyError, ImportError) as exc:
+        return design, None, f"no plot: {exc}"
+    except Exception as exc:  # noqa: BLE001 - a plot that cannot be drawn is a note, not a crash
+        return design, None, f"no plot: {type(exc).__name__}: {exc}"
+
+
+def report_entries(
+    arguments: Sequence[str],
+    *,
+    simulate: bool = True,
+    budget_seconds: float = 10.0,
+    plots: bool = True,
+    on_file: Callable[[str], None] | None = None,
+) -> list[ReportEntry]:
+    """Check every file (files, directories, globs as for ``check``) and draw its funnels."""
+    from ._check import error_report
+    from ._errors import InputError
+
+    entries: list[ReportEntry] = []
+    for path, matched in expand_inputs(list(arguments)):
+        if on_file is not None:
+            on_file(path)
+        if not matched:
+            entries.append(ReportEntry(error_report(path, InputError(f"no design file matches {path!r}"))))
+            continue
+        report = check_file(path, simulate=simulate, budget_seconds=budget_seconds)
+        design, svg, note = _plot(path, report, len(entries)) if plots else (None, None, "")
+        entries.append(ReportEntry(report, design, svg, note))  # type: ignore[arg-type]
+    return entries
+
+
+def html_report(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report") -> str:
+    """The self-contained page for the entries."""
+    return html_page(entries, title=title)
