@@ -8,13 +8,14 @@ first seeded sample inside the funnels) to draw the funnel plot. See docs/cli.md
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Iterator, Sequence
 
-from ._check import check_file
+from ._batch import check_inputs
 from ._design import load_design
 from ._errors import PPCVerifyError
 from ._html import ReportEntry, figure_svg, html_page
-from ._inputs import expand_inputs
+from ._inputs import InputItem
+from ._jsonload import MAX_FILE_BYTES
 from ._report import CheckReport
 
 __all__ = ["html_report", "report_entries"]
@@ -47,28 +48,24 @@ def _plot(path: str, report: CheckReport, index: int) -> tuple[object | None, st
 
 
 def report_entries(
-    arguments: Sequence[str],
+    items: Sequence[InputItem],
     *,
     simulate: bool = True,
     budget_seconds: float = 10.0,
+    jobs: int = 1,
+    max_file_bytes: int = MAX_FILE_BYTES,
     plots: bool = True,
-    on_file: Callable[[str], None] | None = None,
-) -> list[ReportEntry]:
-    """Check every file (files, directories, globs as for ``check``) and draw its funnels."""
-    from ._check import error_report
-    from ._errors import InputError
-
-    entries: list[ReportEntry] = []
-    for path, matched in expand_inputs(list(arguments)):
-        if on_file is not None:
-            on_file(path)
-        if not matched:
-            entries.append(ReportEntry(error_report(path, InputError(f"no design file matches {path!r}"))))
+) -> Iterator[ReportEntry]:
+    """Check every input (from :func:`~ppc_verify._inputs.expand_inputs`) as ``check`` does and
+    draw its funnels; one entry at a time, in input order."""
+    reports = check_inputs(items, simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
+                           max_file_bytes=max_file_bytes)
+    for index, (item, report) in enumerate(zip(items, reports, strict=True)):
+        if not item.ok or not plots:
+            yield ReportEntry(report)
             continue
-        report = check_file(path, simulate=simulate, budget_seconds=budget_seconds)
-        design, svg, note = _plot(path, report, len(entries)) if plots else (None, None, "")
-        entries.append(ReportEntry(report, design, svg, note))  # type: ignore[arg-type]
-    return entries
+        design, svg, note = _plot(item.path, report, index)
+        yield ReportEntry(report, design, svg, note)  # type: ignore[arg-type]
 
 
 def html_report(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report") -> str:

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, TextIO
 
 import numpy as np
 
+from ._atomic import atomic_path
 from ._design import Design
 from ._errors import InputError, PPCVerifyError
 from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
@@ -19,7 +20,10 @@ from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PlotDependencyError", "normalized_figure", "plot_simulation", "save_simulation", "simulation_figure"]
+__all__ = [
+    "PlotDependencyError", "normalized_figure", "plot_format_problem", "plot_formats", "plot_simulation",
+    "save_simulation", "simulation_figure",
+]
 
 MAX_LINES = 60
 """At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
@@ -29,15 +33,11 @@ class PlotDependencyError(PPCVerifyError, ImportError):
     """matplotlib is not installed."""
 
 
-def _trajectories(result: SimulationResult) -> Trajectories:
-    if result.trajectories is None:
-        raise InputError(
-            "this result has no trajectories: simulate with keep_trajectories=True to plot or save it"
-        )
-    return result.trajectories
+_NEEDS_MORE = frozenset({"pgf"})
+"""Formats matplotlib names but cannot write without more software (pgf needs LaTeX)."""
 
 
-def _figure_class() -> Any:
+def _matplotlib_figure() -> Any:
     try:
         from matplotlib.figure import Figure
     except ImportError:  # pragma: no cover - depends on the environment
@@ -45,6 +45,33 @@ def _figure_class() -> Any:
             "plotting needs matplotlib: pip install 'ppc-verify[plot]'"
         ) from None
     return Figure
+
+
+def plot_formats() -> list[str]:
+    """The file extensions :func:`plot_simulation` writes (``png``, ``pdf``, ``svg`` …)."""
+    _matplotlib_figure()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return sorted(set(FigureCanvasBase.get_supported_filetypes()) - _NEEDS_MORE)
+
+
+def plot_format_problem(path: str | Path) -> str | None:
+    """Why ``path`` names no image format :func:`plot_simulation` can write, or ``None``.
+    Raises :class:`PlotDependencyError` without matplotlib (both checked before a run)."""
+    formats = plot_formats()
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if suffix in formats:
+        return None
+    what = f"unknown image format {suffix!r}" if suffix else "no file extension to choose the image format"
+    return f"{path}: {what}; use one of .{', .'.join(formats)}"
+
+
+def _trajectories(result: SimulationResult) -> Trajectories:
+    if result.trajectories is None:
+        raise InputError(
+            "this result has no trajectories: simulate with keep_trajectories=True to plot or save it"
+        )
+    return result.trajectories
 
 
 def plot_simulation(
@@ -61,9 +88,13 @@ def plot_simulation(
     ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions and
     velocities of the agents), ``"all"`` both side by side. Switching instants are dotted
     vertical lines; a breach or violation is marked; the title carries the status."""
+    problem = plot_format_problem(path)
+    if problem:
+        raise InputError(problem)
     fig = simulation_figure(result, design, panels=panels)
     out = Path(path)
-    fig.savefig(out, dpi=dpi)
+    with atomic_path(out) as temporary:
+        fig.savefig(temporary, dpi=dpi, format=out.suffix.lower().lstrip("."))
     return out
 
 
@@ -71,12 +102,12 @@ def simulation_figure(
     result: SimulationResult, design: Design, *, panels: Literal["all", "relative", "states"] = "all"
 ) -> Any:
     """The matplotlib ``Figure`` that :func:`plot_simulation` saves (Agg canvas, no pyplot)."""
+    Figure = _matplotlib_figure()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    figure_class = _figure_class()
     traj = _trajectories(result)
     columns = {"all": 2, "relative": 1, "states": 1}[panels]
-    fig = figure_class(figsize=(6.4 * columns, 6.4), layout="constrained")
+    fig = Figure(figsize=(6.4 * columns, 6.4), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, columns, sharex=True, squeeze=False)
     if panels in ("all", "relative"):
@@ -91,12 +122,12 @@ def simulation_figure(
 
 
 def normalized_figure(result: SimulationResult) -> Any:
-    """The normalized errors ``ŷ_l = y_l/ρ_y``, ``ẑ_l = z_l/ρ_z`` of every active edge inside the
+    """The normalized errors ``ŷ_l = y_l/ρ_y``, ``ẑ_l = z_l/ρ_z`` of the active edges inside the
     funnel ``(-1, 1)``: the funnel plot of a result alone (no design needed)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     traj = _trajectories(result)
-    fig = _figure_class()(figsize=(6.4, 5.0), layout="constrained")
+    fig = _matplotlib_figure()(figsize=(6.4, 5.0), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 1, sharex=True, squeeze=False)
     colors = _colors(len(result.edges))
@@ -222,13 +253,8 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
     m = len(result.edges)
     yhat, zhat, active = traj.normalized_errors(m)
     if out.suffix.lower() == ".npz":
-        np.savez_compressed(
-            out, t=traj.times, x=traj.x, v=traj.v, yhat=yhat, zhat=zhat, active=active,
-            edges=np.array(result.edges, dtype=np.int64).reshape(m, 2),
-            switching_instants=np.array(traj.switching_instants),
-            edge_max_abs_yhat=result.edge_max_abs_yhat, edge_max_abs_zhat=result.edge_max_abs_zhat,
-            status=np.array(result.status), message=np.array(result.message),
-        )
+        with atomic_path(out, suffix=".npz") as temporary:
+            _save_npz(temporary, result, traj, (yhat, zhat, active))
         return out
     if out.suffix.lower() == ".mat":
         from ._matlab import save_mat
@@ -236,6 +262,25 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
         return save_mat(result, traj, out)
     if out.suffix.lower() != ".csv":
         raise InputError(f"cannot save to {out.name!r}: use a .npz, .csv or .mat file name")
+    with atomic_path(out) as temporary, temporary.open("w", newline="", encoding="utf-8") as handle:
+        _write_csv(handle, result, traj, (yhat, zhat, active))
+    return out
+
+
+def _save_npz(path: Path, result: SimulationResult, traj: Trajectories, errors: tuple[np.ndarray, ...]) -> None:
+    yhat, zhat, active = errors
+    m = len(result.edges)
+    np.savez_compressed(
+        path, t=traj.times, x=traj.x, v=traj.v, yhat=yhat, zhat=zhat, active=active,
+        edges=np.array(result.edges, dtype=np.int64).reshape(m, 2),
+        switching_instants=np.array(traj.switching_instants),
+        edge_max_abs_yhat=result.edge_max_abs_yhat, edge_max_abs_zhat=result.edge_max_abs_zhat,
+        status=np.array(result.status), message=np.array(result.message),
+    )
+
+
+def _write_csv(handle: TextIO, result: SimulationResult, traj: Trajectories, errors: tuple[np.ndarray, ...]) -> None:
+    yhat, zhat, active = errors
     n, d = traj.x.shape[1], traj.x.shape[2]
 
     def coords(prefix: str, label: str) -> list[str]:
@@ -246,15 +291,13 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
     header += [c for a in range(n) for c in coords("v", str(a + 1))]
     header += [c for i, j in result.edges for c in coords("yhat", f"{i}-{j}")]
     header += [c for i, j in result.edges for c in coords("zhat", f"{i}-{j}")]
-    with out.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        handle.write(f"# ppc-verify simulation: status {result.status}; {result.message}\n")
-        writer.writerow(header)
-        for r, t in enumerate(traj.times):
-            mask = np.repeat(active[r], d)
-            ys = [repr(float(v)) if on else "" for v, on in zip(yhat[r].ravel(), mask, strict=True)]
-            zs = [repr(float(v)) if on else "" for v, on in zip(zhat[r].ravel(), mask, strict=True)]
-            xs = [repr(v) for v in traj.x[r].ravel().tolist()]
-            vs = [repr(v) for v in traj.v[r].ravel().tolist()]
-            writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs])
-    return out
+    writer = csv.writer(handle)
+    handle.write(f"# ppc-verify simulation: status {result.status}; {result.message}\n")
+    writer.writerow(header)
+    for r, t in enumerate(traj.times):
+        mask = np.repeat(active[r], d)
+        ys = [repr(float(v)) if on else "" for v, on in zip(yhat[r].ravel(), mask, strict=True)]
+        zs = [repr(float(v)) if on else "" for v, on in zip(zhat[r].ravel(), mask, strict=True)]
+        xs = [repr(v) for v in traj.x[r].ravel().tolist()]
+        vs = [repr(v) for v in traj.v[r].ravel().tolist()]
+        writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs])
