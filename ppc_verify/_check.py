@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Literal
 from ._conditions import POSITIVE_GAINS, evaluate_conditions
 from ._design import Design, declared_name, design_from_data
 from ._errors import InputError, Problem
-from ._jsonload import MAX_FILE_BYTES, read_json_file
+from ._formats import read_design_file
+from ._jsonload import MAX_FILE_BYTES
 from ._numbers import finite_float, format_exact
 from ._performance import (
     distinct_functions,
@@ -283,7 +284,7 @@ def check_file(
     """Load and check one file; invalid input becomes a report with verdict ``error``."""
     name = ""
     try:
-        data = read_json_file(path, max_bytes=max_file_bytes)
+        data = read_design_file(path, max_bytes=max_file_bytes)
         name = declared_name(data)
         design = design_from_data(data)
         name = design.name
