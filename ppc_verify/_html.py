@@ -89,7 +89,8 @@ def figure_svg(fig: Any, salt: str) -> str:
     with rc_context({"svg.hashsalt": salt, "svg.fonttype": "path"}):
         fig.savefig(buffer, format="svg", metadata={"Date": None})
     text = buffer.getvalue()
-    return text[text.index("<svg"):]
+    text = text[text.index("<svg"):]
+    return re.sub(r"\s*<metadata>.*?</metadata>", "", text, count=1, flags=re.DOTALL)  # RDF: names only
 
 
 def _alpha_rows(report: CheckReport) -> list[list[str]]:
