@@ -22,7 +22,7 @@ FAIL_C4 = ROOT / "tests" / "cases" / "fail-c4" / "design.json"
 INVALID = ROOT / "tests" / "cases" / "invalid-gain-typo" / "design.json"
 BROWSER = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome") if shutil.which(b)), None)
 needs_browser = pytest.mark.skipif(
-    BROWSER is None, reason="no Chromium or Chrome installed (apt-get install chromium): the page is tested in a browser"
+    BROWSER is None, reason="no Chromium or Chrome installed (apt-get install chromium): the page needs a browser"
 )
 
 
