@@ -50,7 +50,7 @@ def configure(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dict
     still win when the caller parses again). Returns ``config`` (its path or None), ``paths``
     and ``exclude``/``exclude_root`` for the inputs. Raises InputError for a bad file."""
     settings: dict[str, Any] = {"config": None, "paths": [], "exclude": [], "exclude_root": None}
-    if args.no_config or args.command not in CONFIGURABLE:
+    if getattr(args, "no_config", False) or args.command not in CONFIGURABLE:
         return settings
     config = load_config()
     if config is None:
