@@ -321,10 +321,11 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
         problem = output_problem(args.output) if args.output else None
         if problem:
             raise InputError(f"--output {problem}")
-        cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
-        validation = None
-        if cert.feasible:
-            result, validation = cert.validated_design(design, simulate=not args.no_simulate)
+        with terminal_of(args).spinner("synthesizing"):
+            cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
+            validation = None
+            if cert.feasible:
+                result, validation = cert.validated_design(design, simulate=not args.no_simulate)
             if args.output:
                 write_file(args.output, design_json(result))
     except (InputError, OutputError) as exc:
@@ -345,10 +346,16 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
             )
         if cert.feasible and args.output:
             text += f"\nwrote {args.output}"
-        write_stdout(text.rstrip("\n") + "\n")
+        write_stdout(_quiet(args, text))
     if not cert.feasible:
         return EXIT_FAIL
     return EXIT_PASS if validation is None or validation["status"] == "ok" else EXIT_FAIL
+
+
+def _quiet(args: argparse.Namespace, text: str) -> str:
+    """The text, or with ``-q`` its first line only (the outcome)."""
+    text = text.rstrip("\n")
+    return (text.split("\n", 1)[0] if getattr(args, "quiet", False) else text) + "\n"
 
 
 def design_json(design: object) -> str:
@@ -394,9 +401,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         initial = None
         if design.initial_state is None:
             initial = sample_initial_states(design, 1, design.simulation.seed)[0]
-        result = simulate(
-            design, horizon=horizon, initial_state=initial, keep_trajectories=bool(args.plot or args.save)
-        )
+        with terminal_of(args).spinner("simulating"):
+            result = simulate(
+                design, horizon=horizon, initial_state=initial, keep_trajectories=bool(args.plot or args.save)
+            )
         if result.trajectories is not None:
             if args.save:
                 from ._plot import save_simulation
@@ -419,7 +427,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             text += "\n  nothing to plot or save: the run stopped before its first step"
         for label, path in written:
             text += f"\n  wrote {label} to {path}"
-        write_stdout(text.rstrip("\n") + "\n")
+        write_stdout(_quiet(args, text))
     return EXIT_PASS if result.status == "ok" else EXIT_FAIL
 
 

@@ -218,7 +218,10 @@ class AlphaBarClaim(_Model):
 
 
 def _coordinate(value: Any) -> Fraction | tuple[Fraction, ...]:
-    """One agent's state: a number, or a list of numbers when ``dimension > 1``."""
+    """One agent's state: a number, or a list of numbers when ``dimension > 1`` (a 1-D numpy
+    array is a list of its elements)."""
+    if getattr(value, "ndim", None) == 1:
+        value = list(value)
     if isinstance(value, list | tuple):
         if len(value) > 64:
             raise ValueError(f"a list of {len(value)} coordinates is longer than any dimension")

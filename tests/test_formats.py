@@ -222,6 +222,16 @@ def test_numpy_state_rows_for_dimension_two() -> None:
     assert design.initial_state.v[0] == (Fraction(0), Fraction(0))
 
 
+def test_model_validate_takes_numpy_arrays_too() -> None:
+    data = example()
+    data["dimension"] = 2
+    data["initial_state"] = {"x": np.full((5, 2), 0.25, dtype=np.float32), "v": np.zeros((5, 2))}
+    data["gains"]["h4"] = np.float64(1.5)
+    design = pv.Design.model_validate(data)
+    assert design.initial_state is not None and design.initial_state.x[4] == (Fraction(1, 4), Fraction(1, 4))
+    assert design.gains.h4 == Fraction(3, 2)
+
+
 def test_numpy_nan_in_a_state_is_refused_by_path() -> None:
     data = example()
     data["initial_state"]["x"] = np.array([0.0, np.nan, 0, 0, 0])

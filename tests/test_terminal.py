@@ -87,8 +87,8 @@ def test_force_color_colours_verdicts_only_in_text(
 
 
 def test_quiet_prints_verdicts_only(at_root: None, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, err = run(["check", "-q", "--no-simulate", EXAMPLE, FAIL_C4, "tests/cases/invalid-gain-typo/design.json"],
-                         capsys)
+    invalid = "tests/cases/invalid-gain-typo/design.json"
+    code, out, err = run(["check", "-q", "--no-simulate", EXAMPLE, FAIL_C4, invalid], capsys)
     assert code == 2 and err == ""
     assert out.splitlines() == [
         f"PASS    {EXAMPLE}",
@@ -152,7 +152,8 @@ def test_completion_command_prints_the_script(capsys: pytest.CaptureFixture[str]
 def _bash_complete(words: list[str]) -> list[str]:
     script = completion_script(build_parser(), "bash")
     line = " ".join(f"'{w}'" for w in words)
-    probe = f'{script}\nCOMP_WORDS=({line}); COMP_CWORD={len(words) - 1}; _ppc_verify; printf "%s\\n" "${{COMPREPLY[@]}}"'
+    probe = (f"{script}\nCOMP_WORDS=({line}); COMP_CWORD={len(words) - 1}; _ppc_verify; "
+             'printf "%s\\n" "${COMPREPLY[@]}"')
     done = subprocess.run(["bash", "--norc", "--noprofile", "-c", probe], capture_output=True, text=True,
                           cwd=ROOT, timeout=60, check=True)
     return done.stdout.split()
@@ -187,7 +188,8 @@ def test_fish_completion(tmp_path: Path) -> None:
 def test_zsh_completion_loads(tmp_path: Path) -> None:
     script = tmp_path / "_ppc-verify"
     script.write_text(completion_script(build_parser(), "zsh"), encoding="utf-8")
-    probe = f"autoload -U compinit && compinit -u -d {tmp_path / 'dump'}; source {script}; print -r -- $_comps[ppc-verify]"
+    probe = (f"autoload -U compinit && compinit -u -d {tmp_path / 'dump'}; source {script}; "
+             "print -r -- $_comps[ppc-verify]")
     done = subprocess.run(["zsh", "-f", "-c", probe], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert done.returncode == 0 and done.stderr == "", done.stderr
     assert "_ppc_verify" in done.stdout
@@ -197,3 +199,18 @@ def test_completion_lists_every_command() -> None:
     script = completion_script(build_parser(), "fish")
     for command in ("check", "alpha", "synthesize", "simulate", "schema", "report", "completion"):
         assert f"-a {command} " in script
+
+
+def test_spinner_for_a_simulation_on_a_terminal() -> None:
+    env = {k: v for k, v in os.environ.items() if k not in ("CI", "NO_COLOR", "FORCE_COLOR")}
+    env.update(PYTHONPATH=str(ROOT), TERM="xterm", COLUMNS="100")
+    code, drawn = _on_a_pty(["simulate", "--no-config", EXAMPLE], env)
+    assert code == 0 and "simulating" in drawn
+
+
+def test_quiet_simulate_and_synthesize(at_root: None, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["simulate", "-q", EXAMPLE, "--horizon", "1"], capsys)
+    assert code == 0 and out == "simulation: ok (paper J, horizon 1 s)\n"
+    code, out, _ = run(["synthesize", "-q", "examples/hou-cheng-2024-no-gains.json", "--fix", "phi=1",
+                        "--no-simulate"], capsys)
+    assert code == 0 and out.startswith("synthesis (max-margin): certified") and out.count("\n") == 1
