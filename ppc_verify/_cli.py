@@ -26,6 +26,7 @@ from ._cli_output import (
     write_file,
     write_stdout,
 )
+from ._cli_report import add_max_file_bytes, add_report_parsers, cmd_completion, cmd_report
 from ._errors import InputError, OutputError
 from ._reporters import FORMATS
 
@@ -83,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
-    _add_max_file_bytes(check)
+    add_max_file_bytes(check)
 
     alpha = commands.add_parser(
         "alpha", parents=common, help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
@@ -121,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--no-simulate", action="store_true",
                        help="skip the validation simulation of the certificate")
     synth.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
-    _add_max_file_bytes(synth)
+    add_max_file_bytes(synth)
 
     sim = commands.add_parser(
         "simulate", parents=common, help="the closed loop of protocol (u1), with plots like the paper's Figs. 2-3",
@@ -137,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
                      "png, pdf, svg, ...)")
     sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz, OUT.csv or OUT.mat (MATLAB)")
     sim.add_argument("--format", choices=["text", "json"], default="text")
-    _add_max_file_bytes(sim)
+    add_max_file_bytes(sim)
 
     schema = commands.add_parser(
         "schema", parents=common, help="print a JSON Schema",
@@ -145,39 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     schema.add_argument("which", nargs="?", choices=["design", "report", "certificate"], default="design")
 
-    report = commands.add_parser(
-        "report", parents=common, help="one self-contained HTML page: verdicts, conditions, funnel plots",
-        description="Check each design as check does and write one HTML page (no network needed): "
-        "verdict, alpha_bar, every condition with its slack and fix, the assumptions, the funnel "
-        "plots (inline SVG) and the certificate when present. Exit codes as for check.",
-    )
-    report.add_argument("files", nargs="*", metavar="FILE",
-                        help="design files, directories or globs (default: paths in [tool.ppc-verify])")
-    report.add_argument("-o", "--output", metavar="OUT.html", default="report.html",
-                        help="the page to write (default: report.html)")
-    report.add_argument("--title", default="ppc-verify report", help="the page title")
-    report.add_argument("--no-plots", action="store_true", help="leave out the funnel plots (no extra simulation)")
-    report.add_argument("--no-simulate", action="store_true", help="skip the validation simulation")
-    report.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
-                        help="time budget for symbolic work per performance function (default: 10)")
-    report.add_argument("--jobs", type=int, default=1, metavar="N", help="check N designs in parallel")
-    _add_max_file_bytes(report)
-
-    completion = commands.add_parser(
-        "completion", help="print a shell completion script (bash, zsh, fish)",
-        description='Print the completion script of a shell: eval "$(ppc-verify completion bash)" in '
-        "~/.bashrc, ppc-verify completion zsh > ~/.zfunc/_ppc-verify, ppc-verify completion fish > "
-        "~/.config/fish/completions/ppc-verify.fish.",
-    )
-    completion.add_argument("shell", choices=["bash", "zsh", "fish"])
+    add_report_parsers(commands, common)
     return parser
-
-
-def _add_max_file_bytes(parser: argparse.ArgumentParser) -> None:
-    from ._jsonload import MAX_FILE_BYTES
-
-    parser.add_argument("--max-file-bytes", type=int, default=MAX_FILE_BYTES, metavar="BYTES",
-                        help=f"refuse design files larger than this (default: {MAX_FILE_BYTES})")
 
 
 def _usage_problem(args: argparse.Namespace) -> str | None:
@@ -242,39 +212,6 @@ def _cmd_check(args: argparse.Namespace) -> int:
         sys.stderr.write("ppc-verify check: interrupted\n")
         return EXIT_INTERRUPTED
     return exit_code_of(done)
-
-
-def _cmd_report(args: argparse.Namespace) -> int:
-    from ._htmlreport import html_report, report_entries
-    from ._inputs import expand_inputs
-    from ._reporters import summary_line
-
-    terminal = terminal_of(args)
-    items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)
-    problem = output_problem(args.output, inputs=[item.path for item in items if item.ok], suffixes=(".html", ".htm"))
-    if problem:
-        sys.stderr.write(f"ppc-verify report: --output {problem}\n")
-        return EXIT_INVALID
-    entries = []
-    with terminal.bar("report", len(items)) as advance:
-        for entry in report_entries(items, simulate=not args.no_simulate, budget_seconds=args.budget,
-                                    jobs=args.jobs, max_file_bytes=args.max_file_bytes, plots=not args.no_plots):
-            note = f"; {entry.plot_note}" if entry.plot_note else ""
-            terminal.info(f"{entry.report.file}: {entry.report.verdict}{note}")
-            advance(entry.report.file or "")
-            entries.append(entry)
-    write_file(args.output, html_report(entries, title=args.title))
-    reports = [entry.report for entry in entries]
-    if not terminal.quiet:
-        write_stdout(f"wrote {args.output}: {summary_line(reports)}\n")
-    return exit_code_of(reports)
-
-
-def _cmd_completion(args: argparse.Namespace) -> int:
-    from ._completion import completion_script
-
-    write_stdout(completion_script(build_parser(), args.shell))
-    return EXIT_PASS
 
 
 def _cmd_alpha(args: argparse.Namespace) -> int:
@@ -502,8 +439,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "synthesize": _cmd_synthesize,
         "simulate": _cmd_simulate,
         "schema": _cmd_schema,
-        "report": _cmd_report,
-        "completion": _cmd_completion,
+        "report": cmd_report,
+        "completion": cmd_completion,
     }[args.command]
     try:
         return handler(args)
