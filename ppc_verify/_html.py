@@ -134,13 +134,17 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
             ["validation simulation", _mark(sim_ok), _e(sim_text)]]
 
 
-_KNOWN_FIELDS = set(CheckReport.model_fields)
+_DRAWN_FIELDS = frozenset(
+    {"file", "name", "verdict", "alpha_bar", "conditions", "assumptions", "simulation", "failures", "errors"}
+)
+"""Report fields with their own tables; any other field (funnel compatibility, a
+counterexample …) is shown under its own heading as JSON."""
 
 
 def _extra_sections(report: CheckReport) -> str:
     """Report fields beyond the ones drawn above (funnel compatibility, counterexamples …)."""
     data = report.model_dump(mode="json")
-    extra = {k: v for k, v in data.items() if k not in _KNOWN_FIELDS and v not in (None, [], {})}
+    extra = {k: v for k, v in data.items() if k not in _DRAWN_FIELDS and v not in (None, [], {})}
     extra.update({k: v for k, v in (report.model_extra or {}).items() if v not in (None, [], {})})
     return "".join(
         f'<h3>{_e(key.replace("_", " "))}</h3>'

@@ -125,6 +125,7 @@ def test_inputs_are_documented() -> None:
         assert f"`{name}`" in text, f"docs/ci.md does not document the input {name}"
 
 
+@pytest.mark.slow
 def test_failing_design_annotates_writes_reports_and_fails(repo: Path, tmp_path: Path) -> None:
     run = run_action(repo, {"paths": "designs/", "args": "--no-simulate", "upload-sarif": "true",
                             "upload-artifact": "true", "html": "report.html"}, tmp_path)

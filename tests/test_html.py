@@ -95,7 +95,8 @@ def chromium(page: Path, tmp_path: Path, *extra: str) -> subprocess.CompletedPro
 @pytest.fixture(scope="module")
 def page(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("report") / "report.html"
-    code = main(["report", "--no-config", "-q", str(EXAMPLE), str(FAIL_C4), str(INVALID), "-o", str(out)])
+    code = main(["report", "--no-config", "-q", "--no-simulate", str(EXAMPLE), str(FAIL_C4), str(INVALID),
+                 "-o", str(out)])
     assert code == 2  # an invalid input, as check would say
     return out
 
@@ -159,6 +160,20 @@ def test_design_text_is_escaped(tmp_path: Path) -> None:
     assert main(["report", "--no-config", "-q", "--no-plots", "--no-simulate", str(path), "-o", str(out)]) == 1
     html = out.read_text(encoding="utf-8")
     assert "<script" not in html and "&lt;script&gt;alert(1)&lt;/script&gt;&amp;" in html
+
+
+def test_other_report_fields_get_their_own_section() -> None:
+    from ppc_verify._html import check_report_html
+    from ppc_verify._report import CheckReport
+
+    class WithCompatibility(CheckReport):
+        compatibility: dict[str, object] | None = None
+
+    base = pv.check(pv.load_design(FAIL_C4), simulate=False)
+    report = WithCompatibility(**base.model_dump(), compatibility={"holds": False, "counterexample": {"t": "1/3"}})
+    html = check_report_html(report)
+    assert "<h3>compatibility</h3>" in html and "&quot;counterexample&quot;" in html
+    assert "<h3>compatibility</h3>" not in check_report_html(base)
 
 
 def test_report_output_must_be_html(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
