@@ -21,10 +21,10 @@ from ._report import CheckReport
 __all__ = ["html_report", "report_entries"]
 
 
-def _plot(path: str, report: CheckReport, index: int) -> tuple[object | None, str | None, str]:
+def _plot(path: str, report: CheckReport, index: int, max_file_bytes: int) -> tuple[object | None, str | None, str]:
     """(design, inline SVG, note) for one checked file."""
     try:
-        design = load_design(path)
+        design = load_design(path, max_bytes=max_file_bytes)
     except PPCVerifyError:
         return None, None, ""
     if report.verdict == "error":
@@ -64,7 +64,7 @@ def report_entries(
         if not item.ok or not plots:
             yield ReportEntry(report)
             continue
-        design, svg, note = _plot(item.path, report, index)
+        design, svg, note = _plot(item.path, report, index, max_file_bytes)
         yield ReportEntry(report, design, svg, note)  # type: ignore[arg-type]
 
 

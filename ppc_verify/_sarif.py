@@ -17,6 +17,7 @@ from typing import Any
 from urllib.parse import quote
 
 from ._conditions import CONDITION_TEXT
+from ._jsonload import MAX_FILE_BYTES
 from ._report import CheckReport
 from ._reporters import Reporter
 
@@ -119,14 +120,13 @@ def _line_of(file: str | None, key: str) -> int:
         return 1
     pattern = re.compile(rf'^\s*(["\']?{re.escape(key)}["\']?\s*[:=]|\[{re.escape(key)}[\].])')
     try:
-        with open(file, encoding="utf-8-sig", errors="replace") as handle:
-            for number, line in enumerate(handle, start=1):
-                if number > 100_000:
-                    break
-                if pattern.match(line):
-                    return number
+        with open(file, "rb") as handle:
+            text = handle.read(MAX_FILE_BYTES).decode("utf-8-sig", errors="replace")
     except OSError:
-        pass
+        return 1
+    for number, line in enumerate(text.splitlines(), start=1):
+        if pattern.match(line):
+            return number
     return 1
 
 

@@ -152,13 +152,15 @@ def test_screenshot_shows_the_page(page: Path, tmp_path: Path) -> None:
 
 def test_design_text_is_escaped(tmp_path: Path) -> None:
     data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
-    data["name"] = "<script>alert(1)</script>&"
+    data["name"] = "--><script>alert(1)</script>&"
     data["gains"]["h5"] = 1.4
+    data["simulation"]["horizon"] = 0.5
     path = tmp_path / "evil.json"
     path.write_text(json.dumps(data), encoding="utf-8")
     out = tmp_path / "r.html"
-    assert main(["report", "--no-config", "-q", "--no-plots", "--no-simulate", str(path), "-o", str(out)]) == 1
+    assert main(["report", "--no-config", "-q", "--no-simulate", str(path), "-o", str(out)]) == 1
     html = out.read_text(encoding="utf-8")
+    assert "<svg" in html                                # the plot's title carries the name too
     assert "<script" not in html and "&lt;script&gt;alert(1)&lt;/script&gt;&amp;" in html
 
 
