@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -164,7 +165,8 @@ def _usage_problem(args: argparse.Namespace) -> str | None:
 
 def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[str, str]] | str:
     """``--write FORMAT=OUT`` pairs, or why one cannot be written (checked before the work)."""
-    pairs = []
+    pairs: list[tuple[str, str]] = []
+    used = {os.path.abspath(args.output)} if args.output else set()
     for item in args.write:
         fmt, _, path = item.partition("=")
         if fmt not in FORMATS or not path:
@@ -172,6 +174,9 @@ def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[st
         problem = output_problem(path, inputs=inputs)
         if problem:
             return f"--write {problem}"
+        if os.path.abspath(path) in used:
+            return f"--write {path}: this file is already an output of the run"
+        used.add(os.path.abspath(path))
         pairs.append((fmt, path))
     return pairs
 

@@ -97,3 +97,21 @@ def test_sarif_to_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str], mon
     code = main(["check", "--no-simulate", "--format", "sarif", "--output", str(out), f"{CASES}/fail-c4/design.json"])
     assert code == 1 and "FAIL" in capsys.readouterr().out
     jsonschema.Draft4Validator(SCHEMA).validate(json.loads(out.read_text(encoding="utf-8")))
+
+
+def test_write_gives_several_formats_from_one_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(ROOT)
+    sarif_path, junit_path = tmp_path / "r.sarif", tmp_path / "r.xml"
+    code = main(["check", "--no-config", "--no-simulate", "--format", "github", "--write", f"sarif={sarif_path}",
+                 "--write", f"junit={junit_path}", f"{CASES}/fail-c4/design.json"])
+    out = capsys.readouterr().out
+    assert code == 1 and out.startswith("::error file=tests/cases/fail-c4/design.json,title=ppc-verify C4::")
+    log = json.loads(sarif_path.read_text(encoding="utf-8"))
+    assert [r["ruleId"] for r in log["runs"][0]["results"]] == ["C4"]
+    assert 'failures="1"' in junit_path.read_text(encoding="utf-8")
+    refused = ((f"html={tmp_path}/x", "expected FORMAT=OUT"), (f"sarif={sarif_path}", "already an output"))
+    for bad, message in refused:
+        args = ["check", "--no-config", "--write", f"sarif={sarif_path}", "--write", bad, "examples/hou-cheng-2024.json"]
+        assert main(args) == 2 and message in capsys.readouterr().err
