@@ -15,6 +15,7 @@ from ppc_verify._cli import main
 from ppc_verify._sarif import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
 SCHEMA = json.loads((ROOT / "tests" / "data" / "sarif-schema-2.1.0.json").read_text(encoding="utf-8"))
 CASES = "tests/cases"
 
@@ -113,5 +114,5 @@ def test_write_gives_several_formats_from_one_run(
     assert 'failures="1"' in junit_path.read_text(encoding="utf-8")
     refused = ((f"html={tmp_path}/x", "expected FORMAT=OUT"), (f"sarif={sarif_path}", "already an output"))
     for bad, message in refused:
-        args = ["check", "--no-config", "--write", f"sarif={sarif_path}", "--write", bad, "examples/hou-cheng-2024.json"]
+        args = ["check", "--no-config", "--write", f"sarif={sarif_path}", "--write", bad, str(EXAMPLE)]
         assert main(args) == 2 and message in capsys.readouterr().err
