@@ -128,7 +128,10 @@ class Terminal:
         columns: list[Any] = [SpinnerColumn(), TextColumn("{task.description}")]
         if not spinner:
             columns += [BarColumn(), MofNCompleteColumn()]
-        return Progress(*columns, TimeElapsedColumn(), console=console, transient=True)
+        # standard output joins the live display only when it is the same terminal: text meant
+        # for a redirected standard output must never end up on standard error
+        return Progress(*columns, TimeElapsedColumn(), console=console, transient=True,
+                        redirect_stdout=_isatty(sys.stdout), redirect_stderr=False)
 
 
 def _verdict_reporter() -> Any:

@@ -138,6 +138,7 @@ def test_progress_bar_on_a_terminal(extra_env: dict[str, str], extra_args: list[
     code, drawn_text = _on_a_pty(["check", "--no-config", "--no-simulate", *extra_args, *files], env)
     assert code == 1
     assert ("checking" in drawn_text) is drawn, drawn_text[-500:]
+    assert "PASS" not in drawn_text and "fail-c4" not in drawn_text   # the report stays on stdout
 
 
 # ------------------------------------------------------------------------------ completion
