@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 
 from ._batch import check_inputs
-from ._design import load_design
+from ._design import Design, load_design
 from ._errors import PPCVerifyError
 from ._html import ReportEntry, figure_svg, html_page
 from ._inputs import InputItem
@@ -21,14 +21,10 @@ from ._report import CheckReport
 __all__ = ["html_report", "report_entries"]
 
 
-def _plot(path: str, report: CheckReport, index: int, max_file_bytes: int) -> tuple[object | None, str | None, str]:
-    """(design, inline SVG, note) for one checked file."""
-    try:
-        design = load_design(path, max_bytes=max_file_bytes)
-    except PPCVerifyError:
-        return None, None, ""
+def _plot(design: Design, report: CheckReport, index: int) -> tuple[str | None, str]:
+    """(inline SVG, note) of one checked design's funnels."""
     if report.verdict == "error":
-        return design, None, ""
+        return None, ""
     try:
         from ._plot import simulation_figure
         from ._simulation import sample_initial_states, simulate
@@ -40,11 +36,11 @@ def _plot(path: str, report: CheckReport, index: int, max_file_bytes: int) -> tu
             note = "closed loop from the first seeded initial state inside the funnels (no initial_state)"
         result = simulate(design, initial_state=initial, keep_trajectories=True)
         svg = figure_svg(simulation_figure(result, design), f"design{index}")
-        return design, svg, f"{note}: {result.status} over [0, {result.horizon:g}] s"
+        return svg, f"{note}: {result.status} over [0, {result.horizon:g}] s"
     except (PPCVerifyError, ImportError) as exc:
-        return design, None, f"no plot: {exc}"
+        return None, f"no plot: {exc}"
     except Exception as exc:  # noqa: BLE001 - a plot that cannot be drawn is a note, not a crash
-        return design, None, f"no plot: {type(exc).__name__}: {exc}"
+        return None, f"no plot: {type(exc).__name__}: {exc}"
 
 
 def report_entries(
@@ -61,11 +57,17 @@ def report_entries(
     reports = check_inputs(items, simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
                            max_file_bytes=max_file_bytes)
     for index, (item, report) in enumerate(zip(items, reports, strict=True)):
-        if not item.ok or not plots:
-            yield ReportEntry(report)
+        design = None
+        if item.ok:
+            try:
+                design = load_design(item.path, max_bytes=max_file_bytes)
+            except PPCVerifyError:
+                pass  # the report already says why
+        if design is None or not plots:
+            yield ReportEntry(report, design)
             continue
-        design, svg, note = _plot(item.path, report, index, max_file_bytes)
-        yield ReportEntry(report, design, svg, note)  # type: ignore[arg-type]
+        svg, note = _plot(design, report, index)
+        yield ReportEntry(report, design, svg, note)
 
 
 def html_report(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report") -> str:

@@ -178,6 +178,20 @@ def test_other_report_fields_get_their_own_section() -> None:
     assert "<h3>compatibility</h3>" not in check_report_html(base)
 
 
+def test_certificate_block_is_on_the_page(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    certified = tmp_path / "certified.json"
+    no_gains = ROOT / "examples" / "hou-cheng-2024-no-gains.json"
+    assert main(["synthesize", "--no-config", "-q", "--no-simulate", str(no_gains), "--fix", "phi=1",
+                 "-o", str(certified)]) == 0
+    out = tmp_path / "r.html"
+    assert main(["report", "--no-config", "-q", "--no-plots", "--no-simulate", str(certified), "-o", str(out)]) == 0
+    dom = parse(out.read_text(encoding="utf-8"))
+    rows = dict((row[0], row[1]) for row in dom.rows["certificate-0"])
+    record = json.loads(certified.read_text(encoding="utf-8"))["certificate"]
+    assert rows["objective"] == "max-margin" and rows["margin"] == record["margin"]
+    assert rows["C5"] == f"slack {record['conditions']['C5']}"
+
+
 def test_report_output_must_be_html(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["report", "--no-config", str(EXAMPLE), "-o", str(tmp_path / "r.txt")]) == 2
     assert "must end in .html" in capsys.readouterr().err
