@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from . import __version__
+from ._atomic import write_text_atomic
 from ._cli_config import common_options, configure, terminal_of, with_progress
 from ._cli_output import (
     EXIT_FAIL,
@@ -24,7 +25,6 @@ from ._cli_output import (
     output_problem,
     silence_stdout,
     stdout_is_unicode,
-    write_file,
     write_stdout,
 )
 from ._cli_report import add_max_file_bytes, add_report_parsers, cmd_completion, cmd_report
@@ -211,7 +211,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
         decorate=colourize_report if terminal.colour else None,
     )
     for fmt, path in extra:
-        write_file(path, reporter_named(fmt, ascii_only=ascii_only).render(done))
+        write_text_atomic(path, reporter_named(fmt).render(done))
     terminal.info(f"done: {len(done)} design(s)")
     if interrupted:
         sys.stderr.write("ppc-verify check: interrupted\n")
@@ -268,8 +268,8 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
             validation = None
             if cert.feasible:
                 result, validation = cert.validated_design(design, simulate=not args.no_simulate)
-            if args.output:
-                write_file(args.output, design_json(result))
+                if args.output:
+                    write_text_atomic(args.output, design_json(result))
     except (InputError, OutputError) as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID

@@ -29,7 +29,6 @@ __all__ = [
     "output_problem",
     "silence_stdout",
     "stdout_is_unicode",
-    "write_file",
     "write_stdout",
 ]
 
@@ -43,8 +42,9 @@ def write_stdout(text: str) -> None:
     try:
         try:
             sys.stdout.write(text)
-        except UnicodeEncodeError:
-            sys.stdout.write(text.encode("ascii", "replace").decode("ascii"))
+        except UnicodeEncodeError:  # a terminal that is not UTF-8, or a file name that is not
+            encoding = getattr(sys.stdout, "encoding", None) or "ascii"
+            sys.stdout.write(text.encode(encoding, "backslashreplace").decode(encoding))
         sys.stdout.flush()
     except OSError as exc:
         reason = "it was closed" if isinstance(exc, BrokenPipeError) else (exc.strerror or str(exc))
@@ -85,11 +85,6 @@ def output_problem(path: str, *, inputs: Iterable[str] = (), suffixes: Iterable[
         if _same_file(path, design):
             return f"{path} is one of the input designs; writing it would destroy the design"
     return check_writable(path)
-
-
-def write_file(path: str, text: str) -> None:
-    """Write an output file atomically (the old file stays whole if the write fails)."""
-    write_text_atomic(path, text)
 
 
 @contextlib.contextmanager
@@ -133,7 +128,8 @@ def emit_reports(
     the finished reports and whether the run was interrupted. ``text`` replaces the text
     reporter (``-q``); ``decorate`` is applied to streamed text (colour on a terminal).
     """
-    machine = reporter_named(fmt, ascii_only=ascii_only)
+    # ``ascii_only`` is about the terminal; a file written with ``output`` is UTF-8
+    machine = reporter_named(fmt, ascii_only=ascii_only and not output)
     if text is not None and fmt == "text" and not output:
         machine = text
     text_reporter = text or reporter_named("text", ascii_only=ascii_only)
@@ -157,7 +153,7 @@ def emit_reports(
     if stream is not None:
         write_stdout(show(stream.render_end(done, unchecked=unchecked)))
     if output:
-        write_file(output, machine.render(done))
+        write_text_atomic(output, machine.render(done))
     elif stream is None:
         write_stdout(machine.render(done))
         if interrupted:

@@ -7,8 +7,9 @@ import argparse
 import sys
 from typing import Any
 
+from ._atomic import write_text_atomic
 from ._cli_config import terminal_of
-from ._cli_output import EXIT_INVALID, EXIT_PASS, exit_code_of, output_problem, write_file, write_stdout
+from ._cli_output import EXIT_INVALID, EXIT_PASS, exit_code_of, output_problem, write_stdout
 
 __all__ = ["add_report_parsers", "cmd_completion", "cmd_report"]
 
@@ -68,7 +69,7 @@ def cmd_report(args: argparse.Namespace) -> int:
             terminal.info(f"{entry.report.file}: {entry.report.verdict}{note}")
             advance(entry.report.file or "")
             entries.append(entry)
-    write_file(args.output, html_report(entries, title=args.title))
+    write_text_atomic(args.output, html_report(entries, title=args.title))
     reports = [entry.report for entry in entries]
     if not terminal.quiet:
         write_stdout(f"wrote {args.output}: {summary_line(reports)}\n")

@@ -215,3 +215,12 @@ def test_quiet_simulate_and_synthesize(at_root: None, capsys: pytest.CaptureFixt
     code, out, _ = run(["synthesize", "-q", "examples/hou-cheng-2024-no-gains.json", "--fix", "phi=1",
                         "--no-simulate"], capsys)
     assert code == 0 and out.startswith("synthesis (max-margin): certified") and out.count("\n") == 1
+
+
+def test_infeasible_synthesis_with_output_writes_nothing(
+    at_root: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "certified.json"
+    code, text, err = run(["synthesize", "examples/hou-cheng-2024-no-gains.json", "--fix", "h5=1", "--fix", "h4=2",
+                           "-o", str(out)], capsys)
+    assert code == 1 and "infeasible" in text and err == "" and not out.exists()
