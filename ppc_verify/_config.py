@@ -70,9 +70,25 @@ def find_config(start: Path | None = None) -> Path | None:
     here = (start or Path(os.getcwd())).resolve()
     for folder in (here, *here.parents):
         candidate = folder / CONFIG_FILE
-        if candidate.is_file() and isinstance(_read_toml(candidate).get("tool", {}).get("ppc-verify"), dict):
+        if not candidate.is_file():
+            continue
+        try:
+            table = _read_toml(candidate).get("tool", {}).get("ppc-verify")
+        except InputError:
+            if _mentions_table(candidate):
+                raise
+            continue  # another project's broken file is not ours to judge
+        if isinstance(table, dict):
             return candidate
     return None
+
+
+def _mentions_table(path: Path) -> bool:
+    try:
+        with path.open("rb") as handle:
+            return b"tool.ppc-verify" in handle.read(MAX_CONFIG_BYTES)
+    except OSError:
+        return True
 
 
 def load_config(start: Path | None = None) -> Config | None:

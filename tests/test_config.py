@@ -112,3 +112,15 @@ def test_everything_excluded_is_an_error(project: Path, capsys: pytest.CaptureFi
     write_config(project, 'paths = ["designs"]\nexclude = ["*.json"]\n')
     code, out, _ = run(["check"], capsys)
     assert code == 2 and "no design file matches" in out
+
+
+def test_a_broken_pyproject_without_the_table_is_passed_over(
+    project: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    write_config(project, 'paths = ["designs/good.json"]\nno-simulate = true\n')
+    (project / "sub" / "pyproject.toml").write_text("[project\nname = 'broken'\n", encoding="utf-8")
+    code, out, _ = run(["check"], capsys)
+    assert code == 0 and "PASS" in out
+    (project / "sub" / "pyproject.toml").write_text("[tool.ppc-verify\njobs = 2\n", encoding="utf-8")
+    code, _, err = run(["check"], capsys)
+    assert code == 2 and "not valid TOML" in err
