@@ -7,11 +7,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from . import __version__
 from ._atomic import write_text_atomic
+from ._cli_config import common_options, configure, terminal_of, with_progress
 from ._cli_output import (
     EXIT_FAIL,
     EXIT_INTERRUPTED,
@@ -24,7 +27,9 @@ from ._cli_output import (
     stdout_is_unicode,
     write_stdout,
 )
-from ._errors import OutputError
+from ._cli_report import add_max_file_bytes, add_report_parsers, cmd_completion, cmd_report
+from ._errors import InputError, OutputError
+from ._reporters import FORMATS
 
 __all__ = ["EXIT_FAIL", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_PASS", "build_parser", "main"]
 
@@ -54,20 +59,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"ppc-verify {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    common: list[Any] = [common_options()]
 
     check = commands.add_parser(
-        "check", help="verify design files against Theorem 1",
+        "check", parents=common, help="verify design files against Theorem 1",
         description="Verify each design file: alpha_bar, C0-C5, Assumptions 2 and 3, simulation. "
         "Exit 0 if every design passes, 1 if one fails, 2 if an input is invalid.",
     )
-    check.add_argument("files", nargs="+", metavar="FILE",
-                       help="design files, directories (every *.json below, sorted) or globs")
-    check.add_argument("--format", choices=["text", "json", "junit", "github"], default="text",
+    check.add_argument("files", nargs="*", metavar="FILE",
+                       help="design files, directories (every *.json below, sorted) or globs "
+                       "(default: paths in [tool.ppc-verify])")
+    check.add_argument("--format", choices=list(FORMATS), default="text",
                        help="output format (default: text): json (SPEC §4), junit (JUnit XML), "
-                       "github (GitHub Actions ::error commands plus the text report)")
+                       "github (GitHub Actions ::error commands plus the text report), sarif (SARIF 2.1.0)")
     check.add_argument("--output", metavar="OUT",
                        help="write the chosen format to OUT (atomically, at the end; never one of the "
                        "input designs); the terminal gets the text report, design by design")
+    check.add_argument("--write", action="append", default=[], metavar="FORMAT=OUT",
+                       help="also write FORMAT (json, junit, github, sarif, text) to OUT, from the same run "
+                       "(repeatable)")
     check.add_argument("--jobs", type=int, default=1, metavar="N",
                        help="check N designs in parallel (results keep the input order)")
     check.add_argument("--no-simulate", action="store_true",
@@ -75,10 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
-    _add_max_file_bytes(check)
+    add_max_file_bytes(check)
 
     alpha = commands.add_parser(
-        "alpha", help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
+        "alpha", parents=common, help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
         description="Compute alpha_bar = sup_{t>=0} -rho'(t)/rho(t) for an expression in t, "
         "exactly when possible, else as a certified rational upper bound. "
         "Exit 0 when a bound is certified, 1 when rho is not usable or no bound is proven, "
@@ -91,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="time budget (default: 10)")
 
     synth = commands.add_parser(
-        "synthesize", help="gains that satisfy Theorem 1 with the largest margin",
+        "synthesize", parents=common, help="gains that satisfy Theorem 1 with the largest margin",
         description="Find gains satisfying C0-C5 (a geometric program solved by Clarabel), "
         "round them to short rationals and re-verify them exactly. Gains already in the design "
         "are kept fixed (except with --objective repair). Exit 0 when a certificate is found, "
@@ -113,10 +123,10 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--no-simulate", action="store_true",
                        help="skip the validation simulation of the certificate")
     synth.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
-    _add_max_file_bytes(synth)
+    add_max_file_bytes(synth)
 
     sim = commands.add_parser(
-        "simulate", help="the closed loop of protocol (u1), with plots like the paper's Figs. 2-3",
+        "simulate", parents=common, help="the closed loop of protocol (u1), with plots like the paper's Figs. 2-3",
         description="Simulate the closed loop from the design's initial_state (or, without one, "
         "the first seeded random state inside the funnels), checking Assumption 3 at every switch "
         "and the funnels throughout. Exit 0 when the funnels hold, 1 on a funnel breach, an "
@@ -127,23 +137,18 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--plot", metavar="OUT.png",
                      help="draw relative errors with their funnels and the states (format by extension: "
                      "png, pdf, svg, ...)")
-    sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz or OUT.csv")
+    sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz, OUT.csv or OUT.mat (MATLAB)")
     sim.add_argument("--format", choices=["text", "json"], default="text")
-    _add_max_file_bytes(sim)
+    add_max_file_bytes(sim)
 
     schema = commands.add_parser(
-        "schema", help="print a JSON Schema",
+        "schema", parents=common, help="print a JSON Schema",
         description="Print the JSON Schema of the design file or of the check report.",
     )
     schema.add_argument("which", nargs="?", choices=["design", "report", "certificate"], default="design")
+
+    add_report_parsers(commands, common)
     return parser
-
-
-def _add_max_file_bytes(parser: argparse.ArgumentParser) -> None:
-    from ._jsonload import MAX_FILE_BYTES
-
-    parser.add_argument("--max-file-bytes", type=int, default=MAX_FILE_BYTES, metavar="BYTES",
-                        help=f"refuse design files larger than this (default: {MAX_FILE_BYTES})")
 
 
 def _usage_problem(args: argparse.Namespace) -> str | None:
@@ -158,24 +163,56 @@ def _usage_problem(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[str, str]] | str:
+    """``--write FORMAT=OUT`` pairs, or why one cannot be written (checked before the work)."""
+    pairs: list[tuple[str, str]] = []
+    used = {os.path.abspath(args.output)} if args.output else set()
+    for item in args.write:
+        fmt, _, path = item.partition("=")
+        if fmt not in FORMATS or not path:
+            return f"--write {item!r}: expected FORMAT=OUT with FORMAT one of {', '.join(FORMATS)}"
+        problem = output_problem(path, inputs=inputs)
+        if problem:
+            return f"--write {problem}"
+        if os.path.abspath(path) in used:
+            return f"--write {path}: this file is already an output of the run"
+        used.add(os.path.abspath(path))
+        pairs.append((fmt, path))
+    return pairs
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from ._batch import check_inputs
     from ._inputs import expand_inputs
+    from ._reporters import reporter_named
+    from ._terminal import colourize_report, verdict_reporter
 
-    items = expand_inputs(args.files)
+    terminal = terminal_of(args)
+    items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)
+    inputs = [item.path for item in items if item.ok]
     if args.output:
-        problem = output_problem(args.output, inputs=[item.path for item in items if item.ok])
+        problem = output_problem(args.output, inputs=inputs)
         if problem:
             sys.stderr.write(f"ppc-verify check: --output {problem}\n")
             return EXIT_INVALID
+    extra = _extra_outputs(args, inputs)
+    if isinstance(extra, str):
+        sys.stderr.write(f"ppc-verify check: {extra}\n")
+        return EXIT_INVALID
+    terminal.info(f"{len(inputs)} design file(s) to check")
     reports = check_inputs(
         items, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
         max_file_bytes=args.max_file_bytes,
     )
+    ascii_only = args.ascii or not stdout_is_unicode()
     done, interrupted = emit_reports(
-        reports, total=len(items), fmt=args.format, output=args.output,
-        ascii_only=args.ascii or not stdout_is_unicode(),
+        with_progress(reports, terminal, len(items)), total=len(items), fmt=args.format, output=args.output,
+        ascii_only=ascii_only, text=verdict_reporter(ascii_only=ascii_only) if terminal.quiet else None,
+        decorate=colourize_report if terminal.colour else None,
     )
+    for fmt, path in extra:
+        write_text_atomic(path, reporter_named(fmt).render(done))
+    terminal.info(f"done: {len(done)} design(s)")
     if interrupted:
         sys.stderr.write("ppc-verify check: interrupted\n")
         return EXIT_INTERRUPTED
@@ -226,12 +263,13 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
         problem = output_problem(args.output) if args.output else None
         if problem:
             raise InputError(f"--output {problem}")
-        cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
-        validation = None
-        if cert.feasible:
-            result, validation = cert.validated_design(design, simulate=not args.no_simulate)
-            if args.output:
-                write_text_atomic(args.output, design_json(result))
+        with terminal_of(args).spinner("synthesizing"):
+            cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
+            validation = None
+            if cert.feasible:
+                result, validation = cert.validated_design(design, simulate=not args.no_simulate)
+                if args.output:
+                    write_text_atomic(args.output, design_json(result))
     except (InputError, OutputError) as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID
@@ -250,10 +288,16 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
             )
         if cert.feasible and args.output:
             text += f"\nwrote {args.output}"
-        write_stdout(text.rstrip("\n") + "\n")
+        write_stdout(_quiet(args, text))
     if not cert.feasible:
         return EXIT_FAIL
     return EXIT_PASS if validation is None or validation["status"] == "ok" else EXIT_FAIL
+
+
+def _quiet(args: argparse.Namespace, text: str) -> str:
+    """The text, or with ``-q`` its first line only (the outcome)."""
+    text = text.rstrip("\n")
+    return (text.split("\n", 1)[0] if getattr(args, "quiet", False) else text) + "\n"
 
 
 def design_json(design: object) -> str:
@@ -265,7 +309,7 @@ def design_json(design: object) -> str:
 def _simulate_outputs_problem(args: argparse.Namespace) -> str | None:
     """What is wrong with ``--save`` and ``--plot``, found before the simulation runs."""
     if args.save:
-        problem = output_problem(args.save, inputs=[args.file], suffixes=(".npz", ".csv"))
+        problem = output_problem(args.save, inputs=[args.file], suffixes=(".npz", ".csv", ".mat"))
         if problem:
             return f"--save {problem}"
     if args.plot:
@@ -297,9 +341,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         initial = None
         if design.initial_state is None:
             initial = sample_initial_states(design, 1, design.simulation.seed)[0]
-        result = simulate(
-            design, horizon=horizon, initial_state=initial, keep_trajectories=bool(args.plot or args.save)
-        )
+        with terminal_of(args).spinner("simulating"):
+            result = simulate(
+                design, horizon=horizon, initial_state=initial, keep_trajectories=bool(args.plot or args.save)
+            )
         if result.trajectories is not None:
             if args.save:
                 from ._plot import save_simulation
@@ -322,7 +367,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             text += "\n  nothing to plot or save: the run stopped before its first step"
         for label, path in written:
             text += f"\n  wrote {label} to {path}"
-        write_stdout(text.rstrip("\n") + "\n")
+        write_stdout(_quiet(args, text))
     return EXIT_PASS if result.status == "ok" else EXIT_FAIL
 
 
@@ -355,13 +400,38 @@ def _expression_after_dashes(argv: list[str]) -> list[str]:
     return kept + ["--", *expressions] if expressions else kept
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace | int:
+    """Parse the command line with the project's ``[tool.ppc-verify]`` defaults under it."""
     parser = build_parser()
-    args = parser.parse_args(_expression_after_dashes(list(sys.argv[1:] if argv is None else argv)))
+    arguments = _expression_after_dashes(list(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(arguments)
     if args.command is None:
         parser.print_help()
         return EXIT_INVALID
+    try:
+        settings = configure(parser, args)
+    except InputError as exc:
+        sys.stderr.write(f"ppc-verify {args.command}: configuration: {exc}\n")
+        return EXIT_INVALID
+    if settings["config"] is not None:
+        args = parser.parse_args(arguments)   # flags on the command line win over the defaults
+    args.exclude, args.exclude_root = settings["exclude"], settings["exclude_root"]
+    if settings["config"] is not None:
+        terminal_of(args).info(f"configuration: {settings['config']}")
+    if hasattr(args, "files") and not args.files:
+        if not settings["paths"]:
+            sys.stderr.write(f"ppc-verify {args.command}: no FILE given (and no paths in [tool.ppc-verify] "
+                             "of a pyproject.toml)\n")
+            return EXIT_INVALID
+        args.files = settings["paths"]
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    args = _parse(argv)
+    if isinstance(args, int):
+        return args
     problem = _usage_problem(args)
     if problem:
         sys.stderr.write(f"ppc-verify {args.command}: {problem}\n")
@@ -372,6 +442,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "synthesize": _cmd_synthesize,
         "simulate": _cmd_simulate,
         "schema": _cmd_schema,
+        "report": cmd_report,
+        "completion": cmd_completion,
     }[args.command]
     try:
         return handler(args)

@@ -11,13 +11,13 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 from ._atomic import check_writable, write_text_atomic
 from ._errors import OutputError
 from ._report import CheckReport
-from ._reporters import reporter_named, summary_line
+from ._reporters import Reporter, reporter_named, summary_line
 
 __all__ = [
     "EXIT_FAIL",
@@ -116,6 +116,8 @@ def emit_reports(
     fmt: str,
     output: str | None = None,
     ascii_only: bool = False,
+    text: Reporter | None = None,
+    decorate: Callable[[str], str] | None = None,
 ) -> tuple[list[CheckReport], bool]:
     """Print each report as it arrives and write the whole-run outputs at the end.
 
@@ -123,18 +125,23 @@ def emit_reports(
     ``output``, the file gets ``fmt`` at the end and the terminal the streamed text report; a
     whole-list format (json, junit) without ``output`` is printed at the end. Ctrl-C stops the
     run: what finished is still printed (and written), with the summary of the run. Returns
-    the finished reports and whether the run was interrupted.
+    the finished reports and whether the run was interrupted. ``text`` replaces the text
+    reporter (``-q``); ``decorate`` is applied to streamed text (colour on a terminal).
     """
     # ``ascii_only`` is about the terminal; a file written with ``output`` is UTF-8
     machine = reporter_named(fmt, ascii_only=ascii_only and not output)
-    stream = reporter_named("text", ascii_only=ascii_only) if output else (machine if machine.streams else None)
+    if text is not None and fmt == "text" and not output:
+        machine = text
+    text_reporter = text or reporter_named("text", ascii_only=ascii_only)
+    stream = text_reporter if output else (machine if machine.streams else None)
+    show = decorate or (lambda chunk: chunk)
     done: list[CheckReport] = []
     interrupted = False
     try:
         for report in reports:
             with _sigint_deferred():   # a result is counted exactly when it was printed
                 if stream is not None:
-                    write_stdout(stream.render_item(report, len(done)))
+                    write_stdout(show(stream.render_item(report, len(done))))
                 done.append(report)
     except KeyboardInterrupt:
         interrupted = True
@@ -144,7 +151,7 @@ def emit_reports(
             close()
     unchecked = total - len(done) if interrupted else 0
     if stream is not None:
-        write_stdout(stream.render_end(done, unchecked=unchecked))
+        write_stdout(show(stream.render_end(done, unchecked=unchecked)))
     if output:
         write_text_atomic(output, machine.render(done))
     elif stream is None:

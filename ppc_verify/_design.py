@@ -24,8 +24,10 @@ from pydantic import (
 
 from ._certificate import CertificateRecord
 from ._errors import InputError, Problem, key_path, shown_name
-from ._jsonload import MAX_EXPRESSION_LENGTH, MAX_FILE_BYTES, read_json_file
+from ._formats import read_design_file
+from ._jsonload import MAX_EXPRESSION_LENGTH, MAX_FILE_BYTES
 from ._numbers import exact_to_json, format_exact, parse_exact
+from ._pydata import plain_data
 
 __all__ = [
     "Design",
@@ -216,7 +218,10 @@ class AlphaBarClaim(_Model):
 
 
 def _coordinate(value: Any) -> Fraction | tuple[Fraction, ...]:
-    """One agent's state: a number, or a list of numbers when ``dimension > 1``."""
+    """One agent's state: a number, or a list of numbers when ``dimension > 1`` (a 1-D numpy
+    array is a list of its elements)."""
+    if getattr(value, "ndim", None) == 1:
+        value = list(value)
     if isinstance(value, list | tuple):
         if len(value) > 64:
             raise ValueError(f"a list of {len(value)} coordinates is longer than any dimension")
@@ -472,11 +477,12 @@ def validation_problems(error: ValidationError) -> list[Problem]:
 
 
 def design_from_data(data: Any) -> Design:
-    """Validate parsed JSON into a Design; every problem becomes an :class:`InputError`."""
+    """Validate parsed JSON (or Python data: numpy numbers and arrays are accepted, see
+    :mod:`ppc_verify._pydata`) into a Design; every problem becomes an :class:`InputError`."""
     if not isinstance(data, dict):
         raise InputError("a design file must be a JSON object")
     try:
-        return Design.model_validate(data)
+        return Design.model_validate(plain_data(data))
     except ValidationError as exc:
         raise InputError(validation_problems(exc)) from None
     except RecursionError:
@@ -497,5 +503,6 @@ def declared_name(data: Any) -> str:
 
 
 def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:
-    """Read a design file (SPEC §3). Raises :class:`InputError` naming each JSON path."""
-    return design_from_data(read_json_file(path, max_bytes=max_bytes))
+    """Read a design file: JSON, or YAML (``.yaml``/``.yml``) or TOML (``.toml``) with the same
+    schema (see docs/design-format.md). Raises :class:`InputError` naming each JSON path."""
+    return design_from_data(read_design_file(path, max_bytes=max_bytes))

@@ -12,13 +12,13 @@ from __future__ import annotations
 import errno
 import os
 import stat
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Literal
 
-__all__ = ["InputItem", "expand_inputs"]
+__all__ = ["InputItem", "excluded", "expand_inputs"]
 
 _GLOB_CHARS = frozenset("*?[")
 _ABSENT = (errno.ENOENT, errno.ENOTDIR)
@@ -204,13 +204,30 @@ def _kind(argument: str) -> tuple[bool, bool]:
     return stat.S_ISDIR(st.st_mode), True
 
 
-def expand_inputs(arguments: list[str]) -> list[InputItem]:
+def excluded(path: str, patterns: Sequence[str], root: Path | None = None) -> bool:
+    """Whether ``path`` (or a folder above it), relative to ``root`` (default: the working
+    directory), matches one of the glob ``patterns``; ``*`` also crosses ``/``, and a folder
+    pattern (``designs/old``) excludes everything below it."""
+    if not patterns:
+        return False
+    try:
+        relative = Path(path).resolve().relative_to((root or Path.cwd()).resolve())
+    except ValueError:
+        return False
+    candidates = [relative.as_posix(), *(p.as_posix() for p in relative.parents if str(p) != ".")]
+    return any(fnmatchcase(c, pattern.rstrip("/")) for c in candidates for pattern in patterns)
+
+
+def expand_inputs(
+    arguments: list[str], *, exclude: Sequence[str] = (), exclude_root: Path | None = None
+) -> list[InputItem]:
     """Expand command-line arguments into design files, in order, without duplicates.
 
     A folder or glob contributes its files in sorted order, together with an item carrying a
     problem for each path below it that cannot be read (a folder that cannot be listed, a
     dangling link); a folder or glob that matches nothing is itself such an item. A plain
-    file is kept as given: reading it reports its own errors.
+    file is kept as given: reading it reports its own errors. Files a folder or glob expands
+    to are left out when they match ``exclude`` (see :func:`excluded`); named files never are.
     """
     items: list[InputItem] = []
     seen: set[str] = set()
@@ -223,6 +240,8 @@ def expand_inputs(arguments: list[str]) -> list[InputItem]:
             found = _expand_glob(argument, walker)
         else:
             found = [argument]
+        if exclude and (is_dir or (_is_glob(argument) and not exists)):
+            found = [p for p in found if not excluded(p, exclude, exclude_root)]
         listed = sorted([InputItem(p) for p in found] + walker.problems, key=lambda i: i.path)
         if not listed:
             items.append(InputItem(argument, f"no design file matches {argument!r}"))

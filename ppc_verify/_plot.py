@@ -21,7 +21,10 @@ from ._simulation import SimulationResult, Trajectories, Which, funnel_widths
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PlotDependencyError", "plot_format_problem", "plot_formats", "plot_simulation", "save_simulation"]
+__all__ = [
+    "PlotDependencyError", "normalized_figure", "plot_format_problem", "plot_formats", "plot_simulation",
+    "save_simulation", "simulation_figure",
+]
 
 MAX_LINES = 60
 """At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
@@ -86,12 +89,23 @@ def plot_simulation(
     ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions and
     velocities of the agents), ``"all"`` both side by side. Switching instants are dotted
     vertical lines; a breach or violation is marked; the title carries the status."""
-    Figure = _matplotlib_figure()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
     problem = plot_format_problem(path)
     if problem:
         raise InputError(problem)
+    fig = simulation_figure(result, design, panels=panels)
+    out = Path(path)
+    with atomic_path(out) as temporary:
+        fig.savefig(temporary, dpi=dpi, format=out.suffix.lower().lstrip("."))
+    return out
+
+
+def simulation_figure(
+    result: SimulationResult, design: Design, *, panels: Literal["all", "relative", "states"] = "all"
+) -> Any:
+    """The matplotlib ``Figure`` that :func:`plot_simulation` saves (Agg canvas, no pyplot)."""
+    Figure = _matplotlib_figure()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     traj = _trajectories(result)
     columns = {"all": 2, "relative": 1, "states": 1}[panels]
     fig = Figure(figsize=(6.4 * columns, 6.4), layout="constrained")
@@ -104,27 +118,53 @@ def plot_simulation(
         col = columns - 1
         _states(axes[0][col], traj.times, traj.x, "position $x_i$")
         _states(axes[1][col], traj.times, traj.v, "velocity $v_i$")
+    _finish(fig, axes, result, traj, f"{design.name or 'design'} ({design.jacobian} J)")
+    return fig
+
+
+def normalized_figure(result: SimulationResult) -> Any:
+    """The normalized errors ``ŷ_l = y_l/ρ_y``, ``ẑ_l = z_l/ρ_z`` of the active edges inside the
+    funnel ``(-1, 1)``: the funnel plot of a result alone (no design needed)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    traj = _trajectories(result)
+    fig = _matplotlib_figure()(figsize=(6.4, 5.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 1, sharex=True, squeeze=False)
+    colors = _colors(len(result.edges))
+    for ax, which in ((axes[0][0], "y"), (axes[1][0], "z")):
+        for seg in traj.segments:
+            values = seg.yhat if which == "y" else seg.zhat
+            for col, union in enumerate(seg.edge_index[:MAX_LINES]):
+                for k in range(values.shape[2]):
+                    ax.plot(seg.times, values[:, col, k], color=colors[int(union)], lw=0.9)
+        for bound in (1.0, -1.0):
+            ax.axhline(bound, color="black", lw=1.2, ls="--")
+        ax.set_ylim(-1.1, 1.1)
+        ax.set_title(f"normalized {'relative position' if which == 'y' else 'relative velocity'} "
+                     f"$\\hat{{{which}}}_l$ in the funnel (-1, 1)", fontsize=10)
+    _finish(fig, axes, result, traj, result.jacobian + " J")
+    return fig
+
+
+def _finish(fig: Any, axes: Any, result: SimulationResult, traj: Trajectories, name: str) -> None:
+    """Switching instants, the event line, axis labels and the status title."""
     for ax in (a for row in axes for a in row):
         for t in traj.switching_instants:
             ax.axvline(t, color="0.6", lw=0.4, ls=":", zorder=0)
         if result.t_event is not None:
             ax.axvline(result.t_event, color="red", lw=1.0, ls="--", zorder=3)
         ax.set_xlim(0.0, result.horizon)
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    name = design.name or "design"
     where = ""
-    if result.edge is not None:
+    if result.edge is not None and result.t_event is not None:
         where = f" — edge {result.edge}, {result.which}, t = {result.t_event:.4g}"
     fig.suptitle(
-        f"{name} ({design.jacobian} J): {result.status}{where}\n"
+        f"{name}: {result.status}{where}\n"
         f"max |ŷ| = {result.max_abs_yhat:.3f}, max |ẑ| = {result.max_abs_zhat:.3f}",
         color="black" if result.ok else "red",
     )
-    out = Path(path)
-    with atomic_path(out) as temporary:
-        fig.savefig(temporary, dpi=dpi, format=out.suffix.lower().lstrip("."))
-    return out
 
 
 def _relative(ax: Axes, result: SimulationResult, design: Design, traj: Trajectories, which: Which) -> None:
@@ -203,7 +243,8 @@ def _colors(n: int) -> list[Any]:
 
 
 def save_simulation(result: SimulationResult, path: str | Path) -> Path:
-    """Write the trajectories to ``.npz`` (arrays) or ``.csv`` (one row per instant), by suffix.
+    """Write the trajectories to ``.npz`` (arrays), ``.csv`` (one row per instant) or ``.mat``
+    (MATLAB, see :mod:`ppc_verify._matlab`), by suffix.
 
     Both hold ``t``, ``x``, ``v`` and the normalized errors ``ŷ``, ``ẑ`` of every edge; in the npz
     an ``active`` mask tells where an edge was active (its ŷ, ẑ are 0 elsewhere), in the csv the
@@ -216,8 +257,12 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
         with atomic_path(out, suffix=".npz") as temporary:
             _save_npz(temporary, result, traj, (yhat, zhat, active))
         return out
+    if out.suffix.lower() == ".mat":
+        from ._matlab import save_mat
+
+        return save_mat(result, traj, out)
     if out.suffix.lower() != ".csv":
-        raise InputError(f"cannot save to {out.name!r}: use a .npz or .csv file name")
+        raise InputError(f"cannot save to {out.name!r}: use a .npz, .csv or .mat file name")
     text = io.StringIO(newline="")
     _write_csv(text, result, traj, (yhat, zhat, active))
     write_text_atomic(out, text.getvalue())
