@@ -1,4 +1,4 @@
-"""Gain synthesis (SPEC §1, issue 3): a geometric program, solved by Clarabel, certified exactly.
+"""Gain synthesis (see docs/synthesis.md): a geometric program, solved by Clarabel, certified exactly.
 
 With ``d = h3 − h2`` each condition of Theorem 1 is a posynomial ``P_k < 1`` in the positive
 variables ``(h1, d, h4, h5, h6, a2, a4, φ)``::
@@ -27,6 +27,7 @@ from ._conditions import CONDITION_TEXT, ConditionResult, evaluate_conditions
 from ._design import GAIN_NAMES, Design, Gains
 from ._errors import InputError
 from ._numbers import format_exact, parse_decimal, parse_exact
+from ._posynomials import centre, prove_infeasible, sides
 
 if TYPE_CHECKING:
     from ._conditions import Bound
@@ -317,6 +318,32 @@ class _Setup:
         return "d" in self.const and self.const["d"] <= 0
 
 
+_NEGLIGIBLE = Fraction(1, 10**6)
+"""With ᾱ_y <= 0 the floor of ``d`` makes its terms this small relative to the largest margin."""
+
+
+def _d_floor(ay: Fraction, ranges: Mapping[str, tuple[Fraction, Fraction]], d_hi: Fraction) -> Fraction:
+    """A positive lower bound for ``d = h3 − h2`` when the bounds allow any ``d > 0``.
+
+    The GP needs one; it must not cut off what matters (see docs/synthesis.md, 'The floor of
+    h3 − h2'). With ᾱ_y > 0, C2 forces ``d > 2 ᾱ_y h5 >= 2 ᾱ_y h5_lo`` at every solution, so that
+    floor excludes nothing. With ᾱ_y <= 0, ``d`` enters only C1 and C4, which it makes harder:
+    the margin's supremum is approached as ``d → 0``. C5 caps every margin at
+    ``S = h5_hi/h4_lo``, and below the floor chosen here both ``d``-terms stay under
+    ``10⁻⁶/S``, at most a relative ``10⁻⁶`` of any left side at a point of margin ≤ S.
+    """
+    (h1, _), (h4, _), (_, h5_hi), (h5_lo, _) = ranges["h1"], ranges["h4"], ranges["h5"], ranges["h5"]
+    if ay > 0:
+        floor = 2 * ay * h5_lo
+    else:
+        cap = h5_hi / h4
+        tiny = _NEGLIGIBLE / cap
+        root = Fraction(math.sqrt(float(4 * h1 * h4 * tiny)) * (1 - 1e-9))   # C1: d²/(4 h1 h4) <= tiny
+        floor = min(root, 2 * ranges["h6"][0] * tiny / ranges["a2"][1])       # C4: a2 d/(2 h6) <= tiny
+        floor = parse_decimal(f"{float(floor) * (1 - 1e-6):.2e}") if float(floor) > 0 else floor
+    return min(max(floor, 1 / GP_RANGE), d_hi / 2)
+
+
 def _widen(box: tuple[Fraction, Fraction], value: Fraction | None) -> tuple[Fraction, Fraction]:
     if value is None or value <= 0:
         return box
@@ -400,7 +427,8 @@ def _setup(
             notes.append(f"h3 - h2 > 0 is impossible: {what}")
         else:
             if d_lo <= 0:
-                d_lo = min(defaults[0], d_hi / 2)
+                ranges = {n: (const[n], const[n]) if n in const else free_box[n] for n in _DIRECT}
+                d_lo = _d_floor(ay, ranges, d_hi)
             free_box["d"] = (d_lo, d_hi)
 
     extra = {n: effective[n] if n in effective else start[n] for n in _UNUSED if n in effective or n in start}
@@ -438,25 +466,7 @@ def _exact_margin(gains: Mapping[str, Fraction], s: _Setup) -> Fraction:
 
 def _exact_sides(point: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> dict[str, Fraction] | None:
     """The left sides ``P_k > 0`` of ``P_k < 1``, for any sign of ``d`` (None: C2 cannot hold)."""
-    h1, d, h4, h5, h6, a2, a4, phi = (point[n] for n in VARIABLES)
-    sides: dict[str, Fraction] = {}
-    if d != 0:
-        sides["C1"] = d * d / (4 * h1 * h4)
-    if d > 0:
-        if ay > 0:
-            sides["C2"] = 2 * ay * h5 / d
-    elif ay < 0:
-        if d < 0:
-            sides["C2"] = (-d) / (2 * (-ay) * h5)     # C2 reads 2 h5 |ᾱ_y| > |d|
-    else:
-        return None
-    if az > 0:
-        sides["C3"] = az * h6 / (h4 * phi)
-    c4 = a2 * d / (2 * h6) + a4 / phi                  # C4 divided by 2 h6 phi > 0
-    if c4 > 0:
-        sides["C4"] = c4
-    sides["C5"] = h4 / h5
-    return sides
+    return sides(point, ay, az)
 
 
 def _point(gains: Mapping[str, Fraction]) -> dict[str, Fraction]:
@@ -488,7 +498,7 @@ def _data(s: _Setup) -> dict[str, float]:
 def _gp_sides(x: Mapping[str, Any], p: Mapping[str, Any], s: _Setup) -> dict[str, Any]:
     """The left sides ``P_k`` as DGP expressions: free gains are Variables, numbers Parameters.
 
-    For a fixed ``d <= 0`` (possible only with ᾱ_y < 0) C4 uses the sufficient ``a4/phi < 1``.
+    C1 and C4 use ``|d|`` (a fixed ``d <= 0`` is possible only with ᾱ_y < 0).
     """
     v: dict[str, Any] = {n: x[n] if n in x else p.get(f"c:{n}") for n in VARIABLES}
     h1, h4, h5, h6, a2, a4, phi = (v[n] for n in _DIRECT)
@@ -497,7 +507,9 @@ def _gp_sides(x: Mapping[str, Any], p: Mapping[str, Any], s: _Setup) -> dict[str
         if "negd" in p:
             out["C1"] = p["negd"] ** 2 / (4 * h1 * h4)
             out["C2"] = p["negd"] / (2 * p["nay"] * h5)
-        out["C4"] = a4 / phi
+            out["C4"] = a2 * p["negd"] / (2 * h6) + a4 / phi
+        else:
+            out["C4"] = a4 / phi
     else:
         d = v["d"]
         out["C1"] = d**2 / (4 * h1 * h4)
@@ -538,6 +550,12 @@ class _Compiled:
     handles: dict[str, Any]
 
 
+_TIGHT = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
+"""Clarabel tolerances of the second, tighter solve (the defaults are about 1e-8)."""
+_TRIED = ("rounding to 3 to 17 significant digits, exact coordinate ascent of the margin from the rounded "
+          "point, a second solve with tolerances 1e-12, and an exact proof of infeasibility (the infimum of "
+          "each condition over the bounds, a Farkas certificate)")
+
 _CACHE: dict[tuple[Any, ...], _Compiled] = {}
 _CACHE_SIZE = 64
 _CACHE_LOCK = threading.Lock()
@@ -561,7 +579,8 @@ class _Run:
         if text not in self.notes:
             self.notes.append(text)
 
-    def solve(self, kind: str, build: Builder, data: dict[str, float], shape: tuple[Any, ...] = ()) -> _Solve:
+    def solve(self, kind: str, build: Builder, data: dict[str, float], shape: tuple[Any, ...] = (),
+              tighter: bool = False) -> _Solve:
         """Solve the DGP ``build(cp, variables, parameters)`` with the numbers ``data``.
 
         Every number is a cvxpy Parameter, so a problem of the same structure (same free gains,
@@ -588,6 +607,8 @@ class _Run:
                     entry.params[k].value = v
             _forget(entry)                # a cached problem must not report an earlier solve
             options = dict(self.solver_options)
+            if tighter and "solver" not in options:
+                options.update(_TIGHT)
             solver = options.pop("solver", cp.CLARABEL)
             # cvxpy's warm start keeps the cached Clarabel object and its *settings* (say a
             # max_iter from an earlier call): every solve starts afresh unless asked otherwise
@@ -822,7 +843,22 @@ def _certify(
                 margin = _exact_margin(gains, s)
                 if margin >= floor and (not check_objective or good is None or good(gains)):
                     return _Candidate(gains, results, margin, digits)
-    return None
+    return _centred(values, s, bars, floors[-1])
+
+
+def _centred(values: Mapping[str, float], s: _Setup, bars: dict[str, Bound], floor: Fraction) -> _Candidate | None:
+    """Rounding never verified: exact coordinate ascent of the margin from the rounded point
+    (see docs/synthesis.md, 'Honest solving')."""
+    start = {n: min(max(_round(v, 17), s.box[n][0]), s.box[n][1]) for n, v in values.items()}
+    moved = centre(start, s.const, s.ay, s.az, s.box)
+    gains = _gains_from(moved, s)
+    if gains is None:
+        return None
+    results, ok = _verify(gains, bars)
+    margin = _exact_margin(gains, s)
+    if not ok or margin < floor:
+        return None
+    return _Candidate(gains, results, margin, None)
 
 
 def _snap_targets(s: _Setup) -> dict[str, Fraction]:
@@ -839,14 +875,14 @@ def _snap_targets(s: _Setup) -> dict[str, Fraction]:
 
 
 def _witness(s: _Setup, bars: dict[str, Bound]) -> _Candidate | None:
-    """The constructive witness of SPEC §1, when it respects the fixed gains and the bounds."""
+    """The constructive witness (docs/synthesis.md, 'Honest solving'), if it fits the fixed gains and bounds."""
     if any(n in s.const for n in ("h1", "d", "h4", "h5", "h6", "a2", "a4")) or s.d_negative:
         return None
     phi = s.const.get("phi")
     if phi is None:
         lo, hi = s.box["phi"]
         phi = min(max(Fraction(1), lo), hi)
-    # SPEC §1's witness, scaled so that every condition has margin >= 2
+    # the witness, scaled so that every condition has margin >= 2
     ay, az = max(s.ay, Fraction(0)), s.az
     d = 8 * ay + 1                      # C2: d >= 2 (2 h5 ay) with h5 = 2
     h6 = phi / (2 * max(az, Fraction(1)))
@@ -1051,7 +1087,7 @@ def synthesize(
     solver_options: Mapping[str, Any] | None = None,
     alpha: Mapping[str, Bound] | None = None,
 ) -> Certificate:
-    """Gains satisfying Theorem 1 for ``design``, certified exactly (SPEC §1, issue 3).
+    """Gains satisfying Theorem 1 for ``design``, certified exactly (see docs/synthesis.md).
 
     Parameters
     ----------
@@ -1099,17 +1135,17 @@ def synthesize(
                        used, problems, started)
     # the conditions hold for every finite ᾱ, but a large ᾱ may need gains beyond the defaults
     for wider in _WIDER_BOUNDS:
-        if cert.outcome != "infeasible" or not cert.limited_by_default_bounds:
+        if cert.outcome == "certified" or not cert.limited_by_default_bounds:
             break
         low, high = (format_exact(q) for q in wider)
         retry = _synthesize(design, user_fixed, user_bounds, obj, m, ay, az, wider, options, bars, used,
                             problems, started)
-        if retry.outcome != "infeasible":
+        if retry.outcome == "certified":
             note = (f"nothing satisfies the conditions within the default bounds [1/1000, 1000]; the free "
                     f"gains without bounds of their own were allowed [{low}, {high}]")
             return replace(retry, notes=(note, *retry.notes),
                            solve_time_s=retry.solve_time_s + cert.solve_time_s)
-        cert = replace(retry, notes=(*retry.notes, f"also infeasible with default bounds [{low}, {high}]"),
+        cert = replace(retry, notes=(*retry.notes, f"also {retry.outcome} with default bounds [{low}, {high}]"),
                        solve_time_s=retry.solve_time_s + cert.solve_time_s)
     return cert
 
@@ -1240,8 +1276,8 @@ def _fallback(run: _Run, bars: dict[str, Bound], finish: Finish, why: str) -> Ce
     """The solver gave nothing usable: the constructive witness, if it fits, else a failure."""
     cand = _witness(run.setup, bars)
     if cand is not None and cand.margin >= run.setup.margin:
-        run.note(f"{why}; the constructive witness of SPEC §1 is used (a certificate, not an optimum)")
-        return finish("certified", cand, "witness", "certified by the constructive witness (not optimal)")
+        run.note(f"{why}; the constructive witness is used (a certificate, not an optimum)")
+        return finish("certified", cand, "witness", "the constructive witness (not optimal)")
     return finish("failed", None, "none", f"{why}; no certificate (the constructive witness does not fit "
                   "the fixed gains and bounds)")
 
@@ -1255,43 +1291,84 @@ def _run_max_margin(run: _Run, bars: dict[str, Bound], finish: Finish) -> Certif
     s = run.setup
     result = run.solve("max-margin", _max_margin_problem(s), _data(s))
     status = result.status
+    required = s.margin if s.margin_given else Fraction(1)
     if result.values is None or result.value is None:
         if status in ("infeasible", "infeasible_inaccurate"):
-            conflicts, relax = _explain(run, s.margin)
-            return finish("infeasible", None, "none", "no gains satisfy the conditions", conflicts, relax,
-                          status)
+            return _no_solution(run, bars, finish, required, f"the solver reports status {status}", status)
         return _fallback(run, bars, finish, _why(result))
     best = result.value
-    required = s.margin if s.margin_given else Fraction(1)
     if status != "optimal":
         # an inaccurate or interrupted solve proves nothing: use its point only if it verifies
         cand = _certify(result.values, s, bars, [required])
         if cand is None:
             return _fallback(run, bars, finish, _why(result) + " and its point does not verify")
         run.note(f"solver status {status}: the point was verified exactly, but may not be optimal")
-        return finish("certified", cand, "solver", f"certified: margin {float(cand.margin):.6g} "
+        return finish("certified", cand, "solver", f"margin {float(cand.margin):.6g} "
                       f"(solver status {status})", status=status, solver_value=best)
-    if best < float(required) * (1 - 1e-7):
-        conflicts, relax = _explain(run, required)
-        why = (" < 1: no gains satisfy every condition" if best < 1
-               else f" < the requested {float(required):.6g}")
-        head = f"the largest margin within the constraints is {best:.6g}{why}"
-        return finish("infeasible", None, "none", head, [head + "."] + conflicts, relax, status)
     # prefer short gains that keep 99.5 % of the optimum; else any that reach the required margin
     floors = [max(required, Fraction(best * 0.995).limit_denominator(10**6)), required]
-    cand = _certify(result.values, s, bars, floors)
+    cand = _certify(result.values, s, bars, floors) if best >= float(required) * (1 - 1e-6) else None
+    if cand is None and best >= float(required) * (1 - 1e-6):
+        cand = _tighter(run, bars, required)
     if cand is None:
-        if best <= 1 + 1e-6:
-            conflicts, relax = _explain(run, Fraction(1))
-            head = f"the largest margin is {best:.9g}: the conditions can at best hold with equality"
-            return finish("infeasible", None, "none", head, [head + "."] + conflicts, relax, status)
-        return _fallback(run, bars, finish,
-                         f"rounding the solver's point (margin {best:.6g}) never verified exactly")
+        if best >= float(required) * (1 - 1e-6):
+            why = f"rounding the solver's point (margin {best:.9g}) never verified exactly"
+        else:
+            why = f"the largest margin the solver finds is {best:.9g} < " + (
+                "1" if required == 1 else f"the requested {float(required):.6g}")
+        return _no_solution(run, bars, finish, required, why, status)
     for text in _active_bounds(result.values, s):
         run.note(f"at the optimum, {text}")
     return finish("certified", cand, "solver",
-                  f"certified: margin {float(cand.margin):.6g} (solver optimum {best:.6g})", status=status,
+                  f"margin {float(cand.margin):.6g} (solver optimum {best:.6g})", status=status,
                   solver_value=best)
+
+
+def _tighter(run: _Run, bars: dict[str, Bound], required: Fraction) -> _Candidate | None:
+    """A second max-margin solve with tolerances 1e-12, its point rounded and polished exactly."""
+    s = run.setup
+    result = run.solve("max-margin", _max_margin_problem(s), _data(s), tighter=True)
+    if result.values is None:
+        return None
+    cand = _certify(result.values, s, bars, [required])
+    if cand is not None:
+        run.note("found by a second solve with tolerances 1e-12 (the first point did not verify)")
+    return cand
+
+
+def _proof_alpha(bars: dict[str, Bound], s: _Setup) -> tuple[Fraction, Fraction] | None:
+    """ᾱ values a proof of infeasibility may use: certified lower bounds of the suprema (a
+    condition only gets easier as ᾱ decreases); None when a needed one is unknown."""
+    out = []
+    for which in ("y", "z"):
+        low = getattr(bars[which], "lower_bound", None)
+        if low is None:
+            if which == "y" and s.d_negative:
+                return None
+            low = Fraction(0)          # C2 (resp. C3) is then left out of the proof
+        out.append(low)
+    return out[0], out[1]
+
+
+def _no_solution(run: _Run, bars: dict[str, Bound], finish: Finish, m: Fraction, why: str,
+                 status: str) -> Certificate:
+    """No verified gains: "infeasible" only with an exact proof, else "no certificate found"."""
+    s = run.setup
+    conflicts, relax = _explain(run, m)
+    alphas = _proof_alpha(bars, s)
+    proof = None if alphas is None else prove_infeasible(s.const, alphas[0], alphas[1], s.box, max(m, Fraction(1)))
+    if proof is not None:
+        head = "no gains satisfy the conditions" if m <= 1 else f"no gains reach margin {float(m):.6g}"
+        lead = [] if why.startswith("rounding") else [f"{why}."]
+        return finish("infeasible", None, "none", head, [*lead, *conflicts, f"proof: {proof}"], relax, status)
+    cand = _witness(s, bars)
+    if cand is not None and cand.margin >= m:
+        run.note(f"{why}; the constructive witness is used (a certificate, not an optimum)")
+        return finish("certified", cand, "witness", "the constructive witness (not optimal)")
+    run.note(f"tried: {_TRIED}")
+    diagnosis = [f"numerically (not a proof): {text}" for text in conflicts]
+    return finish("failed", None, "none", f"no certificate found ({why}); infeasibility is not proven",
+                  [f"{why}; no exact proof of infeasibility was found.", *diagnosis], relax, status)
 
 
 def _run_target(run: _Run, bars: dict[str, Bound], finish: Finish) -> Certificate:
@@ -1336,23 +1413,20 @@ def _run_target(run: _Run, bars: dict[str, Bound], finish: Finish) -> Certificat
                      f"{float(m):.6g}; every condition holds exactly")
         label = "phi" if s.objective == "min-phi" else "largest ratio change"
         value = float(_objective_value(s, cand))
-        summary = f"certified: {label} {value:.6g}, margin {float(cand.margin):.6g}"
+        summary = f"{label} {value:.6g}, margin {float(cand.margin):.6g}"
         return finish("certified", cand, "solver", summary, status=result.status, solver_value=result.value)
     assert result is not None
     last = result
     if last.status in ("infeasible", "infeasible_inaccurate"):
-        conflicts, relax = _explain(run, m)
         best = run.solve("max-margin", _max_margin_problem(s), _data(s))
+        why = f"the solver reports status {last.status} for margin {float(m):.6g}"
         if best.value is not None:
             if best.value > 1:
-                conflicts.insert(0, f"the conditions can hold, but not with margin {float(m):.6g}: the "
-                                 f"largest margin within the constraints is {best.value:.6g} "
-                                 "(lower the margin)")
+                why = (f"the conditions can hold, but not with margin {float(m):.6g}: the largest margin within "
+                       f"the constraints is {best.value:.6g} (lower the margin)")
             else:
-                conflicts.insert(0, f"the largest margin within the constraints is {best.value:.6g} < 1: "
-                                 "no gains satisfy every condition")
-        return finish("infeasible", None, "none", f"no gains reach margin {float(m):.6g}", conflicts, relax,
-                      last.status)
+                why = f"the largest margin within the constraints is {best.value:.6g} < 1"
+        return _no_solution(run, bars, finish, m, why, last.status)
     if last.values is None:
         return _fallback(run, bars, finish, _why(last))
     return _fallback(run, bars, finish, "rounding the solver's point never verified exactly")

@@ -358,10 +358,18 @@ def test_inaccurate_status_is_verified_and_noted(bare: Design, monkeypatch: pyte
 def test_infeasible_status_from_the_solver_is_explained(
     bare: Design, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    # a solver that reports "infeasible" for a feasible problem is not believed: infeasibility
+    # is said only with an exact proof; here the constructive witness certifies instead
     _patch_solve(monkeypatch, "infeasible")
     cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
-    assert cert.outcome == "infeasible" and cert.status == "infeasible"
-    assert cert.conflicts
+    assert_certified(cert)
+    assert cert.method == "witness"
+    # without a fitting witness: "no certificate found", never "infeasible"
+    cert = synthesize(bare, fixed={"phi": 1, "h4": 3}, alpha=ALPHA)
+    assert cert.outcome == "failed" and cert.status == "infeasible"
+    assert "infeasibility is not proven" in cert.message
+    assert all(c.startswith("numerically (not a proof)") for c in cert.conflicts[1:])
+    assert any(n.startswith("tried: rounding") for n in cert.notes)
 
 
 def test_unverifiable_candidates_are_never_certified(bare: Design, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -615,3 +623,92 @@ def test_importing_synthesis_does_not_import_cvxpy() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parent.parent)
     assert out.stdout.strip() == "False"
+
+
+# --------------------------------------------------------------------------- C4 with |h3 - h2|, honest infeasibility
+
+
+def independent_check_abs(g: dict[str, Fraction], ay: Fraction, az: Fraction) -> bool:
+    """C0–C5 with C4 on |h3 − h2| (docs/theory.md), in exact arithmetic."""
+    d = g["h3"] - g["h2"]
+    return (
+        all(g[n] > 0 for n in GP_GAINS)
+        and 4 * g["h1"] * g["h4"] > d * d
+        and d - 2 * g["h5"] * ay > 0
+        and g["h4"] * g["phi"] - g["h6"] * az > 0
+        and 2 * g["h6"] * g["phi"] - g["a2"] * g["phi"] * abs(d) - 2 * g["h6"] * g["a4"] > 0
+        and g["h5"] > g["h4"]
+    )
+
+
+def test_negative_h3_minus_h2_uses_its_absolute_value_in_c4(bare: Design) -> None:
+    # rho_y = e^t: alpha_y = -1; h3 - h2 = -2 and a2 = 100 fixed. C4 on |d| needs
+    # 2 h6 phi - 200 phi - 2 h6 a4 > 0, i.e. h6 > 100 phi/(phi - a4): the GP must choose h6 > 100
+    negative = alpha(F(-1), F(1, 2))
+    cert = synthesize(bare, fixed={"h2": 3, "h3": 1, "a2": 100, "phi": 1}, alpha=negative)
+    assert cert.outcome == "certified", (cert.message, cert.conflicts)
+    assert independent_check_abs(cert.gains, F(-1), F(1, 2))
+    assert cert.gains["h6"] > 100
+    # with h6 = 1 as well, C4 on |d| cannot hold: a2 |d|/(2 h6) = 100 >= 1 whatever a4 is
+    cert = synthesize(bare, fixed={"h2": 3, "h3": 1, "a2": 100, "phi": 1, "h6": 1}, alpha=negative)
+    assert cert.outcome == "infeasible"
+    assert any(c.startswith("proof: C4: its left side is at least 100") for c in cert.conflicts)
+
+
+def test_alpha_y_zero_floor_of_d_comes_from_the_bounds(bare: Design) -> None:
+    # alpha_y = 0: d enters only C1 and C4 (a2 d/(2 h6) + a4/phi), so the margin's supremum is
+    # approached as d -> 0. With phi = 1, a4 >= 1/100 it is phi/a4 = 100 (C3, C5 can be made
+    # slacker: h5 = 1000, h4 = 10, h6 <= h4/(100 alpha_z)). A floor d >= 1e-3 with a2 >= 1,
+    # h6 <= 1 caps it below 1/(5e-4 + 1/100) = 95.24.
+    zero = alpha(F(0), AZ)
+    cert = synthesize(bare, fixed={"phi": 1}, bounds={"a4": (F(1, 100), None), "a2": (1, None),
+                                                      "h6": (None, 1)}, alpha=zero)
+    assert_certified(cert, F(0), AZ)
+    assert F(995, 10) <= cert.margin < 100
+    assert cert.solver_value is not None and cert.solver_value == pytest.approx(100, rel=1e-5)
+
+
+def _thin(k: int) -> dict[str, object]:
+    # all gains but h4 fixed: C1 needs h4 > (h3 - h2)^2/(4 h1) = 1, C5 needs h4 < h5 = 1 + 43e-k
+    return {"h1": 1, "h2": 1, "h3": 3, "h5": 1 + F(43, 10**k), "h6": 1, "a2": F(1, 10), "a4": F(1, 10), "phi": 1}
+
+
+@pytest.mark.parametrize("k", [11, 14, 15])
+def test_thin_feasible_set_is_certified_not_called_infeasible(bare: Design, k: int) -> None:
+    # k = 11: the witness h4 = 1 + 2.15e-10 has C1 slack 8.6e-10 (the audit case); at k = 14
+    # rounding the solver's point never verifies and exact coordinate ascent finds the point
+    half = alpha(F(1, 2), F(1, 2))
+    cert = synthesize(bare, fixed=_thin(k), alpha=half)
+    assert_certified(cert, F(1, 2), F(1, 2))
+    assert 1 < cert.gains["h4"] < 1 + F(43, 10**k)
+    slack = 4 * cert.gains["h4"] - 4
+    assert F(0) < slack < F(172, 10**k)
+
+
+def test_thin_feasible_set_with_two_free_gains(bare: Design) -> None:
+    # h4 > 7/12 (C1) and h4 < h5 <= 7/12 + 43e-13: coordinate ascent moves h5 up, then h4
+    half = alpha(F(1, 2), F(1, 2))
+    fixed = {"h1": F(7, 3), "h2": 1, "h3": F(10, 3), "h6": 1, "a2": F(1, 10), "a4": F(1, 10), "phi": 1}
+    cert = synthesize(bare, fixed=fixed, bounds={"h5": (None, F(7, 12) + F(43, 10**13))}, alpha=half)
+    assert_certified(cert, F(1, 2), F(1, 2))
+
+
+def test_infeasibility_is_proven_by_an_exact_farkas_certificate(bare: Design) -> None:
+    # C2 * C5 * C3 = 2 ay az h6/(d phi): with h6 >= 10, d <= 1, phi = 1 the product of the left
+    # sides is at least 2 * 1.47 * 0.784 * 10 = 14406/625 >= 1, yet each must be < 1
+    cert = synthesize(bare, fixed={"phi": 1, "h2": 1}, bounds={"h6": (10, None), "h3": (None, 2)},
+                      alpha=ALPHA)
+    assert cert.outcome == "infeasible"
+    proof = cert.conflicts[-1]
+    assert proof.startswith("proof: no point satisfies C2 and C3 and C5")
+    assert "14406/625 >= 1" in proof
+
+
+def test_proof_uses_lower_bounds_of_alpha() -> None:
+    from ppc_verify._posynomials import prove_infeasible
+
+    box = {"h5": (F(1), F(2)), "h4": (F(1, 2), F(1)), "h6": (F(10), F(20))}
+    const = {"phi": F(1), "d": F(1), "h1": F(100), "a2": F(1, 100), "a4": F(1, 100)}
+    # C3: az h6/(h4 phi) >= az * 10: infeasible for az = 1/10 (equality), feasible below
+    assert prove_infeasible(const, F(0), F(1, 10), box, F(1)) is not None
+    assert prove_infeasible(const, F(0), F(1, 11), box, F(1)) is None
