@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -11,6 +11,10 @@ __all__ = [
     "AssumptionA2",
     "AssumptionA3",
     "CheckReport",
+    "CompatibilityReport",
+    "CompatibilityWorst",
+    "CounterexampleReport",
+    "EdgeCompatibility",
     "ConditionReport",
     "ErrorReport",
     "SimulationReport",
@@ -81,6 +85,69 @@ class SimulationReport(_Out):
     message: str | None = None
 
 
+F1_TEXT = (
+    "F1 (funnel compatibility, not part of the paper): rho_z(t) + d/dt rho_y(t) > 0 for all t >= 0 "
+    "on every edge that is ever active"
+)
+
+
+class CompatibilityWorst(_Out):
+    """Where ``rho_z + d/dt rho_y`` is smallest, and its value there."""
+
+    t: float | None = Field(description="the worst instant; null when the infimum is the limit t -> inf")
+    margin: str = Field(description="rho_z + d/dt rho_y there: exact ('-47/20') or an enclosure ('[a +/- r]')")
+    margin_value: float | None = None
+
+
+Window = list[tuple[float, float | None]]
+
+
+class EdgeCompatibility(_Out):
+    """F1 for the edges that share one pair of performance functions (see docs/theory.md)."""
+
+    edges: list[list[int]] = Field(description="the ever-active edges using this (rho_y, rho_z) pair")
+    y: str = Field(description="JSON path of their rho_y")
+    z: str = Field(description="JSON path of their rho_z")
+    holds: bool | None
+    window: Window = Field(
+        default_factory=list,
+        description="intervals of t where F1 may fail (outer enclosure, floats rounded outward; "
+        "null end: unbounded)",
+    )
+    worst: CompatibilityWorst | None = None
+    method: str = ""
+    reason: str | None = None
+
+
+class CounterexampleReport(_Out):
+    """An initial state inside both funnels from which an edge provably leaves its y funnel."""
+
+    status: Literal["funnel-breach", "ok", "assumption3-violated", "skipped", "error"] = Field(
+        description="outcome of simulating the counterexample (funnel-breach: demonstrated)"
+    )
+    t_event: float | None = Field(None, description="when the simulated trajectory left a funnel")
+    t_bound: float | None = Field(
+        None, description="proven: whatever the control, a funnel is left before this time"
+    )
+    edge: list[int]
+    which: Literal["y", "z"] | None = None
+    delta: str = Field(description="the edge starts at y-hat = 1 - delta, z-hat = 0")
+    initial_state: dict[str, list[Any]]
+    message: str | None = None
+
+
+class CompatibilityReport(_Out):
+    """F1, funnel compatibility: a hypothesis Theorem 1 lacks (see docs/theory.md)."""
+
+    condition: str = F1_TEXT
+    holds: bool | None = Field(description="null when it could not be decided (see reason)")
+    window: Window = Field(default_factory=list, description="union of the edges' windows")
+    worst: CompatibilityWorst | None = None
+    edges: list[EdgeCompatibility] = Field(default_factory=list)
+    counterexample: CounterexampleReport | None = None
+    reason: str | None = None
+
+
 class ErrorReport(_Out):
     path: str
     message: str
@@ -96,6 +163,8 @@ class CheckReport(_Out):
     conditions: list[ConditionReport] = Field(default_factory=list)
     assumptions: Assumptions | None = None
     simulation: SimulationReport = Field(default_factory=lambda: SimulationReport(status="skipped"))
+    compatibility: CompatibilityReport | None = None
+    warnings: list[str] = Field(default_factory=list, description="one line per warning (verdict unaffected)")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
 

@@ -1,0 +1,498 @@
+"""F1, funnel compatibility (beyond the paper): ``ρ_z,l(t) + ρ̇_y,l(t) > 0`` for all t ≥ 0.
+
+For every edge that the switching signal ever activates, the margin ``m(t) = ρ_z(t) + ρ̇_y(t)``
+must stay positive: where it does not, an edge near its position boundary cannot move inward as
+fast as the boundary does (see docs/theory.md, 'Funnel compatibility (beyond the paper)').
+
+Two deciders, both rigorous:
+
+* a closed form when ``m`` is a constant plus at most two exponentials ``c e^{−λt}`` with
+  rational coefficients and rates (the exponential family, and expressions of that shape): ``m``
+  has at most one critical point, so it is monotone on at most two pieces; each sign change is
+  isolated by arb bisection between rationals whose signs are proven;
+* interval branch-and-bound on ``[0, T]`` (arb balls, with a mean-value form) plus a tail
+  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression.
+
+The window is an outer enclosure: F1 holds outside it. Undecided is ``holds = None`` with a
+reason, never a guess.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import TYPE_CHECKING
+
+import sympy
+from flint import arb
+
+from ._budget import Deadline
+from ._design import Design
+from ._errors import BudgetExceeded
+from ._expressions import T
+from ._interval import (
+    ArbFunction,
+    Undefined,
+    UnsupportedExpression,
+    arb_to_fraction,
+    eval_ext,
+    fraction_to_arb,
+    sign_of_constant,
+    working_precision,
+)
+from ._numbers import format_exact
+from ._performance import PerformanceFunction, edge_functions
+from ._report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
+
+if TYPE_CHECKING:
+    from ._topology import SwitchingSignal
+
+__all__ = [
+    "CompatibilityResult",
+    "Interval",
+    "active_edge_pairs",
+    "compatibility",
+    "margin_expression",
+]
+
+CompatibilityResult = CompatibilityReport
+"""What `compatibility` returns: the report's own model (one representation per result)."""
+
+Interval = tuple[Fraction, Fraction | None]
+"""An exact interval of t; ``None`` as the right end means unbounded."""
+
+PREC = 128
+"""Working precision (bits) of the arb evaluations."""
+ROOT_WIDTH = Fraction(1, 2**56)
+"""Crossing times are isolated to this width (relative to max(1, t))."""
+TAIL_STARTS = [Fraction(2) ** k for k in range(-2, 21)]
+"""Where the branch-and-bound tries to prove the tail ``[T, ∞)`` positive."""
+SIGN_WIDTH = Fraction(1, 2**42)
+"""Boxes straddling 0 are split down to this width (relative to max(1, t))."""
+MIN_WIDTH = Fraction(1, 10**7)
+"""Boxes that may hold the minimum are split down to this width (relative to max(1, t))."""
+MAX_BOXES = 40_000
+"""Box evaluations of one branch-and-bound run."""
+
+
+@dataclass
+class _Decision:
+    """The decision for one margin function (exact intervals; converted to floats at the end)."""
+
+    holds: bool | None
+    window: list[Interval] = field(default_factory=list)
+    worst_t: Fraction | None = None
+    margin: str = ""
+    margin_value: float | None = None
+    method: str = ""
+    reason: str | None = None
+
+
+def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy.Expr:
+    """``ρ_z(t) + ρ̇_y(t)`` as a sympy expression (parsed safely)."""
+    return fz.sympy_expr() + sympy.diff(fy.sympy_expr(), T)
+
+
+def active_edge_pairs(
+    design: Design, signal: SwitchingSignal
+) -> dict[tuple[str, str], tuple[PerformanceFunction, PerformanceFunction, list[list[int]]]]:
+    """The ever-active edges grouped by their (ρ_y, ρ_z) pair, in order of first activation."""
+    fy, fz = edge_functions(design, "y"), edge_functions(design, "z")
+    groups: dict[tuple[str, str], tuple[PerformanceFunction, PerformanceFunction, list[list[int]]]] = {}
+    seen: set[frozenset[int]] = set()
+    for graph in dict.fromkeys(seg.graph for seg in signal.cycle):
+        for i, j in design.graphs[graph]:
+            pair = frozenset((i, j))
+            if pair in seen:
+                continue
+            seen.add(pair)
+            y, z = fy[pair], fz[pair]
+            groups.setdefault((y.key, z.key), (y, z, []))[2].append([i, j])
+    return groups
+
+
+# --------------------------------------------------------------------------- arb helpers
+
+
+def _ball(lo: Fraction, hi: Fraction) -> arb:
+    a, b = fraction_to_arb(lo), fraction_to_arb(hi)
+    return a if lo == hi else a.union(b)
+
+
+def _sign(x: arb) -> int | None:
+    if x > 0:
+        return 1
+    if x < 0:
+        return -1
+    return 0 if x.is_exact() and x.is_zero() else None
+
+
+def _lower(x: arb) -> Fraction:
+    return arb_to_fraction(x.lower())
+
+
+def _upper(x: arb) -> Fraction:
+    return arb_to_fraction(x.upper())
+
+
+def _enclosure_text(x: arb) -> str:
+    return str(x.str(15, radius=True))
+
+
+def _float_down(q: Fraction) -> float:
+    f = float(q)
+    return math.nextafter(f, -math.inf) if Fraction(f) > q else f
+
+
+def _float_up(q: Fraction) -> float:
+    f = float(q)
+    return math.nextafter(f, math.inf) if Fraction(f) < q else f
+
+
+def _merge(window: list[Interval]) -> list[Interval]:
+    """Union of intervals (sorted; touching ones joined)."""
+    out: list[Interval] = []
+    for lo, hi in sorted(window, key=lambda w: w[0]):
+        if out and (out[-1][1] is None or lo <= out[-1][1]):
+            last_hi = out[-1][1]
+            out[-1] = (out[-1][0], None if last_hi is None or hi is None else max(last_hi, hi))
+        else:
+            out.append((lo, hi))
+    return out
+
+
+# --------------------------------------------------------------------------- closed form
+
+
+@dataclass(frozen=True)
+class _ExpSum:
+    """``m(t) = c0 + Σ c_k e^{−λ_k t}`` with rational data, ``λ_k > 0`` distinct, ``c_k ≠ 0``."""
+
+    c0: Fraction
+    terms: tuple[tuple[Fraction, Fraction], ...]
+
+    def at(self, t: arb) -> arb:
+        value = fraction_to_arb(self.c0)
+        for c, lam in self.terms:
+            value += fraction_to_arb(c) * (-fraction_to_arb(lam) * t).exp()
+        return value
+
+    def sign_at(self, t: Fraction) -> int | None:
+        for bits in (PREC, 4 * PREC, 16 * PREC):
+            with working_precision(bits):
+                s = _sign(self.at(fraction_to_arb(t)))
+            if s is not None and s != 0:
+                return s
+        return None
+
+    def tail_sign(self) -> int:
+        """Sign of m(t) for large t: the constant, else the slowest-decaying term."""
+        if self.c0 != 0:
+            return 1 if self.c0 > 0 else -1
+        c, _ = min(self.terms, key=lambda term: term[1])
+        return 1 if c > 0 else -1
+
+    def critical_ratio(self) -> Fraction | None:
+        """``r`` with ``t* = ln r / (λ2 − λ1) > 0`` the one interior critical point, if any."""
+        if len(self.terms) != 2:
+            return None
+        (c1, l1), (c2, l2) = self.terms
+        r = -(l2 * c2) / (l1 * c1)
+        if r <= 0 or r == 1 or (r > 1) != (l2 > l1):
+            return None
+        return r
+
+
+def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
+    """``expr`` as a constant plus at most two rational exponentials in ``t``, else None."""
+    c0 = Fraction(0)
+    terms: dict[Fraction, Fraction] = {}
+    for term in sympy.Add.make_args(expr):
+        coef, rest = term.as_independent(T, as_Add=False)
+        if not isinstance(coef, sympy.Rational):
+            return None
+        c = Fraction(int(coef.p), int(coef.q))
+        if rest == 1:
+            c0 += c
+            continue
+        if not isinstance(rest, sympy.exp):
+            return None
+        rate, var = rest.args[0].as_coeff_Mul()
+        if var != T or not isinstance(rate, sympy.Rational) or rate >= 0:
+            return None
+        lam = -Fraction(int(rate.p), int(rate.q))
+        terms[lam] = terms.get(lam, Fraction(0)) + c
+    nonzero = tuple(sorted((c, lam) for lam, c in terms.items() if c != 0))
+    if len(nonzero) > 2 or (not nonzero and c0 == 0):
+        return None
+    return _ExpSum(c0, nonzero)
+
+
+def _bisect(f: _ExpSum, lo: Fraction, hi: Fraction, s_lo: int) -> tuple[Fraction, Fraction]:
+    """Shrink ``[lo, hi]`` around the one sign change of ``f`` (sign ``s_lo`` at ``lo``)."""
+    while hi - lo > ROOT_WIDTH * max(Fraction(1), hi):
+        mid = (lo + hi) / 2
+        mid = Fraction(math.floor(mid * 2**64), 2**64) if mid.denominator > 2**64 else mid
+        if mid <= lo or mid >= hi:
+            break
+        s = f.sign_at(mid)
+        if s is None:
+            break  # the value is within arb's reach of 0: keep the current enclosure
+        if s == s_lo:
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi
+
+
+def _piece_window(
+    f: _ExpSum, p: Fraction, q: Fraction | None, sp: int, sq: int
+) -> list[Interval] | None:
+    """Where ``f ≤ 0`` on a monotone piece ``[p, q]`` whose ends have signs ``sp``, ``sq``."""
+    if sp > 0 and sq > 0:
+        return []
+    if sp <= 0 and sq <= 0:
+        return [(p, q)]
+    if sp == 0:
+        return [(p, p)]
+    if sq == 0:
+        return [(q, q)] if q is not None else []
+    # one strict sign change inside (p, q): bracket it between points of proven sign
+    hi = q
+    if hi is None:
+        hi = max(p * 2, Fraction(1))
+        while f.sign_at(hi) != sq:
+            hi *= 2
+            if hi > 2**40:
+                return None
+    lo, hi = _bisect(f, p, hi, sp)
+    return [(p, hi)] if sp < 0 else [(lo, q)]
+
+
+def _decide_exponential(f: _ExpSum) -> _Decision:
+    """The closed form: at most one interior critical point, so at most two monotone pieces."""
+    v0 = f.c0 + sum((c for c, _ in f.terms), Fraction(0))
+    s0 = (v0 > 0) - (v0 < 0)
+    s_inf = f.tail_sign()
+    r = f.critical_ratio()
+    candidates: list[tuple[float, Fraction | None, str]] = [(float(v0), Fraction(0), format_exact(v0))]
+    if r is None:
+        window = _piece_window(f, Fraction(0), None, s0, s_inf)
+    else:
+        (_, l1), (_, l2) = f.terms
+        ts = sympy.log(sympy.Rational(r.numerator, r.denominator)) / sympy.Rational(
+            (l2 - l1).numerator, (l2 - l1).denominator
+        )
+        vs = sympy.Rational(f.c0.numerator, f.c0.denominator) + sum(
+            sympy.Rational(c.numerator, c.denominator) * sympy.exp(-sympy.Rational(lam.numerator, lam.denominator) * ts)
+            for c, lam in f.terms
+        )
+        s_star = sign_of_constant(vs)
+        with working_precision(PREC):
+            t_ball = (fraction_to_arb(r).log()) / fraction_to_arb(l2 - l1)
+            f_ball = f.at(t_ball)
+        if s_star is None:
+            return _Decision(
+                holds=None, method="closed form (exponential sum)",
+                reason=f"the margin at its critical point t* = {_enclosure_text(t_ball)} cannot be "
+                f"told from 0: {_enclosure_text(f_ball)}",
+            )
+        t_lo, t_hi = _lower(t_ball), _upper(t_ball)
+        if s_star != 0 and not (f.sign_at(t_lo) == s_star == f.sign_at(t_hi)):
+            return _Decision(holds=None, method="closed form (exponential sum)",
+                             reason="the sign near the critical point could not be proven")
+        candidates.append((float(f_ball.mid()), (t_lo + t_hi) / 2, _enclosure_text(f_ball)))
+        first = _piece_window(f, Fraction(0), t_hi if s_star != 0 else t_lo, s0, s_star)
+        second = _piece_window(f, t_lo if s_star != 0 else t_hi, None, s_star, s_inf)
+        window = None if first is None or second is None else first + second
+        if s_star == 0:
+            window = (window or []) + [(t_lo, t_hi)]
+    candidates.append((float(f.c0), None, format_exact(f.c0)))
+    value, worst_t, text = min(candidates, key=lambda c: c[0])
+    if window is None:
+        return _Decision(holds=None, method="closed form (exponential sum)",
+                         reason="a crossing time could not be bracketed")
+    window = _merge(window)
+    return _Decision(
+        holds=not window, window=window, worst_t=worst_t, margin=text, margin_value=value,
+        method="closed form (exponential sum)",
+    )
+
+
+# --------------------------------------------------------------------------- branch and bound
+
+
+class _Enclose:
+    """Enclosures of ``m`` on boxes: the natural one intersected with a mean-value form."""
+
+    def __init__(self, m: sympy.Expr) -> None:
+        self.f = ArbFunction(m)
+        self.df = ArbFunction(sympy.diff(m, T))
+
+    def box(self, a: Fraction, b: Fraction) -> arb:
+        x = _ball(a, b)
+        natural = self.f(x)
+        mid = fraction_to_arb((a + b) / 2)
+        try:
+            mean = self.f(mid) + self.df(x) * (x - mid)
+        except Undefined:
+            return natural
+        both = natural.intersection(mean)
+        return both if both.is_finite() else natural
+
+    def point(self, t: Fraction) -> arb:
+        return self.f(fraction_to_arb(t))
+
+
+def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fraction | None]:
+    """The first ``T`` with ``m > 0`` proven on ``[T, ∞)``, and the enclosure's lower end there."""
+    for start in TAIL_STARTS:
+        deadline.check("F1 tail")
+        try:
+            tail = eval_ext(m, start)
+        except Undefined:
+            continue
+        if isinstance(tail.lo, Fraction) and tail.lo > 0:
+            return start, tail.lo
+    return None, None
+
+
+def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Interval], arb, Fraction, bool]:
+    """Branch-and-bound on ``[0, end]``: the suspect boxes (lower end ≤ 0), an enclosure of the
+    minimum, the best point found, and whether some point or box is proven negative."""
+    queue: list[tuple[Fraction, Fraction]] = [(Fraction(0), end)]
+    suspects: list[Interval] = []
+    best_t, best_ball = Fraction(0), enc.point(Fraction(0))
+    leaf_low: Fraction | None = None
+    negative = bool(best_ball < 0)
+    evaluations = 0
+    while queue:
+        a, b = queue.pop(0)
+        evaluations += 1
+        if evaluations > MAX_BOXES or deadline.expired():
+            suspects += [(a, b), *queue]
+            return suspects, best_ball.union(arb("-inf")), best_t, negative
+        mid = (a + b) / 2
+        scale = max(Fraction(1), b)
+        try:
+            v, pm = enc.box(a, b), enc.point(mid)
+        except Undefined:
+            v = pm = arb("nan")
+        if pm.is_finite() and pm.upper() < best_ball.upper():
+            best_t, best_ball = mid, pm
+        negative = negative or bool(pm < 0) or bool(v < 0)
+        if not v.is_finite():
+            if b - a > SIGN_WIDTH * scale:
+                queue += [(a, mid), (mid, b)]
+            else:
+                suspects.append((a, b))
+                leaf_low = None if leaf_low is None else min(leaf_low, _lower(best_ball))
+            continue
+        lo = _lower(v)
+        near_min = lo < _upper(best_ball) and b - a > MIN_WIDTH * scale
+        straddles = lo <= 0 and not v < 0 and b - a > SIGN_WIDTH * scale
+        if near_min or straddles:
+            queue += [(a, mid), (mid, b)]
+            continue
+        leaf_low = lo if leaf_low is None else min(leaf_low, lo)
+        if lo <= 0:
+            suspects.append((a, b))
+    low = best_ball if leaf_low is None else fraction_to_arb(leaf_low).union(best_ball)
+    return suspects, low, best_t, negative
+
+
+def _decide_general(m: sympy.Expr, deadline: Deadline) -> _Decision:
+    """Branch-and-bound on ``[0, T]`` and a proven tail."""
+    method = "interval branch-and-bound with a proven tail"
+    try:
+        enc = _Enclose(m)
+        with working_precision(PREC):
+            start, tail_lo = _prove_tail(m, deadline)
+            end = start if start is not None else TAIL_STARTS[-1]
+            suspects, low, best_t, negative = _refine(enc, end, deadline)
+            if tail_lo is not None and fraction_to_arb(tail_lo) < low:
+                low = low.union(fraction_to_arb(tail_lo))
+    except UnsupportedExpression as exc:
+        return _Decision(holds=None, method=method, reason=f"F1 cannot be decided for this expression: {exc}")
+    except BudgetExceeded:
+        return _Decision(holds=None, method=method, reason="time budget exhausted before F1 was decided")
+    window = _merge(suspects + ([] if start is not None else [(end, None)]))
+    worst = _Decision(holds=None, worst_t=best_t, margin=_enclosure_text(low),
+                      margin_value=float(low.mid()), method=method)
+    if not window:
+        worst.holds = True
+        return worst
+    worst.window = window
+    if negative:
+        worst.holds = False
+        return worst
+    where = ", ".join(f"[{float(a):.6g}, {'inf' if b is None else f'{float(b):.6g}'}]" for a, b in window[:3])
+    worst.reason = (
+        f"rho_z + d/dt rho_y could not be shown positive on {where}"
+        + ("" if start is not None else f" (no tail beyond t = {end} proven positive)")
+        + f"; smallest enclosure {worst.margin}"
+    )
+    return worst
+
+
+# --------------------------------------------------------------------------- entry point
+
+
+def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> _Decision:
+    try:
+        m = margin_expression(fy, fz)
+    except (ValueError, TypeError) as exc:
+        return _Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
+    closed = exponential_sum(m)
+    if closed is not None:
+        return _decide_exponential(closed)
+    return _decide_general(m, deadline)
+
+
+def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:
+    return [(_float_down(a), None if b is None else _float_up(b)) for a, b in window]
+
+
+def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[list[int]],
+                 d: _Decision) -> EdgeCompatibility:
+    worst = None
+    if d.margin:
+        worst = CompatibilityWorst(
+            t=None if d.worst_t is None else float(d.worst_t), margin=d.margin, margin_value=d.margin_value
+        )
+    return EdgeCompatibility(
+        edges=edges, y=fy.path, z=fz.path, holds=d.holds, window=_window_floats(d.window),
+        worst=worst, method=d.method, reason=d.reason,
+    )
+
+
+def compatibility(
+    design: Design, *, signal: SwitchingSignal | None = None, budget_seconds: float = 10.0
+) -> CompatibilityResult:
+    """F1 on every ever-active edge of ``design`` (see docs/theory.md, 'Funnel compatibility').
+
+    ``holds`` is True when proven for every edge, False when some edge provably violates it,
+    None (with ``reason``) when undecided. ``window`` is the union of the edges' windows (outer
+    enclosures, floats rounded outward); ``worst`` the edge pair with the smallest margin.
+    No ``counterexample`` here: see `ppc_verify._counterexample`.
+    """
+    from ._topology import signal_of
+
+    deadline = Deadline(budget_seconds)
+    groups = active_edge_pairs(design, signal or signal_of(design))
+    edges: list[EdgeCompatibility] = []
+    exact_windows: list[Interval] = []
+    for fy, fz, members in groups.values():
+        d = _decide(fy, fz, deadline)
+        exact_windows += d.window if d.holds is False else []
+        edges.append(_edge_report(fy, fz, members, d))
+    states = [e.holds for e in edges]
+    holds = False if False in states else (None if None in states else True)
+    ranked = [(e.worst.margin_value, e.worst) for e in edges if e.worst and e.worst.margin_value is not None]
+    worst = min(ranked, key=lambda pair: pair[0])[1] if ranked else None
+    reasons = [f"edges {e.edges[:3]}: {e.reason}" for e in edges if e.holds is None and e.reason]
+    return CompatibilityReport(
+        holds=holds, window=_window_floats(_merge(exact_windows)), worst=worst, edges=edges,
+        reason="; ".join(reasons) if holds is None else None,
+    )
