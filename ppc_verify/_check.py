@@ -24,6 +24,7 @@ from ._report import (
     AssumptionA3,
     Assumptions,
     CheckReport,
+    CompatibilityReport,
     ConditionReport,
     ErrorReport,
     SimulationReport,
@@ -37,6 +38,8 @@ __all__ = [
     "check",
     "check_file",
     "check_files",
+    "compatibility_warnings",
+    "demonstrated",
     "design_alpha_bars",
     "failure_items",
     "failures_of",
@@ -160,8 +163,11 @@ def check(
     simulate: bool = True,
     file: str | None = None,
     budget_seconds: float = 10.0,
+    strict: bool = False,
 ) -> CheckReport:
-    """The exact verdict of Theorem 1 on ``design`` (SPEC §1): ᾱ, C0–C5, A2, A3 at t = 0.
+    """The exact verdict of Theorem 1 on ``design``: ᾱ, C0–C5, A2, A3 at t = 0, and F1 (funnel
+    compatibility, beyond the paper; see docs/theory.md). A demonstrated counterexample fails the
+    design; F1 failing or undecided otherwise is a warning, a failure with ``strict``.
 
     Raises :class:`InputError` when the design cannot be checked (missing gains, a refused
     expression); every failing property is a result in the report instead.
@@ -203,17 +209,81 @@ def check(
         reason=a2.reason,
     )
     a3 = assumption3_initial(design, signal)
+    compat = compatibility_report(design, signal, simulate=simulate, budget_seconds=budget_seconds)
     simulation = validation_report(design) if simulate else SimulationReport(
         status="skipped", message="--no-simulate"
     )
     report = CheckReport(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
-        simulation=simulation,
+        simulation=simulation, compatibility=compat, strict=strict,
     )
+    report.warnings = compatibility_warnings(report)
     report.failures = failures_of(report)
     report.verdict = "fail" if report.failures else "pass"
     return report
+
+
+def compatibility_report(
+    design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float
+) -> CompatibilityReport:
+    """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample."""
+    from ._compatibility import compatibility
+    from ._counterexample import counterexample
+
+    compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
+    if compat.holds is False:
+        compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
+    return compat
+
+
+def demonstrated(report: CheckReport) -> bool:
+    """Whether the report carries a counterexample that is proven or simulated to breach."""
+    found = report.compatibility.counterexample if report.compatibility else None
+    return found is not None and (found.status == "funnel-breach" or found.t_bound is not None)
+
+
+def _theorem_premises_hold(report: CheckReport) -> bool:
+    a = report.assumptions
+    return all(c.holds for c in report.conditions) and a is not None and a.A2.holds and (
+        a.A3_initial.holds is not False
+    )
+
+
+def _counterexample_line(report: CheckReport) -> str:
+    compat = report.compatibility
+    assert compat is not None and compat.counterexample is not None
+    found = compat.counterexample
+    lead = (
+        "the conditions of Theorem 1 hold, its conclusion does not"
+        if _theorem_premises_hold(report) else "the design's conclusion fails as well"
+    )
+    when = f"leaves its {found.which} funnel at t = {found.t_event:.4g}" if (
+        found.status == "funnel-breach" and found.t_event is not None and found.which
+    ) else "must leave a funnel"
+    bound = f", provably before t = {found.t_bound:.4g} whatever the control" if found.t_bound else ""
+    worst = compat.worst.margin if compat.worst else "< 0"
+    return (
+        f"F1 fails: {lead}: from an initial state inside both funnels (edge {found.edge} at "
+        f"y^ = 1 - {found.delta}, z^ = 0; see compatibility.counterexample), the closed loop {when}{bound}; "
+        f"rho_z + d/dt rho_y = {worst} at t = 0 (funnel compatibility, not part of the paper)"
+    )
+
+
+def compatibility_warnings(report: CheckReport) -> list[str]:
+    """F1 failing without a demonstrated counterexample, or undecided (a warning; a failure
+    under ``strict``)."""
+    compat = report.compatibility
+    if compat is None or compat.holds is True or demonstrated(report):
+        return []
+    if compat.holds is None:
+        return [f"F1 (funnel compatibility, not part of the paper) could not be decided: {compat.reason}"]
+    where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
+    return [
+        f"F1 (funnel compatibility, not part of the paper) fails for t in {where}: there "
+        "-d/dt rho_y >= rho_z, so an edge near its position boundary cannot move inward as fast as "
+        "the boundary; the design passes Theorem 1 but its funnels may be left (--strict fails it)"
+    ]
 
 
 def validation_report(design: Design) -> SimulationReport:
@@ -253,6 +323,10 @@ def failure_items(report: CheckReport) -> list[tuple[str, str]]:
             items.append(("A2", f"A2 fails: {report.assumptions.A2.reason}"))
         if report.assumptions.A3_initial.holds is False:
             items.append(("A3", f"A3 fails: {report.assumptions.A3_initial.reason}"))
+    if demonstrated(report):
+        items.append(("F1", _counterexample_line(report)))
+    elif report.strict:
+        items += [("F1", line) for line in compatibility_warnings(report)]
     sim = report.simulation
     if sim.status not in ("ok", "skipped"):
         items.append(("simulation", f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
@@ -279,19 +353,24 @@ def check_file(
     simulate: bool = True,
     budget_seconds: float = 10.0,
     max_file_bytes: int = MAX_FILE_BYTES,
+    strict: bool = False,
 ) -> CheckReport:
     """Load and check one file; invalid input becomes a report with verdict ``error``."""
     name = ""
     try:
         design = load_design(path, max_bytes=max_file_bytes)
         name = design.name
-        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds)
+        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds, strict=strict)
     except InputError as exc:
         return error_report(str(path), exc, name)
 
 
-def _check_one(path: str, simulate: bool, budget_seconds: float, max_file_bytes: int) -> CheckReport:
-    return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
+def _check_one(
+    path: str, simulate: bool, budget_seconds: float, max_file_bytes: int, strict: bool = False
+) -> CheckReport:
+    return check_file(
+        path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict
+    )
 
 
 def check_files(
@@ -301,6 +380,7 @@ def check_files(
     budget_seconds: float = 10.0,
     jobs: int = 1,
     max_file_bytes: int = MAX_FILE_BYTES,
+    strict: bool = False,
 ) -> list[CheckReport]:
     """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
 
@@ -313,7 +393,8 @@ def check_files(
     items = expand_inputs(arguments)
     files = [path for path, matched in items if matched]
     work = partial(
-        _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes
+        _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes,
+        strict=strict,
     )
     if jobs > 1 and len(files) > 1:
         from concurrent.futures import ProcessPoolExecutor

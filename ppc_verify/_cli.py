@@ -9,8 +9,12 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from . import __version__
+
+if TYPE_CHECKING:
+    from ._report import CheckReport
 
 EXIT_PASS, EXIT_FAIL, EXIT_INVALID = 0, 1, 2
 
@@ -57,6 +61,10 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+    check.add_argument("--strict", action="store_true",
+                       help="warnings fail the design (F1, funnel compatibility, failing or undecided)")
+    check.add_argument("--counterexample", metavar="OUT.json",
+                       help="write the design with the counterexample's initial_state (one design only)")
     check.add_argument("--max-file-bytes", type=int, default=1_000_000, metavar="BYTES",
                        help="refuse design files larger than this (default: 1000000)")
 
@@ -135,9 +143,17 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if not 0 < args.budget < 1e6 or args.max_file_bytes < 1:
         sys.stderr.write("ppc-verify check: --budget and --max-file-bytes must be positive\n")
         return EXIT_INVALID
+    if args.counterexample:
+        from ._atomic import check_writable
+
+        problem = None if len(args.files) == 1 else "takes exactly one design file"
+        problem = problem or check_writable(args.counterexample)
+        if problem:
+            sys.stderr.write(f"ppc-verify check: --counterexample: {problem}\n")
+            return EXIT_INVALID
     reports = check_files(
         args.files, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
-        max_file_bytes=args.max_file_bytes,
+        max_file_bytes=args.max_file_bytes, strict=args.strict,
     )
     ascii_only = args.ascii or not _stdout_is_unicode()
     if args.output:
@@ -151,9 +167,33 @@ def _cmd_check(args: argparse.Namespace) -> int:
         _write(reporter_named("text", ascii_only=ascii_only).render(reports))
     else:
         _write(reporter_named(args.format, ascii_only=ascii_only).render(reports))
+    if args.counterexample and _write_counterexample(reports, args.counterexample) is not None:
+        return EXIT_INVALID
     if any(r.verdict == "error" for r in reports):
         return EXIT_INVALID
     return EXIT_FAIL if any(r.verdict == "fail" for r in reports) else EXIT_PASS
+
+
+def _write_counterexample(reports: list[CheckReport], out: str) -> int | None:
+    """Write the counterexample design of the one checked design (a note when there is none)."""
+    from ._counterexample import write_counterexample_design
+    from ._errors import InputError
+
+    if len(reports) != 1:
+        sys.stderr.write("ppc-verify check: --counterexample takes exactly one design file\n")
+        return EXIT_INVALID
+    report = reports[0]
+    found = report.compatibility.counterexample if report.compatibility is not None else None
+    if found is None or report.file is None:
+        sys.stderr.write("ppc-verify check: no counterexample to write (F1 does not fail at t = 0)\n")
+        return None
+    try:
+        write_counterexample_design(report.file, found, out)
+    except (InputError, OSError) as exc:
+        sys.stderr.write(f"ppc-verify check: cannot write {out}: {exc}\n")
+        return EXIT_INVALID
+    sys.stderr.write(f"ppc-verify check: wrote the counterexample design to {out}\n")
+    return None
 
 
 def _stdout_is_unicode() -> bool:

@@ -125,7 +125,7 @@ class CounterexampleReport(_Out):
     status: Literal["funnel-breach", "ok", "assumption3-violated", "skipped", "error"] = Field(
         description="outcome of simulating the counterexample (funnel-breach: demonstrated)"
     )
-    t_event: float | None = Field(None, description="when the simulated trajectory left a funnel")
+    t_event: float | None = Field(default=None, description="when the simulated trajectory left a funnel")
     t_bound: float | None = Field(
         None, description="proven: whatever the control, a funnel is left before this time"
     )
@@ -165,6 +165,7 @@ class CheckReport(_Out):
     simulation: SimulationReport = Field(default_factory=lambda: SimulationReport(status="skipped"))
     compatibility: CompatibilityReport | None = None
     warnings: list[str] = Field(default_factory=list, description="one line per warning (verdict unaffected)")
+    strict: bool = Field(default=False, description="checked with --strict: warnings fail the design")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
 

@@ -112,6 +112,7 @@ class TextReporter(Reporter):
                 )
             else:
                 lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
+        lines += _compatibility_lines(r, a)
         sim = r.simulation
         if sim.status == "skipped":
             lines.append(f"  {_mark(None, a)} simulation skipped" + (f" ({sim.message})" if sim.message else ""))
@@ -125,8 +126,39 @@ class TextReporter(Reporter):
                 detail += f" - {sim.message}"
             detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
+        lines += [f"  warning: {w}" for w in r.warnings]
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
         return "\n".join(one_line(line) for line in lines)
+
+
+def _window_text(window: list[tuple[float, float | None]]) -> str:
+    shown = [f"[{lo:.6g}, {'inf' if hi is None else f'{hi:.6g}'}]" for lo, hi in window[:4]]
+    return ", ".join(shown) + (" ..." if len(window) > 4 else "")
+
+
+def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
+    """The F1 line (funnel compatibility, beyond the paper) and its counterexample."""
+    c = r.compatibility
+    if c is None:
+        return []
+    head = f"  {_mark(c.holds, a)} F1  funnel compatibility (beyond the paper)"
+    worst = ""
+    if c.worst is not None:
+        at = "t -> inf" if c.worst.t is None else f"t = {c.worst.t:.6g}"
+        worst = f"; min rho_z + d/dt rho_y = {c.worst.margin} at {at}"
+    if c.holds is None:
+        lines = [f"{head}: undecided - {c.reason}"]
+    elif c.holds:
+        lines = [f"{head}: rho_z + d/dt rho_y > 0{worst}"]
+    else:
+        lines = [f"{head}: fails for t in {_window_text(c.window)}{worst}"]
+    x = c.counterexample
+    if x is not None:
+        seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if x.status == "funnel-breach"
+                and x.t_event is not None else f"simulation {x.status}")
+        bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
+        lines.append(f"        counterexample: edge {x.edge} from y^ = 1 - {x.delta}, z^ = 0: {seen}{bound}")
+    return lines
 
 
 def summary_line(reports: list[CheckReport]) -> str:
@@ -178,6 +210,10 @@ class JUnitReporter(Reporter):
             )
             if r.file:
                 case.set("file", xml_safe(r.file))
+            if r.warnings:
+                props = ET.SubElement(case, "properties")
+                for w in r.warnings:
+                    ET.SubElement(props, "property", name="warning", value=xml_safe(w))
             if r.verdict == "fail":
                 ids = failed_ids(r)
                 failure = ET.SubElement(
@@ -190,6 +226,8 @@ class JUnitReporter(Reporter):
                     type="invalid",
                 )
                 error.text = xml_safe("\n".join(r.failures))
+            if r.warnings:
+                ET.SubElement(case, "system-out").text = xml_safe("\n".join(f"warning: {w}" for w in r.warnings))
         ET.indent(suite)
         return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
 
@@ -214,9 +252,11 @@ class GitHubReporter(Reporter):
     def render(self, reports: list[CheckReport]) -> str:
         lines = []
         for r in reports:
+            file = _escape_property(r.file or r.name or "design")
+            for w in r.warnings:
+                lines.append(f"::warning file={file},title=ppc-verify F1::{_escape_message(w)}")
             if r.verdict == "pass":
                 continue
-            file = _escape_property(r.file or r.name or "design")
             if r.verdict == "error":
                 title = "ppc-verify invalid input"
             else:

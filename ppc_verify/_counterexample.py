@@ -1,0 +1,221 @@
+"""A constructive counterexample to Theorem 1's conclusion when F1 fails at t = 0.
+
+If ``−ρ̇_y,l(0) > ρ_z,l(0)`` on an edge ``l`` of the first graph, start that edge at
+``ŷ = 1 − δ``, ``ẑ = 0`` and every other agent at the origin at rest. Whatever the control, while
+both funnels hold ``y(t) − ρ_y(t) > −δ ρ_y(0) + ∫_0^t −(ρ_z + ρ̇_y)``, so a funnel is left before
+the first ``t`` where that integral reaches ``δ ρ_y(0)`` — about ``δ ρ_y(0) / (−ρ̇_y(0) − ρ_z(0))``.
+The bound is proven with arb enclosures, the breach is then shown by simulation
+(see docs/theory.md, 'Funnel compatibility (beyond the paper)').
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import sympy
+from flint import arb
+
+from ._compatibility import active_edge_pairs, margin_expression
+from ._design import Design, InitialState
+from ._errors import InputError
+from ._interval import ArbFunction, Undefined, UnsupportedExpression, arb_to_fraction, fraction_to_arb
+from ._interval import working_precision as _precision
+from ._numbers import exact_to_json
+from ._performance import PerformanceFunction
+from ._report import CompatibilityReport, CounterexampleReport
+
+if TYPE_CHECKING:
+    from ._topology import SwitchingSignal
+
+__all__ = ["Construction", "construct", "counterexample", "write_counterexample_design"]
+
+SHARE = Fraction(1, 4)
+"""The breach is aimed at this share of the first dwell segment (and of the F1 window)."""
+MAX_DELTA = Fraction(1, 10)
+SIMULATION_SECONDS = 30.0
+"""Wall time of the counterexample's simulation."""
+
+
+@dataclass(frozen=True)
+class Construction:
+    """The counterexample's design (with its ``initial_state``) and what proves the breach."""
+
+    design: Design
+    edge: list[int]
+    delta: Fraction
+    t_bound: Fraction | None
+    horizon: Fraction
+
+
+@dataclass(frozen=True)
+class _EdgeData:
+    edge: list[int]
+    rho_y0: arb
+    rho_y0_exact: Fraction | None
+    gap: arb
+    margin: sympy.Expr
+    window_end: float | None
+
+
+def _at_zero(expr: sympy.Expr) -> arb:
+    with _precision(128):
+        return ArbFunction(expr)(arb(0))
+
+
+def _failing_edge(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> _EdgeData | None:
+    """The first edge of the first graph with ``−ρ̇_y(0) − ρ_z(0) > 0`` proven."""
+    first = set(map(tuple, design.graphs[signal.cycle[0].graph]))
+    ends = {tuple(e): (r.window[0][1] if r.window and r.window[0][0] == 0 else None)
+            for r in comp.edges if r.holds is False for e in r.edges}
+    for (fy, fz, members) in active_edge_pairs(design, signal).values():
+        for edge in members:
+            if tuple(edge) not in first:
+                continue
+            data = _edge_data(fy, fz, edge, ends.get(tuple(edge)))
+            if data is not None:
+                return data
+    return None
+
+
+def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, edge: list[int],
+               window_end: float | None) -> _EdgeData | None:
+    try:
+        m = margin_expression(fy, fz)
+        rho_y0 = _at_zero(fy.sympy_expr())
+        gap = -_at_zero(m)
+    except (Undefined, UnsupportedExpression, ValueError, TypeError):
+        return None
+    if not (gap > 0 and rho_y0 > 0):
+        return None
+    exact = fy.exact_rational_at_zero()
+    return _EdgeData(edge, rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, m, window_end)
+
+
+def _short_below(x: float) -> Fraction:
+    """A power of ten not above ``x`` (``x > 0``), as an exact Fraction."""
+    k = math.floor(math.log10(x))
+    return Fraction(10) ** k
+
+
+def _rational_below(x: arb) -> Fraction:
+    """A short rational not above the ball ``x`` (8 significant digits)."""
+    lo = arb_to_fraction(x.lower())
+    scale = Fraction(10) ** (7 - math.floor(math.log10(float(lo))))
+    return Fraction(math.floor(lo * scale)) / scale
+
+
+def _prove_bound(m: sympy.Expr, deficit: arb, gap: arb, limit: Fraction | None) -> Fraction | None:
+    """A ``t`` (inside the first segment) with ``t · min_{[0, t]} (−m) ≥ deficit``, proven."""
+    f = ArbFunction(m)
+    t = arb_to_fraction((deficit / gap).upper()) * Fraction(51, 50)
+    t = Fraction(math.ceil(t * 10**6), 10**6)
+    with _precision(128):
+        for _ in range(40):
+            if limit is not None and t >= limit:
+                return None
+            try:
+                low = -f(fraction_to_arb(Fraction(0)).union(fraction_to_arb(t))).upper()
+            except Undefined:
+                return None
+            if low > 0 and fraction_to_arb(t) * low >= deficit:
+                return t
+            t = Fraction(math.ceil(t * Fraction(11, 10) * 10**6), 10**6)
+    return None
+
+
+def construct(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> Construction | None:
+    """The counterexample design, or None when F1 does not provably fail at t = 0 on an edge of
+    the first graph (or the construction does not start inside both funnels)."""
+    from ._check import assumption3_initial
+
+    data = _failing_edge(design, comp, signal)
+    if data is None:
+        return None
+    segment = signal.cycle[0].length
+    limits = [float(v) for v in (segment, data.window_end, design.simulation.horizon) if v is not None]
+    target = min(limits) * float(SHARE)
+    delta = min(MAX_DELTA, _short_below(target * float(data.gap.lower()) / float(data.rho_y0.upper())))
+    rho_exact = data.rho_y0_exact
+    x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
+        data.rho_y0 * fraction_to_arb(1 - delta))
+    cx = design.model_copy(update={"initial_state": _state(design, data.edge[0], x0)})
+    if assumption3_initial(cx, signal).holds is not True:
+        return None
+    deficit = data.rho_y0 - fraction_to_arb(x0)
+    bound = _prove_bound(data.margin, deficit, data.gap, segment)
+    horizon = min(Fraction(segment) if segment is not None else design.simulation.horizon,
+                  design.simulation.horizon)
+    return Construction(cx, data.edge, delta, bound, horizon)
+
+
+def _exact_point(ball: arb) -> Fraction | None:
+    """The value of an exact ball (ρ_y(0) of the exponential family is dyadic or not: a
+    non-dyadic rational comes back as a ball and is rounded down instead)."""
+    return arb_to_fraction(ball) if ball.is_exact() else None
+
+
+def _state(design: Design, agent: int, x0: Fraction) -> InitialState:
+    zero = Fraction(0)
+    d = design.dimension
+    rows: list[Any] = [zero if d == 1 else tuple([zero] * d) for _ in range(design.agents)]
+    rows_x = list(rows)
+    rows_x[agent - 1] = x0 if d == 1 else tuple([x0] + [zero] * (d - 1))
+    return InitialState(x=rows_x, v=rows)
+
+
+def _state_json(state: InitialState) -> dict[str, list[Any]]:
+    def value(v: Any) -> Any:
+        return [exact_to_json(c) for c in v] if isinstance(v, tuple) else exact_to_json(v)
+
+    return {"x": [value(v) for v in state.x], "v": [value(v) for v in state.v]}
+
+
+def counterexample(
+    design: Design, comp: CompatibilityReport, signal: SwitchingSignal, *, simulate: bool = True
+) -> CounterexampleReport | None:
+    """Construct, prove and (with ``simulate``) simulate the counterexample for the report."""
+    built = construct(design, comp, signal)
+    if built is None:
+        return None
+    state = built.design.initial_state
+    assert state is not None
+    report = CounterexampleReport(
+        status="skipped", t_bound=None if built.t_bound is None else float(built.t_bound),
+        edge=built.edge, delta=str(exact_to_json(built.delta)), initial_state=_state_json(state),
+    )
+    if not simulate:
+        report.message = "not simulated (--no-simulate)"
+        return report
+    from ._simulation import simulate as run
+
+    try:
+        result = run(built.design, horizon=built.horizon, wall_time=SIMULATION_SECONDS)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
+        report.status, report.message = "error", f"simulation failed: {type(exc).__name__}: {exc}"
+        return report
+    report.status, report.t_event, report.which = result.status, result.t_event, result.which
+    if result.edge is not None:
+        report.edge = result.edge
+    report.message = result.message
+    return report
+
+
+def write_counterexample_design(design_file: str | Path, found: CounterexampleReport, out: str | Path) -> None:
+    """Write ``design_file`` with the counterexample's ``initial_state`` to ``out`` (atomically)."""
+    from ._atomic import write_text_atomic
+    from ._design import load_design
+
+    design = load_design(design_file)
+    state = InitialState.model_validate(found.initial_state)
+    data = design.model_copy(update={"initial_state": state}).model_dump(
+        mode="json", by_alias=True, exclude_unset=True
+    )
+    data["initial_state"] = found.initial_state
+    write_text_atomic(out, json.dumps(data, indent=2, ensure_ascii=False) + "\n")
