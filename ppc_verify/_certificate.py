@@ -15,7 +15,7 @@ from ._numbers import finite_float, format_exact, parse_exact
 
 __all__ = ["CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
 
-OBJECTIVES = ("max-margin", "min-phi", "repair")
+OBJECTIVES = ("balanced", "max-margin", "min-phi", "repair")
 
 SYNTHESIS_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi")
 """The gain names (the same as ``_design.GAIN_NAMES``; repeated here to avoid an import cycle)."""
@@ -63,9 +63,9 @@ class AlphaUsed(_Record):
 class CertificateRecord(_Record):
     """How the gains of a design were synthesized, and their exact verification (C0–C5)."""
 
-    objective: Literal["max-margin", "min-phi", "repair"]
+    objective: Literal["balanced", "max-margin", "min-phi", "repair"]
     objective_value: ExactString = Field(
-        description="margin (max-margin), phi (min-phi) or the largest ratio change (repair)"
+        description="margin (balanced, max-margin), phi (min-phi) or the largest ratio change (repair)"
     )
     margin: ExactString = Field(
         description="min over C1..C5 of 1/(left side), each condition written as 'left side < 1'; "

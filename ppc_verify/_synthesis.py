@@ -34,6 +34,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Certificate",
+    "BALANCED_BOX",
     "DEFAULT_BOUNDS",
     "DEFAULT_MARGIN",
     "certificate_json",
@@ -43,7 +44,7 @@ __all__ = [
     "synthesize",
 ]
 
-Objective = Literal["max-margin", "min-phi", "repair"]
+Objective = Literal["balanced", "max-margin", "min-phi", "repair"]
 Outcome = Literal["certified", "infeasible", "failed"]
 
 DEFAULT_BOUNDS = (Fraction(1, 1000), Fraction(1000))
@@ -438,7 +439,7 @@ def _setup(
             notes.append(f"{name} = {format_exact(start[name])} is not positive: "
                          f"replaced by {format_exact(default)}")
     extra.setdefault("a3", DEFAULT_A3)
-    default = DEFAULT_MARGIN if objective != "max-margin" else Fraction(1)
+    default = DEFAULT_MARGIN if objective not in ("max-margin", "balanced") else Fraction(1)
     required = margin if margin is not None else default
     return _Setup(
         objective=objective, ay=ay, az=az, const=const, box=free_box, h23=h23, extra=extra,
@@ -1082,10 +1083,11 @@ def synthesize(
     *,
     fixed: Mapping[str, Any] | None = None,
     bounds: Mapping[str, Any] | None = None,
-    objective: str = "max-margin",
+    objective: str = "balanced",
     margin: Any = None,
     solver_options: Mapping[str, Any] | None = None,
     alpha: Mapping[str, Bound] | None = None,
+    box: Any = None,
 ) -> Certificate:
     """Gains satisfying Theorem 1 for ``design``, certified exactly (see docs/synthesis.md).
 
@@ -1093,10 +1095,13 @@ def synthesize(
     ----------
     fixed : gain name → exact value (``{"phi": 1}``); the design's gains count as fixed too,
         except with ``objective="repair"``, which starts from them.
-    bounds : gain name → ``(lo, hi)`` (either may be None); free variables default to
-        :data:`DEFAULT_BOUNDS`.
-    objective : ``max-margin`` (largest uniform margin), ``min-phi`` (smallest phi with margin
-        >= ``margin``) or ``repair`` (smallest largest ratio change of the design's gains).
+    bounds : gain name → ``(lo, hi)`` (either may be None); free variables default to ``box``.
+    objective : ``balanced`` (largest uniform margin with the free gains in ``box``, default
+        :data:`BALANCED_BOX`), ``max-margin`` (the same within :data:`DEFAULT_BOUNDS`),
+        ``min-phi`` (smallest phi with margin >= ``margin``) or ``repair`` (smallest largest ratio
+        change of the design's gains).
+    box : ``(lo, hi)``, the bounds of every free gain that has none of its own; widened in
+        steps while nothing satisfies the conditions inside it (large ᾱ).
     margin : required margin (default 1.01 for min-phi and repair; for max-margin, a minimum).
     solver_options : passed to ``cvxpy.Problem.solve`` (``solver`` overrides Clarabel).
     alpha : precomputed ``{"y": AlphaBar, "z": AlphaBar}`` (default: from the design).
@@ -1131,23 +1136,52 @@ def synthesize(
                   **{f"bounds.{n}": e for n, (lo, hi) in user_bounds.items() for e in (lo, hi) if e is not None},
                   **{f"gains.{n}": v for n, v in design.gains.given().items()}})
     options = dict(solver_options or {})
-    cert = _synthesize(design, user_fixed, user_bounds, obj, m, ay, az, DEFAULT_BOUNDS, options, bars,
+    inner: Objective = "max-margin" if obj == "balanced" else obj
+    ladder = _ladder(obj, _normalise_box(box))
+    cert = _synthesize(design, user_fixed, user_bounds, inner, m, ay, az, ladder[0], options, bars,
                        used, problems, started)
-    # the conditions hold for every finite ᾱ, but a large ᾱ may need gains beyond the defaults
-    for wider in _WIDER_BOUNDS:
-        if cert.outcome == "certified" or not cert.limited_by_default_bounds:
+    # the conditions hold for every finite ᾱ, but a large ᾱ may need gains beyond the first box
+    for wider in ladder[1:]:
+        if cert.outcome == "certified" or (cert.outcome == "infeasible" and not cert.limited_by_default_bounds):
             break
         low, high = (format_exact(q) for q in wider)
-        retry = _synthesize(design, user_fixed, user_bounds, obj, m, ay, az, wider, options, bars, used,
+        retry = _synthesize(design, user_fixed, user_bounds, inner, m, ay, az, wider, options, bars, used,
                             problems, started)
         if retry.outcome == "certified":
-            note = (f"nothing satisfies the conditions within the default bounds [1/1000, 1000]; the free "
+            first = "[" + ", ".join(format_exact(q) for q in ladder[0]) + "]"
+            note = (f"nothing satisfies the conditions within the default bounds {first}; the free "
                     f"gains without bounds of their own were allowed [{low}, {high}]")
-            return replace(retry, notes=(note, *retry.notes),
-                           solve_time_s=retry.solve_time_s + cert.solve_time_s)
+            cert = replace(retry, notes=(note, *retry.notes), solve_time_s=retry.solve_time_s + cert.solve_time_s)
+            break
         cert = replace(retry, notes=(*retry.notes, f"also {retry.outcome} with default bounds [{low}, {high}]"),
                        solve_time_s=retry.solve_time_s + cert.solve_time_s)
-    return cert
+    return replace(cert, objective=obj)
+
+
+BALANCED_BOX = (Fraction(1, 3), Fraction(3))
+"""The default box of ``balanced``: centred (in log scale) on 1, the centre of :data:`DEFAULT_BOUNDS`."""
+_BALANCED_LADDER = ((Fraction(1, 10), Fraction(10)), (Fraction(1, 100), Fraction(100)), DEFAULT_BOUNDS)
+
+
+def _ladder(obj: Objective, box: tuple[Fraction, Fraction] | None) -> list[tuple[Fraction, Fraction]]:
+    """The default boxes tried in turn while nothing satisfies the conditions inside them."""
+    if obj != "balanced":
+        first = box or DEFAULT_BOUNDS
+        return [first, *(b for b in _WIDER_BOUNDS if b[0] < first[0] and b[1] > first[1])]
+    first = box or BALANCED_BOX
+    rest = [b for b in (*_BALANCED_LADDER, *_WIDER_BOUNDS) if b[0] < first[0] and b[1] > first[1]]
+    return [first, *rest]
+
+
+def _normalise_box(box: Any) -> tuple[Fraction, Fraction] | None:
+    if box is None:
+        return None
+    try:
+        lo, hi = (parse_exact(q) for q in box)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"expected a pair (lo, hi) of positive numbers: {exc}", "box") from None
+    _check_bound("box", lo, hi, "box")
+    return lo, hi
 
 
 def _synthesize(
@@ -1510,7 +1544,7 @@ def render_certificate(cert: Certificate, *, ascii_only: bool = False) -> str:
         assert cert.margin is not None and cert.objective_value is not None
         lines.append(f"  margin {float(cert.margin):.6g} (exact {format_exact(cert.margin)}): every "
                      "condition's left side times the margin stays <= 1")
-        if cert.objective != "max-margin":
+        if cert.objective not in ("max-margin", "balanced"):
             label = "phi" if cert.objective == "min-phi" else "largest ratio change"
             value = cert.objective_value
             lines.append(f"  {label}: {float(value):.6g} (exact {format_exact(value)})")

@@ -86,7 +86,7 @@ def assert_certified(cert: Certificate, ay: Fraction = AY, az: Fraction = AZ) ->
 def test_max_margin_with_phi_fixed_matches_the_hand_derived_optimum(bare: Design) -> None:
     # With phi = 1 and default bounds [1e-3, 1e3], C2, C3, C5 chain into C4:
     # a2 d/(2 h6) >= a2 ay az s^3, so C4 reads (a2 ay az s^3 + a4) s <= 1 with a2 = a4 = 1e-3.
-    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA, objective="max-margin")
     assert_certified(cert)
     assert cert.gains["phi"] == 1
     c = float(AY * AZ)
@@ -245,7 +245,8 @@ def test_non_positive_fixed_gain_is_a_c0_conflict(bare: Design) -> None:
 
 def test_conflict_through_bounds_is_located_by_the_elastic_problem(bare: Design) -> None:
     # C3 needs h4 phi > alpha_z h6 but h6 >= 10 and h4 <= 1, phi = 1: h4 phi/(az h6) <= 1/7.84
-    cert = synthesize(bare, fixed={"phi": 1}, bounds={"h6": (10, None), "h4": (None, 1)}, alpha=ALPHA)
+    cert = synthesize(bare, fixed={"phi": 1}, bounds={"h6": (10, None), "h4": (None, 1)}, alpha=ALPHA,
+                      objective="max-margin")
     assert cert.outcome == "infeasible"
     assert "C3" in cert.relaxations and cert.relaxations["C3"] == pytest.approx(7.84, rel=1e-4)
     text = " ".join(cert.conflicts)
@@ -273,7 +274,7 @@ def test_min_phi_margin_out_of_reach(bare: Design) -> None:
 def test_large_alpha_widens_the_default_bounds(bare: Design) -> None:
     # with alpha_y = alpha_z = 1e4 the chain C2, C5, C3 forces h6 < 1e3/(2e4 * 1e4) < 1e-3
     big = alpha(F(10**4), F(10**4))
-    cert = synthesize(bare, fixed={"phi": 1}, alpha=big)
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=big, objective="max-margin")
     assert_certified(cert, F(10**4), F(10**4))
     assert "default bounds [1/1000, 1000]" in cert.notes[0]
     assert cert.gains["h6"] < F(1, 1000)
@@ -361,11 +362,11 @@ def test_infeasible_status_from_the_solver_is_explained(
     # a solver that reports "infeasible" for a feasible problem is not believed: infeasibility
     # is said only with an exact proof; here the constructive witness certifies instead
     _patch_solve(monkeypatch, "infeasible")
-    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA, objective="max-margin")
     assert_certified(cert)
     assert cert.method == "witness"
     # without a fitting witness: "no certificate found", never "infeasible"
-    cert = synthesize(bare, fixed={"phi": 1, "h4": 3}, alpha=ALPHA)
+    cert = synthesize(bare, fixed={"phi": 1, "h4": 3}, alpha=ALPHA, objective="max-margin")
     assert cert.outcome == "failed" and cert.status == "infeasible"
     assert "infeasibility is not proven" in cert.message
     assert all(c.startswith("numerically (not a proof)") for c in cert.conflicts[1:])
@@ -454,7 +455,7 @@ def test_design_with_gains_and_record_round_trip(bare: Design, tmp_path: Path) -
     assert out.gains.given() == {n: cert.gains[n] for n in cert.gains}
     record = out.certificate
     assert isinstance(record, CertificateRecord)
-    assert record.objective == "max-margin"
+    assert record.objective == "balanced"
     assert record.margin == f"{cert.margin.numerator}/{cert.margin.denominator}"
     assert record.alpha_bar.y == "147/100" and record.alpha_bar.z == "98/125"
     assert record.conditions["C5"] == cert.conditions[5].slack
@@ -598,7 +599,8 @@ def test_end_to_end_synthesized_design_passes_check(bare: Design) -> None:
     assert cert.alpha_bar == {"y": AY, "z": AZ}
     out = cert.design_with_gains(bare)
     report = ppc_verify.check(out, simulate=False)
-    assert report.verdict == "pass", report.failures
+    # C0-C5 hold; the paper's funnels are incompatible (F1), which no choice of gains changes
+    assert [f for f in report.failures if not f.startswith("F1")] == []
     assert [c.slack for c in report.conditions] == [c.slack for c in cert.conditions]
 
 
@@ -611,7 +613,7 @@ def test_end_to_end_every_objective(example: Design, bare: Design, objective: st
     cert = synthesize(design, objective=objective)
     assert_certified(cert)
     report = ppc_verify.check(cert.design_with_gains(design), simulate=False)
-    assert report.verdict == "pass", report.failures
+    assert [f for f in report.failures if not f.startswith("F1")] == []
 
 
 def test_importing_synthesis_does_not_import_cvxpy() -> None:
@@ -662,7 +664,7 @@ def test_alpha_y_zero_floor_of_d_comes_from_the_bounds(bare: Design) -> None:
     # h6 <= 1 caps it below 1/(5e-4 + 1/100) = 95.24.
     zero = alpha(F(0), AZ)
     cert = synthesize(bare, fixed={"phi": 1}, bounds={"a4": (F(1, 100), None), "a2": (1, None),
-                                                      "h6": (None, 1)}, alpha=zero)
+                                                      "h6": (None, 1)}, alpha=zero, objective="max-margin")
     assert_certified(cert, F(0), AZ)
     assert F(995, 10) <= cert.margin < 100
     assert cert.solver_value is not None and cert.solver_value == pytest.approx(100, rel=1e-5)
@@ -697,7 +699,7 @@ def test_infeasibility_is_proven_by_an_exact_farkas_certificate(bare: Design) ->
     # C2 * C5 * C3 = 2 ay az h6/(d phi): with h6 >= 10, d <= 1, phi = 1 the product of the left
     # sides is at least 2 * 1.47 * 0.784 * 10 = 14406/625 >= 1, yet each must be < 1
     cert = synthesize(bare, fixed={"phi": 1, "h2": 1}, bounds={"h6": (10, None), "h3": (None, 2)},
-                      alpha=ALPHA)
+                      alpha=ALPHA, objective="max-margin")
     assert cert.outcome == "infeasible"
     proof = cert.conflicts[-1]
     assert proof.startswith("proof: no point satisfies C2 and C3 and C5")
@@ -712,3 +714,28 @@ def test_proof_uses_lower_bounds_of_alpha() -> None:
     # C3: az h6/(h4 phi) >= az * 10: infeasible for az = 1/10 (equality), feasible below
     assert prove_infeasible(const, F(0), F(1, 10), box, F(1)) is not None
     assert prove_infeasible(const, F(0), F(1, 11), box, F(1)) is None
+
+
+# --------------------------------------------------------------------------- balanced (the default)
+
+
+def test_balanced_is_max_margin_over_a_log_centred_box(bare: Design) -> None:
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
+    assert_certified(cert)
+    assert cert.objective == "balanced"
+    free = [n for n in GP_GAINS if n not in ("phi", "h3")]
+    assert all(F(1, 3) <= cert.gains[n] <= 3 for n in free)
+    assert F(1, 3) < cert.gains["h3"] - cert.gains["h2"] <= 3 - F(1, 3)
+    # the same problem as max-margin with every free gain bounded by the box
+    box = {n: (F(1, 10), F(10)) for n in GP_GAINS if n != "phi"}
+    wide = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA, box=(F(1, 10), 10))
+    same = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA, objective="max-margin", bounds=box)
+    assert wide.gains == same.gains and wide.margin == same.margin
+    assert cert.margin is not None and wide.margin is not None and 1 < cert.margin < wide.margin
+
+
+def test_balanced_widens_its_box_for_a_large_alpha(bare: Design) -> None:
+    big = alpha(F(100), F(100))
+    cert = synthesize(bare, fixed={"phi": 1}, alpha=big)
+    assert_certified(cert, F(100), F(100))
+    assert "within the default bounds [1/3, 3]" in cert.notes[0]
