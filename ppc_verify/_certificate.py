@@ -13,7 +13,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
 from ._numbers import finite_float, format_exact, parse_exact
 
-__all__ = ["CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
+__all__ = ["AttemptRecord", "CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
 
 OBJECTIVES = ("balanced", "max-margin", "min-phi", "repair")
 
@@ -60,6 +60,22 @@ class AlphaUsed(_Record):
     z: ExactString
 
 
+class AttemptRecord(_Record):
+    """One candidate the synthesis tried (see docs/synthesis.md, 'When the validation fails')."""
+
+    objective: Literal["balanced", "max-margin", "min-phi", "repair"]
+    box: Annotated[list[ExactString], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="default bounds of the free gains (balanced), [lo, hi]"
+    )
+    margin: ExactString | None = Field(None, description="the margin asked for (min-phi, repair)")
+    outcome: Literal["certified", "infeasible", "failed"]
+    achieved_margin: ExactString | None = None
+    validation: Annotated[str, Field(max_length=100)] | None = Field(
+        None, description="the validation simulation's status (null: not run)"
+    )
+    message: Text = ""
+
+
 class CertificateRecord(_Record):
     """How the gains of a design were synthesized, and their exact verification (C0–C5)."""
 
@@ -88,5 +104,16 @@ class CertificateRecord(_Record):
     notes: Annotated[list[Text], Field(max_length=50)] = Field(default_factory=list)
     validation: dict[str, Any] | None = Field(
         None, description="the validation simulation's outcome, when it was run"
+    )
+    attempts: Annotated[list[AttemptRecord], Field(max_length=20)] = Field(
+        default_factory=list, description="the candidates tried, in order, when validation was run"
+    )
+    compatibility: Literal["holds", "fails", "undecided"] | None = Field(
+        default=None,
+        description="F1, funnel compatibility (beyond the paper): it depends only on the performance "
+        "functions, so gains cannot repair it; 'fails' means the certificate is not a guarantee",
+    )
+    funnel_rates: Annotated[dict[Annotated[str, Field(max_length=200)], ExactString], Field(max_length=100)] = Field(
+        default_factory=dict, description="rates chosen by synthesize --funnel-rates: JSON path -> rate"
     )
     ppc_verify_version: Annotated[str, Field(max_length=100)]

@@ -95,9 +95,14 @@ def build_parser() -> argparse.ArgumentParser:
                        help="fix a gain to an exact value, e.g. --fix phi=1 (repeatable)")
     synth.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
                        help="bound a gain, e.g. --bound h1=0.1:100 (repeatable; default 1e-3:1e3)")
-    synth.add_argument("--objective", choices=["max-margin", "min-phi", "repair"], default="max-margin",
-                       help="max-margin (default), min-phi (smallest phi with --margin), or repair "
-                       "(smallest change of the design's gains)")
+    synth.add_argument("--objective", choices=["balanced", "max-margin", "min-phi", "repair"], default="balanced",
+                       help="balanced (default: largest margin with the free gains in [1/3, 3]), max-margin "
+                       "(within the bounds), min-phi (smallest phi with --margin), or repair (smallest change "
+                       "of the design's gains); when the validation simulation rejects the result, further "
+                       "candidates are tried and reported")
+    synth.add_argument("--funnel-rates", action="store_true",
+                       help="also choose the rates of exponential-family performance functions so that "
+                       "funnel compatibility (F1) holds; bound them with --bound rate_y=LO:HI, rate_z=LO:HI")
     synth.add_argument("--margin", metavar="M", help="required margin (default 1.01 for min-phi/repair)")
     synth.add_argument("--format", choices=["text", "json"], default="text")
     synth.add_argument("--no-simulate", action="store_true",
@@ -234,28 +239,30 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
     from ._design import load_design
     from ._errors import InputError
     from ._numbers import parse_exact
-    from ._synthesis import certificate_json, parse_bound, parse_fix, render_certificate, synthesize
+    from ._synthesis import certificate_json, parse_bound, parse_fix, render_certificate
+    from ._synthesis_search import render_search, search, search_json
 
     try:
         design = load_design(args.file)
         fixed = dict(parse_fix(item) for item in args.fix)
-        bounds = dict(parse_bound(item) for item in args.bound)
+        extra = ("rate_y", "rate_z") if args.funnel_rates else ()
+        parsed = dict(parse_bound(item, extra) for item in args.bound)
+        rate_bounds = {n: b for n, b in parsed.items() if n in extra}
+        bounds = {n: b for n, b in parsed.items() if n not in extra}
         try:
             margin = None if args.margin is None else parse_exact(args.margin)
         except ValueError as exc:
             raise InputError(f"--margin: {exc}") from None
-        cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
-        validation = None
-        if cert.feasible:
-            result, validation = cert.validated_design(design, simulate=not args.no_simulate)
-            if args.output:
-                _write_design(result, args.output)
+        result = search(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin,
+                        simulate=not args.no_simulate, funnel_rates=args.funnel_rates, rate_bounds=rate_bounds)
+        if result.design is not None and args.output:
+            _write_design(result.design, args.output)
     except InputError as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID
+    cert, validation = result.certificate, result.validation
     if args.format == "json":
-        data = certificate_json(cert)
-        data["validation"] = validation
+        data = {**certificate_json(cert), **search_json(result)}
         _write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     else:
         ascii_only = args.ascii or not _stdout_is_unicode()
@@ -266,12 +273,12 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
                 "" if status == "ok" else f" - the conditions hold but the closed loop does not: "
                 f"{validation.get('message') or ''}"
             )
-        if cert.feasible and args.output:
+        for line in render_search(result):
+            text += "\n" + line
+        if result.design is not None and args.output:
             text += f"\nwrote {args.output}"
         _write(text.rstrip("\n") + "\n")
-    if not cert.feasible:
-        return EXIT_FAIL
-    return EXIT_PASS if validation is None or validation["status"] == "ok" else EXIT_FAIL
+    return EXIT_PASS if result.flies else EXIT_FAIL
 
 
 def _write_design(design: object, path: str) -> None:

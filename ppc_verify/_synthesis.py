@@ -96,14 +96,16 @@ def parse_fix(text: str) -> tuple[str, Fraction]:
         raise InputError(f"{name}: {exc}", "--fix") from None
 
 
-def parse_bound(text: str) -> tuple[str, tuple[Fraction | None, Fraction | None]]:
-    """``"h1=0.1:100"`` → ``("h1", (1/10, 100))``; an empty end keeps the default bound."""
+def parse_bound(text: str, extra: tuple[str, ...] = ()) -> tuple[str, tuple[Fraction | None, Fraction | None]]:
+    """``"h1=0.1:100"`` → ``("h1", (1/10, 100))``; an empty end keeps the default bound.
+
+    ``extra``: further names allowed (``rate_y``, ``rate_z`` with ``--funnel-rates``)."""
     name, sep, rest = text.partition("=")
     name = name.strip()
     lo_text, colon, hi_text = rest.partition(":")
     if not sep or not name or not colon:
         raise InputError(f"expects NAME=LO:HI (e.g. h1=0.1:100), got {text!r}", "--bound")
-    _check_name(name, _BOUNDABLE, "--bound")
+    _check_name(name, (*_BOUNDABLE, *extra), "--bound")
     ends: list[Fraction | None] = []
     for label, part in (("lower", lo_text), ("upper", hi_text)):
         if not part.strip():
@@ -123,6 +125,8 @@ def _check_name(name: str, allowed: tuple[str, ...], path: str) -> None:
         hint = ""
         if name in _UNUSED:
             hint = f" ({name} enters no condition: fix it instead)"
+        elif name in ("rate_y", "rate_z"):
+            hint = f" ({name} is a decision variable only with --funnel-rates)"
         raise InputError(f"unknown gain {name!r}{hint}; expected one of {', '.join(allowed)}", path)
 
 

@@ -314,7 +314,7 @@ def test_certificate_schema_validates_what_synthesize_writes(
 ) -> None:
     target = tmp_path / "certified.json"
     code, _, err = run(["synthesize", str(ROOT / "examples" / "hou-cheng-2024-no-gains.json"),
-                        "--fix", "phi=1", "--no-simulate", "-o", str(target)], capsys)
+                        "--fix", "phi=1", "--no-simulate", "--funnel-rates", "-o", str(target)], capsys)
     assert code == 0, err
     written = json.loads(target.read_text(encoding="utf-8"))
     assert _validator("design").is_valid(written)

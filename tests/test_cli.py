@@ -143,11 +143,22 @@ def test_synthesize_writes_a_design_that_check_passes(
     source = tmp_path / "nogains.json"
     source.write_text(json.dumps(data))
     out = tmp_path / "out.json"
-    code, text, _ = run(["synthesize", str(source), "-o", str(out), "--fix", "phi=1"], capsys)
-    assert code == 0, text
-    assert "certified" in text and f"wrote {out}" in text
+    # the paper's funnels are incompatible (F1): C0-C5 are certified, the guarantee is not (exit 1)
+    code, text, _ = run(["synthesize", str(source), "-o", str(out), "--fix", "phi=1", "--no-simulate"], capsys)
+    assert code == 1, text
+    assert "certified" in text and f"wrote {out}" in text and "F1 fails" in text
     written = json.loads(out.read_text())
-    assert written["gains"]["phi"] == 1 and "certificate" in written
+    assert written["gains"]["phi"] == 1 and written["certificate"]["compatibility"] == "fails"
+    code, report, _ = run(["check", "--no-simulate", "--format", "json", str(out)], capsys)
+    failures = json.loads(report)["failures"]
+    assert code == 1 and failures and all(f.startswith("F1") for f in failures)
+    # --funnel-rates chooses rho_y's rate as well: the design passes check, F1 included
+    code, text, _ = run(["synthesize", str(source), "-o", str(out), "--fix", "phi=1", "--funnel-rates",
+                         "--no-simulate"], capsys)
+    assert code == 0, text
+    written = json.loads(out.read_text())
+    assert written["certificate"]["compatibility"] == "holds"
+    assert written["certificate"]["funnel_rates"] == {"performance.y": "101/100"}
     code, report, _ = run(["check", "--no-simulate", "--format", "json", str(out)], capsys)
     assert code == 0 and json.loads(report)["verdict"] == "pass"
 
@@ -164,4 +175,8 @@ def test_synthesize_infeasible_and_bad_input(tmp_path, capsys: pytest.CaptureFix
     code, _, err = run(["synthesize", str(source), "--margin", "lots"], capsys)
     assert code == 2 and "--margin" in err
     code, out, _ = run(["synthesize", "--format", "json", str(source), "--fix", "phi=1"], capsys)
-    assert code == 0 and json.loads(out)["feasible"] is True
+    data = json.loads(out)
+    assert code == 1 and data["feasible"] is True and data["compatibility"] == "fails"
+    assert data["guarantee"] is False
+    code, _, err = run(["synthesize", str(source), "--bound", "rate_y=1:2"], capsys)
+    assert code == 2 and "only with --funnel-rates" in err
