@@ -29,6 +29,8 @@ from ._errors import Problem as Problem
 from ._report import CheckReport as CheckReport
 from ._synthesis import Certificate as Certificate
 from ._synthesis import synthesize as synthesize
+from ._synthesis_search import Synthesis as Synthesis
+from ._synthesis_search import search as synthesize_validated
 
 _LAZY = {
     # numpy/scipy load only when the simulation is used
@@ -60,6 +62,7 @@ __all__ = [
     "PPCVerifyError",
     "Problem",
     "SimulationResult",
+    "Synthesis",
     "ValidationOutcome",
     "alpha_bar",
     "check",
@@ -67,5 +70,6 @@ __all__ = [
     "load_design",
     "simulate",
     "synthesize",
+    "synthesize_validated",
     "validate",
 ]

@@ -199,7 +199,7 @@ def _f1_note(compat: CompatibilityReport | None) -> str | None:
     where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
     return (f"F1 (funnel compatibility, beyond the paper) fails for t in {where}: rho_z + d/dt rho_y <= 0 there "
             "on an ever-active edge. It depends only on the performance functions, so no gains can repair it: "
-            "the certificate proves C0-C5, not the funnel guarantee; synthesize --funnel-rates chooses the rates")
+            "a certificate proves C0-C5, not the funnel guarantee; synthesize --funnel-rates chooses the rates")
 
 
 def _finish(cert: Certificate, out: Design | None, validation: dict[str, Any] | None,
@@ -231,7 +231,9 @@ def render_search(result: Synthesis) -> list[str]:
             lines.append(f"  {i}. {what}: {a.outcome}{margin}, validation {status}"
                          + ("" if a.validation in (None, "ok") else f" - {a.message[:200]}"))
     if result.f1 == "fails":
-        lines.append("F1 fails: the certificate proves C0-C5, not the funnel guarantee (see the note above)")
+        lines.append("F1 fails: " + ("the certificate proves C0-C5, not the funnel guarantee"
+                                     if result.certificate.feasible else "gains cannot repair it")
+                     + " (see the note above)")
     return lines
 
 

@@ -31,7 +31,7 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024.
 GP_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
 
 
-AY, AZ = F(147, 100), F(98, 125)          # the exact suprema of the paper's example (SPEC §2)
+AY, AZ = F(147, 100), F(98, 125)          # the exact suprema of the paper's example (docs/paper-example.md)
 ALPHA = {"y": AlphaBar.from_rational(AY), "z": AlphaBar.from_rational(AZ)}
 
 
@@ -55,7 +55,7 @@ def with_gains(design: Design, **gains: object) -> Design:
 
 
 def independent_check(g: dict[str, Fraction], ay: Fraction, az: Fraction) -> bool:
-    """C0–C5 straight from SPEC §1, in exact arithmetic (independent of _conditions.py)."""
+    """C0–C5 straight from docs/theory.md, in exact arithmetic (independent of _conditions.py)."""
     d = g["h3"] - g["h2"]
     return (
         all(g[n] > 0 for n in GP_GAINS)
