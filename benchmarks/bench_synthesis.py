@@ -48,13 +48,15 @@ def in_process(runs: int) -> None:
     print(f"input: {EXAMPLE.name} without gains; alpha from the design; median of {runs} runs after warm-up")
     cases: list[tuple[str, Callable[[], object]]] = [
         ("max-margin, phi = 1 fixed, alpha precomputed",
+         lambda: synthesize(bare, fixed={"phi": 1}, alpha=alpha, objective="max-margin")),
+        ("balanced (default), phi = 1 fixed, alpha precomputed",
          lambda: synthesize(bare, fixed={"phi": 1}, alpha=alpha)),
         ("min-phi, alpha precomputed", lambda: synthesize(bare, objective="min-phi", alpha=alpha)),
         ("repair of h5 = 1.4, alpha precomputed",
          lambda: synthesize(broken, objective="repair", alpha=alpha)),
     ]
     cases.append(("max-margin, phi = 1 fixed, alpha from the design",
-                  lambda: synthesize(bare, fixed={"phi": 1})))
+                  lambda: synthesize(bare, fixed={"phi": 1}, objective="max-margin")))
     cert = synthesize(bare, fixed={"phi": 1}, alpha=alpha)
     print(f"  (certificate: {cert.outcome}, margin {float(cert.margin or 0):.6g}, solver {cert.solver})")
     for label, work in cases:
