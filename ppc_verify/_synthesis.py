@@ -180,8 +180,8 @@ def _normalise_bounds(bounds: Mapping[str, Any] | None) -> dict[str, tuple[Fract
 class Certificate:
     """The result of :func:`synthesize`: exact gains and their exact verification, or why not.
 
-    ``outcome`` is ``certified`` (``gains`` pass C0–C5 exactly), ``infeasible`` (proven: the
-    last entry of ``conflicts`` is an exact proof; the others say why) or ``failed`` (no
+    ``outcome`` is ``certified`` (``gains`` pass C0–C5 exactly), ``infeasible`` (proven, by the
+    fixed values themselves or by an exact proof, the entry ``proof: …`` of ``conflicts``) or ``failed`` (no
     certificate found and infeasibility not proven; ``message`` says what happened, the notes
     what was tried).
     """
