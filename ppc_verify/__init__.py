@@ -30,6 +30,8 @@ from ._errors import Problem as Problem
 from ._report import CheckReport as CheckReport
 from ._synthesis import Certificate as Certificate
 from ._synthesis import synthesize as synthesize
+from ._synthesis_search import Synthesis as Synthesis
+from ._synthesis_search import search as synthesize_validated
 
 _LAZY = {
     # numpy/scipy load only when the simulation is used
@@ -62,6 +64,7 @@ __all__ = [
     "PPCVerifyError",
     "Problem",
     "SimulationResult",
+    "Synthesis",
     "ValidationOutcome",
     "alpha_bar",
     "check",
@@ -69,5 +72,6 @@ __all__ = [
     "load_design",
     "simulate",
     "synthesize",
+    "synthesize_validated",
     "validate",
 ]

@@ -29,8 +29,12 @@ def invalid_input_report(item: InputItem) -> CheckReport:
     return error_report(item.path, InputError(item.problem or "cannot be read"))
 
 
-def _check_path(path: str, simulate: bool, budget_seconds: float, max_file_bytes: int) -> CheckReport:
-    return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
+def _check_path(
+    path: str, simulate: bool, budget_seconds: float, max_file_bytes: int, strict: bool = False
+) -> CheckReport:
+    return check_file(
+        path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict
+    )
 
 
 def _ignore_sigint() -> None:
@@ -45,13 +49,16 @@ def check_inputs(
     budget_seconds: float = 10.0,
     jobs: int = 1,
     max_file_bytes: int = MAX_FILE_BYTES,
+    strict: bool = False,
 ) -> Iterator[CheckReport]:
     """Yield the report of each item of :func:`~ppc_verify._inputs.expand_inputs`, in order.
 
     An item with a problem becomes a report with verdict ``error``. Closing the generator
     (or an exception in the caller's loop, such as ``KeyboardInterrupt``) stops the workers.
     """
-    work = partial(_check_path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
+    work = partial(
+        _check_path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict
+    )
     files = [item.path for item in items if item.ok]
     if jobs <= 1 or len(files) <= 1:
         for item in items:

@@ -13,9 +13,9 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
 from ._numbers import finite_float, format_exact, parse_exact
 
-__all__ = ["CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
+__all__ = ["AttemptRecord", "CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
 
-OBJECTIVES = ("max-margin", "min-phi", "repair")
+OBJECTIVES = ("balanced", "max-margin", "min-phi", "repair")
 
 SYNTHESIS_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi")
 """The gain names (the same as ``_design.GAIN_NAMES``; repeated here to avoid an import cycle)."""
@@ -60,12 +60,28 @@ class AlphaUsed(_Record):
     z: ExactString
 
 
+class AttemptRecord(_Record):
+    """One candidate the synthesis tried (see docs/synthesis.md, 'When the validation fails')."""
+
+    objective: Literal["balanced", "max-margin", "min-phi", "repair"]
+    box: Annotated[list[ExactString], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="default bounds of the free gains (balanced), [lo, hi]"
+    )
+    margin: ExactString | None = Field(None, description="the margin asked for (min-phi, repair)")
+    outcome: Literal["certified", "infeasible", "failed"]
+    achieved_margin: ExactString | None = None
+    validation: Annotated[str, Field(max_length=100)] | None = Field(
+        None, description="the validation simulation's status (null: not run)"
+    )
+    message: Text = ""
+
+
 class CertificateRecord(_Record):
     """How the gains of a design were synthesized, and their exact verification (C0–C5)."""
 
-    objective: Literal["max-margin", "min-phi", "repair"]
+    objective: Literal["balanced", "max-margin", "min-phi", "repair"]
     objective_value: ExactString = Field(
-        description="margin (max-margin), phi (min-phi) or the largest ratio change (repair)"
+        description="margin (balanced, max-margin), phi (min-phi) or the largest ratio change (repair)"
     )
     margin: ExactString = Field(
         description="min over C1..C5 of 1/(left side), each condition written as 'left side < 1'; "
@@ -88,6 +104,17 @@ class CertificateRecord(_Record):
     notes: Annotated[list[Text], Field(max_length=50)] = Field(default_factory=list)
     validation: dict[str, Any] | None = Field(
         None, description="the validation simulation's outcome, when it was run"
+    )
+    attempts: Annotated[list[AttemptRecord], Field(max_length=20)] = Field(
+        default_factory=list, description="the candidates tried, in order, when validation was run"
+    )
+    compatibility: Literal["holds", "fails", "undecided"] | None = Field(
+        default=None,
+        description="F1, funnel compatibility (beyond the paper): it depends only on the performance "
+        "functions, so gains cannot repair it; 'fails' means the certificate is not a guarantee",
+    )
+    funnel_rates: Annotated[dict[Annotated[str, Field(max_length=200)], ExactString], Field(max_length=100)] = Field(
+        default_factory=dict, description="rates chosen by synthesize --funnel-rates: JSON path -> rate"
     )
     ppc_verify_version: Annotated[str, Field(max_length=100)]
 

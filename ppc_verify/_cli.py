@@ -10,7 +10,7 @@ import json
 import os
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from ._atomic import write_text_atomic
@@ -30,6 +30,9 @@ from ._cli_output import (
 from ._cli_report import add_max_file_bytes, add_report_parsers, cmd_completion, cmd_report
 from ._errors import InputError, OutputError
 from ._reporters import FORMATS
+
+if TYPE_CHECKING:
+    from ._report import CheckReport
 
 __all__ = ["EXIT_FAIL", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_PASS", "build_parser", "main"]
 
@@ -86,6 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
     add_max_file_bytes(check)
+    check.add_argument("--strict", action="store_true",
+                       help="warnings fail the design (F1, funnel compatibility, failing or undecided)")
+    check.add_argument("--counterexample", metavar="OUT.json",
+                       help="write the design with the counterexample's initial_state (one design only)")
 
     alpha = commands.add_parser(
         "alpha", parents=common, help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
@@ -115,9 +122,14 @@ def build_parser() -> argparse.ArgumentParser:
                        help="fix a gain to an exact value, e.g. --fix phi=1 (repeatable)")
     synth.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
                        help="bound a gain, e.g. --bound h1=0.1:100 (repeatable; default 1e-3:1e3)")
-    synth.add_argument("--objective", choices=["max-margin", "min-phi", "repair"], default="max-margin",
-                       help="max-margin (default), min-phi (smallest phi with --margin), or repair "
-                       "(smallest change of the design's gains)")
+    synth.add_argument("--objective", choices=["balanced", "max-margin", "min-phi", "repair"], default="balanced",
+                       help="balanced (default: largest margin with the free gains in [1/3, 3]), max-margin "
+                       "(within the bounds), min-phi (smallest phi with --margin), or repair (smallest change "
+                       "of the design's gains); when the validation simulation rejects the result, further "
+                       "candidates are tried and reported")
+    synth.add_argument("--funnel-rates", action="store_true",
+                       help="also choose the rates of exponential-family performance functions so that "
+                       "funnel compatibility (F1) holds; bound them with --bound rate_y=LO:HI, rate_z=LO:HI")
     synth.add_argument("--margin", metavar="M", help="required margin (default 1.01 for min-phi/repair)")
     synth.add_argument("--format", choices=["text", "json"], default="text")
     synth.add_argument("--no-simulate", action="store_true",
@@ -199,10 +211,16 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if isinstance(extra, str):
         sys.stderr.write(f"ppc-verify check: {extra}\n")
         return EXIT_INVALID
+    if args.counterexample:
+        problem = None if len(inputs) == 1 and len(items) == 1 else "takes exactly one design file"
+        problem = problem or output_problem(args.counterexample, inputs=inputs)
+        if problem:
+            sys.stderr.write(f"ppc-verify check: --counterexample {problem}\n")
+            return EXIT_INVALID
     terminal.info(f"{len(inputs)} design file(s) to check")
     reports = check_inputs(
         items, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
-        max_file_bytes=args.max_file_bytes,
+        max_file_bytes=args.max_file_bytes, strict=args.strict,
     )
     ascii_only = args.ascii or not stdout_is_unicode()
     done, interrupted = emit_reports(
@@ -216,7 +234,31 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if interrupted:
         sys.stderr.write("ppc-verify check: interrupted\n")
         return EXIT_INTERRUPTED
+    if args.counterexample and _write_counterexample(done, args.counterexample) is not None:
+        return EXIT_INVALID
     return exit_code_of(done)
+
+
+def _write_counterexample(reports: list[CheckReport], out: str) -> int | None:
+    """Write the counterexample design of the one checked design (a note when there is none)."""
+    from ._counterexample import write_counterexample_design
+    from ._errors import InputError
+
+    if len(reports) != 1:
+        sys.stderr.write("ppc-verify check: --counterexample takes exactly one design file\n")
+        return EXIT_INVALID
+    report = reports[0]
+    found = report.compatibility.counterexample if report.compatibility is not None else None
+    if found is None or report.file is None:
+        sys.stderr.write("ppc-verify check: no counterexample to write (F1 does not fail at t = 0)\n")
+        return None
+    try:
+        write_counterexample_design(report.file, found, out)
+    except (InputError, OSError) as exc:
+        sys.stderr.write(f"ppc-verify check: cannot write {out}: {exc}\n")
+        return EXIT_INVALID
+    sys.stderr.write(f"ppc-verify check: wrote the counterexample design to {out}\n")
+    return None
 
 
 def _cmd_alpha(args: argparse.Namespace) -> int:
@@ -249,12 +291,16 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
     from ._design import load_design
     from ._errors import InputError
     from ._numbers import parse_exact
-    from ._synthesis import certificate_json, parse_bound, parse_fix, render_certificate, synthesize
+    from ._synthesis import certificate_json, parse_bound, parse_fix, render_certificate
+    from ._synthesis_search import render_search, search, search_json
 
     try:
         design = load_design(args.file, max_bytes=args.max_file_bytes)
         fixed = dict(parse_fix(item) for item in args.fix)
-        bounds = dict(parse_bound(item) for item in args.bound)
+        extra = ("rate_y", "rate_z") if args.funnel_rates else ()
+        parsed = dict(parse_bound(item, extra) for item in args.bound)
+        rate_bounds = {n: b for n, b in parsed.items() if n in extra}
+        bounds = {n: b for n, b in parsed.items() if n not in extra}
         try:
             margin = None if args.margin is None else parse_exact(args.margin)
         except ValueError as exc:
@@ -264,18 +310,17 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
         if problem:
             raise InputError(f"--output {problem}")
         with terminal_of(args).spinner("synthesizing"):
-            cert = synthesize(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin)
-            validation = None
-            if cert.feasible:
-                result, validation = cert.validated_design(design, simulate=not args.no_simulate)
-                if args.output:
-                    write_text_atomic(args.output, design_json(result))
+            result = search(design, fixed=fixed, bounds=bounds, objective=args.objective, margin=margin,
+                            simulate=not args.no_simulate, funnel_rates=args.funnel_rates,
+                            rate_bounds=rate_bounds)
+        if result.design is not None and args.output:
+            write_text_atomic(args.output, design_json(result.design))
     except (InputError, OutputError) as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID
+    cert, validation = result.certificate, result.validation
     if args.format == "json":
-        data = certificate_json(cert)
-        data["validation"] = validation
+        data = {**certificate_json(cert), **search_json(result)}
         write_stdout(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     else:
         ascii_only = args.ascii or not stdout_is_unicode()
@@ -286,12 +331,12 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
                 "" if status == "ok" else f" - the conditions hold but the closed loop does not: "
                 f"{validation.get('message') or ''}"
             )
-        if cert.feasible and args.output:
+        for line in render_search(result):
+            text += "\n" + line
+        if result.design is not None and args.output:
             text += f"\nwrote {args.output}"
         write_stdout(_quiet(args, text))
-    if not cert.feasible:
-        return EXIT_FAIL
-    return EXIT_PASS if validation is None or validation["status"] == "ok" else EXIT_FAIL
+    return EXIT_PASS if result.flies else EXIT_FAIL
 
 
 def _quiet(args: argparse.Namespace, text: str) -> str:
