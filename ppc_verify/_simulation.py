@@ -798,27 +798,12 @@ def simulate(
     Raises `InputError` on misuse; every outcome, including running out of budget, is a
     `SimulationResult`.
     """
-    settings = design.simulation
-    horizon_q = _as_fraction(settings.horizon if horizon is None else horizon, "horizon")
-    if horizon_q <= 0:
-        raise InputError("horizon must be > 0")
-    rtol = float(getattr(settings, "rtol", DEFAULT_RTOL) if rtol is None else rtol)
-    atol = float(getattr(settings, "atol", DEFAULT_ATOL) if atol is None else atol)
-    method = str(getattr(settings, "method", "auto") if method is None else method)
-    max_steps = int(getattr(settings, "max_steps", DEFAULT_MAX_STEPS) if max_steps is None else max_steps)
-    wall_time = float(getattr(settings, "wall_time", DEFAULT_WALL_TIME) if wall_time is None else wall_time)
-    if not (0 < rtol < 1 and 0 < atol and math.isfinite(atol)):
-        raise InputError("rtol must be in (0, 1) and atol a positive number")
-    if max_steps < 1:
-        raise InputError("max_steps must be ≥ 1")
-    if not wall_time > 0:
-        raise InputError("wall_time must be > 0 seconds")
-    if not 0 < breach_margin < 0.5:
-        raise InputError("breach_margin must be in (0, 0.5)")
+    horizon_q, rtol, atol, method, max_steps, wall_time = resolve_settings(
+        design, horizon=horizon, rtol=rtol, atol=atol, method=method, max_steps=max_steps,
+        wall_time=wall_time, breach_margin=breach_margin,
+    )
     if output_points < 2:
         raise InputError("output_points must be ≥ 2")
-    if method != "auto" and method not in _METHODS:
-        raise InputError(f"unknown method {method!r}; use 'auto' or one of {', '.join(_METHODS)}")
     model = _Model(design)
     x0, v0, exact = _initial_arrays(design, initial_state)
     nd = model.n * model.d
@@ -883,12 +868,35 @@ def simulate(
         return result(status, message, t_end, state, **where)
     state = outcome_or_result
     worst_y, worst_z = float(run.max_y.max(initial=0.0)), float(run.max_z.max(initial=0.0))
-    return result(
-        "ok",
-        f"every active edge stayed inside both funnels on [0, {horizon_f:g}] "
-        f"(max |ŷ| = {worst_y:.4g}, max |ẑ| = {worst_z:.4g})",
-        horizon_f, state,
-    )
+    return result("ok", ok_message(horizon_f, worst_y, worst_z), horizon_f, state)
+
+
+def resolve_settings(
+    design: Design, *, horizon: Any, rtol: float | None, atol: float | None, method: str | None,
+    max_steps: int | None, wall_time: float | None, breach_margin: float,
+) -> tuple[Fraction, float, float, str, int, float]:
+    """Options left at None from ``design.simulation``, checked: ``(horizon, rtol, atol, method,
+    max_steps, wall_time)``; raises `InputError` on a bad value."""
+    settings = design.simulation
+    horizon_q = _as_fraction(settings.horizon if horizon is None else horizon, "horizon")
+    if horizon_q <= 0:
+        raise InputError("horizon must be > 0")
+    rtol = float(getattr(settings, "rtol", DEFAULT_RTOL) if rtol is None else rtol)
+    atol = float(getattr(settings, "atol", DEFAULT_ATOL) if atol is None else atol)
+    method = str(getattr(settings, "method", "auto") if method is None else method)
+    max_steps = int(getattr(settings, "max_steps", DEFAULT_MAX_STEPS) if max_steps is None else max_steps)
+    wall_time = float(getattr(settings, "wall_time", DEFAULT_WALL_TIME) if wall_time is None else wall_time)
+    if not (0 < rtol < 1 and 0 < atol and math.isfinite(atol)):
+        raise InputError("rtol must be in (0, 1) and atol a positive number")
+    if max_steps < 1:
+        raise InputError("max_steps must be ≥ 1")
+    if not wall_time > 0:
+        raise InputError("wall_time must be > 0 seconds")
+    if not 0 < breach_margin < 0.5:
+        raise InputError("breach_margin must be in (0, 0.5)")
+    if method != "auto" and method not in _METHODS:
+        raise InputError(f"unknown method {method!r}; use 'auto' or one of {', '.join(_METHODS)}")
+    return horizon_q, rtol, atol, method, max_steps, wall_time
 
 
 def _single_threaded_blas() -> Any:
@@ -1045,10 +1053,10 @@ def _integrate_segment(
     trace: list[tuple[float, np.ndarray, np.ndarray]] = []
     counter = {"nfev": 0, "njev": 0}
 
-    def record(t: float, s: np.ndarray, yh: np.ndarray, zh: np.ndarray) -> None:
+    def record(t: float, s: np.ndarray, yh: np.ndarray, zh: np.ndarray, *, store: bool = True) -> None:
         np.maximum(seg_max_y, np.abs(yh).max(axis=1, initial=0.0), out=seg_max_y)
         np.maximum(seg_max_z, np.abs(zh).max(axis=1, initial=0.0), out=seg_max_z)
-        if run.keep:
+        if store and run.keep:
             run.times.append(t)
             run.states.append(np.array(s, copy=True))
             trace.append((t, yh * g.sign[:, None], zh * g.sign[:, None]))
@@ -1089,9 +1097,8 @@ def _step_segment(
     nd = model.n * model.d
     yh0, zh0 = model.normalized(g, t0, state)
     record(t0, state, yh0, zh0)
-    # an edge that switched in (Assumption 3 holds) closer to the boundary than the margin gets
-    # the threshold halfway between its entry value and 1
-    limit = max(opts.limit, 0.5 * (1.0 + _worst(yh0, zh0)))
+    last = (yh0, zh0)
+    limit = segment_limit(opts.limit, _worst(yh0, zh0))
     if len(g.index) == 0:
         # no edge: free flight, exact
         def flight(t: float) -> np.ndarray:
@@ -1173,14 +1180,8 @@ def _step_segment(
             if near > 1.0 - _STALL_NEAR:
                 where = _locate(model, g, yh, zh)
                 where["t_event"] = t_prev
-                symbol = "ŷ" if where["which"] == "y" else "ẑ"
-                return finish(
-                    "funnel-breach",
-                    f"the integrator stalled at t = {t_prev:.9g} with |{symbol}| = {near:.9g} on edge "
-                    f"{where['edge']} of graph {g.name!r} ({message}): the closed loop is being driven "
-                    "out of the funnel (J → ∞ at its boundary)",
-                    t_prev, s_prev, where,
-                )
+                return finish("funnel-breach", stall_message(g.name, t_prev, near, where, message),
+                              t_prev, s_prev, where)
             return finish(
                 "error", f"the integrator ({current}) failed at t = {t_prev:.9g}: {message}",
                 t_prev, s_prev,
@@ -1190,7 +1191,8 @@ def _step_segment(
         t_new, s_new = float(solver.t), np.array(solver.y, copy=True)
         dense = solver.dense_output()
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
-        checkpoints = sorted({0.5 * (t_prev + t_new), *run.grid(t_prev, t_new)})
+        checkpoints_mid = 0.5 * (t_prev + t_new)
+        checkpoints = sorted({checkpoints_mid, *run.grid(t_prev, t_new)})
         evaluated: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         breach_at: float | None = None
         for t in [*checkpoints, t_new]:
@@ -1203,6 +1205,11 @@ def _step_segment(
         for item in evaluated:
             record(*item)
         if breach_at is None:
+            middle = next(item for item in evaluated if item[0] == checkpoints_mid)
+            end = evaluated[-1]
+            record(t_new, s_new, step_peak(last[0], middle[2], end[2], limit),
+                   step_peak(last[1], middle[3], end[3], limit), store=False)
+            last = (end[2], end[3])
             t_prev, s_prev = t_new, s_new
             run.t_last = t_new
             continue
@@ -1212,17 +1219,59 @@ def _step_segment(
         record(t_ev, s_ev, yh, zh)
         where = _locate(model, g, yh, zh)
         where["t_event"] = t_ev
-        symbol = "ŷ" if where["which"] == "y" else "ẑ"
-        coord = f", coordinate {where['coordinate'] + 1}" if model.d > 1 else ""
-        return finish(
-            "funnel-breach",
-            f"|{symbol}| reached the funnel boundary (|{symbol}| ≥ {limit:.9g}) on edge {where['edge']} "
-            f"of graph {g.name!r} at t = {t_ev:.9g}{coord}: "
-            f"the closed loop leaves the {where['which']} funnel inside a dwell segment, so Theorem 1's "
-            "conclusion fails for this initial state (check ᾱ, the conditions and the gains)",
-            t_ev, s_ev, where,
-        )
+        return finish("funnel-breach", breach_message(g.name, t_ev, limit, where, model.d), t_ev, s_ev, where)
     return finish("ok", "", t1, s_prev)
+
+
+def step_peak(start: np.ndarray, middle: np.ndarray, end: np.ndarray, limit: float | np.ndarray) -> np.ndarray:
+    """Largest ``|ŝ|`` over one step, elementwise, from the signed values at its start, midpoint
+    and end: the samples' maximum, raised to the vertex of the interpolating parabola where that
+    lies inside the step (error O(h³) instead of the samples' O(h²)), and at most ``limit``."""
+    c = 2.0 * (end - 2.0 * middle + start)
+    b = end - start - c
+    with np.errstate(all="ignore"):
+        tau = -b / (2.0 * c)
+        vertex = np.abs(start - b * b / (4.0 * c))
+    peak = np.maximum(np.maximum(np.abs(start), np.abs(middle)), np.abs(end))
+    inside = (c != 0) & (tau > 0) & (tau < 1) & np.isfinite(vertex)
+    out: np.ndarray = np.where(inside, np.minimum(np.maximum(peak, vertex), limit), peak)
+    return out
+
+
+def segment_limit(opts_limit: float, worst_at_entry: float) -> float:
+    """The breach threshold on a segment: an edge that switched in (Assumption 3 holds) closer to
+    the boundary than the margin gets the threshold halfway between its entry value and 1."""
+    return max(opts_limit, 0.5 * (1.0 + worst_at_entry))
+
+
+def breach_message(graph: str, t_ev: float, limit: float, where: Mapping[str, Any], dimension: int) -> str:
+    """The message of a funnel breach located by the event logic."""
+    symbol = "ŷ" if where["which"] == "y" else "ẑ"
+    coord = f", coordinate {where['coordinate'] + 1}" if dimension > 1 else ""
+    return (
+        f"|{symbol}| reached the funnel boundary (|{symbol}| ≥ {limit:.9g}) on edge {where['edge']} "
+        f"of graph {graph!r} at t = {t_ev:.9g}{coord}: "
+        f"the closed loop leaves the {where['which']} funnel inside a dwell segment, so Theorem 1's "
+        "conclusion fails for this initial state (check ᾱ, the conditions and the gains)"
+    )
+
+
+def stall_message(graph: str, t: float, near: float, where: Mapping[str, Any], why: str) -> str:
+    """The message of a breach seen as a stalled integrator next to the funnel boundary."""
+    symbol = "ŷ" if where["which"] == "y" else "ẑ"
+    return (
+        f"the integrator stalled at t = {t:.9g} with |{symbol}| = {near:.9g} on edge "
+        f"{where['edge']} of graph {graph!r} ({why}): the closed loop is being driven "
+        "out of the funnel (J → ∞ at its boundary)"
+    )
+
+
+def ok_message(horizon: float, worst_y: float, worst_z: float) -> str:
+    """The message of a run that stayed inside both funnels."""
+    return (
+        f"every active edge stayed inside both funnels on [0, {horizon:g}] "
+        f"(max |ŷ| = {worst_y:.4g}, max |ẑ| = {worst_z:.4g})"
+    )
 
 
 def _root(
