@@ -109,6 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--save", metavar="OUT", help="save trajectories to OUT.npz or OUT.csv")
     sim.add_argument("--format", choices=["text", "json"], default="text")
 
+    from ._cli_falsify import add_parser as add_falsify_parser
+
+    add_falsify_parser(commands)
+
     schema = commands.add_parser(
         "schema", help="print a JSON Schema",
         description="Print the JSON Schema of the design file or of the check report.",
@@ -292,6 +296,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_PASS if result.status == "ok" else EXIT_FAIL
 
 
+def _cmd_falsify(args: argparse.Namespace) -> int:
+    from ._cli_falsify import run
+
+    return run(args, _write)
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     from ._schemas import schema_of
 
@@ -311,6 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "alpha": _cmd_alpha,
         "synthesize": _cmd_synthesize,
         "simulate": _cmd_simulate,
+        "falsify": _cmd_falsify,
         "schema": _cmd_schema,
     }[args.command]
     try:
