@@ -26,6 +26,7 @@ from ._report import (
     CheckReport,
     ConditionReport,
     ErrorReport,
+    FalsificationReport,
     SimulationReport,
 )
 from ._topology import SwitchingSignal, joint_connectivity, signal_of
@@ -160,8 +161,11 @@ def check(
     simulate: bool = True,
     file: str | None = None,
     budget_seconds: float = 10.0,
+    falsify_seconds: float | None = None,
 ) -> CheckReport:
     """The exact verdict of Theorem 1 on ``design`` (SPEC §1): ᾱ, C0–C5, A2, A3 at t = 0.
+    ``falsify_seconds``: also search that long for a counterexample (docs/falsify.md); one found
+    fails the check.
 
     Raises :class:`InputError` when the design cannot be checked (missing gains, a refused
     expression); every failing property is a result in the report instead.
@@ -210,6 +214,7 @@ def check(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
         simulation=simulation,
+        falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
     )
     report.failures = failures_of(report)
     report.verdict = "fail" if report.failures else "pass"
@@ -228,6 +233,15 @@ def validation_report(design: Design) -> SimulationReport:
     except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
         return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
     return SimulationReport(**outcome.to_json())
+
+
+def falsification_report(design: Design, seconds: float) -> FalsificationReport:
+    """Run the falsifier for ``seconds`` (seeded by ``simulation.seed``) for the report."""
+    from ._falsify import falsify
+
+    data = falsify(design, budget=seconds, seed=design.simulation.seed % 2**32).to_json()
+    keys = FalsificationReport.model_fields
+    return FalsificationReport(**{k: v for k, v in data.items() if k in keys})
 
 
 def failure_items(report: CheckReport) -> list[tuple[str, str]]:
@@ -256,6 +270,10 @@ def failure_items(report: CheckReport) -> list[tuple[str, str]]:
     sim = report.simulation
     if sim.status not in ("ok", "skipped"):
         items.append(("simulation", f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
+    found = report.falsification
+    if found is not None and found.status == "counterexample":
+        items.append(("falsify", f"falsify: counterexample: edge {found.edge} leaves its {found.which} funnel "
+                      f"at t = {found.t_event:.6g} from initial_state {found.initial_state}"))
     return items
 
 
@@ -279,19 +297,23 @@ def check_file(
     simulate: bool = True,
     budget_seconds: float = 10.0,
     max_file_bytes: int = MAX_FILE_BYTES,
+    falsify_seconds: float | None = None,
 ) -> CheckReport:
     """Load and check one file; invalid input becomes a report with verdict ``error``."""
     name = ""
     try:
         design = load_design(path, max_bytes=max_file_bytes)
         name = design.name
-        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds)
+        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds,
+                     falsify_seconds=falsify_seconds)
     except InputError as exc:
         return error_report(str(path), exc, name)
 
 
-def _check_one(path: str, simulate: bool, budget_seconds: float, max_file_bytes: int) -> CheckReport:
-    return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes)
+def _check_one(path: str, simulate: bool, budget_seconds: float, max_file_bytes: int,
+               falsify_seconds: float | None = None) -> CheckReport:
+    return check_file(path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes,
+                      falsify_seconds=falsify_seconds)
 
 
 def check_files(
@@ -301,6 +323,7 @@ def check_files(
     budget_seconds: float = 10.0,
     jobs: int = 1,
     max_file_bytes: int = MAX_FILE_BYTES,
+    falsify_seconds: float | None = None,
 ) -> list[CheckReport]:
     """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
 
@@ -313,7 +336,8 @@ def check_files(
     items = expand_inputs(arguments)
     files = [path for path, matched in items if matched]
     work = partial(
-        _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes
+        _check_one, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes,
+        falsify_seconds=falsify_seconds,
     )
     if jobs > 1 and len(files) > 1:
         from concurrent.futures import ProcessPoolExecutor

@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
+    check.add_argument("--falsify", type=float, metavar="SECONDS",
+                       help="also search SECONDS for a counterexample initial state (ppc-verify falsify)")
     check.add_argument("--max-file-bytes", type=int, default=1_000_000, metavar="BYTES",
                        help="refuse design files larger than this (default: 1000000)")
 
@@ -139,9 +141,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if not 0 < args.budget < 1e6 or args.max_file_bytes < 1:
         sys.stderr.write("ppc-verify check: --budget and --max-file-bytes must be positive\n")
         return EXIT_INVALID
+    if args.falsify is not None and not 0 < args.falsify < 1e6:
+        sys.stderr.write("ppc-verify check: --falsify must be a positive number of seconds\n")
+        return EXIT_INVALID
     reports = check_files(
         args.files, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
-        max_file_bytes=args.max_file_bytes,
+        max_file_bytes=args.max_file_bytes, falsify_seconds=args.falsify,
     )
     ascii_only = args.ascii or not _stdout_is_unicode()
     if args.output:

@@ -13,6 +13,7 @@ __all__ = [
     "CheckReport",
     "ConditionReport",
     "ErrorReport",
+    "FalsificationReport",
     "SimulationReport",
 ]
 
@@ -81,6 +82,21 @@ class SimulationReport(_Out):
     message: str | None = None
 
 
+class FalsificationReport(_Out):
+    """``check --falsify SECONDS``: the falsifier's search (docs/falsify.md)."""
+
+    status: Literal["counterexample", "assumption3-violation", "none-found"]
+    simulations: int
+    seconds: float
+    min_robustness: float | None = None
+    initial_state: dict[str, list[float | list[float]]] | None = Field(
+        None, description="the counterexample (or first assumption-3 violation) found")
+    t_event: float | None = None
+    edge: list[int] | None = None
+    which: Literal["y", "z"] | None = None
+    message: str
+
+
 class ErrorReport(_Out):
     path: str
     message: str
@@ -96,6 +112,7 @@ class CheckReport(_Out):
     conditions: list[ConditionReport] = Field(default_factory=list)
     assumptions: Assumptions | None = None
     simulation: SimulationReport = Field(default_factory=lambda: SimulationReport(status="skipped"))
+    falsification: FalsificationReport | None = Field(None, description="with check --falsify SECONDS")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
 

@@ -125,6 +125,11 @@ class TextReporter(Reporter):
                 detail += f" - {sim.message}"
             detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
+        found = r.falsification
+        if found is not None:
+            mark = _mark({"counterexample": False, "none-found": True}.get(found.status), a)
+            lines.append(f"  {mark} falsify {found.status} ({found.simulations} simulations, "
+                         f"{found.seconds:.3g} s): {found.message}")
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
         return "\n".join(one_line(line) for line in lines)
 
