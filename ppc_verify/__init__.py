@@ -8,6 +8,8 @@ report = pv.check(design)
 bound = pv.alpha_bar("4.9*exp(-1.5*t) + 0.1")
 cert = pv.synthesize(design, fixed={"phi": 1}, objective="max-margin")
 result = pv.simulate(design)
+results = pv.simulate_batch(design, [(x1, v1), (x2, v2)])
+found = pv.falsify(design, budget=10)
 ```
 """
 
@@ -36,6 +38,10 @@ _LAZY = {
     "validate": ("._simulation", "validate"),
     "SimulationResult": ("._simulation", "SimulationResult"),
     "ValidationOutcome": ("._simulation", "ValidationOutcome"),
+    "simulate_batch": ("._batch", "simulate_batch"),
+    "falsify": ("._falsify", "falsify"),
+    "find_region": ("._falsify", "find_region"),
+    "FalsifyResult": ("._falsify", "FalsifyResult"),
 }
 
 
@@ -55,6 +61,7 @@ __all__ = [
     "Certificate",
     "CheckReport",
     "Design",
+    "FalsifyResult",
     "ExpressionError",
     "InputError",
     "PPCVerifyError",
@@ -64,8 +71,11 @@ __all__ = [
     "alpha_bar",
     "check",
     "check_file",
+    "falsify",
+    "find_region",
     "load_design",
     "simulate",
+    "simulate_batch",
     "synthesize",
     "validate",
 ]

@@ -564,6 +564,13 @@ def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     return arr
 
 
+def _array_rows(a: np.ndarray, n: int, d: int, label: str) -> np.ndarray:
+    if a.size != n * d:
+        raise InputError(f"expected {n} agents × {d} coordinates, got an array of shape {a.shape}",
+                         path=f"initial_state.{label}")
+    return np.asarray(a, dtype=float).reshape(n, d)
+
+
 def _initial_arrays(
     design: Design, initial_state: Any
 ) -> tuple[np.ndarray, np.ndarray, tuple[list[Any], list[Any]] | None]:
@@ -581,8 +588,8 @@ def _initial_arrays(
         xs, vs = state["x"], state["v"]
     else:
         xs, vs = state
-    x = np.asarray(xs, dtype=float).reshape(n, d) if isinstance(xs, np.ndarray) else _as_rows(xs, n, d, "x")
-    v = np.asarray(vs, dtype=float).reshape(n, d) if isinstance(vs, np.ndarray) else _as_rows(vs, n, d, "v")
+    x = _array_rows(xs, n, d, "x") if isinstance(xs, np.ndarray) else _as_rows(xs, n, d, "x")
+    v = _array_rows(vs, n, d, "v") if isinstance(vs, np.ndarray) else _as_rows(vs, n, d, "v")
     if not (np.isfinite(x).all() and np.isfinite(v).all()):
         raise InputError("initial_state: values must be finite", path="initial_state")
     exact = None
