@@ -1,0 +1,262 @@
+"""The falsifier: search space, robustness, the search, its CLI and `check --falsify`."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+import ppc_verify as pv
+from ppc_verify._cli import main
+from ppc_verify._design import design_from_data
+from ppc_verify._robustness import evaluate
+from ppc_verify._search_space import SearchSpace
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+
+
+def _data() -> dict[str, object]:
+    data: dict[str, object] = json.loads(EXAMPLE.read_text(encoding="utf-8"))
+    return data
+
+
+def compatible_design(horizon: int = 5) -> pv.Design:
+    """The paper's design with ρ_y decaying at rate 1.0 instead of 1.5 (compatible funnels)."""
+    data = _data()
+    data["simulation"] = {"horizon": horizon}
+    data["performance"]["y"]["rate"] = 1  # type: ignore[index]
+    data["alpha_bar"] = {"y": 1, "z": 0.8}
+    return design_from_data(data)
+
+
+# ---------------------------------------------------------------------------------------------
+# An independent simulator, written from the paper's equations
+
+
+def _rho_y(t: float) -> float:
+    return (5 - 0.1) * math.exp(-1.5 * t) + 0.1
+
+
+def _rho_z(t: float) -> float:
+    return (5 - 0.1) * math.exp(-0.8 * t) + 0.1
+
+
+GRAPHS = {"G1": [(1, 2), (3, 4)], "G2": [(2, 3), (4, 5)], "G3": [(1, 5), (2, 4)]}
+
+
+def paper_breach(x0: list[float], v0: list[float], horizon: float = 5.0) -> tuple[float, tuple[int, int]] | None:
+    """First time and edge where max(|ŷ|, |ẑ|) reaches 1 − 1e-6 (or an incoming edge starts
+    outside): u_i = −Σ_j [J(ŷ_ij) ε(ŷ_ij) + φ J(ẑ_ij) ε(ẑ_ij)], ε(s) = ln((1+s)/(1−s)),
+    J(s) = 2/(1 − s²), φ = 1; dwell 0.1 s in the order G1, G2, G3; scipy Radau, rtol 1e-10."""
+    state = np.array([*x0, *v0], dtype=float)
+    order = ["G1", "G2", "G3"]
+    k = 0
+    t0 = 0.0
+    while t0 < horizon:
+        edges = GRAPHS[order[k % 3]]
+        t1 = min(round(t0 + 0.1, 10), horizon)
+
+        def shat(t: float, s: np.ndarray, edges: list[tuple[int, int]] = edges) -> np.ndarray:
+            return np.array([[(s[i - 1] - s[j - 1]) / _rho_y(t), (s[5 + i - 1] - s[5 + j - 1]) / _rho_z(t)]
+                             for i, j in edges])
+
+        if np.abs(shat(t0, state)).max() >= 1:
+            return t0, edges[int(np.abs(shat(t0, state)).max(axis=1).argmax())]
+
+        def rhs(t: float, s: np.ndarray, edges: list[tuple[int, int]] = edges) -> np.ndarray:
+            acc = np.zeros(5)
+            for (i, j), (y, z) in zip(edges, shat(t, s), strict=True):
+                y, z = np.clip([y, z], -1 + 1e-13, 1 - 1e-13)
+                force = 2 / (1 - y * y) * math.log((1 + y) / (1 - y)) + 2 / (1 - z * z) * math.log((1 + z) / (1 - z))
+                acc[i - 1] -= force
+                acc[j - 1] += force
+            return np.concatenate([s[5:], acc])
+
+        def leave(t: float, s: np.ndarray) -> float:
+            return float(1 - 1e-6 - np.abs(shat(t, s)).max())
+
+        leave.terminal = True  # type: ignore[attr-defined]
+        sol = solve_ivp(rhs, (t0, t1), state, method="Radau", rtol=1e-10, atol=1e-12, events=leave)
+        if sol.t_events[0].size:
+            t_ev = float(sol.t_events[0][0])
+            return t_ev, edges[int(np.abs(shat(t_ev, sol.y_events[0][0])).max(axis=1).argmax())]
+        state = sol.y[:, -1]
+        t0, k = t1, k + 1
+    return None
+
+
+# ---------------------------------------------------------------------------------------------
+# Search space and robustness
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=8, max_size=8), st.floats(0.05, 0.999))
+def test_every_point_is_admissible(u: list[float], c: float) -> None:
+    design = pv.load_design(EXAMPLE)
+    space = SearchSpace(design, c)
+    x, v = space.state(np.array(u))
+    for i, j in design.graphs["G1"]:
+        assert abs(x[i - 1, 0] - x[j - 1, 0]) / 5 <= c * (1 + 1e-12)
+        assert abs(v[i - 1, 0] - v[j - 1, 0]) / 5 <= c * (1 + 1e-12)
+
+
+def test_tree_coordinates_are_the_normalized_errors() -> None:
+    space = SearchSpace(pv.load_design(EXAMPLE), 0.5)
+    assert space.dimension == 8  # x, v × (2 forest edges of G1 + 2 free components)
+    x, v = space.state(np.array([1, -1, 0, 0, 0, 0, 0.5, 0]))
+    assert (x[0, 0] - x[1, 0]) / 5 == pytest.approx(0.5 * np.sign(x[0, 0] - x[1, 0]))
+    assert abs(x[2, 0] - x[3, 0]) / 5 == pytest.approx(0.5)
+    # the first tree (agents 1, 2) sits at 0; the free component of agents 3, 4 is shifted by
+    # 0.5 · max ρ_z(0) = 2.5, the one of agent 5 by 0
+    np.testing.assert_allclose(v[:, 0], [0, 0, 2.5, 2.5, 0], atol=1e-12)
+    assert x[0, 0] == 0 and x[4, 0] == 0
+
+
+def test_a_cycle_in_the_first_graph_is_scaled_inside() -> None:
+    data = _data()
+    data["graphs"] = {"G1": [[1, 2], [2, 3], [3, 1], [4, 5]], "G2": [[3, 4], [5, 1]]}
+    data["switching"] = {"sequence": ["G1", "G2"], "dwell_time": 0.1, "repeat": True}
+    design = design_from_data(data)
+    space = SearchSpace(design, 0.9)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        x, v = space.state(rng.choice([-1.0, 1.0], size=space.dimension))
+        for i, j in design.graphs["G1"]:
+            assert abs(x[i - 1, 0] - x[j - 1, 0]) / 5 <= 0.9 + 1e-12
+            assert abs(v[i - 1, 0] - v[j - 1, 0]) / 5 <= 0.9 + 1e-12
+
+
+def test_robustness_of_each_kind() -> None:
+    design = pv.load_design(EXAMPLE)
+    ok = pv.simulate(design)
+    assert evaluate(ok).kind == "ok"
+    assert evaluate(ok).robustness == pytest.approx(1 - max(ok.max_abs_yhat, ok.max_abs_zhat))
+    breach = evaluate(pv.simulate(design, initial_state=([4.95, 0, 4.95, 0, 0], [0] * 5)))
+    assert breach.kind == "counterexample" and breach.robustness <= 0 and breach.score < -1
+    violated = pv.simulate(design, initial_state=([0, 0, 0, 0, 4.99], [0] * 5), horizon=1)
+    assert violated.status == "assumption3-violated"
+    a3 = evaluate(violated)
+    assert a3.kind == "assumption3-violation" and a3.robustness <= 0 and 1 <= a3.score <= 2
+
+
+# ---------------------------------------------------------------------------------------------
+# The search
+
+
+def test_finds_a_reproducible_counterexample_on_the_paper_design() -> None:
+    design = pv.load_design(EXAMPLE)
+    result = pv.falsify(design, budget=60, seed=0)
+    assert result.status == "counterexample" and result.simulations <= 64
+    found = result.counterexamples[0]
+    alone = pv.simulate(design, initial_state=(np.array(found.x), np.array(found.v)))
+    assert alone.status == "funnel-breach" and alone.t_event == pytest.approx(found.t_event, abs=1e-9)
+    independent = paper_breach([r[0] for r in found.x], [r[0] for r in found.v], horizon=1.0)
+    assert independent is not None
+    t_ev, edge = independent
+    assert t_ev == pytest.approx(found.t_event, abs=1e-4) and list(edge) == found.edge
+
+
+def test_compatible_design_has_no_counterexample() -> None:
+    result = pv.falsify(compatible_design(), budget=120, max_sims=32, seed=3)
+    assert result.status in ("none-found", "assumption3-violation")
+    assert result.counterexamples == [] and result.counts["counterexample"] == 0
+    for found in result.assumption3_violations:
+        assert found.kind == "assumption3-violation" and found.t_event > 0
+    assert "evidence, not a proof" in result.message()
+
+
+def test_same_seed_same_search_on_one_or_two_processes() -> None:
+    design = compatible_design(horizon=1)
+    one = pv.falsify(design, budget=300, max_sims=12, seed=5, population=6, batch=3, region=0.5).to_json()
+    two = pv.falsify(design, budget=300, max_sims=12, seed=5, population=6, batch=3, region=0.5,
+                     workers=2).to_json()
+    for key in ("status", "min_robustness", "simulations", "initial_state", "counts", "t_event"):
+        assert one[key] == two[key]
+    other = pv.falsify(design, budget=300, max_sims=6, seed=6, population=6, batch=3, region=0.5).to_json()
+    assert other["initial_state"] != one["initial_state"]
+
+
+def test_bad_options_are_input_errors() -> None:
+    design = pv.load_design(EXAMPLE)
+    for options in ({"region": 1.0}, {"region": 0}, {"budget": -1}, {"population": 1}, {"max_sims": 0},
+                    {"workers": 0}, {"seed": -1}, {"batch": 0}):
+        with pytest.raises(pv.InputError):
+            pv.falsify(design, **options)  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------------------------------
+# CLI and check --falsify
+
+
+def test_cli_writes_a_counterexample_that_check_fails(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ce.json"
+    assert main(["falsify", str(EXAMPLE), "--budget", "60", "-o", str(out), "--format", "json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "counterexample" and data["edge"] is not None
+    assert set(data) >= {"status", "min_robustness", "simulations", "seconds", "initial_state", "t_event",
+                         "edge", "which", "history"}
+    written = pv.load_design(out)
+    assert [float(a) for a in written.initial_state.x] == data["initial_state"]["x"]
+    assert main(["check", str(out)]) == 1
+    assert "funnel-breach" in capsys.readouterr().out
+
+
+def test_cli_none_found_is_exit_0_and_says_evidence(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    design = tmp_path / "compatible.json"
+    design.write_text(json.dumps(compatible_design().model_dump(mode="json", by_alias=True, exclude_unset=True)))
+    code = main(["falsify", str(design), "--max-sims", "8", "--population", "8", "--region", "0.3"])
+    captured = capsys.readouterr()
+    assert code == 0 and "evidence, not a proof" in captured.out
+    assert "simulations/s" in captured.err
+
+
+@pytest.mark.parametrize("argv", [
+    ["--region", "1.5"], ["--population", "1"], ["--budget", "0"], ["--max-sims", "0"], ["--workers", "0"],
+    ["-o", "/nonexistent-dir/x.json"],
+])
+def test_cli_invalid_input_is_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["falsify", str(EXAMPLE), *argv]) == 2
+    assert "ppc-verify falsify:" in capsys.readouterr().err
+
+
+def test_cli_missing_file_is_exit_2(tmp_path: Path) -> None:
+    assert main(["falsify", str(tmp_path / "none.json")]) == 2
+
+
+def test_check_falsify_fails_the_paper_design() -> None:
+    report = pv.check(pv.load_design(EXAMPLE), falsify_seconds=60)
+    assert report.verdict == "fail" and report.falsification is not None
+    assert report.falsification.status == "counterexample"
+    assert any(line.startswith("falsify: counterexample") for line in report.failures)
+
+
+def test_find_region_is_below_the_full_region() -> None:
+    design = pv.load_design(EXAMPLE)
+    region = pv.find_region(design, budget=600, steps=1, max_sims=8, population=8, batch=8)
+    assert region.probes[0]["status"] != "none-found"
+    assert region.safe_region is None or region.safe_region < 0.999
+    assert region.to_json()["probes"] == region.probes
+
+
+def test_fresh_interpreter_cli(tmp_path: Path) -> None:
+    """The console entry point end to end (exit code, JSON on stdout, only progress on stderr)."""
+    design = tmp_path / "compatible.json"
+    design.write_text(json.dumps(compatible_design(1).model_dump(mode="json", by_alias=True, exclude_unset=True)))
+    proc = subprocess.run(
+        [sys.executable, "-m", "ppc_verify", "falsify", str(design), "--max-sims", "4", "--population", "4",
+         "--region", "0.2", "--format", "json"],
+        capture_output=True, text=True, cwd=tmp_path, check=False,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["status"] in ("none-found", "assumption3-violation")
+    assert proc.stderr and all(line.startswith("falsify: ") for line in proc.stderr.splitlines())
