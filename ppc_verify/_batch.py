@@ -273,8 +273,8 @@ def _events(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, dense: Any, t_prev: f
         hit = pending & ~(b.worst(yh, zh) < limits)
         keep = pending & ~hit
         b.record(g1, np.flatnonzero(keep), yh[keep], zh[keep])
-        for c in np.flatnonzero(hit):
-            brackets[int(c)] = (t_lo, t)
+        for copy in np.flatnonzero(hit):
+            brackets[int(copy)] = (t_lo, t)
         pending &= ~hit
         t_lo = t
     if pending.any():
@@ -285,7 +285,8 @@ def _events(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, dense: Any, t_prev: f
     b.last = samples[-1]
     for c, (lo, hi) in brackets.items():
         def dense_c(t: float, c: int = c) -> np.ndarray:
-            return np.asarray(dense(t)).reshape(b.p, -1)[c]
+            out: np.ndarray = np.asarray(dense(t)).reshape(b.p, -1)[c]
+            return out
 
         t_ev, s_ev = _root(b.single, g1, dense_c, lo, hi, float(limits[c]))
         yh1, zh1 = b.single.normalized(g1, t_ev, s_ev)
@@ -385,6 +386,6 @@ def simulate_batch(
                             time.monotonic() - b.started)
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
     if fallback:
-        for c in np.flatnonzero(b.alive):
+        for c in map(int, np.flatnonzero(b.alive)):
             results[c] = simulate(design, initial_state=initial_states[c], **options)
     return results

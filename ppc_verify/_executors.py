@@ -92,13 +92,13 @@ def open_executor(workers: int = 1, dask_scheduler: str | None = None) -> Iterat
         except ImportError:
             raise InputError("--dask-scheduler needs dask.distributed: pip install 'ppc-verify[dask]'") from None
         try:
-            client = Client(dask_scheduler, timeout=30, set_as_default=False)
+            client = Client(dask_scheduler, timeout=30, set_as_default=False)  # type: ignore[no-untyped-call]
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"cannot connect to the Dask scheduler at {dask_scheduler}: {exc}") from None
         try:
-            yield client.get_executor(pure=False), f"dask scheduler {dask_scheduler}"
+            yield client.get_executor(pure=False), f"dask scheduler {dask_scheduler}"  # type: ignore[no-untyped-call]
         finally:
-            client.close()
+            client.close()  # type: ignore[no-untyped-call]
     elif workers == 1:
         yield SerialExecutor(), "this process"
     else:

@@ -112,7 +112,7 @@ class CheckReport(_Out):
     conditions: list[ConditionReport] = Field(default_factory=list)
     assumptions: Assumptions | None = None
     simulation: SimulationReport = Field(default_factory=lambda: SimulationReport(status="skipped"))
-    falsification: FalsificationReport | None = Field(None, description="with check --falsify SECONDS")
+    falsification: FalsificationReport | None = Field(default=None, description="with check --falsify SECONDS")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
 

@@ -16,7 +16,6 @@ import pytest
 import ppc_verify as pv
 from tests.test_falsify import compatible_design
 
-
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -1,0 +1,121 @@
+"""Falsification throughput: simulations per second on the paper's example (5 agents, 5 s),
+batched (`simulate_batch`) against one `simulate` at a time, side by side in one run.
+
+Run: ``python benchmarks/bench_falsify.py [--states 64] [--workers 2] [--json]``.
+
+Two workloads of ``--states`` initial states each:
+
+- ``search``: the falsifier's own start population (a scrambled Halton sequence over the search
+  space, region 0.999) — most runs end early, at a breach or an assumption-3 violation;
+- ``sampled``: the validation sampler's states (``|ŝ| < 0.9`` on the first graph) — most runs
+  cover the whole 5 s horizon.
+
+For each: one `simulate` at a time; `simulate_batch` in units of 8, 32 and all states in this
+process; and the falsifier's path (units of 8 through a process pool of ``--workers``). Every
+batched result is compared with the one-at-a-time result (status; event time within 1e-6).
+Targets: ≥ 30 × the one-at-a-time rate and ≥ 100 simulations per second on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import ppc_verify as pv  # noqa: E402
+from ppc_verify._executors import design_payload, evaluate_population, open_executor  # noqa: E402
+from ppc_verify._search_space import SearchSpace  # noqa: E402
+from ppc_verify._simulation import sample_initial_states  # noqa: E402
+
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+TARGET_RATIO, TARGET_RATE = 30.0, 100.0
+
+
+def workloads(design: pv.Design, count: int) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    from scipy.stats import qmc
+
+    space = SearchSpace(design)
+    points = 2.0 * qmc.Halton(d=space.dimension, scramble=True, rng=0).random(count) - 1.0
+    return {"search": space.states(points), "sampled": sample_initial_states(design, count, 0)}
+
+
+def _timed(fn: Any) -> tuple[float, Any]:
+    started = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - started, out
+
+
+def _agree(batch: list[pv.SimulationResult], alone: list[pv.SimulationResult]) -> bool:
+    return all(b.status == a.status and (a.t_event is None or abs(b.t_event - a.t_event) <= 1e-6)  # type: ignore[operator]
+               for b, a in zip(batch, alone, strict=True))
+
+
+def measure(count: int = 64, workers: int = 2) -> dict[str, Any]:
+    design = pv.load_design(EXAMPLE)
+    pv.simulate_batch(design, sample_initial_states(design, 2, 1))  # warm-up: imports, first lambdify
+    rows: list[dict[str, Any]] = []
+    for name, states in workloads(design, count).items():
+        base, alone = _timed(lambda states=states: [pv.simulate(design, initial_state=s) for s in states])
+        rows.append({"workload": name, "mode": "one simulate at a time", "seconds": base, "agree": True})
+        for unit in (8, 32, count):
+            seconds, batch = _timed(lambda states=states, unit=unit: [
+                r for k in range(0, len(states), unit) for r in pv.simulate_batch(design, states[k:k + unit])])
+            rows.append({"workload": name, "mode": f"simulate_batch, units of {unit}", "seconds": seconds,
+                         "agree": _agree(batch, alone)})
+        with open_executor(workers) as (executor, engine):
+            payload = design_payload(design)
+            evaluate_population(executor, payload, states[:workers], 1, 120.0)  # start the workers
+            seconds, _ = _timed(lambda states=states, payload=payload: evaluate_population(
+                executor, payload, states, 8, 600.0))
+        rows.append({"workload": name, "mode": f"falsifier path: units of 8, {engine}", "seconds": seconds,
+                     "agree": None})
+        for row in rows:
+            if row["workload"] == name:
+                row["rate"] = count / row["seconds"]
+                row["ratio"] = base / row["seconds"]
+    load = os.getloadavg()
+    return {"states": count, "workers": workers, "rows": rows, "load_average": [round(x, 2) for x in load],
+            "cpus": os.cpu_count(), "python": platform.python_version()}
+
+
+def _lines(result: dict[str, Any]) -> Iterator[str]:
+    yield f"{'workload':<8}  {'mode':<48}  {'seconds':>8}  {'sims/s':>7}  {'ratio':>6}  agrees"
+    for row in result["rows"]:
+        agree = "-" if row["agree"] is None else ("yes" if row["agree"] else "NO")
+        yield (f"{row['workload']:<8}  {row['mode']:<48}  {row['seconds']:8.2f}  {row['rate']:7.1f}  "
+               f"{row['ratio']:5.1f}x  {agree}")
+    best = max(result["rows"], key=lambda r: r["rate"])
+    yield ""
+    yield (f"best: {best['rate']:.1f} sims/s, {best['ratio']:.1f}x one at a time ({best['workload']}, {best['mode']}); "
+           f"targets {TARGET_RATE:.0f} sims/s: {'met' if best['rate'] >= TARGET_RATE else 'NOT met'}, "
+           f"{TARGET_RATIO:.0f}x: {'met' if best['ratio'] >= TARGET_RATIO else 'NOT met'}")
+    yield (f"{result['states']} states per workload, {result['cpus']} CPUs, load average "
+           f"{result['load_average']} at the end, Python {result['python']}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--states", type=int, default=64, help="initial states per workload (default 64)")
+    parser.add_argument("--workers", type=int, default=2, help="process pool of the falsifier path (default 2)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    args = parser.parse_args(argv)
+    if args.states < 2 or args.workers < 1:
+        parser.error("--states must be >= 2 and --workers >= 1")
+    result = measure(args.states, args.workers)
+    print(json.dumps(result, indent=2) if args.json else "\n".join(_lines(result)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
