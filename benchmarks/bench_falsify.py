@@ -10,8 +10,8 @@ Two workloads of ``--states`` initial states each:
 - ``sampled``: the validation sampler's states (``|ŝ| < 0.9`` on the first graph) — most runs
   cover the whole 5 s horizon.
 
-For each: one `simulate` at a time; `simulate_batch` in units of 8, 32 and all states in this
-process; and the falsifier's path (units of 8 through a process pool of ``--workers``). Every
+For each: one `simulate` at a time; `simulate_batch` in units of 8, 16, 32 and all states in this
+process; and the falsifier's path (its default units through a process pool of ``--workers``). Every
 batched result is compared with the one-at-a-time result (status; event time within 1e-6).
 Targets: ≥ 30 × the one-at-a-time rate and ≥ 100 simulations per second on 2 cores.
 """
@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 import ppc_verify as pv  # noqa: E402
 from ppc_verify._executors import design_payload, evaluate_population, open_executor  # noqa: E402
+from ppc_verify._falsify import DEFAULT_BATCH  # noqa: E402
 from ppc_verify._search_space import SearchSpace  # noqa: E402
 from ppc_verify._simulation import sample_initial_states  # noqa: E402
 
@@ -68,7 +69,7 @@ def measure(count: int = 64, workers: int = 2) -> dict[str, Any]:
     for name, states in workloads(design, count).items():
         base, alone = _timed(lambda states=states: [pv.simulate(design, initial_state=s) for s in states])
         rows.append({"workload": name, "mode": "one simulate at a time", "seconds": base, "agree": True})
-        for unit in (8, 32, count):
+        for unit in sorted({8, DEFAULT_BATCH, 32, count}):
             seconds, batch = _timed(lambda states=states, unit=unit: [
                 r for k in range(0, len(states), unit) for r in pv.simulate_batch(design, states[k:k + unit])])
             rows.append({"workload": name, "mode": f"simulate_batch, units of {unit}", "seconds": seconds,
@@ -77,8 +78,8 @@ def measure(count: int = 64, workers: int = 2) -> dict[str, Any]:
             payload = design_payload(design)
             evaluate_population(executor, payload, states[:workers], 1, 120.0)  # start the workers
             seconds, _ = _timed(lambda states=states, payload=payload: evaluate_population(
-                executor, payload, states, 8, 600.0))
-        rows.append({"workload": name, "mode": f"falsifier path: units of 8, {engine}", "seconds": seconds,
+                executor, payload, states, DEFAULT_BATCH, 600.0))
+        rows.append({"workload": name, "mode": f"falsifier: units of {DEFAULT_BATCH}, {engine}", "seconds": seconds,
                      "agree": None})
         for row in rows:
             if row["workload"] == name:

@@ -29,7 +29,7 @@ __all__ = ["FalsifyResult", "Found", "Progress", "falsify", "find_region"]
 FalsifyStatus = Literal["counterexample", "assumption3-violation", "none-found"]
 DEFAULT_BUDGET = 10.0
 DEFAULT_POPULATION = 32
-DEFAULT_BATCH = 8
+DEFAULT_BATCH = 16
 """States per work unit (one batched integration): small enough that one stiff copy does not
 slow many others down, large enough to share the per-step overhead."""
 MAX_KEPT = 20
