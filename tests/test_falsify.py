@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -42,56 +43,77 @@ def compatible_design(horizon: int = 5) -> pv.Design:
 # An independent simulator, written from the paper's equations
 
 
-def _rho_y(t: float) -> float:
-    return (5 - 0.1) * math.exp(-1.5 * t) + 0.1
+@dataclass(frozen=True)
+class Loop:
+    """What the independent simulator needs: agents, graphs in switching order, dwell time and
+    exponential funnels ``ρ(t) = (ρ0 − ρ∞) e^(−rate t) + ρ∞`` for y and z; φ = 1, paper J."""
+
+    agents: int
+    graphs: list[list[tuple[int, int]]]
+    dwell: float
+    y: tuple[float, float, float]
+    z: tuple[float, float, float]
+
+    def rho(self, which: str, t: float) -> float:
+        rho0, rho_inf, rate = self.y if which == "y" else self.z
+        return (rho0 - rho_inf) * math.exp(-rate * t) + rho_inf
 
 
-def _rho_z(t: float) -> float:
-    return (5 - 0.1) * math.exp(-0.8 * t) + 0.1
+PAPER = Loop(5, [[(1, 2), (3, 4)], [(2, 3), (4, 5)], [(1, 5), (2, 4)]], 0.1, (5, 0.1, 1.5), (5, 0.1, 0.8))
 
 
-GRAPHS = {"G1": [(1, 2), (3, 4)], "G2": [(2, 3), (4, 5)], "G3": [(1, 5), (2, 4)]}
-
-
-def paper_breach(x0: list[float], v0: list[float], horizon: float = 5.0) -> tuple[float, tuple[int, int]] | None:
+def independent_breach(loop: Loop, x0: list[float], v0: list[float],
+                       horizon: float) -> tuple[float, tuple[int, int]] | None:
     """First time and edge where max(|ŷ|, |ẑ|) reaches 1 − 1e-6 (or an incoming edge starts
-    outside): u_i = −Σ_j [J(ŷ_ij) ε(ŷ_ij) + φ J(ẑ_ij) ε(ẑ_ij)], ε(s) = ln((1+s)/(1−s)),
-    J(s) = 2/(1 − s²), φ = 1; dwell 0.1 s in the order G1, G2, G3; scipy Radau, rtol 1e-10."""
+    outside): u_i = −Σ_j [J(ŷ_ij) ε(ŷ_ij) + J(ẑ_ij) ε(ẑ_ij)], ε(s) = ln((1+s)/(1−s)),
+    J(s) = 2/(1 − s²); one dwell segment after the other; scipy Radau, rtol 1e-10."""
+    n = loop.agents
     state = np.array([*x0, *v0], dtype=float)
-    order = ["G1", "G2", "G3"]
-    k = 0
-    t0 = 0.0
+    k, t0 = 0, 0.0
     while t0 < horizon:
-        edges = GRAPHS[order[k % 3]]
-        t1 = min(round(t0 + 0.1, 10), horizon)
+        edges = loop.graphs[k % len(loop.graphs)]
+        t1 = min(round(t0 + loop.dwell, 10), horizon)
 
         def shat(t: float, s: np.ndarray, edges: list[tuple[int, int]] = edges) -> np.ndarray:
-            return np.array([[(s[i - 1] - s[j - 1]) / _rho_y(t), (s[5 + i - 1] - s[5 + j - 1]) / _rho_z(t)]
-                             for i, j in edges])
+            return np.array([[(s[i - 1] - s[j - 1]) / loop.rho("y", t),
+                              (s[n + i - 1] - s[n + j - 1]) / loop.rho("z", t)] for i, j in edges])
 
         if np.abs(shat(t0, state)).max() >= 1:
             return t0, edges[int(np.abs(shat(t0, state)).max(axis=1).argmax())]
 
         def rhs(t: float, s: np.ndarray, edges: list[tuple[int, int]] = edges) -> np.ndarray:
-            acc = np.zeros(5)
-            for (i, j), (y, z) in zip(edges, shat(t, s), strict=True):
-                y, z = np.clip([y, z], -1 + 1e-13, 1 - 1e-13)
-                force = 2 / (1 - y * y) * math.log((1 + y) / (1 - y)) + 2 / (1 - z * z) * math.log((1 + z) / (1 - z))
+            acc = np.zeros(n)
+            for (i, j), pair in zip(edges, shat(t, s), strict=True):
+                force = sum(2 / (1 - e * e) * math.log((1 + e) / (1 - e)) for e in np.clip(pair, -1 + 1e-13, 1 - 1e-13))
                 acc[i - 1] -= force
                 acc[j - 1] += force
-            return np.concatenate([s[5:], acc])
+            return np.concatenate([s[n:], acc])
 
         def leave(t: float, s: np.ndarray) -> float:
             return float(1 - 1e-6 - np.abs(shat(t, s)).max())
 
         leave.terminal = True  # type: ignore[attr-defined]
-        sol = solve_ivp(rhs, (t0, t1), state, method="Radau", rtol=1e-10, atol=1e-12, events=leave)
+        with np.errstate(all="ignore"):  # Radau's finite-difference Jacobian next to the boundary
+            sol = solve_ivp(rhs, (t0, t1), state, method="Radau", rtol=1e-10, atol=1e-12, events=leave)
         if sol.t_events[0].size:
             t_ev = float(sol.t_events[0][0])
             return t_ev, edges[int(np.abs(shat(t_ev, sol.y_events[0][0])).max(axis=1).argmax())]
         state = sol.y[:, -1]
         t0, k = t1, k + 1
     return None
+
+
+def assert_reproduced(design: pv.Design, loop: Loop, result: pv.FalsifyResult) -> None:
+    """Every counterexample reported: the same breach alone in `simulate` and independently."""
+    assert result.counterexamples
+    for found in result.counterexamples:
+        alone = pv.simulate(design, initial_state=(np.array(found.x), np.array(found.v)))
+        assert alone.status == "funnel-breach" and alone.t_event == pytest.approx(found.t_event, abs=1e-9)
+        independent = independent_breach(loop, [r[0] for r in found.x], [r[0] for r in found.v],
+                                         horizon=found.t_event + 0.05)
+        assert independent is not None
+        t_ev, edge = independent
+        assert t_ev == pytest.approx(found.t_event, abs=1e-4) and sorted(edge) == sorted(found.edge)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -156,13 +178,20 @@ def test_finds_a_reproducible_counterexample_on_the_paper_design() -> None:
     design = pv.load_design(EXAMPLE)
     result = pv.falsify(design, budget=60, seed=0)
     assert result.status == "counterexample" and result.simulations <= 64
-    found = result.counterexamples[0]
-    alone = pv.simulate(design, initial_state=(np.array(found.x), np.array(found.v)))
-    assert alone.status == "funnel-breach" and alone.t_event == pytest.approx(found.t_event, abs=1e-9)
-    independent = paper_breach([r[0] for r in found.x], [r[0] for r in found.v], horizon=1.0)
-    assert independent is not None
-    t_ev, edge = independent
-    assert t_ev == pytest.approx(found.t_event, abs=1e-4) and list(edge) == found.edge
+    assert_reproduced(design, PAPER, result)
+
+
+def test_counterexamples_on_another_design_are_reproduced() -> None:
+    """A ring of four agents whose y funnel shrinks faster than the protocol can follow."""
+    loop = Loop(4, [[(1, 2), (3, 4)], [(2, 3), (4, 1)]], 0.2, (3, 0.2, 3.0), (4, 0.3, 1.0))
+    data = {"schema_version": 1, "agents": 4, "graphs": {"A": [[1, 2], [3, 4]], "B": [[2, 3], [4, 1]]},
+            "switching": {"sequence": ["A", "B"], "dwell_time": 0.2, "repeat": True},
+            "performance": {"y": {"family": "exponential", "rho0": 3, "rho_inf": 0.2, "rate": 3},
+                            "z": {"family": "exponential", "rho0": 4, "rho_inf": 0.3, "rate": 1}},
+            "gains": {"phi": 1}, "simulation": {"horizon": 2}}
+    design = design_from_data(data)
+    result = pv.falsify(design, budget=120, max_sims=64, seed=1, population=16)
+    assert_reproduced(design, loop, result)
 
 
 def test_compatible_design_has_no_counterexample() -> None:
@@ -260,3 +289,13 @@ def test_fresh_interpreter_cli(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["status"] in ("none-found", "assumption3-violation")
     assert proc.stderr and all(line.startswith("falsify: ") for line in proc.stderr.splitlines())
+
+
+def test_cli_find_region_and_check_falsify_options(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["falsify", str(EXAMPLE), "--find-region", "--max-sims", "8", "--population", "8", "--format", "json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "region" and data["probes"][0]["region"] == 0.999
+    assert data["probes"][0]["status"] != "none-found" and data["violation_above"] is not None
+    assert main(["check", "--falsify", "0", str(EXAMPLE)]) == 2
+    assert main(["check", "--falsify", "nan", str(EXAMPLE)]) == 2
