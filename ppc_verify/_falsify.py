@@ -34,6 +34,8 @@ DEFAULT_BATCH = 16
 slow many others down, large enough to share the per-step overhead."""
 MAX_KEPT = 20
 """Violations of each kind kept (and re-simulated alone) in a result; the rest are counted."""
+CONFIRM_SECONDS = 5.0
+"""Wall time a violation's re-simulation gets at least, even when the search's budget is spent."""
 EVIDENCE = ("no counterexample was found within the budget: this is evidence, not a proof — "
             "the search tried {sims} admissible initial states")
 
@@ -110,6 +112,12 @@ class FalsifyResult:
         return self.assumption3_violations[0] if self.assumption3_violations else self.worst
 
     def message(self) -> str:
+        unfinished = self.counts.get("error", 0)
+        note = (f"; {unfinished} of the runs could not be completed (work or time budget, integrator "
+                "failure: see simulation.max_steps, simulation.wall_time)") if unfinished else ""
+        return self._verdict() + note
+
+    def _verdict(self) -> str:
         if self.status == "counterexample":
             return ("counterexample: from an admissible initial state the closed loop leaves a funnel "
                     "inside a dwell segment with Assumption 3 holding at every switch before: "
@@ -195,7 +203,8 @@ class _Search:
         from ._simulation import simulate
 
         x, v = self.space.state(u)
-        alone = evaluate(simulate(self.design, initial_state=(x, v)))
+        wall = max(self.deadline - time.monotonic(), CONFIRM_SECONDS)
+        alone = evaluate(simulate(self.design, initial_state=(x, v), wall_time=wall))
         if alone.kind in self.found and len(self.found[alone.kind]) < MAX_KEPT:
             self.found[alone.kind].append(Found(
                 alone.kind, alone.robustness, x.tolist(), v.tolist(), alone.t_event, alone.edge,

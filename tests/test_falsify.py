@@ -299,3 +299,11 @@ def test_cli_find_region_and_check_falsify_options(capsys: pytest.CaptureFixture
     assert data["probes"][0]["status"] != "none-found" and data["violation_above"] is not None
     assert main(["check", "--falsify", "0", str(EXAMPLE)]) == 2
     assert main(["check", "--falsify", "nan", str(EXAMPLE)]) == 2
+
+
+def test_runs_that_cannot_complete_are_never_violations() -> None:
+    data = _data()
+    data["simulation"] = {"horizon": 5, "max_steps": 10}
+    result = pv.falsify(design_from_data(data), max_sims=4, population=4, seed=0)
+    assert result.status == "none-found" and result.counts["error"] == 4
+    assert result.min_robustness is None and "could not be completed" in result.message()
