@@ -118,7 +118,11 @@ class _Batch:
         self.started = time.monotonic()
         self.deadline = self.started + self.wall_time
         self.nfev = self.njev = self.nlu = self.steps = self.segments = 0
-        self._jac_pattern: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        half = self.p * self.nd
+        k = np.arange(2 * half)
+        copy, rest = np.divmod(k % half, self.nd)
+        self.position = copy * 2 * self.nd + rest + np.where(k >= half, self.nd, 0)
+        """Copy-major index of each index of the model's ``[x; v]`` layout."""
         self.last: tuple[np.ndarray, np.ndarray] = (np.zeros((self.p, 0, 1)), np.zeros((self.p, 0, 1)))
         """Per-copy ŷ, ẑ at the start of the current step (for `step_peak`)."""
 
@@ -176,28 +180,24 @@ class _Batch:
 
         def jac(t: float, yp: np.ndarray) -> np.ndarray:
             self.njev += 1
-            matrix = self.rep.jacobian(g, t, self.to_model(yp))
-            prow, pcol, prow_state = self.pattern(g.name, matrix)
+            matrix = self.rep.jacobian(g, t, self.to_model(yp)).tocsc()
+            band_row, column, row = self.pattern(matrix)
             packed = np.zeros((4 * self.nd - 1, self.p * 2 * self.nd))
-            packed[prow, pcol] = matrix.data * mask.ravel()[prow_state]
+            np.add.at(packed, (band_row, column), matrix.data * mask.ravel()[row])
             return packed
 
         band = 2 * self.nd - 1
         return LSODA(fun, t0, self.y.ravel().copy(), t1, rtol=self.rtol, atol=self.atol, jac=jac,
                      lband=band, uband=band)
 
-    def pattern(self, name: str, matrix: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Banded-storage positions of the Jacobian's stored entries (cached per graph)."""
-        if name not in self._jac_pattern:
-            half = self.p * self.nd
-            k = np.arange(2 * half)
-            copy, rest = np.divmod(k % half, self.nd)
-            pos = copy * 2 * self.nd + rest + np.where(k >= half, self.nd, 0)
-            rows = matrix.indices.astype(np.intp)
-            cols = np.repeat(np.arange(matrix.shape[1]), np.diff(matrix.indptr))
-            band = 2 * self.nd - 1
-            self._jac_pattern[name] = (band + pos[rows] - pos[cols], pos[cols], pos[rows])
-        return self._jac_pattern[name]
+    def pattern(self, matrix: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Banded-storage row and column of each stored entry of the model's CSC Jacobian, and
+        its copy-major row (for the mask). Computed per call: the model may change its pattern."""
+        matrix = matrix.tocsc()
+        rows = matrix.indices.astype(np.intp)
+        cols = np.repeat(np.arange(matrix.shape[1]), np.diff(matrix.indptr))
+        prow, pcol = self.position[rows], self.position[cols]
+        return 2 * self.nd - 1 + prow - pcol, pcol, prow
 
 
 def _segment(b: _Batch, name: str, t0q: Fraction, t1: float, first: bool,
