@@ -12,9 +12,10 @@ copy is the event logic (see docs/falsify.md, 'Batched simulation'):
   finding on the shared dense output and **retired**: its derivative is masked to zero from then
   on and the integrator restarts at the step's end for the others;
 - Assumption 3 is checked per copy at every switching instant; a violating copy is retired;
-- if the shared integrator fails without a copy near its boundary (or the right-hand side aborts),
-  the copies still running are simulated one at a time by `simulate`, so every outcome stays the
-  one a single run gives.
+- if the shared integrator fails without a copy near its boundary, the right-hand side aborts or
+  the shared steps reach ``max_steps``, the copies still running are simulated one at a time by
+  `simulate` (in the batch's remaining wall time), so every outcome stays the one a single run
+  gives.
 """
 
 from __future__ import annotations
@@ -235,7 +236,9 @@ def _step_loop(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, t0: float, t1: flo
     t_prev = t0
     nlu_seen = 0
     while solver.status == "running" and b.alive.any():
-        if b.steps >= b.max_steps or time.monotonic() > b.deadline:
+        if b.steps >= b.max_steps:
+            return False  # shared steps: each copy gets its own max_steps alone
+        if time.monotonic() > b.deadline:
             _out_of_budget(b, t_prev)
             return True
         try:
@@ -313,11 +316,7 @@ def _stalled(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, t: float, why: str) 
 
 
 def _out_of_budget(b: _Batch, t: float) -> None:
-    if b.steps >= b.max_steps:
-        message = (f"max_steps = {b.max_steps} accepted steps reached at t = {t:.6g}, before the "
-                   "horizon; raise max_steps (simulation.max_steps) or loosen rtol/atol")
-    else:
-        message = _budget_message(b.wall_time, t)
+    message = _budget_message(b.wall_time, t)
     for c in np.flatnonzero(b.alive):
         b.retire(int(c), "error", message, t, b.y[c])
 
@@ -352,7 +351,8 @@ def simulate_batch(
     vectorized integration; the i-th result is what ``simulate(design, initial_state=s_i)`` gives
     (status, event time and location, maxima; integrator statistics are the shared ones).
 
-    ``max_steps`` and ``wall_time`` bound the whole batch. Designs with more than 200 states per
+    ``wall_time`` bounds the whole batch; ``max_steps`` each run (copies still running when the
+    shared steps reach it are simulated alone). Designs with more than 200 states per
     copy, or a ``simulation.method`` other than ``auto``/``LSODA``, are simulated one at a time.
     See docs/falsify.md, 'Batched simulation'."""
     settings = resolve_settings(design, horizon=horizon, rtol=rtol, atol=atol, method=None,
@@ -387,5 +387,6 @@ def simulate_batch(
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
     if fallback:
         for c in map(int, np.flatnonzero(b.alive)):
+            options["wall_time"] = max(b.deadline - time.monotonic(), 1e-3)
             results[c] = simulate(design, initial_state=initial_states[c], **options)
     return results

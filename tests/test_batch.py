@@ -95,8 +95,14 @@ def test_empty_and_invalid_batches() -> None:
         pv.simulate_batch(design, [Y_BREACH, Y_BREACH], horizon=-1)
 
 
-def test_budget_ends_every_copy_with_an_error() -> None:
+def test_budgets_end_every_copy_with_an_error() -> None:
     design = pv.load_design(EXAMPLE)
-    results = pv.simulate_batch(design, sample_initial_states(design, 3, 2), max_steps=60)
+    starts = sample_initial_states(design, 3, 2)
+    # max_steps is each run's: the copies are finished alone, and each runs out on its own
+    results = pv.simulate_batch(design, starts, max_steps=60)
     assert [r.status for r in results] == ["error"] * 3
-    assert all("max_steps" in r.message for r in results)
+    assert all("max_steps = 60" in r.message for r in results)
+    # wall_time is the whole batch's
+    timed = pv.simulate_batch(design, starts, wall_time=1e-3)
+    assert [r.status for r in timed] == ["error"] * 3
+    assert all("wall-time budget" in r.message for r in timed)
