@@ -98,6 +98,8 @@ class FalsifyResult:
     workers: int
     engine: str
     search_space: str
+    coordinates: int = 0
+    """D, the number of normalized coordinates searched."""
     worst: Found | None = None
     counterexamples: list[Found] = field(default_factory=list)
     assumption3_violations: list[Found] = field(default_factory=list)
@@ -141,7 +143,7 @@ class FalsifyResult:
             "message": self.message(), "stopped": self.stopped, "counts": self.counts,
             "counterexamples": [f.to_json(self.dimension) for f in self.counterexamples],
             "assumption3_violations": [f.to_json(self.dimension) for f in self.assumption3_violations],
-            "search": {"dimension": self.dimension, "region": self.region, "seed": self.seed,
+            "search": {"coordinates": self.coordinates, "region": self.region, "seed": self.seed,
                        "population": self.population, "workers": self.workers, "engine": self.engine,
                        "space": self.search_space},
             "history": self.history,
@@ -329,7 +331,7 @@ def _result(search: _Search, space: SearchSpace, stopped: str, started: float, s
         status=status, min_robustness=_finite(search.min_r), simulations=search.sims,
         seconds=time.monotonic() - started, stopped=stopped, dimension=space.d,
         region=space.region, seed=seed, population=population, workers=workers, engine=engine,
-        search_space=space.describe(), worst=search.worst_found(), counterexamples=ce,
+        search_space=space.describe(), coordinates=space.dimension, worst=search.worst_found(), counterexamples=ce,
         assumption3_violations=a3, counts=dict(search.counts), history=history,
     )
 
