@@ -269,22 +269,24 @@ def _events(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, dense: Any, t_prev: f
     brackets: dict[int, tuple[float, float]] = {}
     t_lo = t_prev
     samples = [b.last]
+    late = np.zeros(b.p, dtype=bool)
     for t in (0.5 * (t_prev + t_new), t_new):
         yp = b.y.ravel() if t == t_new else np.asarray(dense(t))
         yh, zh = b.errors(gp, t, yp)
         samples.append((yh, zh))
         hit = pending & ~(b.worst(yh, zh) < limits)
-        keep = pending & ~hit
-        b.record(g1, np.flatnonzero(keep), yh[keep], zh[keep])
         for copy in np.flatnonzero(hit):
             brackets[int(copy)] = (t_lo, t)
         pending &= ~hit
+        late = hit
         t_lo = t
-    if pending.any():
-        (y0, z0), (ym, zm), (y1, z1) = samples
-        lim = limits[pending][:, None, None]
-        b.record(g1, np.flatnonzero(pending), step_peak(y0[pending], ym[pending], y1[pending], lim),
-                 step_peak(z0[pending], zm[pending], z1[pending], lim))
+    if late.any():  # breached at the step's end: the midpoint was inside and counts
+        b.record(g1, np.flatnonzero(late), samples[1][0][late], samples[1][1][late])
+    if pending.any():  # the peak covers the step's samples
+        rows = np.flatnonzero(pending)
+        start, middle, end = (np.stack([y[rows], z[rows]]) for y, z in samples)
+        peak = step_peak(start, middle, end, limits[rows][None, :, None, None])
+        b.record(g1, rows, peak[0], peak[1])
     b.last = samples[-1]
     for c, (lo, hi) in brackets.items():
         def dense_c(t: float, c: int = c) -> np.ndarray:
