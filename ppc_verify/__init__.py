@@ -38,7 +38,7 @@ _LAZY = {
     "validate": ("._simulation", "validate"),
     "SimulationResult": ("._simulation", "SimulationResult"),
     "ValidationOutcome": ("._simulation", "ValidationOutcome"),
-    "simulate_batch": ("._batch", "simulate_batch"),
+    "simulate_batch": ("._simulation_batch", "simulate_batch"),
     "falsify": ("._falsify", "falsify"),
     "find_region": ("._falsify", "find_region"),
     "FalsifyResult": ("._falsify", "FalsifyResult"),

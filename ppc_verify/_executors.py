@@ -7,7 +7,7 @@
 
 A population is split into work units of ``batch`` consecutive states (the same units whatever
 the engine and the number of workers), submitted in order and gathered in submission order; each
-unit is one `ppc_verify._batch.simulate_batch` call. So the same seed gives the same result on
+unit is one `ppc_verify._simulation_batch.simulate_batch` call. So the same seed gives the same result on
 every engine and worker count (see docs/falsify.md, 'Running on a cluster').
 """
 
@@ -54,7 +54,7 @@ def _design_of(payload: str) -> Design:
 def evaluate_unit(payload: str, states: list[tuple[list[list[float]], list[list[float]]]],
                   wall_time: float) -> list[Evaluation]:
     """One work unit: simulate ``states`` as one batch and judge every run."""
-    from ._batch import simulate_batch
+    from ._simulation_batch import simulate_batch
     from ._robustness import evaluate
 
     design = _design_of(payload)

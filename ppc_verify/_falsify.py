@@ -3,7 +3,7 @@
 A seeded space-filling start (a scrambled Halton sequence, `scipy.stats.qmc`) over the search
 space of `ppc_verify._search_space`, then CMA-ES (the ``cma`` package) minimizing the score of
 `ppc_verify._robustness`, restarted when it converges. Each generation of P states is simulated
-as batches (`ppc_verify._batch`) through an executor (`ppc_verify._executors`). Every violation
+as batches (`ppc_verify._simulation_batch`) through an executor (`ppc_verify._executors`). Every violation
 a batch reports is re-simulated alone by `simulate` before it is reported. Never prints: progress
 goes to an optional callback. See docs/falsify.md.
 """

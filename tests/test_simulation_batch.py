@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import ppc_verify as pv
-from ppc_verify._batch import replicated_design
+from ppc_verify._simulation_batch import replicated_design
 from ppc_verify._design import design_from_data
 from ppc_verify._simulation import sample_initial_states
 
