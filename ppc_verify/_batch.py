@@ -30,10 +30,12 @@ def invalid_input_report(item: InputItem) -> CheckReport:
 
 
 def _check_path(
-    path: str, simulate: bool, budget_seconds: float, max_file_bytes: int, strict: bool = False
+    path: str, simulate: bool, budget_seconds: float, max_file_bytes: int, strict: bool = False,
+    falsify_seconds: float | None = None,
 ) -> CheckReport:
     return check_file(
-        path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict
+        path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict,
+        falsify_seconds=falsify_seconds,
     )
 
 
@@ -50,6 +52,7 @@ def check_inputs(
     jobs: int = 1,
     max_file_bytes: int = MAX_FILE_BYTES,
     strict: bool = False,
+    falsify_seconds: float | None = None,
 ) -> Iterator[CheckReport]:
     """Yield the report of each item of :func:`~ppc_verify._inputs.expand_inputs`, in order.
 
@@ -57,7 +60,8 @@ def check_inputs(
     (or an exception in the caller's loop, such as ``KeyboardInterrupt``) stops the workers.
     """
     work = partial(
-        _check_path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict
+        _check_path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict,
+        falsify_seconds=falsify_seconds,
     )
     files = [item.path for item in items if item.ok]
     if jobs <= 1 or len(files) <= 1:

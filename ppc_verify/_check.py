@@ -28,6 +28,7 @@ from ._report import (
     CompatibilityReport,
     ConditionReport,
     ErrorReport,
+    FalsificationReport,
     SimulationReport,
 )
 from ._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
@@ -188,10 +189,13 @@ def check(
     file: str | None = None,
     budget_seconds: float = 10.0,
     strict: bool = False,
+    falsify_seconds: float | None = None,
 ) -> CheckReport:
     """The exact verdict of Theorem 1 on ``design``: ᾱ, C0–C5, A2, A3 at t = 0, and F1 (funnel
     compatibility, beyond the paper; see docs/theory.md). A demonstrated counterexample fails the
     design; F1 failing or undecided otherwise is a warning, a failure with ``strict``.
+    ``falsify_seconds``: also search that long for a counterexample (docs/falsify.md); one found
+    fails the check.
 
     Raises :class:`InputError` when the design cannot be checked (missing gains, a refused
     expression); every failing property is a result in the report instead.
@@ -243,6 +247,7 @@ def check(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
         simulation=simulation, compatibility=compat, strict=strict,
+        falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
     )
     report.warnings = compatibility_warnings(report)
     report.failures = failures_of(report)
@@ -326,6 +331,15 @@ def validation_report(design: Design) -> SimulationReport:
     return SimulationReport(**outcome.to_json())
 
 
+def falsification_report(design: Design, seconds: float) -> FalsificationReport:
+    """Run the falsifier for ``seconds`` (seeded by ``simulation.seed``) for the report."""
+    from ._falsify import falsify
+
+    data = falsify(design, budget=seconds, seed=design.simulation.seed % 2**32).to_json()
+    keys = FalsificationReport.model_fields
+    return FalsificationReport(**{k: v for k, v in data.items() if k in keys})
+
+
 def failure_items(report: CheckReport) -> list[tuple[str, str]]:
     """``(id, line)`` for each failed item of a report, in a fixed order; the ids are short
     (``C2``, ``A2``, ``A3``, ``alpha_bar.y``, ``rho_z``, ``simulation``)."""
@@ -351,6 +365,10 @@ def failure_items(report: CheckReport) -> list[tuple[str, str]]:
     sim = report.simulation
     if sim.status not in ("ok", "skipped"):
         items.append(("simulation", f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
+    found = report.falsification
+    if found is not None and found.status == "counterexample":
+        items.append(("falsify", f"falsify: counterexample: edge {found.edge} leaves its {found.which} funnel "
+                      f"at t = {found.t_event:.6g} from initial_state {found.initial_state}"))
     return items
 
 
@@ -375,6 +393,7 @@ def check_file(
     budget_seconds: float = 10.0,
     max_file_bytes: int = MAX_FILE_BYTES,
     strict: bool = False,
+    falsify_seconds: float | None = None,
 ) -> CheckReport:
     """Load and check one file; invalid input becomes a report with verdict ``error``."""
     name = ""
@@ -383,7 +402,8 @@ def check_file(
         name = declared_name(data)
         design = design_from_data(data)
         name = design.name
-        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds, strict=strict)
+        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds, strict=strict,
+                     falsify_seconds=falsify_seconds)
     except InputError as exc:
         return error_report(str(path), exc, name)
 
@@ -396,6 +416,7 @@ def check_files(
     jobs: int = 1,
     max_file_bytes: int = MAX_FILE_BYTES,
     strict: bool = False,
+    falsify_seconds: float | None = None,
 ) -> list[CheckReport]:
     """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
 
@@ -407,7 +428,7 @@ def check_files(
 
     return list(check_inputs(
         expand_inputs(arguments), simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
-        max_file_bytes=max_file_bytes, strict=strict,
+        max_file_bytes=max_file_bytes, strict=strict, falsify_seconds=falsify_seconds,
     ))
 
 

@@ -93,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="warnings fail the design (F1, funnel compatibility, failing or undecided)")
     check.add_argument("--counterexample", metavar="OUT.json",
                        help="write the design with the counterexample's initial_state (one design only)")
+    check.add_argument("--falsify", type=float, metavar="SECONDS",
+                       help="also search SECONDS for a counterexample initial state (ppc-verify falsify)")
 
     alpha = commands.add_parser(
         "alpha", parents=common, help="the exact supremum of alpha(t) = -rho'(t)/rho(t) for one expression",
@@ -153,6 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--format", choices=["text", "json"], default="text")
     add_max_file_bytes(sim)
 
+    from ._cli_falsify import add_parser as add_falsify_parser
+
+    add_falsify_parser(commands)
+
     schema = commands.add_parser(
         "schema", parents=common, help="print a JSON Schema",
         description="Print the JSON Schema of the design file or of the check report.",
@@ -199,6 +205,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from ._reporters import reporter_named
     from ._terminal import colourize_report, verdict_reporter
 
+    if args.falsify is not None and not 0 < args.falsify < 1e6:
+        sys.stderr.write("ppc-verify check: --falsify must be a positive number of seconds\n")
+        return EXIT_INVALID
     terminal = terminal_of(args)
     items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)
     inputs = [item.path for item in items if item.ok]
@@ -220,7 +229,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     terminal.info(f"{len(inputs)} design file(s) to check")
     reports = check_inputs(
         items, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
-        max_file_bytes=args.max_file_bytes, strict=args.strict,
+        max_file_bytes=args.max_file_bytes, strict=args.strict, falsify_seconds=args.falsify,
     )
     ascii_only = args.ascii or not stdout_is_unicode()
     done, interrupted = emit_reports(
@@ -416,6 +425,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_PASS if result.status == "ok" else EXIT_FAIL
 
 
+def _cmd_falsify(args: argparse.Namespace) -> int:
+    from ._cli_falsify import run
+
+    return run(args, write_stdout)
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     from ._schemas import schema_of
 
@@ -486,6 +501,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "alpha": _cmd_alpha,
         "synthesize": _cmd_synthesize,
         "simulate": _cmd_simulate,
+        "falsify": _cmd_falsify,
         "schema": _cmd_schema,
         "report": cmd_report,
         "completion": cmd_completion,

@@ -17,6 +17,7 @@ __all__ = [
     "EdgeCompatibility",
     "ConditionReport",
     "ErrorReport",
+    "FalsificationReport",
     "SimulationReport",
 ]
 
@@ -156,6 +157,21 @@ class CompatibilityReport(_Out):
     reason: str | None = None
 
 
+class FalsificationReport(_Out):
+    """``check --falsify SECONDS``: the falsifier's search (docs/falsify.md)."""
+
+    status: Literal["counterexample", "assumption3-violation", "none-found"]
+    simulations: int
+    seconds: float
+    min_robustness: float | None = None
+    initial_state: dict[str, list[float | list[float]]] | None = Field(
+        None, description="the counterexample (or first assumption-3 violation) found")
+    t_event: float | None = None
+    edge: list[int] | None = None
+    which: Literal["y", "z"] | None = None
+    message: str
+
+
 class ErrorReport(_Out):
     path: str
     message: str
@@ -174,6 +190,7 @@ class CheckReport(_Out):
     compatibility: CompatibilityReport | None = None
     warnings: list[str] = Field(default_factory=list, description="one line per warning (verdict unaffected)")
     strict: bool = Field(default=False, description="checked with --strict: warnings fail the design")
+    falsification: FalsificationReport | None = Field(default=None, description="with check --falsify SECONDS")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
 
