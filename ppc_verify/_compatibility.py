@@ -72,6 +72,8 @@ SIGN_WIDTH = Fraction(1, 2**42)
 """Boxes straddling 0 are split down to this width (relative to max(1, t))."""
 MIN_WIDTH = Fraction(1, 10**7)
 """Boxes that may hold the minimum are split down to this width (relative to max(1, t))."""
+TAIL_SHARPENING = 6
+"""Doublings of ``T`` tried after the tail is first proven positive."""
 MAX_BOXES = 40_000
 """Box evaluations of one branch-and-bound run."""
 
@@ -137,7 +139,10 @@ def _upper(x: arb) -> Fraction:
 
 
 def _enclosure_text(x: arb) -> str:
-    return str(x.str(15, radius=True))
+    """``[lo, hi]``: the ball as an interval of floats rounded outward."""
+    if not x.is_finite():
+        return "[-inf, inf]"
+    return f"[{_float_down(_lower(x))!r}, {_float_up(_upper(x))!r}]"
 
 
 def _float_down(q: Fraction) -> float:
@@ -346,7 +351,10 @@ class _Enclose:
 
 
 def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fraction | None]:
-    """The first ``T`` with ``m > 0`` proven on ``[T, ∞)``, and the enclosure's lower end there."""
+    """A ``T`` with ``m > 0`` proven on ``[T, ∞)``, and the enclosure's lower end there (a few
+    more doublings after the first success sharpen that lower end, which bounds the infimum)."""
+    found: tuple[Fraction | None, Fraction | None] = (None, None)
+    extra = 0
     for start in TAIL_STARTS:
         deadline.check("F1 tail")
         try:
@@ -354,8 +362,14 @@ def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fra
         except Undefined:
             continue
         if isinstance(tail.lo, Fraction) and tail.lo > 0:
-            return start, tail.lo
-    return None, None
+            if found[1] is not None and tail.lo <= found[1] * Fraction(1001, 1000):
+                break
+            found = (start, tail.lo)
+        if found[0] is not None:
+            extra += 1
+            if extra > TAIL_SHARPENING:
+                break
+    return found
 
 
 def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Interval], arb, Fraction, bool]:

@@ -1,6 +1,9 @@
 """One-off generator for tests/cases (the data files are what is committed)."""
 import copy, json, os, shutil
-BASE = json.load(open(os.path.join(os.path.dirname(__file__), '..', '..', 'examples', 'hou-cheng-2024.json')))
+EXAMPLES = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
+# the compatible variant of the paper's example (rho_y rate 1, alpha_y = 49/50): every case tests one thing
+BASE = json.load(open(os.path.join(EXAMPLES, 'hou-cheng-2024-compatible.json')))
+PAPER = json.load(open(os.path.join(EXAMPLES, 'hou-cheng-2024.json')))
 ROOT = os.path.dirname(os.path.abspath(__file__))
 for entry in os.listdir(ROOT):
     if os.path.isdir(os.path.join(ROOT, entry)):
@@ -67,7 +70,7 @@ def rawgain(name, text):
     return s.replace(old, f'"{name}": {text}')
 
 # ---- pass (exit 0)
-case('pass-reference', 0, passed=['C0','C1','C2','C3','C4','C5'], contains=['147/100', '98/125'])
+case('pass-reference', 0, passed=['C0','C1','C2','C3','C4','C5'], contains=['49/50', '98/125'])
 case('pass-no-claims-no-initial-state', 0, seq(delp(['alpha_bar']), delp(['initial_state'])))
 case('pass-rational-strings', 0, gains(h4="3/2", h5="8/5", a2="1/10"))
 case('pass-schedule-periodic', 0, setp(['switching'], {"schedule": [{"at": 0, "graph": "G1"}, {"at": 0.1, "graph": "G2"}, {"at": 0.25, "graph": "G3"}], "period": 0.4}))
@@ -75,23 +78,23 @@ case('pass-sequence-not-repeating-connected-tail', 0, seq(setp(['graphs','G4'], 
 case('pass-edge-override', 0, setp(['performance','edges'], {"2-1": {"y": {"family": "exponential", "rho0": 6, "rho_inf": 0.2, "rate": 1}}}))
 case('pass-dimension-2', 0, seq(setp(['dimension'], 2), setp(['initial_state'], {"x": [[-0.5,0],[1,0.5],[2.5,1],[1.5,0],[2,0.2]], "v": [[1.5,0],[-0.5,0],[-2.5,0.1],[-3,0],[-2,0]]})))
 case('pass-single-agent', 0, seq(setp(['agents'], 1), setp(['graphs'], {"G": []}), setp(['switching'], {"sequence": ["G"], "dwell_time": 1}), delp(['initial_state'])))
-case('pass-c2-by-1e-17', 0, raw=rawgain('h3', '5.70400000000000001'), passed=['C2'])
-case('pass-claim-equals-sup', 0, setp(['alpha_bar'], {"y": 1.47, "z": "98/125"}))
+case('pass-c2-by-1e-17', 0, raw=rawgain('h3', '4.13600000000000001'), passed=['C2'])
+case('pass-claim-equals-sup', 0, setp(['alpha_bar'], {"y": 0.98, "z": "98/125"}))
 case('pass-a3-just-inside', 0, raw=json.dumps(BASE).replace('"x": [-0.5, 1, 2.5, 1.5, 2]', '"x": [-0.5, 4.49999999999999999999, 2.5, 1.5, 2]'))
 case('pass-schema-key', 0, setp(['$schema'], "../schemas/design.schema.json"))
 case('pass-chain-rule', 0, setp(['jacobian'], 'chain-rule'))
-case('pass-expression-y', 0, setp(['performance','y'], {"expr": "4.9*exp(-1.5*t) + 0.1"}), contains=['147/100'])
+case('pass-expression-y', 0, setp(['performance','y'], {"expr": "4.9*exp(-t) + 0.1"}), contains=['49/50'])
 # ---- fail (exit 1)
 case('fail-c1-zero-slack', 1, gains(h1=6.25, h4=1, h6=1), failed=['C1'], passed=['C0','C2','C3','C4','C5'])
 case('fail-c1-by-1e-17', 1, raw=rawgain('h1', '6.2499999999999999975').replace('"h4": 1.5', '"h4": 1').replace('"h6": 1.5', '"h6": 1'), failed=['C1'])
-case('fail-c2-zero-slack', 1, gains(h3=5.704), failed=['C2'], passed=['C1'])
-case('fail-c2-by-1e-17', 1, raw=rawgain('h3', '5.70399999999999999'), failed=['C2'], passed=['C1','C3','C4','C5'])
+case('fail-c2-zero-slack', 1, gains(h3=4.136), failed=['C2'], passed=['C1'])
+case('fail-c2-by-1e-17', 1, raw=rawgain('h3', '4.13599999999999999'), failed=['C2'], passed=['C1','C3','C4','C5'])
 case('fail-c3-zero-slack', 1, gains(h4=1.176), failed=['C3'], passed=['C5'])
 case('fail-c4', 1, gains(a2=1), failed=['C4'])
 case('fail-c5-zero-slack', 1, gains(h5=1.5), failed=['C5'])
 case('fail-c0-zero-gain', 1, gains(a4=0), failed=['C0'])
 case('fail-c0-negative-phi', 1, gains(phi=-1), failed=['C0', 'C3', 'C4'])
-case('fail-claim-below-sup', 1, setp(['alpha_bar','y'], 1.46), contains=['alpha_bar.y'])
+case('fail-claim-below-sup', 1, setp(['alpha_bar','y'], 0.97), contains=['alpha_bar.y'])
 case('fail-claim-z-by-1e-17', 1, raw=json.dumps(BASE).replace('"z": 0.8}', '"z": 0.78399999999999999999}'), contains=['alpha_bar.z'])
 case('fail-a2-union-disconnected', 1, seq(setp(['graphs','G3'], [[2,4]]), setp(['graphs','G2'], [[2,3]])), contains=['A2'], failed=[])
 case('fail-a2-tail-disconnected', 1, setp(['switching','repeat'], False), contains=['A2'])
@@ -100,6 +103,12 @@ case('fail-rho-tends-to-zero', 1, setp(['performance','y'], {"expr": "5*exp(-t)"
 case('fail-rho-negative', 1, setp(['performance','z'], {"expr": "cos(t) + 0.5"}), failed=['C3'])
 case('fail-rho-not-c1', 1, setp(['performance','y'], {"expr": "Piecewise((5 - 2*t, t < 2), (1, True))"}), failed=['C2'])
 case('fail-family-rho-inf-zero', 1, setp(['performance','y','rho_inf'], 0), failed=['C2'])
+# F1, funnel compatibility (beyond the paper)
+case('fail-f1-paper-counterexample', 1, lambda d: dict(PAPER, name='fail-f1-paper-counterexample'), passed=['C0','C1','C2','C3','C4','C5'],
+     contains=['the conditions of Theorem 1 hold, its conclusion does not', '"F1 fails', '"counterexample": {'])
+case('pass-f1-fails-later-warning', 0, setp(['performance','y'], {"family": "exponential", "rho0": 9.9, "rho_inf": 0.1, "rate": 0.5}),
+     contains=['F1 (funnel compatibility, not part of the paper) fails for t in', '"holds": false'])
+case('pass-f1-piecewise-holds', 0, setp(['performance','y'], {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}))
 # ---- invalid (exit 2)
 case('invalid-unknown-top-key', 2, setp(['gainz'], {}), contains=['gainz'])
 case('invalid-gain-typo', 2, gains(h7=1), contains=['gains.h7'])
