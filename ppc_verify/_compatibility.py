@@ -19,6 +19,7 @@ reason, never a guess.
 
 from __future__ import annotations
 
+import decimal
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -138,21 +139,32 @@ def _upper(x: arb) -> Fraction:
     return arb_to_fraction(x.upper())
 
 
+def _decimal(q: Fraction, up: bool) -> str:
+    """``q`` to 16 significant digits, rounded toward +inf (``up``) or -inf: read as a decimal,
+    the text is still on the safe side."""
+    context = decimal.Context(prec=16, rounding=decimal.ROUND_CEILING if up else decimal.ROUND_FLOOR)
+    return str(context.divide(decimal.Decimal(q.numerator), decimal.Decimal(q.denominator)))
+
+
 def _enclosure_text(x: arb) -> str:
-    """``[lo, hi]``: the ball as an interval of floats rounded outward."""
+    """``[lo, hi]``: the ball as an interval of decimals rounded outward."""
     if not x.is_finite():
         return "[-inf, inf]"
-    return f"[{_float_down(_lower(x))!r}, {_float_up(_upper(x))!r}]"
+    return f"[{_decimal(_lower(x), up=False)}, {_decimal(_upper(x), up=True)}]"
 
 
 def _float_down(q: Fraction) -> float:
+    """A float below ``q`` by at least half an ulp, so that its shortest decimal is below too."""
     f = float(q)
-    return math.nextafter(f, -math.inf) if Fraction(f) > q else f
+    f = math.nextafter(f, -math.inf) if Fraction(f) > q else f
+    return f if q == f == 0 else math.nextafter(f, -math.inf)
 
 
 def _float_up(q: Fraction) -> float:
+    """A float above ``q`` by at least half an ulp (see `_float_down`)."""
     f = float(q)
-    return math.nextafter(f, math.inf) if Fraction(f) < q else f
+    f = math.nextafter(f, math.inf) if Fraction(f) < q else f
+    return f if q == f == 0 else math.nextafter(f, math.inf)
 
 
 def _merge(window: list[Interval]) -> list[Interval]:
