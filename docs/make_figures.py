@@ -1,4 +1,5 @@
-"""Regenerate the figures of docs/paper-example.md from examples/hou-cheng-2024.json.
+"""Regenerate the figures of docs/paper-example.md from examples/hou-cheng-2024.json and its
+compatible variant examples/hou-cheng-2024-compatible.json.
 
     python docs/make_figures.py            # writes docs/figures/*.png (needs the plot extra)
 """
@@ -30,9 +31,51 @@ def main() -> int:
     chained = simulate(chain, keep_trajectories=True)
     plot_simulation(chained, chain, OUT / "chain-rule.png")
     print(f"chain-rule convention: {chained.message}")
+    counterexample_figures(design)
     for path in sorted(OUT.glob("*.png")):
         print(f"wrote {path.relative_to(ROOT)}")
     return 0
+
+
+def counterexample_figures(design: Design) -> None:
+    """The paper's counterexample (F1 fails at t = 0), the compatible variant, and both margins."""
+    from ppc_verify._compatibility import compatibility
+    from ppc_verify._counterexample import construct
+    from ppc_verify._topology import signal_of
+
+    signal = signal_of(design)
+    built = construct(design, compatibility(design, signal=signal), signal)
+    assert built is not None
+    breach = simulate(built.design, horizon=built.horizon, keep_trajectories=True)
+    plot_simulation(breach, built.design, OUT / "counterexample.png", panels="relative")
+    print(f"counterexample: {breach.message}")
+    compatible = load_design(ROOT / "examples" / "hou-cheng-2024-compatible.json")
+    result = simulate(compatible, keep_trajectories=True)
+    plot_simulation(result, compatible, OUT / "compatible-fig2-relative.png", panels="relative")
+    print(f"compatible variant: {result.message}")
+    margin_figure()
+
+
+def margin_figure() -> None:
+    """ρ_z + ρ̇_y of the paper's example and of the compatible variant, on [0, 3]."""
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    t = np.linspace(0.0, 3.0, 601)
+    rho_z = 4.9 * np.exp(-0.8 * t) + 0.1
+    fig = Figure(figsize=(6.4, 3.2))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.plot(t, rho_z - 7.35 * np.exp(-1.5 * t), label="paper: rate_y = 1.5")
+    ax.plot(t, rho_z - 4.9 * np.exp(-t), label="compatible: rate_y = 1")
+    ax.axhline(0.0, color="black", linewidth=0.8)
+    ax.axvspan(0.0, 0.5351868685287646, color="red", alpha=0.12, label="F1 window [0, 0.535]")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("rho_z + d/dt rho_y")
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(OUT / "f1-margin.png", dpi=150)
 
 
 if __name__ == "__main__":

@@ -218,7 +218,7 @@ def check(
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
         simulation=simulation, compatibility=compat, strict=strict,
     )
-    report.warnings = compatibility_warnings(report)
+    report.warnings = [] if strict else compatibility_warnings(report)
     report.failures = failures_of(report)
     report.verdict = "fail" if report.failures else "pass"
     return report

@@ -25,29 +25,22 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
-import sympy
 from flint import arb
 
+from ._balls import arb_to_fraction, fraction_to_arb, working_precision
 from ._budget import Deadline
-from ._design import Design
+from ._design import Design, ExponentialPerformance
 from ._errors import BudgetExceeded
-from ._expressions import T
-from ._interval import (
-    ArbFunction,
-    Undefined,
-    UnsupportedExpression,
-    arb_to_fraction,
-    eval_ext,
-    fraction_to_arb,
-    sign_of_constant,
-    working_precision,
-)
 from ._numbers import format_exact
 from ._performance import PerformanceFunction, edge_functions
 from ._report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
 if TYPE_CHECKING:
+    import sympy
+
     from ._topology import SwitchingSignal
+
+# sympy and the interval evaluators load only for performance functions given as expressions
 
 __all__ = [
     "CompatibilityResult",
@@ -94,6 +87,10 @@ class _Decision:
 
 def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy.Expr:
     """``ρ_z(t) + ρ̇_y(t)`` as a sympy expression (parsed safely)."""
+    import sympy
+
+    from ._expressions import T
+
     return fz.sympy_expr() + sympy.diff(fy.sympy_expr(), T)
 
 
@@ -221,8 +218,31 @@ class _ExpSum:
         return r
 
 
+def _exp_sum(c0: Fraction, terms: dict[Fraction, Fraction]) -> _ExpSum | None:
+    nonzero = tuple(sorted((c, lam) for lam, c in terms.items() if c != 0))
+    if len(nonzero) > 2 or (not nonzero and c0 == 0):
+        return None
+    return _ExpSum(c0, nonzero)
+
+
+def exponential_family_sum(fy: PerformanceFunction, fz: PerformanceFunction) -> _ExpSum | None:
+    """``ρ_z + ρ̇_y`` when both are of the exponential family (no sympy needed)."""
+    y, z = fy.spec, fz.spec
+    if not (isinstance(y, ExponentialPerformance) and isinstance(z, ExponentialPerformance)):
+        return None
+    if y.rate <= 0 or z.rate <= 0:
+        return None
+    terms = {z.rate: z.rho0 - z.rho_inf}
+    terms[y.rate] = terms.get(y.rate, Fraction(0)) - y.rate * (y.rho0 - y.rho_inf)
+    return _exp_sum(z.rho_inf, terms)
+
+
 def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
     """``expr`` as a constant plus at most two rational exponentials in ``t``, else None."""
+    import sympy
+
+    from ._expressions import T
+
     c0 = Fraction(0)
     terms: dict[Fraction, Fraction] = {}
     for term in sympy.Add.make_args(expr):
@@ -240,10 +260,7 @@ def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
             return None
         lam = -Fraction(int(rate.p), int(rate.q))
         terms[lam] = terms.get(lam, Fraction(0)) + c
-    nonzero = tuple(sorted((c, lam) for lam, c in terms.items() if c != 0))
-    if len(nonzero) > 2 or (not nonzero and c0 == 0):
-        return None
-    return _ExpSum(c0, nonzero)
+    return _exp_sum(c0, terms)
 
 
 def _bisect(f: _ExpSum, lo: Fraction, hi: Fraction, s_lo: int) -> tuple[Fraction, Fraction]:
@@ -287,6 +304,25 @@ def _piece_window(
     return [(p, hi)] if sp < 0 else [(lo, q)]
 
 
+def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
+    """Sign of ``f(t*)``, ``t* = ln r / dl``: arb balls, and sympy's exact test for a zero."""
+    for bits in (PREC, 4 * PREC, 16 * PREC):
+        with working_precision(bits):
+            s = _sign(f.at(fraction_to_arb(r).log() / fraction_to_arb(dl)))
+        if s:
+            return s
+    import sympy
+
+    from ._interval import sign_of_constant
+
+    def q(x: Fraction) -> sympy.Expr:
+        return sympy.Rational(x.numerator, x.denominator)
+
+    # e^{-λ t*} = r^{-λ/dl}: an algebraic number, exact for sympy
+    value = q(f.c0) + sum(q(c) * q(r) ** (-q(lam) / q(dl)) for c, lam in f.terms)
+    return sign_of_constant(value)
+
+
 def _decide_exponential(f: _ExpSum) -> _Decision:
     """The closed form: at most one interior critical point, so at most two monotone pieces."""
     v0 = f.c0 + sum((c for c, _ in f.terms), Fraction(0))
@@ -298,14 +334,7 @@ def _decide_exponential(f: _ExpSum) -> _Decision:
         window = _piece_window(f, Fraction(0), None, s0, s_inf)
     else:
         (_, l1), (_, l2) = f.terms
-        ts = sympy.log(sympy.Rational(r.numerator, r.denominator)) / sympy.Rational(
-            (l2 - l1).numerator, (l2 - l1).denominator
-        )
-        vs = sympy.Rational(f.c0.numerator, f.c0.denominator) + sum(
-            sympy.Rational(c.numerator, c.denominator) * sympy.exp(-sympy.Rational(lam.numerator, lam.denominator) * ts)
-            for c, lam in f.terms
-        )
-        s_star = sign_of_constant(vs)
+        s_star = _critical_sign(f, r, l2 - l1)
         with working_precision(PREC):
             t_ball = (fraction_to_arb(r).log()) / fraction_to_arb(l2 - l1)
             f_ball = f.at(t_ball)
@@ -344,6 +373,11 @@ class _Enclose:
     """Enclosures of ``m`` on boxes: the natural one intersected with a mean-value form."""
 
     def __init__(self, m: sympy.Expr) -> None:
+        import sympy
+
+        from ._expressions import T
+        from ._interval import ArbFunction
+
         self.f = ArbFunction(m)
         self.df = ArbFunction(sympy.diff(m, T))
 
@@ -353,7 +387,7 @@ class _Enclose:
         mid = fraction_to_arb((a + b) / 2)
         try:
             mean = self.f(mid) + self.df(x) * (x - mid)
-        except Undefined:
+        except ArithmeticError:  # _interval.Undefined: no mean-value enclosure here
             return natural
         both = natural.intersection(mean)
         return both if both.is_finite() else natural
@@ -367,6 +401,8 @@ def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fra
     more doublings after the first success sharpen that lower end, which bounds the infimum)."""
     found: tuple[Fraction | None, Fraction | None] = (None, None)
     extra = 0
+    from ._interval import Undefined, eval_ext
+
     for start in TAIL_STARTS:
         deadline.check("F1 tail")
         try:
@@ -403,7 +439,7 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
         scale = max(Fraction(1), b)
         try:
             v, pm = enc.box(a, b), enc.point(mid)
-        except Undefined:
+        except ArithmeticError:  # _interval.Undefined
             v = pm = arb("nan")
         if pm.is_finite() and pm.upper() < best_ball.upper():
             best_t, best_ball = mid, pm
@@ -430,6 +466,8 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
 
 def _decide_general(m: sympy.Expr, deadline: Deadline) -> _Decision:
     """Branch-and-bound on ``[0, T]`` and a proven tail."""
+    from ._interval import UnsupportedExpression
+
     method = "interval branch-and-bound with a proven tail"
     try:
         enc = _Enclose(m)
@@ -466,6 +504,9 @@ def _decide_general(m: sympy.Expr, deadline: Deadline) -> _Decision:
 
 
 def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> _Decision:
+    family = exponential_family_sum(fy, fz)
+    if family is not None:
+        return _decide_exponential(family)
     try:
         m = margin_expression(fy, fz)
     except (ValueError, TypeError) as exc:

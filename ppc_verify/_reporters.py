@@ -158,6 +158,9 @@ def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
                 and x.t_event is not None else f"simulation {x.status}")
         bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
         lines.append(f"        counterexample: edge {x.edge} from y^ = 1 - {x.delta}, z^ = 0: {seen}{bound}")
+    from ._check import failure_items
+
+    lines += [f"        {line}" for item, line in failure_items(r) if item == "F1"]
     return lines
 
 

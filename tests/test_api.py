@@ -12,17 +12,21 @@ import pytest
 
 import ppc_verify as pv
 
-from .conftest import EXAMPLE
+from .conftest import COMPATIBLE, EXAMPLE
 
 
 def test_api_names() -> None:
-    design = pv.load_design(EXAMPLE)
+    design = pv.load_design(COMPATIBLE)
     assert isinstance(design, pv.Design)
     report = pv.check(design, simulate=False)
     assert isinstance(report, pv.CheckReport)
     assert report.verdict == "pass" and report.passed
     dumped = report.model_dump()
-    assert dumped["alpha_bar"]["y"]["sup"] == "147/100"
+    assert dumped["alpha_bar"]["y"]["sup"] == "49/50"
+    assert dumped["compatibility"]["holds"] is True
+    paper = pv.check(pv.load_design(EXAMPLE), simulate=False)  # C0-C5 hold, F1 fails at t = 0
+    assert paper.verdict == "fail" and all(c.holds for c in paper.conditions)
+    assert paper.alpha_bar is not None and paper.alpha_bar["y"].sup == "147/100"
     bound = pv.alpha_bar("4.9*exp(-1.5*t) + 0.1")
     assert isinstance(bound, pv.AlphaBar)
     assert bound.sup == "147/100" and bound.upper_bound == Fraction(147, 100)
@@ -55,7 +59,7 @@ def test_check_needs_every_gain() -> None:
 
 
 def test_exponential_check_imports_neither_sympy_nor_cvxpy(tmp_path) -> None:  # noqa: ANN001
-    data = json.loads(EXAMPLE.read_text())
+    data = json.loads(COMPATIBLE.read_text())
     data["performance"]["z"] = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 0.8}
     path = tmp_path / "d.json"
     path.write_text(json.dumps(data))

@@ -11,7 +11,7 @@ import pytest
 import ppc_verify as pv
 from ppc_verify._cli import main
 
-from .conftest import EXAMPLE
+from .conftest import COMPATIBLE, EXAMPLE
 
 BASE: dict[str, Any] = json.loads(EXAMPLE.read_text())
 
@@ -22,14 +22,25 @@ def design(**changes: Any) -> pv.Design:
     return pv.Design.model_validate(data)
 
 
-def test_reference_passes_with_simulation(capsys: pytest.CaptureFixture[str]) -> None:
+def test_reference_simulation_holds_but_the_counterexample_does_not(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["check", "--format", "json", str(EXAMPLE)])
     report = json.loads(capsys.readouterr().out)
-    assert code == 0 and report["verdict"] == "pass"
     sim = report["simulation"]
     assert sim["status"] == "ok" and sim["runs"] == 1
-    # the paper's Fig. 2: both funnels hold with room to spare
+    # the paper's Fig. 2: from its own initial state both funnels hold with room to spare ...
     assert 0.5 < sim["max_abs_yhat"] < 0.9 and 0.5 < sim["max_abs_zhat"] < 0.95
+    # ... but from x = (4.95, 0, 0, 0, 0), v = 0 edge [1, 2] leaves its y funnel in the first dwell segment
+    found = report["compatibility"]["counterexample"]
+    assert found["status"] == "funnel-breach" and found["which"] == "y" and found["edge"] == [1, 2]
+    assert 0 < found["t_event"] <= found["t_bound"] < 0.1
+    assert code == 1 and report["verdict"] == "fail"
+
+
+def test_compatible_variant_passes_with_simulation(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["check", "--format", "json", str(COMPATIBLE)])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["verdict"] == "pass" and report["warnings"] == []
+    assert report["simulation"]["status"] == "ok" and report["compatibility"]["holds"] is True
 
 
 def test_edge_switching_in_outside_its_funnel_fails_at_that_instant() -> None:
@@ -65,12 +76,12 @@ def test_funnel_too_fast_for_the_protocol_fails_without_crashing() -> None:
 
 
 def test_no_simulate_skips() -> None:
-    report = pv.check(design(), simulate=False)
+    report = pv.check(pv.load_design(COMPATIBLE), simulate=False)
     assert report.simulation.status == "skipped" and report.verdict == "pass"
 
 
 def test_without_initial_state_samples_are_simulated() -> None:
-    data = copy.deepcopy(BASE)
+    data = json.loads(COMPATIBLE.read_text())
     del data["initial_state"]
     data["simulation"] = {"horizon": 2, "samples": 3, "seed": 1}
     report = pv.check(pv.Design.model_validate(data))

@@ -29,7 +29,9 @@ import pytest
 from ppc_verify._cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
+"""A passing design: the paper's example with compatible funnels (the paper's own fails F1)."""
+PAPER = ROOT / "examples" / "hou-cheng-2024.json"
 CASES = ROOT / "tests" / "cases"
 SCHEMAS = ROOT / "schemas"
 CI_DOC = ROOT / "docs" / "ci.md"
@@ -40,7 +42,7 @@ def example_data() -> dict[str, Any]:
 
 
 def variant(name: str, **gains: Any) -> dict[str, Any]:
-    """The paper's design under another name, with some gains changed."""
+    """The passing design under another name, with some gains changed."""
     data = example_data()
     data["name"] = name
     data["gains"].update(gains)
@@ -71,13 +73,13 @@ def tree(tmp_path: Path) -> Tree:
     """Six designs: three pass, two fail C2 (one by slack exactly 0), one is not JSON."""
     t = Tree(tmp_path / "designs")
     t.add("a-paper.json", example_data(), "pass")
-    t.add("nested/b-c2-fails.json", variant("b-c2-fails", h3=4.5), "fail")
+    t.add("nested/b-c2-fails.json", variant("b-c2-fails", h3=4), "fail")
     t.add("nested/deeper/c-rationals.json", variant("c-rationals", h5="8/5", a2="1/10"), "pass")
-    # h3 - h2 = 2 h5 alpha_y = 588/125 exactly: slack 0, and a strict inequality fails
-    t.add("nested/deeper/d-c2-zero-slack.json", variant("d-c2-zero-slack", h3="713/125"), "fail")
+    # h3 - h2 = 2 h5 alpha_y = 392/125 exactly: slack 0, and a strict inequality fails
+    t.add("nested/deeper/d-c2-zero-slack.json", variant("d-c2-zero-slack", h3="517/125"), "fail")
     t.add("other/e-broken.json", '{"schema_version": 1, "agents": ', "error")
     expr = variant("f-expression")
-    expr["performance"]["y"] = {"expr": "(5 - 0.1)*exp(-1.5*t) + 0.1"}
+    expr["performance"]["y"] = {"expr": "(5 - 0.1)*exp(-t) + 0.1"}
     t.add("other/f-expression.json", expr, "pass")
     return t
 
@@ -307,6 +309,10 @@ def test_report_schema_validates_what_check_prints(tree: Tree, capsys: pytest.Ca
         assert not [e.message for e in validator.iter_errors(report)], report["file"]
     code, out, _ = run(["check", str(EXAMPLE), "--format", "json"], capsys)      # with the simulation
     assert code == 0 and validator.is_valid(json.loads(out))
+    code, out, _ = run(["check", str(PAPER), "--format", "json"], capsys)        # with its counterexample
+    report = json.loads(out)
+    assert code == 1 and report["compatibility"]["counterexample"]["status"] == "funnel-breach"
+    assert not [e.message for e in validator.iter_errors(report)]
 
 
 def test_certificate_schema_validates_what_synthesize_writes(
@@ -342,7 +348,7 @@ def sample_repository(path: Path, *, bad: bool) -> Path:
     (path / "designs").mkdir(parents=True)
     shutil.copy(EXAMPLE, path / "designs" / "good.ppc.json")
     if bad:
-        (path / "designs" / "bad.ppc.json").write_text(json.dumps(variant("bad", h3=4.5), indent=1))
+        (path / "designs" / "bad.ppc.json").write_text(json.dumps(variant("bad", h3=4), indent=1))
     return path
 
 

@@ -12,7 +12,7 @@ import pytest
 from ppc_verify import __version__
 from ppc_verify._cli import main
 
-from .conftest import EXAMPLE
+from .conftest import COMPATIBLE, EXAMPLE
 
 
 def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -23,9 +23,21 @@ def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, 
 
 def test_reference_json_report(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(["check", "--no-simulate", "--format", "json", str(EXAMPLE)], capsys)
-    assert code == 0
+    assert code == 1  # C0-C5 hold; F1 fails at t = 0 and the counterexample is proven
     report = json.loads(out)
-    assert report["verdict"] == "pass"
+    assert report["verdict"] == "fail"
+    assert len(report["failures"]) == 1 and report["failures"][0].startswith(
+        "F1 fails: the conditions of Theorem 1 hold, its conclusion does not"
+    )
+    compat = report["compatibility"]
+    assert compat["holds"] is False and compat["window"][0][0] == 0
+    assert compat["worst"] == {"t": 0.0, "margin": "-47/20", "margin_value": -2.35}
+    # edge [1, 2] starts at y^ = 0.99: x1 = 0.99 * rho_y(0) = 4.95, everyone else at rest at 0
+    found = compat["counterexample"]
+    assert found["initial_state"] == {"x": [4.95, 0, 0, 0, 0], "v": [0, 0, 0, 0, 0]}
+    assert found["edge"] == [1, 2] and found["delta"] == "0.01" and found["status"] == "skipped"
+    # the breach comes no earlier than delta rho_y(0) / (-rho_y'(0) - rho_z(0)) = 0.05 / 2.35
+    assert 0.05 / 2.35 <= found["t_bound"] < 0.1
     assert report["alpha_bar"]["y"]["sup"] == "147/100"
     assert report["alpha_bar"]["z"]["sup"] == "98/125"
     assert report["alpha_bar"]["y"]["claim_ok"] and report["alpha_bar"]["z"]["claim_ok"]
@@ -49,12 +61,16 @@ def test_reference_json_report(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_text_report_reads_at_a_glance(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(["check", "--no-simulate", str(EXAMPLE)], capsys)
-    assert code == 0
+    assert code == 1
     lines = out.splitlines()
     assert any(line.strip().startswith("✓ C1") and "slack 35" in line for line in lines)
-    assert "147/100" in out and "PASS" in out
+    assert any(line.strip().startswith("✗ F1") and "[0, 0.535187]" in line for line in lines)
+    assert "the conditions of Theorem 1 hold, its conclusion does not" in out
+    assert "147/100" in out and "FAIL" in out
     code, out, _ = run(["check", "--no-simulate", "--ascii", str(EXAMPLE)], capsys)
     assert out.isascii()
+    code, out, _ = run(["check", "--no-simulate", str(COMPATIBLE)], capsys)
+    assert code == 0 and "PASS" in out and "✓ F1" in out
 
 
 def test_several_files_give_an_array_and_the_worst_exit(
@@ -62,12 +78,12 @@ def test_several_files_give_an_array_and_the_worst_exit(
 ) -> None:
     bad = tmp_path / "bad.json"  # type: ignore[operator]
     bad.write_text("{}")
-    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(EXAMPLE), str(bad)], capsys)
+    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(COMPATIBLE), str(bad)], capsys)
     assert code == 2
     data = json.loads(out)
     assert [r["verdict"] for r in data] == ["pass", "error"]
-    code, out, _ = run(["check", "--no-simulate", str(EXAMPLE), str(bad)], capsys)
-    assert "2 designs: 1 pass, 0 fail, 1 invalid" in out
+    code, out, _ = run(["check", "--no-simulate", str(COMPATIBLE), str(EXAMPLE), str(bad)], capsys)
+    assert "3 designs: 1 pass, 1 fail, 1 invalid" in out
 
 
 def test_missing_file_is_invalid_input(capsys: pytest.CaptureFixture[str]) -> None:
@@ -119,7 +135,7 @@ def test_help_and_version(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.skipif(shutil.which("ppc-verify") is None, reason="console script not installed")
 def test_console_script_end_to_end() -> None:
     result = subprocess.run(
-        ["ppc-verify", "check", "--no-simulate", "--format", "json", str(EXAMPLE)],
+        ["ppc-verify", "check", "--no-simulate", "--format", "json", str(COMPATIBLE)],
         capture_output=True, text=True, timeout=120, check=False,
     )
     assert result.returncode == 0, result.stderr
@@ -128,7 +144,7 @@ def test_console_script_end_to_end() -> None:
 
 def test_python_dash_m() -> None:
     result = subprocess.run(
-        [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", str(EXAMPLE)],
+        [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", str(COMPATIBLE)],
         capture_output=True, text=True, timeout=120, check=False,
     )
     assert result.returncode == 0, result.stderr
@@ -138,7 +154,7 @@ def test_python_dash_m() -> None:
 def test_synthesize_writes_a_design_that_check_passes(
     tmp_path, capsys: pytest.CaptureFixture[str]  # noqa: ANN001
 ) -> None:
-    data = json.loads(EXAMPLE.read_text())
+    data = json.loads(COMPATIBLE.read_text())  # gains cannot repair F1: start from compatible funnels
     del data["gains"]
     source = tmp_path / "nogains.json"
     source.write_text(json.dumps(data))

@@ -8,7 +8,6 @@ from fractions import Fraction
 from typing import Any
 
 import mpmath as mp
-import pytest
 import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -137,9 +136,10 @@ def test_unsupported_node_is_undecided_not_guessed() -> None:
 def test_closed_form_agrees_with_branch_and_bound(c0: Fraction, a: Fraction, c: Fraction, d: Fraction,
                                                   g: Fraction) -> None:
     """Law: the two deciders agree (m = c0 + a e^{-ct} - d e^{-gt}, the shape of ρ_z + ρ̇_y)."""
-    q = sympy.Rational
-    m = q(c0.numerator, c0.denominator) + q(a.numerator, a.denominator) * sympy.exp(-q(c.numerator, c.denominator) * T) \
-        - q(d.numerator, d.denominator) * sympy.exp(-q(g.numerator, g.denominator) * T)
+    def q(x: Fraction) -> sympy.Expr:
+        return sympy.Rational(x.numerator, x.denominator)
+
+    m = q(c0) + q(a) * sympy.exp(-q(c) * T) - q(d) * sympy.exp(-q(g) * T)
     closed = exponential_sum(m)
     assert closed is not None
     exact = _decide_exponential(closed)
