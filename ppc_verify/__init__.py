@@ -19,6 +19,7 @@ from ._alpha import AlphaBar as AlphaBar
 from ._alpha import alpha_bar as alpha_bar
 from ._check import check as check
 from ._check import check_file as check_file
+from ._compatibility import compatibility as compatibility
 from ._design import Design as Design
 from ._design import load_design as load_design
 from ._errors import BudgetExceeded as BudgetExceeded
@@ -27,6 +28,7 @@ from ._errors import InputError as InputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
 from ._report import CheckReport as CheckReport
+from ._report import CompatibilityReport as CompatibilityReport
 from ._synthesis import Certificate as Certificate
 from ._synthesis import synthesize as synthesize
 
@@ -54,6 +56,7 @@ __all__ = [
     "BudgetExceeded",
     "Certificate",
     "CheckReport",
+    "CompatibilityReport",
     "Design",
     "ExpressionError",
     "InputError",
@@ -64,6 +67,7 @@ __all__ = [
     "alpha_bar",
     "check",
     "check_file",
+    "compatibility",
     "load_design",
     "simulate",
     "synthesize",
