@@ -70,6 +70,8 @@ TAIL_SHARPENING = 6
 """Doublings of ``T`` tried after the tail is first proven positive."""
 MAX_BOXES = 40_000
 """Box evaluations of one branch-and-bound run."""
+LISTED_EDGES = 1000
+"""Edges listed per (ρ_y, ρ_z) pair in the report (``count`` has them all)."""
 
 
 @dataclass
@@ -529,7 +531,8 @@ def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[l
             t=None if d.worst_t is None else float(d.worst_t), margin=d.margin, margin_value=d.margin_value
         )
     return EdgeCompatibility(
-        edges=edges, y=fy.path, z=fz.path, holds=d.holds, window=_window_floats(d.window),
+        edges=edges[:LISTED_EDGES], count=len(edges), y=fy.path, z=fz.path, holds=d.holds,
+        window=_window_floats(d.window),
         worst=worst, method=d.method, reason=d.reason,
     )
 

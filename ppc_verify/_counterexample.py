@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -37,6 +38,8 @@ __all__ = ["Construction", "construct", "counterexample", "write_counterexample_
 SHARE = Fraction(1, 4)
 """The breach is aimed at this share of the first dwell segment (and of the F1 window)."""
 MAX_DELTA = Fraction(1, 10)
+MAX_TRIES = 8
+"""Edges of one failing pair tried before giving up on a construction."""
 SIMULATION_SECONDS = 30.0
 """Wall time of the counterexample's simulation."""
 
@@ -54,7 +57,8 @@ class Construction:
 
 @dataclass(frozen=True)
 class _EdgeData:
-    edge: list[int]
+    """What the construction needs of one (ρ_y, ρ_z) pair that fails F1 at t = 0."""
+
     rho_y0: arb
     rho_y0_exact: Fraction | None
     gap: arb
@@ -67,23 +71,23 @@ def _at_zero(expr: sympy.Expr) -> arb:
         return ArbFunction(expr)(arb(0))
 
 
-def _failing_edge(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> _EdgeData | None:
-    """The first edge of the first graph with ``−ρ̇_y(0) − ρ_z(0) > 0`` proven."""
+def _failing_groups(
+    design: Design, comp: CompatibilityReport, signal: SwitchingSignal
+) -> Iterator[tuple[_EdgeData, list[list[int]]]]:
+    """Each (ρ_y, ρ_z) pair with ``−ρ̇_y(0) − ρ_z(0) > 0`` proven, with its edges in the first graph."""
     first = set(map(tuple, design.graphs[signal.cycle[0].graph]))
-    ends = {tuple(e): (r.window[0][1] if r.window and r.window[0][0] == 0 else None)
-            for r in comp.edges if r.holds is False for e in r.edges}
-    for (fy, fz, members) in active_edge_pairs(design, signal).values():
-        for edge in members:
-            if tuple(edge) not in first:
-                continue
-            data = _edge_data(fy, fz, edge, ends.get(tuple(edge)))
-            if data is not None:
-                return data
-    return None
+    ends = {(r.y, r.z): (r.window[0][1] if r.window and r.window[0][0] == 0 else None)
+            for r in comp.edges if r.holds is False}
+    for fy, fz, members in active_edge_pairs(design, signal).values():
+        in_first = [edge for edge in members if tuple(edge) in first]
+        if not in_first or (fy.path, fz.path) not in ends:
+            continue
+        data = _edge_data(fy, fz, ends[(fy.path, fz.path)])
+        if data is not None:
+            yield data, in_first
 
 
-def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, edge: list[int],
-               window_end: float | None) -> _EdgeData | None:
+def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
     try:
         m = margin_expression(fy, fz)
         rho_y0 = _at_zero(fy.sympy_expr())
@@ -93,7 +97,7 @@ def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, edge: list[int]
     if not (gap > 0 and rho_y0 > 0):
         return None
     exact = fy.exact_rational_at_zero()
-    return _EdgeData(edge, rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, m, window_end)
+    return _EdgeData(rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, m, window_end)
 
 
 def _short_below(x: float) -> Fraction:
@@ -130,27 +134,29 @@ def _prove_bound(m: sympy.Expr, deficit: arb, gap: arb, limit: Fraction | None) 
 
 def construct(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> Construction | None:
     """The counterexample design, or None when F1 does not provably fail at t = 0 on an edge of
-    the first graph (or the construction does not start inside both funnels)."""
+    the first graph (or no tried construction starts inside both funnels)."""
     from ._check import assumption3_initial
 
-    data = _failing_edge(design, comp, signal)
-    if data is None:
-        return None
     segment = signal.cycle[0].length
-    limits = [float(v) for v in (segment, data.window_end, design.simulation.horizon) if v is not None]
-    target = min(limits) * float(SHARE)
-    delta = min(MAX_DELTA, _short_below(target * float(data.gap.lower()) / float(data.rho_y0.upper())))
-    rho_exact = data.rho_y0_exact
-    x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
-        data.rho_y0 * fraction_to_arb(1 - delta))
-    cx = design.model_copy(update={"initial_state": _state(design, data.edge[0], x0)})
-    if assumption3_initial(cx, signal).holds is not True:
-        return None
-    deficit = data.rho_y0 - fraction_to_arb(x0)
-    bound = _prove_bound(data.margin, deficit, data.gap, segment)
-    horizon = min(Fraction(segment) if segment is not None else design.simulation.horizon,
-                  design.simulation.horizon)
-    return Construction(cx, data.edge, delta, bound, horizon)
+    for data, edges in _failing_groups(design, comp, signal):
+        limits = [float(v) for v in (segment, data.window_end, design.simulation.horizon) if v is not None]
+        target = min(limits) * float(SHARE)
+        delta = min(MAX_DELTA, _short_below(target * float(data.gap.lower()) / float(data.rho_y0.upper())))
+        rho_exact = data.rho_y0_exact
+        x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
+            data.rho_y0 * fraction_to_arb(1 - delta))
+        # the edge's first or second agent moved to the boundary (the other edges at that agent
+        # may have narrower funnels); a few edges at most
+        for edge in edges[:MAX_TRIES]:
+            for agent in edge:
+                cx = design.model_copy(update={"initial_state": _state(design, agent, x0)})
+                if assumption3_initial(cx, signal).holds is True:
+                    deficit = data.rho_y0 - fraction_to_arb(x0)
+                    bound = _prove_bound(data.margin, deficit, data.gap, segment)
+                    horizon = min(Fraction(segment) if segment is not None else design.simulation.horizon,
+                                  design.simulation.horizon)
+                    return Construction(cx, edge, delta, bound, horizon)
+    return None
 
 
 def _exact_point(ball: arb) -> Fraction | None:

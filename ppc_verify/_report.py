@@ -105,7 +105,10 @@ Window = list[tuple[float, float | None]]
 class EdgeCompatibility(_Out):
     """F1 for the edges that share one pair of performance functions (see docs/theory.md)."""
 
-    edges: list[list[int]] = Field(description="the ever-active edges using this (rho_y, rho_z) pair")
+    edges: list[list[int]] = Field(
+        description="the ever-active edges using this (rho_y, rho_z) pair (the first 1000)"
+    )
+    count: int = Field(default=0, description="how many ever-active edges use this pair")
     y: str = Field(description="JSON path of their rho_y")
     z: str = Field(description="JSON path of their rho_z")
     holds: bool | None

@@ -59,6 +59,7 @@ def test_paper_window_end_and_worst_point() -> None:
     assert "not part of the paper" in result.condition
     assert [e.method for e in result.edges] == ["closed form (exponential sum)"]
     assert sorted(map(tuple, result.edges[0].edges)) == [(1, 2), (1, 5), (2, 3), (2, 4), (3, 4), (4, 5)]
+    assert result.edges[0].count == 6
 
 
 def test_compatible_variant_holds_with_exact_worst_margin() -> None:
