@@ -177,3 +177,30 @@ def test_strict_turns_the_warning_into_a_failure(tmp_path: Path, capsys: pytest.
     assert report["warnings"] == [] and any(line.startswith("F1 (funnel compatibility") for line in report["failures"])
     code, _, _ = run(["check", "--no-simulate", "--strict", str(COMPATIBLE)], capsys)
     assert code == 0
+
+
+def test_counterexample_in_two_dimensions_moves_the_first_coordinate() -> None:
+    data = json.loads(EXAMPLE.read_text())
+    data["dimension"] = 2
+    data["initial_state"] = {"x": [[v, 0] for v in data["initial_state"]["x"]],
+                             "v": [[v, 0] for v in data["initial_state"]["v"]]}
+    report = pv.check(pv.Design.model_validate(data), simulate=False)
+    assert report.compatibility is not None and report.compatibility.counterexample is not None
+    assert report.compatibility.counterexample.initial_state == {
+        "x": [[4.95, 0], [0, 0], [0, 0], [0, 0], [0, 0]], "v": [[0, 0]] * 5
+    }
+    assert report.verdict == "fail"
+
+
+def test_undecided_f1_is_a_warning_with_its_reason() -> None:
+    # a Piecewise rho_y goes to the branch-and-bound; with (almost) no time it cannot decide
+    data = json.loads(COMPATIBLE.read_text())
+    data["performance"]["y"] = {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}
+    report = pv.check(pv.Design.model_validate(data), simulate=False, budget_seconds=1e-4)
+    assert report.compatibility is not None and report.compatibility.holds is None
+    assert report.compatibility.reason and "time budget" in report.compatibility.reason
+    (warning,) = report.warnings
+    assert warning.startswith("F1 (funnel compatibility, not part of the paper) could not be decided")
+    assert not any(line.startswith("F1") for line in report.failures)
+    strict = pv.check(pv.Design.model_validate(data), simulate=False, budget_seconds=1e-4, strict=True)
+    assert strict.verdict == "fail" and any(line.startswith("F1") for line in strict.failures)
