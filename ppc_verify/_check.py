@@ -229,10 +229,11 @@ def compatibility_report(
 ) -> CompatibilityReport:
     """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample."""
     from ._compatibility import compatibility
-    from ._counterexample import counterexample
 
     compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
     if compat.holds is False:
+        from ._counterexample import counterexample  # sympy: only when F1 fails
+
         compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
     return compat
 

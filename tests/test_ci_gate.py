@@ -217,7 +217,7 @@ def test_one_invocation_over_every_case_agrees_with_each_expectation(
     suite = ET.fromstring(out)
     got = {}
     for case in suite.findall("testcase"):
-        kinds = [child.tag for child in case]
+        kinds = [child.tag for child in case if child.tag in ("failure", "error")]  # not the warnings
         got[case.get("name")] = {(): 0, ("failure",): 1, ("error",): 2}[tuple(kinds)]
     assert got == expected
     assert int(suite.get("failures", "-1")) == sum(v == 1 for v in expected.values())

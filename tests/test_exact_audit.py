@@ -25,10 +25,11 @@ import pytest
 import ppc_verify as pv
 from ppc_verify._conditions import ConditionResult, evaluate_conditions
 
-from .conftest import EXAMPLE, ROOT
+from .conftest import COMPATIBLE, ROOT
 
-BASE: dict[str, Any] = json.loads(EXAMPLE.read_text(encoding="utf-8"))
-ALPHA_Y = Fraction(147, 100)
+# the compatible variant of the paper's example (its funnels pass F1, so verdicts follow C0-C5)
+BASE: dict[str, Any] = json.loads(COMPATIBLE.read_text(encoding="utf-8"))
+ALPHA_Y = Fraction(49, 50)
 ALPHA_Z = Fraction(98, 125)
 DELTAS = ["0", "1e-17", "-1e-17", "1e-30", "-1e-30"]
 """Slacks to realize exactly; a condition holds iff its slack is > 0."""
@@ -354,7 +355,7 @@ def test_irrational_alpha_threshold(expr: str, which: str, offset: int, tmp_path
     holds = offset > 0
 
     bar = pv.alpha_bar(expr)
-    other = RationalBound(ALPHA_Z if which == "y" else Fraction(147, 100))
+    other = RationalBound(ALPHA_Z if which == "y" else ALPHA_Y)
     ay, az = (bar, other) if which == "y" else (other, bar)
     results = by_id(evaluate_conditions(g, ay, az))
     assert results[cid].holds is holds, results[cid]

@@ -75,7 +75,7 @@ case('pass-no-claims-no-initial-state', 0, seq(delp(['alpha_bar']), delp(['initi
 case('pass-rational-strings', 0, gains(h4="3/2", h5="8/5", a2="1/10"))
 case('pass-schedule-periodic', 0, setp(['switching'], {"schedule": [{"at": 0, "graph": "G1"}, {"at": 0.1, "graph": "G2"}, {"at": 0.25, "graph": "G3"}], "period": 0.4}))
 case('pass-sequence-not-repeating-connected-tail', 0, seq(setp(['graphs','G4'], [[1,2],[2,3],[3,4],[4,5]]), setp(['switching'], {"sequence": ["G1","G2","G4"], "dwell_time": 0.1, "repeat": False})))
-case('pass-edge-override', 0, setp(['performance','edges'], {"2-1": {"y": {"family": "exponential", "rho0": 6, "rho_inf": 0.2, "rate": 1}}}))
+case('pass-edge-override', 0, setp(['performance','edges'], {"2-1": {"y": {"family": "exponential", "rho0": 6, "rho_inf": 0.2, "rate": 0.8}}}))
 case('pass-dimension-2', 0, seq(setp(['dimension'], 2), setp(['initial_state'], {"x": [[-0.5,0],[1,0.5],[2.5,1],[1.5,0],[2,0.2]], "v": [[1.5,0],[-0.5,0],[-2.5,0.1],[-3,0],[-2,0]]})))
 case('pass-single-agent', 0, seq(setp(['agents'], 1), setp(['graphs'], {"G": []}), setp(['switching'], {"sequence": ["G"], "dwell_time": 1}), delp(['initial_state'])))
 case('pass-c2-by-1e-17', 0, raw=rawgain('h3', '4.13600000000000001'), passed=['C2'])
