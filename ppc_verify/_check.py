@@ -263,11 +263,14 @@ def _counterexample_line(report: CheckReport) -> str:
         found.status == "funnel-breach" and found.t_event is not None and found.which
     ) else "must leave a funnel"
     bound = f", provably before t = {found.t_bound:.4g} whatever the control" if found.t_bound else ""
-    worst = compat.worst.margin if compat.worst else "< 0"
+    worst = ""
+    if compat.worst is not None:
+        at = "t -> inf" if compat.worst.t is None else f"t = {compat.worst.t:.6g}"
+        worst = f"; min rho_z + d/dt rho_y = {compat.worst.margin} at {at}"
     return (
         f"F1 fails: {lead}: from an initial state inside both funnels (edge {found.edge} at "
-        f"y^ = 1 - {found.delta}, z^ = 0; see compatibility.counterexample), the closed loop {when}{bound}; "
-        f"rho_z + d/dt rho_y = {worst} at t = 0 (funnel compatibility, not part of the paper)"
+        f"y^ = 1 - {found.delta}, z^ = 0; see compatibility.counterexample), the closed loop {when}{bound}"
+        f"{worst} (funnel compatibility, not part of the paper)"
     )
 
 

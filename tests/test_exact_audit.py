@@ -150,7 +150,7 @@ def test_slack_fractions(cid: str, delta: str) -> None:
     assert exact_slack(cid, g) == d
     for alpha_y, alpha_z in (
         (RationalBound(ALPHA_Y), RationalBound(ALPHA_Z)),
-        (pv.alpha_bar("4.9*exp(-1.5*t) + 0.1"), pv.alpha_bar("(5 - 0.1)*exp(-0.8*t) + 0.1")),
+        (pv.alpha_bar("4.9*exp(-t) + 0.1"), pv.alpha_bar("(5 - 0.1)*exp(-0.8*t) + 0.1")),
     ):
         results = by_id(evaluate_conditions(g, alpha_y, alpha_z))
         assert results[cid].holds is (d > 0), (cid, delta)
@@ -363,6 +363,8 @@ def test_irrational_alpha_threshold(expr: str, which: str, offset: int, tmp_path
 
     data = copy.deepcopy(BASE)
     data["performance"][which] = {"expr": expr}
+    if which == "z":  # a position funnel slow enough for rho_z >= 1 (F1): -d/dt rho_y = 0.98 e^{-t/5}
+        data["performance"]["y"] = {"expr": "4.9*exp(-0.2*t) + 0.1"}
     data.pop("alpha_bar")
     data["initial_state"]["v"] = [0.5, -0.5, -2.5, -3, -2]  # inside rho_z(0) = 2 of 2 + sin(t)
     text = design_text(g, data)

@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-BASE: dict[str, Any] = json.loads((HERE.parent.parent / "examples" / "hou-cheng-2024.json").read_text())
+# the compatible variant of the paper's example (F1 holds), so that each case tests one thing
+BASE: dict[str, Any] = json.loads((HERE.parent.parent / "examples" / "hou-cheng-2024-compatible.json").read_text())
 NO_SIM = ["--no-simulate", "--format", "json"]
 SIM = ["--format", "json"]
 
@@ -323,7 +324,7 @@ def generate() -> None:
     check_raw(
         "nan-rate",
         2,
-        replaced("n", '"rate": 1.5', '"rate": NaN'),
+        replaced("n", '"rate": 1\n', '"rate": NaN\n'),
         contains=["performance.y.rate"],
         note="non-finite number -> 2",
     )
@@ -388,7 +389,7 @@ def generate() -> None:
         "big-rho0-family",
         0,
         replaced("n", '"rho0": 5', '"rho0": 1e330'),
-        note="rho_y = (1e330 - 0.1)e^{-1.5t} + 0.1: alpha_y = 1.5(1 - 1e-331) < 1.5 = claim, "
+        note="rho_y = (1e330 - 0.1)e^{-t} + 0.1: alpha_y = 1 - 1e-331 < 1.5 = claim, "
         "C2 holds; A3 holds (huge funnel) -> 0",
     )
     check_raw(
