@@ -286,7 +286,7 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
     return [
         f"F1 (funnel compatibility, not part of the paper) fails for t in {where}: there "
         "-d/dt rho_y >= rho_z, so an edge near its position boundary cannot move inward as fast as "
-        "the boundary; the design passes Theorem 1 but its funnels may be left (--strict fails it)"
+        "the boundary, and a funnel may be left even where the conditions of Theorem 1 hold (--strict fails it)"
     ]
 
 

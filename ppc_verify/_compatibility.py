@@ -427,7 +427,11 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
     minimum, the best point found, and whether some point or box is proven negative."""
     queue: list[tuple[Fraction, Fraction]] = [(Fraction(0), end)]
     suspects: list[Interval] = []
-    best_t, best_ball = Fraction(0), enc.point(Fraction(0))
+    best_t, best_ball = Fraction(0), arb("inf")
+    try:
+        best_ball = enc.point(Fraction(0))
+    except ArithmeticError:  # _interval.Undefined: m(0) has no enclosure (e.g. rho' infinite at 0)
+        pass
     leaf_low: Fraction | None = None
     negative = bool(best_ball < 0)
     evaluations = 0
@@ -483,9 +487,12 @@ def _decide_general(m: sympy.Expr, deadline: Deadline) -> _Decision:
         return _Decision(holds=None, method=method, reason=f"F1 cannot be decided for this expression: {exc}")
     except BudgetExceeded:
         return _Decision(holds=None, method=method, reason="time budget exhausted before F1 was decided")
+    except ArithmeticError as exc:  # _interval.Undefined outside a box: no information
+        return _Decision(holds=None, method=method, reason=f"rho_z + d/dt rho_y cannot be enclosed: {exc}")
     window = _merge(suspects + ([] if start is not None else [(end, None)]))
+    value = float(low.mid()) if low.is_finite() else None
     worst = _Decision(holds=None, worst_t=best_t, margin=_enclosure_text(low),
-                      margin_value=float(low.mid()), method=method)
+                      margin_value=value if value is not None and math.isfinite(value) else None, method=method)
     if not window:
         worst.holds = True
         return worst
