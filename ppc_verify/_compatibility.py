@@ -458,7 +458,8 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
                 leaf_low = None if leaf_low is None else min(leaf_low, _lower(best_ball))
             continue
         lo = _lower(v)
-        near_min = lo < _upper(best_ball) and b - a > MIN_WIDTH * scale
+        best_hi = best_ball.upper()
+        near_min = (not best_hi.is_finite() or lo < _upper(best_hi)) and b - a > MIN_WIDTH * scale
         straddles = lo <= 0 and not v < 0 and b - a > SIGN_WIDTH * scale
         if near_min or straddles:
             queue += [(a, mid), (mid, b)]

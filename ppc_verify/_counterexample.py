@@ -26,7 +26,7 @@ from ._design import Design, InitialState
 from ._errors import InputError
 from ._interval import ArbFunction, Undefined, UnsupportedExpression, arb_to_fraction, fraction_to_arb
 from ._interval import working_precision as _precision
-from ._numbers import exact_to_json
+from ._numbers import exact_to_json, log_of
 from ._performance import PerformanceFunction
 from ._report import CompatibilityReport, CounterexampleReport
 
@@ -101,15 +101,20 @@ def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: flo
 
 
 def _short_below(x: float) -> Fraction:
-    """A power of ten not above ``x`` (``x > 0``), as an exact Fraction."""
-    k = math.floor(math.log10(x))
-    return Fraction(10) ** k
+    """A power of ten not above ``x``, as an exact Fraction (``MAX_DELTA`` for a huge or odd ``x``)."""
+    if not (math.isfinite(x) and x > 0):
+        return MAX_DELTA
+    return Fraction(10) ** max(math.floor(math.log10(x)), -300)
 
 
-def _rational_below(x: arb) -> Fraction:
-    """A short rational not above the ball ``x`` (8 significant digits)."""
+def _rational_below(x: arb) -> Fraction | None:
+    """A short rational not above the ball ``x`` (8 significant digits); None unless ``x > 0``."""
+    if not (x > 0 and x.is_finite()):
+        return None
     lo = arb_to_fraction(x.lower())
-    scale = Fraction(10) ** (7 - math.floor(math.log10(float(lo))))
+    if lo <= 0:
+        return None
+    scale = Fraction(10) ** (7 - math.floor(log_of(lo) / math.log(10)))
     return Fraction(math.floor(lo * scale)) / scale
 
 
@@ -145,6 +150,8 @@ def construct(design: Design, comp: CompatibilityReport, signal: SwitchingSignal
         rho_exact = data.rho_y0_exact
         x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
             data.rho_y0 * fraction_to_arb(1 - delta))
+        if x0 is None:
+            continue
         # the edge's first or second agent moved to the boundary (the other edges at that agent
         # may have narrower funnels); a few edges at most
         for edge in edges[:MAX_TRIES]:
@@ -185,7 +192,10 @@ def counterexample(
     design: Design, comp: CompatibilityReport, signal: SwitchingSignal, *, simulate: bool = True
 ) -> CounterexampleReport | None:
     """Construct, prove and (with ``simulate``) simulate the counterexample for the report."""
-    built = construct(design, comp, signal)
+    try:
+        built = construct(design, comp, signal)
+    except (ArithmeticError, ValueError):  # a ball too wide or a number out of range: no construction
+        return None
     if built is None:
         return None
     state = built.design.initial_state
