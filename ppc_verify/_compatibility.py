@@ -28,10 +28,10 @@ from typing import TYPE_CHECKING
 from flint import arb
 
 from ._balls import arb_to_fraction, fraction_to_arb, working_precision
-from ._budget import Deadline
+from ._budget import Deadline, time_limit
 from ._design import Design, ExponentialPerformance
 from ._errors import BudgetExceeded
-from ._numbers import format_exact
+from ._numbers import finite_float, format_exact
 from ._performance import PerformanceFunction, edge_functions
 from ._report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
@@ -331,7 +331,7 @@ def _decide_exponential(f: _ExpSum) -> _Decision:
     s0 = (v0 > 0) - (v0 < 0)
     s_inf = f.tail_sign()
     r = f.critical_ratio()
-    candidates: list[tuple[float, Fraction | None, str]] = [(float(v0), Fraction(0), format_exact(v0))]
+    candidates: list[tuple[float, Fraction | None, str]] = [(_key(v0), Fraction(0), format_exact(v0))]
     if r is None:
         window = _piece_window(f, Fraction(0), None, s0, s_inf)
     else:
@@ -350,22 +350,29 @@ def _decide_exponential(f: _ExpSum) -> _Decision:
         if s_star != 0 and not (f.sign_at(t_lo) == s_star == f.sign_at(t_hi)):
             return _Decision(holds=None, method="closed form (exponential sum)",
                              reason="the sign near the critical point could not be proven")
-        candidates.append((float(f_ball.mid()), (t_lo + t_hi) / 2, _enclosure_text(f_ball)))
+        mid = float(f_ball.mid()) if f_ball.is_finite() else -math.inf
+        candidates.append((mid if math.isfinite(mid) else -math.inf, (t_lo + t_hi) / 2, _enclosure_text(f_ball)))
         first = _piece_window(f, Fraction(0), t_hi if s_star != 0 else t_lo, s0, s_star)
         second = _piece_window(f, t_lo if s_star != 0 else t_hi, None, s_star, s_inf)
         window = None if first is None or second is None else first + second
         if s_star == 0:
             window = (window or []) + [(t_lo, t_hi)]
-    candidates.append((float(f.c0), None, format_exact(f.c0)))
+    candidates.append((_key(f.c0), None, format_exact(f.c0)))
     value, worst_t, text = min(candidates, key=lambda c: c[0])
     if window is None:
         return _Decision(holds=None, method="closed form (exponential sum)",
                          reason="a crossing time could not be bracketed")
     window = _merge(window)
     return _Decision(
-        holds=not window, window=window, worst_t=worst_t, margin=text, margin_value=value,
-        method="closed form (exponential sum)",
+        holds=not window, window=window, worst_t=worst_t, margin=text,
+        margin_value=value if math.isfinite(value) else None, method="closed form (exponential sum)",
     )
+
+
+def _key(q: Fraction) -> float:
+    """``q`` as a float for ranking (±inf beyond the float range)."""
+    value = finite_float(q)
+    return value if value is not None else (math.inf if q > 0 else -math.inf)
 
 
 # --------------------------------------------------------------------------- branch and bound
@@ -517,14 +524,19 @@ def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline
     family = exponential_family_sum(fy, fz)
     if family is not None:
         return _decide_exponential(family)
+    # a hard limit too: one enclosure of a hostile expression can take long by itself
     try:
-        m = margin_expression(fy, fz)
-    except (ValueError, TypeError) as exc:
-        return _Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
-    closed = exponential_sum(m)
-    if closed is not None:
-        return _decide_exponential(closed)
-    return _decide_general(m, deadline)
+        with time_limit(deadline.remaining(), "F1"):
+            try:
+                m = margin_expression(fy, fz)
+            except (ValueError, TypeError) as exc:
+                return _Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
+            closed = exponential_sum(m)
+            if closed is not None:
+                return _decide_exponential(closed)
+            return _decide_general(m, deadline)
+    except BudgetExceeded:
+        return _Decision(holds=None, reason="time budget exhausted before F1 was decided")
 
 
 def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:

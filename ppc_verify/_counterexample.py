@@ -21,9 +21,10 @@ from typing import TYPE_CHECKING, Any
 import sympy
 from flint import arb
 
+from ._budget import time_limit
 from ._compatibility import active_edge_pairs, margin_expression
 from ._design import Design, InitialState
-from ._errors import InputError
+from ._errors import BudgetExceeded, InputError
 from ._interval import ArbFunction, Undefined, UnsupportedExpression, arb_to_fraction, fraction_to_arb
 from ._interval import working_precision as _precision
 from ._numbers import exact_to_json, log_of
@@ -40,6 +41,8 @@ SHARE = Fraction(1, 4)
 MAX_DELTA = Fraction(1, 10)
 MAX_TRIES = 8
 """Edges of one failing pair tried before giving up on a construction."""
+CONSTRUCTION_SECONDS = 10.0
+"""Time for building and proving the counterexample (before its simulation)."""
 SIMULATION_SECONDS = 30.0
 """Wall time of the counterexample's simulation."""
 
@@ -146,7 +149,9 @@ def construct(design: Design, comp: CompatibilityReport, signal: SwitchingSignal
     for data, edges in _failing_groups(design, comp, signal):
         limits = [float(v) for v in (segment, data.window_end, design.simulation.horizon) if v is not None]
         target = min(limits) * float(SHARE)
-        delta = min(MAX_DELTA, _short_below(target * float(data.gap.lower()) / float(data.rho_y0.upper())))
+        with _precision(128):
+            ratio = float((data.gap / data.rho_y0).lower())  # arb: no overflow for huge ρ
+        delta = min(MAX_DELTA, _short_below(target * ratio))
         rho_exact = data.rho_y0_exact
         x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
             data.rho_y0 * fraction_to_arb(1 - delta))
@@ -193,8 +198,9 @@ def counterexample(
 ) -> CounterexampleReport | None:
     """Construct, prove and (with ``simulate``) simulate the counterexample for the report."""
     try:
-        built = construct(design, comp, signal)
-    except (ArithmeticError, ValueError):  # a ball too wide or a number out of range: no construction
+        with time_limit(CONSTRUCTION_SECONDS, "counterexample"):
+            built = construct(design, comp, signal)
+    except (ArithmeticError, ValueError, BudgetExceeded):  # a ball too wide, a number out of range
         return None
     if built is None:
         return None

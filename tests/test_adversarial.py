@@ -23,7 +23,7 @@ import pytest
 
 from ppc_verify._cli import main
 
-from .conftest import EXAMPLE, ROOT
+from .conftest import COMPATIBLE, ROOT
 
 CORPUS = Path(__file__).resolve().parent / "adversarial"
 CASE_DIRS = sorted(p for p in CORPUS.iterdir() if p.is_dir())
@@ -144,7 +144,7 @@ def test_corpus_covers_the_issue() -> None:
 
 
 def _example_text() -> str:
-    return EXAMPLE.read_text(encoding="utf-8")
+    return COMPATIBLE.read_text(encoding="utf-8")  # a passing design
 
 
 def test_ten_megabyte_file_is_refused_quickly(tmp_path: Path) -> None:
@@ -274,7 +274,7 @@ def test_ten_megabyte_file_by_subprocess(tmp_path: Path) -> None:
 
 def test_several_files_worst_outcome_wins() -> None:
     """SPEC §4 on several files: one report each, in order; invalid input dominates a failure."""
-    passing = str(EXAMPLE)
+    passing = str(COMPATIBLE)
     failing = str(CORPUS / "all-graphs-empty" / "design.json")
     invalid = str(CORPUS / "nan-rate" / "design.json")
     for files, expected in (

@@ -387,10 +387,12 @@ def generate() -> None:
     )
     check_raw(
         "big-rho0-family",
-        0,
+        1,
         replaced("n", '"rho0": 5', '"rho0": 1e330'),
+        contains=["F1 fails: the conditions of Theorem 1 hold"],
         note="rho_y = (1e330 - 0.1)e^{-t} + 0.1: alpha_y = 1 - 1e-331 < 1.5 = claim, "
-        "C2 holds; A3 holds (huge funnel) -> 0",
+        "C2 holds; A3 holds (huge funnel); but -rho_y'(0) ~ 1e330 > rho_z(0) = 5: F1 fails at t = 0 "
+        "and the counterexample is proven -> 1",
     )
     check_raw(
         "huge-initial-error",
