@@ -51,6 +51,8 @@ DESIGN_BUDGET_FACTOR = 2.0
 """ᾱ of all of a design's performance functions together gets this many times ``--budget``."""
 MIN_FUNCTION_BUDGET = 0.5
 """Seconds every performance function gets even when the design's budget is spent."""
+NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
+"""Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
 
 
 def missing_gains(design: Design) -> list[str]:
@@ -209,7 +211,10 @@ def check(
         reason=a2.reason,
     )
     a3 = assumption3_initial(design, signal)
-    compat = compatibility_report(design, signal, simulate=simulate, budget_seconds=budget_seconds)
+    unusable = next((f"rho_{w}: {b.problem}" for w, b in bars.items() if b.problem), None)
+    compat = compatibility_report(
+        design, signal, simulate=simulate, budget_seconds=budget_seconds, unusable=unusable
+    )
     simulation = validation_report(design) if simulate else SimulationReport(
         status="skipped", message="--no-simulate"
     )
@@ -225,10 +230,15 @@ def check(
 
 
 def compatibility_report(
-    design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float
+    design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float,
+    unusable: str | None = None,
 ) -> CompatibilityReport:
-    """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample."""
+    """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample.
+    ``unusable``: why a performance function cannot be used (then F1 is not checked)."""
     from ._compatibility import compatibility
+
+    if unusable is not None:
+        return CompatibilityReport(holds=None, reason=f"{NOT_CHECKED}: {unusable}")
 
     compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
     if compat.holds is False:
@@ -280,6 +290,8 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
     compat = report.compatibility
     if compat is None or compat.holds is True or demonstrated(report):
         return []
+    if compat.reason is not None and compat.reason.startswith(NOT_CHECKED):
+        return []  # the design fails on its performance functions already
     if compat.holds is None:
         return [f"F1 (funnel compatibility, not part of the paper) could not be decided: {compat.reason}"]
     where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
