@@ -11,7 +11,8 @@ Two deciders, both rigorous:
   has at most one critical point, so it is monotone on at most two pieces; each sign change is
   isolated by arb bisection between rationals whose signs are proven;
 * interval branch-and-bound on ``[0, T]`` (arb balls, with a mean-value form) plus a tail
-  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression.
+  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression
+  (`ppc_verify._compatibility_bounds`).
 
 The window is an outer enclosure: F1 holds outside it. Undecided is ``holds = None`` with a
 reason, never a guess.
@@ -60,22 +61,12 @@ PREC = 128
 """Working precision (bits) of the arb evaluations."""
 ROOT_WIDTH = Fraction(1, 2**56)
 """Crossing times are isolated to this width (relative to max(1, t))."""
-TAIL_STARTS = [Fraction(2) ** k for k in range(-2, 21)]
-"""Where the branch-and-bound tries to prove the tail ``[T, ∞)`` positive."""
-SIGN_WIDTH = Fraction(1, 2**42)
-"""Boxes straddling 0 are split down to this width (relative to max(1, t))."""
-MIN_WIDTH = Fraction(1, 10**7)
-"""Boxes that may hold the minimum are split down to this width (relative to max(1, t))."""
-TAIL_SHARPENING = 6
-"""Doublings of ``T`` tried after the tail is first proven positive."""
-MAX_BOXES = 40_000
-"""Box evaluations of one branch-and-bound run."""
 LISTED_EDGES = 1000
 """Edges listed per (ρ_y, ρ_z) pair in the report (``count`` has them all)."""
 
 
 @dataclass
-class _Decision:
+class Decision:
     """The decision for one margin function (exact intervals; converted to floats at the end)."""
 
     holds: bool | None
@@ -117,7 +108,7 @@ def active_edge_pairs(
 # --------------------------------------------------------------------------- arb helpers
 
 
-def _ball(lo: Fraction, hi: Fraction) -> arb:
+def arb_ball(lo: Fraction, hi: Fraction) -> arb:
     a, b = fraction_to_arb(lo), fraction_to_arb(hi)
     return a if lo == hi else a.union(b)
 
@@ -130,11 +121,11 @@ def _sign(x: arb) -> int | None:
     return 0 if x.is_exact() and x.is_zero() else None
 
 
-def _lower(x: arb) -> Fraction:
+def lower_end(x: arb) -> Fraction:
     return arb_to_fraction(x.lower())
 
 
-def _upper(x: arb) -> Fraction:
+def upper_end(x: arb) -> Fraction:
     return arb_to_fraction(x.upper())
 
 
@@ -145,11 +136,11 @@ def _decimal(q: Fraction, up: bool) -> str:
     return str(context.divide(decimal.Decimal(q.numerator), decimal.Decimal(q.denominator)))
 
 
-def _enclosure_text(x: arb) -> str:
+def enclosure_text(x: arb) -> str:
     """``[lo, hi]``: the ball as an interval of decimals rounded outward."""
     if not x.is_finite():
         return "[-inf, inf]"
-    return f"[{_decimal(_lower(x), up=False)}, {_decimal(_upper(x), up=True)}]"
+    return f"[{_decimal(lower_end(x), up=False)}, {_decimal(upper_end(x), up=True)}]"
 
 
 def _float_down(q: Fraction) -> float:
@@ -166,7 +157,7 @@ def _float_up(q: Fraction) -> float:
     return f if q == f == 0 else math.nextafter(f, math.inf)
 
 
-def _merge(window: list[Interval]) -> list[Interval]:
+def merge_intervals(window: list[Interval]) -> list[Interval]:
     """Union of intervals (sorted; touching ones joined)."""
     out: list[Interval] = []
     for lo, hi in sorted(window, key=lambda w: w[0]):
@@ -325,7 +316,7 @@ def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
     return sign_of_constant(value)
 
 
-def _decide_exponential(f: _ExpSum) -> _Decision:
+def decide_exponential(f: _ExpSum) -> Decision:
     """The closed form: at most one interior critical point, so at most two monotone pieces."""
     v0 = f.c0 + sum((c for c, _ in f.terms), Fraction(0))
     s0 = (v0 > 0) - (v0 < 0)
@@ -341,17 +332,17 @@ def _decide_exponential(f: _ExpSum) -> _Decision:
             t_ball = (fraction_to_arb(r).log()) / fraction_to_arb(l2 - l1)
             f_ball = f.at(t_ball)
         if s_star is None:
-            return _Decision(
+            return Decision(
                 holds=None, method="closed form (exponential sum)",
-                reason=f"the margin at its critical point t* = {_enclosure_text(t_ball)} cannot be "
-                f"told from 0: {_enclosure_text(f_ball)}",
+                reason=f"the margin at its critical point t* = {enclosure_text(t_ball)} cannot be "
+                f"told from 0: {enclosure_text(f_ball)}",
             )
-        t_lo, t_hi = _lower(t_ball), _upper(t_ball)
+        t_lo, t_hi = lower_end(t_ball), upper_end(t_ball)
         if s_star != 0 and not (f.sign_at(t_lo) == s_star == f.sign_at(t_hi)):
-            return _Decision(holds=None, method="closed form (exponential sum)",
+            return Decision(holds=None, method="closed form (exponential sum)",
                              reason="the sign near the critical point could not be proven")
         mid = float(f_ball.mid()) if f_ball.is_finite() else -math.inf
-        candidates.append((mid if math.isfinite(mid) else -math.inf, (t_lo + t_hi) / 2, _enclosure_text(f_ball)))
+        candidates.append((mid if math.isfinite(mid) else -math.inf, (t_lo + t_hi) / 2, enclosure_text(f_ball)))
         first = _piece_window(f, Fraction(0), t_hi if s_star != 0 else t_lo, s0, s_star)
         second = _piece_window(f, t_lo if s_star != 0 else t_hi, None, s_star, s_inf)
         window = None if first is None or second is None else first + second
@@ -360,10 +351,10 @@ def _decide_exponential(f: _ExpSum) -> _Decision:
     candidates.append((_key(f.c0), None, format_exact(f.c0)))
     value, worst_t, text = min(candidates, key=lambda c: c[0])
     if window is None:
-        return _Decision(holds=None, method="closed form (exponential sum)",
+        return Decision(holds=None, method="closed form (exponential sum)",
                          reason="a crossing time could not be bracketed")
-    window = _merge(window)
-    return _Decision(
+    window = merge_intervals(window)
+    return Decision(
         holds=not window, window=window, worst_t=worst_t, margin=text,
         margin_value=value if math.isfinite(value) else None, method="closed form (exponential sum)",
     )
@@ -375,168 +366,29 @@ def _key(q: Fraction) -> float:
     return value if value is not None else (math.inf if q > 0 else -math.inf)
 
 
-# --------------------------------------------------------------------------- branch and bound
-
-
-class _Enclose:
-    """Enclosures of ``m`` on boxes: the natural one intersected with a mean-value form."""
-
-    def __init__(self, m: sympy.Expr) -> None:
-        import sympy
-
-        from ._expressions import T
-        from ._interval import ArbFunction
-
-        self.f = ArbFunction(m)
-        self.df = ArbFunction(sympy.diff(m, T))
-
-    def box(self, a: Fraction, b: Fraction) -> arb:
-        x = _ball(a, b)
-        natural = self.f(x)
-        mid = fraction_to_arb((a + b) / 2)
-        try:
-            mean = self.f(mid) + self.df(x) * (x - mid)
-        except ArithmeticError:  # _interval.Undefined: no mean-value enclosure here
-            return natural
-        both = natural.intersection(mean)
-        return both if both.is_finite() else natural
-
-    def point(self, t: Fraction) -> arb:
-        return self.f(fraction_to_arb(t))
-
-
-def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fraction | None]:
-    """A ``T`` with ``m > 0`` proven on ``[T, ∞)``, and the enclosure's lower end there (a few
-    more doublings after the first success sharpen that lower end, which bounds the infimum)."""
-    found: tuple[Fraction | None, Fraction | None] = (None, None)
-    extra = 0
-    from ._interval import Undefined, eval_ext
-
-    for start in TAIL_STARTS:
-        deadline.check("F1 tail")
-        try:
-            tail = eval_ext(m, start)
-        except Undefined:
-            continue
-        if isinstance(tail.lo, Fraction) and tail.lo > 0:
-            if found[1] is not None and tail.lo <= found[1] * Fraction(1001, 1000):
-                break
-            found = (start, tail.lo)
-        if found[0] is not None:
-            extra += 1
-            if extra > TAIL_SHARPENING:
-                break
-    return found
-
-
-def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Interval], arb, Fraction, bool]:
-    """Branch-and-bound on ``[0, end]``: the suspect boxes (lower end ≤ 0), an enclosure of the
-    minimum, the best point found, and whether some point or box is proven negative."""
-    queue: list[tuple[Fraction, Fraction]] = [(Fraction(0), end)]
-    suspects: list[Interval] = []
-    best_t, best_ball = Fraction(0), arb("inf")
-    try:
-        best_ball = enc.point(Fraction(0))
-    except ArithmeticError:  # _interval.Undefined: m(0) has no enclosure (e.g. rho' infinite at 0)
-        pass
-    leaf_low: Fraction | None = None
-    negative = bool(best_ball < 0)
-    evaluations = 0
-    while queue:
-        a, b = queue.pop(0)
-        evaluations += 1
-        if evaluations > MAX_BOXES or deadline.expired():
-            suspects += [(a, b), *queue]
-            return suspects, best_ball.union(arb("-inf")), best_t, negative
-        mid = (a + b) / 2
-        scale = max(Fraction(1), b)
-        try:
-            v, pm = enc.box(a, b), enc.point(mid)
-        except ArithmeticError:  # _interval.Undefined
-            v = pm = arb("nan")
-        if pm.is_finite() and pm.upper() < best_ball.upper():
-            best_t, best_ball = mid, pm
-        negative = negative or bool(pm < 0) or bool(v < 0)
-        if not v.is_finite():
-            if b - a > SIGN_WIDTH * scale:
-                queue += [(a, mid), (mid, b)]
-            else:
-                suspects.append((a, b))
-                leaf_low = None if leaf_low is None else min(leaf_low, _lower(best_ball))
-            continue
-        lo = _lower(v)
-        best_hi = best_ball.upper()
-        near_min = (not best_hi.is_finite() or lo < _upper(best_hi)) and b - a > MIN_WIDTH * scale
-        straddles = lo <= 0 and not v < 0 and b - a > SIGN_WIDTH * scale
-        if near_min or straddles:
-            queue += [(a, mid), (mid, b)]
-            continue
-        leaf_low = lo if leaf_low is None else min(leaf_low, lo)
-        if lo <= 0:
-            suspects.append((a, b))
-    low = best_ball if leaf_low is None else fraction_to_arb(leaf_low).union(best_ball)
-    return suspects, low, best_t, negative
-
-
-def _decide_general(m: sympy.Expr, deadline: Deadline) -> _Decision:
-    """Branch-and-bound on ``[0, T]`` and a proven tail."""
-    from ._interval import UnsupportedExpression
-
-    method = "interval branch-and-bound with a proven tail"
-    try:
-        enc = _Enclose(m)
-        with working_precision(PREC):
-            start, tail_lo = _prove_tail(m, deadline)
-            end = start if start is not None else TAIL_STARTS[-1]
-            suspects, low, best_t, negative = _refine(enc, end, deadline)
-            if tail_lo is not None and fraction_to_arb(tail_lo) < low:
-                low = low.union(fraction_to_arb(tail_lo))
-    except UnsupportedExpression as exc:
-        return _Decision(holds=None, method=method, reason=f"F1 cannot be decided for this expression: {exc}")
-    except BudgetExceeded:
-        return _Decision(holds=None, method=method, reason="time budget exhausted before F1 was decided")
-    except ArithmeticError as exc:  # _interval.Undefined outside a box: no information
-        return _Decision(holds=None, method=method, reason=f"rho_z + d/dt rho_y cannot be enclosed: {exc}")
-    window = _merge(suspects + ([] if start is not None else [(end, None)]))
-    value = float(low.mid()) if low.is_finite() else None
-    worst = _Decision(holds=None, worst_t=best_t, margin=_enclosure_text(low),
-                      margin_value=value if value is not None and math.isfinite(value) else None, method=method)
-    if not window:
-        worst.holds = True
-        return worst
-    worst.window = window
-    if negative:
-        worst.holds = False
-        return worst
-    where = ", ".join(f"[{float(a):.6g}, {'inf' if b is None else f'{float(b):.6g}'}]" for a, b in window[:3])
-    worst.reason = (
-        f"rho_z + d/dt rho_y could not be shown positive on {where}"
-        + ("" if start is not None else f" (no tail beyond t = {end} proven positive)")
-        + f"; smallest enclosure {worst.margin}"
-    )
-    return worst
-
-
 # --------------------------------------------------------------------------- entry point
 
 
-def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> _Decision:
-    family = exponential_family_sum(fy, fz)
-    if family is not None:
-        return _decide_exponential(family)
-    # a hard limit too: one enclosure of a hostile expression can take long by itself
+def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> Decision:
+    # a hard limit too: one enclosure of a hostile expression (or an exact zero test of huge
+    # numbers) can take long by itself
     try:
         with time_limit(deadline.remaining(), "F1"):
+            family = exponential_family_sum(fy, fz)
+            if family is not None:
+                return decide_exponential(family)
             try:
                 m = margin_expression(fy, fz)
             except (ValueError, TypeError) as exc:
-                return _Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
+                return Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
             closed = exponential_sum(m)
             if closed is not None:
-                return _decide_exponential(closed)
-            return _decide_general(m, deadline)
+                return decide_exponential(closed)
+            from ._compatibility_bounds import decide_by_intervals
+
+            return decide_by_intervals(m, deadline)
     except BudgetExceeded:
-        return _Decision(holds=None, reason="time budget exhausted before F1 was decided")
+        return Decision(holds=None, reason="time budget exhausted before F1 was decided")
 
 
 def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:
@@ -544,7 +396,7 @@ def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:
 
 
 def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[list[int]],
-                 d: _Decision) -> EdgeCompatibility:
+                 d: Decision) -> EdgeCompatibility:
     worst = None
     if d.margin:
         worst = CompatibilityWorst(
@@ -583,6 +435,6 @@ def compatibility(
     worst = min(ranked, key=lambda pair: pair[0])[1] if ranked else None
     reasons = [f"edges {e.edges[:3]}: {e.reason}" for e in edges if e.holds is None and e.reason]
     return CompatibilityReport(
-        holds=holds, window=_window_floats(_merge(exact_windows)), worst=worst, edges=edges,
+        holds=holds, window=_window_floats(merge_intervals(exact_windows)), worst=worst, edges=edges,
         reason="; ".join(reasons) if holds is None else None,
     )

@@ -14,12 +14,8 @@ from hypothesis import strategies as st
 
 import ppc_verify as pv
 from ppc_verify._budget import Deadline
-from ppc_verify._compatibility import (
-    _decide_exponential,
-    _decide_general,
-    compatibility,
-    exponential_sum,
-)
+from ppc_verify._compatibility import compatibility, decide_exponential, exponential_sum
+from ppc_verify._compatibility_bounds import decide_by_intervals
 from ppc_verify._expressions import T
 from ppc_verify._topology import signal_of
 
@@ -97,11 +93,11 @@ def test_tangent_zero_is_a_failure_in_closed_form_and_undecided_by_intervals() -
     m = 1 - 4 * sympy.exp(-T) + 4 * sympy.exp(-2 * T)
     closed = exponential_sum(m)
     assert closed is not None
-    decision = _decide_exponential(closed)
+    decision = decide_exponential(closed)
     assert decision.holds is False
     (a, b), = decision.window
     assert b is not None and mpq(a) <= mp.log(2) <= mpq(b) and b - a < Fraction(1, 10**15)
-    general = _decide_general(m, Deadline(5.0))
+    general = decide_by_intervals(m, Deadline(5.0))
     assert general.holds is None and general.reason and "could not be shown positive" in general.reason
     assert any(mpq(lo) <= mp.log(2) <= (mpq(hi) if hi is not None else mp.inf) for lo, hi in general.window)
 
@@ -122,7 +118,7 @@ def test_piecewise_margin_by_branch_and_bound() -> None:
 
 def test_unsupported_node_is_undecided_not_guessed() -> None:
     m = sympy.exp(-T) + sympy.Function("f")(T)
-    decision = _decide_general(m, Deadline(1.0))
+    decision = decide_by_intervals(m, Deadline(1.0))
     assert decision.holds is None and decision.reason
 
 
@@ -143,8 +139,8 @@ def test_closed_form_agrees_with_branch_and_bound(c0: Fraction, a: Fraction, c: 
     m = q(c0) + q(a) * sympy.exp(-q(c) * T) - q(d) * sympy.exp(-q(g) * T)
     closed = exponential_sum(m)
     assert closed is not None
-    exact = _decide_exponential(closed)
-    general = _decide_general(m, Deadline(20.0))
+    exact = decide_exponential(closed)
+    general = decide_by_intervals(m, Deadline(20.0))
     assert exact.holds is not None
     assert general.holds in (exact.holds, None)
     if general.holds is None:

@@ -192,15 +192,19 @@ def test_counterexample_in_two_dimensions_moves_the_first_coordinate() -> None:
     assert report.verdict == "fail"
 
 
-def test_undecided_f1_is_a_warning_with_its_reason() -> None:
-    # a Piecewise rho_y goes to the branch-and-bound; with (almost) no time it cannot decide
+def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a Piecewise rho_y goes to the branch-and-bound; allowed a single box it cannot decide
+    import ppc_verify._compatibility_bounds as bounds
+
+    monkeypatch.setattr(bounds, "MAX_BOXES", 1)
     data = json.loads(COMPATIBLE.read_text())
     data["performance"]["y"] = {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}
-    report = pv.check(pv.Design.model_validate(data), simulate=False, budget_seconds=1e-4)
+    design = pv.Design.model_validate(data)
+    report = pv.check(design, simulate=False)
     assert report.compatibility is not None and report.compatibility.holds is None
-    assert report.compatibility.reason and "time budget" in report.compatibility.reason
+    assert report.compatibility.reason and "could not be shown positive" in report.compatibility.reason
     (warning,) = report.warnings
     assert warning.startswith("F1 (funnel compatibility, not part of the paper) could not be decided")
-    assert not any(line.startswith("F1") for line in report.failures)
-    strict = pv.check(pv.Design.model_validate(data), simulate=False, budget_seconds=1e-4, strict=True)
+    assert report.verdict == "pass" and not report.failures
+    strict = pv.check(design, simulate=False, strict=True)
     assert strict.verdict == "fail" and any(line.startswith("F1") for line in strict.failures)
