@@ -581,8 +581,17 @@ def _real_alpha_available() -> bool:
 needs_alpha = pytest.mark.skipif(not _real_alpha_available(), reason="ppc_verify._alpha is not usable yet")
 
 
+COMPATIBLE = EXAMPLE.with_name("hou-cheng-2024-compatible.json")
+"""The paper's example with rho_y rate 1: funnel compatibility (F1) holds, so gains can pass check."""
+
+
+@pytest.fixture(scope="module")
+def compatible() -> Design:
+    return load_design(COMPATIBLE)
+
+
 @needs_alpha
-def test_end_to_end_synthesized_design_passes_check(bare: Design) -> None:
+def test_end_to_end_synthesized_design_passes_check(bare: Design, compatible: Design) -> None:
     import ppc_verify
 
     cert = synthesize(bare, fixed={"phi": 1})
@@ -590,18 +599,26 @@ def test_end_to_end_synthesized_design_passes_check(bare: Design) -> None:
     assert cert.alpha_bar == {"y": AY, "z": AZ}
     out = cert.design_with_gains(bare)
     report = ppc_verify.check(out, simulate=False)
-    assert report.verdict == "pass", report.failures
+    # C0-C5 hold, but the paper's funnels fail F1 at t = 0 and no gains can change that
+    assert all(c.holds for c in report.conditions) and report.compatibility is not None
+    assert report.verdict == "fail" and [f[:8] for f in report.failures] == ["F1 fails"]
     assert [c.slack for c in report.conditions] == [c.slack for c in cert.conditions]
+    blank = compatible.model_copy(update={"gains": Gains()})
+    cert = synthesize(blank, fixed={"phi": 1})
+    assert_certified(cert, F(49, 50), AZ)
+    report = ppc_verify.check(cert.design_with_gains(blank), simulate=False)
+    assert report.verdict == "pass", report.failures
 
 
 @needs_alpha
 @pytest.mark.parametrize("objective", ["max-margin", "min-phi", "repair"])
-def test_end_to_end_every_objective(example: Design, bare: Design, objective: str) -> None:
+def test_end_to_end_every_objective(compatible: Design, objective: str) -> None:
     import ppc_verify
 
-    design = with_gains(example, h5=F(7, 5)) if objective == "repair" else bare
+    blank = compatible.model_copy(update={"gains": Gains()})
+    design = with_gains(compatible, h5=F(7, 5)) if objective == "repair" else blank
     cert = synthesize(design, objective=objective)
-    assert_certified(cert)
+    assert_certified(cert, F(49, 50), AZ)
     report = ppc_verify.check(cert.design_with_gains(design), simulate=False)
     assert report.verdict == "pass", report.failures
 
