@@ -58,14 +58,17 @@ def design(k: int, kind: str) -> dict[str, Any]:
     rate_y, rate_z = 1.0 + 0.45 * u, 0.5 + 0.4 * (1 - u)
     family_y = {"family": "exponential", "rho0": _number(rho0), "rho_inf": _number(rho_inf),
                 "rate": _number(rate_y)}
-    family_z = {"family": "exponential", "rho0": _number(rho0), "rho_inf": _number(rho_inf),
+    # rho_z at twice rho_y's numbers: the same alpha_z (alpha is scale-free), and funnel
+    # compatibility (rho_z + d/dt rho_y > 0) holds at t = 0
+    family_z = {"family": "exponential", "rho0": _number(2 * rho0), "rho_inf": _number(2 * rho_inf),
                 "rate": _number(rate_z)}
     a, c = _number(rho0 - rho_inf), _number(rho_inf)
     if kind == "exponential":
         y, z = family_y, family_z
     elif kind == "expression-exp":
         y = family_y
-        z = {"expr": f"({_number(rho0)} - {c})*exp(-{_number(rate_z)}*t) + {c}"}
+        z0, z_inf = _number(2 * rho0), _number(2 * rho_inf)
+        z = {"expr": f"({z0} - {z_inf})*exp(-{_number(rate_z)}*t) + {z_inf}"}
     elif kind == "expression-two-exp":
         y = {"expr": f"{a}*exp(-{_number(rate_y * 0.9)}*t) + 0.05*exp(-3*t) + {c}"}
         z = family_z

@@ -25,7 +25,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"  # a passing design
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
        "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
