@@ -53,6 +53,8 @@ DESIGN_BUDGET_FACTOR = 2.0
 """ᾱ of all of a design's performance functions together gets this many times ``--budget``."""
 MIN_FUNCTION_BUDGET = 0.5
 """Seconds every performance function gets even when the design's budget is spent."""
+NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
+"""Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
 
 
 def missing_gains(design: Design) -> list[str]:
@@ -239,7 +241,10 @@ def check(
         unused_graphs=unused_graphs(design, signal),
     )
     a3 = assumption3_initial(design, signal)
-    compat = compatibility_report(design, signal, simulate=simulate, budget_seconds=budget_seconds)
+    unusable = next((f"rho_{w}: {b.problem}" for w, b in bars.items() if b.problem), None)
+    compat = compatibility_report(
+        design, signal, simulate=simulate, budget_seconds=budget_seconds, unusable=unusable
+    )
     simulation = validation_report(design) if simulate else SimulationReport(
         status="skipped", message="--no-simulate"
     )
@@ -249,21 +254,27 @@ def check(
         simulation=simulation, compatibility=compat, strict=strict,
         falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
     )
-    report.warnings = compatibility_warnings(report)
+    report.warnings = [] if strict else compatibility_warnings(report)
     report.failures = failures_of(report)
     report.verdict = "fail" if report.failures else "pass"
     return report
 
 
 def compatibility_report(
-    design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float
+    design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float,
+    unusable: str | None = None,
 ) -> CompatibilityReport:
-    """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample."""
+    """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample.
+    ``unusable``: why a performance function cannot be used (then F1 is not checked)."""
     from ._compatibility import compatibility
-    from ._counterexample import counterexample
+
+    if unusable is not None:
+        return CompatibilityReport(holds=None, reason=f"{NOT_CHECKED}: {unusable}")
 
     compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
     if compat.holds is False:
+        from ._counterexample import counterexample  # sympy: only when F1 fails
+
         compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
     return compat
 
@@ -293,11 +304,14 @@ def _counterexample_line(report: CheckReport) -> str:
         found.status == "funnel-breach" and found.t_event is not None and found.which
     ) else "must leave a funnel"
     bound = f", provably before t = {found.t_bound:.4g} whatever the control" if found.t_bound else ""
-    worst = compat.worst.margin if compat.worst else "< 0"
+    worst = ""
+    if compat.worst is not None:
+        at = "t -> inf" if compat.worst.t is None else f"t = {compat.worst.t:.6g}"
+        worst = f"; min rho_z + d/dt rho_y = {compat.worst.margin} at {at}"
     return (
         f"F1 fails: {lead}: from an initial state inside both funnels (edge {found.edge} at "
-        f"y^ = 1 - {found.delta}, z^ = 0; see compatibility.counterexample), the closed loop {when}{bound}; "
-        f"rho_z + d/dt rho_y = {worst} at t = 0 (funnel compatibility, not part of the paper)"
+        f"y^ = 1 - {found.delta}, z^ = 0; see compatibility.counterexample), the closed loop {when}{bound}"
+        f"{worst} (funnel compatibility, not part of the paper)"
     )
 
 
@@ -307,13 +321,15 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
     compat = report.compatibility
     if compat is None or compat.holds is True or demonstrated(report):
         return []
+    if compat.reason is not None and compat.reason.startswith(NOT_CHECKED):
+        return []  # the design fails on its performance functions already
     if compat.holds is None:
         return [f"F1 (funnel compatibility, not part of the paper) could not be decided: {compat.reason}"]
     where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
     return [
         f"F1 (funnel compatibility, not part of the paper) fails for t in {where}: there "
         "-d/dt rho_y >= rho_z, so an edge near its position boundary cannot move inward as fast as "
-        "the boundary; the design passes Theorem 1 but its funnels may be left (--strict fails it)"
+        "the boundary, and a funnel may be left even where the conditions of Theorem 1 hold (--strict fails it)"
     ]
 
 

@@ -11,7 +11,8 @@ Two deciders, both rigorous:
   has at most one critical point, so it is monotone on at most two pieces; each sign change is
   isolated by arb bisection between rationals whose signs are proven;
 * interval branch-and-bound on ``[0, T]`` (arb balls, with a mean-value form) plus a tail
-  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression.
+  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression
+  (`ppc_verify._compatibility_bounds`).
 
 The window is an outer enclosure: F1 holds outside it. Undecided is ``holds = None`` with a
 reason, never a guess.
@@ -19,34 +20,28 @@ reason, never a guess.
 
 from __future__ import annotations
 
+import decimal
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
-import sympy
 from flint import arb
 
-from ._budget import Deadline
-from ._design import Design
+from ._balls import arb_to_fraction, fraction_to_arb, working_precision
+from ._budget import Deadline, time_limit
+from ._design import Design, ExponentialPerformance
 from ._errors import BudgetExceeded
-from ._expressions import T
-from ._interval import (
-    ArbFunction,
-    Undefined,
-    UnsupportedExpression,
-    arb_to_fraction,
-    eval_ext,
-    fraction_to_arb,
-    sign_of_constant,
-    working_precision,
-)
-from ._numbers import format_exact
+from ._numbers import finite_float, format_exact
 from ._performance import PerformanceFunction, edge_functions
 from ._report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
 if TYPE_CHECKING:
+    import sympy
+
     from ._topology import SwitchingSignal
+
+# sympy and the interval evaluators load only for performance functions given as expressions
 
 __all__ = [
     "CompatibilityResult",
@@ -66,18 +61,12 @@ PREC = 128
 """Working precision (bits) of the arb evaluations."""
 ROOT_WIDTH = Fraction(1, 2**56)
 """Crossing times are isolated to this width (relative to max(1, t))."""
-TAIL_STARTS = [Fraction(2) ** k for k in range(-2, 21)]
-"""Where the branch-and-bound tries to prove the tail ``[T, ∞)`` positive."""
-SIGN_WIDTH = Fraction(1, 2**42)
-"""Boxes straddling 0 are split down to this width (relative to max(1, t))."""
-MIN_WIDTH = Fraction(1, 10**7)
-"""Boxes that may hold the minimum are split down to this width (relative to max(1, t))."""
-MAX_BOXES = 40_000
-"""Box evaluations of one branch-and-bound run."""
+LISTED_EDGES = 1000
+"""Edges listed per (ρ_y, ρ_z) pair in the report (``count`` has them all)."""
 
 
 @dataclass
-class _Decision:
+class Decision:
     """The decision for one margin function (exact intervals; converted to floats at the end)."""
 
     holds: bool | None
@@ -91,6 +80,10 @@ class _Decision:
 
 def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy.Expr:
     """``ρ_z(t) + ρ̇_y(t)`` as a sympy expression (parsed safely)."""
+    import sympy
+
+    from ._expressions import T
+
     return fz.sympy_expr() + sympy.diff(fy.sympy_expr(), T)
 
 
@@ -115,7 +108,7 @@ def active_edge_pairs(
 # --------------------------------------------------------------------------- arb helpers
 
 
-def _ball(lo: Fraction, hi: Fraction) -> arb:
+def arb_ball(lo: Fraction, hi: Fraction) -> arb:
     a, b = fraction_to_arb(lo), fraction_to_arb(hi)
     return a if lo == hi else a.union(b)
 
@@ -128,29 +121,43 @@ def _sign(x: arb) -> int | None:
     return 0 if x.is_exact() and x.is_zero() else None
 
 
-def _lower(x: arb) -> Fraction:
+def lower_end(x: arb) -> Fraction:
     return arb_to_fraction(x.lower())
 
 
-def _upper(x: arb) -> Fraction:
+def upper_end(x: arb) -> Fraction:
     return arb_to_fraction(x.upper())
 
 
-def _enclosure_text(x: arb) -> str:
-    return str(x.str(15, radius=True))
+def _decimal(q: Fraction, up: bool) -> str:
+    """``q`` to 16 significant digits, rounded toward +inf (``up``) or -inf: read as a decimal,
+    the text is still on the safe side."""
+    context = decimal.Context(prec=16, rounding=decimal.ROUND_CEILING if up else decimal.ROUND_FLOOR)
+    return str(context.divide(decimal.Decimal(q.numerator), decimal.Decimal(q.denominator)))
+
+
+def enclosure_text(x: arb) -> str:
+    """``[lo, hi]``: the ball as an interval of decimals rounded outward."""
+    if not x.is_finite():
+        return "[-inf, inf]"
+    return f"[{_decimal(lower_end(x), up=False)}, {_decimal(upper_end(x), up=True)}]"
 
 
 def _float_down(q: Fraction) -> float:
+    """A float below ``q`` by at least half an ulp, so that its shortest decimal is below too."""
     f = float(q)
-    return math.nextafter(f, -math.inf) if Fraction(f) > q else f
+    f = math.nextafter(f, -math.inf) if Fraction(f) > q else f
+    return f if q == f == 0 else math.nextafter(f, -math.inf)
 
 
 def _float_up(q: Fraction) -> float:
+    """A float above ``q`` by at least half an ulp (see `_float_down`)."""
     f = float(q)
-    return math.nextafter(f, math.inf) if Fraction(f) < q else f
+    f = math.nextafter(f, math.inf) if Fraction(f) < q else f
+    return f if q == f == 0 else math.nextafter(f, math.inf)
 
 
-def _merge(window: list[Interval]) -> list[Interval]:
+def merge_intervals(window: list[Interval]) -> list[Interval]:
     """Union of intervals (sorted; touching ones joined)."""
     out: list[Interval] = []
     for lo, hi in sorted(window, key=lambda w: w[0]):
@@ -204,8 +211,31 @@ class _ExpSum:
         return r
 
 
+def _exp_sum(c0: Fraction, terms: dict[Fraction, Fraction]) -> _ExpSum | None:
+    nonzero = tuple(sorted((c, lam) for lam, c in terms.items() if c != 0))
+    if len(nonzero) > 2 or (not nonzero and c0 == 0):
+        return None
+    return _ExpSum(c0, nonzero)
+
+
+def exponential_family_sum(fy: PerformanceFunction, fz: PerformanceFunction) -> _ExpSum | None:
+    """``ρ_z + ρ̇_y`` when both are of the exponential family (no sympy needed)."""
+    y, z = fy.spec, fz.spec
+    if not (isinstance(y, ExponentialPerformance) and isinstance(z, ExponentialPerformance)):
+        return None
+    if y.rate <= 0 or z.rate <= 0:
+        return None
+    terms = {z.rate: z.rho0 - z.rho_inf}
+    terms[y.rate] = terms.get(y.rate, Fraction(0)) - y.rate * (y.rho0 - y.rho_inf)
+    return _exp_sum(z.rho_inf, terms)
+
+
 def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
     """``expr`` as a constant plus at most two rational exponentials in ``t``, else None."""
+    import sympy
+
+    from ._expressions import T
+
     c0 = Fraction(0)
     terms: dict[Fraction, Fraction] = {}
     for term in sympy.Add.make_args(expr):
@@ -223,10 +253,7 @@ def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
             return None
         lam = -Fraction(int(rate.p), int(rate.q))
         terms[lam] = terms.get(lam, Fraction(0)) + c
-    nonzero = tuple(sorted((c, lam) for lam, c in terms.items() if c != 0))
-    if len(nonzero) > 2 or (not nonzero and c0 == 0):
-        return None
-    return _ExpSum(c0, nonzero)
+    return _exp_sum(c0, terms)
 
 
 def _bisect(f: _ExpSum, lo: Fraction, hi: Fraction, s_lo: int) -> tuple[Fraction, Fraction]:
@@ -270,184 +297,98 @@ def _piece_window(
     return [(p, hi)] if sp < 0 else [(lo, q)]
 
 
-def _decide_exponential(f: _ExpSum) -> _Decision:
+def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
+    """Sign of ``f(t*)``, ``t* = ln r / dl``: arb balls, and sympy's exact test for a zero."""
+    for bits in (PREC, 4 * PREC, 16 * PREC):
+        with working_precision(bits):
+            s = _sign(f.at(fraction_to_arb(r).log() / fraction_to_arb(dl)))
+        if s:
+            return s
+    import sympy
+
+    from ._interval import sign_of_constant
+
+    def q(x: Fraction) -> sympy.Expr:
+        return sympy.Rational(x.numerator, x.denominator)
+
+    # e^{-λ t*} = r^{-λ/dl}: an algebraic number, exact for sympy
+    value = q(f.c0) + sum(q(c) * q(r) ** (-q(lam) / q(dl)) for c, lam in f.terms)
+    return sign_of_constant(value)
+
+
+def decide_exponential(f: _ExpSum) -> Decision:
     """The closed form: at most one interior critical point, so at most two monotone pieces."""
     v0 = f.c0 + sum((c for c, _ in f.terms), Fraction(0))
     s0 = (v0 > 0) - (v0 < 0)
     s_inf = f.tail_sign()
     r = f.critical_ratio()
-    candidates: list[tuple[float, Fraction | None, str]] = [(float(v0), Fraction(0), format_exact(v0))]
+    candidates: list[tuple[float, Fraction | None, str]] = [(_key(v0), Fraction(0), format_exact(v0))]
     if r is None:
         window = _piece_window(f, Fraction(0), None, s0, s_inf)
     else:
         (_, l1), (_, l2) = f.terms
-        ts = sympy.log(sympy.Rational(r.numerator, r.denominator)) / sympy.Rational(
-            (l2 - l1).numerator, (l2 - l1).denominator
-        )
-        vs = sympy.Rational(f.c0.numerator, f.c0.denominator) + sum(
-            sympy.Rational(c.numerator, c.denominator) * sympy.exp(-sympy.Rational(lam.numerator, lam.denominator) * ts)
-            for c, lam in f.terms
-        )
-        s_star = sign_of_constant(vs)
+        s_star = _critical_sign(f, r, l2 - l1)
         with working_precision(PREC):
             t_ball = (fraction_to_arb(r).log()) / fraction_to_arb(l2 - l1)
             f_ball = f.at(t_ball)
         if s_star is None:
-            return _Decision(
+            return Decision(
                 holds=None, method="closed form (exponential sum)",
-                reason=f"the margin at its critical point t* = {_enclosure_text(t_ball)} cannot be "
-                f"told from 0: {_enclosure_text(f_ball)}",
+                reason=f"the margin at its critical point t* = {enclosure_text(t_ball)} cannot be "
+                f"told from 0: {enclosure_text(f_ball)}",
             )
-        t_lo, t_hi = _lower(t_ball), _upper(t_ball)
+        t_lo, t_hi = lower_end(t_ball), upper_end(t_ball)
         if s_star != 0 and not (f.sign_at(t_lo) == s_star == f.sign_at(t_hi)):
-            return _Decision(holds=None, method="closed form (exponential sum)",
+            return Decision(holds=None, method="closed form (exponential sum)",
                              reason="the sign near the critical point could not be proven")
-        candidates.append((float(f_ball.mid()), (t_lo + t_hi) / 2, _enclosure_text(f_ball)))
+        mid = float(f_ball.mid()) if f_ball.is_finite() else -math.inf
+        candidates.append((mid if math.isfinite(mid) else -math.inf, (t_lo + t_hi) / 2, enclosure_text(f_ball)))
         first = _piece_window(f, Fraction(0), t_hi if s_star != 0 else t_lo, s0, s_star)
         second = _piece_window(f, t_lo if s_star != 0 else t_hi, None, s_star, s_inf)
         window = None if first is None or second is None else first + second
         if s_star == 0:
             window = (window or []) + [(t_lo, t_hi)]
-    candidates.append((float(f.c0), None, format_exact(f.c0)))
+    candidates.append((_key(f.c0), None, format_exact(f.c0)))
     value, worst_t, text = min(candidates, key=lambda c: c[0])
     if window is None:
-        return _Decision(holds=None, method="closed form (exponential sum)",
+        return Decision(holds=None, method="closed form (exponential sum)",
                          reason="a crossing time could not be bracketed")
-    window = _merge(window)
-    return _Decision(
-        holds=not window, window=window, worst_t=worst_t, margin=text, margin_value=value,
-        method="closed form (exponential sum)",
+    window = merge_intervals(window)
+    return Decision(
+        holds=not window, window=window, worst_t=worst_t, margin=text,
+        margin_value=value if math.isfinite(value) else None, method="closed form (exponential sum)",
     )
 
 
-# --------------------------------------------------------------------------- branch and bound
-
-
-class _Enclose:
-    """Enclosures of ``m`` on boxes: the natural one intersected with a mean-value form."""
-
-    def __init__(self, m: sympy.Expr) -> None:
-        self.f = ArbFunction(m)
-        self.df = ArbFunction(sympy.diff(m, T))
-
-    def box(self, a: Fraction, b: Fraction) -> arb:
-        x = _ball(a, b)
-        natural = self.f(x)
-        mid = fraction_to_arb((a + b) / 2)
-        try:
-            mean = self.f(mid) + self.df(x) * (x - mid)
-        except Undefined:
-            return natural
-        both = natural.intersection(mean)
-        return both if both.is_finite() else natural
-
-    def point(self, t: Fraction) -> arb:
-        return self.f(fraction_to_arb(t))
-
-
-def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fraction | None]:
-    """The first ``T`` with ``m > 0`` proven on ``[T, ∞)``, and the enclosure's lower end there."""
-    for start in TAIL_STARTS:
-        deadline.check("F1 tail")
-        try:
-            tail = eval_ext(m, start)
-        except Undefined:
-            continue
-        if isinstance(tail.lo, Fraction) and tail.lo > 0:
-            return start, tail.lo
-    return None, None
-
-
-def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Interval], arb, Fraction, bool]:
-    """Branch-and-bound on ``[0, end]``: the suspect boxes (lower end ≤ 0), an enclosure of the
-    minimum, the best point found, and whether some point or box is proven negative."""
-    queue: list[tuple[Fraction, Fraction]] = [(Fraction(0), end)]
-    suspects: list[Interval] = []
-    best_t, best_ball = Fraction(0), enc.point(Fraction(0))
-    leaf_low: Fraction | None = None
-    negative = bool(best_ball < 0)
-    evaluations = 0
-    while queue:
-        a, b = queue.pop(0)
-        evaluations += 1
-        if evaluations > MAX_BOXES or deadline.expired():
-            suspects += [(a, b), *queue]
-            return suspects, best_ball.union(arb("-inf")), best_t, negative
-        mid = (a + b) / 2
-        scale = max(Fraction(1), b)
-        try:
-            v, pm = enc.box(a, b), enc.point(mid)
-        except Undefined:
-            v = pm = arb("nan")
-        if pm.is_finite() and pm.upper() < best_ball.upper():
-            best_t, best_ball = mid, pm
-        negative = negative or bool(pm < 0) or bool(v < 0)
-        if not v.is_finite():
-            if b - a > SIGN_WIDTH * scale:
-                queue += [(a, mid), (mid, b)]
-            else:
-                suspects.append((a, b))
-                leaf_low = None if leaf_low is None else min(leaf_low, _lower(best_ball))
-            continue
-        lo = _lower(v)
-        near_min = lo < _upper(best_ball) and b - a > MIN_WIDTH * scale
-        straddles = lo <= 0 and not v < 0 and b - a > SIGN_WIDTH * scale
-        if near_min or straddles:
-            queue += [(a, mid), (mid, b)]
-            continue
-        leaf_low = lo if leaf_low is None else min(leaf_low, lo)
-        if lo <= 0:
-            suspects.append((a, b))
-    low = best_ball if leaf_low is None else fraction_to_arb(leaf_low).union(best_ball)
-    return suspects, low, best_t, negative
-
-
-def _decide_general(m: sympy.Expr, deadline: Deadline) -> _Decision:
-    """Branch-and-bound on ``[0, T]`` and a proven tail."""
-    method = "interval branch-and-bound with a proven tail"
-    try:
-        enc = _Enclose(m)
-        with working_precision(PREC):
-            start, tail_lo = _prove_tail(m, deadline)
-            end = start if start is not None else TAIL_STARTS[-1]
-            suspects, low, best_t, negative = _refine(enc, end, deadline)
-            if tail_lo is not None and fraction_to_arb(tail_lo) < low:
-                low = low.union(fraction_to_arb(tail_lo))
-    except UnsupportedExpression as exc:
-        return _Decision(holds=None, method=method, reason=f"F1 cannot be decided for this expression: {exc}")
-    except BudgetExceeded:
-        return _Decision(holds=None, method=method, reason="time budget exhausted before F1 was decided")
-    window = _merge(suspects + ([] if start is not None else [(end, None)]))
-    worst = _Decision(holds=None, worst_t=best_t, margin=_enclosure_text(low),
-                      margin_value=float(low.mid()), method=method)
-    if not window:
-        worst.holds = True
-        return worst
-    worst.window = window
-    if negative:
-        worst.holds = False
-        return worst
-    where = ", ".join(f"[{float(a):.6g}, {'inf' if b is None else f'{float(b):.6g}'}]" for a, b in window[:3])
-    worst.reason = (
-        f"rho_z + d/dt rho_y could not be shown positive on {where}"
-        + ("" if start is not None else f" (no tail beyond t = {end} proven positive)")
-        + f"; smallest enclosure {worst.margin}"
-    )
-    return worst
+def _key(q: Fraction) -> float:
+    """``q`` as a float for ranking (±inf beyond the float range)."""
+    value = finite_float(q)
+    return value if value is not None else (math.inf if q > 0 else -math.inf)
 
 
 # --------------------------------------------------------------------------- entry point
 
 
-def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> _Decision:
+def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> Decision:
+    # a hard limit too: one enclosure of a hostile expression (or an exact zero test of huge
+    # numbers) can take long by itself
     try:
-        m = margin_expression(fy, fz)
-    except (ValueError, TypeError) as exc:
-        return _Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
-    closed = exponential_sum(m)
-    if closed is not None:
-        return _decide_exponential(closed)
-    return _decide_general(m, deadline)
+        with time_limit(deadline.remaining(), "F1"):
+            family = exponential_family_sum(fy, fz)
+            if family is not None:
+                return decide_exponential(family)
+            try:
+                m = margin_expression(fy, fz)
+            except (ValueError, TypeError) as exc:
+                return Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
+            closed = exponential_sum(m)
+            if closed is not None:
+                return decide_exponential(closed)
+            from ._compatibility_bounds import decide_by_intervals
+
+            return decide_by_intervals(m, deadline)
+    except BudgetExceeded:
+        return Decision(holds=None, reason="time budget exhausted before F1 was decided")
 
 
 def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:
@@ -455,14 +396,15 @@ def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:
 
 
 def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[list[int]],
-                 d: _Decision) -> EdgeCompatibility:
+                 d: Decision) -> EdgeCompatibility:
     worst = None
     if d.margin:
         worst = CompatibilityWorst(
             t=None if d.worst_t is None else float(d.worst_t), margin=d.margin, margin_value=d.margin_value
         )
     return EdgeCompatibility(
-        edges=edges, y=fy.path, z=fz.path, holds=d.holds, window=_window_floats(d.window),
+        edges=edges[:LISTED_EDGES], count=len(edges), y=fy.path, z=fz.path, holds=d.holds,
+        window=_window_floats(d.window),
         worst=worst, method=d.method, reason=d.reason,
     )
 
@@ -493,6 +435,6 @@ def compatibility(
     worst = min(ranked, key=lambda pair: pair[0])[1] if ranked else None
     reasons = [f"edges {e.edges[:3]}: {e.reason}" for e in edges if e.holds is None and e.reason]
     return CompatibilityReport(
-        holds=holds, window=_window_floats(_merge(exact_windows)), worst=worst, edges=edges,
+        holds=holds, window=_window_floats(merge_intervals(exact_windows)), worst=worst, edges=edges,
         reason="; ".join(reasons) if holds is None else None,
     )

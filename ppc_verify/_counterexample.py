@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -20,12 +21,13 @@ from typing import TYPE_CHECKING, Any
 import sympy
 from flint import arb
 
+from ._budget import time_limit
 from ._compatibility import active_edge_pairs, margin_expression
 from ._design import Design, InitialState
-from ._errors import InputError
+from ._errors import BudgetExceeded, InputError
 from ._interval import ArbFunction, Undefined, UnsupportedExpression, arb_to_fraction, fraction_to_arb
 from ._interval import working_precision as _precision
-from ._numbers import exact_to_json
+from ._numbers import exact_to_json, log_of
 from ._performance import PerformanceFunction
 from ._report import CompatibilityReport, CounterexampleReport
 
@@ -37,6 +39,10 @@ __all__ = ["Construction", "construct", "counterexample", "write_counterexample_
 SHARE = Fraction(1, 4)
 """The breach is aimed at this share of the first dwell segment (and of the F1 window)."""
 MAX_DELTA = Fraction(1, 10)
+MAX_TRIES = 8
+"""Edges of one failing pair tried before giving up on a construction."""
+CONSTRUCTION_SECONDS = 10.0
+"""Time for building and proving the counterexample (before its simulation)."""
 SIMULATION_SECONDS = 30.0
 """Wall time of the counterexample's simulation."""
 
@@ -54,7 +60,8 @@ class Construction:
 
 @dataclass(frozen=True)
 class _EdgeData:
-    edge: list[int]
+    """What the construction needs of one (ρ_y, ρ_z) pair that fails F1 at t = 0."""
+
     rho_y0: arb
     rho_y0_exact: Fraction | None
     gap: arb
@@ -67,23 +74,23 @@ def _at_zero(expr: sympy.Expr) -> arb:
         return ArbFunction(expr)(arb(0))
 
 
-def _failing_edge(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> _EdgeData | None:
-    """The first edge of the first graph with ``−ρ̇_y(0) − ρ_z(0) > 0`` proven."""
+def _failing_groups(
+    design: Design, comp: CompatibilityReport, signal: SwitchingSignal
+) -> Iterator[tuple[_EdgeData, list[list[int]]]]:
+    """Each (ρ_y, ρ_z) pair with ``−ρ̇_y(0) − ρ_z(0) > 0`` proven, with its edges in the first graph."""
     first = set(map(tuple, design.graphs[signal.cycle[0].graph]))
-    ends = {tuple(e): (r.window[0][1] if r.window and r.window[0][0] == 0 else None)
-            for r in comp.edges if r.holds is False for e in r.edges}
-    for (fy, fz, members) in active_edge_pairs(design, signal).values():
-        for edge in members:
-            if tuple(edge) not in first:
-                continue
-            data = _edge_data(fy, fz, edge, ends.get(tuple(edge)))
-            if data is not None:
-                return data
-    return None
+    ends = {(r.y, r.z): (r.window[0][1] if r.window and r.window[0][0] == 0 else None)
+            for r in comp.edges if r.holds is False}
+    for fy, fz, members in active_edge_pairs(design, signal).values():
+        in_first = [edge for edge in members if tuple(edge) in first]
+        if not in_first or (fy.path, fz.path) not in ends:
+            continue
+        data = _edge_data(fy, fz, ends[(fy.path, fz.path)])
+        if data is not None:
+            yield data, in_first
 
 
-def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, edge: list[int],
-               window_end: float | None) -> _EdgeData | None:
+def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
     try:
         m = margin_expression(fy, fz)
         rho_y0 = _at_zero(fy.sympy_expr())
@@ -93,19 +100,24 @@ def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, edge: list[int]
     if not (gap > 0 and rho_y0 > 0):
         return None
     exact = fy.exact_rational_at_zero()
-    return _EdgeData(edge, rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, m, window_end)
+    return _EdgeData(rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, m, window_end)
 
 
 def _short_below(x: float) -> Fraction:
-    """A power of ten not above ``x`` (``x > 0``), as an exact Fraction."""
-    k = math.floor(math.log10(x))
-    return Fraction(10) ** k
+    """A power of ten not above ``x``, as an exact Fraction (``MAX_DELTA`` for a huge or odd ``x``)."""
+    if not (math.isfinite(x) and x > 0):
+        return MAX_DELTA
+    return Fraction(10) ** max(math.floor(math.log10(x)), -300)
 
 
-def _rational_below(x: arb) -> Fraction:
-    """A short rational not above the ball ``x`` (8 significant digits)."""
+def _rational_below(x: arb) -> Fraction | None:
+    """A short rational not above the ball ``x`` (8 significant digits); None unless ``x > 0``."""
+    if not (x > 0 and x.is_finite()):
+        return None
     lo = arb_to_fraction(x.lower())
-    scale = Fraction(10) ** (7 - math.floor(math.log10(float(lo))))
+    if lo <= 0:
+        return None
+    scale = Fraction(10) ** (7 - math.floor(log_of(lo) / math.log(10)))
     return Fraction(math.floor(lo * scale)) / scale
 
 
@@ -130,27 +142,33 @@ def _prove_bound(m: sympy.Expr, deficit: arb, gap: arb, limit: Fraction | None) 
 
 def construct(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> Construction | None:
     """The counterexample design, or None when F1 does not provably fail at t = 0 on an edge of
-    the first graph (or the construction does not start inside both funnels)."""
+    the first graph (or no tried construction starts inside both funnels)."""
     from ._check import assumption3_initial
 
-    data = _failing_edge(design, comp, signal)
-    if data is None:
-        return None
     segment = signal.cycle[0].length
-    limits = [float(v) for v in (segment, data.window_end, design.simulation.horizon) if v is not None]
-    target = min(limits) * float(SHARE)
-    delta = min(MAX_DELTA, _short_below(target * float(data.gap.lower()) / float(data.rho_y0.upper())))
-    rho_exact = data.rho_y0_exact
-    x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
-        data.rho_y0 * fraction_to_arb(1 - delta))
-    cx = design.model_copy(update={"initial_state": _state(design, data.edge[0], x0)})
-    if assumption3_initial(cx, signal).holds is not True:
-        return None
-    deficit = data.rho_y0 - fraction_to_arb(x0)
-    bound = _prove_bound(data.margin, deficit, data.gap, segment)
-    horizon = min(Fraction(segment) if segment is not None else design.simulation.horizon,
-                  design.simulation.horizon)
-    return Construction(cx, data.edge, delta, bound, horizon)
+    for data, edges in _failing_groups(design, comp, signal):
+        limits = [float(v) for v in (segment, data.window_end, design.simulation.horizon) if v is not None]
+        target = min(limits) * float(SHARE)
+        with _precision(128):
+            ratio = float((data.gap / data.rho_y0).lower())  # arb: no overflow for huge ρ
+        delta = min(MAX_DELTA, _short_below(target * ratio))
+        rho_exact = data.rho_y0_exact
+        x0 = (1 - delta) * rho_exact if rho_exact is not None else _rational_below(
+            data.rho_y0 * fraction_to_arb(1 - delta))
+        if x0 is None:
+            continue
+        # the edge's first or second agent moved to the boundary (the other edges at that agent
+        # may have narrower funnels); a few edges at most
+        for edge in edges[:MAX_TRIES]:
+            for agent in edge:
+                cx = design.model_copy(update={"initial_state": _state(design, agent, x0)})
+                if assumption3_initial(cx, signal).holds is True:
+                    deficit = data.rho_y0 - fraction_to_arb(x0)
+                    bound = _prove_bound(data.margin, deficit, data.gap, segment)
+                    horizon = min(Fraction(segment) if segment is not None else design.simulation.horizon,
+                                  design.simulation.horizon)
+                    return Construction(cx, edge, delta, bound, horizon)
+    return None
 
 
 def _exact_point(ball: arb) -> Fraction | None:
@@ -179,7 +197,11 @@ def counterexample(
     design: Design, comp: CompatibilityReport, signal: SwitchingSignal, *, simulate: bool = True
 ) -> CounterexampleReport | None:
     """Construct, prove and (with ``simulate``) simulate the counterexample for the report."""
-    built = construct(design, comp, signal)
+    try:
+        with time_limit(CONSTRUCTION_SECONDS, "counterexample"):
+            built = construct(design, comp, signal)
+    except (ArithmeticError, ValueError, BudgetExceeded):  # a ball too wide, a number out of range
+        return None
     if built is None:
         return None
     state = built.design.initial_state

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import ppc_verify as pv
-from ppc_verify._simulation_batch import replicated_design
 from ppc_verify._design import design_from_data
 from ppc_verify._simulation import sample_initial_states
+from ppc_verify._simulation_batch import replicated_design
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
