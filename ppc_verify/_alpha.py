@@ -21,7 +21,7 @@ import heapq
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -50,6 +50,7 @@ ABS_TOL = 1e-13  # ... or <= ABS_TOL near 0
 PREC = 96  # working precision (bits) of the balls
 TAIL_DOUBLINGS = 12  # tail thresholds c, c + 1, c + 2, ..., c + 2**12
 CLOSED_FORM = "closed form (exponential family)"
+CLOSED_FORM_TEXT = "closed form (exponential family, recognized from the expression)"
 
 
 def format_fraction(q: Fraction) -> str:
@@ -1387,6 +1388,10 @@ def alpha_bar_expression(
     """
     if route not in ("auto", "symbolic", "numeric"):
         raise ValueError(f"route must be 'auto', 'symbolic' or 'numeric', not {route!r}")
+    if isinstance(expr, str) and route == "auto":
+        fast = _recognized(expr)
+        if fast is not None:
+            return fast
     if isinstance(expr, str):
         from ._expressions import parse_expression
 
@@ -1408,6 +1413,17 @@ def alpha_bar_expression(
         return _invalid(
             f"could not analyse rho ({type(exc).__name__}: {str(exc)[:200]})", "internal error"
         )
+
+
+def _recognized(text: str) -> AlphaBar | None:
+    """The closed form when the text is the exponential family written out (no sympy)."""
+    from ._closed_forms import recognized_exponential
+
+    found = recognized_exponential(text)
+    if found is None:
+        return None
+    bar = alpha_bar_exponential(*found)
+    return replace(bar, method=bar.method.replace(CLOSED_FORM, CLOSED_FORM_TEXT, 1))
 
 
 def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> AlphaBar:
@@ -1511,8 +1527,13 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
                 upper = _short_above(num.upper)
             method += "; not proven exact (upper_bound from " + num.method + ")"
     else:
-        tail_proven = False
-        method += f"; numeric cross-check incomplete: {num}"
+        # sympy's candidate is not a proof (its critical points and limit are not certified):
+        # an unproven bound never decides a condition
+        return _invalid(
+            f"could not prove alpha_bar: the symbolic candidate {_num(val)} was not confirmed "
+            f"by the rigorous route ({num})",
+            method + "; not proven",
+        )
     return AlphaBar(
         _sup_string(exact), val, upper, lower, method, tail_proven, where, exact=exact,
         _refine=refine,

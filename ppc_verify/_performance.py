@@ -49,10 +49,13 @@ class PerformanceFunction:
         return parse_expression(self.spec.expr, path=f"{self.path}.expr")
 
     def exact_rational_at_zero(self) -> Fraction | None:
-        """ρ(0) when it is rational and known without sympy (the exponential family)."""
+        """ρ(0) when it is rational and known without sympy (the exponential family, also
+        written as an expression)."""
         if isinstance(self.spec, ExponentialPerformance):
             return self.spec.rho0
-        return None
+        from ._closed_forms import value_at_zero
+
+        return value_at_zero(self.spec.expr)
 
 
 def edge_functions(design: Design, which: Literal["y", "z"]) -> dict[frozenset[int], PerformanceFunction]:

@@ -1,0 +1,180 @@
+"""Closed forms recognized from the text of an expression, before (and without) sympy.
+
+A light pass over Python's syntax tree (never evaluated) reads an expression as an exact
+*exponential polynomial* ``Σ c·t^k·e^{λt}`` with rational ``c, λ`` and small ``k``. When the
+result is one of the closed-form families, ᾱ and ρ(0) follow in exact rational arithmetic, so
+``"(5 - 0.1)*exp(-0.8*t) + 0.1"`` costs what ``{"family": "exponential", ...}`` costs (see
+docs/theory.md, "Computing ᾱ").
+
+The pass accepts a strict subset of what the full parser (`parse_expression`) accepts: decimal
+numbers with short exponents, ``t``, ``exp``, ``+ - * /`` (division by a constant), unary signs,
+small integer powers; anything else returns None and the caller takes the full parser, which
+then gives the same verdict or the proper error. It never raises.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from fractions import Fraction
+
+__all__ = ["ExpPoly", "read_exp_poly", "recognized_exponential", "value_at_zero"]
+
+# (k, λ) -> c for the term c * t**k * exp(λ t)
+ExpPoly = dict[tuple[int, Fraction], Fraction]
+
+MAX_LENGTH = 400  # characters: longer texts take the full parser
+MAX_NODES = 80
+MAX_DEGREE = 8  # of t in a term
+MAX_TERMS = 16
+MAX_DIGITS = 40  # of one literal
+MAX_BITS = 256  # of every numerator and denominator met on the way
+_NUMBER = re.compile(r"(\d+(\.\d*)?|\.\d+)([eE][+-]?\d{1,2})?")
+
+
+class _NotClosed(Exception):
+    """Internal: the text is outside the fast subset."""
+
+
+def _clean(p: ExpPoly) -> ExpPoly:
+    out = {key: c for key, c in p.items() if c != 0}
+    if len(out) > MAX_TERMS or any(
+        _bits(c) > MAX_BITS or _bits(lam) > MAX_BITS for (_, lam), c in out.items()
+    ):
+        raise _NotClosed  # far inside the full parser's magnitude limits
+    return out
+
+
+def _bits(q: Fraction) -> int:
+    return max(q.numerator.bit_length(), q.denominator.bit_length())
+
+
+def _add(a: ExpPoly, b: ExpPoly, sign: int = 1) -> ExpPoly:
+    out = dict(a)
+    for key, c in b.items():
+        out[key] = out.get(key, Fraction(0)) + sign * c
+    return _clean(out)
+
+
+def _mul(a: ExpPoly, b: ExpPoly) -> ExpPoly:
+    out: ExpPoly = {}
+    for (k1, l1), c1 in a.items():
+        for (k2, l2), c2 in b.items():
+            key = (k1 + k2, l1 + l2)
+            if key[0] > MAX_DEGREE:
+                raise _NotClosed
+            out[key] = out.get(key, Fraction(0)) + c1 * c2
+    return _clean(out)
+
+
+def _constant(p: ExpPoly) -> Fraction | None:
+    if not p:
+        return Fraction(0)
+    if set(p) == {(0, Fraction(0))}:
+        return p[(0, Fraction(0))]
+    return None
+
+
+class _Reader:
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def number(self, node: ast.Constant) -> ExpPoly:
+        segment = ast.get_source_segment(self.text, node)
+        if (
+            segment is None
+            or len(segment) > MAX_DIGITS
+            or isinstance(node.value, bool)
+            or not _NUMBER.fullmatch(segment)
+        ):
+            raise _NotClosed
+        return _clean({(0, Fraction(0)): Fraction(segment)})
+
+    def read(self, node: ast.expr) -> ExpPoly:
+        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+            return self.number(node)
+        if isinstance(node, ast.Name) and node.id == "t":
+            return {(1, Fraction(0)): Fraction(1)}
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+            v = self.read(node.operand)
+            return v if isinstance(node.op, ast.UAdd) else _add({}, v, -1)
+        if isinstance(node, ast.BinOp):
+            return self.binop(node)
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id == "exp"
+            and len(node.args) == 1
+            and not node.keywords
+        ):
+            arg = self.read(node.args[0])
+            # exp(λ t) only: exp of a non-zero constant is irrational
+            if set(arg) - {(1, Fraction(0))}:
+                raise _NotClosed
+            return {(0, arg.get((1, Fraction(0)), Fraction(0))): Fraction(1)}
+        raise _NotClosed
+
+    def binop(self, node: ast.BinOp) -> ExpPoly:
+        left, right = self.read(node.left), self.read(node.right)
+        if isinstance(node.op, ast.Add):
+            return _add(left, right)
+        if isinstance(node.op, ast.Sub):
+            return _add(left, right, -1)
+        if isinstance(node.op, ast.Mult):
+            return _mul(left, right)
+        if isinstance(node.op, ast.Div):
+            c = _constant(right)
+            if c is None or c == 0:
+                raise _NotClosed
+            return _clean({key: v / c for key, v in left.items()})
+        if isinstance(node.op, ast.Pow):
+            n = _constant(right)
+            if n is None or n.denominator != 1 or not 0 <= n <= MAX_DEGREE:
+                raise _NotClosed
+            result: ExpPoly = {(0, Fraction(0)): Fraction(1)}
+            for _ in range(int(n)):
+                result = _mul(result, left)
+            return result
+        raise _NotClosed
+
+
+def read_exp_poly(text: str) -> ExpPoly | None:
+    """The expression as an exact exponential polynomial, or None outside the fast subset."""
+    if not isinstance(text, str) or len(text) > MAX_LENGTH or not text.isascii():
+        return None
+    if any(ch in text for ch in "_#\\'\""):
+        return None  # digit separators, comments, strings (other literals: see _NUMBER)
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+        if sum(1 for _ in ast.walk(tree)) > MAX_NODES:
+            return None
+        return _Reader(text.strip()).read(tree.body)
+    except (_NotClosed, SyntaxError, ValueError, RecursionError, MemoryError, ZeroDivisionError):
+        return None
+
+
+def recognized_exponential(text: str) -> tuple[Fraction, Fraction, Fraction] | None:
+    """``(rho0, rho_inf, rate)`` when the text is ``a·e^{−g t} + ρ∞`` (exactly), else None.
+
+    A constant ``c`` is returned as ``(c, c, 0)`` (ᾱ = 0 when ``c > 0``).
+    """
+    p = read_exp_poly(text)
+    if p is None or any(k != 0 for k, _ in p):
+        return None
+    zero = Fraction(0)
+    rho_inf = p.get((0, zero), zero)
+    rates = [lam for _, lam in p if lam != 0]
+    if len(rates) > 1:
+        return None
+    if not rates:
+        return rho_inf, rho_inf, zero
+    lam = rates[0]
+    return p[(0, lam)] + rho_inf, rho_inf, -lam
+
+
+def value_at_zero(text: str) -> Fraction | None:
+    """ρ(0) exactly when the text is in the fast subset (Σ of the t⁰ coefficients)."""
+    p = read_exp_poly(text)
+    if p is None:
+        return None
+    return sum((c for (k, _), c in p.items() if k == 0), Fraction(0))
