@@ -84,6 +84,7 @@ class AlphaBar:
         default=None, repr=False, compare=False
     )
     _parts: tuple[AlphaBar, ...] = field(default=(), repr=False, compare=False)
+    _decide: Callable[[Fraction], int | None] | None = field(default=None, repr=False, compare=False)
 
     @property
     def valid(self) -> bool:
@@ -120,6 +121,8 @@ class AlphaBar:
             return -1
         if lb is not None and q < lb:
             return 1
+        if self._decide is not None:
+            return self._decide(q)
         if self.exact is not None:
             import sympy
 
@@ -1392,6 +1395,9 @@ def alpha_bar_expression(
         fast = _recognized(expr)
         if fast is not None:
             return fast
+        ratio = _read_rational(expr)
+        if ratio is not None:
+            return _rational(ratio)
     if isinstance(expr, str):
         from ._expressions import parse_expression
 
@@ -1426,6 +1432,66 @@ def _recognized(text: str) -> AlphaBar | None:
     return replace(bar, method=bar.method.replace(CLOSED_FORM, CLOSED_FORM_TEXT, 1))
 
 
+RATIONAL = "exact (rational rho: real roots of alpha' isolated with flint)"
+
+
+def _read_rational(text: str) -> Any:
+    from ._closed_forms import read_rational
+
+    return read_rational(text)
+
+
+def _rational(ratio: Any) -> AlphaBar | None:
+    """ᾱ of a rational ρ given as (numerator, denominator) coefficients, or None (too hard)."""
+    from ._rational_alpha import RationalPiece
+
+    return _rational_pieces([RationalPiece(ratio[0], ratio[1], Fraction(0), None)])
+
+
+def _rational_pieces(pieces: Any) -> AlphaBar | None:
+    from ._rational_alpha import Undecided, analyse_rational
+
+    try:
+        res = analyse_rational(pieces)
+    except Undecided:
+        return None
+    where = f" ({len(pieces)} pieces)" if len(pieces) > 1 else ""
+    if res.problem is not None:
+        return _invalid(res.problem, f"validity check, {RATIONAL}{where}")
+    assert res.upper is not None and res.lower is not None
+    method = RATIONAL + where
+    if res.exact is not None:
+        return _rational_bar(res.exact, method, res.argmax if res.argmax is not None else 0.0)
+    up, lo = _short_above(res.upper), _short_below(res.lower)
+    return AlphaBar(
+        None, float((res.upper + res.lower) / 2), up, lo, method, True, res.argmax,
+        _decide=res.compare,
+    )
+
+
+def _sympy_rational_pieces(an: _Analysis) -> list[Any] | None:
+    """The pieces of ρ as rational functions with rational coefficients and ends, or None."""
+    from ._rational_alpha import RationalPiece
+
+    sp = an.sp
+    out = []
+    for p in an.pieces:
+        ends = [p.a] + ([] if p.b is None else [p.b])
+        if not all(isinstance(x, sp.Rational) for x in ends) or not p.rho.is_rational_function(an.t):
+            return None
+        num, den = sp.fraction(sp.cancel(sp.together(p.rho)))
+        try:
+            pn, pd = sp.Poly(num, an.t, domain="QQ"), sp.Poly(den, an.t, domain="QQ")
+        except (sp.PolynomialError, sp.polys.polyerrors.CoercionFailed):
+            return None
+        coeffs = [
+            [Fraction(int(c.p), int(c.q)) for c in reversed(poly.all_coeffs())] for poly in (pn, pd)
+        ]
+        b = None if p.b is None else Fraction(int(p.b.p), int(p.b.q))
+        out.append(RationalPiece(coeffs[0], coeffs[1], Fraction(int(p.a.p), int(p.a.q)), b))
+    return out
+
+
 def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> AlphaBar:
     an = _Analysis(e, deadline)
     from ._interval import UnsupportedExpression
@@ -1436,6 +1502,11 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
         return _invalid(f"unsupported expression: {exc}", "validity check")
     if problem:
         return _invalid(problem, "validity check")
+    if route == "auto" and not an.points:
+        rational = _sympy_rational_pieces(an)
+        bar = None if rational is None else _rational_pieces(rational)
+        if bar is not None:
+            return bar
     if not e.has(an.t):
         from ._interval import sign_of_constant
 

@@ -18,7 +18,7 @@ import ast
 import re
 from fractions import Fraction
 
-__all__ = ["ExpPoly", "read_exp_poly", "recognized_exponential", "value_at_zero"]
+__all__ = ["ExpPoly", "read_exp_poly", "read_rational", "recognized_exponential", "value_at_zero"]
 
 # (k, λ) -> c for the term c * t**k * exp(λ t)
 ExpPoly = dict[tuple[int, Fraction], Fraction]
@@ -140,17 +140,24 @@ class _Reader:
 
 def read_exp_poly(text: str) -> ExpPoly | None:
     """The expression as an exact exponential polynomial, or None outside the fast subset."""
+    tree = _tree(text)
+    try:
+        return None if tree is None else _Reader(text.strip()).read(tree)
+    except (_NotClosed, ValueError, RecursionError, MemoryError, ZeroDivisionError):
+        return None
+
+
+def _tree(text: str) -> ast.expr | None:
+    """The syntax tree of a short, plain text (never evaluated), or None."""
     if not isinstance(text, str) or len(text) > MAX_LENGTH or not text.isascii():
         return None
     if any(ch in text for ch in "_#\\'\""):
         return None  # digit separators, comments, strings (other literals: see _NUMBER)
     try:
         tree = ast.parse(text.strip(), mode="eval")
-        if sum(1 for _ in ast.walk(tree)) > MAX_NODES:
-            return None
-        return _Reader(text.strip()).read(tree.body)
-    except (_NotClosed, SyntaxError, ValueError, RecursionError, MemoryError, ZeroDivisionError):
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
         return None
+    return tree.body if sum(1 for _ in ast.walk(tree)) <= MAX_NODES else None
 
 
 def recognized_exponential(text: str) -> tuple[Fraction, Fraction, Fraction] | None:
@@ -178,3 +185,99 @@ def value_at_zero(text: str) -> Fraction | None:
     if p is None:
         return None
     return sum((c for (k, _), c in p.items() if k == 0), Fraction(0))
+
+
+# --------------------------------------------------------------------------- rational functions
+
+Poly = list[Fraction]  # ascending coefficients, no trailing zeros ([] is 0)
+RATIONAL_MAX_DEGREE = 128
+RATIONAL_MAX_BITS = 2048
+
+
+def _trim(p: Poly) -> Poly:
+    while p and p[-1] == 0:
+        p.pop()
+    if len(p) > RATIONAL_MAX_DEGREE + 1 or any(_bits(c) > RATIONAL_MAX_BITS for c in p):
+        raise _NotClosed
+    return p
+
+
+def _padd(a: Poly, b: Poly) -> Poly:
+    n = max(len(a), len(b))
+    return _trim([(a[i] if i < len(a) else 0) + (b[i] if i < len(b) else 0) for i in range(n)])
+
+
+def _pmul(a: Poly, b: Poly) -> Poly:
+    if not a or not b:
+        return []
+    if len(a) + len(b) - 1 > RATIONAL_MAX_DEGREE + 1:
+        raise _NotClosed
+    out = [Fraction(0)] * (len(a) + len(b) - 1)
+    for i, x in enumerate(a):
+        for j, y in enumerate(b):
+            out[i + j] += x * y
+    return _trim(out)
+
+
+Ratio = tuple[Poly, Poly]
+
+
+def _checked(r: Ratio) -> Ratio:
+    num, den = r
+    if not den:
+        raise _NotClosed  # division by the zero polynomial
+    if len(num) <= 1 and len(den) == 1:
+        value = (num[0] if num else Fraction(0)) / den[0]
+        if _bits(value) > MAX_BITS:
+            raise _NotClosed  # a constant the full parser may refuse as too large
+    return r
+
+
+class _RationalReader(_Reader):
+    def ratio(self, node: ast.expr) -> Ratio:
+        one = [Fraction(1)]
+        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+            c = self.number(node).get((0, Fraction(0)), Fraction(0))
+            return _trim([c]), one
+        if isinstance(node, ast.Name) and node.id == "t":
+            return [Fraction(0), Fraction(1)], one
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+            n, d = self.ratio(node.operand)
+            return (n if isinstance(node.op, ast.UAdd) else [-c for c in n]), d
+        if isinstance(node, ast.BinOp):
+            return _checked(self.rbinop(node))
+        raise _NotClosed
+
+    def rbinop(self, node: ast.BinOp) -> Ratio:
+        (n1, d1), (n2, d2) = self.ratio(node.left), self.ratio(node.right)
+        if isinstance(node.op, ast.Add | ast.Sub):
+            sign = Fraction(1) if isinstance(node.op, ast.Add) else Fraction(-1)
+            return _padd(_pmul(n1, d2), [sign * c for c in _pmul(n2, d1)]), _pmul(d1, d2)
+        if isinstance(node.op, ast.Mult):
+            return _pmul(n1, n2), _pmul(d1, d2)
+        if isinstance(node.op, ast.Div):
+            return _pmul(n1, d2), _pmul(d1, n2)
+        if isinstance(node.op, ast.Pow):
+            if len(n2) > 1 or len(d2) != 1:
+                raise _NotClosed
+            e = (n2[0] if n2 else Fraction(0)) / d2[0]
+            if e.denominator != 1 or abs(e) > MAX_POWER:
+                raise _NotClosed
+            num, den = [Fraction(1)], [Fraction(1)]
+            for _ in range(abs(int(e))):
+                num, den = _pmul(num, n1), _pmul(den, d1)
+            return (num, den) if e >= 0 else (den, num)
+        raise _NotClosed
+
+
+MAX_POWER = 64  # the full parser's max_int_power
+
+
+def read_rational(text: str) -> Ratio | None:
+    """The expression as ``(numerator, denominator)`` polynomials in t (exact, ascending
+    coefficients), or None outside the fast subset (see the module docstring)."""
+    tree = _tree(text)
+    try:
+        return None if tree is None else _checked(_RationalReader(text.strip()).ratio(tree))
+    except (_NotClosed, ValueError, RecursionError, MemoryError, ZeroDivisionError):
+        return None

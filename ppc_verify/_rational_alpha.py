@@ -1,0 +1,286 @@
+"""ᾱ of a (piecewise) rational ρ, exactly: real roots isolated with python-flint, no tail.
+
+On a piece ``ρ = P/Q`` (integer polynomials), ``α = −ρ'/ρ = A/B`` with ``A = PQ' − P'Q`` and
+``B = PQ``, and ``α' = C/B²`` with ``C = A'B − AB'``. The supremum over a piece is the largest of
+α at the piece's ends, α at the real roots of ``C`` inside it, and — on the last piece — the
+limit 0 at infinity (``deg A < deg B``). Every root is isolated rigorously
+(``fmpz_poly.complex_roots``: disjoint balls, real roots with zero imaginary part), so no
+tail threshold and no branch-and-bound is needed. Validity (``ρ`` defined, ``ρ > 0``,
+``inf ρ > 0``, C¹ at the breaks) is decided exactly the same way. Comparisons of the supremum
+with a rational ``q`` are exact: ``α(r) = q`` iff ``r`` is a root of ``gcd(C, A − qB)``.
+See docs/theory.md, "Computing ᾱ".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+from flint import arb, arb_poly, ctx, fmpq, fmpq_poly, fmpz_poly
+
+__all__ = ["RationalPiece", "RationalResult", "Undecided", "analyse_rational"]
+
+MAX_DEGREE = 160  # of the critical-point polynomial C; larger problems take the general route
+MAX_PREC = 4096
+
+
+class Undecided(Exception):
+    """A comparison could not be decided within the precision cap (the caller falls back)."""
+
+
+@dataclass(frozen=True)
+class RationalPiece:
+    """``ρ = num/den`` on ``[a, b]`` (``b`` None: ``+∞``); coefficients ascending."""
+
+    num: Sequence[Fraction]
+    den: Sequence[Fraction]
+    a: Fraction
+    b: Fraction | None
+
+
+def _integer_pair(num: Sequence[Fraction], den: Sequence[Fraction]) -> tuple[fmpz_poly, fmpz_poly]:
+    """P, Q with integer coefficients, coprime, ``P/Q = num/den``."""
+    p = fmpq_poly([fmpq(c.numerator, c.denominator) for c in num])
+    q = fmpq_poly([fmpq(c.numerator, c.denominator) for c in den])
+    if q.is_zero():
+        raise ZeroDivisionError("zero denominator")
+    g = p.gcd(q)
+    if not g.is_one() and not p.is_zero():
+        p, q = divmod(p, g)[0], divmod(q, g)[0]
+    scale = p.denom() * q.denom()
+    pz = fmpz_poly([int(c * scale) for c in p.coeffs()])
+    qz = fmpz_poly([int(c * scale) for c in q.coeffs()])
+    return pz, qz
+
+
+def _value(p: fmpz_poly, x: Fraction) -> Fraction:
+    v = fmpq_poly(p)(fmpq(x.numerator, x.denominator))
+    return Fraction(int(v.p), int(v.q))
+
+
+def _squarefree(p: fmpz_poly) -> fmpz_poly:
+    _content, factors = p.factor_squarefree()
+    out = fmpz_poly([1])
+    for f, _mult in factors:
+        out *= f
+    return out
+
+
+def _real_roots(p: fmpz_poly, prec: int) -> list[arb]:
+    """Disjoint balls, one per distinct real root of ``p`` (p not zero), at ``prec`` bits."""
+    if p.degree() <= 0:
+        return []
+    old = ctx.prec
+    ctx.prec = prec
+    try:
+        return [r.real for r, _m in _squarefree(p).complex_roots() if r.imag == 0]
+    finally:
+        ctx.prec = old
+
+
+def _where(root: arb, c: Fraction, p: fmpz_poly) -> int:
+    """Sign of ``root − c`` for a ball isolating a root of ``p`` (0: the root is ``c``)."""
+    cb = arb(fmpq(c.numerator, c.denominator))
+    if root < cb:
+        return -1
+    if root > cb:
+        return 1
+    if _value(p, c) == 0:
+        return 0
+    raise Undecided
+
+
+def _roots_in(p: fmpz_poly, a: Fraction, b: Fraction | None, *, closed: bool) -> list[int]:
+    """Indices (in `_real_roots` order) of the roots of p in [a, b] (closed) or (a, b)."""
+    prec = 64
+    while prec <= MAX_PREC:
+        roots = _real_roots(p, prec)
+        try:
+            inside = []
+            for i, r in enumerate(roots):
+                lo = _where(r, a, p)
+                hi = -1 if b is None else _where(r, b, p)
+                if (lo > 0 or (closed and lo == 0)) and (hi < 0 or (closed and hi == 0)):
+                    inside.append(i)
+            return inside
+        except Undecided:
+            prec *= 2
+    raise Undecided
+
+
+@dataclass
+class _Piece:
+    p: fmpz_poly
+    q: fmpz_poly
+    a: Fraction
+    b: Fraction | None
+
+    def __post_init__(self) -> None:
+        self.A = self.p * self.q.derivative() - self.p.derivative() * self.q
+        self.B = self.p * self.q
+        self.C = _squarefree_or_zero(self.A.derivative() * self.B - self.A * self.B.derivative())
+
+    def rho(self, x: Fraction) -> Fraction:
+        return _value(self.p, x) / _value(self.q, x)
+
+    def drho(self, x: Fraction) -> Fraction:
+        q = _value(self.q, x)
+        return (_value(self.p.derivative(), x) * q - _value(self.p, x) * _value(self.q.derivative(), x)) / (q * q)
+
+    def alpha(self, x: Fraction) -> Fraction:
+        return _value(self.A, x) / _value(self.B, x)
+
+
+def _squarefree_or_zero(p: fmpz_poly) -> fmpz_poly:
+    return p if p.is_zero() or p.degree() <= 0 else _squarefree(p)
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    """A value of α that the supremum may take: exact, or α at the i-th real root of C."""
+
+    piece: int
+    exact: Fraction | None
+    root: int | None = None  # index into the real roots of the piece's C
+    at: float | str = 0.0
+
+
+@dataclass
+class RationalResult:
+    """Outcome of `analyse_rational`: a problem, or the enclosure and an exact comparator."""
+
+    problem: str | None
+    upper: Fraction | None = None
+    lower: Fraction | None = None
+    exact: Fraction | None = None  # the supremum when it is rational
+    argmax: float | str | None = None
+    pieces: list[_Piece] | None = None
+    candidates: list[_Candidate] | None = None
+
+    def compare(self, q: Fraction) -> int | None:
+        """Exact sign of ``sup − q``: the max over the candidates of ``sign(value − q)``."""
+        assert self.pieces is not None and self.candidates is not None
+        try:
+            return max(_candidate_sign(self.pieces, c, q) for c in self.candidates)
+        except Undecided:
+            return None
+
+
+def _validity(pieces: list[_Piece]) -> str | None:
+    for k, pc in enumerate(pieces):
+        where = f"t in [{pc.a}, {'oo' if pc.b is None else pc.b}]"
+        if pc.p.is_zero():
+            return "rho(t) = 0"
+        if _roots_in(pc.q, pc.a, pc.b, closed=True):
+            return f"rho is not defined on {where} (a pole of the rational function)"
+        bad = _roots_in(pc.p, pc.a, pc.b, closed=True)
+        if bad or pc.rho(pc.a) <= 0:
+            return f"rho(t) <= 0 for some t in [{pc.a}, {'oo' if pc.b is None else pc.b}]"
+        if pc.b is None and pc.p.degree() < pc.q.degree():
+            return "inf rho = 0 (rho -> 0 as t -> infinity)"
+        if k and (pieces[k - 1].rho(pc.a) != pc.rho(pc.a)):
+            return f"rho is not continuous at t = {pc.a}"
+        if k and (pieces[k - 1].drho(pc.a) != pc.drho(pc.a)):
+            return f"rho is not C^1 at t = {pc.a} (rho' jumps)"
+    return None
+
+
+def _candidates(pieces: list[_Piece]) -> list[_Candidate]:
+    out: list[_Candidate] = []
+    for k, pc in enumerate(pieces):
+        out.append(_Candidate(k, pc.alpha(pc.a), at=float(pc.a)))
+        if pc.b is not None:
+            out.append(_Candidate(k, pc.alpha(pc.b), at=float(pc.b)))
+        elif not pc.A.is_zero():
+            out.append(_Candidate(k, Fraction(0), at="inf"))
+        if pc.C.is_zero() or pc.C.degree() <= 0:
+            continue
+        if pc.C.degree() > MAX_DEGREE:
+            raise Undecided
+        for i in _roots_in(pc.C, pc.a, pc.b, closed=False):
+            out.append(_Candidate(k, None, i, at="root"))
+    return out
+
+
+def _ball(pieces: list[_Piece], c: _Candidate, prec: int) -> arb:
+    if c.exact is not None:
+        return arb(fmpq(c.exact.numerator, c.exact.denominator))
+    pc = pieces[c.piece]
+    assert c.root is not None
+    r = _real_roots(pc.C, prec)[c.root]
+    old = ctx.prec
+    ctx.prec = prec
+    try:
+        return arb_poly(pc.A)(r) / arb_poly(pc.B)(r)
+    finally:
+        ctx.prec = old
+
+
+def _candidate_sign(pieces: list[_Piece], c: _Candidate, q: Fraction) -> int:
+    if c.exact is not None:
+        return (c.exact > q) - (c.exact < q)
+    pc = pieces[c.piece]
+    assert c.root is not None
+    g = pc.C.gcd(pc.A * q.denominator - pc.B * q.numerator)
+    h = divmod(pc.C, g)[0] if g.degree() > 0 else pc.C
+    qb = arb(fmpq(q.numerator, q.denominator))
+    prec = 64
+    while prec <= MAX_PREC:
+        r = _real_roots(pc.C, prec)[c.root]
+        v = _ball(pieces, c, prec)
+        if v > qb:
+            return 1
+        if v < qb:
+            return -1
+        if g.degree() > 0:
+            old = ctx.prec
+            ctx.prec = prec
+            try:
+                if not arb_poly(h)(r).contains(0):
+                    return 0  # r is a root of g: alpha(r) = q exactly
+            finally:
+                ctx.prec = old
+        prec *= 2
+    raise Undecided
+
+
+def _maximum(pieces: list[_Piece], cands: list[_Candidate]) -> tuple[arb, arb, list[_Candidate]]:
+    """(lower, upper) ball ends of the largest value and the candidates that may attain it."""
+    prec = 128
+    alive = list(cands)
+    while True:
+        balls = [_ball(pieces, c, prec) for c in alive]
+        best = max((b.lower() for b in balls), key=lambda x: x)  # noqa: B023
+        keep = [(c, b) for c, b in zip(alive, balls, strict=True) if not b.upper() < best]
+        alive = [c for c, _ in keep]
+        if len(alive) == 1 or prec >= 1024:
+            upper = max((b.upper() for _, b in keep), key=lambda x: x)  # noqa: B023
+            return best, upper, alive
+        prec *= 2
+
+
+def analyse_rational(spec: Sequence[RationalPiece]) -> RationalResult:
+    """Validity and ᾱ of a piecewise rational ρ; raises `Undecided` when out of reach."""
+    from ._interval import arb_to_fraction
+
+    pieces = []
+    for s in spec:
+        p, q = _integer_pair(s.num, s.den)
+        pieces.append(_Piece(p, q, s.a, s.b))
+    problem = _validity(pieces)
+    if problem:
+        return RationalResult(problem)
+    cands = _candidates(pieces)
+    lower, upper, alive = _maximum(pieces, cands)
+    exacts = {c.exact for c in alive if c.exact is not None}
+    if len(exacts) == 1 and all(c.exact is not None for c in alive):
+        value = exacts.pop()
+        at = next(c.at for c in alive if c.at != "inf") if any(c.at != "inf" for c in alive) else "inf"
+        return RationalResult(None, value, value, value, at, pieces, cands)
+    lo, hi = arb_to_fraction(lower), arb_to_fraction(upper)
+    argmax: float | str | None = None
+    if len(alive) == 1 and alive[0].root is not None:
+        r = _real_roots(pieces[alive[0].piece].C, 64)[alive[0].root]
+        argmax = float(r.mid())
+    return RationalResult(None, hi, lo, None, argmax, pieces, cands)
