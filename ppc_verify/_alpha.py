@@ -48,6 +48,7 @@ Route = Literal["auto", "symbolic", "numeric"]
 REL_TOL = 1e-10  # branch-and-bound stops when upper - lower <= REL_TOL * |lower| ...
 ABS_TOL = 1e-13  # ... or <= ABS_TOL near 0
 PREC = 96  # working precision (bits) of the balls
+SYMBOLIC_SHARE = 0.5  # seconds for sympy once the numeric route has an enclosure
 TAIL_DOUBLINGS = 12  # tail thresholds c, c + 1, c + 2, ..., c + 2**12
 CLOSED_FORM = "closed form (exponential family)"
 CLOSED_FORM_TEXT = "closed form (exponential family, recognized from the expression)"
@@ -368,6 +369,8 @@ class _Analysis:
         self.periodic: sympy.Expr | None = None
         self._forms: dict[str, list[sympy.Expr]] = {}
         self._limits: dict[str, sympy.Expr | None] = {}
+        self._terms: dict[Any, Any] = {}  # exponential-polynomial terms of the sign forms
+        self._ratios: dict[str, list[tuple[sympy.Expr, sympy.Expr]]] = {}  # (numerator, denominator)
         self.lb_hint: arb | None = None
         self.truncated = False  # some sympy step was cut short by its share of the budget
         self.regions: list[tuple[int, arb, arb]] | None = None  # of the last numeric run
@@ -606,16 +609,25 @@ class _Analysis:
             with self.sub_limit(0.3, "tail forms"):
                 if f.has(sp.sinh, sp.cosh, sp.tanh):
                     bases.append(f.rewrite(sp.exp))
+                # cheap forms first (the numerator over a positive denominator is often an
+                # exponential polynomial), the expensive dominant-term forms last
+                expanded = []
                 for base in bases:
                     e = sp.expand(base)
                     forms.append(e)
-                    forms.append(strip(sp.factor_terms(e)))
-                    dominant(e)
+                    expanded.append(e)
                     num, den = sp.fraction(sp.together(e))
                     if den != 1 and self.positive_structure(den):
                         n = sp.expand(num)
-                        forms.extend([n, strip(sp.factor_terms(n))])
-                        dominant(n)
+                        forms.append(n)
+                        expanded.append(n)
+                    elif den != 1:
+                        # sign f = sign num * sign den: decided per t0 in tail_sign
+                        self._ratios.setdefault(key, []).append((sp.expand(num), den))
+                for e in expanded:
+                    forms.append(strip(sp.factor_terms(e)))
+                for e in expanded:
+                    dominant(e)
         except BudgetExceeded:
             self.check("tail forms")
             self.truncated = True
@@ -669,16 +681,53 @@ class _Analysis:
         """+1 if f >= 0 on [t0, inf), -1 if f <= 0 there, else None (rigorous)."""
         from ._interval import Undefined, UnsupportedExpression, eval_ext
 
-        for g in self.sign_forms(key, f):
-            try:
-                r = eval_ext(g, t0)
-            except (Undefined, UnsupportedExpression):
-                continue
-            if r.hi <= 0:
-                return -1
-            if r.lo >= 0:
-                return 1
+        from ._tail_sign import leading_term_sign
+
+        forms = self.sign_forms(key, f)
+        for g in forms:
+            s = leading_term_sign(g, self.t, t0, self._terms)
+            if s is not None:
+                return s
+        for g in forms:
+            s = self.interval_sign(g, t0)
+            if s is not None:
+                return s
+        for num, den in self._ratios.get(key, []):
+            s = leading_term_sign(num, self.t, t0, self._terms)
+            if s is not None:
+                d = self.product_sign(den, t0)
+                if d is not None:
+                    return s * d
         return None
+
+    def interval_sign(self, g: sympy.Expr, t0: Fraction) -> int | None:
+        """+1 / −1 when the interval enclosure of g over [t0, ∞) has one sign."""
+        from ._interval import Undefined, UnsupportedExpression, eval_ext
+
+        try:
+            r = eval_ext(g, t0)
+        except (Undefined, UnsupportedExpression):
+            return None
+        return -1 if r.hi <= 0 else 1 if r.lo >= 0 else None
+
+    def product_sign(self, den: sympy.Expr, t0: Fraction) -> int | None:
+        """Sign of a product on [t0, ∞) (where it is not 0) from the signs of its factors."""
+        from ._tail_sign import leading_term_sign
+
+        sp = self.sp
+        sign = 1
+        for f in sp.Mul.make_args(den):
+            base, power = (f.args[0], f.args[1]) if isinstance(f, sp.Pow) else (f, sp.S.One)
+            if isinstance(power, sp.Integer) and int(power) % 2 == 0:
+                continue
+            if self.positive_structure(base):
+                continue
+            g = sp.expand(base)
+            s = leading_term_sign(g, self.t, t0, self._terms) or self.interval_sign(g, t0)
+            if s is None or not isinstance(power, sp.Integer):
+                return None
+            sign *= s
+        return sign
 
     def limit(self, key: str, f: sympy.Expr) -> sympy.Expr | None:
         """lim_{t→∞} f by sympy (a real number, oo or -oo), or None."""
@@ -845,6 +894,8 @@ class _Analysis:
                             kind="increasing",
                         )
             _lo, hi = self.tail_range("alpha", alpha, t0)
+            if hi > 0 and self.tail_sign("rho'", last.d1, t0) == 1:
+                hi = Fraction(0)  # rho' >= 0 there and rho > 0 (proven): alpha <= 0
             if hi != math.inf:
                 with working_precision(PREC):
                     lb = sampled_lb(t0)
@@ -1555,11 +1606,20 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
                 return _invalid(num, "interval branch-and-bound")
             return _from_numeric(an, num, refine)
 
-    # 2. the symbolic route for an exact value, checked against the numeric enclosure
+    # 2. the symbolic route for an exact value, checked against the numeric enclosure; when
+    # the numeric route has proven a tight enclosure already, sympy only gets a short share
+    if isinstance(num, _Numeric):
+        an.deadline = deadline.sub(min(SYMBOLIC_SHARE, 0.1 * budget))
     try:
         sym = an.symbolic()
     except UnsupportedExpression as exc:
         sym = f"unsupported ({exc})"
+    except BudgetExceeded:
+        if deadline.expired() or not isinstance(num, _Numeric):
+            raise
+        sym = "ran out of its share of the time budget"
+    finally:
+        an.deadline = deadline
     if isinstance(sym, str):
         if sym.startswith("alpha(t) is unbounded"):
             return _invalid(sym, "symbolic: limit at infinity")
