@@ -48,7 +48,7 @@ Route = Literal["auto", "symbolic", "numeric"]
 REL_TOL = 1e-10  # branch-and-bound stops when upper - lower <= REL_TOL * |lower| ...
 ABS_TOL = 1e-13  # ... or <= ABS_TOL near 0
 PREC = 96  # working precision (bits) of the balls
-SYMBOLIC_SHARE = 0.5  # seconds for sympy once the numeric route has an enclosure
+SYMBOLIC_SHARE = 1.0  # seconds for sympy once the numeric route has an enclosure
 TAIL_DOUBLINGS = 12  # tail thresholds c, c + 1, c + 2, ..., c + 2**12
 CLOSED_FORM = "closed form (exponential family)"
 CLOSED_FORM_TEXT = "closed form (exponential family, recognized from the expression)"
@@ -577,8 +577,13 @@ class _Analysis:
             return True
         return x in (sp.pi, sp.E)
 
-    def sign_forms(self, key: str, f: sympy.Expr) -> list[sympy.Expr]:
-        """Expressions g with f = g·p, p > 0 for t > 0: sign g = sign f on the tail."""
+    def sign_forms(self, key: str, f: sympy.Expr, *, full: bool = True) -> list[sympy.Expr]:
+        """Expressions g with f = g·p, p > 0 for t > 0: sign g = sign f on the tail.
+
+        ``full=False``: only the cheap rewritings (expanded, over a common denominator).
+        """
+        if not full:
+            key = "cheap:" + key
         if key in self._forms:
             return self._forms[key]
         sp = self.sp
@@ -624,9 +629,9 @@ class _Analysis:
                     elif den != 1:
                         # sign f = sign num * sign den: decided per t0 in tail_sign
                         self._ratios.setdefault(key, []).append((sp.expand(num), den))
-                for e in expanded:
+                for e in expanded if full else ():
                     forms.append(strip(sp.factor_terms(e)))
-                for e in expanded:
+                for e in expanded if full else ():
                     dominant(e)
         except BudgetExceeded:
             self.check("tail forms")
@@ -677,13 +682,13 @@ class _Analysis:
         self._forms[vkey] = forms
         return forms
 
-    def tail_sign(self, key: str, f: sympy.Expr, t0: Fraction) -> int | None:
+    def tail_sign(self, key: str, f: sympy.Expr, t0: Fraction, *, full: bool = True) -> int | None:
         """+1 if f >= 0 on [t0, inf), -1 if f <= 0 there, else None (rigorous)."""
         from ._interval import Undefined, UnsupportedExpression, eval_ext
 
         from ._tail_sign import leading_term_sign
 
-        forms = self.sign_forms(key, f)
+        forms = self.sign_forms(key, f, full=full)
         for g in forms:
             s = leading_term_sign(g, self.t, t0, self._terms)
             if s is not None:
@@ -692,7 +697,7 @@ class _Analysis:
             s = self.interval_sign(g, t0)
             if s is not None:
                 return s
-        for num, den in self._ratios.get(key, []):
+        for num, den in self._ratios.get(key if full else "cheap:" + key, []):
             s = leading_term_sign(num, self.t, t0, self._terms)
             if s is not None:
                 d = self.product_sign(den, t0)
@@ -867,6 +872,13 @@ class _Analysis:
         alpha = self.alpha_expr(last)
         numer = self.slope_numerator(last)
         limit: sympy.Expr | None = None
+        for t0 in self.tail_thresholds():
+            # the common case first, with cheap rewritings only: alpha decreasing on a tail
+            self.check("tail proof")
+            if self.tail_sign("alpha'", numer, t0, full=False) == -1:
+                return _Tail(
+                    t0, f"tail t >= {format_fraction(t0)} proven (alpha' <= 0)", kind="decreasing"
+                )
         for t0 in self.tail_thresholds():
             self.check("tail proof")
             s = self.tail_sign("alpha'", numer, t0)

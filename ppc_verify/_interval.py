@@ -434,12 +434,34 @@ def _is_inf(x: Endpoint) -> bool:
 
 
 def _down(x: arb) -> Endpoint:
-    """Exact lower endpoint of a ball (``-inf`` never comes from a finite ball)."""
-    return arb_to_fraction(_finite(x).lower())
+    """Lower endpoint of a ball: exact, or rounded down when extreme (see `_end`)."""
+    return _end(_finite(x).lower(), up=False)
 
 
 def _up(x: arb) -> Endpoint:
-    return arb_to_fraction(_finite(x).upper())
+    return _end(_finite(x).upper(), up=True)
+
+
+END_BITS = 4096  # endpoints beyond 2**±END_BITS are rounded outward to a short rational or ±inf
+
+
+def _end(p: arb, *, up: bool) -> Endpoint:
+    """The exact point p as an endpoint, rounded outward when its magnitude is extreme (an
+    exact Fraction of e^{-10^6} would have a million-bit denominator)."""
+    man, exp = p.mid().man_exp()
+    m, e = int(man), int(exp)
+    magnitude = e + m.bit_length()  # 2**(magnitude - 1) <= |p| < 2**magnitude
+    if m == 0 or -END_BITS <= magnitude <= END_BITS:
+        return Fraction(m * 2**e) if e >= 0 else Fraction(m, 2**-e)
+    tiny = Fraction(1, 2**END_BITS)
+    huge = Fraction(2**END_BITS)
+    if magnitude < 0:
+        if up:
+            return tiny if m > 0 else Fraction(0)
+        return Fraction(0) if m > 0 else -tiny
+    if up:
+        return INF if m > 0 else -huge
+    return huge if m > 0 else -INF
 
 
 def _to_arb(x: Endpoint) -> arb:

@@ -119,7 +119,9 @@ class _Piece:
     def __post_init__(self) -> None:
         self.A = self.p * self.q.derivative() - self.p.derivative() * self.q
         self.B = self.p * self.q
-        self.C = _squarefree_or_zero(self.A.derivative() * self.B - self.A * self.B.derivative())
+        c = self.A.derivative() * self.B - self.A * self.B.derivative()
+        # irreducible factors of C: a linear one has a rational root (an exact candidate)
+        self.factors = [] if c.is_zero() or c.degree() <= 0 else [f for f, _m in c.factor()[1]]
 
     def rho(self, x: Fraction) -> Fraction:
         return _value(self.p, x) / _value(self.q, x)
@@ -132,17 +134,13 @@ class _Piece:
         return _value(self.A, x) / _value(self.B, x)
 
 
-def _squarefree_or_zero(p: fmpz_poly) -> fmpz_poly:
-    return p if p.is_zero() or p.degree() <= 0 else _squarefree(p)
-
-
 @dataclass(frozen=True)
 class _Candidate:
     """A value of α that the supremum may take: exact, or α at the i-th real root of C."""
 
     piece: int
     exact: Fraction | None
-    root: int | None = None  # index into the real roots of the piece's C
+    root: tuple[int, int] | None = None  # (factor of the piece's C, index of its real root)
     at: float | str = 0.0
 
 
@@ -194,21 +192,29 @@ def _candidates(pieces: list[_Piece]) -> list[_Candidate]:
             out.append(_Candidate(k, pc.alpha(pc.b), at=float(pc.b)))
         elif not pc.A.is_zero():
             out.append(_Candidate(k, Fraction(0), at="inf"))
-        if pc.C.is_zero() or pc.C.degree() <= 0:
-            continue
-        if pc.C.degree() > MAX_DEGREE:
+        if sum(f.degree() for f in pc.factors) > MAX_DEGREE:
             raise Undecided
-        for i in _roots_in(pc.C, pc.a, pc.b, closed=False):
-            out.append(_Candidate(k, None, i, at="root"))
+        for j, f in enumerate(pc.factors):
+            for i in _roots_in(f, pc.a, pc.b, closed=False):
+                if f.degree() == 1:
+                    r = Fraction(-int(f.coeffs()[0]), int(f.coeffs()[1]))
+                    out.append(_Candidate(k, pc.alpha(r), at=float(r)))
+                else:
+                    out.append(_Candidate(k, None, (j, i), at="root"))
     return out
+
+
+def _root(pc: _Piece, c: _Candidate, prec: int) -> arb:
+    assert c.root is not None
+    j, i = c.root
+    return _real_roots(pc.factors[j], prec)[i]
 
 
 def _ball(pieces: list[_Piece], c: _Candidate, prec: int) -> arb:
     if c.exact is not None:
         return arb(fmpq(c.exact.numerator, c.exact.denominator))
     pc = pieces[c.piece]
-    assert c.root is not None
-    r = _real_roots(pc.C, prec)[c.root]
+    r = _root(pc, c, prec)
     old = ctx.prec
     ctx.prec = prec
     try:
@@ -222,25 +228,18 @@ def _candidate_sign(pieces: list[_Piece], c: _Candidate, q: Fraction) -> int:
         return (c.exact > q) - (c.exact < q)
     pc = pieces[c.piece]
     assert c.root is not None
-    g = pc.C.gcd(pc.A * q.denominator - pc.B * q.numerator)
-    h = divmod(pc.C, g)[0] if g.degree() > 0 else pc.C
+    f = pc.factors[c.root[0]]
+    # f is irreducible and f(r) = 0: alpha(r) = q iff f divides A - qB
+    if divmod(pc.A * q.denominator - pc.B * q.numerator, f)[1].is_zero():
+        return 0
     qb = arb(fmpq(q.numerator, q.denominator))
     prec = 64
     while prec <= MAX_PREC:
-        r = _real_roots(pc.C, prec)[c.root]
         v = _ball(pieces, c, prec)
         if v > qb:
             return 1
         if v < qb:
             return -1
-        if g.degree() > 0:
-            old = ctx.prec
-            ctx.prec = prec
-            try:
-                if not arb_poly(h)(r).contains(0):
-                    return 0  # r is a root of g: alpha(r) = q exactly
-            finally:
-                ctx.prec = old
         prec *= 2
     raise Undecided
 
@@ -281,6 +280,5 @@ def analyse_rational(spec: Sequence[RationalPiece]) -> RationalResult:
     lo, hi = arb_to_fraction(lower), arb_to_fraction(upper)
     argmax: float | str | None = None
     if len(alive) == 1 and alive[0].root is not None:
-        r = _real_roots(pieces[alive[0].piece].C, 64)[alive[0].root]
-        argmax = float(r.mid())
+        argmax = float(_root(pieces[alive[0].piece], alive[0], 64).mid())
     return RationalResult(None, hi, lo, None, argmax, pieces, cands)
