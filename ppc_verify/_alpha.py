@@ -353,7 +353,13 @@ class _Numeric:
 
 
 class _Analysis:
-    """Everything about one expression ρ(t); the steps raise `BudgetExceeded` when out of time."""
+    """Everything about one expression ρ(t); the steps raise `BudgetExceeded` when out of time.
+
+    The objective is α = −ρ'/ρ; a subclass may maximize another function of the pieces by
+    overriding ``piece_class``, `alpha_expr`, `slope_numerator` (see ``_extremum``).
+    """
+
+    piece_class: type[_Piece] = _Piece
 
     def __init__(self, expr: sympy.Expr, deadline: Deadline) -> None:
         import sympy
@@ -434,7 +440,7 @@ class _Analysis:
             if b is not None and b == a:
                 self.points.append((ex, a))
                 continue
-            self.pieces.append(_Piece(ex, a, b))
+            self.pieces.append(self.piece_class(ex, a, b))
             pos = b
         if pos is not None:
             return f"rho is not defined for t >= {pos} (no Piecewise branch applies)"
@@ -684,7 +690,6 @@ class _Analysis:
 
     def tail_sign(self, key: str, f: sympy.Expr, t0: Fraction, *, full: bool = True) -> int | None:
         """+1 if f >= 0 on [t0, inf), -1 if f <= 0 there, else None (rigorous)."""
-        from ._interval import Undefined, UnsupportedExpression, eval_ext
 
         from ._tail_sign import leading_term_sign
 
@@ -788,10 +793,14 @@ class _Analysis:
                 return None
             last = self.pieces[-1]
             rho_limit: sympy.Expr | None = None
+            floor = self.positive_floor(last)
             for t0 in self.tail_thresholds():
                 self.check("proving inf rho > 0")
                 lo, _hi = self.tail_range("rho", last.rho, t0)
                 ok = lo > 0
+                if not ok and floor is not None:
+                    # rho - c >= 0 on [t0, oo) for a c > 0 (sign argument, no limit needed)
+                    ok = self.tail_sign("rho - c", last.rho - floor, t0, full=False) == 1
                 if not ok:
                     s = self.tail_sign("rho'", last.d1, t0)
                     if s == 1:
@@ -822,6 +831,19 @@ class _Analysis:
             if witness:
                 return witness
             return f"could not prove inf rho > 0 on t >= {t_last}" + self.budget_note()
+
+    def positive_floor(self, p: _Piece) -> sympy.Expr | None:
+        """A short rational c > 0 below rho far out (half of rho at the last tail threshold)."""
+        from ._interval import Undefined, fraction_to_arb
+
+        try:
+            v = p.f0(fraction_to_arb(self.tail_thresholds()[-1]))
+        except Undefined:
+            return None
+        if not v > 0:
+            return None
+        c = _short_below(_frac_of(v.lower()) / 2)
+        return self.sp.Rational(c.numerator, c.denominator) if c > 0 else None
 
     # -- periodicity ----------------------------------------------------------------------
 
@@ -1459,8 +1481,9 @@ def alpha_bar_expression(
         if fast is not None:
             return fast
         ratio = _read_rational(expr)
-        if ratio is not None:
-            return _rational(ratio)
+        bar = None if ratio is None else _rational(ratio)
+        if bar is not None:
+            return bar
     if isinstance(expr, str):
         from ._expressions import parse_expression
 
@@ -1566,10 +1589,10 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
     if problem:
         return _invalid(problem, "validity check")
     if route == "auto" and not an.points:
-        rational = _sympy_rational_pieces(an)
-        bar = None if rational is None else _rational_pieces(rational)
-        if bar is not None:
-            return bar
+        pieces_q = _sympy_rational_pieces(an)
+        exact_bar = None if pieces_q is None else _rational_pieces(pieces_q)
+        if exact_bar is not None:
+            return exact_bar
     if not e.has(an.t):
         from ._interval import sign_of_constant
 

@@ -204,7 +204,8 @@ def _trim(p: Poly) -> Poly:
 
 def _padd(a: Poly, b: Poly) -> Poly:
     n = max(len(a), len(b))
-    return _trim([(a[i] if i < len(a) else 0) + (b[i] if i < len(b) else 0) for i in range(n)])
+    zero = Fraction(0)
+    return _trim([(a[i] if i < len(a) else zero) + (b[i] if i < len(b) else zero) for i in range(n)])
 
 
 def _pmul(a: Poly, b: Poly) -> Poly:

@@ -16,10 +16,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 from flint import arb, arb_poly, ctx, fmpq, fmpq_poly, fmpz_poly
 
-__all__ = ["RationalPiece", "RationalResult", "Undecided", "analyse_rational"]
+__all__ = ["RationalPiece", "RationalResult", "Unbounded", "Undecided", "analyse_rational"]
 
 MAX_DEGREE = 160  # of the critical-point polynomial C; larger problems take the general route
 MAX_PREC = 4096
@@ -27,6 +28,14 @@ MAX_PREC = 4096
 
 class Undecided(Exception):
     """A comparison could not be decided within the precision cap (the caller falls back)."""
+
+
+class Unbounded(Exception):
+    """The objective tends to +inf or -inf (only for ``objective=True``)."""
+
+    def __init__(self, piece: _Piece) -> None:
+        super().__init__("the function tends to +-oo")
+        self.upward = bool(piece.A.leading_coefficient() * piece.B.leading_coefficient() > 0)
 
 
 @dataclass(frozen=True)
@@ -74,7 +83,8 @@ def _real_roots(p: fmpz_poly, prec: int) -> list[arb]:
     old = ctx.prec
     ctx.prec = prec
     try:
-        return [r.real for r, _m in _squarefree(p).complex_roots() if r.imag == 0]
+        roots: Any = _squarefree(p).complex_roots()  # (root, multiplicity) pairs at runtime
+        return [r.real for r, _m in roots if r.imag == 0]
     finally:
         ctx.prec = old
 
@@ -115,10 +125,14 @@ class _Piece:
     q: fmpz_poly
     a: Fraction
     b: Fraction | None
+    objective: bool = False  # maximize P/Q itself instead of alpha = -(P/Q)'/(P/Q)
 
     def __post_init__(self) -> None:
-        self.A = self.p * self.q.derivative() - self.p.derivative() * self.q
-        self.B = self.p * self.q
+        if self.objective:
+            self.A, self.B = self.p, self.q
+        else:
+            self.A = self.p * self.q.derivative() - self.p.derivative() * self.q
+            self.B = self.p * self.q
         c = self.A.derivative() * self.B - self.A * self.B.derivative()
         # irreducible factors of C: a linear one has a rational root (an exact candidate)
         self.factors = [] if c.is_zero() or c.degree() <= 0 else [f for f, _m in c.factor()[1]]
@@ -184,14 +198,36 @@ def _validity(pieces: list[_Piece]) -> str | None:
     return None
 
 
+def _limit(pc: _Piece) -> Fraction | None:
+    """lim A/B at infinity (None: +inf or -inf)."""
+    if pc.A.is_zero() or pc.A.degree() < pc.B.degree():
+        return Fraction(0)
+    if pc.A.degree() > pc.B.degree():
+        return None
+    return Fraction(int(pc.A.leading_coefficient()), int(pc.B.leading_coefficient()))
+
+
+def _poles(pieces: list[_Piece]) -> str | None:
+    for pc in pieces:
+        if _roots_in(pc.q, pc.a, pc.b, closed=True):
+            return f"the function has a pole in t in [{pc.a}, {'oo' if pc.b is None else pc.b}]"
+    return None
+
+
 def _candidates(pieces: list[_Piece]) -> list[_Candidate]:
     out: list[_Candidate] = []
     for k, pc in enumerate(pieces):
         out.append(_Candidate(k, pc.alpha(pc.a), at=float(pc.a)))
         if pc.b is not None:
             out.append(_Candidate(k, pc.alpha(pc.b), at=float(pc.b)))
-        elif not pc.A.is_zero():
-            out.append(_Candidate(k, Fraction(0), at="inf"))
+        else:
+            limit = _limit(pc)
+            if limit is None:
+                if Unbounded(pc).upward:
+                    raise Unbounded(pc)
+                # -> -oo at infinity: no candidate there
+            else:
+                out.append(_Candidate(k, limit, at="inf"))
         if sum(f.degree() for f in pc.factors) > MAX_DEGREE:
             raise Undecided
         for j, f in enumerate(pc.factors):
@@ -259,15 +295,19 @@ def _maximum(pieces: list[_Piece], cands: list[_Candidate]) -> tuple[arb, arb, l
         prec *= 2
 
 
-def analyse_rational(spec: Sequence[RationalPiece]) -> RationalResult:
-    """Validity and ᾱ of a piecewise rational ρ; raises `Undecided` when out of reach."""
+def analyse_rational(spec: Sequence[RationalPiece], *, objective: bool = False) -> RationalResult:
+    """Validity and ᾱ of a piecewise rational ρ; raises `Undecided` when out of reach.
+
+    ``objective=True``: the supremum of the (piecewise) rational function itself, which need
+    only be defined (no pole on [0, ∞)); `Unbounded` when it tends to ±∞.
+    """
     from ._interval import arb_to_fraction
 
     pieces = []
     for s in spec:
         p, q = _integer_pair(s.num, s.den)
-        pieces.append(_Piece(p, q, s.a, s.b))
-    problem = _validity(pieces)
+        pieces.append(_Piece(p, q, s.a, s.b, objective))
+    problem = _poles(pieces) if objective else _validity(pieces)
     if problem:
         return RationalResult(problem)
     cands = _candidates(pieces)

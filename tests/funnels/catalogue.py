@@ -106,16 +106,16 @@ CATALOGUE: list[Funnel] = [
     Funnel("pow-3", "0.1 + 4.9*(1 + 2*t)**(-0.5)", "power law", POW),
 ]
 
-F1_PAIRS: list[tuple[str, str, str]] = [
-    # (id, rho_y, rho_z): inf_t rho_z(t) + rho_y'(t)
-    ("f1-paper", "(5 - 0.1)*exp(-1.5*t) + 0.1", "(5 - 0.1)*exp(-0.8*t) + 0.1"),
-    ("f1-exp-slow-y", "4.9*exp(-0.5*t) + 0.1", "4.9*exp(-0.8*t) + 0.1"),
-    ("f1-rat", "4.9/(1 + t)**2 + 0.1", "2/(1 + t) + 0.5"),
-    ("f1-rat-2", "1 + t/(1 + t**2)", "0.5 + 1/(1 + t**2)"),
-    ("f1-bump", "1 + t**2*exp(-t)", "0.5 + exp(-t)"),
-    ("f1-gauss", "4.9*exp(-t**2) + 0.1", "5*exp(-t) + 1"),
-    ("f1-sech", "0.5 + 1/cosh(t)", "0.6 + exp(-t)"),
-    ("f1-log", "2 - log(1 + t)/(1 + t)", "0.5 + 1/(1 + t)"),
-    ("f1-pt", "Piecewise((4.9*((2 - t)/2)**2 + 0.1, t < 2), (0.1, True))", "5*exp(-t) + 0.2"),
-    ("f1-tanh", "2 - tanh(t)", "0.2 + exp(-2*t)"),
+F1_PAIRS: list[tuple[str, str, str, str]] = [
+    # (id, rho_y, rho_z, lim_{t -> oo} (rho_z + rho_y')): the inf of rho_z(t) + rho_y'(t)
+    ("f1-paper", "(5 - 0.1)*exp(-1.5*t) + 0.1", "(5 - 0.1)*exp(-0.8*t) + 0.1", "0.1"),
+    ("f1-exp-slow-y", "4.9*exp(-0.5*t) + 0.1", "4.9*exp(-0.8*t) + 0.1", "0.1"),
+    ("f1-rat", "4.9/(1 + t)**2 + 0.1", "2/(1 + t) + 0.5", "0.5"),
+    ("f1-rat-2", "1 + t/(1 + t**2)", "0.5 + 1/(1 + t**2)", "0.5"),
+    ("f1-bump", "1 + t**2*exp(-t)", "0.5 + exp(-t)", "0.5"),
+    ("f1-gauss", "4.9*exp(-t**2) + 0.1", "5*exp(-t) + 1", "1"),
+    ("f1-sech", "0.5 + 1/cosh(t)", "0.6 + exp(-t)", "0.6"),
+    ("f1-log", "2 - log(1 + t)/(1 + t)", "0.5 + 1/(1 + t)", "0.5"),
+    ("f1-pt", "Piecewise((4.9*((2 - t)/2)**2 + 0.1, t < 2), (0.1, True))", "5*exp(-t) + 0.2", "0.2"),
+    ("f1-tanh", "2 - tanh(t)", "0.2 + exp(-2*t)", "0.2"),
 ]
