@@ -49,6 +49,7 @@ REL_TOL = 1e-10  # branch-and-bound stops when upper - lower <= REL_TOL * |lower
 ABS_TOL = 1e-13  # ... or <= ABS_TOL near 0
 PREC = 96  # working precision (bits) of the balls
 SYMBOLIC_SHARE = 1.0  # seconds for sympy once the numeric route has an enclosure
+PERIODIC_SYMBOLIC_SHARE = 3.0  # ... for a periodic rho (sympy is the only exact route there)
 TAIL_DOUBLINGS = 12  # tail thresholds c, c + 1, c + 2, ..., c + 2**12
 CLOSED_FORM = "closed form (exponential family)"
 CLOSED_FORM_TEXT = "closed form (exponential family, recognized from the expression)"
@@ -1470,8 +1471,10 @@ def alpha_bar_expression(
 ) -> AlphaBar:
     """ᾱ of an arbitrary expression ρ(t) (a sympy expression in the shared symbol ``t``).
 
-    ``route``: ``"auto"`` (symbolic, cross-checked numerically, numeric as fallback),
-    ``"symbolic"`` (fail rather than fall back) or ``"numeric"`` (branch-and-bound only).
+    ``route``: ``"auto"`` (exact routes first, then branch-and-bound, sympy for an exact form),
+    ``"symbolic"`` (sympy's candidate, proven by the branch-and-bound; fails rather than fall back
+    to an enclosure) or ``"numeric"`` (branch-and-bound only). A candidate that is not proven is
+    never returned as a bound.
     Never raises for a hard or invalid ρ: the outcome is in ``problem``.
     """
     if route not in ("auto", "symbolic", "numeric"):
@@ -1622,29 +1625,32 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
             return None
         return None if isinstance(r, str) else (r.lower, r.upper)
 
-    # 1. the rigorous numeric route (it is exact already when the max is at a piece end)
+    # 1. the rigorous numeric route (it is exact already when the max is at a piece end); with
+    # route "symbolic" it still runs, as the proof of sympy's candidate (never as the answer)
     num: _Numeric | str = "not attempted"
-    if route != "symbolic":
-        an.deadline = deadline.sub(0.6 * budget) if route == "auto" else deadline
-        try:
-            num = an.numeric()
-        except BudgetExceeded:
-            if deadline.expired():
-                raise
-            num = f"ran out of its share ({0.6 * budget:g} s) of the time budget"
-        finally:
-            an.deadline = deadline
-        if isinstance(num, str) and num.startswith("alpha(t) is unbounded"):
+    an.deadline = deadline.sub(0.6 * budget) if route != "numeric" else deadline
+    try:
+        num = an.numeric()
+    except BudgetExceeded:
+        if deadline.expired():
+            raise
+        num = f"ran out of its share ({0.6 * budget:g} s) of the time budget"
+    finally:
+        an.deadline = deadline
+    if isinstance(num, str) and num.startswith("alpha(t) is unbounded"):
+        return _invalid(num, "interval branch-and-bound")
+    if route == "numeric" or (
+        route == "auto" and not isinstance(num, str) and num.exact is not None
+    ):
+        if isinstance(num, str):
             return _invalid(num, "interval branch-and-bound")
-        if route == "numeric" or (not isinstance(num, str) and num.exact is not None):
-            if isinstance(num, str):
-                return _invalid(num, "interval branch-and-bound")
-            return _from_numeric(an, num, refine)
+        return _from_numeric(an, num, refine)
 
     # 2. the symbolic route for an exact value, checked against the numeric enclosure; when
     # the numeric route has proven a tight enclosure already, sympy only gets a short share
-    if isinstance(num, _Numeric):
-        an.deadline = deadline.sub(min(SYMBOLIC_SHARE, 0.1 * budget))
+    if isinstance(num, _Numeric) and route == "auto":
+        share = SYMBOLIC_SHARE if an.periodic is None else PERIODIC_SYMBOLIC_SHARE
+        an.deadline = deadline.sub(min(share, 0.3 * budget))
     try:
         sym = an.symbolic()
     except UnsupportedExpression as exc:
@@ -1658,10 +1664,10 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
     if isinstance(sym, str):
         if sym.startswith("alpha(t) is unbounded"):
             return _invalid(sym, "symbolic: limit at infinity")
-        if isinstance(num, _Numeric):
-            return _from_numeric(an, num, refine, note=f"symbolic route: {sym}")
         if route == "symbolic":
             return _invalid(f"symbolic route failed: {sym}", "symbolic")
+        if isinstance(num, _Numeric):
+            return _from_numeric(an, num, refine, note=f"symbolic route: {sym}")
         return _invalid(num, "interval branch-and-bound")
     exact, where, method, interior = sym
     lo, hi, val = an.arb_bounds(exact)

@@ -13,7 +13,8 @@ See docs/theory.md, "Computing ᾱ".
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -76,22 +77,33 @@ def _squarefree(p: fmpz_poly) -> fmpz_poly:
     return out
 
 
-def _real_roots(p: fmpz_poly, prec: int) -> list[arb]:
-    """Disjoint balls, one per distinct real root of ``p`` (p not zero), at ``prec`` bits."""
-    if p.degree() <= 0:
-        return []
+@contextmanager
+def _precision(bits: int) -> Iterator[None]:
     old = ctx.prec
-    ctx.prec = prec
+    ctx.prec = bits
     try:
-        roots: Any = _squarefree(p).complex_roots()  # (root, multiplicity) pairs at runtime
-        return [r.real for r, _m in roots if r.imag == 0]
+        yield
     finally:
         ctx.prec = old
 
 
-def _where(root: arb, c: Fraction, p: fmpz_poly) -> int:
+def _exact_ball(q: Fraction, prec: int) -> arb:
+    with _precision(prec):
+        return arb(fmpq(q.numerator, q.denominator))
+
+
+def _real_roots(p: fmpz_poly, prec: int) -> list[arb]:
+    """Disjoint balls, one per distinct real root of ``p`` (p not zero), at ``prec`` bits."""
+    if p.degree() <= 0:
+        return []
+    with _precision(prec):
+        roots: Any = _squarefree(p).complex_roots()  # (root, multiplicity) pairs at runtime
+        return [r.real for r, _m in roots if r.imag == 0]
+
+
+def _where(root: arb, c: Fraction, p: fmpz_poly, prec: int) -> int:
     """Sign of ``root − c`` for a ball isolating a root of ``p`` (0: the root is ``c``)."""
-    cb = arb(fmpq(c.numerator, c.denominator))
+    cb = _exact_ball(c, prec)
     if root < cb:
         return -1
     if root > cb:
@@ -109,8 +121,8 @@ def _roots_in(p: fmpz_poly, a: Fraction, b: Fraction | None, *, closed: bool) ->
         try:
             inside = []
             for i, r in enumerate(roots):
-                lo = _where(r, a, p)
-                hi = -1 if b is None else _where(r, b, p)
+                lo = _where(r, a, p, prec)
+                hi = -1 if b is None else _where(r, b, p, prec)
                 if (lo > 0 or (closed and lo == 0)) and (hi < 0 or (closed and hi == 0)):
                     inside.append(i)
             return inside
@@ -248,15 +260,11 @@ def _root(pc: _Piece, c: _Candidate, prec: int) -> arb:
 
 def _ball(pieces: list[_Piece], c: _Candidate, prec: int) -> arb:
     if c.exact is not None:
-        return arb(fmpq(c.exact.numerator, c.exact.denominator))
+        return _exact_ball(c.exact, prec)
     pc = pieces[c.piece]
     r = _root(pc, c, prec)
-    old = ctx.prec
-    ctx.prec = prec
-    try:
+    with _precision(prec):
         return arb_poly(pc.A)(r) / arb_poly(pc.B)(r)
-    finally:
-        ctx.prec = old
 
 
 def _candidate_sign(pieces: list[_Piece], c: _Candidate, q: Fraction) -> int:
@@ -268,10 +276,10 @@ def _candidate_sign(pieces: list[_Piece], c: _Candidate, q: Fraction) -> int:
     # f is irreducible and f(r) = 0: alpha(r) = q iff f divides A - qB
     if divmod(pc.A * q.denominator - pc.B * q.numerator, f)[1].is_zero():
         return 0
-    qb = arb(fmpq(q.numerator, q.denominator))
     prec = 64
     while prec <= MAX_PREC:
         v = _ball(pieces, c, prec)
+        qb = _exact_ball(q, prec + q.numerator.bit_length() + q.denominator.bit_length())
         if v > qb:
             return 1
         if v < qb:

@@ -416,3 +416,116 @@ def test_time_limit_outside_main_thread_is_a_no_op() -> None:
     th.start()
     th.join()
     assert result == ["done"]
+
+
+# --------------------------------------------------------------------------- verdict soundness
+
+
+ROOT3_3_EXPR = 2 + sympy.sin(t)  # sup alpha = sqrt(3)/3 (irrational)
+
+
+def _near_root3_3(offset: Fraction) -> Fraction:
+    """A rational within 1e-40 of sqrt(3)/3 + offset (exactly on the chosen side)."""
+    with mpmath.workdps(80):
+        value = mpmath.sqrt(3) / 3
+        q = Fraction(int(mpmath.floor(value * 10**60)), 10**60)  # below sqrt(3)/3 by < 1e-60
+    return q + offset + (Fraction(1, 10**50) if offset > 0 else Fraction(0))
+
+
+def _alpha_rat(s: mpmath.mpf, a: mpmath.mpf) -> mpmath.mpf:
+    """alpha of rho = 1 + a t/(1 + t^2), written out: a (t^2 - 1)/((1 + t^2)(1 + t^2 + a t))."""
+    return a * (s**2 - 1) / ((1 + s**2) * (1 + s**2 + a * s))
+
+
+@pytest.mark.parametrize("which", ["symbolic", "rational"])
+def test_claims_1e30_either_side_of_an_irrational_sup(which: str) -> None:
+    """compare() must decide (or refuse) a rational 1e-30 from the sup; never call it equal."""
+    if which == "symbolic":
+        bar = alpha_bar_expression(ROOT3_3_EXPR, route="symbolic")
+    else:
+        bar = alpha_bar("1 + 1.5*t/(1 + t**2)")
+    assert bar.valid
+    if which == "rational":
+        with mpmath.workdps(100):
+            a = mpmath.mpf(3) / 2
+            x = mpmath.findroot(lambda s: mpmath.diff(lambda u: _alpha_rat(u, a), s), 2)
+            true = _alpha_rat(x, a)
+            below = Fraction(int(mpmath.floor(true * 10**60)), 10**60) - Fraction(1, 10**30)
+        above = below + 2 * Fraction(1, 10**30)
+    else:
+        below, above = _near_root3_3(-Fraction(1, 10**30)), _near_root3_3(Fraction(1, 10**30))
+    assert bar.compare(below) in (1, None) and bar.compare(above) in (-1, None)
+    assert bar.compare(below) == 1 and bar.compare(above) == -1  # both decidable here
+
+
+def test_c2_c3_thresholds_1e30_either_side_of_sqrt3_over_3() -> None:
+    from ppc_verify._conditions import evaluate_conditions
+
+    bar = alpha_bar_expression(ROOT3_3_EXPR, route="symbolic")
+    assert bar.exact is not None
+    for offset, c2_holds in ((-Fraction(1, 10**30), False), (Fraction(1, 10**30), True)):
+        q = _near_root3_3(offset)
+        # C2: h3 - h2 - 2 h5 alpha_y > 0 with h5 = 1/2: alpha_y < h3 - h2 = q
+        # C3: h4 phi - h6 alpha_z > 0 with h6 = phi = 1: alpha_z < h4 = q
+        gains = {
+            "h1": F(100), "h2": F(1), "h3": 1 + q, "h4": q, "h5": F(1, 2), "h6": F(1),
+            "a2": F(1, 10), "a4": F(1, 10), "phi": F(1),
+        }
+        results = {r.id: r for r in evaluate_conditions(gains, bar, bar)}
+        assert results["C2"].holds is c2_holds and results["C3"].holds is c2_holds
+
+
+PW_BREAK = "Piecewise((2 - t**2/2, t < 1), (0.5 + exp(1 - t), True))"  # alpha rises to 2/3 at 1
+
+
+@pytest.mark.parametrize(
+    ("expr", "sup"),
+    [
+        (PW_BREAK, F(2, 3)),
+        # rational pieces: alpha = 4.9u/(4.9u^2 + 0.1), u = 1 - t/2, max 7/2 at t = 12/7
+        ("Piecewise((4.9*(1 - t/2)**2 + 0.1, t < 2), (0.1, True))", F(7, 2)),
+        # alpha increasing on [0, 1] (rho = 3 - t**2) up to alpha(1) = 1 at the break
+        ("Piecewise((3 - t**2, t < 1), (1 + exp(2*(1 - t)), True))", F(1)),
+    ],
+)
+def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fraction) -> None:
+    bar = alpha_bar_expression(expr, route="numeric")
+    assert bar.valid and bar.upper_bound is not None and bar.lower_bound is not None
+    assert bar.upper_bound >= sup >= bar.lower_bound
+    assert bar.upper_bound - sup <= sup * F(1, 10**9)
+
+
+def test_unproven_symbolic_candidate_never_decides(monkeypatch: pytest.MonkeyPatch) -> None:
+    """When the rigorous route fails, sympy's candidate is not returned as a bound."""
+    from ppc_verify import _alpha
+
+    monkeypatch.setattr(_alpha._Analysis, "numeric", lambda self, *a, **k: "forced failure")
+    bar = alpha_bar_expression(parse("2 + sin(t)"))
+    assert not bar.valid and bar.upper_bound is None
+    assert bar.problem is not None and "could not prove" in bar.problem
+    assert bar.compare(F(1)) is None
+
+
+def test_rational_funnel_of_the_audit_is_proven_exactly() -> None:
+    bar = alpha_bar("1 + 2*t/(1 + t**2)")
+    assert bar.valid and bar.tail_proven and bar.method.startswith("exact (rational")
+    with mpmath.workdps(60):
+        rho = lambda s: 1 + 2 * s / (1 + s**2)  # noqa: E731
+        f = lambda s: -mpmath.diff(rho, s) / rho(s)  # noqa: E731
+        true = f(mpmath.findroot(lambda s: mpmath.diff(f, s), 2))
+        assert bar.upper_bound is not None and bar.lower_bound is not None
+        assert frac_mp(bar.lower_bound) <= true <= frac_mp(bar.upper_bound)
+
+
+def test_exponential_family_written_out_is_the_closed_form_without_sympy() -> None:
+    code = (
+        "import sys\n"
+        "from ppc_verify._alpha import alpha_bar\n"
+        "b = alpha_bar('(5 - 0.1)*exp(-0.8*t) + 0.1')\n"
+        "assert 'sympy' not in sys.modules, 'sympy imported'\n"
+        "print(b.sup, b.method)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="."
+    )
+    assert out.stdout.startswith("98/125 closed form")

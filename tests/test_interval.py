@@ -210,3 +210,58 @@ def test_sign_of_constant() -> None:
     # not simplified automatically; balls overlap at every precision, sympy proves the zero
     assert sign_of_constant(sympy.log(6) - sympy.log(2) - sympy.log(3)) == 0
     assert sign_of_constant(sympy.log(-1 + 0 * sympy.pi)) is None
+
+
+# --------------------------------------------------------------------------- outward rounding
+# Containment checked exactly, with no slack: an upper end rounded down (or a lower end up)
+# fails these at point boxes and at rationals too long for the working precision.
+
+LONG = [
+    Fraction(10**40 + 7, 3**80),
+    Fraction(-(2**200) - 1, 7**61),
+    Fraction(1, 3) + Fraction(1, 2**300),
+    Fraction(123456789123456789123456789, 10**26 + 1),
+]
+
+
+@pytest.mark.parametrize("a", LONG)
+@pytest.mark.parametrize("b", LONG)
+def test_ext_add_and_mul_contain_the_exact_result(a: Fraction, b: Fraction) -> None:
+    s = ExtInterval.point(a) + ExtInterval.point(b)
+    assert s.lo <= a + b <= s.hi
+    d = ExtInterval.point(a) - ExtInterval.point(b)
+    assert d.lo <= a - b <= d.hi
+    p = ExtInterval.point(a) * ExtInterval.point(b)
+    assert p.lo <= a * b <= p.hi
+    r = ExtInterval.point(b).reciprocal()
+    assert r.lo <= 1 / b <= r.hi
+
+
+@pytest.mark.parametrize("q", [x for x in LONG if x > 0] + [Fraction(2), Fraction(1, 10**30)])
+@pytest.mark.parametrize("power", [R(1, 2), R(3, 2), R(-1, 2), R(5, 3), R(-7, 4)])
+def test_real_powers_contain_the_exact_value(q: Fraction, power: sympy.Rational) -> None:
+    """lo <= q**(p/n) <= hi decided exactly: lo**n <= q**p <= hi**n (signs handled)."""
+    num, den = int(power.p), int(power.q)
+    exact = q**num  # compare x**den with q**num, x > 0
+    ext = eval_ext(t**power, q, q)
+    assert isinstance(ext.lo, Fraction) and isinstance(ext.hi, Fraction)
+    assert ext.lo**den <= exact <= ext.hi**den
+    with working_precision(64):
+        ball = ArbFunction(t**power)(fraction_to_arb(q))
+        lo, hi = arb_to_fraction(ball.lower()), arb_to_fraction(ball.upper())
+    assert lo**den <= exact <= hi**den
+    ext_tail = eval_ext(t**power, q)  # [q, oo): monotone, the end at q is exact-outward too
+    end = ext_tail.lo if num > 0 else ext_tail.hi
+    assert isinstance(end, Fraction)
+    assert (end**den <= exact) if num > 0 else (exact <= end**den)
+
+
+def test_extreme_endpoints_are_rounded_outward_not_expanded() -> None:
+    """e^{-10^6} as an endpoint: a short rational above it, 0 below (never a million-bit one)."""
+    r = eval_ext(sympy.exp(-t), 10**6, 10**6)
+    assert r.lo == 0 < r.hi and r.hi.denominator.bit_length() <= 5000
+    with working_precision(64):
+        v = const_arb(sympy.exp(-(10**6)))
+    assert v < fraction_to_arb(r.hi)
+    big = eval_ext(sympy.exp(t), 10**6, 10**6)
+    assert big.hi == math.inf and isinstance(big.lo, Fraction) and big.lo > 2**4000
