@@ -795,15 +795,15 @@ class _Analysis:
             last = self.pieces[-1]
             rho_limit: sympy.Expr | None = None
             floor = self.positive_floor(last)
-            for t0 in self.tail_thresholds():
+            for full, t0 in [(f, t) for f in (False, True) for t in self.tail_thresholds()]:
                 self.check("proving inf rho > 0")
                 lo, _hi = self.tail_range("rho", last.rho, t0)
                 ok = lo > 0
-                if not ok and floor is not None:
+                if not ok and floor is not None and not full:
                     # rho - c >= 0 on [t0, oo) for a c > 0 (sign argument, no limit needed)
                     ok = self.tail_sign("rho - c", last.rho - floor, t0, full=False) == 1
                 if not ok:
-                    s = self.tail_sign("rho'", last.d1, t0)
+                    s = self.tail_sign("rho'", last.d1, t0, full=full)
                     if s == 1:
                         ok = True  # increasing on the tail: inf there is rho(t0)
                     elif s == -1:
@@ -1722,10 +1722,10 @@ def _from_numeric(
     if num.exact is not None:
         exact = num.exact
         try:
-            with an.sub_limit(0.2, "simplify"):
+            with time_limit(min(SYMBOLIC_SHARE / 2, an.deadline.remaining() * 0.2), "simplify"):
                 exact = an.sp.simplify(exact)
         except BudgetExceeded:
-            pass
+            an.check("simplify")
         lo, hi, val = an.arb_bounds(exact)
         if exact.is_Rational:
             q = Fraction(int(exact.p), int(exact.q))

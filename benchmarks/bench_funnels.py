@@ -1,0 +1,118 @@
+"""Benchmark of the bounds engine on the funnel catalogue (not a timed test).
+
+Run: ``python benchmarks/bench_funnels.py [--runs 3] [--json]``.
+
+1. Per catalogue entry (``tests/funnels/catalogue.py``): the in-process time of ``alpha_bar``
+   (median of ``--runs``, after one warm-up call of the engine on another function) and the
+   route it took; for every F1 pair the time of ``f1_infimum``. Target: <= 2 s per entry.
+2. Whole process, side by side in one run: ``check --no-simulate`` on the paper's example (its
+   rho_z is written as an expression) and ``python -c "import sympy"``, median of ``--runs``
+   after one warm-up each. Target: ratio <= 1.0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+ENTRY_TARGET = 2.0
+RATIO_TARGET = 1.0
+
+
+def route(method: str) -> str:
+    """A short name of the route from the method text."""
+    if method.startswith("symbolic"):
+        return "symbolic + proof"
+    for key, name in (
+        ("closed form", "closed form"),
+        ("exact (rational", "exact rational"),
+        ("interval proof", "monotone (interval proof)"),
+        ("branch-and-bound", "branch-and-bound + tail"),
+    ):
+        if key in method:
+            return name
+    return method[:30]
+
+
+def timed(fn, runs: int) -> tuple[float, object]:  # type: ignore[no-untyped-def]
+    times, result = [], None
+    for _ in range(runs):
+        start = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+def wall(cmd: list[str], runs: int) -> float:
+    subprocess.run(cmd, capture_output=True, env=ENV, check=False)
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, env=ENV, check=False)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+
+    from ppc_verify._alpha import alpha_bar
+    from ppc_verify._extremum import f1_infimum
+    from tests.funnels.catalogue import CATALOGUE, F1_PAIRS
+
+    alpha_bar("2 + exp(-t**2)")  # warm-up: imports, first compilation
+    rows = []
+    for f in CATALOGUE:
+        seconds, bar = timed(lambda f=f: alpha_bar(f.expr, budget_seconds=10), args.runs)
+        ok = bar.valid and bar.tail_proven  # type: ignore[attr-defined]
+        rows.append({"id": f.id, "kind": "alpha", "seconds": seconds,
+                     "route": route(bar.method) if ok else "could not prove",  # type: ignore[attr-defined]
+                     "decided": ok})
+    for pid, y, z, _ in F1_PAIRS:
+        seconds, res = timed(lambda y=y, z=z: f1_infimum(y, z), args.runs)
+        ok = res.valid  # type: ignore[attr-defined]
+        rows.append({"id": pid, "kind": "F1", "seconds": seconds,
+                     "route": route(res.method) if ok else "could not prove",  # type: ignore[attr-defined]
+                     "decided": ok})
+    check = [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", str(EXAMPLE)]
+    sympy_import = [sys.executable, "-c", "import sympy"]
+    pairs = [(wall(check, args.runs), wall(sympy_import, args.runs)) for _ in range(2)]
+    load = os.getloadavg()[0]
+    t_check = statistics.median(p[0] for p in pairs)
+    t_sympy = statistics.median(p[1] for p in pairs)
+    summary = {
+        "entries": len(rows),
+        "decided": sum(r["decided"] for r in rows),
+        "max_seconds": max(r["seconds"] for r in rows),
+        "over_target": [r["id"] for r in rows if r["seconds"] > ENTRY_TARGET],
+        "check_no_simulate_s": t_check, "import_sympy_s": t_sympy, "ratio": t_check / t_sympy,
+        "load_average": load,
+    }
+    if args.json:
+        print(json.dumps({"rows": rows, "summary": summary}, indent=1))
+        return
+    print(f"{'entry':16} {'kind':5} {'seconds':>8}  route")
+    for r in rows:
+        print(f"{r['id']:16} {r['kind']:5} {r['seconds']:8.3f}  {r['route']}")
+    print()
+    print(f"decided {summary['decided']}/{summary['entries']}; slowest {summary['max_seconds']:.2f} s "
+          f"(target <= {ENTRY_TARGET:g} s; over: {', '.join(summary['over_target']) or 'none'})")
+    print(f"check --no-simulate (paper's example): {t_check:.3f} s; import sympy: {t_sympy:.3f} s; "
+          f"ratio {summary['ratio']:.2f} (target <= {RATIO_TARGET:g}); load average {load:.1f}")
+
+
+if __name__ == "__main__":
+    main()
