@@ -26,6 +26,9 @@ from ._errors import ExpressionError as ExpressionError
 from ._errors import InputError as InputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
+from ._extremum import Extremum as Extremum
+from ._extremum import extremum as extremum
+from ._extremum import f1_infimum as f1_infimum
 from ._report import CheckReport as CheckReport
 from ._synthesis import Certificate as Certificate
 from ._synthesis import synthesize as synthesize
@@ -56,6 +59,7 @@ __all__ = [
     "CheckReport",
     "Design",
     "ExpressionError",
+    "Extremum",
     "InputError",
     "PPCVerifyError",
     "Problem",
@@ -64,6 +68,8 @@ __all__ = [
     "alpha_bar",
     "check",
     "check_file",
+    "extremum",
+    "f1_infimum",
     "load_design",
     "simulate",
     "synthesize",

@@ -255,9 +255,10 @@ def nonpositive_set(
     stack = [(Fraction(0), upto_q)]
     while stack:
         a, b = stack.pop()
-        if _positive_on(an, a, b, fraction_to_arb):
+        sign = _sign_on(an, a, b, fraction_to_arb)
+        if sign == 1:
             continue
-        if len(kept) + len(stack) > max_boxes or b - a < Fraction(1, 2**20):
+        if sign == -1 or len(kept) + len(stack) > max_boxes or b - a < Fraction(1, 2**20):
             kept.append((a, b))
             continue
         m = (a + b) / 2
@@ -277,9 +278,11 @@ def nonpositive_set(
     return out
 
 
-def _positive_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb]) -> bool:
+def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb]) -> int | None:
+    """+1: f > 0 on [a, b]; -1: f <= 0 on all of it; None: undecided (rigorous)."""
     from ._interval import Undefined, _box
 
+    signs = set()
     for p in an.pieces:
         lo = p.lo
         hi = p.hi
@@ -291,11 +294,11 @@ def _positive_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction],
         lo_b = box_lo if box_lo > lo else lo
         hi_b = box_hi if hi is None or box_hi < hi else hi
         try:
-            if not p.f0(_box(lo_b.lower(), hi_b.upper())) > 0:
-                return False
+            v = p.f0(_box(lo_b.lower(), hi_b.upper()))
         except Undefined:
-            return False
-    return True
+            return None
+        signs.add(1 if v > 0 else -1 if v <= 0 else None)
+    return signs.pop() if len(signs) == 1 else None
 
 
 def _zero_at(an: Any, t0: Fraction) -> bool:
