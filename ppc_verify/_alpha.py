@@ -1273,6 +1273,9 @@ class _Analysis:
                 lo_f = arb_to_fraction(lower)
             except ValueError:
                 return "could not enclose alpha (non-finite bound)"
+            if up_f < lo_f:
+                # a certified value of alpha above the "upper bound": never report it
+                return "internal inconsistency: the branch-and-bound bound is below a value of alpha"
             return _Numeric(up_f, lo_f, argmax, exact, method)
 
     def exact_at_leaf(self, boxes: list[_Box]) -> tuple[sympy.Expr, float] | None:

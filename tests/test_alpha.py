@@ -486,6 +486,13 @@ PW_BREAK = "Piecewise((2 - t**2/2, t < 1), (0.5 + exp(1 - t), True))"  # alpha r
         ("Piecewise((4.9*(1 - t/2)**2 + 0.1, t < 2), (0.1, True))", F(7, 2)),
         # alpha increasing on [0, 1] (rho = 3 - t**2) up to alpha(1) = 1 at the break
         ("Piecewise((3 - t**2, t < 1), (1 + exp(2*(1 - t)), True))", F(1)),
+        # three pieces: the tail region does not start at the maximizing break, so only the
+        # right end of the increasing box [.., 1] bounds the sup 2/3
+        (
+            "Piecewise((2 - t**2/2, t < 1), (0.5 + exp(1 - t), t < 2),"
+            " (0.5 + exp(-1)/2 + exp(3 - 2*t)/2, True))",
+            F(2, 3),
+        ),
     ],
 )
 def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fraction) -> None:
