@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
+from ._alpha import _Analysis, _Piece, _prepare_expr, _sympy_rational_pieces
 from ._budget import Deadline, time_limit
 from ._errors import BudgetExceeded, InputError
 
@@ -94,8 +95,6 @@ def extremum(
     """``sup`` (or ``inf``) over ``t >= 0`` of an expression (a string is parsed safely)."""
     if kind not in ("sup", "inf"):
         raise ValueError(f"kind must be 'sup' or 'inf', not {kind!r}")
-    from ._alpha import _prepare_expr
-
     if isinstance(expr, str):
         from ._expressions import parse_expression
 
@@ -121,7 +120,6 @@ def f1_infimum(
     """``inf_{t >= 0} (ρ_z(t) + ρ̇_y(t))``: funnel compatibility holds when its sign is +1."""
     import sympy
 
-    from ._alpha import _prepare_expr
     from ._expressions import parse_expression
     from ._interval import T
 
@@ -163,7 +161,6 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
 
 
 def _rational_sup(an: Any) -> Extremum | None:
-    from ._alpha import _sympy_rational_pieces
     from ._rational_alpha import Unbounded, Undecided, analyse_rational
 
     pieces = _sympy_rational_pieces(an)
@@ -181,53 +178,29 @@ def _rational_sup(an: Any) -> Extremum | None:
     return Extremum("sup", res.lower, res.upper, method, res.argmax, _decide=res.compare)
 
 
-def _objective_piece() -> type:
-    from ._alpha import _Piece
+class _ObjectivePiece(_Piece):
+    """A piece whose objective is the expression itself (``rho`` holds f, ``d1`` f')."""
 
-    class _ObjectivePiece(_Piece):
-        """A piece whose objective is the expression itself (``rho`` holds f, ``d1`` f')."""
+    def alpha(self, x: arb) -> arb:
+        return self.f0(x)
 
-        def alpha(self, x: arb) -> arb:
-            return self.f0(x)
-
-        def alpha_and_slope(self, x: arb) -> tuple[arb, arb]:
-            return self.f0(x), self.f1(x)
-
-    return _ObjectivePiece
+    def alpha_and_slope(self, x: arb) -> tuple[arb, arb]:
+        return self.f0(x), self.f1(x)
 
 
-def _make_analysis() -> type:
-    from ._alpha import _Analysis
+class _ObjectiveAnalysis(_Analysis):
+    """Branch-and-bound and tail proofs with f itself as the objective."""
 
-    class _Objective(_Analysis):
-        """Branch-and-bound and tail proofs with f itself as the objective."""
+    piece_class = _ObjectivePiece
 
-        piece_class = _objective_piece()
+    def alpha_expr(self, p: _Piece) -> sympy.Expr:
+        return p.rho
 
-        def alpha_expr(self, p: Any) -> sympy.Expr:
-            return p.rho
+    def slope_numerator(self, p: _Piece) -> sympy.Expr:
+        return p.d1
 
-        def slope_numerator(self, p: Any) -> sympy.Expr:
-            return p.d1
-
-        def prove_interior_max(self, k: int, c: Any, value: Any) -> bool:
-            return False
-
-    return _Objective
-
-
-class _Lazy:
-    """The subclass is built on first use, so importing this module does not import sympy."""
-
-    cls: type | None = None
-
-    def __call__(self, e: sympy.Expr, deadline: Deadline) -> Any:
-        if self.cls is None:
-            self.cls = _make_analysis()
-        return self.cls(e, deadline)
-
-
-_ObjectiveAnalysis = _Lazy()
+    def prove_interior_max(self, k: int, c: Any, value: Any) -> bool:
+        return False  # its test is written for alpha'' (the enclosure stays the proof)
 
 
 def nonpositive_set(
@@ -238,7 +211,6 @@ def nonpositive_set(
     ``[0, upto]`` is bisected with arb balls; boxes where f is not proven > 0 are kept (merged);
     ``[upto, ∞)`` is included (end None) unless f > 0 there is proven by the tail arguments.
     """
-    from ._alpha import _prepare_expr
     from ._interval import fraction_to_arb
 
     if isinstance(expr, str):

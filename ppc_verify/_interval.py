@@ -18,14 +18,16 @@ are relations between ``t`` and constants.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy
 from flint import arb, ctx, fmpq
 
+from ._balls import arb_to_fraction as arb_to_fraction
+from ._balls import fraction_to_arb as fraction_to_arb
+from ._balls import working_precision as working_precision
 from ._errors import PPCVerifyError
 
 __all__ = [
@@ -71,33 +73,8 @@ class UnsupportedExpression(PPCVerifyError, ValueError):
     """The expression contains a node the rigorous evaluators do not know."""
 
 
-@contextmanager
-def working_precision(bits: int) -> Iterator[None]:
-    """Set ``flint.ctx.prec`` to at least ``bits`` for the block, then restore it."""
-    old = ctx.prec
-    ctx.prec = max(int(bits), 2)
-    try:
-        yield
-    finally:
-        ctx.prec = old
-
-
 # --------------------------------------------------------------------------- conversions
-
-
-def arb_to_fraction(x: arb) -> Fraction:
-    """The exact value of an exact (radius 0), finite arb point."""
-    if not x.is_finite() or not x.is_exact():
-        raise ValueError(f"not an exact finite point: {x}")
-    man, exp = x.mid().man_exp()
-    m = int(man)
-    e = int(exp)
-    return Fraction(m * 2**e) if e >= 0 else Fraction(m, 2**-e)
-
-
-def fraction_to_arb(q: Fraction) -> arb:
-    """A ball containing ``q`` (exact when ``q`` is dyadic and fits the precision)."""
-    return arb(fmpq(q.numerator, q.denominator))
+# working_precision, arb_to_fraction, fraction_to_arb live in ._balls (sympy-free)
 
 
 def _finite(x: arb) -> arb:

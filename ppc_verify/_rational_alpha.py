@@ -13,13 +13,15 @@ See docs/theory.md, "Computing ᾱ".
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from flint import arb, arb_poly, ctx, fmpq, fmpq_poly, fmpz_poly
+from flint import arb, arb_poly, fmpq, fmpq_poly, fmpz_poly
+
+from ._balls import fraction_to_arb
+from ._balls import working_precision as _precision
 
 __all__ = ["RationalPiece", "RationalResult", "Unbounded", "Undecided", "analyse_rational"]
 
@@ -77,19 +79,9 @@ def _squarefree(p: fmpz_poly) -> fmpz_poly:
     return out
 
 
-@contextmanager
-def _precision(bits: int) -> Iterator[None]:
-    old = ctx.prec
-    ctx.prec = bits
-    try:
-        yield
-    finally:
-        ctx.prec = old
-
-
 def _exact_ball(q: Fraction, prec: int) -> arb:
     with _precision(prec):
-        return arb(fmpq(q.numerator, q.denominator))
+        return fraction_to_arb(q)
 
 
 def _real_roots(p: fmpz_poly, prec: int) -> list[arb]:
@@ -309,7 +301,7 @@ def analyse_rational(spec: Sequence[RationalPiece], *, objective: bool = False) 
     ``objective=True``: the supremum of the (piecewise) rational function itself, which need
     only be defined (no pole on [0, ∞)); `Unbounded` when it tends to ±∞.
     """
-    from ._interval import arb_to_fraction
+    from ._balls import arb_to_fraction
 
     pieces = []
     for s in spec:

@@ -87,6 +87,8 @@ CATALOGUE: list[Funnel] = [
     Funnel("log-2", "1 + 1/log(t + E)", "logarithmic", LOG),
     Funnel("log-3", "1 + log(1 + t)/(1 + t**2)", "logarithmic", LOG),
     Funnel("log-4", "0.5 + 1/(1 + log(1 + t))", "logarithmic", LOG),
+    Funnel("log-5", "1 + log(1 + t)**2/(1 + t)", "logarithmic", LOG),
+    Funnel("log-6", "1 + exp(-t)*log(2 + t)", "logarithmic", LOG),
     Funnel("pt-1", "Piecewise((4.9*((2 - t)/2)**2 + 0.1, t < 2), (0.1, True))", "prescribed-time", PT),
     Funnel("pt-2", "Piecewise((0.9*(1 - t)**3 + 0.1, t < 1), (0.1, True))", "prescribed-time", PT),
     Funnel("pt-3", "Piecewise((2*((3 - t)/3)**4 + 0.5, t < 3), (0.5, True))", "prescribed-time", PT),

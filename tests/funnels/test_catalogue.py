@@ -25,7 +25,7 @@ REL = mp.mpf("1e-9")  # tightness required
 EPS = mp.mpf("1e-40")  # accuracy of the 50-digit references
 
 # Entries the engine cannot prove yet: they must say so ("could not prove"), never a number.
-UNDECIDED = {"log-3"}
+UNDECIDED: set[str] = set()
 
 
 def _mp(q: Fraction | float) -> mp.mpf:
@@ -101,12 +101,12 @@ def _unseen() -> list[str]:
     out = []
     for _ in range(2):
         a, b, lam, r = (round(rng.uniform(0.2, 3), 2) for _ in range(4))
-        out.append(f"({a} + {b}*t)*exp(-{lam}*t) + {r / 10}")
+        out.append(f"({a} + {b}*t)*exp(-{lam}*t) + {round(r / 10, 3)}")
         k, c = rng.randint(1, 4), round(rng.uniform(0.2, 2), 2)
-        out.append(f"{a}/(1 + {c}*t)**{k} + {r / 10}")
+        out.append(f"{a}/(1 + {c}*t)**{k} + {round(r / 10, 3)}")
         out.append(f"{r} + {a}*t/({b} + t**2)")
-        out.append(f"{r / 4} + {a}/cosh({lam}*t)")
-        out.append(f"{r / 4} + t**{k}*exp(-{lam}*t)")
+        out.append(f"{round(r / 4, 3)} + {a}/cosh({lam}*t)")
+        out.append(f"{round(r / 4, 3)} + t**{k}*exp(-{lam}*t)")
     return out
 
 
