@@ -16,15 +16,15 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+
+from benchmarks.run import EXAMPLE, wall  # noqa: E402  (one whole-process timer for all benchmarks)
+
 ENTRY_TARGET = 2.0
 RATIO_TARGET = 1.0
 
@@ -51,16 +51,6 @@ def timed(fn, runs: int) -> tuple[float, object]:  # type: ignore[no-untyped-def
         result = fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times), result
-
-
-def wall(cmd: list[str], runs: int) -> float:
-    subprocess.run(cmd, capture_output=True, env=ENV, check=False)
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, env=ENV, check=False)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main() -> None:

@@ -858,7 +858,7 @@ class _Analysis:
             return
         # sympy's answer is only a candidate: rho(t + P) - rho(t) == 0 is checked below
         try:
-            with self.sub_limit(0.1, "periodicity"):
+            with self.sub_limit(0.25, "periodicity"):
                 period = sp.periodicity(rho, self.t)
                 if period is None or not (period.is_number and period.is_positive):
                     return

@@ -84,10 +84,15 @@ def test_closed_form_is_fast_and_sympy_free() -> None:
         "assert 'sympy' not in sys.modules, 'closed form imported sympy'\n"
         "print(per_call)\n"
     )
+    assert float(_run_python(code)) < 1e-3  # microseconds in practice (~20 us)
+
+
+def _run_python(code: str) -> str:
+    """stdout of a fresh interpreter running code (to see which modules it imports)."""
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="."
     )
-    assert float(out.stdout) < 1e-3  # microseconds in practice (~20 us)
+    return out.stdout
 
 
 @pytest.mark.parametrize(
@@ -532,7 +537,4 @@ def test_exponential_family_written_out_is_the_closed_form_without_sympy() -> No
         "assert 'sympy' not in sys.modules, 'sympy imported'\n"
         "print(b.sup, b.method)\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="."
-    )
-    assert out.stdout.startswith("98/125 closed form")
+    assert _run_python(code).startswith("98/125 closed form")
