@@ -183,16 +183,23 @@ class RationalResult:
             return None
 
 
+def _at(p: fmpz_poly, index: int) -> str:
+    """``t = x`` for the index-th real root of p (6 significant digits)."""
+    return f"t = {float(_real_roots(p, 64)[index].mid()):.6g}"
+
+
 def _validity(pieces: list[_Piece]) -> str | None:
     for k, pc in enumerate(pieces):
-        where = f"t in [{pc.a}, {'oo' if pc.b is None else pc.b}]"
+        poles = _roots_in(pc.q, pc.a, pc.b, closed=True)
         if pc.p.is_zero():
             return "rho(t) = 0"
-        if _roots_in(pc.q, pc.a, pc.b, closed=True):
-            return f"rho is not defined on {where} (a pole of the rational function)"
-        bad = _roots_in(pc.p, pc.a, pc.b, closed=True)
-        if bad or pc.rho(pc.a) <= 0:
-            return f"rho(t) <= 0 for some t in [{pc.a}, {'oo' if pc.b is None else pc.b}]"
+        if poles:
+            return f"rho is not defined at {_at(pc.q, poles[0])} (a pole of the rational function)"
+        zeros = _roots_in(pc.p, pc.a, pc.b, closed=True)
+        if zeros:
+            return f"rho(t) <= 0 at {_at(pc.p, zeros[0])} (rho reaches 0)"
+        if pc.rho(pc.a) <= 0:
+            return f"rho(t) <= 0 at t = {float(pc.a):.6g} (rho = {float(pc.rho(pc.a)):.6g})"
         if pc.b is None and pc.p.degree() < pc.q.degree():
             return "inf rho = 0 (rho -> 0 as t -> infinity)"
         if k and (pieces[k - 1].rho(pc.a) != pc.rho(pc.a)):
@@ -213,8 +220,9 @@ def _limit(pc: _Piece) -> Fraction | None:
 
 def _poles(pieces: list[_Piece]) -> str | None:
     for pc in pieces:
-        if _roots_in(pc.q, pc.a, pc.b, closed=True):
-            return f"the function has a pole in t in [{pc.a}, {'oo' if pc.b is None else pc.b}]"
+        poles = _roots_in(pc.q, pc.a, pc.b, closed=True)
+        if poles:
+            return f"the function is not defined at {_at(pc.q, poles[0])} (a pole)"
     return None
 
 
