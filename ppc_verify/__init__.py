@@ -19,6 +19,7 @@ from ._alpha import AlphaBar as AlphaBar
 from ._alpha import alpha_bar as alpha_bar
 from ._check import check as check
 from ._check import check_file as check_file
+from ._compatibility import compatibility as compatibility
 from ._design import Design as Design
 from ._design import load_design as load_design
 from ._errors import BudgetExceeded as BudgetExceeded
@@ -30,6 +31,7 @@ from ._extremum import Extremum as Extremum
 from ._extremum import extremum as extremum
 from ._extremum import f1_infimum as f1_infimum
 from ._report import CheckReport as CheckReport
+from ._report import CompatibilityReport as CompatibilityReport
 from ._synthesis import Certificate as Certificate
 from ._synthesis import synthesize as synthesize
 
@@ -57,6 +59,7 @@ __all__ = [
     "BudgetExceeded",
     "Certificate",
     "CheckReport",
+    "CompatibilityReport",
     "Design",
     "ExpressionError",
     "Extremum",
@@ -68,6 +71,7 @@ __all__ = [
     "alpha_bar",
     "check",
     "check_file",
+    "compatibility",
     "extremum",
     "f1_infimum",
     "load_design",
