@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
-from ._alpha import _Analysis, _Piece, _prepare_expr, _sympy_rational_pieces
+from ._alpha import _Analysis, _Piece, _prepare_expr
+from ._alpha_exact import sympy_rational_pieces
 from ._budget import Deadline, time_limit
 from ._errors import BudgetExceeded, InputError
 
@@ -163,7 +164,7 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
 def _rational_sup(an: Any) -> Extremum | None:
     from ._rational_alpha import Unbounded, Undecided, analyse_rational
 
-    pieces = _sympy_rational_pieces(an)
+    pieces = sympy_rational_pieces(an)
     if pieces is None:
         return None
     method = "exact (rational function: real roots of f' isolated with flint)"
