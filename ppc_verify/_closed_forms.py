@@ -180,11 +180,18 @@ def recognized_exponential(text: str) -> tuple[Fraction, Fraction, Fraction] | N
 
 
 def value_at_zero(text: str) -> Fraction | None:
-    """ρ(0) exactly when the text is in the fast subset (Σ of the t⁰ coefficients)."""
+    """ρ(0) exactly when the text is in the fast subset (an exponential polynomial: Σ of the t⁰
+    coefficients; a rational function: the ratio of the constant terms), else None."""
     p = read_exp_poly(text)
-    if p is None:
+    if p is not None:
+        return sum((c for (k, _), c in p.items() if k == 0), Fraction(0))
+    ratio = read_rational(text)
+    if ratio is None:
         return None
-    return sum((c for (k, _), c in p.items() if k == 0), Fraction(0))
+    num, den = ratio
+    if not den or den[0] == 0:
+        return None  # a pole at t = 0: the full route reports it
+    return (num[0] if num else Fraction(0)) / den[0]
 
 
 # --------------------------------------------------------------------------- rational functions
