@@ -5,9 +5,9 @@ Run: ``python benchmarks/bench_funnels.py [--runs 3] [--json]``.
 1. Per catalogue entry (``tests/funnels/catalogue.py``): the in-process time of ``alpha_bar``
    (median of ``--runs``, after one warm-up call of the engine on another function) and the
    route it took; for every F1 pair the time of ``f1_infimum``. Target: <= 2 s per entry.
-2. Whole process, side by side in one run: ``check --no-simulate`` on the paper's example (its
-   rho_z is written as an expression) and ``python -c "import sympy"``, median of ``--runs``
-   after one warm-up each. Target: ratio <= 1.0.
+2. Whole process, side by side in one run: ``check --no-simulate`` on the paper's example and on
+   its compatible variant (both write rho_z as an expression) and ``python -c "import sympy"``,
+   median of ``--runs`` after one warm-up each. Target: ratio <= 1.0.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.run import EXAMPLE, wall  # noqa: E402  (one whole-process timer for all benchmarks)
+
+COMPATIBLE = EXAMPLE.with_name("hou-cheng-2024-compatible.json")
 
 ENTRY_TARGET = 2.0
 RATIO_TARGET = 1.0
@@ -78,17 +80,23 @@ def main() -> None:
                      "route": route(res.method) if ok else "could not prove",  # type: ignore[attr-defined]
                      "decided": ok})
     check = [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", str(EXAMPLE)]
+    compatible = [*check[:-1], str(COMPATIBLE)]
     sympy_import = [sys.executable, "-c", "import sympy"]
-    pairs = [(wall(check, args.runs), wall(sympy_import, args.runs)) for _ in range(2)]
+    triples = [
+        (wall(check, args.runs), wall(compatible, args.runs), wall(sympy_import, args.runs))
+        for _ in range(2)
+    ]
     load = os.getloadavg()[0]
-    t_check = statistics.median(p[0] for p in pairs)
-    t_sympy = statistics.median(p[1] for p in pairs)
+    t_check = statistics.median(p[0] for p in triples)
+    t_compatible = statistics.median(p[1] for p in triples)
+    t_sympy = statistics.median(p[2] for p in triples)
     summary = {
         "entries": len(rows),
         "decided": sum(r["decided"] for r in rows),
         "max_seconds": max(r["seconds"] for r in rows),
         "over_target": [r["id"] for r in rows if r["seconds"] > ENTRY_TARGET],
         "check_no_simulate_s": t_check, "import_sympy_s": t_sympy, "ratio": t_check / t_sympy,
+        "check_compatible_s": t_compatible, "ratio_compatible": t_compatible / t_sympy,
         "load_average": load,
     }
     if args.json:
@@ -100,8 +108,11 @@ def main() -> None:
     print()
     print(f"decided {summary['decided']}/{summary['entries']}; slowest {summary['max_seconds']:.2f} s "
           f"(target <= {ENTRY_TARGET:g} s; over: {', '.join(summary['over_target']) or 'none'})")
-    print(f"check --no-simulate (paper's example): {t_check:.3f} s; import sympy: {t_sympy:.3f} s; "
-          f"ratio {summary['ratio']:.2f} (target <= {RATIO_TARGET:g}); load average {load:.1f}")
+    print(f"import sympy: {t_sympy:.3f} s; load average {load:.1f}")
+    print(f"check --no-simulate, the paper's example: {t_check:.3f} s, ratio {summary['ratio']:.2f} "
+          f"(target <= {RATIO_TARGET:g}; it fails F1, and its counterexample imports sympy)")
+    print(f"check --no-simulate, the compatible variant (same rho_z expression): {t_compatible:.3f} s, "
+          f"ratio {summary['ratio_compatible']:.2f}")
 
 
 if __name__ == "__main__":

@@ -218,16 +218,28 @@ def _exp_sum(c0: Fraction, terms: dict[Fraction, Fraction]) -> _ExpSum | None:
     return _ExpSum(c0, nonzero)
 
 
+def _family(func: PerformanceFunction) -> tuple[Fraction, Fraction, Fraction] | None:
+    """(rho0, rho_inf, rate) of the exponential family, also when written as an expression
+    (read from its text by ``_closed_forms``, no sympy)."""
+    spec = func.spec
+    if isinstance(spec, ExponentialPerformance):
+        return spec.rho0, spec.rho_inf, spec.rate
+    from ._closed_forms import recognized_exponential
+
+    return recognized_exponential(spec.expr)
+
+
 def exponential_family_sum(fy: PerformanceFunction, fz: PerformanceFunction) -> _ExpSum | None:
     """``ρ_z + ρ̇_y`` when both are of the exponential family (no sympy needed)."""
-    y, z = fy.spec, fz.spec
-    if not (isinstance(y, ExponentialPerformance) and isinstance(z, ExponentialPerformance)):
+    y, z = _family(fy), _family(fz)
+    if y is None or z is None:
         return None
-    if y.rate <= 0 or z.rate <= 0:
+    (y0, yi, yr), (z0, zi, zr) = y, z
+    if yr <= 0 or zr <= 0:
         return None
-    terms = {z.rate: z.rho0 - z.rho_inf}
-    terms[y.rate] = terms.get(y.rate, Fraction(0)) - y.rate * (y.rho0 - y.rho_inf)
-    return _exp_sum(z.rho_inf, terms)
+    terms = {zr: z0 - zi}
+    terms[yr] = terms.get(yr, Fraction(0)) - yr * (y0 - yi)
+    return _exp_sum(zi, terms)
 
 
 def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
