@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_funnels.py [--runs 3] [--json]``.
 
 1. Per catalogue entry (``tests/funnels/catalogue.py``): the in-process time of ``alpha_bar``
    (median of ``--runs``, sympy's cache cleared before each, after one warm-up call of the
-   engine on another function) and the route it took; for every F1 pair the time of ``f1_infimum``. Target: <= 2 s per entry.
+   engine on another function) and the route it took; for every F1 pair the time of
+   ``f1_infimum``. Target: <= 2 s per entry.
 2. Whole process, side by side in one run: ``check --no-simulate`` on the paper's example and on
    its compatible variant (both write rho_z as an expression) and ``python -c "import sympy"``,
    median of ``--runs`` after one warm-up each. Target: ratio <= 1.0.
