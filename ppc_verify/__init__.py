@@ -30,6 +30,9 @@ from ._errors import InputError as InputError
 from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
+from ._extremum import Extremum as Extremum
+from ._extremum import extremum as extremum
+from ._extremum import f1_infimum as f1_infimum
 from ._report import CheckReport as CheckReport
 from ._report import CompatibilityReport as CompatibilityReport
 from ._synthesis import Certificate as Certificate
@@ -69,6 +72,7 @@ __all__ = [
     "Design",
     "FalsifyResult",
     "ExpressionError",
+    "Extremum",
     "InputError",
     "OutputError",
     "PPCVerifyError",
@@ -82,6 +86,8 @@ __all__ = [
     "compatibility",
     "falsify",
     "find_region",
+    "extremum",
+    "f1_infimum",
     "load_design",
     "simulate",
     "simulate_batch",

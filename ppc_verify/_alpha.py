@@ -1,18 +1,21 @@
 """ᾱ = sup_{t ≥ 0} α(t), α(t) = −ρ'(t)/ρ(t): exact where possible, rigorously enclosed otherwise.
 
-Three routes, one contract (`AlphaBar`):
+Routes, one contract (`AlphaBar`, in ``_alpha_bar``), tried in this order (see docs/theory.md,
+"Computing ᾱ"):
 
-* **closed form** — the paper's exponential family, exact rational arithmetic, no sympy.
-* **symbolic** — critical points of α on each piece (``sympy.solveset``, accepted only as a
-  finite set of explicit reals), piece ends and the limit at infinity, compared rigorously;
-  then cross-checked by the numeric route.
+* **closed form** — the exponential family, also read from an expression's text, exact rational
+  arithmetic, no sympy (``_alpha_bar``, ``_closed_forms``);
+* **exact rational** — (piecewise) rational ρ: real roots isolated with python-flint, no tail
+  (``_alpha_exact``, ``_rational_alpha``);
 * **numeric** — branch-and-bound with arb balls on ``[0, T]`` (natural interval extension
   intersected with the mean-value form, monotone boxes evaluated at their maximizing end) plus a
-  proof for the tail ``t ≥ T`` with half-infinite interval arithmetic.
+  proof for the tail ``t ≥ T`` by sign arguments (``_tail_sign``) and half-infinite interval
+  arithmetic;
+* **symbolic** — sympy's critical points and limit, for an exact form of the value; accepted only
+  when the numeric route proves it (an unproven candidate is never returned as a bound).
 
 Validity of ρ (defined, C¹ at Piecewise breaks, ``ρ > 0``, ``inf ρ > 0``) is always proven
 rigorously, whatever the route; a failure is an outcome (``problem``), never a guess.
-Only the closed form runs without importing sympy.
 """
 
 from __future__ import annotations
@@ -20,14 +23,21 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
+from ._alpha_bar import CLOSED_FORM as CLOSED_FORM
+from ._alpha_bar import CLOSED_FORM_TEXT as CLOSED_FORM_TEXT
+from ._alpha_bar import REL_TOL as REL_TOL
+from ._alpha_bar import AlphaBar as AlphaBar
+from ._alpha_bar import _invalid, _rational_bar, _short_above, _short_below
+from ._alpha_bar import alpha_bar_exponential as alpha_bar_exponential
+from ._alpha_bar import combine_max as combine_max
+from ._alpha_bar import format_fraction as format_fraction
 from ._budget import Deadline, time_limit
 from ._errors import BudgetExceeded, InputError
-from ._numbers import finite_float, log_of
 
 if TYPE_CHECKING:
     import sympy
@@ -45,224 +55,11 @@ __all__ = [
 
 Route = Literal["auto", "symbolic", "numeric"]
 
-REL_TOL = 1e-10  # branch-and-bound stops when upper - lower <= REL_TOL * |lower| ...
 ABS_TOL = 1e-13  # ... or <= ABS_TOL near 0
 PREC = 96  # working precision (bits) of the balls
+SYMBOLIC_SHARE = 1.0  # seconds for sympy once the numeric route has an enclosure
+PERIODIC_SYMBOLIC_SHARE = 3.0  # ... for a periodic rho (sympy is the only exact route there)
 TAIL_DOUBLINGS = 12  # tail thresholds c, c + 1, c + 2, ..., c + 2**12
-CLOSED_FORM = "closed form (exponential family)"
-
-
-def format_fraction(q: Fraction) -> str:
-    """``"p/q"``, or ``"p"`` when integral."""
-    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
-
-
-def _sign(x: Fraction) -> int:
-    return (x > 0) - (x < 0)
-
-
-@dataclass(frozen=True)
-class AlphaBar:
-    """ᾱ of one performance function (or the max over several), with how it was obtained.
-
-    ``upper_bound`` is certified ``>= sup`` and within 1e-9 relative of it (1e-12 absolute when
-    the sup is 0); ``lower_bound`` is certified ``<= sup``. When ``problem`` is set, ρ is not a
-    usable performance function (or nothing could be proven) and ``sup``/``upper_bound`` are None.
-    """
-
-    sup: str | None
-    value: float | None
-    upper_bound: Fraction | None
-    lower_bound: Fraction | None
-    method: str
-    tail_proven: bool
-    argmax: float | str | None
-    problem: str | None = None
-    exact: sympy.Expr | None = None
-    _refine: Callable[[float], tuple[Fraction, Fraction] | None] | None = field(
-        default=None, repr=False, compare=False
-    )
-    _parts: tuple[AlphaBar, ...] = field(default=(), repr=False, compare=False)
-
-    @property
-    def valid(self) -> bool:
-        return self.problem is None and self.upper_bound is not None
-
-    @classmethod
-    def from_rational(cls, sup: Fraction, *, method: str = "given exactly") -> AlphaBar:
-        """A ᾱ known exactly as a rational (e.g. from the closed form, or for tests)."""
-        return _rational_bar(Fraction(sup), method, 0.0)
-
-    @classmethod
-    def invalid(cls, problem: str, *, method: str = "given") -> AlphaBar:
-        """A ᾱ that is not available: ``problem`` says why ρ cannot be used."""
-        return _invalid(problem, method)
-
-    def compare(self, q: Fraction | int | str) -> int | None:
-        """Rigorous sign of ``sup − q``: −1, 0, +1, or None when it cannot be decided."""
-        q = Fraction(q)
-        if not self.valid:
-            return None
-        if self._parts:
-            # sign(max_i s_i - q) = max_i sign(s_i - q)
-            signs = [p.compare(q) for p in self._parts]
-            if 1 in signs:
-                return 1
-            if None in signs:
-                return None
-            return max(s for s in signs if s is not None)
-        ub, lb = self.upper_bound, self.lower_bound
-        assert ub is not None
-        if lb is not None and lb == ub:
-            return _sign(ub - q)
-        if q > ub:
-            return -1
-        if lb is not None and q < lb:
-            return 1
-        if self.exact is not None:
-            import sympy
-
-            from ._interval import sign_of_constant
-
-            s = sign_of_constant(self.exact - sympy.Rational(q.numerator, q.denominator))
-            if s is not None:
-                return s
-        if self._refine is not None:
-            tol = REL_TOL
-            for _ in range(3):
-                tol /= 1000.0
-                bounds = self._refine(tol)
-                if bounds is None:
-                    break
-                lo, hi = bounds
-                if q > hi:
-                    return -1
-                if q < lo:
-                    return 1
-        return None
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "sup": self.sup,
-            "value": self.value,
-            "upper_bound": None if self.upper_bound is None else format_fraction(self.upper_bound),
-            "method": self.method,
-            "argmax": self.argmax,
-            "tail_proven": self.tail_proven,
-            "problem": self.problem,
-        }
-
-
-def _invalid(problem: str, method: str) -> AlphaBar:
-    return AlphaBar(None, None, None, None, method, False, None, problem=problem)
-
-
-def _rational_bar(
-    sup: Fraction, method: str, argmax: float | str, exact: sympy.Expr | None = None
-) -> AlphaBar:
-    return AlphaBar(format_fraction(sup), finite_float(sup), sup, sup, method, True, argmax, exact=exact)
-
-
-# --------------------------------------------------------------------------- closed form
-
-
-def _as_fraction(v: Any) -> Fraction:
-    if isinstance(v, float):
-        return Fraction(repr(v))  # the decimal written, not the binary double
-    return Fraction(v)
-
-
-def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
-    """ᾱ of ``ρ(t) = (ρ0 − ρ∞) e^{−g t} + ρ∞`` in exact rational arithmetic.
-
-    With ``a = ρ0 − ρ∞``: ``α(t) = g a e^{−gt}/ρ(t) = g (1 − ρ∞/ρ(t))``.
-
-    * ``ρ0 <= 0``: invalid (ρ(0) <= 0).
-    * ``g = 0`` or ``a = 0``: ρ constant, α ≡ 0, sup 0 at t = 0.
-    * ``g > 0``: ρ → ρ∞ monotonically. ``ρ∞ < 0``: ρ crosses 0 at ``t = ln(a/(−ρ∞))/g``
-      (invalid); ``ρ∞ = 0``: inf ρ = 0 (invalid). ``ρ∞ > 0, a > 0``: ρ decreases, ρ∞/ρ
-      increases, α decreases: sup ``g a/ρ0`` at 0. ``a < 0``: ρ increases to ρ∞, α < 0 increases
-      to 0: sup 0, not attained (argmax "inf").
-    * ``g < 0``: e^{−gt} grows. ``a < 0``: ρ → −∞, crossing 0 at ``t = ln(ρ∞/(ρ∞ − ρ0))/|g|``
-      (invalid). ``a > 0``: ρ increases from ρ0 to ∞, so inf ρ = ρ0 > 0 (valid even when
-      ρ∞ <= 0). ``ρ∞ > 0``: ρ∞/ρ decreases, α = g(1 − ρ∞/ρ) decreases: sup ``g a/ρ0`` (< 0)
-      at 0. ``ρ∞ = 0``: α ≡ g. ``ρ∞ < 0``: 1 − ρ∞/ρ decreases to 1, α increases to g: sup g,
-      not attained.
-    """
-    r0, ri, g = _as_fraction(rho0), _as_fraction(rho_inf), _as_fraction(rate)
-    a = r0 - ri
-    if r0 <= 0:
-        return _invalid(f"rho(0) = rho0 = {format_fraction(r0)} <= 0", CLOSED_FORM)
-    if g == 0 or a == 0:
-        return _rational_bar(Fraction(0), f"{CLOSED_FORM}: rho is constant, alpha = 0", 0.0)
-    at_zero = g * a / r0
-    if g > 0:
-        if ri < 0:
-            return _invalid(
-                f"rho(t) <= 0 at t = {_crossing(a / -ri, g)} (rho reaches 0: rho_inf = {format_fraction(ri)} < 0)",
-                CLOSED_FORM,
-            )
-        if ri == 0:
-            return _invalid("inf rho = 0 (rho -> 0 as t -> infinity: rho_inf = 0)", CLOSED_FORM)
-        if a > 0:
-            return _rational_bar(at_zero, f"{CLOSED_FORM}: g (rho0 - rho_inf)/rho0 at t = 0", 0.0)
-        return AlphaBar(
-            "0", 0.0, Fraction(0), Fraction(0),
-            f"{CLOSED_FORM}: rho0 < rho_inf, alpha < 0 increases to 0 (not attained)",
-            True, "inf",
-        )
-    if a < 0:
-        return _invalid(
-            f"rho(t) <= 0 at t = {_crossing(ri / (ri - r0), -g)} (rho reaches 0: rate < 0 and rho0 < rho_inf)",
-            CLOSED_FORM,
-        )
-    if ri >= 0:
-        return _rational_bar(
-            at_zero, f"{CLOSED_FORM}: rate < 0, alpha decreases, sup at t = 0", 0.0
-        )
-    return AlphaBar(
-        format_fraction(g), finite_float(g), g, g,
-        f"{CLOSED_FORM}: rate < 0 and rho_inf < 0, alpha increases to the rate (not attained)",
-        True, "inf",
-    )
-
-
-def _crossing(ratio: Fraction, rate: Fraction) -> str:
-    """``ln(ratio)/rate`` (the instant ρ reaches 0) as text, for any sizes."""
-    t0 = finite_float(Fraction(log_of(ratio)) / rate)
-    return f"{t0:.6g}" if t0 is not None else "a finite instant beyond float range"
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _simplest_between(lo: Fraction, hi: Fraction) -> Fraction:
-    """The rational with the smallest denominator in [lo, hi] (continued fractions)."""
-    if lo > hi:
-        raise ValueError("empty interval")
-    if lo <= 0 <= hi:
-        return Fraction(0)
-    if hi < 0:
-        return -_simplest_between(-hi, -lo)
-    fl = lo.numerator // lo.denominator
-    if fl == lo:
-        return Fraction(fl)
-    if fl + 1 <= hi:
-        return Fraction(fl + 1)
-    return fl + 1 / _simplest_between(1 / (hi - fl), 1 / (lo - fl))
-
-
-def _slack(x: Fraction) -> Fraction:
-    return abs(x) / 2**42 if x != 0 else Fraction(1, 10**15)
-
-
-def _short_above(x: Fraction) -> Fraction:
-    """A short rational >= x, within ~2e-13 relative (1e-15 absolute at 0)."""
-    return _simplest_between(x, x + _slack(x))
-
-
-def _short_below(x: Fraction) -> Fraction:
-    return _simplest_between(x - _slack(x), x)
 
 
 def _num(x: Any) -> str:
@@ -348,7 +145,13 @@ class _Numeric:
 
 
 class _Analysis:
-    """Everything about one expression ρ(t); the steps raise `BudgetExceeded` when out of time."""
+    """Everything about one expression ρ(t); the steps raise `BudgetExceeded` when out of time.
+
+    The objective is α = −ρ'/ρ; a subclass may maximize another function of the pieces by
+    overriding ``piece_class``, `alpha_expr`, `slope_numerator` (see ``_extremum``).
+    """
+
+    piece_class: type[_Piece] = _Piece
 
     def __init__(self, expr: sympy.Expr, deadline: Deadline) -> None:
         import sympy
@@ -364,6 +167,8 @@ class _Analysis:
         self.periodic: sympy.Expr | None = None
         self._forms: dict[str, list[sympy.Expr]] = {}
         self._limits: dict[str, sympy.Expr | None] = {}
+        self._terms: dict[Any, Any] = {}  # exponential-polynomial terms of the sign forms
+        self._ratios: dict[str, list[tuple[sympy.Expr, sympy.Expr]]] = {}  # (numerator, denominator)
         self.lb_hint: arb | None = None
         self.truncated = False  # some sympy step was cut short by its share of the budget
         self.regions: list[tuple[int, arb, arb]] | None = None  # of the last numeric run
@@ -427,7 +232,7 @@ class _Analysis:
             if b is not None and b == a:
                 self.points.append((ex, a))
                 continue
-            self.pieces.append(_Piece(ex, a, b))
+            self.pieces.append(self.piece_class(ex, a, b))
             pos = b
         if pos is not None:
             return f"rho is not defined for t >= {pos} (no Piecewise branch applies)"
@@ -570,8 +375,13 @@ class _Analysis:
             return True
         return x in (sp.pi, sp.E)
 
-    def sign_forms(self, key: str, f: sympy.Expr) -> list[sympy.Expr]:
-        """Expressions g with f = g·p, p > 0 for t > 0: sign g = sign f on the tail."""
+    def sign_forms(self, key: str, f: sympy.Expr, *, full: bool = True) -> list[sympy.Expr]:
+        """Expressions g with f = g·p, p > 0 for t > 0: sign g = sign f on the tail.
+
+        ``full=False``: only the cheap rewritings (expanded, over a common denominator).
+        """
+        if not full:
+            key = "cheap:" + key
         if key in self._forms:
             return self._forms[key]
         sp = self.sp
@@ -602,16 +412,25 @@ class _Analysis:
             with self.sub_limit(0.3, "tail forms"):
                 if f.has(sp.sinh, sp.cosh, sp.tanh):
                     bases.append(f.rewrite(sp.exp))
+                # cheap forms first (the numerator over a positive denominator is often an
+                # exponential polynomial), the expensive dominant-term forms last
+                expanded = []
                 for base in bases:
                     e = sp.expand(base)
                     forms.append(e)
-                    forms.append(strip(sp.factor_terms(e)))
-                    dominant(e)
+                    expanded.append(e)
                     num, den = sp.fraction(sp.together(e))
                     if den != 1 and self.positive_structure(den):
                         n = sp.expand(num)
-                        forms.extend([n, strip(sp.factor_terms(n))])
-                        dominant(n)
+                        forms.append(n)
+                        expanded.append(n)
+                    elif den != 1:
+                        # sign f = sign num * sign den: decided per t0 in tail_sign
+                        self._ratios.setdefault(key, []).append((sp.expand(num), den))
+                for e in expanded if full else ():
+                    forms.append(strip(sp.factor_terms(e)))
+                for e in expanded if full else ():
+                    dominant(e)
         except BudgetExceeded:
             self.check("tail forms")
             self.truncated = True
@@ -661,20 +480,56 @@ class _Analysis:
         self._forms[vkey] = forms
         return forms
 
-    def tail_sign(self, key: str, f: sympy.Expr, t0: Fraction) -> int | None:
+    def tail_sign(self, key: str, f: sympy.Expr, t0: Fraction, *, full: bool = True) -> int | None:
         """+1 if f >= 0 on [t0, inf), -1 if f <= 0 there, else None (rigorous)."""
+
+        from ._tail_sign import leading_term_sign
+
+        forms = self.sign_forms(key, f, full=full)
+        for g in forms:
+            s = leading_term_sign(g, self.t, t0, self._terms)
+            if s is not None:
+                return s
+        for g in forms:
+            s = self.interval_sign(g, t0)
+            if s is not None:
+                return s
+        for num, den in self._ratios.get(key if full else "cheap:" + key, []):
+            s = leading_term_sign(num, self.t, t0, self._terms)
+            if s is not None:
+                d = self.product_sign(den, t0)
+                if d is not None:
+                    return s * d
+        return None
+
+    def interval_sign(self, g: sympy.Expr, t0: Fraction) -> int | None:
+        """+1 / −1 when the interval enclosure of g over [t0, ∞) has one sign."""
         from ._interval import Undefined, UnsupportedExpression, eval_ext
 
-        for g in self.sign_forms(key, f):
-            try:
-                r = eval_ext(g, t0)
-            except (Undefined, UnsupportedExpression):
+        try:
+            r = eval_ext(g, t0)
+        except (Undefined, UnsupportedExpression):
+            return None
+        return -1 if r.hi <= 0 else 1 if r.lo >= 0 else None
+
+    def product_sign(self, den: sympy.Expr, t0: Fraction) -> int | None:
+        """Sign of a product on [t0, ∞) (where it is not 0) from the signs of its factors."""
+        from ._tail_sign import leading_term_sign
+
+        sp = self.sp
+        sign = 1
+        for f in sp.Mul.make_args(den):
+            base, power = (f.args[0], f.args[1]) if isinstance(f, sp.Pow) else (f, sp.S.One)
+            if isinstance(power, sp.Integer) and int(power) % 2 == 0:
                 continue
-            if r.hi <= 0:
-                return -1
-            if r.lo >= 0:
-                return 1
-        return None
+            if self.positive_structure(base):
+                continue
+            g = sp.expand(base)
+            s = leading_term_sign(g, self.t, t0, self._terms) or self.interval_sign(g, t0)
+            if s is None or not isinstance(power, sp.Integer):
+                return None
+            sign *= s
+        return sign
 
     def limit(self, key: str, f: sympy.Expr) -> sympy.Expr | None:
         """lim_{t→∞} f by sympy (a real number, oo or -oo), or None."""
@@ -730,12 +585,16 @@ class _Analysis:
                 return None
             last = self.pieces[-1]
             rho_limit: sympy.Expr | None = None
-            for t0 in self.tail_thresholds():
+            floor = self.positive_floor(last)
+            for full, t0 in [(f, t) for f in (False, True) for t in self.tail_thresholds()]:
                 self.check("proving inf rho > 0")
                 lo, _hi = self.tail_range("rho", last.rho, t0)
                 ok = lo > 0
+                if not ok and floor is not None and not full:
+                    # rho - c >= 0 on [t0, oo) for a c > 0 (sign argument, no limit needed)
+                    ok = self.tail_sign("rho - c", last.rho - floor, t0, full=False) == 1
                 if not ok:
-                    s = self.tail_sign("rho'", last.d1, t0)
+                    s = self.tail_sign("rho'", last.d1, t0, full=full)
                     if s == 1:
                         ok = True  # increasing on the tail: inf there is rho(t0)
                     elif s == -1:
@@ -765,6 +624,19 @@ class _Analysis:
                 return witness
             return f"could not prove inf rho > 0 on t >= {t_last}" + self.budget_note()
 
+    def positive_floor(self, p: _Piece) -> sympy.Expr | None:
+        """A short rational c > 0 below rho far out (half of rho at the last tail threshold)."""
+        from ._interval import Undefined, fraction_to_arb
+
+        try:
+            v = p.f0(fraction_to_arb(self.tail_thresholds()[-1]))
+        except Undefined:
+            return None
+        if not v > 0:
+            return None
+        c = _short_below(_frac_of(v.lower()) / 2)
+        return self.sp.Rational(c.numerator, c.denominator) if c > 0 else None
+
     # -- periodicity ----------------------------------------------------------------------
 
     def detect_period(self) -> None:
@@ -777,7 +649,7 @@ class _Analysis:
             return
         # sympy's answer is only a candidate: rho(t + P) - rho(t) == 0 is checked below
         try:
-            with self.sub_limit(0.1, "periodicity"):
+            with self.sub_limit(0.25, "periodicity"):
                 period = sp.periodicity(rho, self.t)
                 if period is None or not (period.is_number and period.is_positive):
                     return
@@ -815,6 +687,13 @@ class _Analysis:
         numer = self.slope_numerator(last)
         limit: sympy.Expr | None = None
         for t0 in self.tail_thresholds():
+            # the common case first, with cheap rewritings only: alpha decreasing on a tail
+            self.check("tail proof")
+            if self.tail_sign("alpha'", numer, t0, full=False) == -1:
+                return _Tail(
+                    t0, f"tail t >= {format_fraction(t0)} proven (alpha' <= 0)", kind="decreasing"
+                )
+        for t0 in self.tail_thresholds():
             self.check("tail proof")
             s = self.tail_sign("alpha'", numer, t0)
             if s == -1:
@@ -841,6 +720,8 @@ class _Analysis:
                             kind="increasing",
                         )
             _lo, hi = self.tail_range("alpha", alpha, t0)
+            if hi > 0 and self.tail_sign("rho'", last.d1, t0) == 1:
+                hi = Fraction(0)  # rho' >= 0 there and rho > 0 (proven): alpha <= 0
             if hi != math.inf:
                 with working_precision(PREC):
                     lb = sampled_lb(t0)
@@ -1183,6 +1064,9 @@ class _Analysis:
                 lo_f = arb_to_fraction(lower)
             except ValueError:
                 return "could not enclose alpha (non-finite bound)"
+            if up_f < lo_f:
+                # a certified value of alpha above the "upper bound": never report it
+                return "internal inconsistency: the branch-and-bound bound is below a value of alpha"
             return _Numeric(up_f, lo_f, argmax, exact, method)
 
     def exact_at_leaf(self, boxes: list[_Box]) -> tuple[sympy.Expr, float] | None:
@@ -1381,12 +1265,24 @@ def alpha_bar_expression(
 ) -> AlphaBar:
     """ᾱ of an arbitrary expression ρ(t) (a sympy expression in the shared symbol ``t``).
 
-    ``route``: ``"auto"`` (symbolic, cross-checked numerically, numeric as fallback),
-    ``"symbolic"`` (fail rather than fall back) or ``"numeric"`` (branch-and-bound only).
+    ``route``: ``"auto"`` (exact routes first, then branch-and-bound, sympy for an exact form),
+    ``"symbolic"`` (sympy's candidate, proven by the branch-and-bound; fails rather than fall back
+    to an enclosure) or ``"numeric"`` (branch-and-bound only). A candidate that is not proven is
+    never returned as a bound.
     Never raises for a hard or invalid ρ: the outcome is in ``problem``.
     """
     if route not in ("auto", "symbolic", "numeric"):
         raise ValueError(f"route must be 'auto', 'symbolic' or 'numeric', not {route!r}")
+    if isinstance(expr, str) and route == "auto":
+        from ._alpha_exact import _read_rational, rational_from_text, recognized
+
+        fast = recognized(expr)
+        if fast is not None:
+            return fast
+        ratio = _read_rational(expr)
+        bar = None if ratio is None else rational_from_text(ratio)
+        if bar is not None:
+            return bar
     if isinstance(expr, str):
         from ._expressions import parse_expression
 
@@ -1412,6 +1308,35 @@ def alpha_bar_expression(
 
 def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> AlphaBar:
     an = _Analysis(e, deadline)
+    early = _validated(an, e, route)
+    if early is not None:
+        return early
+
+    def refine(tol: float) -> tuple[Fraction, Fraction] | None:
+        an.deadline = Deadline(max(1.0, budget / 2))
+        try:
+            with time_limit(max(1.0, budget / 2) + 0.5, "refining alpha_bar"):
+                r = an.numeric(tol, prec=PREC + int(-math.log2(tol)))
+        except BudgetExceeded:
+            return None
+        return None if isinstance(r, str) else (r.lower, r.upper)
+
+    # 1. the rigorous numeric route (it is exact already when the max is at a piece end); with
+    # route "symbolic" it still runs, as the proof of sympy's candidate (never as the answer)
+    num = _numeric_step(an, deadline, route, budget)
+    if isinstance(num, str) and num.startswith("alpha(t) is unbounded"):
+        return _invalid(num, "interval branch-and-bound")
+    if route == "numeric" or (
+        route == "auto" and not isinstance(num, str) and num.exact is not None
+    ):
+        if isinstance(num, str):
+            return _invalid(num, "interval branch-and-bound")
+        return _from_numeric(an, num, refine)
+    return _with_symbolic(an, num, deadline, route, budget, refine)
+
+
+def _validated(an: _Analysis, e: sympy.Expr, route: Route) -> AlphaBar | None:
+    """The result when preparation, an exact route or the validity of ρ decides it, else None."""
     from ._interval import UnsupportedExpression
 
     try:
@@ -1420,6 +1345,13 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
         return _invalid(f"unsupported expression: {exc}", "validity check")
     if problem:
         return _invalid(problem, "validity check")
+    if route == "auto" and not an.points:
+        from ._alpha_exact import rational_pieces, sympy_rational_pieces
+
+        pieces_q = sympy_rational_pieces(an)
+        exact_bar = None if pieces_q is None else rational_pieces(pieces_q)
+        if exact_bar is not None:
+            return exact_bar
     if not e.has(an.t):
         from ._interval import sign_of_constant
 
@@ -1439,47 +1371,54 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
             return _invalid(problem, "validity check (rho > 0, inf rho > 0)")
     except UnsupportedExpression as exc:
         return _invalid(f"unsupported expression: {exc}", "validity check")
+    return None
 
-    def refine(tol: float) -> tuple[Fraction, Fraction] | None:
-        an.deadline = Deadline(max(1.0, budget / 2))
-        try:
-            with time_limit(max(1.0, budget / 2) + 0.5, "refining alpha_bar"):
-                r = an.numeric(tol, prec=PREC + int(-math.log2(tol)))
-        except BudgetExceeded:
-            return None
-        return None if isinstance(r, str) else (r.lower, r.upper)
 
-    # 1. the rigorous numeric route (it is exact already when the max is at a piece end)
-    num: _Numeric | str = "not attempted"
-    if route != "symbolic":
-        an.deadline = deadline.sub(0.6 * budget) if route == "auto" else deadline
-        try:
-            num = an.numeric()
-        except BudgetExceeded:
-            if deadline.expired():
-                raise
-            num = f"ran out of its share ({0.6 * budget:g} s) of the time budget"
-        finally:
-            an.deadline = deadline
-        if isinstance(num, str) and num.startswith("alpha(t) is unbounded"):
-            return _invalid(num, "interval branch-and-bound")
-        if route == "numeric" or (not isinstance(num, str) and num.exact is not None):
-            if isinstance(num, str):
-                return _invalid(num, "interval branch-and-bound")
-            return _from_numeric(an, num, refine)
+def _numeric_step(an: _Analysis, deadline: Deadline, route: Route, budget: float) -> _Numeric | str:
+    """The branch-and-bound with its share of the budget (a reason string when it fails)."""
+    an.deadline = deadline.sub(0.6 * budget) if route != "numeric" else deadline
+    try:
+        return an.numeric()
+    except BudgetExceeded:
+        if deadline.expired():
+            raise
+        return f"ran out of its share ({0.6 * budget:g} s) of the time budget"
+    finally:
+        an.deadline = deadline
 
-    # 2. the symbolic route for an exact value, checked against the numeric enclosure
+
+def _with_symbolic(
+    an: _Analysis,
+    num: _Numeric | str,
+    deadline: Deadline,
+    route: Route,
+    budget: float,
+    refine: Callable[[float], tuple[Fraction, Fraction] | None],
+) -> AlphaBar:
+    """sympy's exact candidate, accepted only as proven by the numeric enclosure ``num``."""
+    from ._interval import UnsupportedExpression
+
+    # when the numeric route has proven a tight enclosure already, sympy only gets a short share
+    if isinstance(num, _Numeric) and route == "auto":
+        share = SYMBOLIC_SHARE if an.periodic is None else PERIODIC_SYMBOLIC_SHARE
+        an.deadline = deadline.sub(min(share, 0.3 * budget))
     try:
         sym = an.symbolic()
     except UnsupportedExpression as exc:
         sym = f"unsupported ({exc})"
+    except BudgetExceeded:
+        if deadline.expired() or not isinstance(num, _Numeric):
+            raise
+        sym = "ran out of its share of the time budget"
+    finally:
+        an.deadline = deadline
     if isinstance(sym, str):
         if sym.startswith("alpha(t) is unbounded"):
             return _invalid(sym, "symbolic: limit at infinity")
-        if isinstance(num, _Numeric):
-            return _from_numeric(an, num, refine, note=f"symbolic route: {sym}")
         if route == "symbolic":
             return _invalid(f"symbolic route failed: {sym}", "symbolic")
+        if isinstance(num, _Numeric):
+            return _from_numeric(an, num, refine, note=f"symbolic route: {sym}")
         return _invalid(num, "interval branch-and-bound")
     exact, where, method, interior = sym
     lo, hi, val = an.arb_bounds(exact)
@@ -1511,8 +1450,13 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
                 upper = _short_above(num.upper)
             method += "; not proven exact (upper_bound from " + num.method + ")"
     else:
-        tail_proven = False
-        method += f"; numeric cross-check incomplete: {num}"
+        # sympy's candidate is not a proof (its critical points and limit are not certified):
+        # an unproven bound never decides a condition
+        return _invalid(
+            f"could not prove alpha_bar: the symbolic candidate {_num(val)} was not confirmed "
+            f"by the rigorous route ({num})",
+            method + "; not proven",
+        )
     return AlphaBar(
         _sup_string(exact), val, upper, lower, method, tail_proven, where, exact=exact,
         _refine=refine,
@@ -1529,10 +1473,10 @@ def _from_numeric(
     if num.exact is not None:
         exact = num.exact
         try:
-            with an.sub_limit(0.2, "simplify"):
+            with time_limit(min(SYMBOLIC_SHARE / 2, an.deadline.remaining() * 0.2), "simplify"):
                 exact = an.sp.simplify(exact)
         except BudgetExceeded:
-            pass
+            an.check("simplify")
         lo, hi, val = an.arb_bounds(exact)
         if exact.is_Rational:
             q = Fraction(int(exact.p), int(exact.q))
@@ -1577,71 +1521,3 @@ def alpha_bar(spec: Any, *, budget_seconds: float = 10.0) -> AlphaBar:
     if isinstance(spec, sympy.Basic):
         return alpha_bar_expression(spec, budget_seconds=budget_seconds)
     raise TypeError(f"cannot compute alpha_bar of {type(spec).__name__}: {spec!r}")
-
-
-def combine_max(bars: Sequence[AlphaBar]) -> AlphaBar:
-    """ᾱ over several functions: the max. Exact when the largest part is decided exactly;
-    any invalid part makes the result invalid with that part's problem."""
-    if not bars:
-        raise ValueError("combine_max needs at least one AlphaBar")
-    if len(bars) == 1:
-        return bars[0]
-    for b in bars:
-        if not b.valid:
-            return _invalid(b.problem or "no certified bound", b.method)
-    uppers = [b.upper_bound for b in bars]
-    lowers = [b.lower_bound for b in bars]
-    upper = max(u for u in uppers if u is not None)
-    lower = max((x for x in lowers if x is not None), default=None)
-    winner: AlphaBar | None = None
-    for i, b in enumerate(bars):
-        lb = b.lower_bound
-        if lb is not None and all(
-            o.upper_bound is not None and o.upper_bound <= lb for j, o in enumerate(bars) if j != i
-        ):
-            winner = b
-            break
-    if winner is None:
-        exact_parts = [b for b in bars if b.sup is not None]
-        if len(exact_parts) == len(bars):
-            # all exact: decide the largest by exact comparisons
-            best = bars[0]
-            decided = True
-            for b in bars[1:]:
-                s = _compare_exact(b, best)
-                if s is None:
-                    decided = False
-                    break
-                if s > 0:
-                    best = b
-            winner = best if decided else None
-    tail = all(b.tail_proven for b in bars)
-    value = max(b.value for b in bars if b.value is not None)
-    if winner is not None and winner.sup is not None:
-        method = f"max over {len(bars)} functions; largest: {winner.method}"
-        return AlphaBar(
-            winner.sup, winner.value, winner.upper_bound, winner.lower_bound, method, tail,
-            winner.argmax, exact=winner.exact, _parts=tuple(bars),
-        )
-    method = f"max over {len(bars)} functions (enclosure of the largest)"
-    return AlphaBar(
-        None, value, upper, lower, method, tail,
-        winner.argmax if winner is not None else None, _parts=tuple(bars),
-    )
-
-
-def _compare_exact(a: AlphaBar, b: AlphaBar) -> int | None:
-    """Sign of sup(a) − sup(b) for two exact bars."""
-    if a.lower_bound == a.upper_bound and a.upper_bound is not None:
-        return _neg(b.compare(a.upper_bound))
-    if b.lower_bound == b.upper_bound and b.upper_bound is not None:
-        return a.compare(b.upper_bound)
-    if a.exact is not None and b.exact is not None:
-        from ._interval import sign_of_constant
-
-        return sign_of_constant(a.exact - b.exact)
-    return None
-
-
-def _neg(s: int | None) -> int | None:
-    return None if s is None else -s

@@ -20,6 +20,7 @@ from ._compatibility import (
     PREC,
     Decision,
     Interval,
+    _decimal,
     arb_ball,
     enclosure_text,
     lower_end,
@@ -31,7 +32,7 @@ from ._errors import BudgetExceeded
 if TYPE_CHECKING:
     import sympy
 
-__all__ = ["decide_by_intervals"]
+__all__ = ["decide_by_extremum", "decide_by_intervals"]
 
 TAIL_STARTS = [Fraction(2) ** k for k in range(-2, 21)]
 """Where the branch-and-bound tries to prove the tail ``[T, ∞)`` positive."""
@@ -182,3 +183,33 @@ def decide_by_intervals(m: sympy.Expr, deadline: Deadline) -> Decision:
         + f"; smallest enclosure {worst.margin}"
     )
     return worst
+
+
+NONPOSITIVE_UPTO = 64
+"""The set where the margin is <= 0 is enclosed by bisection on [0, 64] (beyond: tail proof)."""
+
+
+def decide_by_extremum(m: sympy.Expr, deadline: Deadline) -> Decision | None:
+    """F1 from the bounds engine's rigorous ``inf_t m(t)`` (see docs/theory.md, "Computing ᾱ");
+    None when that infimum could not be proven or is exactly 0 (the caller tries another route).
+    """
+    from ._extremum import extremum, nonpositive_set
+
+    res = extremum(m, kind="inf", budget_seconds=max(0.5, deadline.remaining() / 2))
+    sign = res.sign() if res.valid else None
+    if sign is None or sign == 0:
+        return None
+    assert res.lower is not None and res.upper is not None
+
+    def text(q: Fraction | float, up: bool) -> str:
+        return _decimal(q, up) if isinstance(q, Fraction) else ("inf" if q > 0 else "-inf")
+
+    margin = f"[{text(res.lower, False)}, {text(res.upper, True)}]"
+    finite = [q for q in (res.lower, res.upper) if isinstance(q, Fraction)]
+    value = float(sum(finite, Fraction(0)) / len(finite)) if len(finite) == 2 else None
+    at = Fraction(res.at) if isinstance(res.at, float) and math.isfinite(res.at) else None
+    decision = Decision(holds=sign > 0, worst_t=at, margin=margin, margin_value=value,
+                        method="bounds engine: " + res.method)
+    if sign < 0:
+        decision.window = merge_intervals(nonpositive_set(m, upto=NONPOSITIVE_UPTO))
+    return decision

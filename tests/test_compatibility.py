@@ -106,7 +106,7 @@ def test_piecewise_margin_by_branch_and_bound() -> None:
     y = {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}
     result = compatibility(design_with(y))
     assert result.holds is True
-    assert result.edges[0].method.startswith("interval branch-and-bound")
+    assert result.edges[0].method.startswith("bounds engine: interval branch-and-bound")
 
     def m(t: Any) -> Any:  # the t >= 1 branch, where the minimum lies
         return mp.mpf("4.9") * mp.exp(-mp.mpf("0.8") * t) + mp.mpf("0.1") - mp.exp(-5 * (t - 1) / 7)

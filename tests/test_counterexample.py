@@ -197,6 +197,7 @@ def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPat
     import ppc_verify._compatibility_bounds as bounds
 
     monkeypatch.setattr(bounds, "MAX_BOXES", 1)
+    monkeypatch.setattr(bounds, "decide_by_extremum", lambda m, deadline: None)  # undecided there
     data = json.loads(COMPATIBLE.read_text())
     data["performance"]["y"] = {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}
     design = pv.Design.model_validate(data)

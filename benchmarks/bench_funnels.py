@@ -1,0 +1,125 @@
+"""Benchmark of the bounds engine on the funnel catalogue (not a timed test).
+
+Run: ``python benchmarks/bench_funnels.py [--runs 3] [--json]``.
+
+1. Per catalogue entry (``tests/funnels/catalogue.py``): the in-process time of ``alpha_bar``
+   (median of ``--runs``, sympy's cache cleared before each, after one warm-up call of the
+   engine on another function) and the route it took; for every F1 pair the time of
+   ``f1_infimum``. Target: <= 2 s per entry.
+2. Whole process, side by side in one run: ``check --no-simulate`` on the paper's example and on
+   its compatible variant (both write rho_z as an expression) and ``python -c "import sympy"``,
+   median of ``--runs`` after one warm-up each. Target: ratio <= 1.0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.run import EXAMPLE, wall  # noqa: E402  (one whole-process timer for all benchmarks)
+
+COMPATIBLE = EXAMPLE.with_name("hou-cheng-2024-compatible.json")
+
+ENTRY_TARGET = 2.0
+RATIO_TARGET = 1.0
+
+
+def route(method: str) -> str:
+    """A short name of the route from the method text."""
+    if method.startswith("symbolic"):
+        return "symbolic + proof"
+    for key, name in (
+        ("closed form", "closed form"),
+        ("exact (rational", "exact rational"),
+        ("interval proof", "monotone (interval proof)"),
+        ("branch-and-bound", "branch-and-bound + tail"),
+    ):
+        if key in method:
+            return name
+    return method[:30]
+
+
+def timed(fn, runs: int) -> tuple[float, object]:  # type: ignore[no-untyped-def]
+    """Median time of fn() with sympy's cache cleared before each run (no warm repeats)."""
+    times, result = [], None
+    for _ in range(runs):
+        if "sympy" in sys.modules:
+            from sympy.core.cache import clear_cache
+
+            clear_cache()
+        start = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+
+    from ppc_verify._alpha import alpha_bar
+    from ppc_verify._extremum import f1_infimum
+    from tests.funnels.catalogue import CATALOGUE, F1_PAIRS
+
+    alpha_bar("2 + exp(-t**2)")  # warm-up: imports, first compilation
+    rows = []
+    for f in CATALOGUE:
+        seconds, bar = timed(lambda f=f: alpha_bar(f.expr, budget_seconds=10), args.runs)
+        ok = bar.valid and bar.tail_proven  # type: ignore[attr-defined]
+        rows.append({"id": f.id, "kind": "alpha", "seconds": seconds,
+                     "route": route(bar.method) if ok else "could not prove",  # type: ignore[attr-defined]
+                     "decided": ok})
+    for pid, y, z, _ in F1_PAIRS:
+        seconds, res = timed(lambda y=y, z=z: f1_infimum(y, z), args.runs)
+        ok = res.valid  # type: ignore[attr-defined]
+        rows.append({"id": pid, "kind": "F1", "seconds": seconds,
+                     "route": route(res.method) if ok else "could not prove",  # type: ignore[attr-defined]
+                     "decided": ok})
+    check = [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", str(EXAMPLE)]
+    compatible = [*check[:-1], str(COMPATIBLE)]
+    sympy_import = [sys.executable, "-c", "import sympy"]
+    triples = [
+        (wall(check, args.runs), wall(compatible, args.runs), wall(sympy_import, args.runs))
+        for _ in range(2)
+    ]
+    load = os.getloadavg()[0]
+    t_check = statistics.median(p[0] for p in triples)
+    t_compatible = statistics.median(p[1] for p in triples)
+    t_sympy = statistics.median(p[2] for p in triples)
+    summary = {
+        "entries": len(rows),
+        "decided": sum(r["decided"] for r in rows),
+        "max_seconds": max(r["seconds"] for r in rows),
+        "over_target": [r["id"] for r in rows if r["seconds"] > ENTRY_TARGET],
+        "check_no_simulate_s": t_check, "import_sympy_s": t_sympy, "ratio": t_check / t_sympy,
+        "check_compatible_s": t_compatible, "ratio_compatible": t_compatible / t_sympy,
+        "load_average": load,
+    }
+    if args.json:
+        print(json.dumps({"rows": rows, "summary": summary}, indent=1))
+        return
+    print(f"{'entry':16} {'kind':5} {'seconds':>8}  route")
+    for r in rows:
+        print(f"{r['id']:16} {r['kind']:5} {r['seconds']:8.3f}  {r['route']}")
+    print()
+    print(f"decided {summary['decided']}/{summary['entries']}; slowest {summary['max_seconds']:.2f} s "
+          f"(target <= {ENTRY_TARGET:g} s; over: {', '.join(summary['over_target']) or 'none'})")
+    print(f"import sympy: {t_sympy:.3f} s; load average {load:.1f}")
+    print(f"check --no-simulate, the paper's example: {t_check:.3f} s, ratio {summary['ratio']:.2f} "
+          f"(target <= {RATIO_TARGET:g}; it fails F1, and its counterexample imports sympy)")
+    print(f"check --no-simulate, the compatible variant (same rho_z expression): {t_compatible:.3f} s, "
+          f"ratio {summary['ratio_compatible']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
