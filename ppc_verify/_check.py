@@ -7,17 +7,14 @@ from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+import numpy as np
+
 from ._conditions import POSITIVE_GAINS, evaluate_conditions
 from ._design import Design, load_design
 from ._errors import InputError, Problem
 from ._jsonload import MAX_FILE_BYTES
 from ._numbers import finite_float, format_exact
-from ._performance import (
-    distinct_functions,
-    edge_functions,
-    rho_at_zero_exceeds,
-    rho_at_zero_float,
-)
+from ._performance import distinct_functions, edge_function_codes
 from ._report import (
     AlphaReport,
     AssumptionA2,
@@ -100,58 +97,54 @@ def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> Al
     )
 
 
-def _state_rows(values: list[Fraction | tuple[Fraction, ...]]) -> list[tuple[Fraction, ...]]:
-    """Each agent's coordinates as a tuple (one coordinate when ``dimension == 1``)."""
-    return [v if isinstance(v, tuple) else (v,) for v in values]
-
-
 def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -> AssumptionA3:
-    """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels."""
-    state = design.initial_state
+    """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels (decided
+    exactly, in O(N + M); see docs/theory.md, 'Assumption 3 at t = 0')."""
+    from ._assumption3 import assumption3_at_zero
+
+    state = design.initial_values()
     if state is None:
         return AssumptionA3(
             holds=None, edge=None,
             reason="no initial_state: validation samples random initial states inside the funnels",
         )
     first = (signal or signal_of(design)).cycle[0].graph
-    xs = _state_rows(state.x)
-    vs = _state_rows(state.v)
+    edges = design.graph_edges(first)
     worst: dict[str, float] = {"y": 0.0, "z": 0.0}
+    for which in ("y", "z"):
+        funcs, codes = edge_function_codes(design, which, edges)  # type: ignore[arg-type]
+        values, exact = (state.x, state.exact_x) if which == "y" else (state.v, state.exact_v)
+        decision = assumption3_at_zero(edges, values, exact, state.rounded, funcs, codes)
+        ratios = decision.ratio
+        worst[which] = float(ratios.max(initial=0.0))
+        failing = np.flatnonzero((decision.inside != 1).any(axis=1))
+        bad_rho = decision.rho_bad
+        if bad_rho is not None and (len(failing) == 0 or bad_rho <= failing[0]):
+            i, j = (int(a) for a in edges[bad_rho])
+            why = f"rho_{which}(0) of edge [{i}, {j}] is not a positive real number"
+            return _a3_failed(worst, [i, j], which, why)
+        if len(failing):
+            row = int(failing[0])
+            k = int(np.flatnonzero(decision.inside[row] != 1)[0])
+            i, j = (int(a) for a in edges[row])
+            symbol = "ŷ" if which == "y" else "ẑ"
+            ratio = float(ratios[row, k])
+            shown = f"{ratio:.6g}" if math.isfinite(ratio) else "a huge value"
+            why = (
+                f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {first} at t = 0"
+                if decision.inside[row, k] == 0
+                else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
+            )
+            return _a3_failed(worst, [i, j], which, why)
+    return AssumptionA3(holds=True, max_abs_yhat=finite_float(worst["y"]) or 0.0,
+                        max_abs_zhat=finite_float(worst["z"]) or 0.0, edge=None)
 
-    def failed(edge: list[int], which: str, why: str) -> AssumptionA3:
-        return AssumptionA3(
-            holds=False, max_abs_yhat=finite_float(worst["y"]), max_abs_zhat=finite_float(worst["z"]),
-            edge=edge, which=which, reason=why,  # type: ignore[arg-type]
-        )
 
-    for which, rows in (("y", xs), ("z", vs)):
-        funcs = edge_functions(design, which)  # type: ignore[arg-type]
-        symbol = "ŷ" if which == "y" else "ẑ"
-        for i, j in design.graphs[first]:
-            func = funcs[frozenset((i, j))]
-            exact0 = func.exact_rational_at_zero()
-            rho0 = rho_at_zero_float(func)
-            if not (exact0 > 0 if exact0 is not None else rho0 is not None and rho0 > 0):
-                return failed([i, j], which, f"rho_{which}(0) of edge [{i}, {j}] is not a positive real number")
-            for a, b in zip(rows[i - 1], rows[j - 1], strict=True):
-                magnitude = abs(a - b)
-                if exact0 is not None:
-                    ratio = finite_float(magnitude / exact0)
-                else:
-                    assert rho0 is not None
-                    top = finite_float(magnitude)
-                    ratio = None if top is None else finite_float(top / rho0)
-                worst[which] = max(worst[which], ratio if ratio is not None else math.inf)
-                inside = rho_at_zero_exceeds(func, magnitude)
-                if not inside:
-                    shown = f"{ratio:.6g}" if ratio is not None else "a huge value"
-                    why = (
-                        f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {first} at t = 0"
-                        if inside is not None
-                        else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
-                    )
-                    return failed([i, j], which, why)
-    return AssumptionA3(holds=True, max_abs_yhat=worst["y"], max_abs_zhat=worst["z"], edge=None)
+def _a3_failed(worst: dict[str, float], edge: list[int], which: str, why: str) -> AssumptionA3:
+    return AssumptionA3(
+        holds=False, max_abs_yhat=finite_float(worst["y"]), max_abs_zhat=finite_float(worst["z"]),
+        edge=edge, which=which, reason=why,  # type: ignore[arg-type]
+    )
 
 
 def check(

@@ -7,6 +7,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -14,17 +15,23 @@ from pydantic import (
     Field,
     PlainSerializer,
     PlainValidator,
+    PrivateAttr,
     StrictBool,
     StrictInt,
     Tag,
     ValidationError,
+    ValidationInfo,
     WithJsonSchema,
     model_validator,
 )
 
 from ._certificate import CertificateRecord
 from ._errors import InputError, Problem
+from ._fields import NUMBER_SCHEMA, Exact
+from ._graphs import GRAPH_TAGS, EdgeFile, GraphSpec, edge_array, edge_problems, union_keys
+from ._initial import StateValues, read_state_file, state_from_arrays, state_from_rows
 from ._jsonload import MAX_FILE_BYTES, read_json_file
+from ._limits import MAX_AGENTS, MAX_EDGES, MAX_NAME
 from ._numbers import exact_to_json, format_exact, parse_exact
 
 __all__ = [
@@ -37,28 +44,7 @@ __all__ = [
     "validation_problems",
 ]
 
-_NUMBER_SCHEMA = {
-    "anyOf": [
-        {"type": "number"},
-        {
-            "type": "string",
-            "pattern": r"^\s*[+-]?(\d+\s*/\s*[+-]?\d+|(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?)\s*$",
-        },
-    ],
-    "description": 'An exact number: a JSON number means the decimal written; "p/q" is a rational.',
-}
 
-Exact = Annotated[
-    Fraction,
-    PlainValidator(parse_exact),
-    PlainSerializer(exact_to_json, when_used="json"),
-    WithJsonSchema(_NUMBER_SCHEMA),
-]
-"""A number read exactly (see :func:`ppc_verify._numbers.parse_exact`)."""
-
-MAX_AGENTS = 1_000_000
-MAX_EDGES = 5_000_000
-MAX_NAME = 200
 
 _STRICT = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
@@ -237,14 +223,60 @@ Coordinate = Annotated[
         lambda v: [exact_to_json(c) for c in v] if isinstance(v, tuple) else exact_to_json(v),
         when_used="json",
     ),
-    WithJsonSchema({"anyOf": [_NUMBER_SCHEMA, {"type": "array", "items": _NUMBER_SCHEMA}]}),
+    WithJsonSchema({"anyOf": [NUMBER_SCHEMA, {"type": "array", "items": NUMBER_SCHEMA}]}),
 ]
 Coordinates = Annotated[list[Coordinate], Field(max_length=MAX_AGENTS)]
 
 
+class StateFile(_Model):
+    """Values in a file next to the design: ``.npy`` (shape (N,) or (N, d)) or ``.csv`` (N rows)."""
+
+    file: Annotated[str, Field(max_length=1000)]
+
+
+def _column_tag(value: Any) -> str | None:
+    if isinstance(value, dict | StateFile):
+        return "file"
+    return "list" if isinstance(value, list | tuple) else None
+
+
+StateColumn = Annotated[
+    Annotated[Coordinates, Tag("list")] | Annotated[StateFile, Tag("file")],
+    Discriminator(_column_tag, custom_error_type="state",
+                  custom_error_message='expected a list of numbers or {"file": "x.npy"}'),
+]
+
+
 class InitialState(_Model):
-    x: Coordinates
-    v: Coordinates
+    """Positions and velocities: lists of exact numbers, or files."""
+
+    x: StateColumn
+    v: StateColumn
+
+
+class StateSample(_Model):
+    seed: Annotated[StrictInt, Field(ge=0, le=2**63 - 1)] = 0
+
+
+class SampledInitialState(_Model):
+    """One initial state drawn inside the funnels by the validation sampler, with this seed."""
+
+    sample: StateSample
+
+
+def _state_tag(value: Any) -> str | None:
+    if isinstance(value, dict):
+        return "sampled" if "sample" in value else "given"
+    if isinstance(value, SampledInitialState):
+        return "sampled"
+    return "given" if isinstance(value, InitialState) else None
+
+
+InitialStateSpec = Annotated[
+    Annotated[InitialState, Tag("given")] | Annotated[SampledInitialState, Tag("sampled")],
+    Discriminator(_state_tag, custom_error_type="initial_state",
+                  custom_error_message='expected {"x": [...], "v": [...]} or {"sample": {"seed": 0}}'),
+]
 
 
 DEFAULT_HORIZON = Fraction(5)
@@ -275,9 +307,6 @@ class SimulationSettings(_Model):
         return self
 
 
-Edge = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
-
-
 class Design(_Model):
     """A design file, schema version 1 (SPEC §3). Numbers are exact Fractions."""
 
@@ -287,22 +316,49 @@ class Design(_Model):
     description: Annotated[str, Field(max_length=10_000)] = ""
     agents: Annotated[StrictInt, Field(ge=1, le=MAX_AGENTS)]
     dimension: Annotated[StrictInt, Field(ge=1, le=64)] = 1
-    graphs: dict[Annotated[str, Field(max_length=MAX_NAME)], list[Edge]]
+    graphs: dict[Annotated[str, Field(max_length=MAX_NAME)], GraphSpec]
     switching: Switching
     performance: PerformanceSpec
     jacobian: Literal["paper", "chain-rule"] = "paper"
     gains: Gains = Field(default_factory=Gains)
     alpha_bar: AlphaBarClaim | None = None
-    initial_state: InitialState | None = None
+    initial_state: InitialStateSpec | None = None
     simulation: SimulationSettings = Field(default_factory=SimulationSettings)
     certificate: CertificateRecord | None = None
+    _resolved: dict[str, Any] = PrivateAttr(default_factory=dict)
 
     @model_validator(mode="after")
-    def _consistent(self) -> Design:
-        problems = semantic_problems(self)
+    def _consistent(self, info: ValidationInfo) -> Design:
+        base = (info.context or {}).get("base_dir") if info is not None else None
+        problems = _resolve(self, None if base is None else Path(base))
+        problems = problems or semantic_problems(self)
         if problems:
             raise ValueError(_SEMANTIC_MARK + _SEMANTIC_SEP.join(str(p) for p in problems))
         return self
+
+    def graph_edges(self, name: str) -> np.ndarray:
+        """Edges of graph ``name`` as an int64 array (M, 2), 1-based, as written (read-only)."""
+        edges: np.ndarray = self._resolved["graphs"][name]
+        return edges
+
+    def union_edges(self) -> np.ndarray:
+        """Every edge of every graph, concatenated in graph order (duplicates across graphs kept)."""
+        parts = [self.graph_edges(name) for name in self.graphs]
+        return np.concatenate(parts) if parts else np.zeros((0, 2), dtype=np.int64)
+
+    def initial_values(self) -> StateValues | None:
+        """The initial state as arrays with a way back to its exact numbers (None: none given);
+        a ``{"sample": …}`` state is drawn here, once."""
+        if self.initial_state is None:
+            return None
+        if "state" not in self._resolved:
+            from ._sampling import sample_initial_states
+
+            assert isinstance(self.initial_state, SampledInitialState)
+            (x, v), = sample_initial_states(self, 1, self.initial_state.sample.seed)
+            self._resolved["state"] = state_from_arrays(x, v)
+        state: StateValues = self._resolved["state"]
+        return state
 
 
 _SEMANTIC_MARK = "design is inconsistent:\n"
@@ -316,37 +372,65 @@ def parse_edge_key(key: str) -> frozenset[int] | None:
     return frozenset((int(match.group(1)), int(match.group(2)))) if match else None
 
 
+def _resolve(design: Design, base_dir: Path | None) -> list[Problem]:
+    """Build every graph's edge array and read the initial-state files (problems by path)."""
+    problems: list[Problem] = []
+    resolved: dict[str, np.ndarray] = {}
+    total = 0
+    for name, spec in design.graphs.items():
+        try:
+            edges = edge_array(spec, base_dir, f"graphs.{name}")
+        except InputError as exc:
+            problems += exc.problems
+            continue
+        edges.setflags(write=False)
+        resolved[name] = edges
+        total += len(edges)
+        if total > MAX_EDGES:
+            return [*problems, Problem("graphs", f"over {MAX_EDGES} edges in all, the limit")]
+    design._resolved["graphs"] = resolved
+    if isinstance(design.initial_state, InitialState) and not problems:
+        problems += _read_state(design, design.initial_state, base_dir)
+    return problems
+
+
+def _read_state(design: Design, state: InitialState, base_dir: Path | None) -> list[Problem]:
+    n, d = design.agents, design.dimension
+    columns = []
+    rounded = False
+    for label, column in (("x", state.x), ("v", state.v)):
+        path = f"initial_state.{label}"
+        if isinstance(column, StateFile):
+            try:
+                array, exact, is_rounded = read_state_file(column.file, base_dir, f"{path}.file", n, d)
+            except InputError as exc:
+                return exc.problems
+            rounded = rounded or is_rounded
+        else:
+            problems = _column_problems(column, path, n, d)
+            if problems:
+                return problems
+            array, exact = state_from_rows([c if isinstance(c, tuple) else (c,) for c in column], d)
+            rounded = True
+        array.setflags(write=False)
+        columns.append((array, exact))
+    design._resolved["state"] = StateValues(columns[0][0], columns[1][0], columns[0][1], columns[1][1], rounded)
+    return []
+
+
 def semantic_problems(design: Design) -> list[Problem]:
     """Cross-field checks the schema cannot express, each with its JSON path."""
     problems: list[Problem] = []
     n = design.agents
-    all_edges: set[frozenset[int]] = set()
-    total = 0
-    for name, edges in design.graphs.items():
-        seen: dict[frozenset[int], int] = {}
-        total += len(edges)
-        for k, (i, j) in enumerate(edges):
-            path = f"graphs.{name}[{k}]"
-            bad = [node for node in (i, j) if not 1 <= node <= n]
-            if bad:
-                problems.append(Problem(path, f"node {bad[0]} is outside 1..{n}"))
-                continue
-            if i == j:
-                problems.append(Problem(path, f"self-loop [{i}, {j}] is not allowed"))
-                continue
-            key = frozenset((i, j))
-            if key in seen:
-                problems.append(
-                    Problem(path, f"duplicate edge [{i}, {j}] (same as graphs.{name}[{seen[key]}])")
-                )
-                continue
-            seen[key] = k
-            all_edges.add(key)
-    if total > MAX_EDGES:
-        problems.append(Problem("graphs", f"{total} edges in all, over the limit of {MAX_EDGES}"))
+    for name, spec in design.graphs.items():
+        size = None if isinstance(spec, list | EdgeFile) else spec.nodes()
+        if size is not None and size > n:
+            problems.append(Problem(f"graphs.{name}", f"the generated graph has {size} nodes, more than agents = {n}"))
+            continue
+        problems += edge_problems(name, design.graph_edges(name), n, isinstance(spec, list))
     problems += _switching_problems(design)
-    problems += _performance_problems(design, all_edges)
-    problems += _initial_state_problems(design)
+    if design.performance.edges:
+        problems += _performance_problems(design, np.sort(union_keys(design.union_edges(), n)))
     if design.simulation.horizon <= 0:
         problems.append(Problem("simulation.horizon", "must be > 0"))
     return problems
@@ -382,7 +466,7 @@ def _switching_problems(design: Design) -> list[Problem]:
     return problems
 
 
-def _performance_problems(design: Design, all_edges: set[frozenset[int]]) -> list[Problem]:
+def _performance_problems(design: Design, all_keys: np.ndarray) -> list[Problem]:
     problems: list[Problem] = []
     seen: dict[frozenset[int], str] = {}
     for key, override in design.performance.edges.items():
@@ -391,7 +475,10 @@ def _performance_problems(design: Design, all_edges: set[frozenset[int]]) -> lis
         if pair is None or len(pair) != 2:
             problems.append(Problem(path, 'edge keys are written "i-j" with two different agents'))
             continue
-        if pair not in all_edges:
+        lo, hi = sorted(pair)
+        key = lo * (design.agents + 1) + hi
+        at = int(np.searchsorted(all_keys, key))
+        if max(pair) > design.agents or at >= len(all_keys) or all_keys[at] != key:
             problems.append(Problem(path, "this edge is in no graph (a typo?)"))
         if pair in seen:
             problems.append(Problem(path, f"the same edge as performance.edges.{seen[pair]}"))
@@ -401,28 +488,22 @@ def _performance_problems(design: Design, all_edges: set[frozenset[int]]) -> lis
     return problems
 
 
-def _initial_state_problems(design: Design) -> list[Problem]:
-    state = design.initial_state
-    if state is None:
-        return []
+def _column_problems(values: list[Any], path: str, n: int, dim: int) -> list[Problem]:
+    if len(values) != n:
+        return [Problem(path, f"has {len(values)} entries, expected agents = {n}")]
     problems: list[Problem] = []
-    n, dim = design.agents, design.dimension
-    for label, values in (("x", state.x), ("v", state.v)):
-        path = f"initial_state.{label}"
-        if len(values) != n:
-            problems.append(Problem(path, f"has {len(values)} entries, expected agents = {n}"))
-            continue
-        for k, item in enumerate(values):
-            if isinstance(item, tuple):
-                if len(item) != dim:
-                    problems.append(Problem(f"{path}[{k}]", f"has {len(item)} coordinates, expected dimension = {dim}"))
-            elif dim != 1:
-                problems.append(Problem(f"{path}[{k}]", f"expected a list of {dim} numbers (dimension = {dim})"))
+    for k, item in enumerate(values):
+        if isinstance(item, tuple):
+            if len(item) != dim:
+                problems.append(Problem(f"{path}[{k}]", f"has {len(item)} coordinates, expected dimension = {dim}"))
+        elif dim != 1:
+            problems.append(Problem(f"{path}[{k}]", f"expected a list of {dim} numbers (dimension = {dim})"))
     return problems
 
 
 _UNION_TAGS = frozenset(
-    {"exponential-family", "expression", "sequence-switching", "schedule-switching"}
+    {"exponential-family", "expression", "sequence-switching", "schedule-switching",
+     "list", "file", "given", "sampled", *GRAPH_TAGS}
 )
 _VALIDATOR_PARTS = re.compile(r"(function-\w+|list|tuple|union|nullable|lax-or-strict)\[.*\]|int|str|float|bool")
 
@@ -464,12 +545,15 @@ def validation_problems(error: ValidationError) -> list[Problem]:
     return problems
 
 
-def design_from_data(data: Any) -> Design:
-    """Validate parsed JSON into a Design; every problem becomes an :class:`InputError`."""
+def design_from_data(data: Any, *, base_dir: str | Path | None = None) -> Design:
+    """Validate parsed JSON into a Design; every problem becomes an :class:`InputError`.
+
+    ``base_dir``: the directory ``{"file": …}`` references are resolved in (and confined to);
+    without it a design with file references is refused."""
     if not isinstance(data, dict):
         raise InputError("a design file must be a JSON object")
     try:
-        return Design.model_validate(data)
+        return Design.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as exc:
         raise InputError(validation_problems(exc)) from None
     except RecursionError:
@@ -478,4 +562,5 @@ def design_from_data(data: Any) -> Design:
 
 def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:
     """Read a design file (SPEC §3). Raises :class:`InputError` naming each JSON path."""
-    return design_from_data(read_json_file(path, max_bytes=max_bytes))
+    path = Path(path)
+    return design_from_data(read_json_file(path, max_bytes=max_bytes), base_dir=path.parent)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING, Literal
@@ -11,11 +12,14 @@ from ._design import Design, ExponentialPerformance, ExpressionPerformance, pars
 from ._numbers import finite_float
 
 if TYPE_CHECKING:
+    import numpy as np
     import sympy
     from flint import arb
 
 __all__ = [
     "PerformanceFunction",
+    "edge_function_codes",
+    "rho_zero_enclosure",
     "distinct_functions",
     "edge_functions",
     "rho_at_zero_exceeds",
@@ -65,8 +69,8 @@ def edge_functions(design: Design, which: Literal["y", "z"]) -> dict[frozenset[i
         if spec is not None and pair is not None:
             overrides[pair] = PerformanceFunction(spec, f"performance.edges.{key}.{which}")
     result: dict[frozenset[int], PerformanceFunction] = {}
-    for edges in design.graphs.values():
-        for i, j in edges:
+    for name in design.graphs:
+        for i, j in design.graph_edges(name).tolist():
             pair = frozenset((i, j))
             result[pair] = overrides.get(pair, default)
     return result
@@ -74,13 +78,7 @@ def edge_functions(design: Design, which: Literal["y", "z"]) -> dict[frozenset[i
 
 def distinct_functions(design: Design, which: Literal["y", "z"]) -> list[PerformanceFunction]:
     """The distinct ρ used by the design's edges (the default one if there are no edges)."""
-    funcs: dict[str, PerformanceFunction] = {}
-    for func in edge_functions(design, which).values():
-        funcs.setdefault(func.key, func)
-    if not funcs:
-        default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
-        funcs[default.key] = default
-    return list(funcs.values())
+    return edge_function_codes(design, which, design.union_edges())[0]
 
 
 def _rho0_ball(func: PerformanceFunction, bits: int) -> arb | None:
@@ -141,3 +139,61 @@ def rho_at_zero_float(func: PerformanceFunction) -> float | None:
         return None
     result = float(ball.mid())
     return result if math.isfinite(result) else None
+
+
+def edge_function_codes(
+    design: Design, which: Literal["y", "z"], edges: np.ndarray
+) -> tuple[list[PerformanceFunction], np.ndarray]:
+    """The distinct ρ among ``edges`` ((M, 2), 1-based) and each edge's index into them, in
+    O(M log K) for K per-edge overrides (no Python object per edge). The default function is
+    always first; the list holds only functions some edge uses (the default when M = 0)."""
+    import numpy as np
+
+    from ._graphs import union_keys
+
+    n = design.agents
+    default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
+    funcs: dict[str, int] = {default.key: 0}
+    ordered = [default]
+    keys, positions = [], []
+    for key, override in design.performance.edges.items():
+        spec = getattr(override, which)
+        pair = parse_edge_key(key)
+        if spec is None or pair is None or len(pair) != 2 or max(pair) > n:
+            continue
+        func = PerformanceFunction(spec, f"performance.edges.{key}.{which}")
+        if func.key not in funcs:
+            funcs[func.key] = len(ordered)
+            ordered.append(func)
+        lo, hi = sorted(pair)
+        keys.append(lo * (n + 1) + hi)
+        positions.append(funcs[func.key])
+    codes = np.zeros(len(edges), dtype=np.intp)
+    if keys and len(edges):
+        order = np.argsort(keys)
+        sorted_keys = np.asarray(keys, dtype=np.int64)[order]
+        edge_keys = union_keys(edges, n)
+        at = np.minimum(np.searchsorted(sorted_keys, edge_keys), len(sorted_keys) - 1)
+        hit = sorted_keys[at] == edge_keys
+        codes[hit] = np.asarray(positions, dtype=np.intp)[order][at[hit]]
+    used = np.flatnonzero(np.bincount(codes, minlength=len(ordered))) if len(edges) else np.zeros(1, dtype=np.intp)
+    remap = np.full(len(ordered), -1, dtype=np.intp)
+    remap[used] = np.arange(len(used))
+    return [ordered[k] for k in used], remap[codes]
+
+
+def rho_zero_enclosure(func: PerformanceFunction) -> tuple[float, float] | None:
+    """Floats ``lo ≤ ρ(0) ≤ hi`` (rigorous), or None when ρ(0) is not a finite real number."""
+    exact = func.exact_rational_at_zero()
+    if exact is not None:
+        value = finite_float(exact)
+        if value is None:  # beyond the float range
+            return (sys.float_info.max, math.inf) if exact > 0 else (-math.inf, -sys.float_info.max)
+        return math.nextafter(value, -math.inf), math.nextafter(value, math.inf)
+    ball = _rho0_ball(func, 64)
+    if ball is None:
+        return None
+    lo, hi = float(ball.lower()), float(ball.upper())
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return None
+    return math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf)

@@ -37,10 +37,14 @@ import scipy.sparse as sp
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 from scipy.integrate._ivp.base import OdeSolver
 
-from ._design import Design, ExponentialPerformance, InitialState, parse_edge_key
+from ._design import Design, ExponentialPerformance, InitialState
 from ._errors import InputError
+from ._graphs import first_occurrences, union_keys
+from ._initial import StateValues
+from ._kernels import compiled_closed_loop, use_compiled
 from ._numbers import format_exact
-from ._performance import PerformanceFunction, edge_functions, rho_at_zero_exceeds
+from ._performance import PerformanceFunction, edge_function_codes, rho_at_zero_exceeds
+from ._sampling import sample_initial_states
 from ._topology import signal_of
 
 __all__ = [
@@ -309,8 +313,18 @@ class _FunnelTable:
                 self.exprs.append((f.path, _lambdify(f)))
         self.paths = [f.path for f in funcs if isinstance(f.spec, ExponentialPerformance)]
         self.paths += [p for p, _ in self.exprs]
+        self._params = [(float(s.rho0 - s.rho_inf), float(s.rho_inf), -float(s.rate)) for s in exps]
+        self._scalar = not self.exprs and self.n_exp <= 8
 
     def values(self, t: float) -> np.ndarray:
+        if self._scalar:
+            # a few exponentials: plain floats are several times cheaper than tiny numpy arrays
+            try:
+                found = [a * math.exp(g * t) + b for a, b, g in self._params]
+            except OverflowError:
+                found = []
+            if found and all(0 < v < math.inf for v in found):
+                return np.array(found)
         out = np.empty(self.n_exp + len(self.exprs))
         with np.errstate(all="ignore"):
             out[: self.n_exp] = (self.r0 - self.ri) * np.exp(-self.rate * t) + self.ri
@@ -340,33 +354,16 @@ def _lambdify(func: PerformanceFunction) -> Callable[[float], Any]:
 
 
 def _function_codes(
-    design: Design, which: Which, union_keys: np.ndarray, key_order: np.ndarray, n: int
-) -> tuple[_FunnelTable, np.ndarray]:
-    """The funnel table for y or z and, for every union edge, its column in the table.
-
-    Mirrors `ppc_verify._performance.edge_functions` (the default function, replaced on the edges
-    listed in ``performance.edges``) without building a dict over all edges."""
-    default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
-    distinct: dict[str, PerformanceFunction] = {default.key: default}
-    overrides: list[tuple[int, str]] = []
-    for key, override in design.performance.edges.items():
-        spec = getattr(override, which)
-        pair = parse_edge_key(key)
-        if spec is None or pair is None or len(pair) != 2:
-            continue
-        func = PerformanceFunction(spec, f"performance.edges.{key}.{which}")
-        distinct.setdefault(func.key, func)
-        lo, hi = sorted(pair)
-        k = int(np.searchsorted(union_keys, lo * (n + 1) + hi))
-        if k < len(union_keys) and union_keys[k] == lo * (n + 1) + hi:
-            overrides.append((int(key_order[k]), func.key))
-    ordered = [f for f in distinct.values() if isinstance(f.spec, ExponentialPerformance)]
-    ordered += [f for f in distinct.values() if not isinstance(f.spec, ExponentialPerformance)]
-    position = {f.key: k for k, f in enumerate(ordered)}
-    codes = np.full(len(union_keys), position[default.key], dtype=np.intp)
-    for edge, fkey in overrides:
-        codes[edge] = position[fkey]
-    return _FunnelTable(ordered), codes
+    design: Design, which: Which, edges: np.ndarray
+) -> tuple[_FunnelTable, np.ndarray, list[PerformanceFunction]]:
+    """The funnel table for y or z (exponentials first, vectorized) and, for every edge of
+    ``edges``, its column in the table (`ppc_verify._performance.edge_function_codes`)."""
+    funcs, codes = edge_function_codes(design, which, edges)
+    order = sorted(range(len(funcs)), key=lambda k: not isinstance(funcs[k].spec, ExponentialPerformance))
+    position = np.empty(len(funcs), dtype=np.intp)
+    position[order] = np.arange(len(funcs))
+    ordered = [funcs[k] for k in order]
+    return _FunnelTable(ordered), position[codes], ordered
 
 
 def funnel_widths(design: Design, which: Which, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -391,11 +388,14 @@ class _Abort(Exception):
     """Ends a simulation with status ``error`` (raised inside the right-hand side or the loop)."""
 
 
-def _force(s: np.ndarray) -> np.ndarray:
-    """``J(ŝ) ε(ŝ)`` with ``J = 2/(1 − ŝ²)``, on a saturated copy of ``ŝ``."""
-    sc = np.clip(s, -_S_MAX, _S_MAX)
-    out: np.ndarray = 2.0 * (2.0 * np.arctanh(sc)) / ((1.0 - sc) * (1.0 + sc))
-    return out
+def _force_inplace(s: np.ndarray) -> None:
+    """``s ← J(ŝ) ε(ŝ) = 4 artanh(ŝ)/((1 − ŝ)(1 + ŝ))`` of ``ŝ`` saturated to ``±_S_MAX``, in place."""
+    np.clip(s, -_S_MAX, _S_MAX, out=s)
+    den = 1.0 - s
+    den *= 1.0 + s
+    np.arctanh(s, out=s)
+    s *= 4.0
+    s /= den
 
 
 def _force_slope(s: np.ndarray) -> np.ndarray:
@@ -420,14 +420,25 @@ class _GraphSystem:
     B: sp.csr_matrix  # (N, M)
     code_y: np.ndarray
     code_z: np.ndarray
+    uniform_y: int = -1  # the one funnel column every edge uses, or −1
+    uniform_z: int = -1
+    negB: sp.csr_matrix | None = None  # −B, for the acceleration
     jac_structure: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
+
+
+def _uniform(codes: np.ndarray) -> int:
+    """The code all entries share, or −1."""
+    return int(codes[0]) if len(codes) and (codes == codes[0]).all() else -1
 
 
 class _Model:
     """Everything the integration needs, built once per design."""
 
-    def __init__(self, design: Design) -> None:
+    def __init__(self, design: Design, *, compiled: bool | None = None) -> None:
+        """``compiled``: use the numba kernels (True), never (False), or above
+        `ppc_verify._kernels.COMPILE_MIN_SIZE` agents when numba is installed (None)."""
         gains = design.gains
+        self.compiled = compiled
         if gains.phi is None:
             raise InputError("gains.phi is required to simulate protocol (u1)", path="gains.phi")
         self.design = design
@@ -436,54 +447,58 @@ class _Model:
         self.n, self.d = design.agents, design.dimension
         n = self.n
         # union of all graphs' edges as int64 keys lo·(n+1) + hi, in order of first appearance
-        written_all = [np.asarray(edges, dtype=np.int64).reshape(-1, 2) for edges in design.graphs.values()]
-        cat = np.concatenate(written_all) if written_all else np.zeros((0, 2), dtype=np.int64)
-        keys = np.minimum(cat[:, 0], cat[:, 1]) * (n + 1) + np.maximum(cat[:, 0], cat[:, 1])
-        union_keys, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-        order = np.argsort(first, kind="stable")
-        rank = np.empty(len(order), dtype=np.intp)
-        rank[order] = np.arange(len(order))
-        key_order = rank  # union_keys[k] is union edge rank[k]
-        self.edges: np.ndarray = cat[first[order]]
+        written_all = [design.graph_edges(name) for name in design.graphs]
+        cat = design.union_edges()
+        first, rank_of, _ = first_occurrences(union_keys(cat, n))
+        self.edges: np.ndarray = cat[first]
         """Every edge of every graph once, as first written, shape (M, 2)."""
-        self.table_y, codes_y = _function_codes(design, "y", union_keys, key_order, n)
-        self.table_z, codes_z = _function_codes(design, "z", union_keys, key_order, n)
+        self.table_y, codes_y, self.funcs_y = _function_codes(design, "y", self.edges)
+        self.table_z, codes_z, self.funcs_z = _function_codes(design, "z", self.edges)
         ui = (self.edges[:, 0] - 1).astype(np.intp)
         uj = (self.edges[:, 1] - 1).astype(np.intp)
         self.graphs: dict[str, _GraphSystem] = {}
         offset = 0
         for name, written in zip(design.graphs, written_all, strict=True):
             m = len(written)
-            idx = rank[inverse.reshape(-1)[offset:offset + m]]
+            idx = rank_of[offset:offset + m].astype(np.intp)
             offset += m
             sign = np.where(written[:, 0] == self.edges[idx, 0], 1.0, -1.0)
             rows = np.concatenate([np.arange(m), np.arange(m)])
             cols = np.concatenate([ui[idx], uj[idx]])
             vals = np.concatenate([np.ones(m), -np.ones(m)])
             bt = sp.csr_matrix((vals, (rows, cols)), shape=(m, n))
+            b = bt.T.tocsr()
             self.graphs[name] = _GraphSystem(
-                name, idx, written, sign, ui[idx], uj[idx], bt, bt.T.tocsr(), codes_y[idx], codes_z[idx]
+                name, idx, written, sign, ui[idx], uj[idx], bt, b, codes_y[idx], codes_z[idx],
+                _uniform(codes_y[idx]), _uniform(codes_z[idx]), -b,
             )
         self.codes_y, self.codes_z = codes_y, codes_z
-        self._funcs: dict[str, dict[frozenset[int], PerformanceFunction]] = {}
 
-    def function_of(self, which: Which, i: int, j: int) -> PerformanceFunction:
-        """The performance function of edge ``[i, j]`` (for exact decisions)."""
-        if which not in self._funcs:
-            self._funcs[which] = edge_functions(self.design, which)
-        return self._funcs[which][frozenset((i, j))]
+    def function_of(self, which: Which, edge: int) -> PerformanceFunction:
+        """The performance function of union edge ``edge`` (for exact decisions)."""
+        funcs, codes = (self.funcs_y, self.codes_y) if which == "y" else (self.funcs_z, self.codes_z)
+        return funcs[int(codes[edge])]
 
     # -- evaluation ------------------------------------------------------------------------
+
+    def _rhos(self, g: _GraphSystem, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """ρ_y, ρ_z of ``g``'s edges at ``t``: shape (M,), or (1,) when all edges share one."""
+        vy, vz = self.table_y.values(t), self.table_z.values(t)
+        ry = vy[g.uniform_y:g.uniform_y + 1] if g.uniform_y >= 0 else vy[g.code_y]
+        rz = vz[g.uniform_z:g.uniform_z + 1] if g.uniform_z >= 0 else vz[g.code_z]
+        return ry, rz
 
     def _errors(
         self, g: _GraphSystem, t: float, state: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Raw ŷ, ẑ (shape (M, d), union orientation) and the edges' ρ_y, ρ_z (shape (M, 1))."""
+        """Raw ŷ, ẑ (shape (M, d), union orientation) and the edges' ρ_y, ρ_z (broadcastable:
+        shape (M, 1), or (1,) when all edges share one function)."""
         nd = self.n * self.d
         x = state[:nd].reshape(self.n, self.d)
         v = state[nd:].reshape(self.n, self.d)
-        ry = self.table_y.values(t)[g.code_y][:, None]
-        rz = self.table_z.values(t)[g.code_z][:, None]
+        ry, rz = self._rhos(g, t)
+        ry = ry[:, None] if len(ry) > 1 else ry
+        rz = rz[:, None] if len(rz) > 1 else rz
         with np.errstate(all="ignore"):
             return (g.Bt @ x) / ry, (g.Bt @ v) / rz, ry, rz
 
@@ -492,22 +507,62 @@ class _Model:
         yhat, zhat, _, _ = self._errors(g, t, state)
         return yhat, zhat
 
+    def uses_kernel(self, g: _GraphSystem) -> bool:
+        """Whether ``g`` is evaluated by the compiled kernels (see ppc_verify._kernels)."""
+        return use_compiled(max(self.n, len(g.index)), self.compiled)
+
     def rhs(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
+        """``[v, −B (F_y(ŷ) + φ F_z(ẑ))]`` on graph ``g`` (fused: compiled kernel or in-place numpy)."""
+        out = np.empty_like(state)
+        if self.uses_kernel(g):
+            ry, rz = self._rhos(g, t)
+            kernel, _ = compiled_closed_loop()
+            code = kernel(state, g.tail, g.head, ry, rz, self.phi, self.chain, self.d, _S_MAX, out)
+            if code:
+                self._not_finite(t, state)
+            return out
         if not np.isfinite(state).all():
-            raise _Abort(f"the state became non-finite at t = {t:.12g}")
+            self._not_finite(t, state)
         nd = self.n * self.d
-        yhat, zhat, ry, rz = self._errors(g, t, state)
+        fy, fz, ry, rz = self._errors(g, t, state)
         with np.errstate(all="ignore"):
-            fy = _force(yhat)
-            fz = _force(zhat)
+            _force_inplace(fy)
+            _force_inplace(fz)
             if self.chain:
                 fy /= ry
                 fz /= rz
-            acc = -(g.B @ (fy + self.phi * fz))
+            fz *= self.phi
+            fy += fz
+            acc = g.negB @ fy
         if not np.isfinite(acc).all():
-            raise _Abort(f"the control input overflowed at t = {t:.12g} (states of magnitude "
-                         f"{float(np.abs(state).max()):.3g})")
-        return np.concatenate([state[nd:], acc.ravel()])
+            self._not_finite(t, state)
+        out[:nd] = state[nd:]
+        out[nd:] = acc.ravel()
+        return out
+
+    def _not_finite(self, t: float, state: np.ndarray) -> None:
+        if not np.isfinite(state).all():
+            raise _Abort(f"the state became non-finite at t = {t:.12g}")
+        raise _Abort(f"the control input overflowed at t = {t:.12g} (states of magnitude "
+                     f"{float(np.abs(state).max()):.3g})")
+
+    def scan(self, g: _GraphSystem, t: float, state: np.ndarray, max_y: np.ndarray, max_z: np.ndarray,
+             limit: float) -> float:
+        """Largest raw ``|ŷ|``, ``|ẑ|`` at one state (inf for NaN); below ``limit`` the per-edge
+        maxima ``max_y``, ``max_z`` (shape (M,)) are raised to this state's values."""
+        if self.uses_kernel(g):
+            ry, rz = self._rhos(g, t)
+            _, kernel = compiled_closed_loop()
+            return float(kernel(state, g.tail, g.head, ry, rz, self.d, max_y, max_z, limit))
+        yh, zh = self.normalized(g, t, state)
+        np.abs(yh, out=yh)
+        np.abs(zh, out=zh)
+        worst = max(float(yh.max(initial=0.0)), float(zh.max(initial=0.0)))
+        if not worst < limit:
+            return worst if worst == worst else math.inf
+        np.maximum(max_y, yh[:, 0] if self.d == 1 else yh.max(axis=1), out=max_y)
+        np.maximum(max_z, zh[:, 0] if self.d == 1 else zh.max(axis=1), out=max_z)
+        return worst
 
     def jacobian(self, g: _GraphSystem, t: float, state: np.ndarray) -> sp.csc_matrix:
         """Sparse Jacobian ``[[0, I], [−L_y, −φ L_z]]`` with edge-weighted Laplacians."""
@@ -564,19 +619,22 @@ def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     return arr
 
 
-def _initial_arrays(
-    design: Design, initial_state: Any
-) -> tuple[np.ndarray, np.ndarray, tuple[list[Any], list[Any]] | None]:
-    """Float arrays (N, d) and, when the numbers are exact, the exact rows for t = 0."""
+def _initial_arrays(design: Design, initial_state: Any) -> tuple[np.ndarray, np.ndarray, StateValues | None]:
+    """Float arrays (N, d) and, for the design's own initial state, its exact values for t = 0."""
     n, d = design.agents, design.dimension
-    state = design.initial_state if initial_state is None else initial_state
-    if state is None:
-        raise InputError(
-            "the design has no initial_state: pass initial_state=… or use validate(), which "
-            "samples initial states inside the funnels", path="initial_state",
-        )
+    if initial_state is None:
+        values = design.initial_values()
+        if values is None:
+            raise InputError(
+                "the design has no initial_state: pass initial_state=… or use validate(), which "
+                "samples initial states inside the funnels", path="initial_state",
+            )
+        return values.x, values.v, values
+    state = initial_state
     if isinstance(state, InitialState):
-        xs, vs = list(state.x), list(state.v)
+        xs, vs = state.x, state.v
+        if not isinstance(xs, list) or not isinstance(vs, list):
+            raise InputError("pass file-based initial states through the design", path="initial_state")
     elif isinstance(state, Mapping):
         xs, vs = state["x"], state["v"]
     else:
@@ -585,134 +643,7 @@ def _initial_arrays(
     v = np.asarray(vs, dtype=float).reshape(n, d) if isinstance(vs, np.ndarray) else _as_rows(vs, n, d, "v")
     if not (np.isfinite(x).all() and np.isfinite(v).all()):
         raise InputError("initial_state: values must be finite", path="initial_state")
-    exact = None
-    if isinstance(state, InitialState):
-        exact = (list(state.x), list(state.v))
-    return x, v, exact
-
-
-FIRST_GRAPH_BOUND = 0.9
-"""Sampled ``|ŝ|`` on the first graph's edges at ``t = 0`` (they are active from the start)."""
-LATER_GRAPH_BOUND = 0.5
-"""Sampled ``|ŝ|`` on the other edges: they switch in later, when their funnels are narrower."""
-
-
-def sample_initial_states(
-    design: Design, samples: int, seed: int, *, bound: float = FIRST_GRAPH_BOUND,
-    later_bound: float = LATER_GRAPH_BOUND,
-) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Seeded random initial states ``(x, v)``, arrays of shape (agents, dimension), with every
-    edge of the first graph strictly inside both funnels at ``t = 0`` (``|ŝ| < 0.95``) and every
-    other edge well inside (``|ŝ| < 0.6``).
-
-    Construction, for x and v and each coordinate alike: a spanning forest of the union of all
-    graphs that takes the first graph's edges first (Kruskal, weights 1 and 2). Along each tree edge
-    the normalized error ``ŝ = (x_i − x_j)/ρ(0)`` is drawn uniformly in ``[−0.9 c, 0.9 c]`` (first
-    graph) or ``[−0.5 c, 0.5 c]`` (others), and the values follow by summing down the tree (pointer
-    jumping, vectorized); each tree's root is uniform in ``[−ρ̄, ρ̄]`` (ρ̄ the mean ρ(0)). Edges off
-    the forest close cycles: if one of them is outside the bounds above, the draw is rejected and
-    repeated with ``c`` halved, at most 40 times, after which all relative errors are 0. The later
-    edges get the smaller bound so that Assumption 3 at later switching instants is not violated
-    merely by the sampling (an inactive edge drifts while its funnel shrinks). On graphs with long
-    cycles the rejection shrinks ``c`` (a ring of N agents needs ``c ≈ 1/√N``).
-    """
-    if samples < 0:
-        raise InputError("samples must be ≥ 0")
-    model = _Model(design)
-    rng = np.random.default_rng(seed)
-    n, d = design.agents, design.dimension
-    m = len(model.edges)
-    ui = (model.edges[:, 0] - 1).astype(np.intp)
-    uj = (model.edges[:, 1] - 1).astype(np.intp)
-    first = signal_of(design).cycle[0].graph
-    in_first = np.zeros(m, dtype=bool)
-    in_first[model.graphs[first].index] = True
-    if not (0 < bound < 0.95 and 0 < later_bound < 0.9):
-        raise InputError("sampling bounds must be in (0, 0.95) and (0, 0.9)")
-    draw_bound = np.where(in_first, bound, later_bound)
-    accept_bound = np.where(in_first, 0.95, later_bound + 0.1)
-    parent, parent_edge, sign = _spanning_forest(n, ui, uj, in_first)
-    tree = np.zeros(m, dtype=bool)
-    tree[parent_edge[parent_edge >= 0]] = True
-    off = np.flatnonzero(~tree)
-    rho = {"y": model.table_y.values(0.0)[model.codes_y], "z": model.table_z.values(0.0)[model.codes_z]}
-    out: list[tuple[np.ndarray, np.ndarray]] = []
-    for _ in range(samples):
-        pair = []
-        for which in ("y", "z"):
-            r = rho[which]
-            scale = float(r.mean()) if m else 1.0
-            values = np.empty((n, d))
-            for k in range(d):
-                c = 1.0
-                for attempt in range(41):
-                    shat = rng.uniform(-1.0, 1.0, size=m) * draw_bound * c
-                    roots = rng.uniform(-scale, scale, size=n)
-                    col = _sum_down(parent, parent_edge, sign, shat * r, roots)
-                    off_shat = np.abs(col[ui[off]] - col[uj[off]]) / r[off]
-                    if (off_shat < accept_bound[off]).all():
-                        break
-                    c = c / 2 if attempt < 39 else 0.0
-                values[:, k] = col
-            pair.append(values)
-        out.append((pair[0], pair[1]))
-    return out
-
-
-def _spanning_forest(
-    n: int, ui: np.ndarray, uj: np.ndarray, preferred: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Parent of each node (−1 at roots), the union edge to it, and the sign with which the
-    node's value is its parent's plus the edge's relative error (``y = x_i − x_j``)."""
-    from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
-
-    parent = np.full(n, -1, dtype=np.intp)
-    parent_edge = np.full(n, -1, dtype=np.intp)
-    sign = np.zeros(n)
-    if len(ui) == 0:
-        return parent, parent_edge, sign
-    weights = np.where(preferred, 1.0, 2.0)
-    graph = sp.csr_matrix((weights, (ui, uj)), shape=(n, n))
-    forest = minimum_spanning_tree(graph + graph.T)
-    forest = forest + forest.T
-    _, labels = connected_components(forest, directed=False)
-    _, roots = np.unique(labels, return_index=True)
-    # node pair → 1 + union edge index, through a sparse matrix (union edges are unique pairs)
-    key_mat = sp.csr_matrix((np.arange(1, len(ui) + 1), (ui, uj)), shape=(n, n))
-    key_mat = (key_mat + key_mat.T).tocsr()
-    for root in roots:
-        order, pred = breadth_first_order(forest, int(root), directed=False, return_predecessors=True)
-        children = order[1:]
-        parent[children] = pred[children]
-    children = np.flatnonzero(parent >= 0)
-    edge_ids = np.asarray(key_mat[children, parent[children]]).ravel() - 1
-    parent_edge[children] = edge_ids
-    # y = x_i − x_j = ŝρ: a child at i gets x_parent + ŝρ, a child at j gets x_parent − ŝρ
-    sign[children] = np.where(ui[edge_ids] == children, 1.0, -1.0)
-    return parent, parent_edge, sign
-
-
-def _sum_down(
-    parent: np.ndarray, parent_edge: np.ndarray, sign: np.ndarray, rel: np.ndarray, roots: np.ndarray
-) -> np.ndarray:
-    """Values with ``value[c] = value[parent[c]] + sign[c]·rel[edge(c)]``, roots from ``roots``
-    (pointer jumping: O(N log depth), vectorized)."""
-    has = parent >= 0
-    if not has.any():
-        return roots.copy()
-    inc = np.where(has, sign * rel[np.maximum(parent_edge, 0)], roots)
-    anc = np.where(has, parent, -1)
-    value = inc.copy()
-    while (anc >= 0).any():
-        # synchronous update (the right-hand sides are read before any write): after round r,
-        # value[c] sums the increments of c's 2^r nearest ancestors-or-self
-        live = anc >= 0
-        a = anc[live]
-        value[live] = value[live] + value[a]
-        anc_next = np.full_like(anc, -1)
-        anc_next[live] = anc[a]
-        anc = anc_next
-    return value
+    return x, v, None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -783,6 +714,7 @@ def simulate(
     output_points: int = 1001,
     breach_margin: float = DEFAULT_BREACH_MARGIN,
     solver_options: Mapping[str, Any] | None = None,
+    compiled: bool | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop of protocol (u1) from ``initial_state`` over ``[0, horizon]``.
 
@@ -795,6 +727,8 @@ def simulate(
     or a pair ``(x, v)`` of arrays of shape (agents,) or (agents, dimension).
     ``keep_trajectories`` records every accepted step plus ``output_points`` uniform instants.
     ``solver_options`` go to the scipy ``OdeSolver`` (e.g. ``max_step``, ``first_step``).
+    ``compiled``: evaluate with the numba kernels (True; needs the ``fast`` extra), with numpy
+    (False), or numba from `ppc_verify._kernels.COMPILE_MIN_SIZE` agents up when installed (None).
     Raises `InputError` on misuse; every outcome, including running out of budget, is a
     `SimulationResult`.
     """
@@ -819,7 +753,7 @@ def simulate(
         raise InputError("output_points must be ≥ 2")
     if method != "auto" and method not in _METHODS:
         raise InputError(f"unknown method {method!r}; use 'auto' or one of {', '.join(_METHODS)}")
-    model = _Model(design)
+    model = _Model(design, compiled=compiled)
     x0, v0, exact = _initial_arrays(design, initial_state)
     nd = model.n * model.d
     if method == "auto":
@@ -903,7 +837,7 @@ def _single_threaded_blas() -> Any:
 
 def _run_segments(
     model: _Model, run: _Run, signal: Any, bounds: list[Fraction], state: np.ndarray,
-    exact: tuple[list[Any], list[Any]] | None, opts: _Options,
+    exact: StateValues | None, opts: _Options,
 ) -> np.ndarray | tuple[Status, str, float, np.ndarray, dict[str, Any]]:
     """Assumption 3 at each instant, then the segment; the final state, or where it stopped."""
     for k in range(len(bounds) - 1):
@@ -946,7 +880,7 @@ def _locate(model: _Model, g: _GraphSystem, yh: np.ndarray, zh: np.ndarray) -> d
 
 
 def _assumption3(
-    model: _Model, g: _GraphSystem, tq: Fraction, state: np.ndarray, exact: tuple[list[Any], list[Any]] | None
+    model: _Model, g: _GraphSystem, tq: Fraction, state: np.ndarray, exact: StateValues | None
 ) -> dict[str, Any] | None:
     """Assumption 3 for the edges of the incoming graph ``g`` at the instant ``tq`` (None: holds)."""
     if len(g.index) == 0:
@@ -992,18 +926,13 @@ def _assumption3(
 
 
 def _exact_inside(
-    model: _Model, g: _GraphSystem, which: Which, row: int, k: int, exact: tuple[list[Any], list[Any]]
+    model: _Model, g: _GraphSystem, which: Which, row: int, k: int, exact: StateValues
 ) -> bool | None:
     """Exactly whether edge ``row`` of ``g`` starts strictly inside its funnel (None: undecided)."""
     i, j = (int(a) for a in g.written[row])
-    rows = exact[0] if which == "y" else exact[1]
-
-    def coord(a: Any) -> Fraction:
-        return Fraction(a[k] if isinstance(a, tuple) else a)
-
-    magnitude = abs(coord(rows[i - 1]) - coord(rows[j - 1]))
+    magnitude = abs(exact.exact(which, i - 1, k) - exact.exact(which, j - 1, k))
     try:
-        return rho_at_zero_exceeds(model.function_of(which, i, j), magnitude)
+        return rho_at_zero_exceeds(model.function_of(which, int(g.index[row])), magnitude)
     except Exception:  # noqa: BLE001 - an undecidable constant falls back to floating point
         return None
 
@@ -1071,7 +1000,9 @@ def _integrate_segment(
 
     solvers: list[OdeSolver] = []
     try:
-        return _step_segment(model, run, g, t0, t1, state, opts, record, finish, counter, solvers)
+        return _step_segment(
+            model, run, g, t0, t1, state, opts, record, finish, counter, solvers, (seg_max_y, seg_max_z)
+        )
     except _Abort as exc:
         return finish("error", str(exc), run.t_last, state)
     finally:
@@ -1084,7 +1015,7 @@ def _integrate_segment(
 def _step_segment(
     model: _Model, run: _Run, g: _GraphSystem, t0: float, t1: float, state: np.ndarray, opts: _Options,
     record: Callable[..., None], finish: Callable[..., _SegmentOutcome], counter: dict[str, int],
-    solvers: list[OdeSolver],
+    solvers: list[OdeSolver], scan_into: tuple[np.ndarray, np.ndarray],
 ) -> _SegmentOutcome:
     nd = model.n * model.d
     yh0, zh0 = model.normalized(g, t0, state)
@@ -1191,22 +1122,12 @@ def _step_segment(
         dense = solver.dense_output()
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
         checkpoints = sorted({0.5 * (t_prev + t_new), *run.grid(t_prev, t_new)})
-        evaluated: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
-        breach_at: float | None = None
-        for t in [*checkpoints, t_new]:
-            s = s_new if t == t_new else dense(t)
-            yh, zh = model.normalized(g, t, s)
-            if not _worst(yh, zh) < limit:
-                breach_at = t
-                break
-            evaluated.append((t, s, yh, zh))
-        for item in evaluated:
-            record(*item)
+        breach_at, t_lo = _check_step(model, g, run, dense, checkpoints, t_prev, t_new, s_new, limit, record,
+                                      scan_into)
         if breach_at is None:
             t_prev, s_prev = t_new, s_new
             run.t_last = t_new
             continue
-        t_lo = evaluated[-1][0] if evaluated else t_prev
         t_ev, s_ev = _root(model, g, dense, t_lo, breach_at, limit)
         yh, zh = model.normalized(g, t_ev, s_ev)
         record(t_ev, s_ev, yh, zh)
@@ -1223,6 +1144,36 @@ def _step_segment(
             t_ev, s_ev, where,
         )
     return finish("ok", "", t1, s_prev)
+
+
+def _check_step(
+    model: _Model, g: _GraphSystem, run: _Run, dense: Any, checkpoints: list[float], t_prev: float,
+    t_new: float, s_new: np.ndarray, limit: float, record: Callable[..., None],
+    scan_into: tuple[np.ndarray, np.ndarray],
+) -> tuple[float | None, float]:
+    """Raw ``|ŝ|`` at the step's checkpoints and end: the first instant at or past ``limit`` (None
+    if none) and the last instant checked before it. Checked instants are recorded."""
+    t_lo = t_prev
+    if run.keep:
+        evaluated: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+        breach_at: float | None = None
+        for t in [*checkpoints, t_new]:
+            s = s_new if t == t_new else dense(t)
+            yh, zh = model.normalized(g, t, s)
+            if not _worst(yh, zh) < limit:
+                breach_at = t
+                break
+            evaluated.append((t, s, yh, zh))
+        for item in evaluated:
+            record(*item)
+        return breach_at, evaluated[-1][0] if evaluated else t_prev
+    # fused: per-edge maxima updated in place while no breach is seen
+    for t in [*checkpoints, t_new]:
+        s = s_new if t == t_new else dense(t)
+        if not model.scan(g, t, s, *scan_into, limit) < limit:
+            return t, t_lo
+        t_lo = t
+    return None, t_lo
 
 
 def _root(

@@ -10,12 +10,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
+import numpy as np
+
 from ._design import Design, SequenceSwitching
 
 __all__ = [
     "JointConnectivity",
     "Segment",
     "SwitchingSignal",
+    "edge_arrays",
     "edge_sets",
     "is_connected",
     "joint_connectivity",
@@ -136,43 +139,63 @@ class JointConnectivity:
     reason: str | None = None
 
 
-class _UnionFind:
+class _Union:
+    """The components of a union of graphs on nodes 1..n, grown graph by graph: each ``add``
+    merges through the current component labels (scipy's compiled connected components on the
+    quotient graph, O(N + M) per graph)."""
+
     def __init__(self, n: int) -> None:
-        self.parent = list(range(n + 1))
+        self.labels = np.arange(n, dtype=np.int64)
         self.components = n
 
-    def find(self, a: int) -> int:
-        parent = self.parent
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    def add(self, edges: set[frozenset[int]]) -> None:
-        for edge in edges:
-            i, j = tuple(edge)
-            ri, rj = self.find(i), self.find(j)
-            if ri != rj:
-                self.parent[ri] = rj
-                self.components -= 1
+    def add(self, edges: np.ndarray) -> None:
+        if len(edges) == 0 or self.components <= 1:
+            return
+        quotient = self.labels[edges - 1]
+        self.components, merged = _components(self.components, quotient)
+        self.labels = merged[self.labels]
 
 
-def is_connected(agents: int, edges: set[frozenset[int]]) -> bool:
+def _components(n: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
+    """Number of components and the label (0 .. count − 1) of each of nodes 0..n−1 under
+    0-based ``pairs``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    ones = np.ones(len(pairs), dtype=np.int8)
+    graph = coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+    count, labels = connected_components(graph, directed=False)
+    return int(count), labels.astype(np.int64)
+
+
+def _component_count(n: int, parts: list[np.ndarray]) -> int:
+    union = _Union(n)
+    for edges in parts:
+        union.add(edges)
+    return union.components
+
+
+def is_connected(agents: int, edges: set[frozenset[int]] | np.ndarray) -> bool:
     """Whether the graph on nodes 1..agents with these edges is connected."""
-    uf = _UnionFind(agents)
-    uf.add(edges)
-    return uf.components <= 1
+    if not isinstance(edges, np.ndarray):
+        edges = np.array([sorted(e) for e in edges], dtype=np.int64).reshape(-1, 2)
+    return _component_count(agents, [edges]) <= 1
 
 
 def edge_sets(design: Design) -> dict[str, set[frozenset[int]]]:
-    """Each graph's edges as unordered pairs."""
-    return {name: {frozenset(e) for e in edges} for name, edges in design.graphs.items()}
+    """Each graph's edges as unordered pairs (small designs; the checks use `edge_arrays`)."""
+    return {name: {frozenset(e) for e in design.graph_edges(name).tolist()} for name in design.graphs}
+
+
+def edge_arrays(design: Design) -> dict[str, np.ndarray]:
+    """Each graph's edges as an int64 array (M, 2)."""
+    return {name: design.graph_edges(name) for name in design.graphs}
 
 
 def joint_connectivity(design: Design, signal: SwitchingSignal | None = None) -> JointConnectivity:
     """Check Assumption 2 (SPEC §1) and give ν."""
     signal = signal or signal_of(design)
-    edges = edge_sets(design)
+    edges = edge_arrays(design)
     n = design.agents
     tau = signal.dwell_time
     cycle = signal.cycle
@@ -189,8 +212,7 @@ def joint_connectivity(design: Design, signal: SwitchingSignal | None = None) ->
         lengths.append(piece if leftover is None else tail.start - leftover + piece)
         nu = max(lengths)
         return JointConnectivity(True, nu, nu, tau)
-    union: set[frozenset[int]] = set().union(*(edges[s.graph] for s in cycle))
-    if not is_connected(n, union):
+    if _component_count(n, [edges[s.graph] for s in dict((s.graph, s) for s in cycle).values()]) > 1:
         names = ", ".join(dict.fromkeys(s.graph for s in cycle))
         return JointConnectivity(
             False, None, None, tau, f"the union of the graphs of one period ({names}) is not connected"
@@ -199,17 +221,17 @@ def joint_connectivity(design: Design, signal: SwitchingSignal | None = None) ->
 
 
 def _greedy_prefix(
-    n: int, edges: dict[str, set[frozenset[int]]], segments: list[Segment]
+    n: int, edges: dict[str, np.ndarray], segments: list[Segment]
 ) -> tuple[list[Fraction], Fraction | None]:
     """Lengths of the shortest connected runs over finite segments, and the start of the
     unfinished last run (None if there is none)."""
     lengths: list[Fraction] = []
     start: Fraction | None = None
-    uf = _UnionFind(n)
+    uf = _Union(n)
     for seg in segments:
         assert seg.length is not None
         if start is None:
-            start, uf = seg.start, _UnionFind(n)
+            start, uf = seg.start, _Union(n)
         uf.add(edges[seg.graph])
         if uf.components <= 1:
             lengths.append(seg.start + seg.length - start)
@@ -217,7 +239,7 @@ def _greedy_prefix(
     return lengths, start
 
 
-def _greedy_periodic(n: int, edges: dict[str, set[frozenset[int]]], signal: SwitchingSignal) -> Fraction:
+def _greedy_periodic(n: int, edges: dict[str, np.ndarray], signal: SwitchingSignal) -> Fraction:
     """Longest of the greedy runs from t = 0 of a periodic signal whose period is connected.
 
     A run starting at segment k spans at most one period; the start index modulo the cycle
@@ -234,7 +256,7 @@ def _greedy_periodic(n: int, edges: dict[str, set[frozenset[int]]], signal: Swit
     k = 0
     while k % m not in seen:
         seen.add(k % m)
-        uf = _UnionFind(n)
+        uf = _Union(n)
         j = k
         while True:
             uf.add(edges[cycle[j % m].graph])

@@ -1,0 +1,158 @@
+"""Compiled kernels (numba, the optional ``fast`` extra) with numpy fallbacks giving the same
+results bit for bit. numba is used only above `COMPILE_MIN_SIZE` elements, where compiling
+(≈ 0.5 s once per process) pays; ``PPC_VERIFY_NUMBA=0`` turns it off."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+__all__ = ["COMPILE_MIN_SIZE", "numba_available", "tree_sums"]
+
+COMPILE_MIN_SIZE = 50_000
+"""Smallest problem (agents) for which the numba kernels are compiled and used."""
+
+
+@cache
+def numba_available() -> bool:
+    """Whether numba can be imported (and is not turned off by ``PPC_VERIFY_NUMBA=0``)."""
+    if os.environ.get("PPC_VERIFY_NUMBA", "1") == "0":
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def use_compiled(size: int, compiled: bool | None) -> bool:
+    """``compiled``: True/False forces the choice (True needs numba); None decides by size."""
+    if compiled is None:
+        return size >= COMPILE_MIN_SIZE and numba_available()
+    return compiled and numba_available()
+
+
+@cache
+def _compiled_tree_sums() -> Callable[..., Any]:
+    import numba
+
+    @numba.njit(cache=False, nogil=True)  # type: ignore[misc]
+    def kernel(order: np.ndarray, parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
+        out = inc.copy()
+        for c in order:
+            p = parent[c]
+            if p >= 0:
+                out[c] += out[p]
+        return out
+
+    return kernel  # type: ignore[no-any-return]
+
+
+def _jump_sums(parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
+    """Ancestor-or-self sums by pointer jumping (integers, so any order gives the same sums)."""
+    value = inc.copy()
+    anc = parent.copy()
+    live = np.flatnonzero(anc >= 0)
+    while len(live):
+        # synchronous round: after round r, value[c] sums c's 2^r nearest ancestors-or-self
+        a = anc[live]
+        value[live] += value[a]
+        anc[live] = anc[a]
+        live = live[anc[live] >= 0]
+    return value
+
+
+def tree_sums(order: np.ndarray, parent: np.ndarray, inc: np.ndarray, *, compiled: bool | None = None) -> np.ndarray:
+    """``out[c] = out[parent[c]] + inc[c]`` down a forest (``parent`` −1 at roots, ``order`` a BFS
+    order). Accumulated in 64-bit fixed point (increments rounded to a common power-of-two
+    quantum chosen so no sum can overflow), hence exactly reproducible."""
+    n = len(inc)
+    top = float(np.abs(inc).max(initial=0.0))
+    if n == 0 or top == 0.0:
+        return np.zeros(n)
+    exponent = 61 - int(np.ceil(np.log2(top * n))) - 1
+    quanta = np.rint(np.ldexp(inc, exponent)).astype(np.int64)
+    if use_compiled(n, compiled):
+        sums = _compiled_tree_sums()(order, parent, quanta)
+    else:
+        sums = _jump_sums(parent, quanta)
+    out: np.ndarray = np.ldexp(sums.astype(np.float64), -exponent)
+    return out
+
+
+@cache
+def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """The fused right-hand side and the fused funnel scan of protocol (u1) (numba).
+
+    ``rhs(state, tail, head, ry, rz, phi, chain, d, s_max, out) -> int``: ``out = [v, −B(F_y +
+    φ F_z)]`` in one pass over the edges; 0, or 1 when the state is not finite, 2 when the
+    acceleration is not.
+    ``scan(state, tail, head, ry, rz, d, max_y, max_z, limit) -> float``: the largest ``|ŷ|``,
+    ``|ẑ|`` (inf when one is NaN); when it is below ``limit``, the per-edge running maxima
+    ``max_y``, ``max_z`` are updated in place.
+    ``ry``/``rz`` hold one ρ per edge, or one for all edges (length 1)."""
+    import numba
+
+    @numba.njit(cache=False, nogil=True, inline="always")  # type: ignore[misc]
+    def force(s: float, s_max: float) -> float:
+        sc = min(max(s, -s_max), s_max)
+        return 4.0 * np.arctanh(sc) / ((1.0 - sc) * (1.0 + sc))
+
+    @numba.njit(cache=False, nogil=True)  # type: ignore[misc]
+    def rhs(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
+            phi: float, chain: bool, d: int, s_max: float, out: np.ndarray) -> int:
+        nd = state.size // 2
+        for a in range(nd):
+            if not (np.isfinite(state[a]) and np.isfinite(state[nd + a])):
+                return 1
+            out[a] = state[nd + a]
+            out[nd + a] = 0.0
+        per_y, per_z = ry.size > 1, rz.size > 1
+        for e in range(tail.size):
+            i, j = tail[e] * d, head[e] * d
+            py = ry[e] if per_y else ry[0]
+            pz = rz[e] if per_z else rz[0]
+            for k in range(d):
+                fy = force((state[i + k] - state[j + k]) / py, s_max)
+                fz = force((state[nd + i + k] - state[nd + j + k]) / pz, s_max)
+                if chain:
+                    fy /= py
+                    fz /= pz
+                f = fy + phi * fz
+                out[nd + i + k] -= f
+                out[nd + j + k] += f
+        for a in range(nd, 2 * nd):
+            if not np.isfinite(out[a]):
+                return 2
+        return 0
+
+    @numba.njit(cache=False, nogil=True)  # type: ignore[misc]
+    def scan(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
+             d: int, max_y: np.ndarray, max_z: np.ndarray, limit: float) -> float:
+        nd = state.size // 2
+        per_y, per_z = ry.size > 1, rz.size > 1
+        worst = 0.0
+        for update in (False, True):
+            if update and not worst < limit:
+                break
+            for e in range(tail.size):
+                i, j = tail[e] * d, head[e] * d
+                py = ry[e] if per_y else ry[0]
+                pz = rz[e] if per_z else rz[0]
+                for k in range(d):
+                    ay = abs((state[i + k] - state[j + k]) / py)
+                    az = abs((state[nd + i + k] - state[nd + j + k]) / pz)
+                    if update:
+                        max_y[e] = max(max_y[e], ay)
+                        max_z[e] = max(max_z[e], az)
+                    elif ay <= np.inf and az <= np.inf:
+                        worst = max(worst, ay, az)
+                    else:
+                        worst = np.inf
+        return worst
+
+    return rhs, scan
