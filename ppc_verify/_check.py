@@ -112,7 +112,7 @@ def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -
     edges = design.graph_edges(first)
     worst: dict[str, float] = {"y": 0.0, "z": 0.0}
     for which in ("y", "z"):
-        funcs, codes = edge_function_codes(design, which, edges)  # type: ignore[arg-type]
+        funcs, codes = edge_function_codes(design, which, edges)
         values, exact = (state.x, state.exact_x) if which == "y" else (state.v, state.exact_v)
         decision = assumption3_at_zero(edges, values, exact, state.rounded, funcs, codes)
         ratios = decision.ratio

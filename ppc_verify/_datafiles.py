@@ -58,10 +58,11 @@ def read_data_file(real: Path, path: str, *, max_bytes: int = MAX_DATA_FILE_BYTE
         fd = os.open(real, flags)
     except OSError as exc:
         raise _refuse(path, f"cannot read {real.name!r}: {exc.strerror or exc}") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
+        raise _refuse(path, f"{real.name!r} is not a regular file")
     with os.fdopen(fd, "rb") as handle:
-        info = os.fstat(handle.fileno())
-        if not stat.S_ISREG(info.st_mode):
-            raise _refuse(path, f"{real.name!r} is not a regular file")
         if info.st_size > max_bytes:
             raise _refuse(path, f"{real.name!r} is {info.st_size} bytes, over the limit of {max_bytes}")
         raw = handle.read(max_bytes + 1)

@@ -476,9 +476,9 @@ def _performance_problems(design: Design, all_keys: np.ndarray) -> list[Problem]
             problems.append(Problem(path, 'edge keys are written "i-j" with two different agents'))
             continue
         lo, hi = sorted(pair)
-        key = lo * (design.agents + 1) + hi
-        at = int(np.searchsorted(all_keys, key))
-        if max(pair) > design.agents or at >= len(all_keys) or all_keys[at] != key:
+        code = lo * (design.agents + 1) + hi
+        at = int(np.searchsorted(all_keys, code))
+        if max(pair) > design.agents or at >= len(all_keys) or all_keys[at] != code:
             problems.append(Problem(path, "this edge is in no graph (a typo?)"))
         if pair in seen:
             problems.append(Problem(path, f"the same edge as performance.edges.{seen[pair]}"))

@@ -351,7 +351,7 @@ def edge_problems(name: str, edges: np.ndarray, n: int, listed: bool) -> list[Pr
 
     ``listed``: the graph was written as a JSON list (paths name the entry, ``graphs.G[k]``);
     otherwise rows are counted from 1 in the message."""
-    out_of_range = ((edges < 1) | (edges > n)).any(axis=1)
+    out_of_range = np.any((edges < 1) | (edges > n), axis=1)
     loops = ~out_of_range & (edges[:, 0] == edges[:, 1])
     valid = ~(out_of_range | loops)
     first_of = np.full(len(edges), -1, dtype=np.int64)
@@ -360,7 +360,7 @@ def edge_problems(name: str, edges: np.ndarray, n: int, listed: bool) -> list[Pr
     dup = valid & (first_of != np.arange(len(edges)))
     bad = np.flatnonzero(out_of_range | loops | dup)
     problems: list[Problem] = []
-    for k in bad[:MAX_PROBLEMS]:
+    for k in bad[:MAX_PROBLEMS].tolist():
         i, j = int(edges[k, 0]), int(edges[k, 1])
         where, label = (f"graphs.{name}[{k}]", "") if listed else (f"graphs.{name}", f"row {k + 1}: ")
         if out_of_range[k]:

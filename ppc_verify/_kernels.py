@@ -40,7 +40,7 @@ def use_compiled(size: int, compiled: bool | None) -> bool:
 def _compiled_tree_sums() -> Callable[..., Any]:
     import numba
 
-    @numba.njit(cache=False, nogil=True)  # type: ignore[misc]
+    @numba.njit(cache=False, nogil=True)
     def kernel(order: np.ndarray, parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
         out = inc.copy()
         for c in order:
@@ -49,7 +49,7 @@ def _compiled_tree_sums() -> Callable[..., Any]:
                 out[c] += out[p]
         return out
 
-    return kernel  # type: ignore[no-any-return]
+    return kernel
 
 
 def _jump_sums(parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
@@ -97,12 +97,13 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
     ``ry``/``rz`` hold one ρ per edge, or one for all edges (length 1)."""
     import numba
 
-    @numba.njit(cache=False, nogil=True, inline="always")  # type: ignore[misc]
+    @numba.njit(cache=False, nogil=True, inline="always")
     def force(s: float, s_max: float) -> float:
         sc = min(max(s, -s_max), s_max)
-        return 4.0 * np.arctanh(sc) / ((1.0 - sc) * (1.0 + sc))
+        value: float = 4.0 * np.arctanh(sc) / ((1.0 - sc) * (1.0 + sc))
+        return value
 
-    @numba.njit(cache=False, nogil=True)  # type: ignore[misc]
+    @numba.njit(cache=False, nogil=True)
     def rhs(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
             phi: float, chain: bool, d: int, s_max: float, out: np.ndarray) -> int:
         nd = state.size // 2
@@ -130,7 +131,7 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
                 return 2
         return 0
 
-    @numba.njit(cache=False, nogil=True)  # type: ignore[misc]
+    @numba.njit(cache=False, nogil=True)
     def scan(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
              d: int, max_y: np.ndarray, max_z: np.ndarray, limit: float) -> float:
         nd = state.size // 2

@@ -46,7 +46,8 @@ def _rho_zero(design: Design, which: str, edges: np.ndarray) -> np.ndarray:
             raise InputError(f"cannot sample initial states: ρ_{which}(0) given at {func.path} is not "
                              "a positive finite number", path=func.path)
         values.append(value)
-    return np.asarray(values)[codes]
+    out: np.ndarray = np.asarray(values)[codes]
+    return out
 
 
 def sample_initial_states(
@@ -114,7 +115,8 @@ def _draw(
         # the next c: the power of two that would just have fitted this draw (at least halved)
         shrink = 2.0 ** -max(1, math.ceil(math.log2(worst))) if math.isfinite(worst) else 0.5
         c = c * shrink if attempt < _MAX_HALVINGS - 1 else 0.0
-    return col
+    out: np.ndarray = col
+    return out
 
 
 class _Forest:
