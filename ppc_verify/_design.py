@@ -307,6 +307,16 @@ class SimulationSettings(_Model):
         return self
 
 
+class _Derived(dict[str, Any]):
+    """Arrays derived from a design's fields (edge arrays, the initial state): equal for equal
+    designs, so they take no part in comparing designs."""
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Derived)
+
+    __hash__ = None
+
+
 class Design(_Model):
     """A design file, schema version 1 (SPEC §3). Numbers are exact Fractions."""
 
@@ -325,7 +335,7 @@ class Design(_Model):
     initial_state: InitialStateSpec | None = None
     simulation: SimulationSettings = Field(default_factory=SimulationSettings)
     certificate: CertificateRecord | None = None
-    _resolved: dict[str, Any] = PrivateAttr(default_factory=dict)
+    _resolved: _Derived = PrivateAttr(default_factory=lambda: _Derived())
 
     @model_validator(mode="after")
     def _consistent(self, info: ValidationInfo) -> Design:
