@@ -2,23 +2,26 @@
 preparation, simulation and check from 10³ to 10⁶ agents.
 
     python benchmarks/bench_scale.py [--repeat 3] [--sizes 1000 10000 100000 1000000]
-                                     [--skip-check]
+                                     [--skip-million]
 
-Designs: a ring of N agents written compactly (``{"ring": N}``), the paper's funnels and gains,
-horizon 5 s, the initial state drawn by the validation sampler (seed 0) and stored in ``.npy``
-files that both the design and the baseline (benchmarks/baseline_rk45.py, same rtol 1e-8 and
-atol 1e-10) read. Every figure is a whole process (interpreter start, imports, loading)
-measured with ``os.wait4``: wall time, CPU time (user + system) and peak resident memory; the
-median of ``--repeat`` runs. The machine may be shared: the load average is printed, and the
-ratios compare runs made side by side, alternating.
+Designs: a ring of N agents whose edges are dealt round-robin into three graphs switched every
+0.1 s (50 dwell segments over the 5 s horizon; ``.npy`` edge files), the paper's funnels and
+gains, small relative errors along the ring in ``.npy`` files that both the design and the
+baseline (benchmarks/baseline_rk45.py, same rtol 1e-8 and atol 1e-10, restarted at every switch)
+read; and, for ``check`` with its validation simulation, benchmarks/designs/ring-million.json (a
+single ring of 10⁶ agents, one sampled initial state, a 674-byte file). Every figure is a whole
+process (interpreter start, imports, loading) measured with ``os.wait4``: wall time, CPU time
+(user + system) and peak resident memory; the median of ``--repeat`` runs. The machine may be
+shared: the load average is printed, and the ratios compare runs made side by side, alternating.
 
 Tables printed:
 
 1. simulate vs baseline at 10⁴ agents (ratio of medians, wall and CPU);
 2. preparation per size (inside one process: load, Assumption 2, sampling, Assumption 3 at 0);
-3. simulate (and check, with its validation simulation) per size, time and peak memory;
-4. one right-hand side at the largest size: time, bytes moved, achieved bandwidth as a fraction
-   of a numpy copy's on this machine.
+3. simulate per size (10⁵ and up), time and peak memory;
+4. one right-hand side at 10⁶ agents (the ring): time, bytes moved, achieved bandwidth as a
+   fraction of a numpy copy's on this machine;
+5. check (with its validation simulation) and simulate of the 10⁶-agent ring design.
 """
 
 from __future__ import annotations
@@ -40,25 +43,28 @@ GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1,
 
 
 def ring_design(n: int, folder: Path) -> Path:
-    """A compact ring design with its sampled initial state in x.npy / v.npy."""
+    """The switching ring: edges [k, k+1] dealt round-robin into G1, G2, G3 (``.npy`` edge files),
+    dwell 0.1 s, small relative errors (≤ 0.01) along the ring in x.npy / v.npy."""
     import numpy as np
 
-    sys.path.insert(0, str(ROOT))
-    from ppc_verify._design import design_from_data
-    from ppc_verify._sampling import sample_initial_states
-
     folder.mkdir(parents=True, exist_ok=True)
+    k = np.arange(1, n + 1)
+    ring = np.stack([k, k % n + 1], axis=1)
+    for r in range(3):
+        np.save(folder / f"G{r + 1}.npy", ring[r::3])
+    rng = np.random.default_rng(0)
+    for name in ("x", "v"):
+        steps = rng.uniform(-0.01, 0.01, size=n)
+        values = np.cumsum(steps - steps.mean())
+        np.save(folder / f"{name}.npy", values - values.mean())
     data: dict[str, Any] = {
-        "schema_version": 1, "name": f"ring-{n}", "agents": n, "graphs": {"G": {"ring": n}},
-        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": True},
+        "schema_version": 1, "name": f"switching-ring-{n}", "agents": n,
+        "graphs": {f"G{r + 1}": {"file": f"G{r + 1}.npy"} for r in range(3)},
+        "switching": {"sequence": ["G1", "G2", "G3"], "dwell_time": 0.1, "repeat": True},
         "performance": {"y": {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5},
                         "z": {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 0.8}},
-        "gains": GAINS, "simulation": {"samples": 1},
+        "gains": GAINS, "initial_state": {"x": {"file": "x.npy"}, "v": {"file": "v.npy"}},
     }
-    (x, v), = sample_initial_states(design_from_data(data), 1, 0)
-    np.save(folder / "x.npy", x)
-    np.save(folder / "v.npy", v)
-    data["initial_state"] = {"x": {"file": "x.npy"}, "v": {"file": "v.npy"}}
     path = folder / "design.json"
     path.write_text(json.dumps(data))
     return path
@@ -66,13 +72,17 @@ def ring_design(n: int, folder: Path) -> Path:
 
 def run(args: list[str], cwd: Path) -> dict[str, float]:
     """One whole process: wall, CPU (user + system) seconds, peak RSS MiB and exit code."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    start = time.perf_counter()
-    proc = subprocess.Popen(args, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - start
-    out = proc.stdout.read().decode() if proc.stdout else ""
-    err = proc.stderr.read().decode() if proc.stderr else ""
+    # one BLAS thread for both (ppc-verify limits it itself; the baseline would not)
+    threads = {k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env = {**os.environ, "PYTHONPATH": str(ROOT), **threads}
+    with tempfile.TemporaryFile() as out_file, tempfile.TemporaryFile() as err_file:
+        start = time.perf_counter()
+        proc = subprocess.Popen(args, cwd=cwd, env=env, stdout=out_file, stderr=err_file)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        out_file.seek(0)
+        err_file.seek(0)
+        out, err = out_file.read().decode(), err_file.read().decode()
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode not in (0, 1):
         raise RuntimeError(f"{args} exited {proc.returncode}: {err[-2000:]}")
@@ -91,7 +101,7 @@ def compare(n: int, folder: Path, repeat: int) -> None:
         ours.append(run([PYTHON, "-m", "ppc_verify", "simulate", str(design), "--format", "json"], folder))
         base.append(run([PYTHON, str(ROOT / "benchmarks" / "baseline_rk45.py"), str(n), "x.npy", "v.npy"], folder))
     stats = json.loads(str(ours[0]["out"]))["stats"]
-    print(f"\n1. simulate vs hand-written scipy.sparse + RK45, ring of {n} agents, 5 s "
+    print(f"\n1. simulate vs hand-written scipy.sparse + RK45, switching ring of {n} agents, 5 s "
           f"(median of {repeat}; ppc-verify: {stats['method']}, {stats['steps']} steps, {stats['nfev']} "
           f"evaluations; baseline: {str(base[0]['out']).strip()})")
     print("| measurement | ppc-verify simulate | baseline | ratio |")
@@ -128,25 +138,32 @@ def prepare(sizes: list[int], folders: dict[int, Path], repeat: int) -> None:
         print(f"| {n:,} | " + " | ".join(f"{c:.3f}" for c in cells) + f" | {sum(cells):.3f} |")
 
 
-def scale(sizes: list[int], folders: dict[int, Path], repeat: int, with_check: bool) -> None:
-    print(f"\n3. whole process per size (simulate: median of {repeat}; check: one run)")
-    print("| agents | simulate wall s | CPU s | peak RSS MiB | status | steps "
-          "| check wall s | check RSS MiB | verdict |")
-    print("|---|---|---|---|---|---|---|---|---|")
+def scale(sizes: list[int], folders: dict[int, Path], repeat: int) -> None:
+    print(f"\n3. simulate, whole process per size (median of {repeat})")
+    print("| agents | wall s | CPU s | peak RSS MiB | status | steps | evaluations |")
+    print("|---|---|---|---|---|---|---|")
     for n in sizes:
         design = str(folders[n] / "design.json")
         sims = [run([PYTHON, "-m", "ppc_verify", "simulate", design, "--format", "json"], folders[n])
                 for _ in range(repeat)]
         result = json.loads(str(sims[0]["out"]))
-        cells = f"| {n:,} | {median(sims, 'wall'):.1f} | {median(sims, 'cpu'):.1f} | {median(sims, 'rss'):.0f} | "
-        cells += f"{result['status']} | {result['stats']['steps']} | "
-        if with_check:
-            chk = run([PYTHON, "-m", "ppc_verify", "check", design, "--format", "json"], folders[n])
-            report = json.loads(str(chk["out"]))
-            cells += f"{chk['wall']:.1f} | {chk['rss']:.0f} | {report['verdict']} |"
-        else:
-            cells += "| | |"
-        print(cells)
+        print(f"| {n:,} | {median(sims, 'wall'):.1f} | {median(sims, 'cpu'):.1f} | {median(sims, 'rss'):.0f} | "
+              f"{result['status']} | {result['stats']['steps']} | {result['stats']['nfev']} |")
+
+
+def check_million() -> None:
+    design = ROOT / "benchmarks" / "designs" / "ring-million.json"
+    chk = run([PYTHON, "-m", "ppc_verify", "check", str(design), "--format", "json"], design.parent)
+    report = json.loads(str(chk["out"]))
+    sim = run([PYTHON, "-m", "ppc_verify", "simulate", str(design), "--format", "json"], design.parent)
+    stats = json.loads(str(sim["out"]))["stats"]
+    print(f"\n5. {design.relative_to(ROOT)} ({design.stat().st_size} bytes), whole process, one run each")
+    print("| command | wall s | CPU s | peak RSS MiB | outcome |")
+    print("|---|---|---|---|---|")
+    print(f"| check (with its validation simulation) | {chk['wall']:.1f} | {chk['cpu']:.1f} | {chk['rss']:.0f} | "
+          f"{report['verdict']}, simulation {report['simulation']['status']} |")
+    print(f"| simulate | {sim['wall']:.1f} | {sim['cpu']:.1f} | {sim['rss']:.0f} | {stats['steps']} steps, "
+          f"{stats['nfev']} evaluations |")
 
 
 BANDWIDTH = r"""
@@ -160,7 +177,7 @@ state = np.concatenate([values.x.ravel(), values.v.ravel()])
 out = {}
 for compiled in (True, False):
     model = _Model(d, compiled=compiled)
-    g = model.graphs["G"]
+    g = model.graphs[next(iter(model.graphs))]
     model.rhs(g, 0.1, state)
     times = []
     for k in range(15):
@@ -173,15 +190,16 @@ for _ in range(15):
     t = time.perf_counter(); np.copyto(dst, src); times.append(time.perf_counter() - t)
 out["copy_bytes"] = 2 * src.nbytes
 out["copy"] = float(np.median(times))
-g = model.graphs["G"]
 # the least a right-hand side must move: read the state and both index arrays, write the output
 out["rhs_bytes"] = 2 * state.nbytes + g.tail.nbytes + g.head.nbytes
 print(json.dumps(out))
 """
 
 
-def bandwidth(n: int, folder: Path) -> None:
-    r = json.loads(str(run([PYTHON, "-c", BANDWIDTH, str(folder / "design.json")], folder)["out"]))
+def bandwidth() -> None:
+    design = ROOT / "benchmarks" / "designs" / "ring-million.json"
+    r = json.loads(str(run([PYTHON, "-c", BANDWIDTH, str(design)], design.parent)["out"]))
+    n = 1_000_000
     copy_bw = r["copy_bytes"] / r["copy"] / 1e9
     print(f"\n4. one right-hand side at {n:,} agents (median of 15; numpy copy of "
           f"{r['copy_bytes'] / 2**20:.0f} MiB: {copy_bw:.1f} GB/s)")
@@ -198,7 +216,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000, 1_000_000])
     parser.add_argument("--compare", type=int, default=10_000, help="agents of the side-by-side comparison")
-    parser.add_argument("--skip-check", action="store_true", help="no check runs in table 3")
+    parser.add_argument("--skip-million", action="store_true", help="no tables 4 and 5 (10⁶-agent ring)")
     args = parser.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} CPUs)")
     with tempfile.TemporaryDirectory() as tmp:
@@ -207,8 +225,10 @@ def main() -> None:
             ring_design(n, folder)
         compare(args.compare, folders[args.compare], args.repeat)
         prepare(args.sizes, folders, args.repeat)
-        scale([n for n in args.sizes if n >= 100_000] or args.sizes, folders, args.repeat, not args.skip_check)
-        bandwidth(max(args.sizes), folders[max(args.sizes)])
+        scale([n for n in args.sizes if n >= 100_000] or args.sizes, folders, args.repeat)
+    if not args.skip_million:
+        bandwidth()
+        check_million()
     print(f"\nload average at end: {os.getloadavg()[0]:.2f}")
 
 

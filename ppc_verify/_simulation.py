@@ -91,7 +91,10 @@ dimension); above, RK45, switching to BDF with the sparse analytic Jacobian in a
 turns out stiff."""
 _SWITCH = "+"
 _STIFF_SWITCH_STEPS = 200
-"""Accepted explicit steps in one dwell segment after which ``auto`` switches to BDF."""
+"""Accepted explicit steps in one dwell segment after which ``auto`` may switch to BDF."""
+_CRAWL_FACTOR = 4
+"""... when, at the last step's size, the rest of the segment would take more than this many
+times the steps taken so far (the explicit method crawls: the segment is stiff)."""
 
 _METHODS: dict[str, type[OdeSolver]] = {
     "LSODA": LSODA, "BDF": BDF, "Radau": Radau, "RK45": RK45, "RK23": RK23, "DOP853": DOP853,
@@ -1067,6 +1070,7 @@ def _step_segment(
     t_prev, s_prev = t0, state
     nlu_seen = 0
     segment_steps = 0
+    h_last, force_switch = t1 - t0, False
     while solver.status == "running":
         if run.steps >= opts.max_steps:
             return finish(
@@ -1077,7 +1081,8 @@ def _step_segment(
             )
         if time.monotonic() > opts.deadline:
             return finish("error", _budget_message(opts.wall_time, t_prev), t_prev, s_prev)
-        if fallback and current == primary and segment_steps >= _STIFF_SWITCH_STEPS:
+        crawling = force_switch or (t1 - t_prev) > _CRAWL_FACTOR * segment_steps * max(h_last, 1e-300)
+        if fallback and current == primary and segment_steps >= _STIFF_SWITCH_STEPS and crawling:
             # the explicit method is crawling: the segment is stiff (|ŝ| near 1), go implicit
             current, nlu_seen = fallback, 0
             try:
@@ -1096,7 +1101,7 @@ def _step_segment(
         run.nlu += nlu - nlu_seen
         nlu_seen = nlu
         if solver.status == "failed" and fallback and current == primary:
-            segment_steps = _STIFF_SWITCH_STEPS
+            segment_steps, force_switch = max(segment_steps, _STIFF_SWITCH_STEPS), True
             continue
         if solver.status == "failed":
             yh, zh = model.normalized(g, t_prev, s_prev)
@@ -1119,6 +1124,7 @@ def _step_segment(
         segment_steps += 1
         run.steps += 1
         t_new, s_new = float(solver.t), np.array(solver.y, copy=True)
+        h_last = t_new - t_prev
         dense = solver.dense_output()
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
         checkpoints = sorted({0.5 * (t_prev + t_new), *run.grid(t_prev, t_new)})
