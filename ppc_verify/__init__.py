@@ -13,12 +13,10 @@ result = pv.simulate(design)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 __version__ = "0.1.0"
 
-from ._alpha import AlphaBar as AlphaBar
-from ._alpha import alpha_bar as alpha_bar
-from ._check import check as check
-from ._check import check_file as check_file
 from ._design import Design as Design
 from ._design import load_design as load_design
 from ._errors import BudgetExceeded as BudgetExceeded
@@ -26,11 +24,29 @@ from ._errors import ExpressionError as ExpressionError
 from ._errors import InputError as InputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
-from ._report import CheckReport as CheckReport
-from ._synthesis import Certificate as Certificate
-from ._synthesis import synthesize as synthesize
+
+if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._alpha import AlphaBar as AlphaBar
+    from ._alpha import alpha_bar as alpha_bar
+    from ._check import check as check
+    from ._check import check_file as check_file
+    from ._report import CheckReport as CheckReport
+    from ._simulation import SimulationResult as SimulationResult
+    from ._simulation import ValidationOutcome as ValidationOutcome
+    from ._simulation import simulate as simulate
+    from ._simulation import validate as validate
+    from ._synthesis import Certificate as Certificate
+    from ._synthesis import synthesize as synthesize
 
 _LAZY = {
+    # loaded on first use, so that `simulate` does not pay for the ᾱ engine and synthesis
+    "AlphaBar": ("._alpha", "AlphaBar"),
+    "alpha_bar": ("._alpha", "alpha_bar"),
+    "check": ("._check", "check"),
+    "check_file": ("._check", "check_file"),
+    "CheckReport": ("._report", "CheckReport"),
+    "Certificate": ("._synthesis", "Certificate"),
+    "synthesize": ("._synthesis", "synthesize"),
     # numpy/scipy load only when the simulation is used
     "simulate": ("._simulation", "simulate"),
     "validate": ("._simulation", "validate"),

@@ -503,6 +503,14 @@ class _Model:
         ry = ry[:, None] if len(ry) > 1 else ry
         rz = rz[:, None] if len(rz) > 1 else rz
         with np.errstate(all="ignore"):
+            if self.d == 1:  # y = x_i − x_j by two gathers: cheaper than a sparse product's dispatch
+                y = x.take(g.tail, axis=0)
+                y -= x.take(g.head, axis=0)
+                z = v.take(g.tail, axis=0)
+                z -= v.take(g.head, axis=0)
+                y /= ry
+                z /= rz
+                return y, z, ry, rz
             return (g.Bt @ x) / ry, (g.Bt @ v) / rz, ry, rz
 
     def normalized(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -536,7 +544,12 @@ class _Model:
                 fz /= rz
             fz *= self.phi
             fy += fz
-            acc = g.negB @ fy
+            if self.d == 1:
+                f = fy[:, 0]
+                acc = np.bincount(g.head, weights=f, minlength=self.n)
+                acc -= np.bincount(g.tail, weights=f, minlength=self.n)
+            else:
+                acc = g.negB @ fy
         if not np.isfinite(acc).all():
             self._not_finite(t, state)
         out[:nd] = state[nd:]
