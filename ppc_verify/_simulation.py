@@ -500,8 +500,8 @@ class _Model:
         x = state[:nd].reshape(self.n, self.d)
         v = state[nd:].reshape(self.n, self.d)
         ry, rz = self._rhos(g, t)
-        ry = ry[:, None] if len(ry) > 1 else ry
-        rz = rz[:, None] if len(rz) > 1 else rz
+        ry = ry[:, None] if len(ry) != 1 else ry
+        rz = rz[:, None] if len(rz) != 1 else rz
         with np.errstate(all="ignore"):
             if self.d == 1:  # y = x_i − x_j by two gathers: cheaper than a sparse product's dispatch
                 y = x.take(g.tail, axis=0)
