@@ -14,9 +14,9 @@ from fractions import Fraction
 import numpy as np
 
 from ._numbers import finite_float
-from ._performance import PerformanceFunction, rho_at_zero_exceeds, rho_at_zero_float, rho_zero_enclosure
+from ._performance import PerformanceFunction, rho_at_zero_exceeds, rho_zero_enclosure
 
-__all__ = ["A3Decision", "assumption3_at_zero", "rho_positive"]
+__all__ = ["A3Decision", "assumption3_at_zero"]
 
 _U = 2.0**-52
 """Twice the unit roundoff: the relative error allowed per float operation (generous)."""
@@ -45,8 +45,7 @@ def assumption3_at_zero(
     are decided from the exact numbers (``rho_at_zero_exceeds``)."""
     m = len(edges)
     bounds = [rho_zero_enclosure(f) for f in funcs]
-    positive = np.array([b is not None and rho_positive(f)
-                         for f, b in zip(funcs, bounds, strict=True)])
+    positive = np.array([_positive(f, b) for f, b in zip(funcs, bounds, strict=True)])
     lo = np.array([b[0] if b is not None else np.nan for b in bounds])[codes][:, None]
     hi = np.array([b[1] if b is not None else np.nan for b in bounds])[codes][:, None]
     bad_rho = np.flatnonzero(~positive[codes]) if m else np.zeros(0, dtype=np.intp)
@@ -75,11 +74,10 @@ def assumption3_at_zero(
                       int(bad_rho[0]) if len(bad_rho) else None)
 
 
-def rho_positive(func: PerformanceFunction) -> bool:
-    """Whether ρ(0) is a positive real number (exactly for the exponential family)."""
+def _positive(func: PerformanceFunction, bounds: tuple[float, float] | None) -> bool:
+    """Whether ρ(0) is a positive real number: exactly for the exponential family, else by the
+    midpoint of its enclosure (as `ppc_verify._performance.rho_at_zero_float` reports it)."""
     exact0 = func.exact_rational_at_zero()
     if exact0 is not None:
         return exact0 > 0
-    rho0 = rho_at_zero_float(func)
-    return rho0 is not None and rho0 > 0
-
+    return bounds is not None and (bounds[0] + bounds[1]) / 2 > 0
