@@ -139,6 +139,10 @@ class JointConnectivity:
     reason: str | None = None
 
 
+_SMALL = 2000
+"""Up to this many nodes (and edges per graph) the union of graphs uses a Python union-find."""
+
+
 class _Union:
     """The components of a union of graphs on nodes 1..n, grown graph by graph: each ``add``
     merges through the current component labels (scipy's compiled connected components on the
@@ -147,10 +151,31 @@ class _Union:
     def __init__(self, n: int) -> None:
         self.labels = np.arange(n, dtype=np.int64)
         self.components = n
+        # small graphs: a plain union-find (scipy's per-call overhead would dominate)
+        self.parent: list[int] | None = list(range(n)) if n <= _SMALL else None
+
+    def _find(self, a: int) -> int:
+        parent = self.parent
+        assert parent is not None
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
 
     def add(self, edges: np.ndarray) -> None:
         if len(edges) == 0 or self.components <= 1:
             return
+        if self.parent is not None and len(edges) <= _SMALL:
+            for i, j in edges.tolist():
+                ri, rj = self._find(i - 1), self._find(j - 1)
+                if ri != rj:
+                    self.parent[ri] = rj
+                    self.components -= 1
+            return
+        if self.parent is not None:  # a large graph after small ones: switch to labels
+            self.labels = np.array([self._find(a) for a in range(len(self.parent))], dtype=np.int64)
+            _, self.labels = np.unique(self.labels, return_inverse=True)
+            self.parent = None
         quotient = self.labels[edges - 1]
         self.components, merged = _components(self.components, quotient)
         self.labels = merged[self.labels]

@@ -329,3 +329,13 @@ def test_a_hundred_thousand_agent_ring_is_prepared_quickly(tmp_path: Path) -> No
     assert joint_connectivity(d).holds
     a3 = assumption3_initial(d)
     assert a3.holds
+
+
+def test_union_switches_from_small_to_large_graphs() -> None:
+    # a small graph (Python union-find), then one with more than 2000 edges (component labels)
+    n = 120
+    halves = [[k, k + 1] for k in range(1, 60)] + [[k, k + 1] for k in range(61, n)]
+    d = design_from_data(data(n, {"A": halves, "B": {"complete": 70}, "C": [[60, 61]]}))
+    assert joint_connectivity(d).holds
+    d = design_from_data(data(n, {"A": halves, "B": {"complete": 59}}))
+    assert not joint_connectivity(d).holds
