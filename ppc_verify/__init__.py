@@ -15,13 +15,10 @@ found = pv.falsify(design, budget=10)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 __version__ = "0.1.0"
 
-from ._alpha import AlphaBar as AlphaBar
-from ._alpha import alpha_bar as alpha_bar
-from ._check import check as check
-from ._check import check_file as check_file
-from ._compatibility import compatibility as compatibility
 from ._design import Design as Design
 from ._design import load_design as load_design
 from ._errors import BudgetExceeded as BudgetExceeded
@@ -30,17 +27,47 @@ from ._errors import InputError as InputError
 from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
-from ._extremum import Extremum as Extremum
-from ._extremum import extremum as extremum
-from ._extremum import f1_infimum as f1_infimum
-from ._report import CheckReport as CheckReport
-from ._report import CompatibilityReport as CompatibilityReport
-from ._synthesis import Certificate as Certificate
-from ._synthesis import synthesize as synthesize
-from ._synthesis_search import Synthesis as Synthesis
-from ._synthesis_search import search as synthesize_validated
+
+if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._alpha import AlphaBar as AlphaBar
+    from ._alpha import alpha_bar as alpha_bar
+    from ._check import check as check
+    from ._check import check_file as check_file
+    from ._compatibility import compatibility as compatibility
+    from ._extremum import Extremum as Extremum
+    from ._extremum import extremum as extremum
+    from ._extremum import f1_infimum as f1_infimum
+    from ._falsify import FalsifyResult as FalsifyResult
+    from ._falsify import falsify as falsify
+    from ._falsify import find_region as find_region
+    from ._report import CheckReport as CheckReport
+    from ._report import CompatibilityReport as CompatibilityReport
+    from ._simulation import SimulationResult as SimulationResult
+    from ._simulation import ValidationOutcome as ValidationOutcome
+    from ._simulation import simulate as simulate
+    from ._simulation import validate as validate
+    from ._simulation_batch import simulate_batch as simulate_batch
+    from ._synthesis import Certificate as Certificate
+    from ._synthesis import synthesize as synthesize
+    from ._synthesis_search import Synthesis as Synthesis
+    from ._synthesis_search import search as synthesize_validated
 
 _LAZY = {
+    # loaded on first use, so that `simulate` does not pay for the ᾱ engine and synthesis
+    "AlphaBar": ("._alpha", "AlphaBar"),
+    "alpha_bar": ("._alpha", "alpha_bar"),
+    "check": ("._check", "check"),
+    "check_file": ("._check", "check_file"),
+    "compatibility": ("._compatibility", "compatibility"),
+    "CheckReport": ("._report", "CheckReport"),
+    "CompatibilityReport": ("._report", "CompatibilityReport"),
+    "Extremum": ("._extremum", "Extremum"),
+    "extremum": ("._extremum", "extremum"),
+    "f1_infimum": ("._extremum", "f1_infimum"),
+    "Certificate": ("._synthesis", "Certificate"),
+    "synthesize": ("._synthesis", "synthesize"),
+    "Synthesis": ("._synthesis_search", "Synthesis"),
+    "synthesize_validated": ("._synthesis_search", "search"),
     # numpy/scipy load only when the simulation is used
     "simulate": ("._simulation", "simulate"),
     "validate": ("._simulation", "validate"),

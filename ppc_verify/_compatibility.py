@@ -33,7 +33,7 @@ from ._budget import Deadline, time_limit
 from ._design import Design, ExponentialPerformance
 from ._errors import BudgetExceeded
 from ._numbers import finite_float, format_exact
-from ._performance import PerformanceFunction, edge_functions
+from ._performance import PerformanceFunction, edge_function_codes
 from ._report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
 if TYPE_CHECKING:
@@ -90,18 +90,28 @@ def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy
 def active_edge_pairs(
     design: Design, signal: SwitchingSignal
 ) -> dict[tuple[str, str], tuple[PerformanceFunction, PerformanceFunction, list[list[int]]]]:
-    """The ever-active edges grouped by their (ρ_y, ρ_z) pair, in order of first activation."""
-    fy, fz = edge_functions(design, "y"), edge_functions(design, "z")
+    """The ever-active edges grouped by their (ρ_y, ρ_z) pair, in order of first activation
+    (each undirected edge once, as first written; O(M log M), no Python object per edge but the
+    returned lists)."""
+    import numpy as np
+
+    n = design.agents
+    names = list(dict.fromkeys(seg.graph for seg in signal.cycle))  # in order of activation
+    edges = np.concatenate([design.graph_edges(g) for g in names])
+    keys = np.minimum(edges[:, 0], edges[:, 1]) * (n + 1) + np.maximum(edges[:, 0], edges[:, 1])
+    order = np.argsort(keys, kind="stable")
+    ranked = keys[order]
+    first = np.sort(order[np.r_[True, ranked[1:] != ranked[:-1]]]) if len(keys) else order
+    edges = edges[first]
+    fy, cy = edge_function_codes(design, "y", edges)
+    fz, cz = edge_function_codes(design, "z", edges)
+    pair_code = cy * len(fz) + cz
     groups: dict[tuple[str, str], tuple[PerformanceFunction, PerformanceFunction, list[list[int]]]] = {}
-    seen: set[frozenset[int]] = set()
-    for graph in dict.fromkeys(seg.graph for seg in signal.cycle):
-        for i, j in design.graphs[graph]:
-            pair = frozenset((i, j))
-            if pair in seen:
-                continue
-            seen.add(pair)
-            y, z = fy[pair], fz[pair]
-            groups.setdefault((y.key, z.key), (y, z, []))[2].append([i, j])
+    codes, first_at = np.unique(pair_code, return_index=True)
+    for code in codes[np.argsort(first_at)].tolist():
+        y, z = fy[code // len(fz)], fz[code % len(fz)]
+        members = edges[pair_code == code].tolist()
+        groups.setdefault((y.key, z.key), (y, z, []))[2].extend(members)
     return groups
 
 

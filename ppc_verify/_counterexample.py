@@ -78,7 +78,7 @@ def _failing_groups(
     design: Design, comp: CompatibilityReport, signal: SwitchingSignal
 ) -> Iterator[tuple[_EdgeData, list[list[int]]]]:
     """Each (ρ_y, ρ_z) pair with ``−ρ̇_y(0) − ρ_z(0) > 0`` proven, with its edges in the first graph."""
-    first = set(map(tuple, design.graphs[signal.cycle[0].graph]))
+    first = set(map(tuple, design.graph_edges(signal.cycle[0].graph).tolist()))
     ends = {(r.y, r.z): (r.window[0][1] if r.window and r.window[0][0] == 0 else None)
             for r in comp.edges if r.holds is False}
     for fy, fz, members in active_edge_pairs(design, signal).values():
@@ -205,7 +205,7 @@ def counterexample(
     if built is None:
         return None
     state = built.design.initial_state
-    assert state is not None
+    assert isinstance(state, InitialState)
     report = CounterexampleReport(
         status="skipped", t_bound=None if built.t_bound is None else float(built.t_bound),
         edge=built.edge, delta=str(exact_to_json(built.delta)), initial_state=_state_json(state),

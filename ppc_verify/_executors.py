@@ -42,8 +42,20 @@ class SerialExecutor(Executor):
 
 
 def design_payload(design: Design) -> str:
-    """The design as JSON text: what a work unit carries to a worker (exact numbers as written)."""
-    return json.dumps(design.model_dump(mode="json", by_alias=True, exclude_unset=True), sort_keys=True)
+    """The design as JSON text: what a work unit carries to a worker (exact numbers as written).
+
+    A worker may run on another machine, without the design's directory: graphs given as
+    generators or files travel as edge lists, and an initial state that is not written inline
+    (the falsifier supplies its own states) is left out."""
+    data = design.model_dump(mode="json", by_alias=True, exclude_unset=True)
+    for name, spec in design.graphs.items():
+        if not isinstance(spec, list):
+            data["graphs"][name] = design.graph_edges(name).tolist()
+    state = design.initial_state
+    if state is not None and not (isinstance(getattr(state, "x", None), list)
+                                  and isinstance(getattr(state, "v", None), list)):
+        data.pop("initial_state", None)
+    return json.dumps(data, sort_keys=True)
 
 
 @functools.lru_cache(maxsize=8)

@@ -23,7 +23,8 @@ import numpy as np
 
 from ._design import Design
 from ._errors import InputError
-from ._simulation import _Model, _spanning_forest, _sum_down
+from ._sampling import _Forest as _SpanningTree
+from ._simulation import _Model
 from ._topology import signal_of
 
 __all__ = ["DEFAULT_REGION", "SearchSpace"]
@@ -57,7 +58,9 @@ class SearchSpace:
         first = model.graphs[signal_of(design).cycle[0].graph]
         tail = first.tail.astype(np.intp)
         head = first.head.astype(np.intp)
-        parent, parent_edge, sign = _spanning_forest(self.n, tail, head, np.ones(len(tail), dtype=bool))
+        tree_of = _SpanningTree(self.n, tail, head, np.ones(len(tail), dtype=bool))
+        self._tree = tree_of
+        parent, parent_edge, sign = tree_of.parent, tree_of.parent_edge, tree_of.sign
         # written orientation of the first graph's edges: y = x_tail − x_head (union orientation)
         roots = np.flatnonzero(parent < 0)
         tree = np.unique(parent_edge[parent_edge >= 0])
@@ -102,10 +105,10 @@ class SearchSpace:
         rel[f.tree_edges] = self.region * u[:t] * rho[f.tree_edges]
         roots = np.zeros(self.n)
         roots[f.extra_roots] = u[t:] * self._shift[which]
-        values = _sum_down(f.parent, f.parent_edge, f.sign, rel, roots)
+        values: np.ndarray = roots[self._tree.root] + self._tree.sums(rel)
         if len(f.off):
             diff = np.abs(values[f.tail[f.off]] - values[f.head[f.off]]) / rho[f.off]
             worst = float(diff.max())
             if worst > self.region:
-                values = _sum_down(f.parent, f.parent_edge, f.sign, rel * (self.region / worst), roots)
+                values = roots[self._tree.root] + self._tree.sums(rel * (self.region / worst))
         return values

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import LSODA
 
-from ._design import Design, parse_edge_key
+from ._design import Design, design_from_data, parse_edge_key
 from ._simulation import (
     _AUTO_LSODA_MAX_STATES,
     _STALL_NEAR,
@@ -66,24 +66,29 @@ _A3_CANDIDATE = 1e-9
 
 def replicated_design(design: Design, copies: int) -> Design:
     """The design on ``copies · N`` agents: every graph (and per-edge funnel) repeated once per
-    copy, copy ``c`` on agents ``c·N + 1 … c·N + N``; no initial state."""
+    copy, copy ``c`` on agents ``c·N + 1 … c·N + N``; no initial state.
+
+    Built from the design's data and validated again (a model copy would keep the original's
+    resolved edge arrays)."""
     n = design.agents
-    graphs = {
-        name: [[i + c * n, j + c * n] for c in range(copies) for i, j in edges]
-        for name, edges in design.graphs.items()
+    data = design.model_dump(mode="json", by_alias=True, exclude_unset=True)
+    data["agents"] = n * copies
+    data["graphs"] = {
+        name: np.concatenate([design.graph_edges(name) + c * n for c in range(copies)]).tolist()
+        for name in design.graphs
     }
     overrides = {}
-    for key, spec in design.performance.edges.items():
+    for key, spec in data.get("performance", {}).get("edges", {}).items():
         pair = parse_edge_key(key)
         if pair is None or len(pair) != 2:
             continue
         lo, hi = sorted(pair)
         for c in range(copies):
             overrides[f"{lo + c * n}-{hi + c * n}"] = spec
-    performance = design.performance.model_copy(update={"edges": overrides})
-    return design.model_copy(update={
-        "agents": n * copies, "graphs": graphs, "performance": performance, "initial_state": None,
-    })
+    if overrides:
+        data["performance"]["edges"] = overrides
+    data.pop("initial_state", None)
+    return design_from_data(data)
 
 
 @dataclass
