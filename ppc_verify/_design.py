@@ -243,7 +243,7 @@ class StateFile(_Model):
 def _column_tag(value: Any) -> str | None:
     if isinstance(value, dict | StateFile):
         return "file"
-    return "list" if isinstance(value, list | tuple) else None
+    return "list" if isinstance(value, list | tuple | np.ndarray) else None
 
 
 StateColumn = Annotated[

@@ -25,7 +25,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 SARIF_SCHEMA = json.loads((ROOT / "tests" / "data" / "sarif-schema-2.1.0.json").read_text(encoding="utf-8"))
 ACTION = yaml.safe_load((ROOT / "action.yml").read_text(encoding="utf-8"))
 _EXPR = re.compile(r"\$\{\{\s*([^}]+?)\s*\}\}")

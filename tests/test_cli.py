@@ -154,7 +154,7 @@ def test_python_dash_m() -> None:
 def test_synthesize_writes_a_design_that_check_passes(
     tmp_path, capsys: pytest.CaptureFixture[str]  # noqa: ANN001
 ) -> None:
-    data = json.loads(COMPATIBLE.read_text())  # gains cannot repair F1: start from compatible funnels
+    data = json.loads(EXAMPLE.read_text())  # the paper's funnels: gains cannot repair F1
     del data["gains"]
     source = tmp_path / "nogains.json"
     source.write_text(json.dumps(data))

@@ -108,10 +108,10 @@ def test_the_minus_rule_knows_every_option_of_alpha_that_takes_a_value() -> None
 
 
 def test_synthesize_does_not_say_certified_twice(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(["synthesize", str(NO_GAINS), "--fix", "phi=1", "--no-simulate"], capsys)
+    code, out, _ = run(["synthesize", str(NO_GAINS), "--fix", "phi=1", "--funnel-rates", "--no-simulate"], capsys)
     assert code == 0
     head = out.splitlines()[0]
-    assert head.startswith("synthesis (max-margin): certified") and head.count("certified") == 1
+    assert head.startswith("synthesis (balanced): certified") and head.count("certified") == 1
 
 
 def test_simulate_prints_the_maxima_once(capsys: pytest.CaptureFixture[str]) -> None:

@@ -22,7 +22,7 @@ from ppc_verify._cli import main
 from ppc_verify._inputs import expand_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 NO_GAINS = ROOT / "examples" / "hou-cheng-2024-no-gains.json"
 A3_AT_ZERO = ROOT / "tests" / "cases" / "fail-a3-on-boundary" / "design.json"
 DESTROYS = "is one of the input designs; writing it would destroy the design"
@@ -248,13 +248,15 @@ def test_synthesize_onto_its_own_input_on_a_full_disk_keeps_the_file(
     source.write_text(json.dumps(data), encoding="utf-8")
     before = source.read_bytes()
     full_disk_after(monkeypatch)
-    code, out, err = run(["synthesize", str(source), "--fix", "phi=1", "--no-simulate", "-o", str(source)], capsys)
+    code, out, err = run(["synthesize", str(source), "--fix", "phi=1", "--funnel-rates", "--no-simulate",
+                          "-o", str(source)], capsys)
     assert code == 2 and not out
     assert err == f"ppc-verify synthesize: cannot write {source}: No space left on device\n"
     assert source.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["design.json"]   # no temporary file left
     monkeypatch.undo()
-    code, out, _ = run(["synthesize", str(source), "--fix", "phi=1", "--no-simulate", "-o", str(source)], capsys)
+    code, out, _ = run(["synthesize", str(source), "--fix", "phi=1", "--funnel-rates", "--no-simulate",
+                        "-o", str(source)], capsys)
     assert code == 0 and json.loads(source.read_text())["gains"]["phi"] == 1
 
 

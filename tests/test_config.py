@@ -14,7 +14,7 @@ import pytest
 from ppc_verify._cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 FAIL_C4 = ROOT / "tests" / "cases" / "fail-c4" / "design.json"
 
 

@@ -25,7 +25,7 @@ from ppc_verify._formats import parse_toml_text, parse_yaml_text
 from ppc_verify._numbers import BadNumber, parse_exact
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 
 
 def example() -> dict[str, Any]:
@@ -103,7 +103,7 @@ def test_check_passes_on_yaml_and_toml(files: dict[str, Path], capsys: pytest.Ca
     code = main(["check", "--no-simulate", str(files["yaml"]), str(files["toml"])])
     out = capsys.readouterr().out
     assert code == 0, out
-    assert out.count("PASS") == 2 and "slack 37/125" in out
+    assert out.count("PASS") == 2 and "slack 233/125" in out
 
 
 def problem_paths(path: Path) -> list[str]:

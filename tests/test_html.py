@@ -17,7 +17,7 @@ import ppc_verify as pv
 from ppc_verify._cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 FAIL_C4 = ROOT / "tests" / "cases" / "fail-c4" / "design.json"
 INVALID = ROOT / "tests" / "cases" / "invalid-gain-typo" / "design.json"
 BROWSER = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome") if shutil.which(b)), None)

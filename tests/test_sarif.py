@@ -15,7 +15,7 @@ from ppc_verify._cli import main
 from ppc_verify._sarif import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 SCHEMA = json.loads((ROOT / "tests" / "data" / "sarif-schema-2.1.0.json").read_text(encoding="utf-8"))
 CASES = "tests/cases"
 
@@ -36,7 +36,7 @@ def test_official_schema_is_the_sarif_2_1_0_schema() -> None:
 
 
 def test_every_rule_has_help(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    code, log = sarif(["examples/hou-cheng-2024.json"], capsys, monkeypatch)
+    code, log = sarif(["examples/hou-cheng-2024-compatible.json"], capsys, monkeypatch)
     run = log["runs"][0]
     assert code == 0 and run["results"] == []
     ids = [rule["id"] for rule in run["tool"]["driver"]["rules"]]
@@ -77,7 +77,7 @@ def test_one_result_per_failed_item(
 def test_several_files_and_an_alpha_claim(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    data = json.loads((ROOT / "examples" / "hou-cheng-2024.json").read_text(encoding="utf-8"))
+    data = json.loads((ROOT / "examples" / "hou-cheng-2024-compatible.json").read_text(encoding="utf-8"))
     data["alpha_bar"]["y"] = 1.4                      # below the supremum 147/100
     data["gains"]["h5"] = 1.4                         # C5 now fails too (h5 > h4 = 1.5 is false)
     bad = tmp_path / "my design.json"

@@ -21,7 +21,7 @@ from ppc_verify._completion import completion_script
 from ppc_verify._terminal import colour_enabled, progress_enabled
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLE = "examples/hou-cheng-2024.json"
+EXAMPLE = "examples/hou-cheng-2024-compatible.json"
 FAIL_C4 = "tests/cases/fail-c4/design.json"
 GREEN, RED = "\x1b[32m", "\x1b[31m"
 
@@ -213,8 +213,8 @@ def test_quiet_simulate_and_synthesize(at_root: None, capsys: pytest.CaptureFixt
     code, out, _ = run(["simulate", "-q", EXAMPLE, "--horizon", "1"], capsys)
     assert code == 0 and out == "simulation: ok (paper J, horizon 1 s)\n"
     code, out, _ = run(["synthesize", "-q", "examples/hou-cheng-2024-no-gains.json", "--fix", "phi=1",
-                        "--no-simulate"], capsys)
-    assert code == 0 and out.startswith("synthesis (max-margin): certified") and out.count("\n") == 1
+                        "--funnel-rates", "--no-simulate"], capsys)
+    assert code == 0 and out.startswith("synthesis (balanced): certified") and out.count("\n") == 1
 
 
 def test_infeasible_synthesis_with_output_writes_nothing(

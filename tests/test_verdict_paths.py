@@ -17,14 +17,16 @@ from ppc_verify._check import _alpha_report, check, failures_of
 from ppc_verify._design import Design, design_from_data
 from ppc_verify._errors import InputError
 
-from .conftest import EXAMPLE
+from .conftest import COMPATIBLE, EXAMPLE
 
 BASE: dict[str, Any] = json.loads(EXAMPLE.read_text())
+COMPATIBLE_BASE: dict[str, Any] = json.loads(COMPATIBLE.read_text())
+"""The paper's design with ρ_y rate 1 (ᾱ_y = 49/50): it passes F1, so a verdict of pass is possible."""
 F = Fraction
 
 
-def design(**changes: Any) -> Design:
-    data = copy.deepcopy(BASE)
+def design(base: dict[str, Any] | None = None, **changes: Any) -> Design:
+    data = copy.deepcopy(BASE if base is None else base)
     data.update(changes)
     return design_from_data({k: v for k, v in data.items() if v is not None})
 
@@ -48,12 +50,13 @@ def test_a_later_edge_override_that_dominates_decides_c2() -> None:
 
 def test_an_unused_graph_enters_neither_alpha_nor_a2() -> None:
     # G4 is declared but never switched to; its edge 1-3 has a fast funnel (ᾱ = 50·4.9/5 = 49)
-    graphs = {**BASE["graphs"], "G4": [[1, 3]]}
-    perf = {**BASE["performance"], "edges": {"1-3": fast_y(50)}}
-    report = check(design(graphs=graphs, performance=perf), simulate=False)
+    graphs = {**COMPATIBLE_BASE["graphs"], "G4": [[1, 3]]}
+    perf = {**COMPATIBLE_BASE["performance"], "edges": {"1-3": fast_y(50)}}
+    report = check(design(COMPATIBLE_BASE, graphs=graphs, performance=perf), simulate=False)
     assert report.alpha_bar is not None and report.assumptions is not None
-    assert report.alpha_bar["y"].sup == "147/100" and report.alpha_bar["y"].functions == 1
-    assert {c.id: c for c in report.conditions}["C2"].slack == "37/125"
+    assert report.alpha_bar["y"].sup == "49/50" and report.alpha_bar["y"].functions == 1
+    # C2: h3 - h2 - 2·h5·ᾱ_y = 6 - 1 - 2·(8/5)(49/50) = 233/125
+    assert {c.id: c for c in report.conditions}["C2"].slack == "233/125"
     assert report.assumptions.A2.unused_graphs == ["G4"]
     assert report.verdict == "pass", report.failures
 
@@ -127,7 +130,7 @@ def test_a_claim_1e_17_below_1_47_is_below_the_supremum() -> None:
 def test_assumption3_on_zhat_at_t0_without_simulation(v1: float, holds: bool) -> None:
     # edge [1, 2] of G1: z = v1 − (−1) against ρ_z(0) = 4.9 + 0.1 = 5 exactly (an expression)
     state = {"x": BASE["initial_state"]["x"], "v": [v1, -1, -2.5, -3, -2]}
-    report = check(design(initial_state=state), simulate=False)
+    report = check(design(COMPATIBLE_BASE, initial_state=state), simulate=False)
     assert report.assumptions is not None
     a3 = report.assumptions.A3_initial
     assert a3.holds is holds
