@@ -89,16 +89,22 @@ def output_problem(path: str, *, inputs: Iterable[str] = (), suffixes: Iterable[
 
 @contextlib.contextmanager
 def _sigint_deferred() -> Iterator[None]:
-    """Hold Ctrl-C back for the duration (it is delivered right after), where available."""
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None or threading.current_thread() is not threading.main_thread():
+    """Hold Ctrl-C back for the duration; it is raised right after.
+
+    A Python-level handler that only records the signal, rather than a signal mask: a mask is
+    per thread, and a process-directed SIGINT may be delivered to another thread (a process
+    pool's manager), whose C handler would still make the main thread raise mid-print."""
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    mask(signal.SIG_BLOCK, {signal.SIGINT})
+    pending: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
     try:
         yield
     finally:
-        mask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.signal(signal.SIGINT, previous)
+        if pending:
+            raise KeyboardInterrupt
 
 
 def exit_code_of(reports: Iterable[CheckReport]) -> int:

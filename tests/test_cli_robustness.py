@@ -104,7 +104,7 @@ def test_unreadable_subfolder_is_an_error_not_a_skipped_failure(
 ) -> None:
     root = tmp_path / "designs"
     write(root / "a.json", design("a"))
-    write(root / "locked" / "b-fails.json", design("b-fails", h3=4.5))   # C2 fails
+    write(root / "locked" / "b-fails.json", design("b-fails", h3=3))   # C2 fails
     deny(monkeypatch, root / "locked", search=False)
     code, out, _ = run(["check", "--no-simulate", "--format", "json", str(root)], capsys)
     assert code == 2

@@ -105,7 +105,7 @@ def test_streamed_text_equals_the_whole_report(tmp_path: Path, capsys: pytest.Ca
     from ppc_verify._check import check_files
     from ppc_verify._reporters import reporter_named
 
-    files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=4.5))),
+    files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=3))),
              str(tmp_path / "missing.json")]
     reports = check_files(files, simulate=False)
     for fmt in ("text", "github"):
