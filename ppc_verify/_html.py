@@ -144,7 +144,8 @@ counterexample …) is shown under its own heading as JSON."""
 def _extra_sections(report: CheckReport) -> str:
     """Report fields beyond the ones drawn above (funnel compatibility, counterexamples …)."""
     data = report.model_dump(mode="json")
-    extra = {k: v for k, v in data.items() if k not in _DRAWN_FIELDS and v not in (None, [], {})}
+    extra = {k: v for k, v in data.items()
+             if k not in _DRAWN_FIELDS and v is not False and v not in (None, [], {})}
     extra.update({k: v for k, v in (report.model_extra or {}).items() if v not in (None, [], {})})
     return "".join(
         f'<h3>{_e(key.replace("_", " "))}</h3>'

@@ -105,12 +105,12 @@ def run_action(repo: Path, given: dict[str, str], tmp_path: Path) -> dict[str, A
 
 @pytest.fixture
 def repo(tmp_path: Path) -> Path:
-    """A repository with designs/good.ppc.json, designs/bad.ppc.json (C2 fails), designs/bad.yaml."""
+    """A repository with designs/good.ppc.json, designs/bad.ppc.json (C2 fails: h3 = 3), designs/bad.yaml."""
     root = tmp_path / "repo"
     (root / "designs").mkdir(parents=True)
     shutil.copy(EXAMPLE, root / "designs" / "good.ppc.json")
     data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
-    data["name"], data["gains"]["h3"] = "bad", 4.5
+    data["name"], data["gains"]["h3"] = "bad", 3
     (root / "designs" / "bad.ppc.json").write_text(json.dumps(data, indent=1), encoding="utf-8")
     subprocess.run(["git", "init", "-q", str(root)], check=True)
     return root

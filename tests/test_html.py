@@ -125,13 +125,13 @@ def test_page_in_a_browser(page: Path, tmp_path: Path) -> None:
     assert dom.text["summary"] == "3 designs: 1 pass, 1 fail, 1 invalid"
     passing = dom.rows["conditions-0"]
     assert [row[0] for row in passing] == ["C0", "C1", "C2", "C3", "C4", "C5"]
-    assert [row[3] for row in passing] == ["1/10", "35", "37/125", "81/250", "11/5", "1/10"]
+    assert [row[3] for row in passing] == ["1/10", "35", "233/125", "81/250", "11/5", "1/10"]
     assert all(row[2] == "✓" and row[4] == "" for row in passing)
     c4 = dom.rows["conditions-1"][4]
     assert c4[0] == "C4" and c4[2] == "✗" and c4[3] == "-23/10"
     assert c4[4].startswith("reduce a2 below") and "27/50" in c4[4]
     assert dom.rows["errors-2"] == [["gains.h7", "unknown key (not in schema_version 1)"]]
-    assert dom.rows["alpha-0"][0][1] == "147/100"
+    assert dom.rows["alpha-0"][0][1] == "49/50"
     assert dom.tags["svg"] >= 2                          # the browser kept the inline plots
 
 
@@ -140,9 +140,9 @@ def test_screenshot_shows_the_page(page: Path, tmp_path: Path) -> None:
     from matplotlib.image import imread
 
     shot = tmp_path / "shot.png"
-    chromium(page, tmp_path, f"--screenshot={shot}", "--window-size=1200,1600", "--hide-scrollbars")
+    chromium(page, tmp_path, f"--screenshot={shot}", "--window-size=1200,4000", "--hide-scrollbars")
     pixels = imread(shot)
-    assert pixels.shape[:2] == (1600, 1200)
+    assert pixels.shape[:2] == (4000, 1200)
     rgb = pixels[..., :3].reshape(-1, 3)
     assert rgb.std() > 0.05                              # not a blank page
     green = (rgb[:, 1] > 0.4) & (rgb[:, 0] < 0.2) & (rgb[:, 2] < 0.3)
@@ -164,31 +164,29 @@ def test_design_text_is_escaped(tmp_path: Path) -> None:
     assert "<script" not in html and "&lt;script&gt;alert(1)&lt;/script&gt;&amp;" in html
 
 
-def test_other_report_fields_get_their_own_section() -> None:
+def test_compatibility_and_its_counterexample_get_their_own_section() -> None:
     from ppc_verify._html import check_report_html
-    from ppc_verify._report import CheckReport
 
-    class WithCompatibility(CheckReport):
-        compatibility: dict[str, object] | None = None
-
-    base = pv.check(pv.load_design(FAIL_C4), simulate=False)
-    report = WithCompatibility(**base.model_dump(), compatibility={"holds": False, "counterexample": {"t": "1/3"}})
-    html = check_report_html(report)
+    paper = pv.check(pv.load_design(ROOT / "examples" / "hou-cheng-2024.json"), simulate=False)
+    html = check_report_html(paper)
     assert "<h3>compatibility</h3>" in html and "&quot;counterexample&quot;" in html
-    assert "<h3>compatibility</h3>" not in check_report_html(base)
+    assert "&quot;holds&quot;: false" in html and "&quot;x&quot;: [\n" in html
+    passing = pv.check(pv.load_design(EXAMPLE), simulate=False)
+    assert "&quot;holds&quot;: true" in check_report_html(passing)
+    assert "<h3>strict</h3>" not in check_report_html(passing)        # a false flag is not a section
 
 
 def test_certificate_block_is_on_the_page(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     certified = tmp_path / "certified.json"
     no_gains = ROOT / "examples" / "hou-cheng-2024-no-gains.json"
     assert main(["synthesize", "--no-config", "-q", "--no-simulate", str(no_gains), "--fix", "phi=1",
-                 "-o", str(certified)]) == 0
+                 "--funnel-rates", "-o", str(certified)]) == 0
     out = tmp_path / "r.html"
     assert main(["report", "--no-config", "-q", "--no-plots", "--no-simulate", str(certified), "-o", str(out)]) == 0
     dom = parse(out.read_text(encoding="utf-8"))
     rows = dict((row[0], row[1]) for row in dom.rows["certificate-0"])
     record = json.loads(certified.read_text(encoding="utf-8"))["certificate"]
-    assert rows["objective"] == "max-margin" and rows["margin"] == record["margin"]
+    assert rows["objective"] == "balanced" and rows["margin"] == record["margin"]
     assert rows["C5"] == f"slack {record['conditions']['C5']}"
 
 
@@ -226,7 +224,7 @@ def test_repr_html_of_a_certificate() -> None:
     dom = parse(cert._repr_html_())
     assert dom.rows["certificate-0"][0] == ["outcome", "certified"]
     record = cert.to_record()
-    assert parse(record._repr_html_()).rows["certificate-0"][0] == ["objective", "max-margin"]
+    assert parse(record._repr_html_()).rows["certificate-0"][0] == ["objective", "balanced"]
 
 
 @needs_browser
