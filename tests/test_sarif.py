@@ -78,7 +78,7 @@ def test_several_files_and_an_alpha_claim(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     data = json.loads((ROOT / "examples" / "hou-cheng-2024-compatible.json").read_text(encoding="utf-8"))
-    data["alpha_bar"]["y"] = 1.4                      # below the supremum 147/100
+    data["alpha_bar"]["y"] = 0.9                      # below the supremum 49/50
     data["gains"]["h5"] = 1.4                         # C5 now fails too (h5 > h4 = 1.5 is false)
     bad = tmp_path / "my design.json"
     bad.write_text(json.dumps(data, indent=2), encoding="utf-8")
