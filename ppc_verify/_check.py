@@ -273,7 +273,7 @@ def compatibility_report(
 
     compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
     if compat.holds is False:
-        from ._counterexample import counterexample  # sympy: only when F1 fails
+        from ._counterexample import counterexample  # only when F1 fails
 
         compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
     return compat

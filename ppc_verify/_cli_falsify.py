@@ -19,8 +19,7 @@ __all__ = ["add_parser", "run"]
 
 def add_parser(commands: Any) -> None:
     """Register ``falsify`` on the CLI's sub-command parsers."""
-    from ._falsify import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION
-    from ._search_space import DEFAULT_REGION
+    from ._falsify_defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 
     p = commands.add_parser(
         "falsify", help="search admissible initial states for a counterexample",

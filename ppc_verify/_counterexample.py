@@ -5,34 +5,38 @@ If ``−ρ̇_y,l(0) > ρ_z,l(0)`` on an edge ``l`` of the first graph, start tha
 both funnels hold ``y(t) − ρ_y(t) > −δ ρ_y(0) + ∫_0^t −(ρ_z + ρ̇_y)``, so a funnel is left before
 the first ``t`` where that integral reaches ``δ ρ_y(0)`` — about ``δ ρ_y(0) / (−ρ̇_y(0) − ρ_z(0))``.
 The bound is proven with arb enclosures, the breach is then shown by simulation
-(see docs/theory.md, 'Funnel compatibility (beyond the paper)').
+(see docs/theory.md, 'Funnel compatibility (beyond the paper)'). When both funnels are of the
+exponential family (also written as expressions), the margin is the closed form of
+`ppc_verify._compatibility` and everything is done in arb without sympy; any other margin is
+evaluated through sympy and `ppc_verify._interval.ArbFunction`.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import sympy
 from flint import arb
 
+from ._balls import arb_to_fraction, fraction_to_arb
+from ._balls import working_precision as _precision
 from ._budget import time_limit
-from ._compatibility import active_edge_pairs, margin_expression
+from ._compatibility import active_edge_pairs, exponential_family_sum
 from ._design import Design, InitialState
 from ._errors import BudgetExceeded, InputError
-from ._interval import ArbFunction, Undefined, UnsupportedExpression, arb_to_fraction, fraction_to_arb
-from ._interval import working_precision as _precision
 from ._numbers import exact_to_json, log_of
 from ._performance import PerformanceFunction
 from ._report import CompatibilityReport, CounterexampleReport
 
 if TYPE_CHECKING:
     from ._topology import SwitchingSignal
+
+# sympy loads only for a margin outside the closed form (see `_sympy_edge_data`)
 
 __all__ = ["Construction", "construct", "counterexample", "write_counterexample_design"]
 
@@ -45,6 +49,9 @@ CONSTRUCTION_SECONDS = 10.0
 """Time for building and proving the counterexample (before its simulation)."""
 SIMULATION_SECONDS = 30.0
 """Wall time of the counterexample's simulation."""
+
+Margin = Callable[[arb], "arb | None"]
+"""An enclosure of ``m(t) = ρ_z(t) + ρ̇_y(t)`` on a ball of ``t``; None where it is undefined."""
 
 
 @dataclass(frozen=True)
@@ -65,13 +72,8 @@ class _EdgeData:
     rho_y0: arb
     rho_y0_exact: Fraction | None
     gap: arb
-    margin: sympy.Expr
+    margin: Margin
     window_end: float | None
-
-
-def _at_zero(expr: sympy.Expr) -> arb:
-    with _precision(128):
-        return ArbFunction(expr)(arb(0))
 
 
 def _failing_groups(
@@ -91,16 +93,47 @@ def _failing_groups(
 
 
 def _edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
+    data = _closed_edge_data(fy, fz, window_end)
+    if data is None:
+        data = _sympy_edge_data(fy, fz, window_end)
+    if data is None or not (data.gap > 0 and data.rho_y0 > 0):
+        return None
+    return data
+
+
+def _closed_edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
+    """The exponential family on both sides: ``m`` in closed form, ``ρ_y(0)`` and ``m(0)`` exact."""
+    closed = exponential_family_sum(fy, fz)
+    rho_exact = fy.exact_rational_at_zero()
+    if closed is None or rho_exact is None:
+        return None
+    m0 = closed.c0 + sum((c for c, _ in closed.terms), Fraction(0))
+    with _precision(128):
+        rho_y0, gap = fraction_to_arb(rho_exact), fraction_to_arb(-m0)
+    return _EdgeData(rho_y0, rho_exact, gap, closed.at, window_end)
+
+
+def _sympy_edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
+    """Any other margin: ``m`` formed by sympy, enclosed by `ArbFunction`."""
+    from ._compatibility import margin_expression
+    from ._interval import ArbFunction, Undefined, UnsupportedExpression
+
     try:
-        m = margin_expression(fy, fz)
-        rho_y0 = _at_zero(fy.sympy_expr())
-        gap = -_at_zero(m)
+        m = ArbFunction(margin_expression(fy, fz))
+        rho = ArbFunction(fy.sympy_expr())
+        with _precision(128):
+            rho_y0, gap = rho(arb(0)), -m(arb(0))
     except (Undefined, UnsupportedExpression, ValueError, TypeError):
         return None
-    if not (gap > 0 and rho_y0 > 0):
-        return None
+
+    def margin(t: arb) -> arb | None:
+        try:
+            return m(t)
+        except Undefined:
+            return None
+
     exact = fy.exact_rational_at_zero()
-    return _EdgeData(rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, m, window_end)
+    return _EdgeData(rho_y0, exact if exact is not None else _exact_point(rho_y0), gap, margin, window_end)
 
 
 def _short_below(x: float) -> Fraction:
@@ -121,19 +154,18 @@ def _rational_below(x: arb) -> Fraction | None:
     return Fraction(math.floor(lo * scale)) / scale
 
 
-def _prove_bound(m: sympy.Expr, deficit: arb, gap: arb, limit: Fraction | None) -> Fraction | None:
+def _prove_bound(m: Margin, deficit: arb, gap: arb, limit: Fraction | None) -> Fraction | None:
     """A ``t`` (inside the first segment) with ``t · min_{[0, t]} (−m) ≥ deficit``, proven."""
-    f = ArbFunction(m)
     t = arb_to_fraction((deficit / gap).upper()) * Fraction(51, 50)
     t = Fraction(math.ceil(t * 10**6), 10**6)
     with _precision(128):
         for _ in range(40):
             if limit is not None and t >= limit:
                 return None
-            try:
-                low = -f(fraction_to_arb(Fraction(0)).union(fraction_to_arb(t))).upper()
-            except Undefined:
+            value = m(fraction_to_arb(Fraction(0)).union(fraction_to_arb(t)))
+            if value is None:
                 return None
+            low = -value.upper()
             if low > 0 and fraction_to_arb(t) * low >= deficit:
                 return t
             t = Fraction(math.ceil(t * Fraction(11, 10) * 10**6), 10**6)

@@ -21,17 +21,14 @@ import numpy as np
 from ._design import Design
 from ._errors import InputError
 from ._executors import design_payload, evaluate_population, open_executor
+from ._falsify_defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 from ._robustness import Evaluation, Kind, evaluate
-from ._search_space import DEFAULT_REGION, SearchSpace
+from ._search_space import SearchSpace
 
-__all__ = ["FalsifyResult", "Found", "Progress", "falsify", "find_region"]
+__all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "FalsifyResult", "Found", "Progress",
+           "falsify", "find_region"]
 
 FalsifyStatus = Literal["counterexample", "assumption3-violation", "none-found"]
-DEFAULT_BUDGET = 10.0
-DEFAULT_POPULATION = 32
-DEFAULT_BATCH = 16
-"""States per work unit (one batched integration): small enough that one stiff copy does not
-slow many others down, large enough to share the per-step overhead."""
 MAX_KEPT = 20
 """Violations of each kind kept (and re-simulated alone) in a result; the rest are counted."""
 CONFIRM_SECONDS = 5.0

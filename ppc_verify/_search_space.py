@@ -23,13 +23,12 @@ import numpy as np
 
 from ._design import Design
 from ._errors import InputError
+from ._falsify_defaults import DEFAULT_REGION
 from ._simulation import _Model, _spanning_forest, _sum_down
 from ._topology import signal_of
 
 __all__ = ["DEFAULT_REGION", "SearchSpace"]
 
-DEFAULT_REGION = 0.999
-"""Default bound ``c`` on ``|ŷ|``, ``|ẑ|`` at ``t = 0``: just below the funnel boundary."""
 
 
 @dataclass(frozen=True)

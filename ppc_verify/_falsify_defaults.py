@@ -1,0 +1,16 @@
+"""The falsifier's default settings, kept apart so that the command line can show them without
+loading numpy and scipy (see docs/falsify.md)."""
+
+from __future__ import annotations
+
+__all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "DEFAULT_REGION"]
+
+DEFAULT_BUDGET = 10.0
+"""Seconds of search."""
+DEFAULT_POPULATION = 32
+"""Initial states per generation."""
+DEFAULT_BATCH = 16
+"""States per work unit (one batched integration): small enough that one stiff copy does not
+slow many others down, large enough to share the per-step overhead."""
+DEFAULT_REGION = 0.999
+"""Default bound ``c`` on ``|ŷ|``, ``|ẑ|`` at ``t = 0``: just below the funnel boundary."""
