@@ -209,3 +209,57 @@ def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPat
     assert report.verdict == "pass" and not report.failures
     strict = pv.check(design, simulate=False, strict=True)
     assert strict.verdict == "fail" and any(line.startswith("F1") for line in strict.failures)
+
+
+def test_closed_form_and_sympy_routes_build_the_same_counterexample(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The paper's margin in closed form (arb, no sympy) and through sympy + ArbFunction: one answer."""
+    import ppc_verify._counterexample as cx
+
+    design = pv.load_design(EXAMPLE)
+    signal = signal_of(design)
+    comp = compatibility(design, signal=signal)
+    closed = construct(design, comp, signal)
+    monkeypatch.setattr(cx, "_closed_edge_data", lambda *_args: None)
+    general = construct(design, comp, signal)
+    assert closed is not None and general is not None and closed.t_bound is not None
+    assert (closed.edge, closed.delta, closed.t_bound, closed.horizon) == (
+        general.edge, general.delta, general.t_bound, general.horizon)
+    assert closed.design.initial_state == general.design.initial_state
+
+
+def test_counterexample_for_a_margin_outside_the_closed_form() -> None:
+    """rho_y = 4.9/(1 + t)^2 + 0.1: m(0) = 5 - 9.8 < 0, built through sympy; the bound re-checked
+    with mpmath: the integral of -m over [0, t_bound] covers delta * rho_y(0)."""
+    import mpmath as mp
+
+    data = json.loads(EXAMPLE.read_text())
+    data["performance"]["y"] = {"expr": "4.9/(1 + t)**2 + 0.1"}
+    design = pv.Design.model_validate(data)
+    signal = signal_of(design)
+    built = construct(design, compatibility(design, signal=signal), signal)
+    assert built is not None and built.t_bound is not None and built.edge == [1, 2]
+    assert built.delta == Fraction(1, 100)
+    mp.mp.dps = 50
+
+    def minus_m(s: Any) -> Any:
+        return mp.mpf("9.8") / (1 + s) ** 3 - mp.mpf("4.9") * mp.exp(-mp.mpf("0.8") * s) - mp.mpf("0.1")
+
+    tb = mp.mpf(built.t_bound.numerator) / built.t_bound.denominator
+    assert mp.quad(minus_m, [0, tb]) >= mp.mpf("0.05")  # delta * rho_y(0) = 0.01 * 5
+
+
+def test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_numpy() -> None:
+    """The paper's example fails F1 with a proven bound; the whole run stays in arb and Fraction."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from ppc_verify._cli import main\n"
+        f"exit_code = main(['check', '--no-simulate', {str(EXAMPLE)!r}])\n"
+        "loaded = [m for m in ('sympy', 'numpy', 'scipy') if m in sys.modules]\n"
+        "assert exit_code == 1 and not loaded, (exit_code, loaded)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert result.returncode == 0, result.stderr
+    assert "simulation skipped (proven before t = 0.02626)" in result.stdout
