@@ -17,6 +17,8 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from typing import TYPE_CHECKING
+
 from ._alpha import AlphaBar as AlphaBar
 from ._alpha import alpha_bar as alpha_bar
 from ._check import check as check
@@ -35,12 +37,19 @@ from ._extremum import extremum as extremum
 from ._extremum import f1_infimum as f1_infimum
 from ._report import CheckReport as CheckReport
 from ._report import CompatibilityReport as CompatibilityReport
-from ._synthesis import Certificate as Certificate
-from ._synthesis import synthesize as synthesize
-from ._synthesis_search import Synthesis as Synthesis
-from ._synthesis_search import search as synthesize_validated
+
+if TYPE_CHECKING:
+    from ._synthesis import Certificate as Certificate
+    from ._synthesis import synthesize as synthesize
+    from ._synthesis_search import Synthesis as Synthesis
+    from ._synthesis_search import search as synthesize_validated
 
 _LAZY = {
+    # the synthesis modules load only when synthesis is used (check does not need them)
+    "Certificate": ("._synthesis", "Certificate"),
+    "synthesize": ("._synthesis", "synthesize"),
+    "Synthesis": ("._synthesis_search", "Synthesis"),
+    "synthesize_validated": ("._synthesis_search", "search"),
     # numpy/scipy load only when the simulation is used
     "simulate": ("._simulation", "simulate"),
     "validate": ("._simulation", "validate"),
