@@ -23,14 +23,13 @@ import numpy as np
 
 from ._design import Design
 from ._errors import InputError
+from ._falsify_defaults import DEFAULT_REGION
 from ._sampling import _Forest as _SpanningTree
 from ._simulation import _Model
 from ._topology import signal_of
 
 __all__ = ["DEFAULT_REGION", "SearchSpace"]
 
-DEFAULT_REGION = 0.999
-"""Default bound ``c`` on ``|ŷ|``, ``|ẑ|`` at ``t = 0``: just below the funnel boundary."""
 
 
 @dataclass(frozen=True)
