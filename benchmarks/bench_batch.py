@@ -1,4 +1,4 @@
-"""Benchmark of batch checking (issue 5): many design files in ONE ``check`` invocation.
+"""Benchmark of batch checking: many design files in ONE ``check`` invocation.
 
 Run: ``python benchmarks/bench_batch.py [--designs 200] [--runs 3] [--jobs 2] [--json]``.
 
@@ -12,7 +12,7 @@ is shared between them — and times, as whole processes, the median of ``--runs
 
 The time per design after start-up is ``(batch − one file) / (designs − 1)``. Beside it, the
 in-process time of ``check_file`` per kind of funnel (after a warm-up) shows where the time goes.
-Target (issue 6): under 50 ms per design after start-up.
+Target: under 50 ms per design after start-up.
 """
 
 from __future__ import annotations

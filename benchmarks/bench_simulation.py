@@ -5,7 +5,7 @@
 
 Design: a ring of N agents whose edges are dealt round-robin into three graphs G1, G2, G3
 (each a matching, disconnected; their union is the ring), switched G1 → G2 → G3 → … with dwell time
-0.1 s, the paper's funnels ρ_y = 4.9 e^{−1.5t} + 0.1, ρ_z = 4.9 e^{−0.8t} + 0.1 and gains (SPEC §2).
+0.1 s, the paper's funnels ρ_y = 4.9 e^{−1.5t} + 0.1, ρ_z = 4.9 e^{−0.8t} + 0.1 and gains (docs/paper-example.md).
 Initial state: small random relative errors along the ring (|y|, |z| ≤ 0.01, i.e. |ŝ| ≤ 0.002 at
 t = 0 and ≤ 0.1 at the final width ρ∞ = 0.1), so that every run integrates all 50 dwell segments.
 With larger errors a long ring violates Assumption 3 at some later switch (an inactive edge's

@@ -1,7 +1,7 @@
-"""Benchmark of gain synthesis (issue 3): in-process time per synthesis, and the CLI's whole process.
+"""Benchmark of gain synthesis: in-process time per synthesis, and the CLI's whole process.
 
 Run: ``python benchmarks/bench_synthesis.py [--runs N]``. Target: <= 50 ms per synthesis after
-warm-up. The input is the paper's example (SPEC §2) with its gains removed and ``phi = 1`` fixed.
+warm-up. The input is the paper's example (docs/paper-example.md) with its gains removed and ``phi = 1`` fixed.
 """
 
 from __future__ import annotations

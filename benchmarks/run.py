@@ -6,7 +6,7 @@ Rows: whole-process latency of ``check --no-simulate`` on an exponential-only de
 example, of ``check`` (with the validation simulation) on the example, beside the bare
 ``python -c "import sympy"``; the per-design time of a 200-file batch after start-up; synthesis
 in-process after warm-up; simulation time and peak memory for N agents (subprocess per size).
-Targets (issue 6) are printed beside the figures.
+Targets are printed beside the figures.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``check``: the exact verdict of Theorem 1 on one design (SPEC §1, §4). Never prints."""
+"""``check``: the exact verdict of Theorem 1 on one design (docs/theory.md, docs/report-format.md). Never prints."""
 
 from __future__ import annotations
 
@@ -327,7 +327,7 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
 
 
 def validation_report(design: Design) -> SimulationReport:
-    """Run the validation simulation (SPEC §3: the design's ``initial_state``, else seeded random
+    """Run the validation simulation (docs/design-format.md: the design's ``initial_state``, else seeded random
     initial states inside the funnels) and summarize it for the report."""
     from ._simulation import validate
 

@@ -1,4 +1,4 @@
-"""The conditions C0–C5 of Theorem 1, decided exactly (SPEC §1).
+"""The conditions C0–C5 of Theorem 1, decided exactly (docs/theory.md).
 
 Gains are Fractions. ᾱ enters only C2 and C3, and only through a comparison with a rational
 threshold, so an irrational ᾱ is decided by :meth:`AlphaBar.compare` (a rigorous sign), never by a

@@ -1,4 +1,4 @@
-"""The design file (SPEC §3) as pydantic models, with exact numbers and JSON-path errors."""
+"""The design file (docs/design-format.md) as pydantic models, with exact numbers and JSON-path errors."""
 
 from __future__ import annotations
 
@@ -290,7 +290,7 @@ DEFAULT_SAMPLES = 8
 
 
 class SimulationSettings(_Model):
-    """Settings of the validation simulation (SPEC §3)."""
+    """Settings of the validation simulation (docs/design-format.md)."""
 
     horizon: Exact = DEFAULT_HORIZON
     samples: Annotated[StrictInt, Field(ge=1, le=1000)] = DEFAULT_SAMPLES
@@ -324,7 +324,7 @@ class _Derived(dict[str, Any]):
 
 
 class Design(_Model):
-    """A design file, schema version 1 (SPEC §3). Numbers are exact Fractions."""
+    """A design file, schema version 1 (docs/design-format.md). Numbers are exact Fractions."""
 
     schema_: Annotated[str | None, Field(alias="$schema", max_length=2000)] = None
     schema_version: Literal[1]

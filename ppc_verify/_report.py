@@ -1,4 +1,4 @@
-"""The check report (SPEC §4) as pydantic models: what ``check --format json`` prints."""
+"""The check report (docs/report-format.md) as pydantic models: what ``check --format json`` prints."""
 
 from __future__ import annotations
 

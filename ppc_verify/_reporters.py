@@ -210,7 +210,7 @@ def summary_line(reports: list[CheckReport], *, unchecked: int = 0) -> str:
 
 
 class JsonReporter(Reporter):
-    """One JSON object per file; a JSON array when there are several (SPEC §4)."""
+    """One JSON object per file; a JSON array when there are several (docs/report-format.md)."""
 
     name = "json"
 

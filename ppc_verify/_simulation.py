@@ -1,4 +1,4 @@
-"""Closed-loop simulation of protocol (u1) under switching (SPEC §1), with funnel and Assumption 3 checks.
+"""Closed-loop simulation of protocol (u1) under switching (docs/theory.md), with funnel and Assumption 3 checks.
 
 The closed loop is ``ẋ = v``, ``v̇ = −B F_y(ŷ) − φ B F_z(ẑ)`` with ``F(ŝ) = J(ŝ) ε(ŝ)``,
 ``ε(ŝ) = 2 artanh(ŝ)`` and ``J = 2/(1 − ŝ²)`` (``"jacobian": "paper"``) or ``2/(ρ(1 − ŝ²))``

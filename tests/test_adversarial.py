@@ -3,7 +3,7 @@
 Each case holds ``design.json`` (``check``) or ``input.txt`` (the expression of ``alpha``, read
 verbatim) and ``expect.json``: ``{"exit", "contains", "command", "args", "note"}`` and, for a
 known bug, ``"xfail": "BUG: ..."`` (a strict xfail: the test starts failing once it is fixed).
-The expected exit codes are derived from SPEC.md, not recorded from the tool. Inputs too large to
+The expected exit codes are derived from the documentation in docs/, not recorded from the tool. Inputs too large to
 commit (a 10 MB file, 10⁵-digit expressions) are generated into ``tmp_path`` below.
 """
 
@@ -194,7 +194,7 @@ def test_ten_megabyte_string_is_refused(tmp_path: Path) -> None:
     ],
 )
 def test_oversized_expression_is_refused(expr: str) -> None:
-    """SPEC §3: oversized expressions are refused with a clear error instead of hanging (exit 2)."""
+    """docs/design-format.md: oversized expressions are refused with a clear error instead of hanging (exit 2)."""
     start = time.monotonic()
     code, out, err = run_main(["alpha", expr])
     assert time.monotonic() - start < SECONDS_PER_INPUT
@@ -273,7 +273,7 @@ def test_ten_megabyte_file_by_subprocess(tmp_path: Path) -> None:
 
 
 def test_several_files_worst_outcome_wins() -> None:
-    """SPEC §4 on several files: one report each, in order; invalid input dominates a failure."""
+    """docs/report-format.md on several files: one report each, in order; invalid input dominates a failure."""
     passing = str(COMPATIBLE)
     failing = str(CORPUS / "all-graphs-empty" / "design.json")
     invalid = str(CORPUS / "nan-rate" / "design.json")

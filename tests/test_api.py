@@ -1,4 +1,4 @@
-"""The Python API (SPEC §5): names, types, and what the core does not import."""
+"""The Python API (docs/api.md): names, types, and what the core does not import."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The CI gate (issue 5): many files per run, JUnit and GitHub output, ``--output``, ``--jobs``,
+"""The CI gate: many files per run, JUnit and GitHub output, ``--output``, ``--jobs``,
 globs; the published JSON Schemas; the recipes of docs/ci.md; the pre-commit hook.
 
 The pre-commit tests install the hook the way a user's pre-commit does, from a git repository:

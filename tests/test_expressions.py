@@ -1,4 +1,4 @@
-"""The safe expression parser (SPEC §3): exact values, the allow-list, and hostile input."""
+"""The safe expression parser (docs/design-format.md): exact values, the allow-list, and hostile input."""
 
 from __future__ import annotations
 
@@ -149,7 +149,7 @@ def test_literal_digit_limit() -> None:
     assert parse_expression("1" + "0" * 59) == 10**59
 
 
-# -------------------------------------------------------------------- the SPEC's examples
+# -------------------------------------------------------------------- the documented examples
 
 
 def test_spec_exponential_example() -> None:

@@ -1,4 +1,4 @@
-"""Fuzzing the command line (issue 6 item 1): bad input never crashes, hangs or passes silently.
+"""Fuzzing the command line: bad input never crashes, hangs or passes silently.
 
 The law, for every input: ``main`` returns 0, 1 or 2 (argparse usage errors: ``SystemExit(2)``),
 prints a message, never lets an exception escape, never prints "Traceback", and finishes within

@@ -1,4 +1,4 @@
-"""Closed-loop simulation (issue 4): laws, references derived by hand, failure modes, files."""
+"""Closed-loop simulation: laws, references derived by hand, failure modes, files."""
 
 from __future__ import annotations
 
@@ -59,14 +59,14 @@ def no_nan(result: SimulationResult) -> None:
         assert np.isfinite(result.trajectories.x).all() and np.isfinite(result.trajectories.v).all()
 
 
-# --- the paper's example (SPEC §2) ---------------------------------------------------------------
+# --- the paper's example (docs/paper-example.md) ---------------------------------------------------------------
 
 
 def test_paper_example_holds_both_funnels_and_spreads_shrink(paper_run: SimulationResult) -> None:
     r = paper_run
     assert r.status == "ok", r.message
     assert r.t_final == 5.0 and r.stats.segments == 50
-    # worst values of this trajectory (SPEC §4 quotes 0.76 and 0.83)
+    # worst values of this trajectory (docs/report-format.md quotes 0.76 and 0.83)
     assert r.max_abs_yhat == pytest.approx(0.7603, abs=2e-4)
     assert r.max_abs_zhat == pytest.approx(0.8345, abs=2e-4)
     assert r.edge_active.all() and (r.edge_max_abs_yhat < 1).all() and (r.edge_max_abs_zhat < 1).all()

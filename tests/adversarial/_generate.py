@@ -1,7 +1,7 @@
 """Generator of the adversarial corpus (the data directories beside it are what the tests read).
 
 Run ``python tests/adversarial/_generate.py`` to rewrite every case directory. Each expected exit
-code is derived from SPEC.md (§1 usable ρ, Theorem 1, Assumptions 2-3; §3 file format; §4 exit
+code is derived from the documentation in docs/ (§1 usable ρ, Theorem 1, Assumptions 2-3; §3 file format; §4 exit
 codes), not recorded from the tool; the ``note`` of each case says why.
 """
 
@@ -183,8 +183,8 @@ REFUSED_FRAGMENT = {
     "globals-call": "cannot be called",
 }
 
-REFUSED = "SPEC §3: nothing off the allow-list is accepted, never evaluated; §4: refused expression -> 2"
-UNUSABLE = "SPEC §1: a usable rho is C1 with inf rho > 0 and alpha bounded above, else the design fails -> 1"
+REFUSED = "docs/design-format.md: nothing off the allow-list is accepted, never evaluated; §4: refused expression -> 2"
+UNUSABLE = "docs/theory.md: a usable rho is C1 with inf rho > 0 and alpha bounded above, else the design fails -> 1"
 
 
 def generate() -> None:
@@ -289,14 +289,14 @@ def generate() -> None:
         2,
         setp(["performance", "z"], {"expr": 5}),
         contains=["performance.z"],
-        note="SPEC §3: expr is a string; schema violation -> 2",
+        note="docs/design-format.md: expr is a string; schema violation -> 2",
     )
     check(
         "expr-huge-power-in-y",
         2,
         y_expr("(1 + exp(-t))**(10**8)"),
         contains=["performance.y.expr"],
-        note="SPEC §3: huge integer powers are refused with a clear error -> 2",
+        note="docs/design-format.md: huge integer powers are refused with a clear error -> 2",
     )
 
     # ---------------------------------------------------------------- non-finite numbers
@@ -305,7 +305,7 @@ def generate() -> None:
         2,
         replaced("n", '"x": [\n   -0.5,', '"x": [\n   NaN,'),
         contains=["initial_state.x"],
-        note="NaN is no JSON number; SPEC §3 numbers are exact decimals -> 2",
+        note="NaN is no JSON number; docs/design-format.md numbers are exact decimals -> 2",
     )
     check_raw(
         "minus-infinity-dwell",
@@ -439,7 +439,7 @@ def generate() -> None:
         "certificate-margin-value-out-of-float-range",
         [0, 2],
         with_raw("cert", ["certificate"], certificate, "1e400"),
-        note="margin_value is an informative float of the certificate block; SPEC leaves 1e400 open: "
+        note="margin_value is an informative float of the certificate block; the format leaves 1e400 open: "
         "ignoring it (0) or refusing it by path (2, what the tool does) are both fine, a traceback is not",
     )
 
@@ -597,7 +597,7 @@ def generate() -> None:
         setp(["switching"], {"sequence": ["G1", "G2"], "dwell_time": 0.1}),
         delp(["initial_state"]),
         contains=["A2"],
-        note="SPEC §1 A2: union of empty graphs on N = 3 nodes is disconnected -> 1",
+        note="docs/theory.md, Assumption 2: union of empty graphs on N = 3 nodes is disconnected -> 1",
     )
     check(
         "all-graphs-empty-schedule",
@@ -657,7 +657,7 @@ def generate() -> None:
         2,
         setp(["switching", "dwell_time"], "-1/10"),
         contains=["switching.dwell_time"],
-        note="SPEC §1: dwell time > 0 -> 2",
+        note="docs/theory.md: dwell time > 0 -> 2",
     )
     check(
         "dwell-zero-rational-string",
@@ -684,7 +684,7 @@ def generate() -> None:
         1,
         setp(["switching", "dwell_time"], "1e-300"),
         args=SIM,
-        note="5e300 switches cannot be simulated: the validation simulation cannot succeed; SPEC §4 a "
+        note="5e300 switches cannot be simulated: the validation simulation cannot succeed; docs/report-format.md a "
         "failing validation -> 1, and it must stop quickly",
     )
     check(
@@ -702,7 +702,7 @@ def generate() -> None:
             },
         ),
         contains=["switching.schedule[2].at"],
-        note="SPEC §3: at strictly increasing -> 2",
+        note="docs/design-format.md: at strictly increasing -> 2",
     )
     check(
         "schedule-negative-start",
