@@ -1,21 +1,22 @@
-"""Batched simulation: P initial states of one design integrated as ONE system.
+"""Batched simulation: P initial states of one design integrated together, each at its own pace.
 
-The P copies are the same closed loop on a graph of ``P · N`` agents (the design's graphs
-repeated P times, copy ``c`` on agents ``c·N + 1 … c·N + N``), so the right-hand side and its
-Jacobian are those of `ppc_verify._simulation` — no second copy of the dynamics. What is per
-copy is the event logic (see docs/falsify.md, 'Batched simulation'):
+The P copies are advanced by one vectorized Dormand–Prince 5(4) integrator
+(`ppc_verify._vector_rk`) over a (P, 2Nd) state array, with the closed loop evaluated for every
+copy at its own time (`ppc_verify._batch_dynamics`). What `simulate` does for one run is done
+here per copy (see docs/falsify.md, 'Batched simulation'):
 
-- the state is ordered copy by copy (``[x_c, v_c]`` for c = 0 … P−1), so the Jacobian is block
-  diagonal with bandwidth ``2·N·d − 1`` and LSODA factorizes it as a banded matrix;
-- after every accepted step each copy's normalized errors are checked at the step's midpoint and
-  end, exactly as `simulate` checks one run; a copy that reaches its threshold is located by root
-  finding on the shared dense output and **retired**: its derivative is masked to zero from then
-  on and the integrator restarts at the step's end for the others;
-- Assumption 3 is checked per copy at every switching instant; a violating copy is retired;
-- if the shared integrator fails without a copy near its boundary, the right-hand side aborts or
-  the shared steps reach ``max_steps``, the copies still running are simulated one at a time by
-  `simulate` (in the batch's remaining wall time), so every outcome stays the one a single run
-  gives.
+- each copy has its own time, step size, error control (scipy's rtol/atol semantics) and
+  acceptance, so one copy's small steps near its boundary cost the others nothing;
+- every copy stops exactly at each switching instant and restarts there; Assumption 3 is checked
+  per copy at every instant (exactly at t = 0 where a value is within 1e-9 of 1) and a violating
+  copy is retired;
+- each accepted step is sampled at four points of its dense output; a copy that reaches its
+  threshold ``1 − breach_margin`` is located by a vectorized bisection on its own dense output and
+  **retired** at once; the per-edge maxima take the parabola peak of each half step;
+- a copy whose derivative becomes undefined (ρ not positive, a non-finite state), whose step size
+  collapses (stiff near its boundary) or that reaches ``max_steps`` is handed to `simulate` and
+  finished there, alone (in the batch's remaining wall time), so every outcome is one a single
+  run gives.
 """
 
 from __future__ import annotations
@@ -27,12 +28,11 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
-from scipy.integrate import LSODA
 
-from ._design import Design, parse_edge_key
+from ._batch_dynamics import VectorLoop
+from ._design import Design
 from ._simulation import (
     _AUTO_LSODA_MAX_STATES,
-    _STALL_NEAR,
     DEFAULT_BREACH_MARGIN,
     IntegratorStats,
     SimulationResult,
@@ -44,7 +44,6 @@ from ._simulation import (
     _initial_arrays,
     _locate,
     _Model,
-    _root,
     _segment_estimate,
     _single_threaded_blas,
     _spread,
@@ -53,37 +52,15 @@ from ._simulation import (
     resolve_settings,
     segment_limit,
     simulate,
-    stall_message,
     step_peak,
 )
 from ._topology import signal_of
+from ._vector_rk import Accepted, VectorRK
 
-__all__ = ["replicated_design", "simulate_batch"]
+__all__ = ["simulate_batch"]
 
 _A3_CANDIDATE = 1e-9
 """Copies whose entry value is within this of 1 get the exact per-copy Assumption 3 check."""
-
-
-def replicated_design(design: Design, copies: int) -> Design:
-    """The design on ``copies · N`` agents: every graph (and per-edge funnel) repeated once per
-    copy, copy ``c`` on agents ``c·N + 1 … c·N + N``; no initial state."""
-    n = design.agents
-    graphs = {
-        name: [[i + c * n, j + c * n] for c in range(copies) for i, j in edges]
-        for name, edges in design.graphs.items()
-    }
-    overrides = {}
-    for key, spec in design.performance.edges.items():
-        pair = parse_edge_key(key)
-        if pair is None or len(pair) != 2:
-            continue
-        lo, hi = sorted(pair)
-        for c in range(copies):
-            overrides[f"{lo + c * n}-{hi + c * n}"] = spec
-    performance = design.performance.model_copy(update={"edges": overrides})
-    return design.model_copy(update={
-        "agents": n * copies, "graphs": graphs, "performance": performance, "initial_state": None,
-    })
 
 
 @dataclass
@@ -99,17 +76,18 @@ class _Copy:
 
 
 class _Batch:
-    """The shared integration of P copies (state ordered copy by copy)."""
+    """The P copies: states (copy by copy), who is still running, per-edge maxima, counters."""
 
     def __init__(self, design: Design, states: list[np.ndarray], settings: tuple[Any, ...],
                  breach_margin: float) -> None:
         self.horizon_q, self.rtol, self.atol, _, self.max_steps, self.wall_time = settings
         self.single = _Model(design)
         self.p = len(states)
-        self.rep = _Model(replicated_design(design, self.p))
         self.nd = self.single.n * self.single.d
         self.y = np.stack(states)  # (P, 2Nd)
         self.alive = np.ones(self.p, dtype=bool)
+        self.alone = np.zeros(self.p, dtype=bool)
+        """Copies handed to `simulate` (stiff, failed, out of steps): finished one at a time."""
         m = len(self.single.edges)
         self.max_y = np.zeros((self.p, m))
         self.max_z = np.zeros((self.p, m))
@@ -118,38 +96,15 @@ class _Batch:
         self.limit0 = 1.0 - breach_margin
         self.started = time.monotonic()
         self.deadline = self.started + self.wall_time
-        self.nfev = self.njev = self.nlu = self.steps = self.segments = 0
-        half = self.p * self.nd
-        k = np.arange(2 * half)
-        copy, rest = np.divmod(k % half, self.nd)
-        self.position = copy * 2 * self.nd + rest + np.where(k >= half, self.nd, 0)
-        """Copy-major index of each index of the model's ``[x; v]`` layout."""
-        self.last: tuple[np.ndarray, np.ndarray] = (np.zeros((self.p, 0, 1)), np.zeros((self.p, 0, 1)))
-        """Per-copy ŷ, ẑ at the start of the current step (for `step_peak`)."""
-
-    # -- layout --------------------------------------------------------------------------
-
-    def to_model(self, yp: np.ndarray) -> np.ndarray:
-        """Copy-major state (P·2Nd) → the replicated model's ``[x; v]`` layout."""
-        blocks = yp.reshape(self.p, 2 * self.nd)
-        return np.concatenate([blocks[:, : self.nd].ravel(), blocks[:, self.nd:].ravel()])
-
-    def to_copies(self, f: np.ndarray) -> np.ndarray:
-        """The replicated model's ``[x; v]`` layout → (P, 2Nd)."""
-        half = self.p * self.nd
-        return np.concatenate([f[:half].reshape(self.p, self.nd), f[half:].reshape(self.p, self.nd)], axis=1)
-
-    def errors(self, g: _GraphSystem, t: float, yp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """ŷ, ẑ per copy, shape (P, M, d), union orientation."""
-        yh, zh = self.rep.normalized(g, t, self.to_model(yp))
-        shape = (self.p, -1, self.single.d)
-        return yh.reshape(shape), zh.reshape(shape)
+        self.copy_steps = np.zeros(self.p, dtype=np.int64)
+        self.h: np.ndarray | None = None  # each copy's step size, carried across switching instants
+        self.nfev = self.steps = self.segments = 0
 
     def worst(self, yh: np.ndarray, zh: np.ndarray) -> np.ndarray:
-        """Per copy max(|ŷ|, |ẑ|) (NaN propagates, as in a single run)."""
-        if yh.shape[1] == 0:
-            return np.zeros(self.p)
-        w: np.ndarray = np.maximum(np.abs(yh).max(axis=(1, 2)), np.abs(zh).max(axis=(1, 2)))
+        """max(|ŷ|, |ẑ|) over the last two axes ... per leading index (NaN propagates)."""
+        if yh.shape[-2] == 0:
+            return np.zeros(yh.shape[:-2])
+        w: np.ndarray = np.maximum(np.abs(yh).max(axis=(-2, -1)), np.abs(zh).max(axis=(-2, -1)))
         return w
 
     def record(self, g1: _GraphSystem, rows: np.ndarray, yh: np.ndarray, zh: np.ndarray) -> None:
@@ -169,44 +124,19 @@ class _Batch:
         self.copies[c] = _Copy(status, message, t, np.array(state, copy=True), where or {},
                                self.copies[c].segments)
 
-    # -- the shared integrator -----------------------------------------------------------
-
-    def solver(self, g: _GraphSystem, t0: float, t1: float) -> LSODA:
-        mask = np.repeat(self.alive.astype(float), 2 * self.nd).reshape(self.p, 2 * self.nd)
-
-        def fun(t: float, yp: np.ndarray) -> np.ndarray:
-            self.nfev += 1
-            out: np.ndarray = (self.to_copies(self.rep.rhs(g, t, self.to_model(yp))) * mask).ravel()
-            return out
-
-        def jac(t: float, yp: np.ndarray) -> np.ndarray:
-            self.njev += 1
-            matrix = self.rep.jacobian(g, t, self.to_model(yp)).tocsc()
-            band_row, column, row = self.pattern(matrix)
-            packed = np.zeros((4 * self.nd - 1, self.p * 2 * self.nd))
-            np.add.at(packed, (band_row, column), matrix.data * mask.ravel()[row])
-            return packed
-
-        band = 2 * self.nd - 1
-        return LSODA(fun, t0, self.y.ravel().copy(), t1, rtol=self.rtol, atol=self.atol, jac=jac,
-                     lband=band, uband=band)
-
-    def pattern(self, matrix: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Banded-storage row and column of each stored entry of the model's CSC Jacobian, and
-        its copy-major row (for the mask). Computed per call: the model may change its pattern."""
-        matrix = matrix.tocsc()
-        rows = matrix.indices.astype(np.intp)
-        cols = np.repeat(np.arange(matrix.shape[1]), np.diff(matrix.indptr))
-        prow, pcol = self.position[rows], self.position[cols]
-        return 2 * self.nd - 1 + prow - pcol, pcol, prow
+    def hand_over(self, rows: np.ndarray) -> None:
+        """The copies ``rows`` are finished by `simulate` alone."""
+        self.alive[rows] = False
+        self.alone[rows] = True
 
 
 def _segment(b: _Batch, name: str, t0q: Fraction, t1: float, first: bool,
-             exact: list[Any]) -> bool:
-    """Assumption 3 and one dwell segment for the live copies; False: fall back to `simulate`."""
-    g1, gp = b.single.graphs[name], b.rep.graphs[name]
+             exact: list[Any]) -> None:
+    """Assumption 3 at the switching instant and one dwell segment for the live copies."""
+    g1 = b.single.graphs[name]
+    loop = VectorLoop(b.single, g1)
     t0 = float(t0q)
-    yh, zh = b.errors(gp, t0, b.y.ravel())
+    yh, zh = loop.normalized(np.full(b.p, t0), b.y)
     entry = b.worst(yh, zh)
     suspects = b.alive & ~(np.nan_to_num(entry, nan=np.inf) < 1.0 - _A3_CANDIDATE)
     for c in np.flatnonzero(suspects):
@@ -215,106 +145,130 @@ def _segment(b: _Batch, name: str, t0q: Fraction, t1: float, first: bool,
             b.retire(int(c), "assumption3-violated", violation.pop("message"), t0, b.y[c], violation)
     live = b.alive.copy()
     if not live.any():
-        return True
+        return
     b.segments += 1
     for c in np.flatnonzero(live):
         b.copies[c].segments += 1
     b.active[np.ix_(live, g1.index)] = True
     b.record(g1, np.flatnonzero(live), yh[live], zh[live])
-    b.last = (yh, zh)
     if len(g1.index) == 0:
         b.y[:, : b.nd] += (t1 - t0) * b.y[:, b.nd:]
-        return True
+        return
     limits = np.array([segment_limit(b.limit0, float(w)) for w in np.nan_to_num(entry)])
-    return _step_loop(b, g1, gp, t0, t1, limits)
+    _step_loop(b, g1, loop, t0, t1, limits, (yh, zh))
 
 
-def _step_loop(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, t0: float, t1: float,
-               limits: np.ndarray) -> bool:
-    """Step the shared integrator over one segment, retiring copies at their events."""
-    solver = b.solver(gp, t0, t1)
-    t_prev = t0
-    nlu_seen = 0
-    while solver.status == "running" and b.alive.any():
-        if b.steps >= b.max_steps:
-            return False  # shared steps: each copy gets its own max_steps alone
+def _step_loop(b: _Batch, g1: _GraphSystem, loop: VectorLoop, t0: float, t1: float,
+               limits: np.ndarray, entry: tuple[np.ndarray, np.ndarray]) -> None:
+    """Every live copy from ``t0`` to ``t1`` with its own steps, retired at its events."""
+    rows = np.flatnonzero(b.alive)
+    rk = VectorRK(loop.rhs, t0, b.y[rows], t1, b.rtol, b.atol, None if b.h is None else b.h[rows])
+    last_y, last_z = entry[0][rows], entry[1][rows]  # per copy ŷ, ẑ at the start of its step
+    alone = np.zeros(len(rows), dtype=bool)
+    while rk.running.any():
         if time.monotonic() > b.deadline:
-            _out_of_budget(b, t_prev)
-            return True
-        try:
-            why = solver.step()
-        except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
-            solver.status, why = "failed", f"{type(exc).__name__}: {exc}"
-        nlu = int(getattr(solver, "nlu", 0) or 0)
-        b.nlu += nlu - nlu_seen
-        nlu_seen = nlu
-        if solver.status == "failed":
-            if not _stalled(b, g1, gp, t_prev, str(why)):
-                return False
-            solver, nlu_seen = b.solver(gp, t_prev, t1), 0
-            continue
+            b.y[rows], b.nfev = rk.y, b.nfev + rk.nfev
+            _out_of_budget(b, rk.t.min(initial=t0))
+            return
+        step = rk.step()
         b.steps += 1
-        t_new = float(solver.t)
-        b.y = np.asarray(solver.y, dtype=float).reshape(b.p, -1).copy()
-        if _events(b, g1, gp, solver.dense_output(), t_prev, t_new, limits) and t_new < t1:
-            solver, nlu_seen = b.solver(gp, t_new, t1), 0
-        t_prev = t_new
-    return True
+        local = step.rows
+        b.copy_steps[rows[local]] += 1
+        over = rk.live & ((b.copy_steps[rows] >= b.max_steps) | (rk.rejections >= _STIFF_REJECTIONS))
+        rk.drop(np.flatnonzero(over))
+        alone |= over
+        done = _events(b, g1, loop, step, rows, limits, (last_y, last_z))
+        rk.drop(done)
+    b.nfev += rk.nfev
+    b.y[rows] = rk.y
+    b.hand_over(rows[(rk.failed | alone) & b.alive[rows]])
+    if b.h is None:
+        b.h = np.zeros(b.p)
+    b.h[rows] = rk.h
 
 
-def _events(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, dense: Any, t_prev: float, t_new: float,
-            limits: np.ndarray) -> bool:
-    """Check one accepted step per copy (midpoint and end); retire the copies that breach."""
-    pending = b.alive.copy()
-    brackets: dict[int, tuple[float, float]] = {}
-    t_lo = t_prev
-    samples = [b.last]
-    late = np.zeros(b.p, dtype=bool)
-    for t in (0.5 * (t_prev + t_new), t_new):
-        yp = b.y.ravel() if t == t_new else np.asarray(dense(t))
-        yh, zh = b.errors(gp, t, yp)
-        samples.append((yh, zh))
-        hit = pending & ~(b.worst(yh, zh) < limits)
-        for copy in np.flatnonzero(hit):
-            brackets[int(copy)] = (t_lo, t)
-        pending &= ~hit
-        late = hit
-        t_lo = t
-    if late.any():  # breached at the step's end: the midpoint was inside and counts
-        b.record(g1, np.flatnonzero(late), samples[1][0][late], samples[1][1][late])
-    if pending.any():  # the peak covers the step's samples
-        rows = np.flatnonzero(pending)
-        start, middle, end = (np.stack([y[rows], z[rows]]) for y, z in samples)
-        peak = step_peak(start, middle, end, limits[rows][None, :, None, None])
-        b.record(g1, rows, peak[0], peak[1])
-    b.last = samples[-1]
-    for c, (lo, hi) in brackets.items():
-        def dense_c(t: float, c: int = c) -> np.ndarray:
-            out: np.ndarray = np.asarray(dense(t)).reshape(b.p, -1)[c]
-            return out
+_STIFF_REJECTIONS = 20
+"""Rejected steps in one dwell segment after which a copy counts as stiff and is finished by
+`simulate` (whose implicit LSODA takes it to its boundary in a few steps); a non-stiff copy
+rarely rejects a step at all."""
 
-        t_ev, s_ev = _root(b.single, g1, dense_c, lo, hi, float(limits[c]))
-        yh1, zh1 = b.single.normalized(g1, t_ev, s_ev)
+_TAUS = np.array([0.25, 0.5, 0.75, 1.0])
+"""Where each accepted step is sampled (fractions of the step): breach detection and the peak."""
+
+
+def _events(b: _Batch, g1: _GraphSystem, loop: VectorLoop, step: Accepted, rows: np.ndarray,
+            limits: np.ndarray, last: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Check one accepted step per copy; record maxima, retire the copies that breach.
+    Returns the local indices of the retired copies."""
+    local = step.rows
+    if len(local) == 0:
+        return local
+    k, s = len(local), len(_TAUS)
+    taus = np.tile(_TAUS, k)
+    which = np.repeat(np.arange(k), s)
+    states = step.at(taus, which)
+    states[s - 1::s] = step.y_new
+    yh, zh = loop.normalized(step.t_old[which] + taus * step.h[which], states)
+    shape = (k, s, *yh.shape[1:])
+    yh, zh = yh.reshape(shape), zh.reshape(shape)
+    lim = limits[rows[local]]
+    hit = ~(b.worst(yh, zh) < lim[:, None])  # (k, s)
+    breached = hit.any(axis=1)
+    first = np.where(breached, hit.argmax(axis=1), s)
+    start_y, start_z = last[0][local], last[1][local]
+    samples_y = np.concatenate([start_y[:, None], yh], axis=1)  # (k, s + 1, M, d)
+    samples_z = np.concatenate([start_z[:, None], zh], axis=1)
+    inside = np.arange(s + 1)[None, :] <= first[:, None]  # the start and the samples before a hit
+    peak_y = _peak(samples_y, inside, lim)
+    peak_z = _peak(samples_z, inside, lim)
+    b.record(g1, rows[local], peak_y, peak_z)
+    last[0][local], last[1][local] = yh[:, -1], zh[:, -1]
+    hits = np.flatnonzero(breached)
+    if len(hits):
+        _breaches(b, g1, loop, step, rows, hits, first[hits], lim[hits])
+    return local[hits]
+
+
+def _peak(samples: np.ndarray, inside: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Largest |ŝ| of each step from its samples (the start and the four of `_TAUS`): the
+    samples' maximum raised to the vertex of the parabola through each half-step's three samples
+    (as `step_peak`); only the samples flagged ``inside`` count (not those past a breach)."""
+    lim = limit[:, None, None]
+    full = inside.all(axis=1)
+    abs_inside = np.where(inside[:, :, None, None], np.abs(samples), 0.0).max(axis=1)
+    halves = np.maximum(step_peak(samples[:, 0], samples[:, 1], samples[:, 2], lim),
+                        step_peak(samples[:, 2], samples[:, 3], samples[:, 4], lim))
+    out: np.ndarray = np.where(full[:, None, None], halves, abs_inside)
+    return out
+
+
+def _breaches(b: _Batch, g1: _GraphSystem, loop: VectorLoop, step: Accepted, rows: np.ndarray,
+              hits: np.ndarray, first: np.ndarray, lim: np.ndarray) -> None:
+    """Locate each breach on its step's dense output (vectorized bisection to the last bit of
+    the step) and retire the copy."""
+    lo = np.where(first == 0, 0.0, _TAUS[np.maximum(first - 1, 0)])
+    hi = _TAUS[first]
+    t_old, h = step.t_old[hits], step.h[hits]
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        yh, zh = loop.normalized(t_old + mid * h, step.at(mid, hits))
+        out = ~(b.worst(yh, zh) < lim)
+        hi, lo = np.where(out, mid, hi), np.where(out, lo, mid)
+    t_ev = np.where(hi >= 1.0, step.t_new[hits], t_old + hi * h)
+    s_ev = step.at(hi, hits)
+    s_ev[hi >= 1.0] = step.y_new[hits][hi >= 1.0]
+    for c_local, t, s, limit in zip(step.rows[hits], t_ev, s_ev, lim, strict=True):
+        c = int(rows[c_local])
+        yh1, zh1 = b.single.normalized(g1, float(t), s)
         b.record(g1, np.array([c]), yh1[None], zh1[None])
         where = _locate(b.single, g1, yh1, zh1)
-        where["t_event"] = t_ev
-        message = breach_message(g1.name, t_ev, float(limits[c]), where, b.single.d)
-        b.retire(c, "funnel-breach", message, t_ev, s_ev, where)
-    return bool(brackets)
+        where["t_event"] = float(t)
+        message = breach_message(g1.name, float(t), float(limit), where, b.single.d)
+        b.retire(c, "funnel-breach", message, float(t), s, where)
 
 
-def _stalled(b: _Batch, g1: _GraphSystem, gp: _GraphSystem, t: float, why: str) -> bool:
-    """After a failed step: retire the copies next to their boundary (a stall is a breach).
-    False when none is: the failure is not explained by one copy."""
-    yh, zh = b.errors(gp, t, b.y.ravel())
-    near = b.alive & (np.nan_to_num(b.worst(yh, zh), nan=np.inf) > 1.0 - _STALL_NEAR)
-    for c in np.flatnonzero(near):
-        yh1, zh1 = b.single.normalized(g1, t, b.y[c])
-        where = _locate(b.single, g1, yh1, zh1)
-        where["t_event"] = t
-        worst = max(float(np.abs(yh1).max(initial=0.0)), float(np.abs(zh1).max(initial=0.0)))
-        b.retire(int(c), "funnel-breach", stall_message(g1.name, t, worst, where, why), t, b.y[c], where)
-    return bool(near.any())
+_BISECTIONS = 52
+"""Halvings of the bracket (a quarter step): the event time to the last bit of the step."""
 
 
 def _out_of_budget(b: _Batch, t: float) -> None:
@@ -353,8 +307,8 @@ def simulate_batch(
     vectorized integration; the i-th result is what ``simulate(design, initial_state=s_i)`` gives
     (status, event time and location, maxima; integrator statistics are the shared ones).
 
-    ``wall_time`` bounds the whole batch; ``max_steps`` each run (copies still running when the
-    shared steps reach it are simulated alone). Designs with more than 200 states per
+    ``wall_time`` bounds the whole batch; ``max_steps`` each run (a copy that reaches it is
+    simulated alone). Designs with more than 200 states per
     copy, or a ``simulation.method`` other than ``auto``/``LSODA``, are simulated one at a time.
     See docs/falsify.md, 'Batched simulation'."""
     settings = resolve_settings(design, horizon=horizon, rtol=rtol, atol=atol, method=None,
@@ -373,22 +327,18 @@ def simulate_batch(
     b = _Batch(design, states, settings, breach_margin)
     bounds = [Fraction(0), *signal.switching_instants(b.horizon_q), b.horizon_q]
     exact = [e for _, _, e in arrays]
-    fallback = False
     try:
-        with _single_threaded_blas():
+        with _single_threaded_blas(), np.errstate(all="ignore"):
             for k in range(len(bounds) - 1):
                 if not b.alive.any():
                     break
-                if not _segment(b, signal.graph_at(bounds[k]), bounds[k], float(bounds[k + 1]), k == 0, exact):
-                    fallback = True
-                    break
+                _segment(b, signal.graph_at(bounds[k]), bounds[k], float(bounds[k + 1]), k == 0, exact)
     except _Abort:
-        fallback = True
-    stats = IntegratorStats(f"LSODA (banded, {b.p} copies)", b.nfev, b.njev, b.nlu, b.steps, b.segments,
+        b.hand_over(np.flatnonzero(b.alive))
+    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies)", b.nfev, 0, 0, b.steps, b.segments,
                             time.monotonic() - b.started)
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
-    if fallback:
-        for c in map(int, np.flatnonzero(b.alive)):
-            options["wall_time"] = max(b.deadline - time.monotonic(), 1e-3)
-            results[c] = simulate(design, initial_state=initial_states[c], **options)
+    for c in map(int, np.flatnonzero(b.alone)):
+        options["wall_time"] = max(b.deadline - time.monotonic(), 1e-3)
+        results[c] = simulate(design, initial_state=initial_states[c], **options)
     return results

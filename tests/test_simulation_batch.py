@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import ppc_verify as pv
-from ppc_verify._simulation_batch import replicated_design
 from ppc_verify._design import design_from_data
 from ppc_verify._simulation import sample_initial_states
 
@@ -75,15 +74,6 @@ def test_per_edge_funnels_and_two_dimensions() -> None:
     for b, a in zip(pv.simulate_batch(design, starts), [pv.simulate(design, initial_state=s) for s in starts],
                     strict=True):
         assert_same(b, a)
-
-
-def test_replicated_design_repeats_graphs_and_overrides() -> None:
-    data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
-    data["performance"]["edges"] = {"3-2": {"z": {"expr": "4*exp(-t) + 1"}}}
-    rep = replicated_design(design_from_data(data), 3)
-    assert rep.agents == 15 and rep.initial_state is None
-    assert rep.graphs["G1"] == [[1, 2], [3, 4], [6, 7], [8, 9], [11, 12], [13, 14]]
-    assert sorted(rep.performance.edges) == ["12-13", "2-3", "7-8"]
 
 
 def test_empty_and_invalid_batches() -> None:
