@@ -54,8 +54,8 @@ def _design_of(payload: str) -> Design:
 def evaluate_unit(payload: str, states: list[tuple[list[list[float]], list[list[float]]]],
                   wall_time: float) -> list[Evaluation]:
     """One work unit: simulate ``states`` as one batch and judge every run."""
-    from ._simulation_batch import simulate_batch
     from ._robustness import evaluate
+    from ._simulation_batch import simulate_batch
 
     design = _design_of(payload)
     starts = [(np.asarray(x, dtype=float), np.asarray(v, dtype=float)) for x, v in states]

@@ -97,8 +97,12 @@ class _Batch:
         self.started = time.monotonic()
         self.deadline = self.started + self.wall_time
         self.copy_steps = np.zeros(self.p, dtype=np.int64)
-        self.h: np.ndarray | None = None  # each copy's step size, carried across switching instants
-        self.nfev = self.steps = self.segments = 0
+        self.limits = np.full(self.p, self.limit0)
+        """Each copy's breach threshold on its current segment (`segment_limit`)."""
+        self.last_y = np.zeros((self.p, m, self.single.d))
+        self.last_z = np.zeros((self.p, m, self.single.d))
+        """Each copy's ŷ, ẑ (every edge, 0 off its graph) at the start of its current step."""
+        self.nfev = self.steps = 0
 
     def worst(self, yh: np.ndarray, zh: np.ndarray) -> np.ndarray:
         """max(|ŷ|, |ẑ|) over the last two axes ... per leading index (NaN propagates)."""
@@ -107,16 +111,19 @@ class _Batch:
         w: np.ndarray = np.maximum(np.abs(yh).max(axis=(-2, -1)), np.abs(zh).max(axis=(-2, -1)))
         return w
 
-    def record(self, g1: _GraphSystem, rows: np.ndarray, yh: np.ndarray, zh: np.ndarray) -> None:
-        """Per-edge maxima of the copies ``rows`` (indices) from ``yh``, ``zh`` of shape
-        (len(rows), M, d)."""
-        if len(rows) == 0 or len(g1.index) == 0:
+    def record(self, rows: np.ndarray, yh: np.ndarray, zh: np.ndarray) -> None:
+        """Per-edge maxima of the copies ``rows`` from ``yh``, ``zh`` of shape (len(rows), M, d)
+        over every edge (0 off a copy's graph)."""
+        if len(rows) == 0 or yh.shape[1] == 0:
             return
-        ay = np.abs(yh).max(axis=2)
-        az = np.abs(zh).max(axis=2)
-        sel = rows[:, None]
-        self.max_y[sel, g1.index] = np.maximum(self.max_y[sel, g1.index], ay)
-        self.max_z[sel, g1.index] = np.maximum(self.max_z[sel, g1.index], az)
+        self.max_y[rows] = np.maximum(self.max_y[rows], np.abs(yh).max(axis=2))
+        self.max_z[rows] = np.maximum(self.max_z[rows], np.abs(zh).max(axis=2))
+
+    def record_graph(self, g1: _GraphSystem, c: int, yh: np.ndarray, zh: np.ndarray) -> None:
+        """Per-edge maxima of copy ``c`` from ŷ, ẑ of the edges of ``g1`` (shape (M_g, d))."""
+        if len(g1.index):
+            self.max_y[c, g1.index] = np.maximum(self.max_y[c, g1.index], np.abs(yh).max(axis=1))
+            self.max_z[c, g1.index] = np.maximum(self.max_z[c, g1.index], np.abs(zh).max(axis=1))
 
     def retire(self, c: int, status: Status, message: str, t: float, state: np.ndarray,
                where: dict[str, Any] | None = None) -> None:
@@ -130,61 +137,85 @@ class _Batch:
         self.alone[rows] = True
 
 
-def _segment(b: _Batch, name: str, t0q: Fraction, t1: float, first: bool,
-             exact: list[Any]) -> None:
-    """Assumption 3 at the switching instant and one dwell segment for the live copies."""
-    g1 = b.single.graphs[name]
-    loop = VectorLoop(b.single, g1)
-    t0 = float(t0q)
-    yh, zh = loop.normalized(np.full(b.p, t0), b.y)
+class _Schedule:
+    """The switching instants (shared by all copies) and each copy's place in them."""
+
+    def __init__(self, design: Design, horizon: Fraction, copies: int) -> None:
+        signal = signal_of(design)
+        self.bounds = [Fraction(0), *signal.switching_instants(horizon), horizon]
+        self.ends = np.array([float(t) for t in self.bounds[1:]])
+        self.names = [signal.graph_at(t) for t in self.bounds[:-1]]
+        self.segment = np.zeros(copies, dtype=np.intp)
+
+
+def _enter(b: _Batch, loop: VectorLoop, sched: _Schedule, rows: np.ndarray, exact: list[Any]) -> np.ndarray:
+    """The copies ``rows`` start their segment ``sched.segment[rows]`` (all the same index at the
+    same instant: one group per call): Assumption 3 for the incoming graph's edges, then its
+    force, threshold and entry values. Returns the copies that go on."""
+    k = int(sched.segment[rows[0]])
+    tq, g1 = sched.bounds[k], b.single.graphs[sched.names[k]]
+    t0 = float(tq)
+    loop.switch(rows, g1)
+    yh, zh = loop.normalized(rows, np.full(len(rows), t0), b.y[rows])
     entry = b.worst(yh, zh)
-    suspects = b.alive & ~(np.nan_to_num(entry, nan=np.inf) < 1.0 - _A3_CANDIDATE)
-    for c in np.flatnonzero(suspects):
-        violation = _assumption3(b.single, g1, t0q, b.y[c], exact[c] if first else None)
+    for local in np.flatnonzero(~(np.nan_to_num(entry, nan=np.inf) < 1.0 - _A3_CANDIDATE)):
+        c = int(rows[local])
+        violation = _assumption3(b.single, g1, tq, b.y[c], exact[c] if k == 0 else None)
         if violation is not None:
-            b.retire(int(c), "assumption3-violated", violation.pop("message"), t0, b.y[c], violation)
-    live = b.alive.copy()
-    if not live.any():
-        return
-    b.segments += 1
-    for c in np.flatnonzero(live):
+            b.retire(c, "assumption3-violated", violation.pop("message"), t0, b.y[c], violation)
+    on = b.alive[rows]
+    rows, yh, zh, entry = rows[on], yh[on], zh[on], entry[on]
+    for c in rows:
         b.copies[c].segments += 1
-    b.active[np.ix_(live, g1.index)] = True
-    b.record(g1, np.flatnonzero(live), yh[live], zh[live])
-    if len(g1.index) == 0:
-        b.y[:, : b.nd] += (t1 - t0) * b.y[:, b.nd:]
+    b.active[np.ix_(rows, g1.index)] = True
+    b.record(rows, yh, zh)
+    b.last_y[rows], b.last_z[rows] = yh, zh
+    b.limits[rows] = [segment_limit(b.limit0, float(w)) for w in np.nan_to_num(entry)]
+    return rows
+
+
+def _run(b: _Batch, sched: _Schedule, exact: list[Any]) -> None:
+    """Every copy over the whole horizon, each with its own steps and switching instants."""
+    loop = VectorLoop(b.single, b.p)
+    _enter(b, loop, sched, np.arange(b.p), exact)
+    rk = VectorRK(loop.rhs, 0.0, b.y, np.full(b.p, sched.ends[0]), b.rtol, b.atol)
+    rk.drop(np.flatnonzero(~b.alive))
+    try:
+        while rk.running.any():
+            if time.monotonic() > b.deadline:
+                b.y[rk.live] = rk.y[rk.live]
+                _out_of_budget(b, float(rk.t[rk.live].min(initial=0.0)))
+                return
+            step = rk.step()
+            b.steps += 1
+            b.copy_steps[step.rows] += 1
+            rk.drop(_events(b, loop, sched, step))
+            alone = rk.live & ((b.copy_steps >= b.max_steps) | (rk.rejections >= _STIFF_REJECTIONS))
+            rk.drop(np.flatnonzero(alone))
+            b.hand_over(np.flatnonzero((alone | rk.failed) & b.alive))
+            _switch(b, loop, sched, rk, exact)
+    finally:
+        b.nfev = rk.nfev
+        b.y[rk.live] = rk.y[rk.live]
+
+
+def _switch(b: _Batch, loop: VectorLoop, sched: _Schedule, rk: VectorRK, exact: list[Any]) -> None:
+    """The copies that reached their switching instant (or the horizon) go on (or finish)."""
+    arrived = np.flatnonzero(rk.live & ~rk.running)
+    if len(arrived) == 0:
         return
-    limits = np.array([segment_limit(b.limit0, float(w)) for w in np.nan_to_num(entry)])
-    _step_loop(b, g1, loop, t0, t1, limits, (yh, zh))
-
-
-def _step_loop(b: _Batch, g1: _GraphSystem, loop: VectorLoop, t0: float, t1: float,
-               limits: np.ndarray, entry: tuple[np.ndarray, np.ndarray]) -> None:
-    """Every live copy from ``t0`` to ``t1`` with its own steps, retired at its events."""
-    rows = np.flatnonzero(b.alive)
-    rk = VectorRK(loop.rhs, t0, b.y[rows], t1, b.rtol, b.atol, None if b.h is None else b.h[rows])
-    last_y, last_z = entry[0][rows], entry[1][rows]  # per copy ŷ, ẑ at the start of its step
-    alone = np.zeros(len(rows), dtype=bool)
-    while rk.running.any():
-        if time.monotonic() > b.deadline:
-            b.y[rows], b.nfev = rk.y, b.nfev + rk.nfev
-            _out_of_budget(b, rk.t.min(initial=t0))
-            return
-        step = rk.step()
-        b.steps += 1
-        local = step.rows
-        b.copy_steps[rows[local]] += 1
-        over = rk.live & ((b.copy_steps[rows] >= b.max_steps) | (rk.rejections >= _STIFF_REJECTIONS))
-        rk.drop(np.flatnonzero(over))
-        alone |= over
-        done = _events(b, g1, loop, step, rows, limits, (last_y, last_z))
-        rk.drop(done)
-    b.nfev += rk.nfev
-    b.y[rows] = rk.y
-    b.hand_over(rows[(rk.failed | alone) & b.alive[rows]])
-    if b.h is None:
-        b.h = np.zeros(b.p)
-    b.h[rows] = rk.h
+    b.y[arrived] = rk.y[arrived]
+    sched.segment[arrived] += 1
+    finished = arrived[sched.segment[arrived] >= len(sched.names)]
+    rk.drop(finished)
+    b.alive[finished] = False
+    for k in np.unique(sched.segment[arrived]):
+        if k >= len(sched.names):
+            continue
+        group = arrived[sched.segment[arrived] == k]
+        going = _enter(b, loop, sched, group, exact)
+        rk.drop(np.setdiff1d(group, going))
+        rk.restart(going, np.full(len(going), sched.ends[k]))
 
 
 _STIFF_REJECTIONS = 20
@@ -196,37 +227,33 @@ _TAUS = np.array([0.25, 0.5, 0.75, 1.0])
 """Where each accepted step is sampled (fractions of the step): breach detection and the peak."""
 
 
-def _events(b: _Batch, g1: _GraphSystem, loop: VectorLoop, step: Accepted, rows: np.ndarray,
-            limits: np.ndarray, last: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+def _events(b: _Batch, loop: VectorLoop, sched: _Schedule, step: Accepted) -> np.ndarray:
     """Check one accepted step per copy; record maxima, retire the copies that breach.
-    Returns the local indices of the retired copies."""
-    local = step.rows
-    if len(local) == 0:
-        return local
-    k, s = len(local), len(_TAUS)
+    Returns the retired copies."""
+    rows = step.rows
+    if len(rows) == 0:
+        return rows
+    k, s = len(rows), len(_TAUS)
     taus = np.tile(_TAUS, k)
     which = np.repeat(np.arange(k), s)
     states = step.at(taus, which)
     states[s - 1::s] = step.y_new
-    yh, zh = loop.normalized(step.t_old[which] + taus * step.h[which], states)
+    yh, zh = loop.normalized(rows[which], step.t_old[which] + taus * step.h[which], states)
     shape = (k, s, *yh.shape[1:])
     yh, zh = yh.reshape(shape), zh.reshape(shape)
-    lim = limits[rows[local]]
+    lim = b.limits[rows]
     hit = ~(b.worst(yh, zh) < lim[:, None])  # (k, s)
     breached = hit.any(axis=1)
     first = np.where(breached, hit.argmax(axis=1), s)
-    start_y, start_z = last[0][local], last[1][local]
-    samples_y = np.concatenate([start_y[:, None], yh], axis=1)  # (k, s + 1, M, d)
-    samples_z = np.concatenate([start_z[:, None], zh], axis=1)
+    samples_y = np.concatenate([b.last_y[rows][:, None], yh], axis=1)  # (k, s + 1, M, d)
+    samples_z = np.concatenate([b.last_z[rows][:, None], zh], axis=1)
     inside = np.arange(s + 1)[None, :] <= first[:, None]  # the start and the samples before a hit
-    peak_y = _peak(samples_y, inside, lim)
-    peak_z = _peak(samples_z, inside, lim)
-    b.record(g1, rows[local], peak_y, peak_z)
-    last[0][local], last[1][local] = yh[:, -1], zh[:, -1]
+    b.record(rows, _peak(samples_y, inside, lim), _peak(samples_z, inside, lim))
+    b.last_y[rows], b.last_z[rows] = yh[:, -1], zh[:, -1]
     hits = np.flatnonzero(breached)
     if len(hits):
-        _breaches(b, g1, loop, step, rows, hits, first[hits], lim[hits])
-    return local[hits]
+        _breaches(b, loop, sched, step, hits, first[hits], lim[hits])
+    return rows[hits]
 
 
 def _peak(samples: np.ndarray, inside: np.ndarray, limit: np.ndarray) -> np.ndarray:
@@ -234,7 +261,7 @@ def _peak(samples: np.ndarray, inside: np.ndarray, limit: np.ndarray) -> np.ndar
     samples' maximum raised to the vertex of the parabola through each half-step's three samples
     (as `step_peak`); only the samples flagged ``inside`` count (not those past a breach)."""
     lim = limit[:, None, None]
-    full = inside.all(axis=1)
+    full: np.ndarray = inside.all(axis=1)
     abs_inside = np.where(inside[:, :, None, None], np.abs(samples), 0.0).max(axis=1)
     halves = np.maximum(step_peak(samples[:, 0], samples[:, 1], samples[:, 2], lim),
                         step_peak(samples[:, 2], samples[:, 3], samples[:, 4], lim))
@@ -242,29 +269,30 @@ def _peak(samples: np.ndarray, inside: np.ndarray, limit: np.ndarray) -> np.ndar
     return out
 
 
-def _breaches(b: _Batch, g1: _GraphSystem, loop: VectorLoop, step: Accepted, rows: np.ndarray,
-              hits: np.ndarray, first: np.ndarray, lim: np.ndarray) -> None:
+def _breaches(b: _Batch, loop: VectorLoop, sched: _Schedule, step: Accepted, hits: np.ndarray,
+              first: np.ndarray, lim: np.ndarray) -> None:
     """Locate each breach on its step's dense output (vectorized bisection to the last bit of
     the step) and retire the copy."""
     lo = np.where(first == 0, 0.0, _TAUS[np.maximum(first - 1, 0)])
     hi = _TAUS[first]
-    t_old, h = step.t_old[hits], step.h[hits]
+    t_old, h, rows = step.t_old[hits], step.h[hits], step.rows[hits]
     for _ in range(_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        yh, zh = loop.normalized(t_old + mid * h, step.at(mid, hits))
+        yh, zh = loop.normalized(rows, t_old + mid * h, step.at(mid, hits))
         out = ~(b.worst(yh, zh) < lim)
         hi, lo = np.where(out, mid, hi), np.where(out, lo, mid)
-    t_ev = np.where(hi >= 1.0, step.t_new[hits], t_old + hi * h)
+    end: np.ndarray = hi >= 1.0
+    t_ev = np.where(end, step.t_new[hits], t_old + hi * h)
     s_ev = step.at(hi, hits)
-    s_ev[hi >= 1.0] = step.y_new[hits][hi >= 1.0]
-    for c_local, t, s, limit in zip(step.rows[hits], t_ev, s_ev, lim, strict=True):
-        c = int(rows[c_local])
+    s_ev[end] = step.y_new[hits][end]
+    for c, t, s, limit in zip(rows, t_ev, s_ev, lim, strict=True):
+        g1 = b.single.graphs[sched.names[sched.segment[c]]]
         yh1, zh1 = b.single.normalized(g1, float(t), s)
-        b.record(g1, np.array([c]), yh1[None], zh1[None])
+        b.record_graph(g1, int(c), yh1, zh1)
         where = _locate(b.single, g1, yh1, zh1)
         where["t_event"] = float(t)
         message = breach_message(g1.name, float(t), float(limit), where, b.single.d)
-        b.retire(c, "funnel-breach", message, float(t), s, where)
+        b.retire(int(c), "funnel-breach", message, float(t), s, where)
 
 
 _BISECTIONS = 52
@@ -325,17 +353,14 @@ def simulate_batch(
         return [simulate(design, initial_state=s, **options) for s in initial_states]
     states = [np.concatenate([x.ravel(), v.ravel()]) for x, v, _ in arrays]
     b = _Batch(design, states, settings, breach_margin)
-    bounds = [Fraction(0), *signal.switching_instants(b.horizon_q), b.horizon_q]
-    exact = [e for _, _, e in arrays]
+    sched = _Schedule(design, b.horizon_q, b.p)
     try:
         with _single_threaded_blas(), np.errstate(all="ignore"):
-            for k in range(len(bounds) - 1):
-                if not b.alive.any():
-                    break
-                _segment(b, signal.graph_at(bounds[k]), bounds[k], float(bounds[k + 1]), k == 0, exact)
+            _run(b, sched, [e for _, _, e in arrays])
     except _Abort:
         b.hand_over(np.flatnonzero(b.alive))
-    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies)", b.nfev, 0, 0, b.steps, b.segments,
+    segments = max((c.segments for c in b.copies), default=0)
+    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies)", b.nfev, 0, 0, b.steps, segments,
                             time.monotonic() - b.started)
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
     for c in map(int, np.flatnonzero(b.alone)):

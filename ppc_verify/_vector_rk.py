@@ -5,8 +5,9 @@ The tableau, error estimator and dense output are scipy's ``RK45`` (``scipy.inte
 step-size controller is scipy's (error norm ``rms(err / (atol + max(|y|, |y_new|) · rtol))``,
 safety 0.9, factors in [0.2, 10], no growth right after a rejection, initial step by scipy's
 ``select_initial_step`` rule), applied row by row: a copy's steps are the ones `solve_ivp` with
-``method="RK45"`` would take on that copy alone. Every copy integrates towards one common end
-``t_end`` and stops exactly there. See docs/falsify.md, 'Batched simulation'.
+``method="RK45"`` would take on that copy alone. Every copy integrates towards its own end
+``t_end[c]`` and stops exactly there; `restart` sends it on to a new end (a switching instant:
+the right-hand side may jump there). See docs/falsify.md, 'Batched simulation'.
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ from scipy.integrate._ivp.rk import RK45
 
 __all__ = ["Accepted", "VectorRK"]
 
-Fun = Callable[[np.ndarray, np.ndarray], np.ndarray]
-"""``fun(t, y)``: times of shape (k,), states (k, n) → derivatives (k, n); NaN rows = failed."""
+Fun = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+"""``fun(rows, t, y)``: copies (k,), their times (k,) and states (k, n) → derivatives (k, n);
+a NaN row means the derivative is undefined for that copy."""
 
 _A, _B, _C, _E, _P = RK45.A, RK45.B, RK45.C, RK45.E, RK45.P
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
@@ -56,10 +58,11 @@ class VectorRK:
     """P copies integrated towards ``t_end``; `step` advances every copy still short of it.
     Run under ``np.errstate(all="ignore")``: a failed copy's NaN must not stop the others."""
 
-    def __init__(self, fun: Fun, t0: float, y0: np.ndarray, t_end: float, rtol: float, atol: float,
-                 h: np.ndarray | None = None) -> None:
-        self.fun, self.t_end, self.rtol, self.atol = fun, t_end, rtol, atol
+    def __init__(self, fun: Fun, t0: float, y0: np.ndarray, t_end: np.ndarray, rtol: float,
+                 atol: float) -> None:
+        self.fun, self.rtol, self.atol = fun, rtol, atol
         p = len(y0)
+        self.t_end = np.array(t_end, dtype=float)
         self.t = np.full(p, t0)
         self.y = np.array(y0, dtype=float)
         self.live = np.ones(p, dtype=bool)
@@ -69,13 +72,28 @@ class VectorRK:
         self.rejections = np.zeros(p, dtype=np.int64)
         """Rejected steps per copy (many: the copy is stiff for an explicit method)."""
         self.nfev = 0
-        self.f = self._eval(self.t, self.y)
+        self.all = np.arange(p)
+        self.f = self._eval(self.all, self.t, self.y)
         self._fail(~np.isfinite(self.f).all(axis=1))
-        self.h = self._initial_step() if h is None else np.minimum(h, t_end - t0)
+        self.h = self._initial_step()
 
-    def _eval(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def _eval(self, rows: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
         self.nfev += 1
-        return self.fun(t, y)
+        return self.fun(rows, t, y)
+
+    def restart(self, rows: np.ndarray, t_end: np.ndarray) -> None:
+        """Send the copies ``rows`` (at their current end) on towards ``t_end``: a fresh
+        derivative there, the step size carried over, the rejection count reset."""
+        if len(rows) == 0:
+            return
+        self.t_end[rows] = t_end
+        self.f[rows] = self._eval(rows, self.t[rows], self.y[rows])
+        self.rejected[rows] = False
+        self.rejections[rows] = 0
+        self.h[rows] = np.minimum(self.h[rows], t_end - self.t[rows])
+        bad = np.zeros(len(self.t), dtype=bool)
+        bad[rows[~np.isfinite(self.f[rows]).all(axis=1)]] = True
+        self._fail(bad)
 
     def _fail(self, mask: np.ndarray) -> None:
         self.failed |= mask & self.live
@@ -98,7 +116,7 @@ class VectorRK:
         d0, d1 = _rms(y0 / scale), _rms(f0 / scale)
         h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / np.maximum(d1, 1e-300))
         h0 = np.minimum(h0, self.t_end - t0)
-        f1 = np.nan_to_num(self._eval(t0 + h0, y0 + h0[:, None] * f0))
+        f1 = np.nan_to_num(self._eval(self.all, t0 + h0, y0 + h0[:, None] * f0))
         d2 = _rms((f1 - f0) / scale) / h0
         big = np.maximum(d1, d2)
         h1 = np.where(big <= 1e-15, np.maximum(1e-6, h0 * 1e-3), (0.01 / big) ** (-_EXPONENT))
@@ -108,21 +126,21 @@ class VectorRK:
     def step(self) -> Accepted:
         """One attempt for every running copy; the copies that accepted it."""
         rows = np.flatnonzero(self.running)
-        t, y, f = self.t[rows], self.y[rows], self.f[rows]
+        t, y, f, t_end = self.t[rows], self.y[rows], self.f[rows], self.t_end[rows]
         min_step = 10 * np.abs(np.nextafter(t, np.inf) - t)
-        h = np.minimum(self.h[rows], self.t_end - t)
-        ends = t + h >= self.t_end
-        h = np.where(ends, self.t_end - t, h)
+        h = np.minimum(self.h[rows], t_end - t)
+        ends = t + h >= t_end
+        h = np.where(ends, t_end - t, h)
         p, n = y.shape
         k = np.empty((7, p * n))
         k[0] = f.ravel()
         hc = h[:, None]
         for s in range(1, 6):
             dy = (_A[s, :s] @ k[:s]).reshape(p, n) * hc
-            k[s] = self._eval(t + _C[s] * h, y + dy).ravel()
+            k[s] = self._eval(rows, t + _C[s] * h, y + dy).ravel()
         y_new = y + hc * (_B @ k[:6]).reshape(p, n)
-        t_new = np.where(ends, self.t_end, t + h)
-        k[6] = self._eval(t_new, y_new).ravel()
+        t_new = np.where(ends, t_end, t + h)
+        k[6] = self._eval(rows, t_new, y_new).ravel()
         f_new = k[6].reshape(p, n)
         bad = ~np.isfinite(f_new).all(axis=1)
         scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
