@@ -261,7 +261,7 @@ def _peak(samples: np.ndarray, inside: np.ndarray, limit: np.ndarray) -> np.ndar
     samples' maximum raised to the vertex of the parabola through each half-step's three samples
     (as `step_peak`); only the samples flagged ``inside`` count (not those past a breach)."""
     lim = limit[:, None, None]
-    full: np.ndarray = inside.all(axis=1)
+    full = np.asarray(inside.all(axis=1))
     abs_inside = np.where(inside[:, :, None, None], np.abs(samples), 0.0).max(axis=1)
     halves = np.maximum(step_peak(samples[:, 0], samples[:, 1], samples[:, 2], lim),
                         step_peak(samples[:, 2], samples[:, 3], samples[:, 4], lim))
