@@ -190,7 +190,8 @@ def _run(b: _Batch, sched: _Schedule, exact: list[Any]) -> None:
             b.steps += 1
             b.copy_steps[step.rows] += 1
             rk.drop(_events(b, loop, sched, step))
-            alone = rk.live & ((b.copy_steps >= b.max_steps) | (rk.rejections >= _STIFF_REJECTIONS))
+            alone = rk.live & ((b.copy_steps >= b.max_steps) | (rk.rejections >= _STIFF_REJECTIONS)
+                               | (rk.stiff_steps >= _STIFF_STEPS))
             rk.drop(np.flatnonzero(alone))
             b.hand_over(np.flatnonzero((alone | rk.failed) & b.alive))
             _switch(b, loop, sched, rk, exact)
@@ -219,9 +220,11 @@ def _switch(b: _Batch, loop: VectorLoop, sched: _Schedule, rk: VectorRK, exact: 
 
 
 _STIFF_REJECTIONS = 20
-"""Rejected steps in one dwell segment after which a copy counts as stiff and is finished by
-`simulate` (whose implicit LSODA takes it to its boundary in a few steps); a non-stiff copy
-rarely rejects a step at all."""
+_STIFF_STEPS = 15
+"""Rejected steps, or accepted steps that Hairer's test finds limited by stability, in one dwell
+segment after which a copy counts as stiff (near its funnel boundary) and is finished by
+`simulate`, whose implicit LSODA takes it there in few steps; a non-stiff copy rarely has
+either."""
 
 _TAUS = np.array([0.25, 0.5, 0.75, 1.0])
 """Where each accepted step is sampled (fractions of the step): breach detection and the peak."""

@@ -70,7 +70,10 @@ class VectorRK:
         """Copies whose derivative became non-finite or whose step size collapsed."""
         self.rejected = np.zeros(p, dtype=bool)
         self.rejections = np.zeros(p, dtype=np.int64)
-        """Rejected steps per copy (many: the copy is stiff for an explicit method)."""
+        """Rejected steps per copy since the last `restart`."""
+        self.stiff_steps = np.zeros(p, dtype=np.int64)
+        """Accepted steps per copy since the last `restart` with ``h·|λ| > 3.25`` (Hairer's test
+        for DOPRI5: the step is limited by stability, not accuracy)."""
         self.nfev = 0
         self.all = np.arange(p)
         self.f = self._eval(self.all, self.t, self.y)
@@ -90,6 +93,7 @@ class VectorRK:
         self.f[rows] = self._eval(rows, self.t[rows], self.y[rows])
         self.rejected[rows] = False
         self.rejections[rows] = 0
+        self.stiff_steps[rows] = 0
         self.h[rows] = np.minimum(self.h[rows], t_end - self.t[rows])
         bad = np.zeros(len(self.t), dtype=bool)
         bad[rows[~np.isfinite(self.f[rows]).all(axis=1)]] = True
@@ -142,6 +146,8 @@ class VectorRK:
         t_new = np.where(ends, t_end, t + h)
         k[6] = self._eval(rows, t_new, y_new).ravel()
         f_new = k[6].reshape(p, n)
+        stage6 = y + (_A[5] @ k[:5]).reshape(p, n) * hc  # the last stage's state, also at t + h
+        lam = np.sqrt(np.sum((f_new - k[5].reshape(p, n)) ** 2, axis=1) / np.sum((y_new - stage6) ** 2, axis=1))
         bad = ~np.isfinite(f_new).all(axis=1)
         scale = self.atol + np.maximum(np.abs(y), np.abs(y_new)) * self.rtol
         norm = _rms(hc * (_E @ k).reshape(p, n) / scale)
@@ -153,6 +159,7 @@ class VectorRK:
         self.h[rows] = np.where(ok, h * grow, h * np.where(bad, 0.5, shrink))
         self.rejected[rows] = ~ok
         self.rejections[rows] += ~ok
+        self.stiff_steps[rows] += ok & (h * lam > 3.25)
         collapsed = np.zeros(len(self.t), dtype=bool)
         collapsed[rows[~ok & (self.h[rows] < min_step)]] = True
         self._fail(collapsed)
