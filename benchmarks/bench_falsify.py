@@ -1,7 +1,7 @@
 """Falsification throughput: simulations per second on the paper's example (5 agents, 5 s),
 batched (`simulate_batch`) against one `simulate` at a time, side by side in one run.
 
-Run: ``python benchmarks/bench_falsify.py [--states 64] [--workers 2] [--json]``.
+Run: ``python benchmarks/bench_falsify.py [--states 64] [--repeat 3] [--workers 2] [--json]``.
 
 Two workloads of ``--states`` initial states each:
 
@@ -10,9 +10,13 @@ Two workloads of ``--states`` initial states each:
 - ``sampled``: the validation sampler's states (``|ŝ| < 0.9`` on the first graph) — most runs
   cover the whole 5 s horizon.
 
-For each: one `simulate` at a time; `simulate_batch` in units of 8, 16, 32 and all states in this
-process; and the falsifier's path (its default units through a process pool of ``--workers``). Every
-batched result is compared with the one-at-a-time result (status; event time within 1e-6).
+For each: one `simulate` at a time; `simulate_batch` in units of 16, 64 (when fewer than the
+states) and all states in this process; and the falsifier's path (its default units through a
+process pool of ``--workers``).
+Every mode runs ``--repeat`` times, the modes interleaved round by round (so a change of the
+machine's load hits all of them alike), and the table shows each mode's median. Every batched
+result is compared with the one-at-a-time result (status; event time within 1e-6). The load
+average is read at the start and at the end (the machine is shared).
 Targets: ≥ 30 × the one-at-a-time rate and ≥ 100 simulations per second on 2 cores.
 """
 
@@ -22,6 +26,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import sys
 import time
 from collections.abc import Iterator
@@ -62,36 +67,51 @@ def _agree(batch: list[pv.SimulationResult], alone: list[pv.SimulationResult]) -
                for b, a in zip(batch, alone, strict=True))
 
 
-def measure(count: int = 64, workers: int = 2) -> dict[str, Any]:
+def _modes(design: pv.Design, states: list[Any], executor: Any, engine: str) -> dict[str, Any]:
+    """Each mode of one workload: a function returning its results (None: not compared)."""
+    payload = design_payload(design)
+    modes: dict[str, Any] = {
+        "one simulate at a time": lambda: [pv.simulate(design, initial_state=s) for s in states]}
+    for unit in sorted({u for u in (DEFAULT_BATCH, 64) if u < len(states)} | {len(states)}):
+        modes[f"simulate_batch, units of {unit}"] = lambda unit=unit: [
+            r for k in range(0, len(states), unit) for r in pv.simulate_batch(design, states[k:k + unit])]
+    modes[f"falsifier: units of {DEFAULT_BATCH}, {engine}"] = lambda: evaluate_population(
+        executor, payload, states, DEFAULT_BATCH, 600.0) and None
+    return modes
+
+
+def measure(count: int = 64, workers: int = 2, repeat: int = 3) -> dict[str, Any]:
     design = pv.load_design(EXAMPLE)
     pv.simulate_batch(design, sample_initial_states(design, 2, 1))  # warm-up: imports, first lambdify
+    load_start = os.getloadavg()
     rows: list[dict[str, Any]] = []
-    for name, states in workloads(design, count).items():
-        base, alone = _timed(lambda states=states: [pv.simulate(design, initial_state=s) for s in states])
-        rows.append({"workload": name, "mode": "one simulate at a time", "seconds": base, "agree": True})
-        for unit in sorted({8, DEFAULT_BATCH, 32, count}):
-            seconds, batch = _timed(lambda states=states, unit=unit: [
-                r for k in range(0, len(states), unit) for r in pv.simulate_batch(design, states[k:k + unit])])
-            rows.append({"workload": name, "mode": f"simulate_batch, units of {unit}", "seconds": seconds,
-                         "agree": _agree(batch, alone)})
-        with open_executor(workers) as (executor, engine):
-            payload = design_payload(design)
-            evaluate_population(executor, payload, states[:workers], 1, 120.0)  # start the workers
-            seconds, _ = _timed(lambda states=states, payload=payload: evaluate_population(
-                executor, payload, states, DEFAULT_BATCH, 600.0))
-        rows.append({"workload": name, "mode": f"falsifier: units of {DEFAULT_BATCH}, {engine}", "seconds": seconds,
-                     "agree": None})
-        for row in rows:
-            if row["workload"] == name:
-                row["rate"] = count / row["seconds"]
-                row["ratio"] = base / row["seconds"]
-    load = os.getloadavg()
-    return {"states": count, "workers": workers, "rows": rows, "load_average": [round(x, 2) for x in load],
+    with open_executor(workers) as (executor, engine):
+        evaluate_population(executor, design_payload(design), sample_initial_states(design, workers, 1), 1,
+                            120.0)  # start the workers
+        for name, states in workloads(design, count).items():
+            modes = _modes(design, states, executor, engine)
+            times: dict[str, list[float]] = {mode: [] for mode in modes}
+            agree: dict[str, bool | None] = {}
+            for _ in range(repeat):
+                alone = None
+                for mode, run in modes.items():
+                    seconds, out = _timed(run)
+                    times[mode].append(seconds)
+                    alone = out if alone is None else alone
+                    agree[mode] = None if out is None else (agree.get(mode, True) and _agree(out, alone))
+            base = statistics.median(times["one simulate at a time"])
+            for mode, values in times.items():
+                median = statistics.median(values)
+                rows.append({"workload": name, "mode": mode, "seconds": median, "runs": values,
+                             "agree": agree[mode], "rate": count / median, "ratio": base / median})
+    return {"states": count, "workers": workers, "repeat": repeat, "rows": rows,
+            "load_average_start": [round(x, 2) for x in load_start],
+            "load_average_end": [round(x, 2) for x in os.getloadavg()],
             "cpus": os.cpu_count(), "python": platform.python_version()}
 
 
 def _lines(result: dict[str, Any]) -> Iterator[str]:
-    yield f"{'workload':<8}  {'mode':<48}  {'seconds':>8}  {'sims/s':>7}  {'ratio':>6}  agrees"
+    yield f"{'workload':<8}  {'mode':<48}  {'median s':>8}  {'sims/s':>7}  {'ratio':>6}  agrees"
     for row in result["rows"]:
         agree = "-" if row["agree"] is None else ("yes" if row["agree"] else "NO")
         yield (f"{row['workload']:<8}  {row['mode']:<48}  {row['seconds']:8.2f}  {row['rate']:7.1f}  "
@@ -101,19 +121,21 @@ def _lines(result: dict[str, Any]) -> Iterator[str]:
     yield (f"best: {best['rate']:.1f} sims/s, {best['ratio']:.1f}x one at a time ({best['workload']}, {best['mode']}); "
            f"targets {TARGET_RATE:.0f} sims/s: {'met' if best['rate'] >= TARGET_RATE else 'NOT met'}, "
            f"{TARGET_RATIO:.0f}x: {'met' if best['ratio'] >= TARGET_RATIO else 'NOT met'}")
-    yield (f"{result['states']} states per workload, {result['cpus']} CPUs, load average "
-           f"{result['load_average']} at the end, Python {result['python']}")
+    yield (f"{result['states']} states per workload, median of {result['repeat']} runs, {result['cpus']} CPUs, "
+           f"load average {result['load_average_start']} at the start, {result['load_average_end']} at the end, "
+           f"Python {result['python']}")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--states", type=int, default=64, help="initial states per workload (default 64)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of every mode; the median is shown (default 3)")
     parser.add_argument("--workers", type=int, default=2, help="process pool of the falsifier path (default 2)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     args = parser.parse_args(argv)
-    if args.states < 2 or args.workers < 1:
-        parser.error("--states must be >= 2 and --workers >= 1")
-    result = measure(args.states, args.workers)
+    if args.states < 2 or args.workers < 1 or args.repeat < 1:
+        parser.error("--states must be >= 2, --workers and --repeat >= 1")
+    result = measure(args.states, args.workers, args.repeat)
     print(json.dumps(result, indent=2) if args.json else "\n".join(_lines(result)))
     return 0
 
