@@ -72,7 +72,6 @@ class _Copy:
     t_final: float = 0.0
     state: np.ndarray | None = None
     where: dict[str, Any] = field(default_factory=dict)
-    segments: int = 0
 
 
 class _Batch:
@@ -102,6 +101,8 @@ class _Batch:
         self.last_y = np.zeros((self.p, m, self.single.d))
         self.last_z = np.zeros((self.p, m, self.single.d))
         """Each copy's ŷ, ẑ (every edge, 0 off its graph) at the start of its current step."""
+        self.segments = np.zeros(self.p, dtype=np.int64)
+        """Dwell segments each copy entered."""
         self.nfev = self.steps = 0
 
     def worst(self, yh: np.ndarray, zh: np.ndarray) -> np.ndarray:
@@ -128,8 +129,7 @@ class _Batch:
     def retire(self, c: int, status: Status, message: str, t: float, state: np.ndarray,
                where: dict[str, Any] | None = None) -> None:
         self.alive[c] = False
-        self.copies[c] = _Copy(status, message, t, np.array(state, copy=True), where or {},
-                               self.copies[c].segments)
+        self.copies[c] = _Copy(status, message, t, np.array(state, copy=True), where or {})
 
     def hand_over(self, rows: np.ndarray) -> None:
         """The copies ``rows`` are finished by `simulate` alone."""
@@ -143,31 +143,32 @@ class _Schedule:
     def __init__(self, design: Design, horizon: Fraction, copies: int) -> None:
         signal = signal_of(design)
         self.bounds = [Fraction(0), *signal.switching_instants(horizon), horizon]
+        self.starts = np.array([float(t) for t in self.bounds[:-1]])
         self.ends = np.array([float(t) for t in self.bounds[1:]])
         self.names = [signal.graph_at(t) for t in self.bounds[:-1]]
         self.segment = np.zeros(copies, dtype=np.intp)
 
 
 def _enter(b: _Batch, loop: VectorLoop, sched: _Schedule, rows: np.ndarray, exact: list[Any]) -> np.ndarray:
-    """The copies ``rows`` start their segment ``sched.segment[rows]`` (all the same index at the
-    same instant: one group per call): Assumption 3 for the incoming graph's edges, then its
-    force, threshold and entry values. Returns the copies that go on."""
-    k = int(sched.segment[rows[0]])
-    tq, g1 = sched.bounds[k], b.single.graphs[sched.names[k]]
-    t0 = float(tq)
-    loop.switch(rows, g1)
-    yh, zh = loop.normalized(rows, np.full(len(rows), t0), b.y[rows])
+    """The copies ``rows`` start their segments ``sched.segment[rows]`` (at that segment's
+    switching instant): Assumption 3 for the incoming graph's edges, then its forces, threshold
+    and entry values. Returns the copies that go on."""
+    ks = sched.segment[rows]
+    for k in np.unique(ks):
+        loop.switch(rows[ks == k], b.single.graphs[sched.names[k]])
+    yh, zh = loop.normalized(rows, sched.starts[ks], b.y[rows])
     entry = b.worst(yh, zh)
     for local in np.flatnonzero(~(np.nan_to_num(entry, nan=np.inf) < 1.0 - _A3_CANDIDATE)):
-        c = int(rows[local])
-        violation = _assumption3(b.single, g1, tq, b.y[c], exact[c] if k == 0 else None)
+        c, k = int(rows[local]), int(ks[local])
+        g1 = b.single.graphs[sched.names[k]]
+        violation = _assumption3(b.single, g1, sched.bounds[k], b.y[c], exact[c] if k == 0 else None)
         if violation is not None:
-            b.retire(c, "assumption3-violated", violation.pop("message"), t0, b.y[c], violation)
+            b.retire(c, "assumption3-violated", violation.pop("message"), float(sched.bounds[k]), b.y[c],
+                     violation)
     on = b.alive[rows]
     rows, yh, zh, entry = rows[on], yh[on], zh[on], entry[on]
-    for c in rows:
-        b.copies[c].segments += 1
-    b.active[np.ix_(rows, g1.index)] = True
+    b.segments[rows] += 1
+    b.active[rows] |= loop.weight[rows] > 0
     b.record(rows, yh, zh)
     b.last_y[rows], b.last_z[rows] = yh, zh
     b.limits[rows] = [segment_limit(b.limit0, float(w)) for w in np.nan_to_num(entry)]
@@ -207,16 +208,14 @@ def _switch(b: _Batch, loop: VectorLoop, sched: _Schedule, rk: VectorRK, exact: 
         return
     b.y[arrived] = rk.y[arrived]
     sched.segment[arrived] += 1
-    finished = arrived[sched.segment[arrived] >= len(sched.names)]
-    rk.drop(finished)
-    b.alive[finished] = False
-    for k in np.unique(sched.segment[arrived]):
-        if k >= len(sched.names):
-            continue
-        group = arrived[sched.segment[arrived] == k]
+    done = sched.segment[arrived] >= len(sched.names)
+    rk.drop(arrived[done])
+    b.alive[arrived[done]] = False
+    group = arrived[~done]
+    if len(group):
         going = _enter(b, loop, sched, group, exact)
         rk.drop(np.setdiff1d(group, going))
-        rk.restart(going, np.full(len(going), sched.ends[k]))
+        rk.restart(going, sched.ends[sched.segment[going]])
 
 
 _STIFF_REJECTIONS = 20
@@ -362,7 +361,7 @@ def simulate_batch(
             _run(b, sched, [e for _, _, e in arrays])
     except _Abort:
         b.hand_over(np.flatnonzero(b.alive))
-    segments = max((c.segments for c in b.copies), default=0)
+    segments = int(b.segments.max(initial=0))
     stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies)", b.nfev, 0, 0, b.steps, segments,
                             time.monotonic() - b.started)
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
