@@ -51,6 +51,18 @@ def test_batch_equals_one_by_one_on_the_paper_example() -> None:
         assert_same(b, a)
 
 
+def test_a_breach_located_inside_the_batch_equals_one_by_one() -> None:
+    # at the default margin these breaches turn stiff and are finished by simulate; with a wider
+    # margin the z breach of Z_BREACH is reached while the copy is not stiff, so the batch's own
+    # bisection on the dense output locates it
+    design = pv.load_design(EXAMPLE)
+    starts = [Z_BREACH, Y_BREACH, *sample_initial_states(design, 3, 11)]
+    batch = pv.simulate_batch(design, starts, breach_margin=0.01)
+    assert batch[0].status == "funnel-breach" and batch[0].stats.method.startswith("DOP5 vectorized")
+    for b, s in zip(batch, starts, strict=True):
+        assert_same(b, pv.simulate(design, initial_state=s, breach_margin=0.01))
+
+
 def test_known_breaches_and_a_retired_copy_does_not_stop_the_others() -> None:
     design = pv.load_design(EXAMPLE)
     ok_start = (np.array([0.5, 0.0, 0.5, 0.0, 0.2]), np.zeros(5))
