@@ -10,9 +10,9 @@ here per copy (see docs/falsify.md, 'Batched simulation'):
 - every copy stops exactly at each switching instant and restarts there; Assumption 3 is checked
   per copy at every instant (exactly at t = 0 where a value is within 1e-9 of 1) and a violating
   copy is retired;
-- each accepted step is sampled at four points of its dense output; a copy that reaches its
+- each accepted step is sampled at eight points of its dense output; a copy that reaches its
   threshold ``1 − breach_margin`` is located by a vectorized bisection on its own dense output and
-  **retired** at once; the per-edge maxima take the parabola peak of each half step;
+  **retired** at once; the per-edge maxima take the parabola peak of each quarter step;
 - a copy whose derivative becomes undefined (ρ not positive, a non-finite state), whose step size
   collapses (stiff near its boundary) or that reaches ``max_steps`` is handed to `simulate` and
   finished there, alone (in the batch's remaining wall time), so every outcome is one a single
@@ -225,7 +225,7 @@ segment after which a copy counts as stiff (near its funnel boundary) and is fin
 `simulate`, whose implicit LSODA takes it there in few steps; a non-stiff copy rarely has
 either."""
 
-_TAUS = np.array([0.25, 0.5, 0.75, 1.0])
+_TAUS = np.arange(1, 9) / 8.0
 """Where each accepted step is sampled (fractions of the step): breach detection and the peak."""
 
 
@@ -259,15 +259,15 @@ def _events(b: _Batch, loop: VectorLoop, sched: _Schedule, step: Accepted) -> np
 
 
 def _peak(samples: np.ndarray, inside: np.ndarray, limit: np.ndarray) -> np.ndarray:
-    """Largest |ŝ| of each step from its samples (the start and the four of `_TAUS`): the
-    samples' maximum raised to the vertex of the parabola through each half-step's three samples
-    (as `step_peak`); only the samples flagged ``inside`` count (not those past a breach)."""
+    """Largest |ŝ| of each step from its samples (the start and those at `_TAUS`): the samples'
+    maximum raised to the vertex of the parabola through each quarter step's three samples (as
+    `step_peak`); only the samples flagged ``inside`` count (not those past a breach)."""
     lim = limit[:, None, None]
     full = np.asarray(inside.all(axis=1))
     abs_inside = np.where(inside[:, :, None, None], np.abs(samples), 0.0).max(axis=1)
-    halves = np.maximum(step_peak(samples[:, 0], samples[:, 1], samples[:, 2], lim),
-                        step_peak(samples[:, 2], samples[:, 3], samples[:, 4], lim))
-    out: np.ndarray = np.where(full[:, None, None], halves, abs_inside)
+    parts = [step_peak(samples[:, j], samples[:, j + 1], samples[:, j + 2], lim)
+             for j in range(0, samples.shape[1] - 2, 2)]
+    out: np.ndarray = np.where(full[:, None, None], np.max(parts, axis=0), abs_inside)
     return out
 
 
@@ -298,7 +298,7 @@ def _breaches(b: _Batch, loop: VectorLoop, sched: _Schedule, step: Accepted, hit
 
 
 _BISECTIONS = 52
-"""Halvings of the bracket (a quarter step): the event time to the last bit of the step."""
+"""Halvings of the bracket (an eighth of a step): the event time to the last bit of the step."""
 
 
 def _out_of_budget(b: _Batch, t: float) -> None:
