@@ -410,6 +410,13 @@ def _force_inplace(s: np.ndarray) -> None:
     s /= den
 
 
+def _force(s: np.ndarray) -> np.ndarray:
+    """``J(ŝ) ε(ŝ)`` on a saturated copy of ``ŝ`` (`_force_inplace` on a copy)."""
+    out = np.array(s, dtype=float, copy=True)
+    _force_inplace(out)
+    return out
+
+
 def _force_slope(s: np.ndarray) -> np.ndarray:
     """``d/dŝ [J(ŝ) ε(ŝ)] = 4 (1 + ŝ ε(ŝ)) / (1 − ŝ²)²`` (positive), saturated at ``_S_MAX_JACOBIAN``."""
     sc = np.clip(s, -_S_MAX_JACOBIAN, _S_MAX_JACOBIAN)

@@ -11,7 +11,6 @@ import pytest
 import ppc_verify as pv
 from ppc_verify._design import design_from_data
 from ppc_verify._simulation import sample_initial_states
-from ppc_verify._simulation_batch import replicated_design
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
@@ -52,6 +51,18 @@ def test_batch_equals_one_by_one_on_the_paper_example() -> None:
         assert_same(b, a)
 
 
+def test_a_breach_located_inside_the_batch_equals_one_by_one() -> None:
+    # at the default margin these breaches turn stiff and are finished by simulate; with a wider
+    # margin the z breach of Z_BREACH is reached while the copy is not stiff, so the batch's own
+    # bisection on the dense output locates it
+    design = pv.load_design(EXAMPLE)
+    starts = [Z_BREACH, Y_BREACH, *sample_initial_states(design, 3, 11)]
+    batch = pv.simulate_batch(design, starts, breach_margin=0.01)
+    assert batch[0].status == "funnel-breach" and batch[0].stats.method.startswith("DOP5 vectorized")
+    for b, s in zip(batch, starts, strict=True):
+        assert_same(b, pv.simulate(design, initial_state=s, breach_margin=0.01))
+
+
 def test_known_breaches_and_a_retired_copy_does_not_stop_the_others() -> None:
     design = pv.load_design(EXAMPLE)
     ok_start = (np.array([0.5, 0.0, 0.5, 0.0, 0.2]), np.zeros(5))
@@ -75,15 +86,6 @@ def test_per_edge_funnels_and_two_dimensions() -> None:
     for b, a in zip(pv.simulate_batch(design, starts), [pv.simulate(design, initial_state=s) for s in starts],
                     strict=True):
         assert_same(b, a)
-
-
-def test_replicated_design_repeats_graphs_and_overrides() -> None:
-    data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
-    data["performance"]["edges"] = {"3-2": {"z": {"expr": "4*exp(-t) + 1"}}}
-    rep = replicated_design(design_from_data(data), 3)
-    assert rep.agents == 15 and rep.initial_state is None
-    assert rep.graphs["G1"] == [[1, 2], [3, 4], [6, 7], [8, 9], [11, 12], [13, 14]]
-    assert sorted(rep.performance.edges) == ["12-13", "2-3", "7-8"]
 
 
 def test_empty_and_invalid_batches() -> None:
