@@ -302,6 +302,13 @@ class Design(_Model):
     simulation: SimulationSettings = Field(default_factory=SimulationSettings)
     certificate: CertificateRecord | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _plain(cls, data: Any) -> Any:
+        # numpy integers and arrays anywhere (agents, edges, seed): the public model_validate
+        # takes what design_from_data takes (see docs/api.md, "Numbers from Python and numpy")
+        return plain_data(data)
+
     @model_validator(mode="after")
     def _consistent(self) -> Design:
         problems = semantic_problems(self)

@@ -244,3 +244,19 @@ def test_toml_round_trip_of_the_generator_is_real() -> None:
     # the helper above must produce TOML that tomllib reads back as the same structure
     data = example()
     assert tomllib.loads(to_toml(data))["gains"]["h4"] == 1.5
+
+
+def test_model_validate_takes_numpy_integers_in_integer_fields() -> None:
+    # agents, graph edges and the seed are integers: numpy integers (and an integer array of
+    # edges) must be read exactly by the public pv.Design.model_validate, as by design_from_data
+    data = example()
+    data["agents"] = np.int64(5)
+    data["graphs"]["G1"] = np.array([[1, 2], [3, 4]], dtype=np.int32)
+    data["simulation"]["seed"] = np.uint8(3)
+    design = pv.Design.model_validate(data)
+    assert design.agents == 5 and type(design.agents) is int
+    assert design.graphs["G1"] == [[1, 2], [3, 4]]
+    assert design.simulation.seed == 3
+    data["graphs"]["G1"] = np.array([[1.0, 2.0], [3.0, 4.0]])   # float edges stay refused
+    with pytest.raises(ValueError, match="G1"):
+        pv.Design.model_validate(data)
