@@ -1486,7 +1486,6 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
     rational = Fraction(int(exact.p), int(exact.q)) if exact.is_Rational else None
     upper = rational if rational is not None else _short_above(hi)
     lower = rational if rational is not None else _short_below(lo)
-    tail_proven = True
     if isinstance(num, _Numeric):
         if hi < num.lower:
             # a certified value of alpha beats the "exact" sup: sympy missed a critical point
@@ -1511,10 +1510,10 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
                 upper = _short_above(num.upper)
             method += "; not proven exact (upper_bound from " + num.method + ")"
     else:
-        tail_proven = False
-        method += f"; numeric cross-check incomplete: {num}"
+        # an unproven candidate never decides a condition (docs/theory.md, 'ᾱ: the rate bound')
+        return _invalid(f"could not prove the symbolic candidate {_sup_string(exact)}: {num}", method)
     return AlphaBar(
-        _sup_string(exact), val, upper, lower, method, tail_proven, where, exact=exact,
+        _sup_string(exact), val, upper, lower, method, True, where, exact=exact,
         _refine=refine,
     )
 

@@ -416,3 +416,11 @@ def test_time_limit_outside_main_thread_is_a_no_op() -> None:
     th.start()
     th.join()
     assert result == ["done"]
+
+
+def test_an_unproven_symbolic_candidate_never_decides() -> None:
+    # sympy finds the critical point of alpha for rho = 1 + 2t/(1 + t^2) (sup ≈ 0.13488), but the
+    # tail t >= T is not proven: the candidate must not be returned as a usable bound
+    bar = alpha_bar("1 + 2*t/(1 + t**2)", budget_seconds=5)
+    assert bar.problem is not None and "could not prove" in bar.problem
+    assert bar.upper_bound is None and not bar.tail_proven
