@@ -225,7 +225,8 @@ class SimulationResult:
         lines = [
             f"simulation: {self.status} ({self.jacobian} J, horizon {self.horizon:g} s)",
             f"  {self.message}",
-            f"  max |ŷ| = {self.max_abs_yhat:.6g}, max |ẑ| = {self.max_abs_zhat:.6g}",
+            f"  max |ŷ| = {self.max_abs_yhat:.6g}, max |ẑ| = {self.max_abs_zhat:.6g}"
+            if self.t_final > 0 else "  max |ŷ|, max |ẑ|: none (the run did not start)",
             self._spread_line("x", self.initial_spread_x, self.spread_x),
             self._spread_line("v", self.initial_spread_v, self.spread_v),
             f"  integrator: {s.method}, {s.steps} steps, {s.nfev} evaluations, {s.segments} segments, "

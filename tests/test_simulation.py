@@ -440,3 +440,12 @@ def test_plot_simulation(paper: Design, paper_run: SimulationResult, tmp_path: P
                                "z": EXP_Z}, initial_state={"x": [0, 2], "v": [0, 0]})
     r = simulate(breach, keep_trajectories=True)
     plot_simulation(r, breach, tmp_path / "breach.png")
+
+
+def test_a_run_that_never_started_claims_no_maximum() -> None:
+    """Edge [1, 2] starts at ŷ = 10/5 = 2 outside its funnel: the run stops at t = 0 before any
+    step, so the summary must not print "max |ŷ| = 0" (the state at t = 0 has |ŷ| = 2)."""
+    r = simulate(make(initial_state={"x": [10, 0], "v": [0, 0]}))
+    assert r.status == "assumption3-violated" and r.t_final == 0
+    text = r.summary()
+    assert "max |ŷ| = 0," not in text and "the run did not start" in text
