@@ -214,6 +214,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.counterexample:
         problem = None if len(inputs) == 1 and len(items) == 1 else "takes exactly one design file"
         problem = problem or output_problem(args.counterexample, inputs=inputs)
+        outputs = [args.output] if args.output else []
+        if not problem and os.path.abspath(args.counterexample) in {
+            os.path.abspath(path) for path in [*outputs, *(path for _, path in extra)]
+        }:
+            problem = f"{args.counterexample}: this file is already an output of the run"
         if problem:
             sys.stderr.write(f"ppc-verify check: --counterexample {problem}\n")
             return EXIT_INVALID

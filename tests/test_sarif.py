@@ -116,3 +116,16 @@ def test_write_gives_several_formats_from_one_run(
     for bad, message in refused:
         args = ["check", "--no-config", "--write", f"sarif={sarif_path}", "--write", bad, str(EXAMPLE)]
         assert main(args) == 2 and message in capsys.readouterr().err
+
+
+def test_counterexample_onto_another_output_of_the_run_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the paper's example has a counterexample at t = 0: writing it over the report (or a --write
+    # file) of the same run would silently replace the report; refused before the work, nothing written
+    for extra in (["--output", str(tmp_path / "r.json")], ["--write", f"sarif={tmp_path / 'r.json'}"]):
+        args = ["check", "--no-config", "--no-simulate", "--format", "json", *extra,
+                "--counterexample", str(tmp_path / "." / "r.json"), str(EXAMPLE)]
+        assert main(args) == 2
+        assert "already an output of the run" in capsys.readouterr().err
+        assert not (tmp_path / "r.json").exists()
