@@ -1,6 +1,6 @@
 """The ``ppc-verify`` command line: parses arguments, calls the core, prints, exits.
 
-Exit codes: 0 every design passes, 1 a design fails, 2 invalid input (SPEC §4).
+Exit codes: 0 every design passes, 1 a design fails, 2 invalid input (docs/cli.md).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="design files, directories (every *.json below, sorted) or globs "
                        "(default: paths in [tool.ppc-verify])")
     check.add_argument("--format", choices=list(FORMATS), default="text",
-                       help="output format (default: text): json (SPEC §4), junit (JUnit XML), "
+                       help="output format (default: text): json (one object per design), junit (JUnit XML), "
                        "github (GitHub Actions ::error commands plus the text report), sarif (SARIF 2.1.0)")
     check.add_argument("--output", metavar="OUT",
                        help="write the chosen format to OUT (atomically, at the end; never one of the "
