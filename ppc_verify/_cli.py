@@ -70,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Exit 0 if every design passes, 1 if one fails, 2 if an input is invalid.",
     )
     check.add_argument("files", nargs="*", metavar="FILE",
-                       help="design files, directories (every *.json below, sorted) or globs "
+                       help="design files, directories (every .json/.yaml/.yml/.toml below, sorted) or globs "
                        "(default: paths in [tool.ppc-verify])")
     check.add_argument("--format", choices=list(FORMATS), default="text",
                        help="output format (default: text): json (one object per design), junit (JUnit XML), "

@@ -1,5 +1,6 @@
-"""Which files ``check`` reads: files, directories (every ``*.json`` below, sorted, skipping
-hidden folders such as ``.git`` and ``.venv``), globs.
+"""Which files ``check`` reads: files, directories (every design file below: ``*.json``,
+``*.yaml``, ``*.yml``, ``*.toml``, sorted, skipping hidden folders such as ``.git`` and
+``.venv``), globs.
 
 Nothing is skipped silently: a folder that cannot be listed, an entry whose type cannot be
 read and a dangling symbolic link become input errors in their sorted place, so that a gate
@@ -17,6 +18,8 @@ from dataclasses import dataclass
 from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Literal
+
+from ._formats import DESIGN_SUFFIXES
 
 __all__ = ["InputItem", "excluded", "expand_inputs"]
 
@@ -119,7 +122,8 @@ class _Walker:
         self.problems.append(InputItem(entry.path, entry.problem))
 
     def json_files(self, directory: str) -> Iterator[str]:
-        """Every ``*.json`` file below ``directory`` outside hidden folders."""
+        """Every design file (a suffix of ``DESIGN_SUFFIXES``: a YAML design in a folder is
+        never out of sight) below ``directory`` outside hidden folders."""
         if not self.first_visit(directory, 0):
             return
         for entry in self.entries(directory):
@@ -129,7 +133,7 @@ class _Walker:
                 self.refuse(entry)     # it may be a folder of designs, or a design
             elif entry.kind == "dir":
                 yield from self.json_files(entry.path)
-            elif entry.name.endswith(".json"):
+            elif Path(entry.name).suffix.lower() in DESIGN_SUFFIXES:
                 if entry.kind == "special":
                     self.refuse(entry)   # a fifo would block the reader
                 else:

@@ -445,3 +445,20 @@ def test_a_device_or_fifo_is_written_in_place_not_replaced(tmp_path: Path) -> No
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
     assert _atomic.check_writable(fifo) is None
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
+
+
+def test_a_folder_contributes_its_yaml_and_toml_designs_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # a failing YAML design next to a passing JSON one: the folder must not pass (fail-open gate)
+    root = tmp_path / "designs"
+    write(root / "a.json", design("a"))
+    bad = design("b", h3=1.1)            # C2 fails: 1.1 - 1 - 2 * 1.6 * 1.47 < 0
+    (root / "sub").mkdir()
+    (root / "sub" / "b.yaml").write_text(json.dumps(bad), encoding="utf-8")   # JSON is YAML
+    (root / "c.TOML").write_text('schema_version = "one"\n', encoding="utf-8")
+    (root / "notes.txt").write_text("not a design", encoding="utf-8")
+    items = expand_inputs([str(root)])
+    assert [i.path for i in items] == [str(root / "a.json"), str(root / "c.TOML"), str(root / "sub" / "b.yaml")]
+    code, out, _ = run(["check", "--no-config", "--no-simulate", "-q", str(root)], capsys)
+    assert code == 2 and "FAIL    " in out and "sub/b.yaml" in out and "INVALID" in out
