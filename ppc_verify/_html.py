@@ -182,7 +182,9 @@ def check_report_html(
     """One design's section: verdict, ᾱ, conditions with slack and fix, assumptions, failures
     (with ``usage_plot``, a bar of the funnel used by the validation simulation)."""
     k = str(index)
-    title = report.name or "(unnamed design)"
+    from ._reporters import design_title
+
+    title = design_title(report)
     parts = [
         f'<section class="design" id="design-{k}" data-file="{_e(report.file or "")}">',
         f"<{heading}>{_e(title)} <small class=\"mono\">{_e(report.file or '')}</small></{heading}>",

@@ -15,10 +15,16 @@ __all__ = [
     "JsonReporter",
     "Reporter",
     "TextReporter",
+    "design_title",
     "failed_ids",
     "reporter_named",
     "summary_line",
 ]
+
+
+def design_title(r: CheckReport) -> str:
+    """What a report is called: the design's ``name``, else its file's name."""
+    return r.name or (Path(r.file).name if r.file else "(unnamed design)")
 
 
 class Reporter:
@@ -90,7 +96,7 @@ class TextReporter(Reporter):
     def render_one(self, r: CheckReport) -> str:
         a = self.ascii_only
         alpha = "alpha" if a else "ᾱ"
-        title = r.name or (Path(r.file).name if r.file else "(unnamed design)")
+        title = design_title(r)
         lines = [f"{title}" + (f"  [{r.file}]" if r.file else "")]
         if r.verdict == "error":
             lines += [f"  error  {e.path + ': ' if e.path else ''}{e.message}" for e in r.errors]

@@ -574,6 +574,22 @@ def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     return arr
 
 
+def _array_rows(values: np.ndarray, n: int, d: int, label: str) -> np.ndarray:
+    """A numpy state of shape ``(n, d)``, or ``(n,)`` when ``d == 1``; never reshaped from
+    another shape (a transposed ``(d, n)`` array would mix agents and coordinates)."""
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"initial_state.{label}: {exc}", path=f"initial_state.{label}") from None
+    if d == 1 and arr.shape == (n,):
+        arr = arr.reshape(n, 1)
+    if arr.shape != (n, d):
+        raise InputError(
+            f"expected {n} agents × {d} coordinates, got shape {arr.shape}", path=f"initial_state.{label}"
+        )
+    return arr
+
+
 def _initial_arrays(
     design: Design, initial_state: Any
 ) -> tuple[np.ndarray, np.ndarray, tuple[list[Any], list[Any]] | None]:
@@ -591,8 +607,8 @@ def _initial_arrays(
         xs, vs = state["x"], state["v"]
     else:
         xs, vs = state
-    x = np.asarray(xs, dtype=float).reshape(n, d) if isinstance(xs, np.ndarray) else _as_rows(xs, n, d, "x")
-    v = np.asarray(vs, dtype=float).reshape(n, d) if isinstance(vs, np.ndarray) else _as_rows(vs, n, d, "v")
+    x = _array_rows(xs, n, d, "x") if isinstance(xs, np.ndarray) else _as_rows(xs, n, d, "x")
+    v = _array_rows(vs, n, d, "v") if isinstance(vs, np.ndarray) else _as_rows(vs, n, d, "v")
     if not (np.isfinite(x).all() and np.isfinite(v).all()):
         raise InputError("initial_state: values must be finite", path="initial_state")
     exact = None

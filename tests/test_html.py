@@ -238,3 +238,15 @@ def test_notebook_fragments_render_in_a_browser(result: pv.SimulationResult, tmp
                     encoding="utf-8")
     dom = parse(chromium(page, tmp_path, "--dump-dom").stdout)
     assert dom.text["verdict-0"] == "PASS" and dom.tags["svg"] == 2   # the usage bars and the plot
+
+
+def test_a_design_without_a_name_is_titled_by_its_file(tmp_path: Path) -> None:
+    # as in the text report: never "(unnamed design)" for a design that came from a named file
+    data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
+    del data["name"]
+    path = tmp_path / "wing-7.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    out = tmp_path / "r.html"
+    main(["report", "--no-config", "-q", "--no-simulate", "--no-plots", str(path), "-o", str(out)])
+    html = out.read_text(encoding="utf-8")
+    assert "(unnamed design)" not in html and "<h2>wing-7.json <small" in html

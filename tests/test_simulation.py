@@ -449,3 +449,17 @@ def test_a_run_that_never_started_claims_no_maximum() -> None:
     assert r.status == "assumption3-violated" and r.t_final == 0
     text = r.summary()
     assert "max |ŷ| = 0," not in text and "the run did not start" in text
+
+
+def test_a_numpy_state_of_another_shape_is_refused_not_reshaped() -> None:
+    """Three agents in the plane: a transposed (d, n) = (2, 3) array must not be read row-major as
+    (3, 2), which would mix agents and coordinates; a wrong length or text is an InputError too."""
+    design = make(agents=3, dimension=2, graphs={"G": [[1, 2], [2, 3]]})
+    x = np.array([[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]])
+    v = np.zeros((3, 2))
+    assert simulate(design, initial_state=(x, v), horizon=0.1).status == "ok"
+    for bad in (x.T, np.zeros(6), np.zeros(3), np.array(["a", "b", "c"])):
+        with pytest.raises(InputError) as info:
+            simulate(design, initial_state=(bad, v), horizon=0.1)
+        assert info.value.problems[0].path == "initial_state.x"
+    assert simulate(make(), initial_state=(np.array([0.0, 0.3]), np.zeros(2)), horizon=0.1).status == "ok"
