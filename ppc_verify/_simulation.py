@@ -293,8 +293,11 @@ class ValidationOutcome:
     results: tuple[SimulationResult, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
+        """The report's ``simulation`` object; no maxima (``null``) when no run got past t = 0."""
+        started = not self.results or any(r.t_final > 0 for r in self.results)
+        my, mz = (self.max_abs_yhat, self.max_abs_zhat) if started else (None, None)
         return {
-            "status": self.status, "max_abs_yhat": self.max_abs_yhat, "max_abs_zhat": self.max_abs_zhat,
+            "status": self.status, "max_abs_yhat": my, "max_abs_zhat": mz,
             "t_event": self.t_event, "edge": self.edge, "which": self.which, "runs": self.runs,
             "message": self.message,
         }
@@ -563,6 +566,9 @@ class _Model:
 def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     try:
         arr = np.array([[float(c) for c in (v if isinstance(v, tuple | list) else (v,))] for v in values])
+    except OverflowError:
+        raise InputError("a value is too large for a float (the simulation computes in floats)",
+                         path=f"initial_state.{label}") from None
     except (TypeError, ValueError) as exc:
         raise InputError(f"initial_state.{label}: {exc}", path=f"initial_state.{label}") from None
     if arr.shape != (n, d):
@@ -579,7 +585,7 @@ def _array_rows(values: np.ndarray, n: int, d: int, label: str) -> np.ndarray:
     another shape (a transposed ``(d, n)`` array would mix agents and coordinates)."""
     try:
         arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"initial_state.{label}: {exc}", path=f"initial_state.{label}") from None
     if d == 1 and arr.shape == (n,):
         arr = arr.reshape(n, 1)

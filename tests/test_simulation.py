@@ -463,3 +463,22 @@ def test_a_numpy_state_of_another_shape_is_refused_not_reshaped() -> None:
             simulate(design, initial_state=(bad, v), horizon=0.1)
         assert info.value.problems[0].path == "initial_state.x"
     assert simulate(make(), initial_state=(np.array([0.0, 0.3]), np.zeros(2)), horizon=0.1).status == "ok"
+
+
+def test_a_validation_that_never_started_reports_no_maxima() -> None:
+    """The check report's simulation object: |ŷ| = 2 at t = 0, so "max |ŷ| = 0" would be false."""
+    outcome = validate(make(initial_state={"x": [10, 0], "v": [0, 0]}))
+    assert outcome.status == "assumption3-violated"
+    data = outcome.to_json()
+    assert data["max_abs_yhat"] is None and data["max_abs_zhat"] is None
+    started = validate(make(initial_state={"x": [0, 0.3], "v": [0, 0]}), horizon=0.2).to_json()
+    assert started["max_abs_yhat"] is not None and started["max_abs_yhat"] >= 0.3 / 5 - 1e-12
+
+
+def test_a_state_beyond_the_float_range_is_an_input_error() -> None:
+    """1e400 is an exact number of the design, but no float: one InputError naming the path."""
+    design = make(initial_state={"x": ["1e400", 0], "v": [0, 0]})
+    with pytest.raises(InputError) as info:
+        simulate(design)
+    assert info.value.problems[0].path == "initial_state.x"
+    assert "float" in info.value.problems[0].message
