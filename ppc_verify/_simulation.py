@@ -307,15 +307,23 @@ class ValidationOutcome:
 # Performance functions, evaluated numerically
 
 
+def _float_of(value: Any, path: str) -> float:
+    """``float(value)``, or an :class:`InputError` at ``path`` when it is beyond the float range."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError("too large for a float (the simulation computes in floats)", path=path) from None
+
+
 class _FunnelTable:
     """The distinct ρ of one of y/z; ``values(t)`` gives them all (exponentials vectorized)."""
 
     def __init__(self, funcs: list[PerformanceFunction]) -> None:
-        exps = [f.spec for f in funcs if isinstance(f.spec, ExponentialPerformance)]
+        exps = [(f.path, f.spec) for f in funcs if isinstance(f.spec, ExponentialPerformance)]
         self.n_exp = len(exps)
-        self.r0 = np.array([float(s.rho0) for s in exps])
-        self.ri = np.array([float(s.rho_inf) for s in exps])
-        self.rate = np.array([float(s.rate) for s in exps])
+        self.r0 = np.array([_float_of(s.rho0, f"{p}.rho0") for p, s in exps])
+        self.ri = np.array([_float_of(s.rho_inf, f"{p}.rho_inf") for p, s in exps])
+        self.rate = np.array([_float_of(s.rate, f"{p}.rate") for p, s in exps])
         self.exprs: list[tuple[str, Callable[[float], Any]]] = []
         for f in funcs:
             if not isinstance(f.spec, ExponentialPerformance):
@@ -565,10 +573,10 @@ class _Model:
 
 def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     try:
-        arr = np.array([[float(c) for c in (v if isinstance(v, tuple | list) else (v,))] for v in values])
-    except OverflowError:
-        raise InputError("a value is too large for a float (the simulation computes in floats)",
-                         path=f"initial_state.{label}") from None
+        path = f"initial_state.{label}"
+        arr = np.array([[_float_of(c, path) for c in (v if isinstance(v, tuple | list) else (v,))] for v in values])
+    except InputError:
+        raise
     except (TypeError, ValueError) as exc:
         raise InputError(f"initial_state.{label}: {exc}", path=f"initial_state.{label}") from None
     if arr.shape != (n, d):
@@ -840,7 +848,8 @@ def simulate(
     atol = float(getattr(settings, "atol", DEFAULT_ATOL) if atol is None else atol)
     method = str(getattr(settings, "method", "auto") if method is None else method)
     max_steps = int(getattr(settings, "max_steps", DEFAULT_MAX_STEPS) if max_steps is None else max_steps)
-    wall_time = float(getattr(settings, "wall_time", DEFAULT_WALL_TIME) if wall_time is None else wall_time)
+    wall_time = _float_of(getattr(settings, "wall_time", DEFAULT_WALL_TIME) if wall_time is None else wall_time,
+                          "simulation.wall_time")
     if not (0 < rtol < 1 and 0 < atol and math.isfinite(atol)):
         raise InputError("rtol must be in (0, 1) and atol a positive number")
     if max_steps < 1:
@@ -863,7 +872,7 @@ def simulate(
         method, rtol, atol, max_steps, started + wall_time, wall_time, 1.0 - breach_margin,
         dict(solver_options or {}),
     )
-    horizon_f = float(horizon_q)
+    horizon_f = _float_of(horizon_q, "simulation.horizon")
     run = _Run(model, keep=keep_trajectories, output_dt=horizon_f / (output_points - 1))
     signal = signal_of(design)
     estimate = _segment_estimate(signal, horizon_q)

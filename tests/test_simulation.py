@@ -481,4 +481,13 @@ def test_a_state_beyond_the_float_range_is_an_input_error() -> None:
     with pytest.raises(InputError) as info:
         simulate(design)
     assert info.value.problems[0].path == "initial_state.x"
-    assert "float" in info.value.problems[0].message
+    assert info.value.problems[0].message.startswith("too large for a float")
+    for field, path in ((("simulation", "horizon"), "simulation.horizon"),
+                        (("simulation", "wall_time"), "simulation.wall_time"),
+                        (("performance", "y"), "performance.y.rho0")):
+        data: dict[str, Any] = {"initial_state": {"x": [0, 0.1], "v": [0, 0]}}
+        value: Any = "1e400" if field[0] == "simulation" else {**EXP_Y, "rho0": "1e400"}
+        data[field[0]] = {field[1]: value} if field[0] == "simulation" else {"y": value, "z": EXP_Z}
+        with pytest.raises(InputError) as info:
+            simulate(make(**data))
+        assert [p.path for p in info.value.problems] == [path]
