@@ -45,8 +45,9 @@ inputs:
     default: "true"
   package:
     description: >-
-      What pip installs (a requirement such as `ppc-verify==0.1.0` or a URL). Empty: this
-      action's own checkout, so the version is the one of `uses: ...@REF`.
+      What pip installs (a requirement such as `ppc-verify[yaml]==0.1.0` or a URL). Empty: this
+      action's own checkout with the `yaml` extra (YAML designs are read), so the version is the
+      one of `uses: ...@REF`.
     default: ""
   python:
     description: The Python interpreter (3.11 or later) to install into and run with.
@@ -74,7 +75,7 @@ runs:
         PPC_PACKAGE: ${{ inputs.package }}
         PPC_ACTION_PATH: ${{ github.action_path }}
       run: |
-        spec="${PPC_PACKAGE:-$PPC_ACTION_PATH}"
+        spec="${PPC_PACKAGE:-$PPC_ACTION_PATH[yaml]}"
         "$PPC_PYTHON" -m pip install --disable-pip-version-check --quiet "$spec"
 
     - name: Check the designs

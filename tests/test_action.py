@@ -132,7 +132,8 @@ def test_failing_design_annotates_writes_reports_and_fails(repo: Path, tmp_path:
     names = [s["name"] for s in run["steps"]]
     assert names == ["Install ppc-verify", "Check the designs", "HTML report", "Upload SARIF to code scanning",
                      "Attach the reports", "Gate on the verdict"]
-    assert run["pip"] == [f"-m pip install --disable-pip-version-check --quiet {ROOT}"]
+    # the yaml extra: a YAML design in a checked folder must be read, not refused for want of PyYAML
+    assert run["pip"] == [f"-m pip install --disable-pip-version-check --quiet {ROOT}[yaml]"]
     check = run["steps"][1]
     assert check["code"] == 0                                   # the gate, not this step, fails the job
     annotations = [line for line in check["stdout"].splitlines() if line.startswith("::error")]
