@@ -1,6 +1,6 @@
 """The ``ppc-verify`` command line: parses arguments, calls the core, prints, exits.
 
-Exit codes: 0 every design passes, 1 a design fails, 2 invalid input (docs/report-format.md).
+Exit codes: 0 every design passes, 1 a design fails, 2 invalid input (docs/cli.md).
 """
 
 from __future__ import annotations
@@ -70,10 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
         "Exit 0 if every design passes, 1 if one fails, 2 if an input is invalid.",
     )
     check.add_argument("files", nargs="*", metavar="FILE",
-                       help="design files, directories (every *.json below, sorted) or globs "
+                       help="design files, directories (every .json/.yaml/.yml/.toml below, sorted) or globs "
                        "(default: paths in [tool.ppc-verify])")
     check.add_argument("--format", choices=list(FORMATS), default="text",
-                       help="output format (default: text): json (docs/report-format.md), junit (JUnit XML), "
+                       help="output format (default: text): json (one object per design), junit (JUnit XML), "
                        "github (GitHub Actions ::error commands plus the text report), sarif (SARIF 2.1.0)")
     check.add_argument("--output", metavar="OUT",
                        help="write the chosen format to OUT (atomically, at the end; never one of the "
@@ -223,6 +223,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.counterexample:
         problem = None if len(inputs) == 1 and len(items) == 1 else "takes exactly one design file"
         problem = problem or output_problem(args.counterexample, inputs=inputs)
+        outputs = [args.output] if args.output else []
+        if not problem and os.path.abspath(args.counterexample) in {
+            os.path.abspath(path) for path in [*outputs, *(path for _, path in extra)]
+        }:
+            problem = f"{args.counterexample}: this file is already an output of the run"
         if problem:
             sys.stderr.write(f"ppc-verify check: --counterexample {problem}\n")
             return EXIT_INVALID

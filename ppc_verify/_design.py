@@ -343,6 +343,13 @@ class Design(_Model):
     certificate: CertificateRecord | None = None
     _resolved: _Derived = PrivateAttr(default_factory=lambda: _Derived())
 
+    @model_validator(mode="before")
+    @classmethod
+    def _plain(cls, data: Any) -> Any:
+        # numpy integers and arrays anywhere (agents, edges, seed): the public model_validate
+        # takes what design_from_data takes (see docs/api.md, "Numbers from Python and numpy")
+        return plain_data(data)
+
     @model_validator(mode="after")
     def _consistent(self, info: ValidationInfo) -> Design:
         base = (info.context or {}).get("base_dir") if info is not None else None

@@ -232,7 +232,8 @@ class SimulationResult:
         lines = [
             f"simulation: {self.status} ({self.jacobian} J, horizon {self.horizon:g} s)",
             f"  {self.message}",
-            f"  max |ŷ| = {self.max_abs_yhat:.6g}, max |ẑ| = {self.max_abs_zhat:.6g}",
+            f"  max |ŷ| = {self.max_abs_yhat:.6g}, max |ẑ| = {self.max_abs_zhat:.6g}"
+            if self.t_final > 0 else "  max |ŷ|, max |ẑ|: none (the run did not start)",
             self._spread_line("x", self.initial_spread_x, self.spread_x),
             self._spread_line("v", self.initial_spread_v, self.spread_v),
             f"  integrator: {s.method}, {s.steps} steps, {s.nfev} evaluations, {s.segments} segments, "
@@ -299,8 +300,11 @@ class ValidationOutcome:
     results: tuple[SimulationResult, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
+        """The report's ``simulation`` object; no maxima (``null``) when no run got past t = 0."""
+        started = not self.results or any(r.t_final > 0 for r in self.results)
+        my, mz = (self.max_abs_yhat, self.max_abs_zhat) if started else (None, None)
         return {
-            "status": self.status, "max_abs_yhat": self.max_abs_yhat, "max_abs_zhat": self.max_abs_zhat,
+            "status": self.status, "max_abs_yhat": my, "max_abs_zhat": mz,
             "t_event": self.t_event, "edge": self.edge, "which": self.which, "runs": self.runs,
             "message": self.message,
         }
@@ -310,22 +314,30 @@ class ValidationOutcome:
 # Performance functions, evaluated numerically
 
 
+def _float_of(value: Any, path: str) -> float:
+    """``float(value)``, or an :class:`InputError` at ``path`` when it is beyond the float range."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError("too large for a float (the simulation computes in floats)", path=path) from None
+
+
 class _FunnelTable:
     """The distinct ρ of one of y/z; ``values(t)`` gives them all (exponentials vectorized)."""
 
     def __init__(self, funcs: list[PerformanceFunction]) -> None:
-        exps = [f.spec for f in funcs if isinstance(f.spec, ExponentialPerformance)]
+        exps = [(f.path, f.spec) for f in funcs if isinstance(f.spec, ExponentialPerformance)]
         self.n_exp = len(exps)
-        self.r0 = np.array([float(s.rho0) for s in exps])
-        self.ri = np.array([float(s.rho_inf) for s in exps])
-        self.rate = np.array([float(s.rate) for s in exps])
+        self.r0 = np.array([_float_of(s.rho0, f"{p}.rho0") for p, s in exps])
+        self.ri = np.array([_float_of(s.rho_inf, f"{p}.rho_inf") for p, s in exps])
+        self.rate = np.array([_float_of(s.rate, f"{p}.rate") for p, s in exps])
         self.exprs: list[tuple[str, Callable[[float], Any]]] = []
         for f in funcs:
             if not isinstance(f.spec, ExponentialPerformance):
                 self.exprs.append((f.path, _lambdify(f)))
         self.paths = [f.path for f in funcs if isinstance(f.spec, ExponentialPerformance)]
         self.paths += [p for p, _ in self.exprs]
-        self._params = [(float(s.rho0 - s.rho_inf), float(s.rho_inf), -float(s.rate)) for s in exps]
+        self._params = [(float(a - b), float(b), -float(g)) for a, b, g in zip(self.r0, self.ri, self.rate, strict=True)]
         self._scalar = not self.exprs and self.n_exp <= 8
 
     def values(self, t: float) -> np.ndarray:
@@ -639,7 +651,10 @@ class _Model:
 
 def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     try:
-        arr = np.array([[float(c) for c in (v if isinstance(v, tuple | list) else (v,))] for v in values])
+        path = f"initial_state.{label}"
+        arr = np.array([[_float_of(c, path) for c in (v if isinstance(v, tuple | list) else (v,))] for v in values])
+    except InputError:
+        raise
     except (TypeError, ValueError) as exc:
         raise InputError(f"initial_state.{label}: {exc}", path=f"initial_state.{label}") from None
     if arr.shape != (n, d):
@@ -651,11 +666,20 @@ def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
     return arr
 
 
-def _array_rows(a: np.ndarray, n: int, d: int, label: str) -> np.ndarray:
-    if a.size != n * d:
-        raise InputError(f"expected {n} agents × {d} coordinates, got an array of shape {a.shape}",
-                         path=f"initial_state.{label}")
-    return np.asarray(a, dtype=float).reshape(n, d)
+def _array_rows(values: np.ndarray, n: int, d: int, label: str) -> np.ndarray:
+    """A numpy state of shape ``(n, d)``, or ``(n,)`` when ``d == 1``; never reshaped from
+    another shape (a transposed ``(d, n)`` array would mix agents and coordinates)."""
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InputError(f"initial_state.{label}: {exc}", path=f"initial_state.{label}") from None
+    if d == 1 and arr.shape == (n,):
+        arr = arr.reshape(n, 1)
+    if arr.shape != (n, d):
+        raise InputError(
+            f"expected {n} agents × {d} coordinates, got shape {arr.shape}", path=f"initial_state.{label}"
+        )
+    return arr
 
 
 def _initial_arrays(design: Design, initial_state: Any) -> tuple[np.ndarray, np.ndarray, StateValues | None]:
@@ -789,7 +813,7 @@ def simulate(
         method, rtol, atol, max_steps, started + wall_time, wall_time, 1.0 - breach_margin,
         dict(solver_options or {}),
     )
-    horizon_f = float(horizon_q)
+    horizon_f = _float_of(horizon_q, "simulation.horizon")
     run = _Run(model, keep=keep_trajectories, output_dt=horizon_f / (output_points - 1))
     signal = signal_of(design)
     estimate = _segment_estimate(signal, horizon_q)
@@ -860,7 +884,8 @@ def resolve_settings(
     atol = float(getattr(settings, "atol", DEFAULT_ATOL) if atol is None else atol)
     method = str(getattr(settings, "method", "auto") if method is None else method)
     max_steps = int(getattr(settings, "max_steps", DEFAULT_MAX_STEPS) if max_steps is None else max_steps)
-    wall_time = float(getattr(settings, "wall_time", DEFAULT_WALL_TIME) if wall_time is None else wall_time)
+    wall_time = _float_of(getattr(settings, "wall_time", DEFAULT_WALL_TIME) if wall_time is None else wall_time,
+                          "simulation.wall_time")
     if not (0 < rtol < 1 and 0 < atol and math.isfinite(atol)):
         raise InputError("rtol must be in (0, 1) and atol a positive number")
     if max_steps < 1:

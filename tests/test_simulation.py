@@ -440,3 +440,54 @@ def test_plot_simulation(paper: Design, paper_run: SimulationResult, tmp_path: P
                                "z": EXP_Z}, initial_state={"x": [0, 2], "v": [0, 0]})
     r = simulate(breach, keep_trajectories=True)
     plot_simulation(r, breach, tmp_path / "breach.png")
+
+
+def test_a_run_that_never_started_claims_no_maximum() -> None:
+    """Edge [1, 2] starts at ŷ = 10/5 = 2 outside its funnel: the run stops at t = 0 before any
+    step, so the summary must not print "max |ŷ| = 0" (the state at t = 0 has |ŷ| = 2)."""
+    r = simulate(make(initial_state={"x": [10, 0], "v": [0, 0]}))
+    assert r.status == "assumption3-violated" and r.t_final == 0
+    text = r.summary()
+    assert "max |ŷ| = 0," not in text and "the run did not start" in text
+
+
+def test_a_numpy_state_of_another_shape_is_refused_not_reshaped() -> None:
+    """Three agents in the plane: a transposed (d, n) = (2, 3) array must not be read row-major as
+    (3, 2), which would mix agents and coordinates; a wrong length or text is an InputError too."""
+    design = make(agents=3, dimension=2, graphs={"G": [[1, 2], [2, 3]]})
+    x = np.array([[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]])
+    v = np.zeros((3, 2))
+    assert simulate(design, initial_state=(x, v), horizon=0.1).status == "ok"
+    for bad in (x.T, np.zeros(6), np.zeros(3), np.array(["a", "b", "c"])):
+        with pytest.raises(InputError) as info:
+            simulate(design, initial_state=(bad, v), horizon=0.1)
+        assert info.value.problems[0].path == "initial_state.x"
+    assert simulate(make(), initial_state=(np.array([0.0, 0.3]), np.zeros(2)), horizon=0.1).status == "ok"
+
+
+def test_a_validation_that_never_started_reports_no_maxima() -> None:
+    """The check report's simulation object: |ŷ| = 2 at t = 0, so "max |ŷ| = 0" would be false."""
+    outcome = validate(make(initial_state={"x": [10, 0], "v": [0, 0]}))
+    assert outcome.status == "assumption3-violated"
+    data = outcome.to_json()
+    assert data["max_abs_yhat"] is None and data["max_abs_zhat"] is None
+    started = validate(make(initial_state={"x": [0, 0.3], "v": [0, 0]}), horizon=0.2).to_json()
+    assert started["max_abs_yhat"] is not None and started["max_abs_yhat"] >= 0.3 / 5 - 1e-12
+
+
+def test_a_state_beyond_the_float_range_is_an_input_error() -> None:
+    """1e400 is an exact number of the design, but no float: one InputError naming the path."""
+    design = make(initial_state={"x": ["1e400", 0], "v": [0, 0]})
+    with pytest.raises(InputError) as info:
+        simulate(design)
+    assert info.value.problems[0].path == "initial_state.x"
+    assert info.value.problems[0].message.startswith("too large for a float")
+    for field, path in ((("simulation", "horizon"), "simulation.horizon"),
+                        (("simulation", "wall_time"), "simulation.wall_time"),
+                        (("performance", "y"), "performance.y.rho0")):
+        data: dict[str, Any] = {"initial_state": {"x": [0, 0.1], "v": [0, 0]}}
+        value: Any = "1e400" if field[0] == "simulation" else {**EXP_Y, "rho0": "1e400"}
+        data[field[0]] = {field[1]: value} if field[0] == "simulation" else {"y": value, "z": EXP_Z}
+        with pytest.raises(InputError) as info:
+            simulate(make(**data))
+        assert [p.path for p in info.value.problems] == [path]
