@@ -337,7 +337,9 @@ class _FunnelTable:
                 self.exprs.append((f.path, _lambdify(f)))
         self.paths = [f.path for f in funcs if isinstance(f.spec, ExponentialPerformance)]
         self.paths += [p for p, _ in self.exprs]
-        self._params = [(float(a - b), float(b), -float(g)) for a, b, g in zip(self.r0, self.ri, self.rate, strict=True)]
+        self._params = [
+            (float(a - b), float(b), -float(g)) for a, b, g in zip(self.r0, self.ri, self.rate, strict=True)
+        ]
         self._scalar = not self.exprs and self.n_exp <= 8
 
     def values(self, t: float) -> np.ndarray:
