@@ -297,7 +297,12 @@ def _read_edge_file(spec: EdgeFile, base_dir: Path | None, path: str) -> np.ndar
 def edge_array(spec: Any, base_dir: Path | None, path: str) -> np.ndarray:
     """The (M, 2) int64 edges of one graph form (refusing more than MAX_EDGES before building)."""
     if isinstance(spec, list):
-        return np.asarray(spec, dtype=np.int64).reshape(-1, 2)
+        try:
+            return np.asarray(spec, dtype=np.int64).reshape(-1, 2)
+        except OverflowError:  # a node number beyond int64: outside 1..agents in any case
+            k, node = next((k, node) for k, edge in enumerate(spec) for node in edge if not -2**63 <= node < 2**63)
+            shown = str(node) if len(str(node)) <= 24 else f"{str(node)[:20]}… ({len(str(node))} digits)"
+            raise InputError(Problem(f"{path}[{k}]", f"node {shown} is outside 1..agents")) from None
     if isinstance(spec, EdgeFile):
         return _read_edge_file(spec, base_dir, path)
     try:

@@ -41,7 +41,7 @@ from ._design import Design, ExponentialPerformance, InitialState
 from ._errors import InputError
 from ._graphs import first_occurrences, union_keys
 from ._initial import StateValues
-from ._kernels import compiled_closed_loop, use_compiled
+from ._kernels import COMPILE_MIN_SIZE, compiled_closed_loop, use_compiled
 from ._numbers import format_exact
 from ._performance import PerformanceFunction, edge_function_codes, rho_at_zero_exceeds
 from ._sampling import sample_initial_states
@@ -547,6 +547,11 @@ class _Model:
         """Raw ŷ, ẑ (shape (M, d), union orientation) at one state."""
         yhat, zhat, _, _ = self._errors(g, t, state)
         return yhat, zhat
+
+    def fused_scan(self, g: _GraphSystem) -> bool:
+        """Whether a step's funnel check is the fused scan (from `COMPILE_MIN_SIZE` elements,
+        whichever evaluates it, so that the compiled kernel and numpy give the same results)."""
+        return max(self.n, len(g.index)) >= COMPILE_MIN_SIZE
 
     def uses_kernel(self, g: _GraphSystem) -> bool:
         """Whether ``g`` is evaluated by the compiled kernels (see ppc_verify._kernels)."""
@@ -1195,8 +1200,9 @@ def _step_segment(
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
         checkpoints_mid = 0.5 * (t_prev + t_new)
         checkpoints = sorted({checkpoints_mid, *run.grid(t_prev, t_new)})
-        if model.uses_kernel(g) and not run.keep:
-            # fused compiled scan (large designs): per-edge maxima from the checked instants
+        if model.fused_scan(g) and not run.keep:
+            # fused scan (large designs, compiled or numpy alike): per-edge maxima from the
+            # checked instants; smaller designs raise them to each step's parabola vertex
             breach_at, t_lo = _scan_step(model, g, dense, checkpoints, t_prev, t_new, s_new, limit, scan_into)
             if breach_at is None:
                 t_prev, s_prev = t_new, s_new

@@ -248,8 +248,9 @@ def test_counterexample_for_a_margin_outside_the_closed_form() -> None:
     assert mp.quad(minus_m, [0, tb]) >= mp.mpf("0.05")  # delta * rho_y(0) = 0.01 * 5
 
 
-def test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_numpy() -> None:
-    """The paper's example fails F1 with a proven bound; the whole run stays in arb and Fraction."""
+def test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_scipy() -> None:
+    """The paper's example fails F1 with a proven bound; the whole run stays in arb and Fraction
+    (numpy is loaded with the design model, which keeps edges as arrays)."""
     import subprocess
     import sys
 
@@ -257,7 +258,7 @@ def test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_numpy() -> None:
         "import sys\n"
         "from ppc_verify._cli import main\n"
         f"exit_code = main(['check', '--no-simulate', {str(EXAMPLE)!r}])\n"
-        "loaded = [m for m in ('sympy', 'numpy', 'scipy') if m in sys.modules]\n"
+        "loaded = [m for m in ('sympy', 'scipy') if m in sys.modules]\n"
         "assert exit_code == 1 and not loaded, (exit_code, loaded)\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)

@@ -339,3 +339,14 @@ def test_union_switches_from_small_to_large_graphs() -> None:
     assert joint_connectivity(d).holds
     d = design_from_data(data(n, {"A": halves, "B": {"complete": 59}}))
     assert not joint_connectivity(d).holds
+
+
+@pytest.mark.parametrize("node", [10**30, -(10**30), 2**63])
+def test_a_listed_node_beyond_int64_is_an_input_error(node: int) -> None:
+    """Found by fuzzing: a node number that does not fit in int64 (once an OverflowError)."""
+    data = json.loads(EXAMPLE.read_text())
+    data["graphs"]["G2"] = [[node, 3], [4, 5]]
+    with pytest.raises(InputError) as info:
+        design_from_data(data)
+    assert [p.path for p in info.value.problems] == ["graphs.G2[0]"]
+    assert "is outside 1..agents" in info.value.problems[0].message

@@ -475,13 +475,13 @@ def test_a_validation_that_never_started_reports_no_maxima() -> None:
     assert started["max_abs_yhat"] is not None and started["max_abs_yhat"] >= 0.3 / 5 - 1e-12
 
 
-def test_a_state_beyond_the_float_range_is_an_input_error() -> None:
-    """1e400 is an exact number of the design, but no float: one InputError naming the path."""
+def test_a_number_beyond_the_float_range_is_an_input_error_or_decided_exactly() -> None:
+    """1e400 is an exact number of the design, but no float. In the initial state, Assumption 3
+    at t = 0 is decided from the exact numbers (|ŷ| = 1e400/ρ(0) ≥ 1: violated, never a crash);
+    in a setting the simulation needs as a float, one InputError naming the path."""
     design = make(initial_state={"x": ["1e400", 0], "v": [0, 0]})
-    with pytest.raises(InputError) as info:
-        simulate(design)
-    assert info.value.problems[0].path == "initial_state.x"
-    assert info.value.problems[0].message.startswith("too large for a float")
+    result = simulate(design)
+    assert result.status == "assumption3-violated" and result.edge == [1, 2] and result.which == "y"
     for field, path in ((("simulation", "horizon"), "simulation.horizon"),
                         (("simulation", "wall_time"), "simulation.wall_time"),
                         (("performance", "y"), "performance.y.rho0")):
