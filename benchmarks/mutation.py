@@ -53,12 +53,13 @@ ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/_conditions.py", "ppc_verify/_check.py", "ppc_verify/_topology.py"
 PF = "ppc_verify/_performance.py"
 AL, IV, SIM = "ppc_verify/_alpha.py", "ppc_verify/_interval.py", "ppc_verify/_simulation.py"
+AB = "ppc_verify/_alpha_bar.py"
 BOUNDS = "bounds-engine"
 
 MUTANTS: tuple[Mutant, ...] = (
     # --- the audit's list ------------------------------------------------------------------------
     Mutant("alpha-default-function-only", PF,
-           "result[pair] = overrides.get(pair, default)", "result[pair] = default", (VP, CASES)),
+           "codes[hit] = np.asarray(positions, dtype=np.intp)[order][at[hit]]", "codes[hit] = 0", (VP, CASES)),
     Mutant("alpha-first-function-only", CK,
            "result[which] = combine_max(bars) if len(bars) > 1 else bars[0]", "result[which] = bars[0]",
            (VP, CASES)),
@@ -84,10 +85,11 @@ MUTANTS: tuple[Mutant, ...] = (
            "DEFAULT_BREACH_MARGIN = 1e-6", "DEFAULT_BREACH_MARGIN = 1e-4",
            ("tests/test_simulation_near_miss.py",)),
     Mutant("a2-over-all-declared-graphs", TP,
-           "union: set[frozenset[int]] = set().union(*(edges[s.graph] for s in cycle))",
-           "union: set[frozenset[int]] = set().union(*edges.values())", (TOPO, VP)),
+           "period_graphs = list(dict.fromkeys(s.graph for s in cycle))",
+           "period_graphs = list(edges)", (TOPO, VP)),
     Mutant("a3-skips-zhat-at-t0", CK,
-           'for which, rows in (("y", xs), ("z", vs)):', 'for which, rows in (("y", xs),):', (VP,)),
+           'for which in ("y", "z"):\n        funcs, codes = edge_function_codes(design, which, edges)',
+           'for which in ("y",):\n        funcs, codes = edge_function_codes(design, which, edges)', (VP,)),
     Mutant("claim-compared-as-float", CK,
            "elif bar.upper_bound <= claimed:", "elif float(bar.upper_bound) <= float(claimed):",
            (VP,)),
@@ -155,10 +157,12 @@ MUTANTS: tuple[Mutant, ...] = (
            (VP, CASES)),
     # --- topology ------------------------------------------------------------------------------
     Mutant("connected-strictly-fewer-than-one", TP,
-           "    return uf.components <= 1\n", "    return uf.components < 1\n", (TOPO,)),
+           "    return _component_count(agents, [edges]) <= 1\n", "    return _component_count(agents, [edges]) < 1\n",
+           (TOPO,)),
     Mutant("union-find-counts-cycle-edges", TP,
-           "            if ri != rj:\n                self.parent[ri] = rj\n                self.components -= 1",
-           "            self.parent[ri] = rj\n            self.components -= 1", (TOPO,)),
+           "                if ri != rj:\n                    self.parent[ri] = rj\n"
+           "                    self.components -= 1",
+           "                self.parent[ri] = rj\n                self.components -= 1", (TOPO,)),
     Mutant("tail-checks-the-first-graph", TP,
            "if not is_connected(n, edges[tail.graph]):", "if not is_connected(n, edges[cycle[0].graph]):",
            (TOPO,)),
@@ -176,12 +180,12 @@ MUTANTS: tuple[Mutant, ...] = (
            "                if previous != seg.graph:\n                    instants.append(t)",
            "                instants.append(t)", (TOPO,)),
     # --- ᾱ ---------------------------------------------------------------------------------------
-    Mutant("closed-form-divides-by-rho-inf", AL,
+    Mutant("closed-form-divides-by-rho-inf", AB,
            "at_zero = g * a / r0", "at_zero = g * a / ri", (ALPHA, COND)),
-    Mutant("combine-max-takes-min-upper", AL,
+    Mutant("combine-max-takes-min-upper", AB,
            "upper = max(u for u in uppers if u is not None)",
            "upper = min(u for u in uppers if u is not None)", (ALPHA, VP)),
-    Mutant("compare-parts-any-below", AL,
+    Mutant("compare-parts-any-below", AB,
            "            if 1 in signs:\n                return 1",
            "            if -1 in signs:\n                return -1", (ALPHA, VP)),
 )
