@@ -21,6 +21,7 @@ from xml.etree import ElementTree
 
 import pytest
 
+from ppc_verify._check import DESIGN_BUDGET_FACTOR
 from ppc_verify._cli import main
 
 from .conftest import COMPATIBLE, ROOT
@@ -28,8 +29,12 @@ from .conftest import COMPATIBLE, ROOT
 CORPUS = Path(__file__).resolve().parent / "adversarial"
 CASE_DIRS = sorted(p for p in CORPUS.iterdir() if p.is_dir())
 VERDICT = {0: "pass", 1: "fail", 2: "error"}
-SECONDS_PER_INPUT = 15.0
-"""Wall-time ceiling for one input (the symbolic budget is 10 s per function by default; CI slack)."""
+DEFAULT_BUDGET = 10.0
+"""``--budget``'s default, seconds of symbolic and interval work per performance function."""
+SECONDS_PER_INPUT = (DESIGN_BUDGET_FACTOR + 1) * DEFAULT_BUDGET + 15.0
+"""Wall-time ceiling for one input, derived from the budgets it may legitimately use: ᾱ's budget
+per design (``DESIGN_BUDGET_FACTOR`` × the budget), F1's (one budget), and 15 s for start-up and
+the rest on a loaded CI machine. Past it the input is a hang."""
 
 
 def run_main(argv: list[str]) -> tuple[int, str, str]:

@@ -577,17 +577,6 @@ def test_repair_certifies_and_changes_only_free_gains(
 # --------------------------------------------------------------------------- end to end, with the real ᾱ
 
 
-def _real_alpha_available() -> bool:
-    try:
-        from ppc_verify._check import design_alpha_bars
-
-        design_alpha_bars(load_design(EXAMPLE))
-    except Exception:
-        return False
-    return True
-
-
-needs_alpha = pytest.mark.skipif(not _real_alpha_available(), reason="ppc_verify._alpha is not usable yet")
 
 
 COMPATIBLE = EXAMPLE.with_name("hou-cheng-2024-compatible.json")
@@ -599,7 +588,6 @@ def compatible() -> Design:
     return load_design(COMPATIBLE)
 
 
-@needs_alpha
 def test_end_to_end_synthesized_design_passes_check(bare: Design, compatible: Design) -> None:
     import ppc_verify
 
@@ -619,7 +607,6 @@ def test_end_to_end_synthesized_design_passes_check(bare: Design, compatible: De
     assert report.verdict == "pass", report.failures
 
 
-@needs_alpha
 @pytest.mark.parametrize("objective", ["max-margin", "min-phi", "repair"])
 def test_end_to_end_every_objective(compatible: Design, objective: str) -> None:
     import ppc_verify
