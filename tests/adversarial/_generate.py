@@ -1,8 +1,8 @@
 """Generator of the adversarial corpus (the data directories beside it are what the tests read).
 
 Run ``python tests/adversarial/_generate.py`` to rewrite every case directory. Each expected exit
-code is derived from the documentation in docs/ (§1 usable ρ, Theorem 1, Assumptions 2-3; §3 file format; §4 exit
-codes), not recorded from the tool; the ``note`` of each case says why.
+code is derived from docs/ (theory.md: usable ρ, Theorem 1, Assumptions 2-3; design-format.md: the
+file format; cli.md: exit codes), not recorded from the tool; the ``note`` of each case says why.
 """
 
 from __future__ import annotations
