@@ -22,7 +22,6 @@ __all__ = [
     "edge_function_codes",
     "rho_zero_enclosure",
     "distinct_functions",
-    "edge_functions",
     "rho_at_zero_exceeds",
 ]
 
@@ -61,28 +60,6 @@ class PerformanceFunction:
         from ._closed_forms import value_at_zero
 
         return value_at_zero(self.spec.expr)
-
-
-def edge_functions(
-    design: Design, which: Literal["y", "z"], graphs: Collection[str] | None = None
-) -> dict[frozenset[int], PerformanceFunction]:
-    """The ρ of every edge of the named graphs (all declared graphs when None): the default
-    function or the edge's override."""
-    default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
-    overrides: dict[frozenset[int], PerformanceFunction] = {}
-    for key, override in design.performance.edges.items():
-        spec = getattr(override, which)
-        pair = parse_edge_key(key)
-        if spec is not None and pair is not None:
-            overrides[pair] = PerformanceFunction(spec, f"performance.edges.{key}.{which}")
-    result: dict[frozenset[int], PerformanceFunction] = {}
-    for name in design.graphs:
-        if graphs is not None and name not in graphs:
-            continue
-        for i, j in design.graph_edges(name).tolist():
-            pair = frozenset((i, j))
-            result[pair] = overrides.get(pair, default)
-    return result
 
 
 def distinct_functions(
