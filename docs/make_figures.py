@@ -12,24 +12,22 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ppc_verify._design import Design, load_design  # noqa: E402
-from ppc_verify._plot import plot_simulation  # noqa: E402
-from ppc_verify._simulation import simulate  # noqa: E402
+import ppc_verify as pv  # noqa: E402
 
 OUT = ROOT / "docs" / "figures"
 
 
 def main() -> int:
     OUT.mkdir(parents=True, exist_ok=True)
-    design = load_design(ROOT / "examples" / "hou-cheng-2024.json")
-    result = simulate(design, keep_trajectories=True)
-    plot_simulation(result, design, OUT / "paper-fig2-relative.png", panels="relative")
-    plot_simulation(result, design, OUT / "paper-fig3-states.png", panels="states")
+    design = pv.load_design(ROOT / "examples" / "hou-cheng-2024.json")
+    result = pv.simulate(design, keep_trajectories=True)
+    pv.plot_simulation(result, design, OUT / "paper-fig2-relative.png", panels="relative")
+    pv.plot_simulation(result, design, OUT / "paper-fig3-states.png", panels="states")
     print(f"paper convention: {result.message}")
     data = design.model_dump(mode="json", by_alias=True, exclude_none=True)
-    chain = Design.model_validate({**data, "jacobian": "chain-rule"})
-    chained = simulate(chain, keep_trajectories=True)
-    plot_simulation(chained, chain, OUT / "chain-rule.png")
+    chain = pv.Design.model_validate({**data, "jacobian": "chain-rule"})
+    chained = pv.simulate(chain, keep_trajectories=True)
+    pv.plot_simulation(chained, chain, OUT / "chain-rule.png")
     print(f"chain-rule convention: {chained.message}")
     counterexample_figures(design)
     for path in sorted(OUT.glob("*.png")):
@@ -37,21 +35,19 @@ def main() -> int:
     return 0
 
 
-def counterexample_figures(design: Design) -> None:
+def counterexample_figures(design: pv.Design) -> None:
     """The paper's counterexample (F1 fails at t = 0), the compatible variant, and both margins."""
-    from ppc_verify._compatibility import compatibility
-    from ppc_verify._counterexample import construct
-    from ppc_verify._topology import signal_of
-
-    signal = signal_of(design)
-    built = construct(design, compatibility(design, signal=signal), signal)
-    assert built is not None
-    breach = simulate(built.design, horizon=built.horizon, keep_trajectories=True)
-    plot_simulation(breach, built.design, OUT / "counterexample.png", panels="relative")
+    report = pv.check(design, simulate=False)
+    found = report.compatibility.counterexample if report.compatibility is not None else None
+    assert found is not None
+    data = design.model_dump(mode="json", by_alias=True, exclude_none=True)
+    built = pv.Design.model_validate({**data, "initial_state": found.initial_state})
+    breach = pv.simulate(built, horizon="1/10", keep_trajectories=True)  # the first dwell segment
+    pv.plot_simulation(breach, built, OUT / "counterexample.png", panels="relative")
     print(f"counterexample: {breach.message}")
-    compatible = load_design(ROOT / "examples" / "hou-cheng-2024-compatible.json")
-    result = simulate(compatible, keep_trajectories=True)
-    plot_simulation(result, compatible, OUT / "compatible-fig2-relative.png", panels="relative")
+    compatible = pv.load_design(ROOT / "examples" / "hou-cheng-2024-compatible.json")
+    result = pv.simulate(compatible, keep_trajectories=True)
+    pv.plot_simulation(result, compatible, OUT / "compatible-fig2-relative.png", panels="relative")
     print(f"compatible variant: {result.message}")
     margin_figure()
 

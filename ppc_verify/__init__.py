@@ -37,9 +37,11 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._extremum import Extremum as Extremum
     from ._extremum import extremum as extremum
     from ._extremum import f1_infimum as f1_infimum
+    from ._extremum import nonpositive_set as nonpositive_set
     from ._falsify import FalsifyResult as FalsifyResult
     from ._falsify import falsify as falsify
     from ._falsify import find_region as find_region
+    from ._plot import plot_simulation as plot_simulation
     from ._report import CheckReport as CheckReport
     from ._report import CompatibilityReport as CompatibilityReport
     from ._simulation import SimulationResult as SimulationResult
@@ -64,6 +66,9 @@ _LAZY = {
     "Extremum": ("._extremum", "Extremum"),
     "extremum": ("._extremum", "extremum"),
     "f1_infimum": ("._extremum", "f1_infimum"),
+    "nonpositive_set": ("._extremum", "nonpositive_set"),
+    # matplotlib loads only when a plot is drawn
+    "plot_simulation": ("._plot", "plot_simulation"),
     "Certificate": ("._synthesis", "Certificate"),
     "synthesize": ("._synthesis", "synthesize"),
     "Synthesis": ("._synthesis_search", "Synthesis"),
@@ -116,6 +121,8 @@ __all__ = [
     "extremum",
     "f1_infimum",
     "load_design",
+    "nonpositive_set",
+    "plot_simulation",
     "simulate",
     "simulate_batch",
     "synthesize",

@@ -30,6 +30,9 @@ def test_api_names() -> None:
     bound = pv.alpha_bar("4.9*exp(-1.5*t) + 0.1")
     assert isinstance(bound, pv.AlphaBar)
     assert bound.sup == "147/100" and bound.upper_bound == Fraction(147, 100)
+    # every name of __all__ resolves (the docs import only these)
+    assert all(getattr(pv, name) is not None for name in pv.__all__)
+    assert {"plot_simulation", "nonpositive_set"} <= set(pv.__all__)
 
 
 def test_model_validate_reads_decimals_exactly() -> None:
