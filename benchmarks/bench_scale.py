@@ -114,10 +114,10 @@ def compare(n: int, folder: Path, repeat: int) -> None:
 
 PREPARE = r"""
 import json, sys, time
-from ppc_verify._design import load_design
-from ppc_verify._topology import joint_connectivity
-from ppc_verify._check import assumption3_initial
-from ppc_verify._sampling import sample_initial_states
+from ppc_verify.design._model import load_design
+from ppc_verify.theorem._topology import joint_connectivity
+from ppc_verify.verdict._check import assumption3_initial
+from ppc_verify.simulation._sampling import sample_initial_states
 out = {}
 t = time.perf_counter(); d = load_design(sys.argv[1]); out["load"] = time.perf_counter() - t
 t = time.perf_counter(); assert joint_connectivity(d).holds; out["A2"] = time.perf_counter() - t
@@ -169,8 +169,8 @@ def check_million() -> None:
 BANDWIDTH = r"""
 import json, sys, time
 import numpy as np
-from ppc_verify._design import load_design
-from ppc_verify._simulation import _Model
+from ppc_verify.design._model import load_design
+from ppc_verify.simulation._simulation import _Model
 d = load_design(sys.argv[1])
 values = d.initial_values()
 state = np.concatenate([values.x.ravel(), values.v.ravel()])

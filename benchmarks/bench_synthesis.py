@@ -21,8 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ppc_verify._design import Gains, load_design  # noqa: E402
-from ppc_verify._synthesis import synthesize  # noqa: E402
+from ppc_verify.design._model import Gains, load_design  # noqa: E402
+from ppc_verify.synthesis._synthesis import synthesize  # noqa: E402
 
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
 TARGET_MS = 50.0
@@ -42,7 +42,7 @@ def in_process(runs: int) -> None:
     design = load_design(EXAMPLE)
     bare = design.model_copy(update={"gains": Gains()})
     broken = design.model_copy(update={"gains": design.gains.model_copy(update={"h5": Fraction(7, 5)})})
-    from ppc_verify._check import design_alpha_bars
+    from ppc_verify.verdict._check import design_alpha_bars
 
     alpha = design_alpha_bars(bare)
     print(f"input: {EXAMPLE.name} without gains; alpha from the design; median of {runs} runs after warm-up")
@@ -73,9 +73,9 @@ def _first_call_ms() -> tuple[float, float]:
 import sys, time
 sys.path[:0] = [{str(ROOT)!r}, {str(Path(__file__).parent)!r}]
 from fractions import Fraction
-from ppc_verify._design import Gains, load_design
-from ppc_verify._synthesis import synthesize
-from ppc_verify._alpha import AlphaBar
+from ppc_verify.design._model import Gains, load_design
+from ppc_verify.synthesis._synthesis import synthesize
+from ppc_verify.bounds._alpha import AlphaBar
 d = load_design({str(EXAMPLE)!r}); bare = d.model_copy(update={{'gains': Gains()}})
 a = {{'y': AlphaBar.from_rational(Fraction(147, 100)), 'z': AlphaBar.from_rational(Fraction(98, 125))}}
 t0 = time.perf_counter(); import cvxpy; t1 = time.perf_counter()

@@ -17,71 +17,70 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-__version__ = "0.1.0"
-
-from ._design import Design as Design
-from ._design import load_design as load_design
 from ._errors import BudgetExceeded as BudgetExceeded
 from ._errors import ExpressionError as ExpressionError
 from ._errors import InputError as InputError
 from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
+from ._version import __version__ as __version__
+from .design._model import Design as Design
+from .design._model import load_design as load_design
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
-    from ._alpha import AlphaBar as AlphaBar
-    from ._alpha import alpha_bar as alpha_bar
-    from ._check import check as check
-    from ._check import check_file as check_file
-    from ._compatibility import compatibility as compatibility
-    from ._extremum import Extremum as Extremum
-    from ._extremum import extremum as extremum
-    from ._extremum import f1_infimum as f1_infimum
-    from ._extremum import nonpositive_set as nonpositive_set
-    from ._falsify import FalsifyResult as FalsifyResult
-    from ._falsify import falsify as falsify
-    from ._falsify import find_region as find_region
-    from ._plot import plot_simulation as plot_simulation
-    from ._report import CheckReport as CheckReport
-    from ._report import CompatibilityReport as CompatibilityReport
-    from ._simulation import SimulationResult as SimulationResult
-    from ._simulation import ValidationOutcome as ValidationOutcome
-    from ._simulation import simulate as simulate
-    from ._simulation import validate as validate
-    from ._simulation_batch import simulate_batch as simulate_batch
-    from ._synthesis import Certificate as Certificate
-    from ._synthesis import synthesize as synthesize
-    from ._synthesis_search import Synthesis as Synthesis
-    from ._synthesis_search import search as synthesize_validated
+    from .bounds._alpha import AlphaBar as AlphaBar
+    from .bounds._alpha import alpha_bar as alpha_bar
+    from .bounds._extremum import Extremum as Extremum
+    from .bounds._extremum import extremum as extremum
+    from .bounds._extremum import f1_infimum as f1_infimum
+    from .bounds._extremum import nonpositive_set as nonpositive_set
+    from .falsification._search import FalsifyResult as FalsifyResult
+    from .falsification._search import falsify as falsify
+    from .falsification._search import find_region as find_region
+    from .report._check_report import CheckReport as CheckReport
+    from .report._check_report import CompatibilityReport as CompatibilityReport
+    from .report._plot import plot_simulation as plot_simulation
+    from .simulation._batch import simulate_batch as simulate_batch
+    from .simulation._simulation import SimulationResult as SimulationResult
+    from .simulation._simulation import ValidationOutcome as ValidationOutcome
+    from .simulation._simulation import simulate as simulate
+    from .simulation._simulation import validate as validate
+    from .synthesis._search import Synthesis as Synthesis
+    from .synthesis._search import search as synthesize_validated
+    from .synthesis._synthesis import Certificate as Certificate
+    from .synthesis._synthesis import synthesize as synthesize
+    from .theorem._compatibility import compatibility as compatibility
+    from .verdict._check import check as check
+    from .verdict._check import check_file as check_file
 
 _LAZY = {
     # loaded on first use, so that `simulate` does not pay for the ᾱ engine and synthesis
-    "AlphaBar": ("._alpha", "AlphaBar"),
-    "alpha_bar": ("._alpha", "alpha_bar"),
-    "check": ("._check", "check"),
-    "check_file": ("._check", "check_file"),
-    "compatibility": ("._compatibility", "compatibility"),
-    "CheckReport": ("._report", "CheckReport"),
-    "CompatibilityReport": ("._report", "CompatibilityReport"),
-    "Extremum": ("._extremum", "Extremum"),
-    "extremum": ("._extremum", "extremum"),
-    "f1_infimum": ("._extremum", "f1_infimum"),
-    "nonpositive_set": ("._extremum", "nonpositive_set"),
+    "AlphaBar": (".bounds._alpha", "AlphaBar"),
+    "alpha_bar": (".bounds._alpha", "alpha_bar"),
+    "check": (".verdict._check", "check"),
+    "check_file": (".verdict._check", "check_file"),
+    "compatibility": (".theorem._compatibility", "compatibility"),
+    "CheckReport": (".report._check_report", "CheckReport"),
+    "CompatibilityReport": (".report._check_report", "CompatibilityReport"),
+    "Extremum": (".bounds._extremum", "Extremum"),
+    "extremum": (".bounds._extremum", "extremum"),
+    "f1_infimum": (".bounds._extremum", "f1_infimum"),
+    "nonpositive_set": (".bounds._extremum", "nonpositive_set"),
     # matplotlib loads only when a plot is drawn
-    "plot_simulation": ("._plot", "plot_simulation"),
-    "Certificate": ("._synthesis", "Certificate"),
-    "synthesize": ("._synthesis", "synthesize"),
-    "Synthesis": ("._synthesis_search", "Synthesis"),
-    "synthesize_validated": ("._synthesis_search", "search"),
+    "plot_simulation": (".report._plot", "plot_simulation"),
+    "Certificate": (".synthesis._synthesis", "Certificate"),
+    "synthesize": (".synthesis._synthesis", "synthesize"),
+    "Synthesis": (".synthesis._search", "Synthesis"),
+    "synthesize_validated": (".synthesis._search", "search"),
     # numpy/scipy load only when the simulation is used
-    "simulate": ("._simulation", "simulate"),
-    "validate": ("._simulation", "validate"),
-    "SimulationResult": ("._simulation", "SimulationResult"),
-    "ValidationOutcome": ("._simulation", "ValidationOutcome"),
-    "simulate_batch": ("._simulation_batch", "simulate_batch"),
-    "falsify": ("._falsify", "falsify"),
-    "find_region": ("._falsify", "find_region"),
-    "FalsifyResult": ("._falsify", "FalsifyResult"),
+    "simulate": (".simulation._simulation", "simulate"),
+    "validate": (".simulation._simulation", "validate"),
+    "SimulationResult": (".simulation._simulation", "SimulationResult"),
+    "ValidationOutcome": (".simulation._simulation", "ValidationOutcome"),
+    "simulate_batch": (".simulation._batch", "simulate_batch"),
+    "falsify": (".falsification._search", "falsify"),
+    "find_region": (".falsification._search", "find_region"),
+    "FalsifyResult": (".falsification._search", "FalsifyResult"),
 }
 
 

@@ -1,5 +1,5 @@
 """``python -m ppc_verify``."""
 
-from ._cli import console_main
+from .cli._main import console_main
 
 console_main()

@@ -15,15 +15,15 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._alpha import (
+from ppc_verify._budget import Deadline, time_limit
+from ppc_verify._errors import BudgetExceeded
+from ppc_verify.bounds._alpha import (
     AlphaBar,
     alpha_bar,
     alpha_bar_exponential,
     alpha_bar_expression,
     combine_max,
 )
-from ppc_verify._budget import Deadline, time_limit
-from ppc_verify._errors import BudgetExceeded
 
 t = sympy.Symbol("t", real=True, nonnegative=True)
 R = sympy.Rational
@@ -33,7 +33,7 @@ F = Fraction
 def parse(text: str) -> sympy.Expr:
     """The package parser when present; otherwise sympify with decimals read exactly."""
     try:
-        from ppc_verify._expressions import parse_expression
+        from ppc_verify.expressions._parser import parse_expression
     except ImportError:
         return sympy.sympify(text, locals={"t": t}, rational=True)
     return parse_expression(text)
@@ -77,7 +77,7 @@ def test_closed_form_is_fast_and_sympy_free() -> None:
     code = (
         "import sys, time\n"
         "from fractions import Fraction as F\n"
-        "from ppc_verify._alpha import alpha_bar_exponential\n"
+        "from ppc_verify.bounds._alpha import alpha_bar_exponential\n"
         "t0 = time.perf_counter()\n"
         "for _ in range(1000): alpha_bar_exponential(F(5), F(1, 10), F(3, 2))\n"
         "per_call = (time.perf_counter() - t0) / 1000\n"
@@ -464,7 +464,7 @@ def test_claims_1e30_either_side_of_an_irrational_sup(which: str) -> None:
 
 
 def test_c2_c3_thresholds_1e30_either_side_of_sqrt3_over_3() -> None:
-    from ppc_verify._conditions import evaluate_conditions
+    from ppc_verify.theorem._conditions import evaluate_conditions
 
     bar = alpha_bar_expression(ROOT3_3_EXPR, route="symbolic")
     assert bar.exact is not None
@@ -509,7 +509,7 @@ def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fra
 
 def test_unproven_symbolic_candidate_never_decides(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the rigorous route fails, sympy's candidate is not returned as a bound."""
-    from ppc_verify import _alpha
+    from ppc_verify.bounds import _alpha
 
     monkeypatch.setattr(_alpha._Analysis, "numeric", lambda self, *a, **k: "forced failure")
     bar = alpha_bar_expression(parse("2 + sin(t)"))
@@ -532,7 +532,7 @@ def test_rational_funnel_of_the_audit_is_proven_exactly() -> None:
 def test_exponential_family_written_out_is_the_closed_form_without_sympy() -> None:
     code = (
         "import sys\n"
-        "from ppc_verify._alpha import alpha_bar\n"
+        "from ppc_verify.bounds._alpha import alpha_bar\n"
         "b = alpha_bar('(5 - 0.1)*exp(-0.8*t) + 0.1')\n"
         "assert 'sympy' not in sys.modules, 'sympy imported'\n"
         "print(b.sup, b.method)\n"

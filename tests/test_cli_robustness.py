@@ -18,8 +18,8 @@ from typing import Any
 import pytest
 
 from ppc_verify import _atomic
-from ppc_verify._cli import main
-from ppc_verify._inputs import expand_inputs
+from ppc_verify.cli._main import main
+from ppc_verify.verdict._inputs import expand_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
@@ -336,7 +336,7 @@ def test_output_naming_an_input_design_is_refused_before_any_work(
 @pytest.fixture
 def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     """The long work must not start when an output is unusable."""
-    from ppc_verify import _simulation
+    from ppc_verify.simulation import _simulation
 
     def refuse(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("the simulation ran although its output cannot be written")
@@ -391,7 +391,7 @@ def test_simulate_that_never_starts_says_so_and_writes_nothing(
 def test_synthesize_output_is_checked_before_the_solve(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from ppc_verify import _synthesis
+    from ppc_verify.synthesis import _synthesis
 
     def refuse(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("synthesis ran although its output cannot be written")

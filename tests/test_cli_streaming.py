@@ -15,8 +15,8 @@ from typing import Any
 
 import pytest
 
-from ppc_verify._cli import main
-from ppc_verify._inputs import expand_inputs
+from ppc_verify.cli._main import main
+from ppc_verify.verdict._inputs import expand_inputs
 
 from .test_cli_robustness import EXAMPLE, ROOT, design, run, write
 
@@ -72,7 +72,7 @@ def test_stdout_on_a_full_device_is_one_line_and_exit_2(command: list[str]) -> N
 def test_check_prints_each_design_before_checking_the_next(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from ppc_verify import _batch
+    from ppc_verify.verdict import _batch
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
     events: list[str] = []
@@ -102,8 +102,8 @@ def test_check_prints_each_design_before_checking_the_next(
 
 
 def test_streamed_text_equals_the_whole_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from ppc_verify._check import check_files
-    from ppc_verify._reporters import reporter_named
+    from ppc_verify.report._reporters import reporter_named
+    from ppc_verify.verdict._check import check_files
 
     files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=3))),
              str(tmp_path / "missing.json")]
@@ -118,8 +118,8 @@ def test_jobs_keep_the_input_order_although_the_first_design_finishes_last(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The first design waits (in its worker) until every other one has finished."""
-    from ppc_verify import _batch
-    from ppc_verify._batch import check_inputs
+    from ppc_verify.verdict import _batch
+    from ppc_verify.verdict._batch import check_inputs
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(4)]
     finished = tmp_path / "finished.log"
@@ -189,8 +189,8 @@ def test_ctrl_c_with_jobs_and_an_output_file_keeps_the_finished_reports(tmp_path
 
 
 def test_a_worker_that_dies_fails_its_design_closed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from ppc_verify import _batch
-    from ppc_verify._batch import check_inputs
+    from ppc_verify.verdict import _batch
+    from ppc_verify.verdict._batch import check_inputs
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
     real_check = _batch.check_file

@@ -14,10 +14,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import ppc_verify as pv
-from ppc_verify._cli import main
-from ppc_verify._compatibility import compatibility
-from ppc_verify._counterexample import construct
-from ppc_verify._topology import signal_of
+from ppc_verify.cli._main import main
+from ppc_verify.theorem._compatibility import compatibility
+from ppc_verify.theorem._counterexample import construct
+from ppc_verify.theorem._topology import signal_of
 
 from .conftest import COMPATIBLE, EXAMPLE
 
@@ -194,7 +194,7 @@ def test_counterexample_in_two_dimensions_moves_the_first_coordinate() -> None:
 
 def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPatch) -> None:
     # a Piecewise rho_y goes to the branch-and-bound; allowed a single box it cannot decide
-    import ppc_verify._compatibility_bounds as bounds
+    import ppc_verify.theorem._compatibility_bounds as bounds
 
     monkeypatch.setattr(bounds, "MAX_BOXES", 1)
     monkeypatch.setattr(bounds, "decide_by_extremum", lambda m, deadline: None)  # undecided there
@@ -213,7 +213,7 @@ def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPat
 
 def test_closed_form_and_sympy_routes_build_the_same_counterexample(monkeypatch: pytest.MonkeyPatch) -> None:
     """The paper's margin in closed form (arb, no sympy) and through sympy + ArbFunction: one answer."""
-    import ppc_verify._counterexample as cx
+    import ppc_verify.theorem._counterexample as cx
 
     design = pv.load_design(EXAMPLE)
     signal = signal_of(design)
@@ -256,7 +256,7 @@ def test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_scipy() -> None:
 
     code = (
         "import sys\n"
-        "from ppc_verify._cli import main\n"
+        "from ppc_verify.cli._main import main\n"
         f"exit_code = main(['check', '--no-simulate', {str(EXAMPLE)!r}])\n"
         "loaded = [m for m in ('sympy', 'scipy') if m in sys.modules]\n"
         "assert exit_code == 1 and not loaded, (exit_code, loaded)\n"

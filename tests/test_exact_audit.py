@@ -23,7 +23,7 @@ import mpmath
 import pytest
 
 import ppc_verify as pv
-from ppc_verify._conditions import ConditionResult, evaluate_conditions
+from ppc_verify.theorem._conditions import ConditionResult, evaluate_conditions
 
 from .conftest import COMPATIBLE, ROOT
 
@@ -118,7 +118,7 @@ def exact_slack(cid: str, g: dict[str, Fraction]) -> Fraction:
 
 @dataclass(frozen=True)
 class RationalBound:
-    """A ᾱ known exactly as a rational (the :class:`~ppc_verify._conditions.Bound` protocol)."""
+    """A ᾱ known exactly as a rational (the :class:`~ppc_verify.theorem._conditions.Bound` protocol)."""
 
     q: Fraction
 
@@ -178,7 +178,7 @@ def test_slack_from_decimal_text(cid: str, delta: str, tmp_path: Path) -> None:
 @pytest.mark.parametrize("delta", ["1e-17", "-1e-17", "0"])
 def test_slack_by_cli(delta: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Through the command line, the exit code follows the exact sign of the C2 slack."""
-    from ppc_verify._cli import main
+    from ppc_verify.cli._main import main
 
     d = Fraction(delta)
     path = tmp_path / "d.json"
@@ -390,14 +390,14 @@ def test_irrational_claim_just_below_sup(tmp_path: Path) -> None:
 # ---------------------------------------------------------------------------------- static audit
 
 VERDICT_MODULES = [
-    "ppc_verify/_conditions.py",
-    "ppc_verify/_check.py",
+    "ppc_verify/theorem/_conditions.py",
+    "ppc_verify/verdict/_check.py",
     # the other modules a verdict passes through (ᾱ, ρ(0), topology, exact numbers)
-    "ppc_verify/_alpha.py",
-    "ppc_verify/_performance.py",
-    "ppc_verify/_topology.py",
-    "ppc_verify/_numbers.py",
-    "ppc_verify/_interval.py",
+    "ppc_verify/bounds/_alpha.py",
+    "ppc_verify/design/_performance.py",
+    "ppc_verify/theorem/_topology.py",
+    "ppc_verify/design/_numbers.py",
+    "ppc_verify/bounds/_interval.py",
 ]
 FLOAT_FIELDS = {"slack_value", "value", "max_abs_yhat", "max_abs_zhat"}
 """Report fields that hold floats; comparing one with a number in a verdict module is a float verdict."""

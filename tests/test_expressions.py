@@ -12,9 +12,9 @@ import sympy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import ppc_verify._expressions as expressions
+import ppc_verify.expressions._parser as expressions
 from ppc_verify._errors import ExpressionError, InputError
-from ppc_verify._expressions import (
+from ppc_verify.expressions._parser import (
     ALLOWED_CONSTANTS,
     ALLOWED_FUNCTIONS,
     DEFAULT_LIMITS,

@@ -16,10 +16,10 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 import ppc_verify as pv
-from ppc_verify._cli import main
-from ppc_verify._design import design_from_data
-from ppc_verify._robustness import evaluate
-from ppc_verify._search_space import SearchSpace
+from ppc_verify.cli._main import main
+from ppc_verify.design._model import design_from_data
+from ppc_verify.falsification._robustness import evaluate
+from ppc_verify.falsification._search_space import SearchSpace
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"

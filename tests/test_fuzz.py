@@ -37,7 +37,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._cli import main
+from ppc_verify.cli._main import main
 
 from .conftest import EXAMPLE, ROOT
 
@@ -977,7 +977,7 @@ def test_random_bytes(files: DesignFiles, content: bytes, fmt: str) -> None:
 
 def test_harness_catches_escaping_exceptions(monkeypatch: pytest.MonkeyPatch) -> None:
     """``run_cli`` turns an exception escaping ``main`` into a test failure (not a pass)."""
-    import ppc_verify._cli as cli
+    import ppc_verify.cli._main as cli
 
     def boom(args: Any) -> int:
         raise ZeroDivisionError("boom")

@@ -12,7 +12,7 @@ from flint import arb, ctx
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._interval import (
+from ppc_verify.bounds._interval import (
     ArbFunction,
     ExtInterval,
     T,

@@ -10,9 +10,9 @@ import numba  # noqa: F401 - the test extra installs it: these tests must run
 import numpy as np
 import pytest
 
-from ppc_verify._design import Design
-from ppc_verify._kernels import tree_sums
-from ppc_verify._simulation import simulate
+from ppc_verify.design._model import Design
+from ppc_verify.simulation._kernels import tree_sums
+from ppc_verify.simulation._simulation import simulate
 
 from .conftest import EXAMPLE
 

@@ -11,8 +11,8 @@ from typing import Any
 import jsonschema
 import pytest
 
-from ppc_verify._cli import main
-from ppc_verify._sarif import RULES
+from ppc_verify.cli._main import main
+from ppc_verify.report._sarif import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"

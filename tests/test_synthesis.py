@@ -12,12 +12,11 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._alpha import AlphaBar
-from ppc_verify._certificate import CertificateRecord
-from ppc_verify._conditions import evaluate_conditions
-from ppc_verify._design import Design, Gains, design_from_data, load_design
 from ppc_verify._errors import InputError
-from ppc_verify._synthesis import (
+from ppc_verify.bounds._alpha import AlphaBar
+from ppc_verify.design._model import Design, Gains, design_from_data, load_design
+from ppc_verify.synthesis._certificate import CertificateRecord
+from ppc_verify.synthesis._synthesis import (
     Certificate,
     certificate_json,
     parse_bound,
@@ -25,6 +24,7 @@ from ppc_verify._synthesis import (
     render_certificate,
     synthesize,
 )
+from ppc_verify.theorem._conditions import evaluate_conditions
 
 F = Fraction
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024.json"
@@ -375,7 +375,7 @@ def test_infeasible_status_from_the_solver_is_explained(
 
 def test_unverifiable_candidates_are_never_certified(bare: Design, monkeypatch: pytest.MonkeyPatch) -> None:
     # if the exact check rejected every candidate (and the witness), nothing may come out certified
-    import ppc_verify._synthesis as synthesis
+    import ppc_verify.synthesis._synthesis as synthesis
 
     def rejecting(gains, alpha_y, alpha_z):  # type: ignore[no-untyped-def]
         results = evaluate_conditions(gains, alpha_y, alpha_z)
@@ -623,7 +623,7 @@ def test_importing_synthesis_does_not_import_cvxpy() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, ppc_verify._synthesis, ppc_verify._certificate, ppc_verify._design; "
+    code = ("import sys, ppc_verify.synthesis._synthesis, ppc_verify.synthesis._certificate, ppc_verify.design._model; "
             "print('cvxpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parent.parent)
@@ -710,7 +710,7 @@ def test_infeasibility_is_proven_by_an_exact_farkas_certificate(bare: Design) ->
 
 
 def test_proof_uses_lower_bounds_of_alpha() -> None:
-    from ppc_verify._posynomials import prove_infeasible
+    from ppc_verify.synthesis._posynomials import prove_infeasible
 
     box = {"h5": (F(1), F(2)), "h4": (F(1, 2), F(1)), "h6": (F(10), F(20))}
     const = {"phi": F(1), "d": F(1), "h1": F(100), "a2": F(1, 100), "a4": F(1, 100)}

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from ppc_verify._cli import build_parser, main
-from ppc_verify._completion import completion_script
-from ppc_verify._terminal import colour_enabled, progress_enabled
+from ppc_verify.cli._completion import completion_script
+from ppc_verify.cli._main import build_parser, main
+from ppc_verify.cli._terminal import colour_enabled, progress_enabled
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = "examples/hou-cheng-2024-compatible.json"
@@ -109,7 +109,7 @@ def test_verbose_prints_routes_and_timings(at_root: None, capsys: pytest.Capture
 def _on_a_pty(args: list[str], env: dict[str, str]) -> tuple[int, str]:
     """Run the CLI with stderr on a pseudo-terminal; returns the exit code and what it drew."""
     master, slave = pty.openpty()
-    code = "import sys; from ppc_verify._cli import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from ppc_verify.cli._main import main; sys.exit(main(sys.argv[1:]))"
     process = subprocess.Popen([sys.executable, "-c", code, *args], cwd=ROOT, stdout=subprocess.DEVNULL,
                                stderr=slave, env=env)
     os.close(slave)

@@ -7,8 +7,8 @@ import json
 from fractions import Fraction
 from typing import Any
 
-from ppc_verify._design import Design
-from ppc_verify._topology import (
+from ppc_verify.design._model import Design
+from ppc_verify.theorem._topology import (
     _greedy_periodic,
     edge_sets,
     is_connected,
@@ -126,7 +126,7 @@ def test_assumption2_uses_only_the_graphs_the_signal_reaches() -> None:
 
 def _edges(d: Design) -> Any:
     """The graphs' edges in the form joint_connectivity hands to the greedy runs."""
-    import ppc_verify._topology as topology
+    import ppc_verify.theorem._topology as topology
 
     return getattr(topology, "edge_arrays", edge_sets)(d)
 

@@ -1,0 +1,338 @@
+"""Reporters: turn check reports into text a person reads or JSON a machine reads."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import ClassVar
+
+from ._check_report import CheckReport
+
+__all__ = [
+    "GitHubReporter",
+    "JUnitReporter",
+    "JsonReporter",
+    "Reporter",
+    "TextReporter",
+    "design_title",
+    "failed_ids",
+    "reporter_named",
+    "summary_line",
+]
+
+
+def design_title(r: CheckReport) -> str:
+    """What a report is called: the design's ``name``, else its file's name."""
+    return r.name or (Path(r.file).name if r.file else "(unnamed design)")
+
+
+class Reporter:
+    """Base class: ``render`` returns the whole output for a list of reports.
+
+    A reporter whose format can be written one design at a time (``streams``) builds
+    ``render`` from ``render_item`` (the text of the ``index``-th report, written as soon as it
+    is known) and ``render_end`` (what follows the last one), so a streamed run prints exactly
+    what ``render`` returns.
+    """
+
+    name: ClassVar[str] = ""
+    streams: ClassVar[bool] = False
+
+    def __init__(self, *, ascii_only: bool = False) -> None:
+        self.ascii_only = ascii_only
+
+    def render(self, reports: list[CheckReport]) -> str:
+        if not self.streams:
+            raise NotImplementedError
+        items = "".join(self.render_item(r, k) for k, r in enumerate(reports))
+        return items + self.render_end(reports)
+
+    def render_item(self, report: CheckReport, index: int) -> str:
+        raise NotImplementedError
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        """After the last report; ``unchecked`` designs were not reached (an interrupted run)."""
+        raise NotImplementedError
+
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+_NOT_XML = re.compile(r"[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters (newlines included) shown as escapes, so data from a
+    design file can never start a new output line (e.g. a forged ``::error::`` command)."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
+
+
+def xml_safe(text: str) -> str:
+    """``text`` without the characters XML 1.0 cannot carry, shown as escapes instead."""
+    return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", text)
+
+
+def _mark(ok: bool | None, ascii_only: bool) -> str:
+    if ok is None:
+        return "-"
+    if ascii_only:
+        return "ok" if ok else "XX"
+    return "✓" if ok else "✗"
+
+
+class TextReporter(Reporter):
+    """One block per design: ᾱ with its method, one line per condition, assumptions, verdict."""
+
+    name = "text"
+    streams = True
+
+    def render_item(self, report: CheckReport, index: int) -> str:
+        return ("\n" if index else "") + self.render_one(report) + "\n"
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        if len(reports) > 1 or unchecked:
+            return ("\n" if reports else "") + summary_line(reports, unchecked=unchecked) + "\n"
+        return ""
+
+    def render_one(self, r: CheckReport) -> str:
+        a = self.ascii_only
+        alpha = "alpha" if a else "ᾱ"
+        title = design_title(r)
+        lines = [f"{title}" + (f"  [{r.file}]" if r.file else "")]
+        if r.verdict == "error":
+            lines += [f"  error  {e.path + ': ' if e.path else ''}{e.message}" for e in r.errors]
+            lines.append("  INVALID INPUT")
+            return "\n".join(one_line(line) for line in lines)
+        for which, bar in (r.alpha_bar or {}).items():
+            if bar.problem:
+                lines.append(f"  {_mark(False, a)} {alpha}_{which}: {bar.problem}")
+                continue
+            shown = bar.sup if bar.sup is not None else f"<= {bar.upper_bound}"
+            approx = f" ≈ {bar.value:.10g}" if bar.value is not None and not a else (
+                f" ~ {bar.value:.10g}" if bar.value is not None else "")
+            claim = ""
+            if bar.claimed is not None:
+                claim = f"; claimed {bar.claimed} {_mark(bar.claim_ok, a)}"
+            lines.append(f"    {alpha}_{which} = {shown}{approx}  ({bar.method}){claim}")
+            if bar.claim_undecided:
+                lines.append(
+                    "        the claim is too close to the supremum to be compared (treated as failing): "
+                    f"claim a value >= {bar.upper_bound}, or retry with a larger --budget"
+                )
+        for c in r.conditions:
+            slack = c.slack if c.slack is not None else "n/a"
+            lines.append(f"  {_mark(c.holds, a)} {c.id}  {c.text:<44} slack {slack}")
+            if c.message:
+                lines.append(f"        {c.message}")
+            if c.suggestion and not c.holds:
+                lines.append(f"        fix: {c.suggestion}")
+        if r.assumptions is not None:
+            a2 = r.assumptions.A2
+            if a2.holds:
+                nu = f"nu = {a2.nu}" if a2.nu is not None else "static connected graph"
+                short = f" (shortest {a2.nu_shortest})" if a2.nu_shortest not in (None, a2.nu) else ""
+                tau = f", dwell time {a2.dwell_time}" if a2.dwell_time is not None else ""
+                lines.append(f"  {_mark(True, a)} A2  jointly connected: {nu}{short}{tau}")
+            else:
+                lines.append(f"  {_mark(False, a)} A2  {a2.reason}")
+            if a2.unused_graphs:
+                unused = ", ".join(repr(g) for g in a2.unused_graphs)
+                lines.append(f"        never active (not in alpha_bar or A2): {unused}")
+            a3 = r.assumptions.A3_initial
+            if a3.holds is None:
+                lines.append(f"  {_mark(None, a)} A3  at t = 0: {a3.reason}")
+            elif a3.holds:
+                lines.append(
+                    f"  {_mark(True, a)} A3  at t = 0: max |y^| = {a3.max_abs_yhat:.4g}, "
+                    f"max |z^| = {a3.max_abs_zhat:.4g}"
+                )
+            else:
+                lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
+        lines += _compatibility_lines(r, a)
+        sim = r.simulation
+        if sim.status == "skipped":
+            lines.append(f"  {_mark(None, a)} simulation skipped" + (f" ({sim.message})" if sim.message else ""))
+        else:
+            ok = sim.status == "ok"
+            runs = f" ({sim.runs} run{'s' if sim.runs != 1 else ''})" if sim.runs else ""
+            detail = ""
+            if sim.max_abs_yhat is not None:
+                detail = f": max |y^| = {sim.max_abs_yhat:.4g}, max |z^| = {sim.max_abs_zhat:.4g}"
+            if sim.message and not ok:
+                detail += f" - {sim.message}"
+            detail = runs + detail
+            lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
+        found = r.falsification
+        if found is not None:
+            mark = _mark({"counterexample": False, "none-found": True}.get(found.status), a)
+            lines.append(f"  {mark} falsify {found.status} ({found.simulations} simulations, "
+                         f"{found.seconds:.3g} s): {found.message}")
+        lines += [f"  warning: {w}" for w in r.warnings]
+        lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
+        return "\n".join(one_line(line) for line in lines)
+
+
+def _window_text(window: list[tuple[float, float | None]]) -> str:
+    shown = [f"[{lo:.6g}, {'inf' if hi is None else f'{hi:.6g}'}]" for lo, hi in window[:4]]
+    return ", ".join(shown) + (" ..." if len(window) > 4 else "")
+
+
+def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
+    """The F1 line (funnel compatibility, beyond the paper) and its counterexample."""
+    c = r.compatibility
+    if c is None:
+        return []
+    head = f"  {_mark(c.holds, a)} F1  funnel compatibility (beyond the paper)"
+    worst = ""
+    if c.worst is not None:
+        at = "t -> inf" if c.worst.t is None else f"t = {c.worst.t:.6g}"
+        worst = f"; min rho_z + d/dt rho_y = {c.worst.margin} at {at}"
+    if c.holds is None:
+        lines = [f"{head}: undecided - {c.reason}"]
+    elif c.holds:
+        lines = [f"{head}: rho_z + d/dt rho_y > 0{worst}"]
+    else:
+        lines = [f"{head}: fails for t in {_window_text(c.window)}{worst}"]
+    x = c.counterexample
+    if x is not None:
+        seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if x.status == "funnel-breach"
+                and x.t_event is not None else f"simulation {x.status}")
+        bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
+        lines.append(f"        counterexample: edge {x.edge} from y^ = 1 - {x.delta}, z^ = 0: {seen}{bound}")
+    from ..verdict._check import failure_items
+
+    lines += [f"        {line}" for item, line in failure_items(r) if item == "F1"]
+    return lines
+
+
+def summary_line(reports: list[CheckReport], *, unchecked: int = 0) -> str:
+    """``12 designs: 10 pass, 1 fail, 1 invalid``, and ``(interrupted: N not checked)`` after
+    a run that stopped early."""
+    n_pass = sum(r.verdict == "pass" for r in reports)
+    n_fail = sum(r.verdict == "fail" for r in reports)
+    n_err = sum(r.verdict == "error" for r in reports)
+    noun = "design" if len(reports) == 1 else "designs"
+    line = f"{len(reports)} {noun}: {n_pass} pass, {n_fail} fail, {n_err} invalid"
+    return line + (f" (interrupted: {unchecked} not checked)" if unchecked else "")
+
+
+class JsonReporter(Reporter):
+    """One JSON object per file; a JSON array when there are several (docs/report-format.md)."""
+
+    name = "json"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        data = [r.model_dump(mode="json") for r in reports]
+        return json.dumps(data[0] if len(data) == 1 else data, indent=2, ensure_ascii=False) + "\n"
+
+
+def failed_ids(report: CheckReport) -> list[str]:
+    """Short ids of what failed: condition ids, A2, A3, alpha_bar.y, rho_z, simulation."""
+    from ..verdict._check import failure_items
+
+    return [item_id for item_id, _ in failure_items(report)]
+
+
+class JUnitReporter(Reporter):
+    """JUnit XML: one ``testsuite``, one ``testcase`` per design; ``failure`` lists what failed
+    with slacks, ``error`` marks invalid input."""
+
+    name = "junit"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        import xml.etree.ElementTree as ET
+
+        suite = ET.Element(
+            "testsuite",
+            name="ppc-verify",
+            tests=str(len(reports)),
+            failures=str(sum(r.verdict == "fail" for r in reports)),
+            errors=str(sum(r.verdict == "error" for r in reports)),
+            skipped="0",
+        )
+        for r in reports:
+            case = ET.SubElement(
+                suite, "testcase", classname="ppc-verify", name=xml_safe(r.file or r.name or "design")
+            )
+            if r.file:
+                case.set("file", xml_safe(r.file))
+            if r.warnings:
+                props = ET.SubElement(case, "properties")
+                for w in r.warnings:
+                    ET.SubElement(props, "property", name="warning", value=xml_safe(w))
+            if r.verdict == "fail":
+                ids = failed_ids(r)
+                failure = ET.SubElement(
+                    case, "failure", message=xml_safe("fails: " + ", ".join(ids)), type="fail"
+                )
+                failure.text = xml_safe("\n".join(r.failures))
+            elif r.verdict == "error":
+                error = ET.SubElement(
+                    case, "error", message=xml_safe("invalid input: " + "; ".join(r.failures)[:500]),
+                    type="invalid",
+                )
+                error.text = xml_safe("\n".join(r.failures))
+            if r.warnings:
+                ET.SubElement(case, "system-out").text = xml_safe("\n".join(f"warning: {w}" for w in r.warnings))
+        ET.indent(suite)
+        return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
+
+
+def _escape_property(text: str) -> str:
+    return (
+        text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+        .replace(":", "%3A").replace(",", "%2C")
+    )
+
+
+def _escape_message(text: str) -> str:
+    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+class GitHubReporter(Reporter):
+    """GitHub Actions workflow commands (one ``::error`` per failing or invalid design), each
+    just before that design's block of the text report, then the summary."""
+
+    name = "github"
+    streams = True
+
+    def render_item(self, report: CheckReport, index: int) -> str:
+        text = TextReporter(ascii_only=self.ascii_only).render_item(report, index)
+        return self.annotation(report) + text
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        end = TextReporter(ascii_only=self.ascii_only).render_end(reports, unchecked=unchecked)
+        return end or summary_line(reports) + "\n"
+
+    @staticmethod
+    def annotation(r: CheckReport) -> str:
+        """The ``::warning`` lines of a design, then its ``::error`` line when it fails or is invalid."""
+        file = _escape_property(r.file or r.name or "design")
+        warnings = "".join(
+            f"::warning file={file},title=ppc-verify F1::{_escape_message(w)}\n" for w in r.warnings
+        )
+        if r.verdict == "pass":
+            return warnings
+        if r.verdict == "error":
+            title = "ppc-verify invalid input"
+        else:
+            title = "ppc-verify " + " ".join(failed_ids(r))
+        message = _escape_message("\n".join(r.failures) or r.verdict)
+        return warnings + f"::error file={file},title={_escape_property(title)}::{message}\n"
+
+
+REPORTERS: dict[str, type[Reporter]] = {
+    cls.name: cls for cls in (TextReporter, JsonReporter, JUnitReporter, GitHubReporter)
+}
+
+
+FORMATS = (*REPORTERS, "sarif")
+"""Every ``check --format`` name (``sarif`` lives in :mod:`ppc_verify.report._sarif`)."""
+
+
+def reporter_named(name: str, **options: bool) -> Reporter:
+    """The reporter for ``--format NAME``."""
+    if name == "sarif":
+        from ._sarif import SarifReporter
+
+        return SarifReporter(**options)
+    return REPORTERS[name](**options)

@@ -1,0 +1,199 @@
+"""SARIF 2.1.0 output (``check --format sarif``): one result per failed item, for code scanning.
+
+Each failed condition, assumption, ᾱ claim, funnel-compatibility check or validation
+simulation of a design is one ``result`` whose ``ruleId`` is ``C0``–``C5``, ``A2``, ``A3``,
+``ALPHA``, ``F1`` or ``SIM``; an invalid input is one ``INPUT`` result per problem. Results
+point at the design file, at the line of the top-level key concerned (``gains`` for C0–C5).
+See docs/ci.md, "SARIF and code scanning".
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+from ..design._jsonload import MAX_FILE_BYTES
+from ..theorem._conditions import CONDITION_TEXT
+from ._check_report import CheckReport
+from ._reporters import Reporter
+
+__all__ = ["RULES", "SarifReporter", "rule_of", "sarif_log"]
+
+SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
+SARIF_VERSION = "2.1.0"
+
+_CONDITION_HELP = {
+    "C0": "Every gain Theorem 1 uses must be strictly positive. Give the gain a positive value.",
+    "C1": "Increase h1 or h4, or bring h3 and h2 closer together.",
+    "C2": "Increase h3 - h2, reduce h5, or choose a slower performance function rho_y (smaller alpha_y).",
+    "C3": "Increase h4 or phi, reduce h6, or choose a slower performance function rho_z (smaller alpha_z).",
+    "C4": "Reduce a2 or a4, or increase h6 or phi (the report names the exact threshold).",
+    "C5": "Make h5 larger than h4.",
+}
+
+RULES: dict[str, tuple[str, str, str]] = {
+    **{
+        cid: (f"Theorem 1 condition {cid}", f"{cid}: {text}", _CONDITION_HELP[cid])
+        for cid, text in CONDITION_TEXT.items()
+    },
+    "A2": (
+        "Assumption 2 (joint connectivity)",
+        "A2: the switching signal has a positive dwell time and the union of the graphs over every "
+        "interval of length nu is connected",
+        "Add edges or graphs to the switching sequence so that every window of the cycle connects "
+        "all agents, or shorten the cycle.",
+    ),
+    "A3": (
+        "Assumption 3 at t = 0",
+        "A3: every edge of the first graph starts strictly inside both of its funnels",
+        "Move the initial state closer to consensus, or widen the funnels at t = 0 (larger rho(0)).",
+    ),
+    "ALPHA": (
+        "alpha_bar: the performance functions",
+        "ALPHA: each performance function is usable by Theorem 1 (positive, C1, inf rho > 0, "
+        "alpha bounded) and each claimed alpha_bar is at least the supremum",
+        "Raise the claimed alpha_bar to the supremum the report gives, or change the performance "
+        "function so that it is positive with a positive limit.",
+    ),
+    "F1": (
+        "Funnel compatibility",
+        "F1: the funnels of y and z are compatible along the switching signal",
+        "Follow the counterexample in the report: widen rho_y relative to rho_z or slow them down.",
+    ),
+    "SIM": (
+        "Validation simulation",
+        "SIM: the closed loop stays inside both funnels in the validation simulation, with "
+        "Assumption 3 at every switching instant",
+        "Run `ppc-verify simulate FILE --plot out.png` to see where the funnel is left; fix the "
+        "conditions first, then the initial states or the funnels.",
+    ),
+    "INPUT": (
+        "Invalid design file",
+        "INPUT: the design file can be read and follows the design schema",
+        "Fix the file at the JSON path named in the message (`ppc-verify schema design` prints "
+        "the schema).",
+    ),
+}
+"""Rule id → (name, full description, help)."""
+
+_KEY_OF_RULE = {"A2": "switching", "A3": "initial_state", "SIM": "simulation", "ALPHA": "performance",
+                "F1": "performance"}
+
+
+def rule_of(item_id: str) -> str:
+    """The SARIF rule of a failed item id (``C2``, ``alpha_bar.y``, ``rho_z``, ``simulation``)."""
+    if item_id in RULES:
+        return item_id
+    if item_id.startswith(("alpha_bar", "rho_")):
+        return "ALPHA"
+    if item_id == "simulation":
+        return "SIM"
+    return item_id
+
+
+def _rule_json(rule_id: str) -> dict[str, Any]:
+    name, full, help_text = RULES.get(rule_id, (rule_id, rule_id, "See the report."))
+    return {
+        "id": rule_id,
+        "name": re.sub(r"\W+", "", name.title()) or rule_id,
+        "shortDescription": {"text": name},
+        "fullDescription": {"text": full},
+        "help": {"text": help_text, "markdown": help_text},
+        "defaultConfiguration": {"level": "error"},
+    }
+
+
+def _uri(file: str) -> str:
+    path = Path(file)
+    if path.is_absolute():
+        return path.as_uri()
+    return quote(path.as_posix())
+
+
+def _line_of(file: str | None, key: str) -> int:
+    """The 1-based line of the top-level ``key`` in a JSON, YAML or TOML design (else 1)."""
+    if not file or not key:
+        return 1
+    pattern = re.compile(rf'^\s*(["\']?{re.escape(key)}["\']?\s*[:=]|\[{re.escape(key)}[\].])')
+    try:
+        with open(file, "rb") as handle:
+            text = handle.read(MAX_FILE_BYTES).decode("utf-8-sig", errors="replace")
+    except OSError:
+        return 1
+    for number, line in enumerate(text.splitlines(), start=1):
+        if pattern.match(line):
+            return number
+    return 1
+
+
+def _result(report: CheckReport, rule_id: str, message: str, key: str, index: dict[str, int]) -> dict[str, Any]:
+    file = report.file or report.name or "design"
+    digest = hashlib.sha256(f"{file}\0{rule_id}\0{message}".encode()).hexdigest()[:32]
+    return {
+        "ruleId": rule_id,
+        "ruleIndex": index[rule_id],
+        "level": "error",
+        "message": {"text": message},
+        "locations": [{
+            "physicalLocation": {
+                "artifactLocation": {"uri": _uri(file)},
+                "region": {"startLine": _line_of(report.file, key)},
+            },
+            "logicalLocations": [{"fullyQualifiedName": key or "design", "kind": "member"}],
+        }],
+        "partialFingerprints": {"ppcVerifyResult/v1": digest},
+        "properties": {"design": report.name},
+    }
+
+
+def _items(report: CheckReport) -> list[tuple[str, str, str]]:
+    """``(rule, message, top-level key)`` for each result of one report."""
+    from ..verdict._check import failure_items
+
+    if report.verdict == "error":
+        return [("INPUT", f"{e.path}: {e.message}" if e.path else e.message, e.path.split(".")[0].split("[")[0])
+                for e in report.errors] or [("INPUT", "; ".join(report.failures) or "invalid input", "")]
+    out = []
+    for item_id, line in failure_items(report):
+        rule = rule_of(item_id)
+        out.append((rule, line, "gains" if rule in CONDITION_TEXT else _KEY_OF_RULE.get(rule, "")))
+    return out
+
+
+def sarif_log(reports: list[CheckReport]) -> dict[str, Any]:
+    """The SARIF log of a ``check`` run: one run, every rule, one result per failed item."""
+    from .._version import __version__
+
+    index = {rule_id: k for k, rule_id in enumerate(RULES)}
+    rules = [_rule_json(rule_id) for rule_id in RULES]
+    results = []
+    for report in reports:
+        for rule_id, message, key in _items(report):
+            if rule_id not in index:
+                index[rule_id] = len(rules)
+                rules.append(_rule_json(rule_id))
+            results.append(_result(report, rule_id, message, key, index))
+    return {
+        "$schema": SARIF_SCHEMA,
+        "version": SARIF_VERSION,
+        "runs": [{
+            "tool": {"driver": {
+                "name": "ppc-verify", "version": __version__, "semanticVersion": __version__, "rules": rules,
+            }},
+            "results": results,
+            "columnKind": "unicodeCodePoints",
+        }],
+    }
+
+
+class SarifReporter(Reporter):
+    """``--format sarif``: a SARIF 2.1.0 log (GitHub code scanning, GitLab, IDE viewers)."""
+
+    name = "sarif"
+
+    def render(self, reports: list[CheckReport]) -> str:
+        return json.dumps(sarif_log(reports), indent=2, ensure_ascii=False) + "\n"

@@ -1,0 +1,338 @@
+"""Funnel repair (``synthesize --funnel-rates``): the exponential-family rates as decision variables.
+
+Gains cannot repair F1 (``ρ_z,l + ρ̇_y,l > 0`` for all t ≥ 0 on every ever-active edge): it
+involves only the performance functions. For ``ρ(t) = (ρ0 − ρ∞) e^{−g t} + ρ∞`` the rates ``g``
+can be chosen next to the gains in one geometric program (see docs/synthesis.md, 'Funnel
+repair'):
+
+* ᾱ of the family is the monomial ``g (ρ0 − ρ∞)/ρ0`` when ``ρ0 > ρ∞ > 0`` (and ≤ 0 otherwise);
+* F1 follows from ``g_y (ρ_y0 − ρ_y∞) < ρ_z(0)`` together with ``ᾱ_z ≤ g_y`` (proved there),
+  both monomial constraints; for an exponential ρ_z the second reads ``g_z (ρ_z0 − ρ_z∞)/ρ_z0 ≤ g_y``
+  and is implied by ``g_z ≤ g_y``.
+
+The GP maximizes the slowest rate (ties broken towards faster rates) subject to C1–C5 with
+margin 1.01 and both F1 constraints with margin 1.01; the rates are rounded down to short
+decimals and the sufficient condition is re-checked exactly for every edge.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import TYPE_CHECKING, Any, Literal
+
+from .._errors import InputError
+from ..design._model import Design, ExponentialPerformance
+from ..design._numbers import format_exact, parse_decimal
+
+if TYPE_CHECKING:
+    from ..design._performance import PerformanceFunction
+
+__all__ = ["DEFAULT_RATE_BOUNDS", "F1_MARGIN", "RATE_NAMES", "RateResult", "choose_rates", "sufficient_f1"]
+
+RATE_NAMES = ("rate_y", "rate_z")
+DEFAULT_RATE_BOUNDS = (Fraction(1, 1000), Fraction(1000))
+F1_MARGIN = Fraction(101, 100)
+"""Margin of both F1 constraints and of C1–C5 in the rate GP."""
+_WEIGHT = 1000
+"""The GP maximizes ``r^W · Π g``: the slowest rate r first, then (lexicographically) the others."""
+
+
+@dataclass(frozen=True)
+class RateResult:
+    """The rates chosen (``outcome == "chosen"``), or why not. ``rates``: JSON path → rate."""
+
+    outcome: Literal["chosen", "failed", "nothing-to-choose"]
+    message: str
+    design: Design | None = None
+    rates: dict[str, Fraction] = field(default_factory=dict)
+    slowest: Fraction | None = None
+    solver_value: float | None = None
+    proofs: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class _Var:
+    path: str
+    which: Literal["y", "z"]
+    spec: ExponentialPerformance
+
+    @property
+    def drop(self) -> Fraction:
+        return self.spec.rho0 - self.spec.rho_inf
+
+
+def _variable(func: PerformanceFunction) -> bool:
+    s = func.spec
+    return isinstance(s, ExponentialPerformance) and s.rate > 0 and s.rho0 > 0 and s.rho_inf > 0
+
+
+# --------------------------------------------------------------------------- the exact sufficient condition
+
+
+def _alpha_of(func: PerformanceFunction, rate: Fraction | None) -> Any:
+    from ..bounds._alpha import alpha_bar, alpha_bar_exponential
+
+    s = func.spec
+    if isinstance(s, ExponentialPerformance):
+        return alpha_bar_exponential(s.rho0, s.rho_inf, s.rate if rate is None else rate)
+    return alpha_bar(s)
+
+
+def sufficient_f1(fy: PerformanceFunction, fz: PerformanceFunction,
+                  rates: Mapping[str, Fraction] | None = None) -> str | None:
+    """An exact proof of F1 for one (ρ_y, ρ_z) pair by the sufficient condition, or None.
+
+    ``rates`` overrides the rate at a JSON path. With ``A = ρ_y0 − ρ_y∞``: ``A <= 0`` means
+    ``ρ̇_y >= 0``; otherwise ``g_y A < ρ_z(0)`` and ``ᾱ_z <= g_y`` are both decided exactly.
+    """
+    from ..design._performance import rho_at_zero_exceeds
+
+    rates = rates or {}
+    y = fy.spec
+    if not isinstance(y, ExponentialPerformance) or y.rate <= 0:
+        return None
+    g = rates.get(fy.path, y.rate)
+    drop = y.rho0 - y.rho_inf
+    if drop <= 0:
+        return f"{fy.path}: rho_y is nondecreasing (rho0 <= rho_inf), so d/dt rho_y >= 0 < rho_z"
+    speed = g * drop
+    z = fz.spec
+    if isinstance(z, ExponentialPerformance):
+        first = z.rho0 > speed
+        z0 = format_exact(z.rho0)
+    else:
+        first = rho_at_zero_exceeds(fz, speed) is True
+        z0 = "rho_z(0)"
+    bar = _alpha_of(fz, rates.get(fz.path))
+    sign = bar.compare(g) if bar.problem is None else None
+    if not first or sign is None or sign > 0:
+        return None
+    return (f"{fy.path} with {fz.path}: g_y (rho_y0 - rho_y_inf) = {format_exact(speed)} < {z0} and "
+            f"alpha_z = {bar.sup} <= g_y = {format_exact(g)}, so rho_z + d/dt rho_y > 0 for all t >= 0 (exact)")
+
+
+# --------------------------------------------------------------------------- the geometric program
+
+
+@dataclass
+class _Plan:
+    variables: dict[str, _Var]
+    groups: list[tuple[PerformanceFunction, PerformanceFunction]]
+    fixed_alpha: dict[str, list[Fraction]]       # "y"/"z" -> certified upper bounds of fixed functions
+    notes: list[str]
+
+
+def _plan(design: Design) -> _Plan:
+    from ..theorem._compatibility import active_edge_pairs
+    from ..theorem._topology import signal_of
+
+    groups = active_edge_pairs(design, signal_of(design))
+    variables: dict[str, _Var] = {}
+    fixed_alpha: dict[str, list[Fraction]] = {"y": [], "z": []}
+    notes: list[str] = []
+    seen: set[str] = set()
+    for fy, fz, _members in groups.values():
+        for which, func in (("y", fy), ("z", fz)):
+            if func.path in seen:
+                continue
+            seen.add(func.path)
+            if _variable(func):
+                variables[func.path] = _Var(func.path, which, func.spec)  # type: ignore[arg-type]
+                continue
+            bar = _alpha_of(func, None)
+            if bar.problem is not None or bar.upper_bound is None:
+                raise InputError(f"rho_{which} cannot be used: {bar.problem or 'no certified bound on alpha'}",
+                                 func.path)
+            fixed_alpha[which].append(bar.upper_bound)
+            kind = "an expression" if not isinstance(func.spec, ExponentialPerformance) else "not of a decreasing form"
+            notes.append(f"{func.path} is {kind}: its rate is kept (alpha_{which} <= {format_exact(bar.upper_bound)})")
+    return _Plan(variables, [(fy, fz) for fy, fz, _ in groups.values()], fixed_alpha, notes)
+
+
+def _rho0_lower(func: PerformanceFunction) -> Fraction | None:
+    """A rational ``<= ρ(0)``, exact for the family, else from a rigorous ball."""
+    from ..bounds._interval import arb_to_fraction
+    from ..design._performance import _rho0_ball
+
+    s = func.spec
+    if isinstance(s, ExponentialPerformance):
+        return s.rho0
+    ball = _rho0_ball(func, 128)
+    if ball is None:
+        return None
+    low = arb_to_fraction(ball.lower())
+    return low if low > 0 else None
+
+
+def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fraction]]) -> tuple[Any, dict[str, Any]]:
+    from ._synthesis import _box, _data, _gp_sides
+
+    m = float(F1_MARGIN)
+    x = {n: cp.Variable(pos=True, name=n) for n in s.free}
+    g = {path: cp.Variable(pos=True, name=f"g{i}") for i, path in enumerate(plan.variables)}
+    p: dict[str, Any] = dict(_data(s))
+    alphas: dict[str, list[Any]] = {"y": [], "z": []}
+    for path, var in plan.variables.items():
+        if var.drop > 0:
+            alphas[var.which].append(g[path] * float(var.drop / var.spec.rho0))
+    for which in ("y", "z"):
+        alphas[which] += [float(a) for a in plan.fixed_alpha[which] if a > 0]
+    cons: list[Any] = _box(x, p)
+    bars = {}
+    for which in ("y", "z"):
+        if alphas[which]:
+            bars[which] = cp.Variable(pos=True, name=f"a{which}")
+            cons += [a / bars[which] <= 1 for a in alphas[which]]
+    p.pop("ay", None)
+    p.pop("az", None)
+    if "y" in bars:
+        p["ay"] = bars["y"]
+    if "z" in bars:
+        p["az"] = bars["z"]
+    cons += [side * m <= 1 for side in _gp_sides(x, p, s).values()]
+    cons += _f1_constraints(plan, g, m)
+    r = cp.Variable(pos=True, name="r")
+    objective = r**_WEIGHT
+    for path, var in g.items():
+        lo, hi = rate_box[plan.variables[path].which]
+        cons += [float(lo) / var <= 1, var / float(hi) <= 1, r / var <= 1]
+        objective = objective * var
+    return cp.Problem(cp.Maximize(objective), cons), {"g": g, "r": r}
+
+
+def _f1_constraints(plan: _Plan, g: Mapping[str, Any], m: float) -> list[Any]:
+    """``m g_y A / ρ_z(0) <= 1`` and ``m ᾱ_z <= g_y`` for every pair with an exponential ρ_y."""
+    cons: list[Any] = []
+    for fy, fz in plan.groups:
+        y = fy.spec
+        if not isinstance(y, ExponentialPerformance) or y.rate <= 0 or y.rho0 <= y.rho_inf:
+            continue
+        gy: Any = g.get(fy.path, float(y.rate))
+        low = _rho0_lower(fz)
+        if low is None:
+            continue
+        cons.append(gy * (m * float(y.rho0 - y.rho_inf) / float(low)) <= 1)
+        if fz.path in g:
+            z = plan.variables[fz.path]
+            if z.drop > 0:
+                cons.append(g[fz.path] * (m * float(z.drop / z.spec.rho0)) / gy <= 1)
+        else:
+            bar = _alpha_of(fz, None)
+            if bar.upper_bound is not None and bar.upper_bound > 0:
+                cons.append(m * float(bar.upper_bound) / gy <= 1)
+    return [c for c in cons if not isinstance(c, bool)]
+
+
+def choose_rates(
+    design: Design,
+    *,
+    rate_bounds: Mapping[str, tuple[Fraction | None, Fraction | None]] | None = None,
+    fixed: Mapping[str, Any] | None = None,
+    bounds: Mapping[str, Any] | None = None,
+    box: tuple[Fraction, Fraction] | None = None,
+) -> RateResult:
+    """The rates of every exponential-family ρ of an ever-active edge, maximizing the slowest.
+
+    ``rate_bounds``: ``{"rate_y": (lo, hi), "rate_z": (lo, hi)}`` (default :data:`DEFAULT_RATE_BOUNDS`);
+    ``fixed``, ``bounds``, ``box`` constrain the gains as in :func:`ppc_verify.synthesize`
+    (default box: the balanced one). The design returned has the new rates and its gains as given.
+    """
+    started = time.perf_counter()
+    plan = _plan(design)
+    if not plan.variables:
+        return RateResult("nothing-to-choose", "no exponential-family performance function with a positive "
+                          "rate is used by an ever-active edge", notes=tuple(plan.notes))
+    rate_box = _rate_box(rate_bounds)
+    s = _gain_setup(design, fixed, bounds, box)
+    import cvxpy as cp
+
+    problem, handles = _build(cp, plan, s, rate_box)
+    try:
+        problem.solve(gp=True, solver=cp.CLARABEL)
+    except cp.SolverError as exc:
+        return RateResult("failed", f"the solver failed: {exc}", notes=tuple(plan.notes),
+                          seconds=time.perf_counter() - started)
+    values = {path: v.value for path, v in handles["g"].items()}
+    if problem.status not in ("optimal", "optimal_inaccurate") or any(v is None for v in values.values()):
+        what = ("the solver found no rates within their bounds that satisfy the sufficient condition for F1 "
+                f"together with C1-C5 (status {problem.status}; not a proof that none exist)")
+        return RateResult("failed", what, notes=tuple(plan.notes), seconds=time.perf_counter() - started)
+    return _round(design, plan, {k: float(v) for k, v in values.items()}, rate_box,
+                  float(handles["r"].value), started)
+
+
+def _round(design: Design, plan: _Plan, values: dict[str, float], rate_box: dict[str, tuple[Fraction, Fraction]],
+           slowest: float, started: float) -> RateResult:
+    """Round every rate down to the fewest digits for which the sufficient condition holds exactly."""
+    for digits in (3, 4, 5, 6, 8, 10):
+        rates = {}
+        for path, v in values.items():
+            lo, hi = rate_box[plan.variables[path].which]
+            rates[path] = min(max(_round_down(v, digits), lo), hi)
+        proofs = [sufficient_f1(fy, fz, rates) for fy, fz in plan.groups]
+        needed = [isinstance(fy.spec, ExponentialPerformance) for fy, _ in plan.groups]
+        if all(p is not None for p, need in zip(proofs, needed, strict=True) if need):
+            new = with_rates(design, rates)
+            return RateResult(
+                "chosen", f"slowest rate {float(min(rates.values())):.6g} (solver optimum {slowest:.6g})",
+                design=new, rates=rates, slowest=min(rates.values()), solver_value=slowest,
+                proofs=tuple(p for p in proofs if p is not None), notes=tuple(plan.notes),
+                seconds=time.perf_counter() - started,
+            )
+    return RateResult("failed", "rounding the solver's rates never satisfied the sufficient condition exactly",
+                      notes=tuple(plan.notes), seconds=time.perf_counter() - started)
+
+
+def _round_down(value: float, digits: int) -> Fraction:
+    exponent = math.floor(math.log10(value)) - digits + 1
+    scaled = math.floor(value / 10.0**exponent)
+    q = parse_decimal(f"{scaled}e{exponent}")
+    return q if q < Fraction(value) else parse_decimal(f"{scaled - 1}e{exponent}")
+
+
+def _rate_box(
+    bounds: Mapping[str, tuple[Fraction | None, Fraction | None]] | None,
+) -> dict[str, tuple[Fraction, Fraction]]:
+    out = {}
+    for which in ("y", "z"):
+        lo, hi = (bounds or {}).get(f"rate_{which}", (None, None))
+        out[which] = (DEFAULT_RATE_BOUNDS[0] if lo is None else lo, DEFAULT_RATE_BOUNDS[1] if hi is None else hi)
+        if out[which][0] > out[which][1]:
+            raise InputError(f"rate_{which}: lower bound above upper bound", "--bound")
+    return out
+
+
+def _gain_setup(design: Design, fixed: Mapping[str, Any] | None, bounds: Mapping[str, Any] | None,
+                box: tuple[Fraction, Fraction] | None) -> Any:
+    from ._synthesis import BALANCED_BOX, _normalise_bounds, _normalise_fixed, _setup
+
+    # ᾱ is a GP variable here; the placeholders (tiny and positive) only keep C2, C3 in the GP and
+    # the floor of h3 - h2 (2 ᾱ_y h5_lo) below every feasible value
+    tiny = Fraction(1, 10**6)
+    return _setup(design, _normalise_fixed(fixed), _normalise_bounds(bounds), "max-margin", None,
+                  tiny, tiny, box or BALANCED_BOX)
+
+
+def with_rates(design: Design, rates: Mapping[str, Fraction]) -> Design:
+    """``design`` with the rate of the performance function at each JSON path replaced."""
+    perf = design.performance
+    update: dict[str, Any] = {}
+    edges = dict(perf.edges)
+    for path, rate in rates.items():
+        parts = path.split(".")
+        which = parts[-1]
+        if len(parts) == 2:
+            spec = getattr(perf, which)
+            update[which] = spec.model_copy(update={"rate": rate})
+        else:
+            key = ".".join(parts[2:-1])
+            edge = edges[key]
+            edges[key] = edge.model_copy(update={which: getattr(edge, which).model_copy(update={"rate": rate})})
+    update["edges"] = edges
+    return design.model_copy(update={"performance": perf.model_copy(update=update)})

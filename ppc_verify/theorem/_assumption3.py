@@ -1,0 +1,83 @@
+"""Assumption 3 at t = 0 decided exactly in O(N + M).
+
+``|x_i − x_j| < ρ(0)`` on the first graph's edges is decided from the floats with a rigorous
+error bound; only entries within that bound of the funnel's boundary are re-decided from the
+design's exact numbers (see docs/theory.md, 'Assumption 3 at t = 0').
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from ..design._numbers import finite_float
+from ..design._performance import PerformanceFunction, rho_at_zero_exceeds, rho_zero_enclosure
+
+__all__ = ["A3Decision", "assumption3_at_zero"]
+
+_U = 2.0**-52
+"""Twice the unit roundoff: the relative error allowed per float operation (generous)."""
+_TINY = 2.0**-1000
+"""Absolute error allowance (subnormal rounding of tiny values)."""
+
+
+@dataclass(frozen=True)
+class A3Decision:
+    """Assumption 3 at t = 0 on one of y/z: ``inside`` per edge and coordinate (None: undecidable),
+    the float ratios ``|ŝ|`` for reporting, and how many entries needed the exact route."""
+
+    inside: np.ndarray  # (M, d) of 1 (inside), 0 (outside), −1 (undecided)
+    ratio: np.ndarray  # (M, d) floats
+    exact_checks: int
+    rho_bad: int | None  # index of an edge whose ρ(0) is not a positive real number
+
+
+def assumption3_at_zero(
+    edges: np.ndarray, values: np.ndarray, exact_of: Callable[[int, int], Fraction], rounded: bool,
+    funcs: list[PerformanceFunction], codes: np.ndarray,
+) -> A3Decision:
+    """Whether each edge ``[i, j]`` (1-based, (M, 2)) has ``|value_i − value_j| < ρ(0)`` exactly.
+
+    Floats decide every entry farther than a rigorous error bound from the boundary; the rest
+    are decided from the exact numbers (``rho_at_zero_exceeds``)."""
+    m = len(edges)
+    bounds = [rho_zero_enclosure(f) for f in funcs]
+    positive = np.array([_positive(f, b) for f, b in zip(funcs, bounds, strict=True)])
+    lo = np.array([b[0] if b is not None else np.nan for b in bounds])[codes][:, None]
+    hi = np.array([b[1] if b is not None else np.nan for b in bounds])[codes][:, None]
+    bad_rho = np.flatnonzero(~positive[codes]) if m else np.zeros(0, dtype=np.intp)
+    a = values[edges[:, 0] - 1]
+    b = values[edges[:, 1] - 1]
+    with np.errstate(all="ignore"):
+        diff = np.abs(a - b)
+        err = 2 * _U * (diff + (np.abs(a) + np.abs(b) if rounded else diff)) + 4 * _TINY
+        inside_f = diff + err < lo * (1 - 2 * _U)
+        outside_f = diff - err >= hi * (1 + 2 * _U)
+        ratio = diff / np.where(lo > 0, (lo + hi) / 2, np.nan)
+    decided = np.where(inside_f, 1, np.where(outside_f, 0, -1)).astype(np.int8)
+    open_rows, open_k = np.nonzero(decided < 0)
+    for row, k in zip(open_rows.tolist(), open_k.tolist(), strict=True):
+        if not positive[codes[row]]:
+            continue
+        i, j = int(edges[row, 0]), int(edges[row, 1])
+        magnitude = abs(exact_of(i - 1, k) - exact_of(j - 1, k))
+        func = funcs[int(codes[row])]
+        verdict = rho_at_zero_exceeds(func, magnitude)
+        decided[row, k] = -1 if verdict is None else int(verdict)
+        rho = func.exact_rational_at_zero() or (Fraction(lo[row, 0]) if lo[row, 0] > 0 else None)
+        shown = None if rho is None or rho <= 0 else finite_float(magnitude / rho)
+        ratio[row, k] = np.inf if shown is None else shown
+    return A3Decision(decided, np.nan_to_num(ratio, nan=np.inf), len(open_rows),
+                      int(bad_rho[0]) if len(bad_rho) else None)
+
+
+def _positive(func: PerformanceFunction, bounds: tuple[float, float] | None) -> bool:
+    """Whether ρ(0) is a positive real number: exactly for the exponential family, else by the
+    midpoint of its enclosure (as `ppc_verify.design._performance.rho_at_zero_float` reports it)."""
+    exact0 = func.exact_rational_at_zero()
+    if exact0 is not None:
+        return exact0 > 0
+    return bounds is not None and (bounds[0] + bounds[1]) / 2 > 0

@@ -1,0 +1,464 @@
+"""F1, funnel compatibility (beyond the paper): ``ρ_z,l(t) + ρ̇_y,l(t) > 0`` for all t ≥ 0.
+
+For every edge that the switching signal ever activates, the margin ``m(t) = ρ_z(t) + ρ̇_y(t)``
+must stay positive: where it does not, an edge near its position boundary cannot move inward as
+fast as the boundary does (see docs/theory.md, 'Funnel compatibility (beyond the paper)').
+
+Two deciders, both rigorous:
+
+* a closed form when ``m`` is a constant plus at most two exponentials ``c e^{−λt}`` with
+  rational coefficients and rates (the exponential family, and expressions of that shape): ``m``
+  has at most one critical point, so it is monotone on at most two pieces; each sign change is
+  isolated by arb bisection between rationals whose signs are proven;
+* interval branch-and-bound on ``[0, T]`` (arb balls, with a mean-value form) plus a tail
+  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression
+  (`ppc_verify.theorem._compatibility_bounds`).
+
+The window is an outer enclosure: F1 holds outside it. Undecided is ``holds = None`` with a
+reason, never a guess.
+"""
+
+from __future__ import annotations
+
+import decimal
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import TYPE_CHECKING
+
+from flint import arb
+
+from .._budget import Deadline, time_limit
+from .._errors import BudgetExceeded
+from ..bounds._balls import arb_to_fraction, fraction_to_arb, working_precision
+from ..design._model import Design, ExponentialPerformance
+from ..design._numbers import finite_float, format_exact
+from ..design._performance import PerformanceFunction, edge_function_codes
+from ..report._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
+
+if TYPE_CHECKING:
+    import sympy
+
+    from ._topology import SwitchingSignal
+
+# sympy and the interval evaluators load only for performance functions given as expressions
+
+__all__ = [
+    "CompatibilityResult",
+    "Interval",
+    "active_edge_pairs",
+    "compatibility",
+    "margin_expression",
+]
+
+CompatibilityResult = CompatibilityReport
+"""What `compatibility` returns: the report's own model (one representation per result)."""
+
+Interval = tuple[Fraction, Fraction | None]
+"""An exact interval of t; ``None`` as the right end means unbounded."""
+
+PREC = 128
+"""Working precision (bits) of the arb evaluations."""
+ROOT_WIDTH = Fraction(1, 2**56)
+"""Crossing times are isolated to this width (relative to max(1, t))."""
+LISTED_EDGES = 1000
+"""Edges listed per (ρ_y, ρ_z) pair in the report (``count`` has them all)."""
+
+
+@dataclass
+class Decision:
+    """The decision for one margin function (exact intervals; converted to floats at the end)."""
+
+    holds: bool | None
+    window: list[Interval] = field(default_factory=list)
+    worst_t: Fraction | None = None
+    margin: str = ""
+    margin_value: float | None = None
+    method: str = ""
+    reason: str | None = None
+
+
+def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy.Expr:
+    """``ρ_z(t) + ρ̇_y(t)`` as a sympy expression (parsed safely)."""
+    import sympy
+
+    from ..expressions._parser import T
+
+    return fz.sympy_expr() + sympy.diff(fy.sympy_expr(), T)
+
+
+def active_edge_pairs(
+    design: Design, signal: SwitchingSignal
+) -> dict[tuple[str, str], tuple[PerformanceFunction, PerformanceFunction, list[list[int]]]]:
+    """The ever-active edges grouped by their (ρ_y, ρ_z) pair, in order of first activation
+    (each undirected edge once, as first written; O(M log M), no Python object per edge but the
+    returned lists)."""
+    import numpy as np
+
+    n = design.agents
+    names = list(dict.fromkeys(seg.graph for seg in signal.cycle))  # in order of activation
+    edges = np.concatenate([design.graph_edges(g) for g in names])
+    keys = np.minimum(edges[:, 0], edges[:, 1]) * (n + 1) + np.maximum(edges[:, 0], edges[:, 1])
+    order = np.argsort(keys, kind="stable")
+    ranked = keys[order]
+    first = np.sort(order[np.r_[True, ranked[1:] != ranked[:-1]]]) if len(keys) else order
+    edges = edges[first]
+    fy, cy = edge_function_codes(design, "y", edges)
+    fz, cz = edge_function_codes(design, "z", edges)
+    pair_code = cy * len(fz) + cz
+    groups: dict[tuple[str, str], tuple[PerformanceFunction, PerformanceFunction, list[list[int]]]] = {}
+    codes, first_at = np.unique(pair_code, return_index=True)
+    for code in codes[np.argsort(first_at)].tolist():
+        y, z = fy[code // len(fz)], fz[code % len(fz)]
+        members = edges[pair_code == code].tolist()
+        groups.setdefault((y.key, z.key), (y, z, []))[2].extend(members)
+    return groups
+
+
+# --------------------------------------------------------------------------- arb helpers
+
+
+def arb_ball(lo: Fraction, hi: Fraction) -> arb:
+    a, b = fraction_to_arb(lo), fraction_to_arb(hi)
+    return a if lo == hi else a.union(b)
+
+
+def _sign(x: arb) -> int | None:
+    if x > 0:
+        return 1
+    if x < 0:
+        return -1
+    return 0 if x.is_exact() and x.is_zero() else None
+
+
+def lower_end(x: arb) -> Fraction:
+    return arb_to_fraction(x.lower())
+
+
+def upper_end(x: arb) -> Fraction:
+    return arb_to_fraction(x.upper())
+
+
+def _decimal(q: Fraction, up: bool) -> str:
+    """``q`` to 16 significant digits, rounded toward +inf (``up``) or -inf: read as a decimal,
+    the text is still on the safe side."""
+    context = decimal.Context(prec=16, rounding=decimal.ROUND_CEILING if up else decimal.ROUND_FLOOR)
+    return str(context.divide(decimal.Decimal(q.numerator), decimal.Decimal(q.denominator)))
+
+
+def enclosure_text(x: arb) -> str:
+    """``[lo, hi]``: the ball as an interval of decimals rounded outward."""
+    if not x.is_finite():
+        return "[-inf, inf]"
+    return f"[{_decimal(lower_end(x), up=False)}, {_decimal(upper_end(x), up=True)}]"
+
+
+def _float_down(q: Fraction) -> float:
+    """A float below ``q`` by at least half an ulp, so that its shortest decimal is below too."""
+    f = float(q)
+    f = math.nextafter(f, -math.inf) if Fraction(f) > q else f
+    return f if q == f == 0 else math.nextafter(f, -math.inf)
+
+
+def _float_up(q: Fraction) -> float:
+    """A float above ``q`` by at least half an ulp (see `_float_down`)."""
+    f = float(q)
+    f = math.nextafter(f, math.inf) if Fraction(f) < q else f
+    return f if q == f == 0 else math.nextafter(f, math.inf)
+
+
+def merge_intervals(window: list[Interval]) -> list[Interval]:
+    """Union of intervals (sorted; touching ones joined)."""
+    out: list[Interval] = []
+    for lo, hi in sorted(window, key=lambda w: w[0]):
+        if out and (out[-1][1] is None or lo <= out[-1][1]):
+            last_hi = out[-1][1]
+            out[-1] = (out[-1][0], None if last_hi is None or hi is None else max(last_hi, hi))
+        else:
+            out.append((lo, hi))
+    return out
+
+
+# --------------------------------------------------------------------------- closed form
+
+
+@dataclass(frozen=True)
+class _ExpSum:
+    """``m(t) = c0 + Σ c_k e^{−λ_k t}`` with rational data, ``λ_k > 0`` distinct, ``c_k ≠ 0``."""
+
+    c0: Fraction
+    terms: tuple[tuple[Fraction, Fraction], ...]
+
+    def at(self, t: arb) -> arb:
+        value = fraction_to_arb(self.c0)
+        for c, lam in self.terms:
+            value += fraction_to_arb(c) * (-fraction_to_arb(lam) * t).exp()
+        return value
+
+    def sign_at(self, t: Fraction) -> int | None:
+        for bits in (PREC, 4 * PREC, 16 * PREC):
+            with working_precision(bits):
+                s = _sign(self.at(fraction_to_arb(t)))
+            if s is not None and s != 0:
+                return s
+        return None
+
+    def tail_sign(self) -> int:
+        """Sign of m(t) for large t: the constant, else the slowest-decaying term."""
+        if self.c0 != 0:
+            return 1 if self.c0 > 0 else -1
+        c, _ = min(self.terms, key=lambda term: term[1])
+        return 1 if c > 0 else -1
+
+    def critical_ratio(self) -> Fraction | None:
+        """``r`` with ``t* = ln r / (λ2 − λ1) > 0`` the one interior critical point, if any."""
+        if len(self.terms) != 2:
+            return None
+        (c1, l1), (c2, l2) = self.terms
+        r = -(l2 * c2) / (l1 * c1)
+        if r <= 0 or r == 1 or (r > 1) != (l2 > l1):
+            return None
+        return r
+
+
+def _exp_sum(c0: Fraction, terms: dict[Fraction, Fraction]) -> _ExpSum | None:
+    nonzero = tuple(sorted((c, lam) for lam, c in terms.items() if c != 0))
+    if len(nonzero) > 2 or (not nonzero and c0 == 0):
+        return None
+    return _ExpSum(c0, nonzero)
+
+
+def _family(func: PerformanceFunction) -> tuple[Fraction, Fraction, Fraction] | None:
+    """(rho0, rho_inf, rate) of the exponential family, also when written as an expression
+    (read from its text by ``_closed_forms``, no sympy)."""
+    spec = func.spec
+    if isinstance(spec, ExponentialPerformance):
+        return spec.rho0, spec.rho_inf, spec.rate
+    from ..bounds._closed_forms import recognized_exponential
+
+    return recognized_exponential(spec.expr)
+
+
+def exponential_family_sum(fy: PerformanceFunction, fz: PerformanceFunction) -> _ExpSum | None:
+    """``ρ_z + ρ̇_y`` when both are of the exponential family (no sympy needed)."""
+    y, z = _family(fy), _family(fz)
+    if y is None or z is None:
+        return None
+    (y0, yi, yr), (z0, zi, zr) = y, z
+    if yr <= 0 or zr <= 0:
+        return None
+    terms = {zr: z0 - zi}
+    terms[yr] = terms.get(yr, Fraction(0)) - yr * (y0 - yi)
+    return _exp_sum(zi, terms)
+
+
+def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
+    """``expr`` as a constant plus at most two rational exponentials in ``t``, else None."""
+    import sympy
+
+    from ..expressions._parser import T
+
+    c0 = Fraction(0)
+    terms: dict[Fraction, Fraction] = {}
+    for term in sympy.Add.make_args(expr):
+        coef, rest = term.as_independent(T, as_Add=False)
+        if not isinstance(coef, sympy.Rational):
+            return None
+        c = Fraction(int(coef.p), int(coef.q))
+        if rest == 1:
+            c0 += c
+            continue
+        if not isinstance(rest, sympy.exp):
+            return None
+        rate, var = rest.args[0].as_coeff_Mul()
+        if var != T or not isinstance(rate, sympy.Rational) or rate >= 0:
+            return None
+        lam = -Fraction(int(rate.p), int(rate.q))
+        terms[lam] = terms.get(lam, Fraction(0)) + c
+    return _exp_sum(c0, terms)
+
+
+def _bisect(f: _ExpSum, lo: Fraction, hi: Fraction, s_lo: int) -> tuple[Fraction, Fraction]:
+    """Shrink ``[lo, hi]`` around the one sign change of ``f`` (sign ``s_lo`` at ``lo``)."""
+    while hi - lo > ROOT_WIDTH * max(Fraction(1), hi):
+        mid = (lo + hi) / 2
+        mid = Fraction(math.floor(mid * 2**64), 2**64) if mid.denominator > 2**64 else mid
+        if mid <= lo or mid >= hi:
+            break
+        s = f.sign_at(mid)
+        if s is None:
+            break  # the value is within arb's reach of 0: keep the current enclosure
+        if s == s_lo:
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi
+
+
+def _piece_window(
+    f: _ExpSum, p: Fraction, q: Fraction | None, sp: int, sq: int
+) -> list[Interval] | None:
+    """Where ``f ≤ 0`` on a monotone piece ``[p, q]`` whose ends have signs ``sp``, ``sq``."""
+    if sp > 0 and sq > 0:
+        return []
+    if sp <= 0 and sq <= 0:
+        return [(p, q)]
+    if sp == 0:
+        return [(p, p)]
+    if sq == 0:
+        return [(q, q)] if q is not None else []
+    # one strict sign change inside (p, q): bracket it between points of proven sign
+    hi = q
+    if hi is None:
+        hi = max(p * 2, Fraction(1))
+        while f.sign_at(hi) != sq:
+            hi *= 2
+            if hi > 2**40:
+                return None
+    lo, hi = _bisect(f, p, hi, sp)
+    return [(p, hi)] if sp < 0 else [(lo, q)]
+
+
+def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
+    """Sign of ``f(t*)``, ``t* = ln r / dl``: arb balls, and sympy's exact test for a zero."""
+    for bits in (PREC, 4 * PREC, 16 * PREC):
+        with working_precision(bits):
+            s = _sign(f.at(fraction_to_arb(r).log() / fraction_to_arb(dl)))
+        if s:
+            return s
+    import sympy
+
+    from ..bounds._interval import sign_of_constant
+
+    def q(x: Fraction) -> sympy.Expr:
+        return sympy.Rational(x.numerator, x.denominator)
+
+    # e^{-λ t*} = r^{-λ/dl}: an algebraic number, exact for sympy
+    value = q(f.c0) + sum(q(c) * q(r) ** (-q(lam) / q(dl)) for c, lam in f.terms)
+    return sign_of_constant(value)
+
+
+def decide_exponential(f: _ExpSum) -> Decision:
+    """The closed form: at most one interior critical point, so at most two monotone pieces."""
+    v0 = f.c0 + sum((c for c, _ in f.terms), Fraction(0))
+    s0 = (v0 > 0) - (v0 < 0)
+    s_inf = f.tail_sign()
+    r = f.critical_ratio()
+    candidates: list[tuple[float, Fraction | None, str]] = [(_key(v0), Fraction(0), format_exact(v0))]
+    if r is None:
+        window = _piece_window(f, Fraction(0), None, s0, s_inf)
+    else:
+        (_, l1), (_, l2) = f.terms
+        s_star = _critical_sign(f, r, l2 - l1)
+        with working_precision(PREC):
+            t_ball = (fraction_to_arb(r).log()) / fraction_to_arb(l2 - l1)
+            f_ball = f.at(t_ball)
+        if s_star is None:
+            return Decision(
+                holds=None, method="closed form (exponential sum)",
+                reason=f"the margin at its critical point t* = {enclosure_text(t_ball)} cannot be "
+                f"told from 0: {enclosure_text(f_ball)}",
+            )
+        t_lo, t_hi = lower_end(t_ball), upper_end(t_ball)
+        if s_star != 0 and not (f.sign_at(t_lo) == s_star == f.sign_at(t_hi)):
+            return Decision(holds=None, method="closed form (exponential sum)",
+                             reason="the sign near the critical point could not be proven")
+        mid = float(f_ball.mid()) if f_ball.is_finite() else -math.inf
+        candidates.append((mid if math.isfinite(mid) else -math.inf, (t_lo + t_hi) / 2, enclosure_text(f_ball)))
+        first = _piece_window(f, Fraction(0), t_hi if s_star != 0 else t_lo, s0, s_star)
+        second = _piece_window(f, t_lo if s_star != 0 else t_hi, None, s_star, s_inf)
+        window = None if first is None or second is None else first + second
+        if s_star == 0:
+            window = (window or []) + [(t_lo, t_hi)]
+    candidates.append((_key(f.c0), None, format_exact(f.c0)))
+    value, worst_t, text = min(candidates, key=lambda c: c[0])
+    if window is None:
+        return Decision(holds=None, method="closed form (exponential sum)",
+                         reason="a crossing time could not be bracketed")
+    window = merge_intervals(window)
+    return Decision(
+        holds=not window, window=window, worst_t=worst_t, margin=text,
+        margin_value=value if math.isfinite(value) else None, method="closed form (exponential sum)",
+    )
+
+
+def _key(q: Fraction) -> float:
+    """``q`` as a float for ranking (±inf beyond the float range)."""
+    value = finite_float(q)
+    return value if value is not None else (math.inf if q > 0 else -math.inf)
+
+
+# --------------------------------------------------------------------------- entry point
+
+
+def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline) -> Decision:
+    # a hard limit too: one enclosure of a hostile expression (or an exact zero test of huge
+    # numbers) can take long by itself
+    try:
+        with time_limit(deadline.remaining(), "F1"):
+            family = exponential_family_sum(fy, fz)
+            if family is not None:
+                return decide_exponential(family)
+            try:
+                m = margin_expression(fy, fz)
+            except (ValueError, TypeError) as exc:
+                return Decision(holds=None, reason=f"the margin function cannot be formed: {exc}")
+            closed = exponential_sum(m)
+            if closed is not None:
+                return decide_exponential(closed)
+            from ._compatibility_bounds import decide_by_extremum, decide_by_intervals
+
+            # the bounds engine first (exact for rational margins, sign-argument tails); its own
+            # branch-and-bound when that proves nothing
+            return decide_by_extremum(m, deadline) or decide_by_intervals(m, deadline)
+    except BudgetExceeded:
+        return Decision(holds=None, reason="time budget exhausted before F1 was decided")
+
+
+def _window_floats(window: list[Interval]) -> list[tuple[float, float | None]]:
+    return [(_float_down(a), None if b is None else _float_up(b)) for a, b in window]
+
+
+def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[list[int]],
+                 d: Decision) -> EdgeCompatibility:
+    worst = None
+    if d.margin:
+        worst = CompatibilityWorst(
+            t=None if d.worst_t is None else float(d.worst_t), margin=d.margin, margin_value=d.margin_value
+        )
+    return EdgeCompatibility(
+        edges=edges[:LISTED_EDGES], count=len(edges), y=fy.path, z=fz.path, holds=d.holds,
+        window=_window_floats(d.window),
+        worst=worst, method=d.method, reason=d.reason,
+    )
+
+
+def compatibility(
+    design: Design, *, signal: SwitchingSignal | None = None, budget_seconds: float = 10.0
+) -> CompatibilityResult:
+    """F1 on every ever-active edge of ``design`` (see docs/theory.md, 'Funnel compatibility').
+
+    ``holds`` is True when proven for every edge, False when some edge provably violates it,
+    None (with ``reason``) when undecided. ``window`` is the union of the edges' windows (outer
+    enclosures, floats rounded outward); ``worst`` the edge pair with the smallest margin.
+    No ``counterexample`` here: see `ppc_verify.theorem._counterexample`.
+    """
+    from ._topology import signal_of
+
+    deadline = Deadline(budget_seconds)
+    groups = active_edge_pairs(design, signal or signal_of(design))
+    edges: list[EdgeCompatibility] = []
+    exact_windows: list[Interval] = []
+    for fy, fz, members in groups.values():
+        d = _decide(fy, fz, deadline)
+        exact_windows += d.window if d.holds is False else []
+        edges.append(_edge_report(fy, fz, members, d))
+    states = [e.holds for e in edges]
+    holds = False if False in states else (None if None in states else True)
+    ranked = [(e.worst.margin_value, e.worst) for e in edges if e.worst and e.worst.margin_value is not None]
+    worst = min(ranked, key=lambda pair: pair[0])[1] if ranked else None
+    reasons = [f"edges {e.edges[:3]}: {e.reason}" for e in edges if e.holds is None and e.reason]
+    return CompatibilityReport(
+        holds=holds, window=_window_floats(merge_intervals(exact_windows)), worst=worst, edges=edges,
+        reason="; ".join(reasons) if holds is None else None,
+    )

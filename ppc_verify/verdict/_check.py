@@ -1,0 +1,444 @@
+"""``check``: the exact verdict of Theorem 1 on one design (docs/theory.md, docs/report-format.md). Never prints."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+
+from .._errors import InputError, Problem, shown_name
+from ..design._formats import read_design_file
+from ..design._jsonload import MAX_FILE_BYTES
+from ..design._model import Design, declared_name, design_from_data
+from ..design._numbers import finite_float, format_exact
+from ..design._performance import distinct_functions, edge_function_codes
+from ..report._check_report import (
+    AlphaReport,
+    AssumptionA2,
+    AssumptionA3,
+    Assumptions,
+    CheckReport,
+    CompatibilityReport,
+    ConditionReport,
+    ErrorReport,
+    FalsificationReport,
+    SimulationReport,
+)
+from ..theorem._conditions import POSITIVE_GAINS, evaluate_conditions
+from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
+
+if TYPE_CHECKING:
+    from ..bounds._alpha import AlphaBar
+
+__all__ = [
+    "check",
+    "check_file",
+    "check_files",
+    "compatibility_warnings",
+    "demonstrated",
+    "design_alpha_bars",
+    "failure_items",
+    "failures_of",
+    "missing_gains",
+]
+
+
+DESIGN_BUDGET_FACTOR = 2.0
+"""ᾱ of all of a design's performance functions together gets this many times ``--budget``."""
+MIN_FUNCTION_BUDGET = 0.5
+"""Seconds every performance function gets even when the design's budget is spent."""
+NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
+"""Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
+
+
+def missing_gains(design: Design) -> list[str]:
+    """Required gains the design leaves out."""
+    given = design.gains.given()
+    return [name for name in POSITIVE_GAINS if name not in given]
+
+
+def design_alpha_bars(
+    design: Design, *, budget_seconds: float = 10.0, signal: SwitchingSignal | None = None
+) -> dict[str, AlphaBar]:
+    """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of the edges of
+    the graphs its switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
+    import time
+
+    from ..bounds._alpha import alpha_bar, combine_max
+
+    active = reached_graphs(signal or signal_of(design))
+    # one budget for the whole design (however many performance functions it has), shared in turn
+    ends = time.monotonic() + DESIGN_BUDGET_FACTOR * budget_seconds
+    result: dict[str, AlphaBar] = {}
+    for which in ("y", "z"):
+        bars = []
+        for func in distinct_functions(design, which, active):
+            share = min(budget_seconds, max(ends - time.monotonic(), MIN_FUNCTION_BUDGET))
+            try:
+                bars.append(alpha_bar(func.spec, budget_seconds=share))
+            except InputError as exc:
+                # re-anchor the parser's message at the function's own JSON path
+                raise InputError(
+                    [Problem(p.path if p.path.startswith("performance") else f"{func.path}.expr", p.message)
+                     for p in exc.problems]
+                ) from None
+        result[which] = combine_max(bars) if len(bars) > 1 else bars[0]
+    return result
+
+
+def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> AlphaReport:
+    claim_ok: bool | None = None
+    undecided = False
+    if claimed is not None:
+        if bar.problem is not None or bar.upper_bound is None:
+            claim_ok = False
+        elif bar.upper_bound <= claimed:
+            claim_ok = True
+        else:
+            sign = bar.compare(claimed)
+            # an undecided comparison fails (conservative) and says so
+            undecided = sign is None
+            claim_ok = sign is not None and sign <= 0
+    data = bar.to_json()
+    return AlphaReport(
+        sup=data["sup"], value=data["value"], upper_bound=data["upper_bound"],
+        method=data["method"], tail_proven=data["tail_proven"], argmax=data["argmax"],
+        problem=data["problem"], claimed=None if claimed is None else format_exact(claimed),
+        claim_ok=claim_ok, claim_undecided=undecided, functions=functions,
+    )
+
+
+def _claim_failure(which: str, bar: AlphaReport) -> str:
+    """The line for a claimed ᾱ that failed: below the sup, undecided, or unconfirmable."""
+    head = f"alpha_bar.{which}: claimed {bar.claimed}"
+    if bar.problem is not None:
+        return f"{head} cannot be confirmed ({bar.problem})"
+    if bar.claim_undecided:
+        sup = bar.sup if bar.sup is not None else f"≈ {bar.value:.15g}" if bar.value is not None else "(unknown)"
+        return (
+            f"{head} could not be compared with the supremum {sup} (too close to decide; treated "
+            f"as failing): claim a value further from the bound (any claim >= the certified upper "
+            f"bound {bar.upper_bound} is decided), or retry with a larger --budget (it helps when "
+            "refining the enclosure ran out of time)"
+        )
+    return f"{head} is below the supremum {bar.sup or bar.upper_bound}"
+
+
+def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -> AssumptionA3:
+    """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels (decided
+    exactly, in O(N + M); see docs/theory.md, 'Assumption 3 at t = 0')."""
+    from ..theorem._assumption3 import assumption3_at_zero
+
+    state = design.initial_values()
+    if state is None:
+        return AssumptionA3(
+            holds=None, edge=None,
+            reason="no initial_state: validation samples random initial states inside the funnels",
+        )
+    first = (signal or signal_of(design)).cycle[0].graph
+    edges = design.graph_edges(first)
+    worst: dict[str, float] = {"y": 0.0, "z": 0.0}
+    for which in ("y", "z"):
+        funcs, codes = edge_function_codes(design, which, edges)
+        values, exact = (state.x, state.exact_x) if which == "y" else (state.v, state.exact_v)
+        decision = assumption3_at_zero(edges, values, exact, state.rounded, funcs, codes)
+        ratios = decision.ratio
+        worst[which] = float(ratios.max(initial=0.0))
+        failing = np.flatnonzero((decision.inside != 1).any(axis=1))
+        bad_rho = decision.rho_bad
+        if bad_rho is not None and (len(failing) == 0 or bad_rho <= failing[0]):
+            i, j = (int(a) for a in edges[bad_rho])
+            why = f"rho_{which}(0) of edge [{i}, {j}] is not a positive real number"
+            return _a3_failed(worst, [i, j], which, why)
+        if len(failing):
+            row = int(failing[0])
+            k = int(np.flatnonzero(decision.inside[row] != 1)[0])
+            i, j = (int(a) for a in edges[row])
+            symbol = "ŷ" if which == "y" else "ẑ"
+            ratio = float(ratios[row, k])
+            shown = f"{ratio:.6g}" if math.isfinite(ratio) else "a huge value"
+            why = (
+                f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {shown_name(first)} at t = 0"
+                if decision.inside[row, k] == 0
+                else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
+            )
+            return _a3_failed(worst, [i, j], which, why)
+    return AssumptionA3(holds=True, max_abs_yhat=finite_float(worst["y"]) or 0.0,
+                        max_abs_zhat=finite_float(worst["z"]) or 0.0, edge=None)
+
+
+def _a3_failed(worst: dict[str, float], edge: list[int], which: str, why: str) -> AssumptionA3:
+    return AssumptionA3(
+        holds=False, max_abs_yhat=finite_float(worst["y"]), max_abs_zhat=finite_float(worst["z"]),
+        edge=edge, which=which, reason=why,  # type: ignore[arg-type]
+    )
+
+
+def check(
+    design: Design,
+    *,
+    simulate: bool = True,
+    file: str | None = None,
+    budget_seconds: float = 10.0,
+    strict: bool = False,
+    falsify_seconds: float | None = None,
+) -> CheckReport:
+    """The exact verdict of Theorem 1 on ``design``: ᾱ, C0–C5, A2, A3 at t = 0, and F1 (funnel
+    compatibility, beyond the paper; see docs/theory.md). A demonstrated counterexample fails the
+    design; F1 failing or undecided otherwise is a warning, a failure with ``strict``.
+    ``falsify_seconds``: also search that long for a counterexample (docs/falsify.md); one found
+    fails the check.
+
+    Raises :class:`InputError` when the design cannot be checked (missing gains, a refused
+    expression); every failing property is a result in the report instead.
+    """
+    missing = missing_gains(design)
+    if missing:
+        raise InputError(
+            [
+                Problem(f"gains.{name}", "required by check (ppc-verify synthesize can fill it)")
+                for name in missing
+            ]
+        )
+    signal = signal_of(design)
+    active = reached_graphs(signal)
+    bars = design_alpha_bars(design, budget_seconds=budget_seconds, signal=signal)
+    claims = design.alpha_bar
+    alpha_reports = {
+        which: _alpha_report(
+            bars[which],
+            getattr(claims, which) if claims is not None else None,
+            len(distinct_functions(design, which, active)),
+        )
+        for which in ("y", "z")
+    }
+    gains = design.gains.given()
+    conditions = [
+        ConditionReport(
+            id=c.id, text=c.text, slack=c.slack, slack_value=c.slack_value, holds=c.holds,
+            exact=c.exact, message=c.message, suggestion=c.suggestion,
+        )
+        for c in evaluate_conditions(gains, bars["y"], bars["z"])
+    ]
+    a2 = joint_connectivity(design, signal)
+    a2_report = AssumptionA2(
+        holds=a2.holds,
+        nu=None if a2.nu is None else format_exact(a2.nu),
+        nu_shortest=None if a2.nu_shortest is None else format_exact(a2.nu_shortest),
+        dwell_time=None if a2.dwell_time is None else format_exact(a2.dwell_time),
+        periodic=signal.periodic,
+        reason=a2.reason,
+        unused_graphs=unused_graphs(design, signal),
+    )
+    a3 = assumption3_initial(design, signal)
+    unusable = next((f"rho_{w}: {b.problem}" for w, b in bars.items() if b.problem), None)
+    compat = compatibility_report(
+        design, signal, simulate=simulate, budget_seconds=budget_seconds, unusable=unusable
+    )
+    simulation = validation_report(design) if simulate else SimulationReport(
+        status="skipped", message="--no-simulate"
+    )
+    report = CheckReport(
+        file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
+        conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
+        simulation=simulation, compatibility=compat, strict=strict,
+        falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
+    )
+    report.warnings = [] if strict else compatibility_warnings(report)
+    report.failures = failures_of(report)
+    report.verdict = "fail" if report.failures else "pass"
+    return report
+
+
+def compatibility_report(
+    design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float,
+    unusable: str | None = None,
+) -> CompatibilityReport:
+    """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample.
+    ``unusable``: why a performance function cannot be used (then F1 is not checked)."""
+    from ..theorem._compatibility import compatibility
+
+    if unusable is not None:
+        return CompatibilityReport(holds=None, reason=f"{NOT_CHECKED}: {unusable}")
+
+    compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
+    if compat.holds is False:
+        from ..theorem._counterexample import counterexample  # only when F1 fails
+
+        compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
+    return compat
+
+
+def demonstrated(report: CheckReport) -> bool:
+    """Whether the report carries a counterexample that is proven or simulated to breach."""
+    found = report.compatibility.counterexample if report.compatibility else None
+    return found is not None and (found.status == "funnel-breach" or found.t_bound is not None)
+
+
+def _theorem_premises_hold(report: CheckReport) -> bool:
+    a = report.assumptions
+    return all(c.holds for c in report.conditions) and a is not None and a.A2.holds and (
+        a.A3_initial.holds is not False
+    )
+
+
+def _counterexample_line(report: CheckReport) -> str:
+    compat = report.compatibility
+    assert compat is not None and compat.counterexample is not None
+    found = compat.counterexample
+    lead = (
+        "the conditions of Theorem 1 hold, its conclusion does not"
+        if _theorem_premises_hold(report) else "the design's conclusion fails as well"
+    )
+    when = f"leaves its {found.which} funnel at t = {found.t_event:.4g}" if (
+        found.status == "funnel-breach" and found.t_event is not None and found.which
+    ) else "must leave a funnel"
+    bound = f", provably before t = {found.t_bound:.4g} whatever the control" if found.t_bound else ""
+    worst = ""
+    if compat.worst is not None:
+        at = "t -> inf" if compat.worst.t is None else f"t = {compat.worst.t:.6g}"
+        worst = f"; min rho_z + d/dt rho_y = {compat.worst.margin} at {at}"
+    return (
+        f"F1 fails: {lead}: from an initial state inside both funnels (edge {found.edge} at "
+        f"y^ = 1 - {found.delta}, z^ = 0; see compatibility.counterexample), the closed loop {when}{bound}"
+        f"{worst} (funnel compatibility, not part of the paper)"
+    )
+
+
+def compatibility_warnings(report: CheckReport) -> list[str]:
+    """F1 failing without a demonstrated counterexample, or undecided (a warning; a failure
+    under ``strict``)."""
+    compat = report.compatibility
+    if compat is None or compat.holds is True or demonstrated(report):
+        return []
+    if compat.reason is not None and compat.reason.startswith(NOT_CHECKED):
+        return []  # the design fails on its performance functions already
+    if compat.holds is None:
+        return [f"F1 (funnel compatibility, not part of the paper) could not be decided: {compat.reason}"]
+    where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
+    return [
+        f"F1 (funnel compatibility, not part of the paper) fails for t in {where}: there "
+        "-d/dt rho_y >= rho_z, so an edge near its position boundary cannot move inward as fast as "
+        "the boundary, and a funnel may be left even where the conditions of Theorem 1 hold (--strict fails it)"
+    ]
+
+
+def validation_report(design: Design) -> SimulationReport:
+    """Run the validation simulation (docs/design-format.md: the design's ``initial_state``, else seeded random
+    initial states inside the funnels) and summarize it for the report."""
+    from ..simulation._simulation import validate
+
+    try:
+        outcome = validate(design)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
+        return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
+    return SimulationReport(**outcome.to_json())
+
+
+def falsification_report(design: Design, seconds: float) -> FalsificationReport:
+    """Run the falsifier for ``seconds`` (seeded by ``simulation.seed``) for the report."""
+    from ..falsification._search import falsify
+
+    data = falsify(design, budget=seconds, seed=design.simulation.seed % 2**32).to_json()
+    keys = FalsificationReport.model_fields
+    return FalsificationReport(**{k: v for k, v in data.items() if k in keys})
+
+
+def failure_items(report: CheckReport) -> list[tuple[str, str]]:
+    """``(id, line)`` for each failed item of a report, in a fixed order; the ids are short
+    (``C2``, ``A2``, ``A3``, ``alpha_bar.y``, ``rho_z``, ``simulation``)."""
+    items: list[tuple[str, str]] = []
+    for which, bar in (report.alpha_bar or {}).items():
+        if bar.problem:
+            items.append((f"rho_{which}", f"rho_{which}: {bar.problem}"))
+        if bar.claim_ok is False:
+            items.append((f"alpha_bar.{which}", _claim_failure(which, bar)))
+    for c in report.conditions:
+        if not c.holds:
+            detail = f"slack {c.slack}" if c.slack is not None else (c.message or "")
+            items.append((c.id, f"{c.id} fails: {c.text} ({detail})"))
+    if report.assumptions is not None:
+        if not report.assumptions.A2.holds:
+            items.append(("A2", f"A2 fails: {report.assumptions.A2.reason}"))
+        if report.assumptions.A3_initial.holds is False:
+            items.append(("A3", f"A3 fails: {report.assumptions.A3_initial.reason}"))
+    if demonstrated(report):
+        items.append(("F1", _counterexample_line(report)))
+    elif report.strict:
+        items += [("F1", line) for line in compatibility_warnings(report)]
+    sim = report.simulation
+    if sim.status not in ("ok", "skipped"):
+        items.append(("simulation", f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
+    found = report.falsification
+    if found is not None and found.status == "counterexample":
+        items.append(("falsify", f"falsify: counterexample: edge {found.edge} leaves its {found.which} funnel "
+                      f"at t = {found.t_event:.6g} from initial_state {found.initial_state}"))
+    return items
+
+
+def failures_of(report: CheckReport) -> list[str]:
+    """One line for each failed item of a report, in a fixed order."""
+    return [line for _, line in failure_items(report)]
+
+
+def error_report(file: str | None, error: InputError, name: str = "") -> CheckReport:
+    """The report of a design that could not be checked (verdict ``error``, exit code 2)."""
+    return CheckReport(
+        file=file, name=name, verdict="error",
+        errors=[ErrorReport(path=p.path, message=p.message) for p in error.problems],
+        failures=[str(p) for p in error.problems],
+    )
+
+
+def check_file(
+    path: str | Path,
+    *,
+    simulate: bool = True,
+    budget_seconds: float = 10.0,
+    max_file_bytes: int = MAX_FILE_BYTES,
+    strict: bool = False,
+    falsify_seconds: float | None = None,
+) -> CheckReport:
+    """Load and check one file; invalid input becomes a report with verdict ``error``."""
+    name = ""
+    try:
+        data = read_design_file(path, max_bytes=max_file_bytes)
+        name = declared_name(data)
+        design = design_from_data(data, base_dir=Path(path).parent)
+        name = design.name
+        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds, strict=strict,
+                     falsify_seconds=falsify_seconds)
+    except InputError as exc:
+        return error_report(str(path), exc, name)
+
+
+def check_files(
+    arguments: list[str],
+    *,
+    simulate: bool = True,
+    budget_seconds: float = 10.0,
+    jobs: int = 1,
+    max_file_bytes: int = MAX_FILE_BYTES,
+    strict: bool = False,
+    falsify_seconds: float | None = None,
+) -> list[CheckReport]:
+    """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
+
+    An argument that matches no file, and a path below a directory that cannot be read,
+    become reports with verdict ``error``. One report at a time: ``ppc_verify.verdict._batch``.
+    """
+    from ._batch import check_inputs
+    from ._inputs import expand_inputs
+
+    return list(check_inputs(
+        expand_inputs(arguments), simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
+        max_file_bytes=max_file_bytes, strict=strict, falsify_seconds=falsify_seconds,
+    ))
+
+
+Verdict = Literal["pass", "fail", "error"]
