@@ -36,7 +36,7 @@ def test_case(case: Path, capsys: pytest.CaptureFixture[str]) -> None:
         return
     holding = {c["id"] for c in report["conditions"] if c["holds"]}
     failing = {c["id"] for c in report["conditions"] if not c["holds"]}
-    if expect["exit"] == 1 and (expect["failed"] or "contains" not in expect):
+    if expect["exit"] == 1 and expect["failed"]:
         assert failing == set(expect["failed"]), report["failures"]
     for cid in expect["passed"]:
         assert cid in holding

@@ -76,7 +76,7 @@ def test_check_prints_each_design_before_checking_the_next(
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
     events: list[str] = []
-    real_check = _batch.check_file
+    real_check = _batch.check_path
 
     def recording_check(path: str, **kwargs: Any) -> Any:
         events.append(f"check {Path(path).stem}")
@@ -93,7 +93,7 @@ def test_check_prints_each_design_before_checking_the_next(
         def flush(self) -> None:
             pass
 
-    monkeypatch.setattr(_batch, "check_file", recording_check)
+    monkeypatch.setattr(_batch, "check_path", recording_check)
     monkeypatch.setattr(sys, "stdout", RecordingStdout())
     assert main(["check", "--no-simulate", *files]) == 0
     assert events == [
@@ -104,10 +104,11 @@ def test_check_prints_each_design_before_checking_the_next(
 def test_streamed_text_equals_the_whole_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from ppc_verify.report._reporters import reporter_named
     from ppc_verify.verdict._check import check_files
+    from ppc_verify.verdict._options import CheckOptions
 
     files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=3))),
              str(tmp_path / "missing.json")]
-    reports = check_files(files, simulate=False)
+    reports = check_files(files, CheckOptions(simulate=False))
     for fmt in ("text", "github"):
         code, out, _ = run(["check", "--no-simulate", "--format", fmt, "--ascii", *files], capsys)
         assert code == 2 and out == reporter_named(fmt, ascii_only=True).render(reports)
@@ -120,10 +121,11 @@ def test_jobs_keep_the_input_order_although_the_first_design_finishes_last(
     """The first design waits (in its worker) until every other one has finished."""
     from ppc_verify.verdict import _batch
     from ppc_verify.verdict._batch import check_inputs
+    from ppc_verify.verdict._options import CheckOptions
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(4)]
     finished = tmp_path / "finished.log"
-    real_check = _batch.check_file
+    real_check = _batch.check_path
 
     def ordered_check(path: str, **kwargs: Any) -> Any:
         import time
@@ -139,8 +141,8 @@ def test_jobs_keep_the_input_order_although_the_first_design_finishes_last(
             log.write(Path(path).stem + "\n")
         return report
 
-    monkeypatch.setattr(_batch, "check_file", ordered_check)   # the forked workers inherit it
-    reports = list(check_inputs(expand_inputs(files), simulate=False, jobs=2))
+    monkeypatch.setattr(_batch, "check_path", ordered_check)   # the forked workers inherit it
+    reports = list(check_inputs(expand_inputs(files), CheckOptions(simulate=False, jobs=2)))
     assert [r.name for r in reports] == ["d0", "d1", "d2", "d3"]
     assert finished.read_text().split() == ["d1", "d2", "d3", "d0"]
 
@@ -191,17 +193,18 @@ def test_ctrl_c_with_jobs_and_an_output_file_keeps_the_finished_reports(tmp_path
 def test_a_worker_that_dies_fails_its_design_closed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from ppc_verify.verdict import _batch
     from ppc_verify.verdict._batch import check_inputs
+    from ppc_verify.verdict._options import CheckOptions
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
-    real_check = _batch.check_file
+    real_check = _batch.check_path
 
     def dying_check(path: str, **kwargs: Any) -> Any:
         if path == files[1]:
             os._exit(9)          # the worker is killed (out of memory, a signal)
         return real_check(path, **kwargs)
 
-    monkeypatch.setattr(_batch, "check_file", dying_check)
-    reports = list(check_inputs(expand_inputs(files), simulate=False, jobs=2))
+    monkeypatch.setattr(_batch, "check_path", dying_check)
+    reports = list(check_inputs(expand_inputs(files), CheckOptions(simulate=False, jobs=2)))
     assert [r.file for r in reports] == files
     assert reports[1].verdict == "error" and "ended abruptly" in reports[1].errors[0].message
     assert all(r.verdict == "pass" or "ended abruptly" in r.errors[0].message for r in reports)

@@ -23,7 +23,7 @@ import mpmath
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.theorem._conditions import ConditionResult, evaluate_conditions
+from ppc_verify.theorem._conditions import ConditionReport, evaluate_conditions
 
 from .conftest import COMPATIBLE, ROOT
 
@@ -82,7 +82,7 @@ def check_text(tmp_path: Path, text: str, name: str = "design.json") -> pv.Check
     return pv.check(pv.load_design(path), simulate=False)
 
 
-def by_id(results: list[ConditionResult] | list[Any]) -> dict[str, Any]:
+def by_id(results: list[ConditionReport] | list[Any]) -> dict[str, Any]:
     return {c.id: c for c in results}
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -379,7 +378,7 @@ def test_unverifiable_candidates_are_never_certified(bare: Design, monkeypatch: 
 
     def rejecting(gains, alpha_y, alpha_z):  # type: ignore[no-untyped-def]
         results = evaluate_conditions(gains, alpha_y, alpha_z)
-        return [replace(r, holds=False) if r.id == "C2" else r for r in results]
+        return [r.model_copy(update={"holds": False}) if r.id == "C2" else r for r in results]
 
     monkeypatch.setattr(synthesis, "evaluate_conditions", rejecting)
     for objective in ("max-margin", "min-phi", "repair"):

@@ -203,6 +203,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from ..report._reporters import reporter_named
     from ..verdict._batch import check_inputs
     from ..verdict._inputs import expand_inputs
+    from ..verdict._options import CheckOptions
     from ._terminal import colourize_report, verdict_reporter
 
     if args.falsify is not None and not 0 < args.falsify < 1e6:
@@ -232,10 +233,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
             sys.stderr.write(f"ppc-verify check: --counterexample {problem}\n")
             return EXIT_INVALID
     terminal.info(f"{len(inputs)} design file(s) to check")
-    reports = check_inputs(
-        items, simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
+    reports = check_inputs(items, CheckOptions(
+        simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
         max_file_bytes=args.max_file_bytes, strict=args.strict, falsify_seconds=args.falsify,
-    )
+    ))
     ascii_only = args.ascii or not stdout_is_unicode()
     done, interrupted = emit_reports(
         with_progress(reports, terminal, len(items)), total=len(items), fmt=args.format, output=args.output,

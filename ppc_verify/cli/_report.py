@@ -54,6 +54,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from ..report._htmlreport import html_report, report_entries
     from ..report._reporters import summary_line
     from ..verdict._inputs import expand_inputs
+    from ..verdict._options import CheckOptions
 
     terminal = terminal_of(args)
     items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)
@@ -63,8 +64,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     entries = []
     with terminal.bar("report", len(items)) as advance:
-        for entry in report_entries(items, simulate=not args.no_simulate, budget_seconds=args.budget,
-                                    jobs=args.jobs, max_file_bytes=args.max_file_bytes, plots=not args.no_plots):
+        options = CheckOptions(simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
+                               max_file_bytes=args.max_file_bytes)
+        for entry in report_entries(items, options, plots=not args.no_plots):
             note = f"; {entry.plot_note}" if entry.plot_note else ""
             terminal.info(f"{entry.report.file}: {entry.report.verdict}{note}")
             advance(entry.report.file or "")

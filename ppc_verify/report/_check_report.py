@@ -6,6 +6,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..theorem._conditions import ConditionReport
+
 __all__ = [
     "AlphaReport",
     "AssumptionA2",
@@ -42,17 +44,6 @@ class AlphaReport(_Out):
         False, description="the claim could not be compared with the supremum (claim_ok is false)"
     )
     functions: int = Field(1, description="number of distinct performance functions (edges)")
-
-
-class ConditionReport(_Out):
-    id: str
-    text: str
-    slack: str | None = Field(description="exact slack (left minus right side) as a string")
-    slack_value: float | None = None
-    holds: bool
-    exact: bool = True
-    message: str | None = None
-    suggestion: str | None = None
 
 
 class AssumptionA2(_Out):

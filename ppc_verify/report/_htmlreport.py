@@ -11,10 +11,10 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 
 from .._errors import PPCVerifyError
-from ..design._jsonload import MAX_FILE_BYTES
 from ..design._model import Design, load_design
 from ..verdict._batch import check_inputs
 from ..verdict._inputs import InputItem
+from ..verdict._options import CheckOptions
 from ._check_report import CheckReport
 from ._html import ReportEntry, figure_svg, html_page
 
@@ -44,23 +44,17 @@ def _plot(design: Design, report: CheckReport, index: int) -> tuple[str | None, 
 
 
 def report_entries(
-    items: Sequence[InputItem],
-    *,
-    simulate: bool = True,
-    budget_seconds: float = 10.0,
-    jobs: int = 1,
-    max_file_bytes: int = MAX_FILE_BYTES,
-    plots: bool = True,
+    items: Sequence[InputItem], options: CheckOptions | None = None, *, plots: bool = True
 ) -> Iterator[ReportEntry]:
     """Check every input (from :func:`~ppc_verify.verdict._inputs.expand_inputs`) as ``check`` does and
     draw its funnels; one entry at a time, in input order."""
-    reports = check_inputs(items, simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
-                           max_file_bytes=max_file_bytes)
+    options = options or CheckOptions()
+    reports = check_inputs(items, options)
     for index, (item, report) in enumerate(zip(items, reports, strict=True)):
         design = None
         if item.ok:
             try:
-                design = load_design(item.path, max_bytes=max_file_bytes)
+                design = load_design(item.path, max_bytes=options.max_file_bytes)
             except PPCVerifyError:
                 pass  # the report already says why
         if design is None or not plots:

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from .._errors import InputError
 from ..design._model import GAIN_NAMES, Design, Gains
 from ..design._numbers import format_exact, parse_decimal, parse_exact
-from ..theorem._conditions import CONDITION_TEXT, ConditionResult, evaluate_conditions
+from ..theorem._conditions import CONDITION_TEXT, ConditionReport, evaluate_conditions
 from ._certificate import OBJECTIVES, AlphaUsed, CertificateRecord
 from ._posynomials import centre, prove_infeasible, sides
 
@@ -196,7 +196,7 @@ class Certificate:
     solve_time_s: float
     total_time_s: float
     method: Literal["solver", "witness", "unchanged", "none"]
-    conditions: tuple[ConditionResult, ...]
+    conditions: tuple[ConditionReport, ...]
     fixed: dict[str, Fraction]
     bounds: dict[str, tuple[Fraction, Fraction]]
     alpha_bar: dict[str, Fraction | None]
@@ -805,7 +805,7 @@ def _gains_from(values: Mapping[str, Fraction], s: _Setup) -> dict[str, Fraction
     return gains
 
 
-def _verify(gains: dict[str, Fraction], bars: dict[str, Bound]) -> tuple[list[ConditionResult], bool]:
+def _verify(gains: dict[str, Fraction], bars: dict[str, Bound]) -> tuple[list[ConditionReport], bool]:
     results = evaluate_conditions(gains, bars["y"], bars["z"])
     return results, all(r.holds for r in results)
 
@@ -813,7 +813,7 @@ def _verify(gains: dict[str, Fraction], bars: dict[str, Bound]) -> tuple[list[Co
 @dataclass
 class _Candidate:
     gains: dict[str, Fraction]
-    results: list[ConditionResult]
+    results: list[ConditionReport]
     margin: Fraction
     digits: int | None
 

@@ -8,13 +8,14 @@ or its certified upper bound (a sound lower bound on the slack).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Protocol
 
+from pydantic import BaseModel, ConfigDict, Field
+
 from ..design._numbers import finite_float, format_exact
 
-__all__ = ["CONDITION_TEXT", "ConditionResult", "evaluate_conditions", "Bound"]
+__all__ = ["CONDITION_TEXT", "ConditionReport", "evaluate_conditions", "Bound"]
 
 CONDITION_TEXT = {
     "C0": "h1, h2, h3, h4, h5, h6, a2, a4, phi > 0 (and a1, a3 if given)",
@@ -42,20 +43,30 @@ class Bound(Protocol):
     def compare(self, q: Fraction) -> int | None: ...
 
 
-@dataclass(frozen=True)
-class ConditionResult:
-    """One condition: ``holds`` is exact; ``slack`` is the exact left side minus the right side
-    (a string: ``"35"``, ``"37/125"``, or an exact expression when ᾱ is irrational)."""
+class ConditionReport(BaseModel):
+    # One condition, as decided here and as the check report carries it (docs/report-format.md):
+    # ``holds`` is exact; ``slack`` is the exact left side minus the right side ("35", "37/125",
+    # or an exact expression when ᾱ is irrational). No docstring: it would enter the schema.
+    model_config = ConfigDict(extra="forbid")
 
     id: str
     text: str
+    slack: str | None = Field(description="exact slack (left minus right side) as a string")
+    slack_value: float | None = None
     holds: bool
-    slack: str | None
-    slack_value: float | None
     exact: bool = True
     message: str | None = None
     suggestion: str | None = None
-    details: dict[str, str] = field(default_factory=dict)
+
+
+def _condition(
+    cid: str, holds: bool, slack: str | None, slack_value: float | None, exact: bool = True, *,
+    message: str | None = None, suggestion: str | None = None,
+) -> ConditionReport:
+    return ConditionReport(
+        id=cid, text=CONDITION_TEXT[cid], slack=slack, slack_value=slack_value, holds=holds,
+        exact=exact, message=message, suggestion=suggestion,
+    )
 
 
 def _fmt(q: Fraction) -> str:
@@ -96,7 +107,7 @@ def _decide_alpha_below(alpha: Bound, threshold: Fraction) -> bool | None:
 
 def evaluate_conditions(
     gains: dict[str, Fraction], alpha_y: Bound, alpha_z: Bound
-) -> list[ConditionResult]:
+) -> list[ConditionReport]:
     """Decide C0–C5 for complete gains (every name in POSITIVE_GAINS present)."""
     g = gains
     results = [_c0(g)]
@@ -104,8 +115,8 @@ def evaluate_conditions(
 
     c1 = 4 * g["h1"] * g["h4"] - d * d
     results.append(
-        ConditionResult(
-            "C1", CONDITION_TEXT["C1"], c1 > 0, _fmt(c1), finite_float(c1),
+        _condition(
+            "C1", c1 > 0, _fmt(c1), finite_float(c1),
             suggestion=None if c1 > 0 else _suggest_c1(g, d),
         )
     )
@@ -117,42 +128,40 @@ def evaluate_conditions(
     # (docs/theory.md, 'C4 and the sign of h3 − h2')
     c4 = 2 * g["h6"] * g["phi"] - g["a2"] * g["phi"] * abs(d) - 2 * g["h6"] * g["a4"]
     results.append(
-        ConditionResult(
-            "C4", CONDITION_TEXT["C4"], c4 > 0, _fmt(c4), finite_float(c4),
+        _condition(
+            "C4", c4 > 0, _fmt(c4), finite_float(c4),
             suggestion=None if c4 > 0 else _suggest_c4(g, abs(d)),
         )
     )
     c5 = g["h5"] - g["h4"]
     results.append(
-        ConditionResult(
-            "C5", CONDITION_TEXT["C5"], c5 > 0, _fmt(c5), finite_float(c5),
+        _condition(
+            "C5", c5 > 0, _fmt(c5), finite_float(c5),
             suggestion=None if c5 > 0 else f"increase h5 above h4 = {_fmt(g['h4'])} (or lower h4)",
         )
     )
     return results
 
 
-def _c0(g: dict[str, Fraction]) -> ConditionResult:
+def _c0(g: dict[str, Fraction]) -> ConditionReport:
     names = list(POSITIVE_GAINS) + [n for n in OPTIONAL_POSITIVE if n in g]
     smallest = min(names, key=lambda n: g[n])
     bad = [n for n in names if g[n] <= 0]
     slack = g[smallest]
-    return ConditionResult(
-        "C0", CONDITION_TEXT["C0"], not bad, _fmt(slack), finite_float(slack),
+    return _condition(
+        "C0", not bad, _fmt(slack), finite_float(slack),
         message=None if not bad else "not positive: " + ", ".join(f"{n} = {_fmt(g[n])}" for n in bad),
         suggestion=None if not bad else "every gain must be > 0",
-        details={"smallest": smallest},
     )
 
 
 def _alpha_condition(
     cid: str, constant: Fraction, coefficient: Fraction, alpha: Bound, suggestion: str
-) -> ConditionResult:
+) -> ConditionReport:
     """``constant − coefficient·ᾱ > 0``, i.e. ᾱ < constant/coefficient."""
-    text = CONDITION_TEXT[cid]
     if alpha.problem is not None or alpha.upper_bound is None:
         reason = alpha.problem or "no certified bound on alpha"
-        return ConditionResult(cid, text, False, None, None, False, message=f"cannot be evaluated: {reason}")
+        return _condition(cid, False, None, None, False, message=f"cannot be evaluated: {reason}")
     if coefficient <= 0:
         # C0 fails already; decide the sign exactly anyway
         holds = constant > 0 if coefficient == 0 else None
@@ -160,17 +169,17 @@ def _alpha_condition(
         if holds is None:
             below = alpha.compare(constant / coefficient)
             holds = None if below is None else below > 0
-        return ConditionResult(cid, text, bool(holds), slack_text, value, exact,
+        return _condition(cid, bool(holds), slack_text, value, exact,
                                suggestion=None if holds else suggestion)
     decided = _decide_alpha_below(alpha, constant / coefficient)
     slack_text, value, exact = _alpha_term(alpha, coefficient, constant)
     if decided is None:
-        return ConditionResult(
-            cid, text, False, slack_text, value, exact,
+        return _condition(
+            cid, False, slack_text, value, exact,
             message="the sign of the slack could not be decided within the budget; treated as failing",
             suggestion=suggestion,
         )
-    return ConditionResult(cid, text, decided, slack_text, value, exact,
+    return _condition(cid, decided, slack_text, value, exact,
                            suggestion=None if decided else suggestion)
 
 

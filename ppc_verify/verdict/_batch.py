@@ -16,10 +16,10 @@ from concurrent.futures.process import BrokenProcessPool
 from functools import partial
 
 from .._errors import InputError
-from ..design._jsonload import MAX_FILE_BYTES
 from ..report._check_report import CheckReport
-from ._check import check_file, error_report
+from ._check import check_path, error_report
 from ._inputs import InputItem
+from ._options import CheckOptions
 
 __all__ = ["check_inputs", "invalid_input_report"]
 
@@ -29,14 +29,10 @@ def invalid_input_report(item: InputItem) -> CheckReport:
     return error_report(item.path, InputError(item.problem or "cannot be read"))
 
 
-def _check_path(
-    path: str, simulate: bool, budget_seconds: float, max_file_bytes: int, strict: bool = False,
-    falsify_seconds: float | None = None,
-) -> CheckReport:
-    return check_file(
-        path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict,
-        falsify_seconds=falsify_seconds,
-    )
+def _check_in_worker(path: str, options: CheckOptions) -> CheckReport:
+    """What a worker process runs: picklable by name, and it looks `check_path` up when it runs
+    (so a worker forked from a patched parent runs the patched function)."""
+    return check_path(path, options=options)
 
 
 def _ignore_sigint() -> None:
@@ -44,25 +40,15 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def check_inputs(
-    items: Sequence[InputItem],
-    *,
-    simulate: bool = True,
-    budget_seconds: float = 10.0,
-    jobs: int = 1,
-    max_file_bytes: int = MAX_FILE_BYTES,
-    strict: bool = False,
-    falsify_seconds: float | None = None,
-) -> Iterator[CheckReport]:
+def check_inputs(items: Sequence[InputItem], options: CheckOptions | None = None) -> Iterator[CheckReport]:
     """Yield the report of each item of :func:`~ppc_verify.verdict._inputs.expand_inputs`, in order.
 
     An item with a problem becomes a report with verdict ``error``. Closing the generator
     (or an exception in the caller's loop, such as ``KeyboardInterrupt``) stops the workers.
     """
-    work = partial(
-        _check_path, simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict,
-        falsify_seconds=falsify_seconds,
-    )
+    options = options or CheckOptions()
+    jobs = options.jobs
+    work = partial(_check_in_worker, options=options)
     files = [item.path for item in items if item.ok]
     if jobs <= 1 or len(files) <= 1:
         for item in items:

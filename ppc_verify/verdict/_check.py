@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,13 +22,13 @@ from ..report._check_report import (
     Assumptions,
     CheckReport,
     CompatibilityReport,
-    ConditionReport,
     ErrorReport,
     FalsificationReport,
     SimulationReport,
 )
 from ..theorem._conditions import POSITIVE_GAINS, evaluate_conditions
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
+from ._options import CheckOptions
 
 if TYPE_CHECKING:
     from ..bounds._alpha import AlphaBar
@@ -102,11 +102,8 @@ def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> Al
             # an undecided comparison fails (conservative) and says so
             undecided = sign is None
             claim_ok = sign is not None and sign <= 0
-    data = bar.to_json()
     return AlphaReport(
-        sup=data["sup"], value=data["value"], upper_bound=data["upper_bound"],
-        method=data["method"], tail_proven=data["tail_proven"], argmax=data["argmax"],
-        problem=data["problem"], claimed=None if claimed is None else format_exact(claimed),
+        **bar.to_json(), claimed=None if claimed is None else format_exact(claimed),
         claim_ok=claim_ok, claim_undecided=undecided, functions=functions,
     )
 
@@ -186,15 +183,44 @@ def check(
     strict: bool = False,
     falsify_seconds: float | None = None,
 ) -> CheckReport:
-    """The exact verdict of Theorem 1 on ``design``: ᾱ, C0–C5, A2, A3 at t = 0, and F1 (funnel
-    compatibility, beyond the paper; see docs/theory.md). A demonstrated counterexample fails the
-    design; F1 failing or undecided otherwise is a warning, a failure with ``strict``.
-    ``falsify_seconds``: also search that long for a counterexample (docs/falsify.md); one found
-    fails the check.
+    """The exact verdict of Theorem 1 on a design.
 
-    Raises :class:`InputError` when the design cannot be checked (missing gains, a refused
-    expression); every failing property is a result in the report instead.
+    Parameters
+    ----------
+    design
+        The design, as :func:`ppc_verify.load_design` returns it.
+    simulate
+        Run the validation simulation.
+    file
+        The file name the report names.
+    budget_seconds
+        Time for the bounds of one performance function.
+    strict
+        F1 failing or undecided fails the design (otherwise it is a warning).
+    falsify_seconds
+        Also search that long for a counterexample (docs/falsify.md); one found fails the check.
+
+    Returns
+    -------
+    CheckReport
+        ᾱ, C0–C5, A2, A3 at t = 0 and F1 (funnel compatibility, beyond the paper; see
+        docs/theory.md); a demonstrated counterexample fails the design.
+
+    Raises
+    ------
+    InputError
+        When the design cannot be checked (missing gains, a refused expression); every failing
+        property is a result in the report instead.
     """
+    options = CheckOptions(simulate=simulate, budget_seconds=budget_seconds, strict=strict,
+                           falsify_seconds=falsify_seconds)
+    return check_design(design, options, file=file)
+
+
+def check_design(design: Design, options: CheckOptions, *, file: str | None = None) -> CheckReport:
+    """:func:`check` with its settings in one object."""
+    simulate, budget_seconds, strict = options.simulate, options.budget_seconds, options.strict
+    falsify_seconds = options.falsify_seconds
     missing = missing_gains(design)
     if missing:
         raise InputError(
@@ -216,13 +242,7 @@ def check(
         for which in ("y", "z")
     }
     gains = design.gains.given()
-    conditions = [
-        ConditionReport(
-            id=c.id, text=c.text, slack=c.slack, slack_value=c.slack_value, holds=c.holds,
-            exact=c.exact, message=c.message, suggestion=c.suggestion,
-        )
-        for c in evaluate_conditions(gains, bars["y"], bars["z"])
-    ]
+    conditions = evaluate_conditions(gains, bars["y"], bars["z"])
     a2 = joint_connectivity(design, signal)
     a2_report = AssumptionA2(
         holds=a2.holds,
@@ -404,30 +424,36 @@ def check_file(
     strict: bool = False,
     falsify_seconds: float | None = None,
 ) -> CheckReport:
-    """Load and check one file; invalid input becomes a report with verdict ``error``."""
+    """Load and check one design file.
+
+    Parameters are those of :func:`check`, and ``max_file_bytes``, the largest file read.
+
+    Returns
+    -------
+    CheckReport
+        The report; invalid input becomes a report with verdict ``error``.
+    """
+    return check_path(path, CheckOptions(
+        simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict,
+        falsify_seconds=falsify_seconds,
+    ))
+
+
+def check_path(path: str | Path, options: CheckOptions) -> CheckReport:
+    """:func:`check_file` with its settings in one object."""
     name = ""
     try:
-        data = read_design_file(path, max_bytes=max_file_bytes)
+        data = read_design_file(path, max_bytes=options.max_file_bytes)
         name = declared_name(data)
         design = design_from_data(data, base_dir=Path(path).parent)
         name = design.name
-        return check(design, simulate=simulate, file=str(path), budget_seconds=budget_seconds, strict=strict,
-                     falsify_seconds=falsify_seconds)
+        return check_design(design, options, file=str(path))
     except InputError as exc:
         return error_report(str(path), exc, name)
 
 
-def check_files(
-    arguments: list[str],
-    *,
-    simulate: bool = True,
-    budget_seconds: float = 10.0,
-    jobs: int = 1,
-    max_file_bytes: int = MAX_FILE_BYTES,
-    strict: bool = False,
-    falsify_seconds: float | None = None,
-) -> list[CheckReport]:
-    """Check files, directories and globs in input order (in parallel with ``jobs > 1``).
+def check_files(arguments: list[str], options: CheckOptions | None = None) -> list[CheckReport]:
+    """Check files, directories and globs in input order (in parallel with ``options.jobs > 1``).
 
     An argument that matches no file, and a path below a directory that cannot be read,
     become reports with verdict ``error``. One report at a time: ``ppc_verify.verdict._batch``.
@@ -435,10 +461,4 @@ def check_files(
     from ._batch import check_inputs
     from ._inputs import expand_inputs
 
-    return list(check_inputs(
-        expand_inputs(arguments), simulate=simulate, budget_seconds=budget_seconds, jobs=jobs,
-        max_file_bytes=max_file_bytes, strict=strict, falsify_seconds=falsify_seconds,
-    ))
-
-
-Verdict = Literal["pass", "fail", "error"]
+    return list(check_inputs(expand_inputs(arguments), options or CheckOptions()))
