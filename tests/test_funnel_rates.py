@@ -92,6 +92,16 @@ def test_paper_rate_is_the_hand_derived_optimum() -> None:
     assert any("performance.z is an expression" in n for n in result.notes)
 
 
+def test_rates_with_every_gain_fixed_are_the_same_optimum() -> None:
+    # the paper's design fixes every gain: C1 and C4-C5 become constants (zero sides among them,
+    # which a geometric program cannot take); they hold, so only the F1 constraint limits the rate
+    result = choose_rates(load_design(EXAMPLES / "hou-cheng-2024.json"))
+    assert result.outcome == "chosen", result.message
+    assert result.rates == {"performance.y": F(101, 100)}
+    assert result.design is not None
+    assert ppc_verify.check(result.design, simulate=False).verdict == "pass"
+
+
 def test_both_rates_chosen_with_the_tie_broken_towards_faster() -> None:
     # slowest = g_y* = 5/(1.01 * 4.9); g_z is then pushed to m alpha_z <= g_y*, i.e.
     # g_z <= g_y* * 5/(1.01 * 4.9) (alpha_z = g_z 4.9/5)

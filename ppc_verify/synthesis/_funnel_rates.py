@@ -195,7 +195,9 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
         p["ay"] = bars["y"]
     if "z" in bars:
         p["az"] = bars["z"]
-    cons += [side * m <= 1 for side in _gp_sides(x, p, s).values()]
+    # a side that is a constant (every gain in it fixed) and holds is no constraint; a zero one
+    # would not even be a valid geometric-program constraint (log 0)
+    cons += [side * m <= 1 for side in _gp_sides(x, p, s).values() if not _holds_as_constant(side, m)]
     cons += _f1_constraints(plan, g, m)
     r = cp.Variable(pos=True, name="r")
     objective = r**_WEIGHT
@@ -204,6 +206,12 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
         cons += [float(lo) / var <= 1, var / float(hi) <= 1, r / var <= 1]
         objective = objective * var
     return cp.Problem(cp.Maximize(objective), cons), {"g": g, "r": r}
+
+
+def _holds_as_constant(side: Any, margin: float) -> bool:
+    """Whether a condition's side is a constant that satisfies ``side · margin <= 1``."""
+    value = getattr(side, "value", side) if getattr(side, "is_constant", lambda: True)() else None
+    return value is not None and float(value) * margin <= 1
 
 
 def _f1_constraints(plan: _Plan, g: Mapping[str, Any], m: float) -> list[Any]:
