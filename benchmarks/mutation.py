@@ -52,6 +52,7 @@ INTERVAL = "tests/test_interval.py"
 ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/theorem/_conditions.py", "ppc_verify/verdict/_check.py", "ppc_verify/theorem/_topology.py"
 PF = "ppc_verify/design/_performance.py"
+A3 = "ppc_verify/theorem/_assumption3.py"
 AL, IV, SIM = "ppc_verify/bounds/_alpha.py", "ppc_verify/bounds/_interval.py", "ppc_verify/simulation/_simulation.py"
 AB = "ppc_verify/bounds/_alpha_bar.py"
 BOUNDS = "bounds-engine"
@@ -87,7 +88,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("a2-over-all-declared-graphs", TP,
            "period_graphs = list(dict.fromkeys(s.graph for s in cycle))",
            "period_graphs = list(edges)", (TOPO, VP)),
-    Mutant("a3-skips-zhat-at-t0", CK,
+    Mutant("a3-skips-zhat-at-t0", A3,
            'for which in ("y", "z"):\n        funcs, codes = edge_function_codes(design, which, edges)',
            'for which in ("y",):\n        funcs, codes = edge_function_codes(design, which, edges)', (VP,)),
     Mutant("claim-compared-as-float", CK,
@@ -146,7 +147,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("breach-not-a-failure", CK,
            'if sim.status not in ("ok", "skipped"):', 'if sim.status not in ("ok", "skipped", "funnel-breach"):',
            ("tests/test_simulation_near_miss.py", "tests/test_check_simulation.py")),
-    Mutant("a3-checks-the-last-graph", CK,
+    Mutant("a3-checks-the-last-graph", A3,
            "first = (signal or signal_of(design)).cycle[0].graph",
            "first = (signal or signal_of(design)).cycle[-1].graph", (VP, CASES)),
     Mutant("a3-on-boundary-inside", PF,

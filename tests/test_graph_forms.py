@@ -276,7 +276,7 @@ def test_sampled_initial_state_is_inside_and_reproducible() -> None:
     assert values is not None and values is d.initial_values()  # drawn once
     again = Design.model_validate(payload).initial_values()
     assert again is not None and (again.x == values.x).all()
-    from ppc_verify.verdict._check import assumption3_initial
+    from ppc_verify.theorem._assumption3 import assumption3_initial
 
     a3 = assumption3_initial(d)
     assert a3.holds and a3.max_abs_yhat is not None and a3.max_abs_yhat < 0.95
@@ -284,7 +284,7 @@ def test_sampled_initial_state_is_inside_and_reproducible() -> None:
 
 def test_assumption3_decided_exactly_from_decimal_text(tmp_path: Path) -> None:
     # 4.99999999999999999999 rounds to the float 5.0 = rho_y(0): only the exact route says inside
-    from ppc_verify.verdict._check import assumption3_initial
+    from ppc_verify.theorem._assumption3 import assumption3_initial
 
     payload = copy.deepcopy(BASE)
     payload["performance"]["z"] = payload["performance"]["y"]
@@ -319,7 +319,7 @@ def test_fast_assumption3_agrees_with_fractions() -> None:
 
 
 def test_a_hundred_thousand_agent_ring_is_prepared_quickly(tmp_path: Path) -> None:
-    from ppc_verify.verdict._check import assumption3_initial
+    from ppc_verify.theorem._assumption3 import assumption3_initial
 
     n = 100_000
     payload = data(n, {"G": {"ring": n}}, initial_state={"sample": {"seed": 1}})

@@ -7,16 +7,26 @@ design's exact numbers (see docs/theory.md, 'Assumption 3 at t = 0').
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
+from .._errors import shown_name
+from ..design._model import Design
 from ..design._numbers import finite_float
-from ..design._performance import PerformanceFunction, rho_at_zero_exceeds, rho_zero_enclosure
+from ..design._performance import (
+    PerformanceFunction,
+    edge_function_codes,
+    rho_at_zero_exceeds,
+    rho_zero_enclosure,
+)
+from ..report._check_report import AssumptionA3
+from ._topology import SwitchingSignal, signal_of
 
-__all__ = ["A3Decision", "assumption3_at_zero"]
+__all__ = ["A3Decision", "assumption3_at_zero", "assumption3_initial"]
 
 _U = 2.0**-52
 """Twice the unit roundoff: the relative error allowed per float operation (generous)."""
@@ -81,3 +91,51 @@ def _positive(func: PerformanceFunction, bounds: tuple[float, float] | None) -> 
     if exact0 is not None:
         return exact0 > 0
     return bounds is not None and (bounds[0] + bounds[1]) / 2 > 0
+
+
+def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -> AssumptionA3:
+    """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels (decided
+    exactly, in O(N + M); see docs/theory.md, 'Assumption 3 at t = 0')."""
+    state = design.initial_values()
+    if state is None:
+        return AssumptionA3(
+            holds=None, edge=None,
+            reason="no initial_state: validation samples random initial states inside the funnels",
+        )
+    first = (signal or signal_of(design)).cycle[0].graph
+    edges = design.graph_edges(first)
+    worst: dict[str, float] = {"y": 0.0, "z": 0.0}
+    for which in ("y", "z"):
+        funcs, codes = edge_function_codes(design, which, edges)
+        values, exact = (state.x, state.exact_x) if which == "y" else (state.v, state.exact_v)
+        decision = assumption3_at_zero(edges, values, exact, state.rounded, funcs, codes)
+        ratios = decision.ratio
+        worst[which] = float(ratios.max(initial=0.0))
+        failing = np.flatnonzero((decision.inside != 1).any(axis=1))
+        bad_rho = decision.rho_bad
+        if bad_rho is not None and (len(failing) == 0 or bad_rho <= failing[0]):
+            i, j = (int(a) for a in edges[bad_rho])
+            why = f"rho_{which}(0) of edge [{i}, {j}] is not a positive real number"
+            return _a3_failed(worst, [i, j], which, why)
+        if len(failing):
+            row = int(failing[0])
+            k = int(np.flatnonzero(decision.inside[row] != 1)[0])
+            i, j = (int(a) for a in edges[row])
+            symbol = "ŷ" if which == "y" else "ẑ"
+            ratio = float(ratios[row, k])
+            shown = f"{ratio:.6g}" if math.isfinite(ratio) else "a huge value"
+            why = (
+                f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {shown_name(first)} at t = 0"
+                if decision.inside[row, k] == 0
+                else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
+            )
+            return _a3_failed(worst, [i, j], which, why)
+    return AssumptionA3(holds=True, max_abs_yhat=finite_float(worst["y"]) or 0.0,
+                        max_abs_zhat=finite_float(worst["z"]) or 0.0, edge=None)
+
+
+def _a3_failed(worst: dict[str, float], edge: list[int], which: str, why: str) -> AssumptionA3:
+    return AssumptionA3(
+        holds=False, max_abs_yhat=finite_float(worst["y"]), max_abs_zhat=finite_float(worst["z"]),
+        edge=edge, which=which, reason=why,  # type: ignore[arg-type]
+    )

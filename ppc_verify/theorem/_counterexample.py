@@ -175,7 +175,7 @@ def _prove_bound(m: Margin, deficit: arb, gap: arb, limit: Fraction | None) -> F
 def construct(design: Design, comp: CompatibilityReport, signal: SwitchingSignal) -> Construction | None:
     """The counterexample design, or None when F1 does not provably fail at t = 0 on an edge of
     the first graph (or no tried construction starts inside both funnels)."""
-    from ..verdict._check import assumption3_initial
+    from ._assumption3 import assumption3_initial
 
     segment = signal.cycle[0].length
     for data, edges in _failing_groups(design, comp, signal):

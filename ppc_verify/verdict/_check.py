@@ -2,23 +2,19 @@
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
-from .._errors import InputError, Problem, shown_name
+from .._errors import InputError, Problem
 from ..design._formats import read_design_file
 from ..design._jsonload import MAX_FILE_BYTES
 from ..design._model import Design, declared_name, design_from_data
-from ..design._numbers import finite_float, format_exact
-from ..design._performance import distinct_functions, edge_function_codes
+from ..design._numbers import format_exact
+from ..design._performance import distinct_functions
 from ..report._check_report import (
     AlphaReport,
     AssumptionA2,
-    AssumptionA3,
     Assumptions,
     CheckReport,
     CompatibilityReport,
@@ -26,6 +22,7 @@ from ..report._check_report import (
     FalsificationReport,
     SimulationReport,
 )
+from ..theorem._assumption3 import assumption3_initial
 from ..theorem._conditions import POSITIVE_GAINS, evaluate_conditions
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
 from ._options import CheckOptions
@@ -122,56 +119,6 @@ def _claim_failure(which: str, bar: AlphaReport) -> str:
             "refining the enclosure ran out of time)"
         )
     return f"{head} is below the supremum {bar.sup or bar.upper_bound}"
-
-
-def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -> AssumptionA3:
-    """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels (decided
-    exactly, in O(N + M); see docs/theory.md, 'Assumption 3 at t = 0')."""
-    from ..theorem._assumption3 import assumption3_at_zero
-
-    state = design.initial_values()
-    if state is None:
-        return AssumptionA3(
-            holds=None, edge=None,
-            reason="no initial_state: validation samples random initial states inside the funnels",
-        )
-    first = (signal or signal_of(design)).cycle[0].graph
-    edges = design.graph_edges(first)
-    worst: dict[str, float] = {"y": 0.0, "z": 0.0}
-    for which in ("y", "z"):
-        funcs, codes = edge_function_codes(design, which, edges)
-        values, exact = (state.x, state.exact_x) if which == "y" else (state.v, state.exact_v)
-        decision = assumption3_at_zero(edges, values, exact, state.rounded, funcs, codes)
-        ratios = decision.ratio
-        worst[which] = float(ratios.max(initial=0.0))
-        failing = np.flatnonzero((decision.inside != 1).any(axis=1))
-        bad_rho = decision.rho_bad
-        if bad_rho is not None and (len(failing) == 0 or bad_rho <= failing[0]):
-            i, j = (int(a) for a in edges[bad_rho])
-            why = f"rho_{which}(0) of edge [{i}, {j}] is not a positive real number"
-            return _a3_failed(worst, [i, j], which, why)
-        if len(failing):
-            row = int(failing[0])
-            k = int(np.flatnonzero(decision.inside[row] != 1)[0])
-            i, j = (int(a) for a in edges[row])
-            symbol = "ŷ" if which == "y" else "ẑ"
-            ratio = float(ratios[row, k])
-            shown = f"{ratio:.6g}" if math.isfinite(ratio) else "a huge value"
-            why = (
-                f"|{symbol}| = {shown} ≥ 1 on edge [{i}, {j}] of {shown_name(first)} at t = 0"
-                if decision.inside[row, k] == 0
-                else f"could not decide whether edge [{i}, {j}] starts inside its {which} funnel"
-            )
-            return _a3_failed(worst, [i, j], which, why)
-    return AssumptionA3(holds=True, max_abs_yhat=finite_float(worst["y"]) or 0.0,
-                        max_abs_zhat=finite_float(worst["z"]) or 0.0, edge=None)
-
-
-def _a3_failed(worst: dict[str, float], edge: list[int], which: str, why: str) -> AssumptionA3:
-    return AssumptionA3(
-        holds=False, max_abs_yhat=finite_float(worst["y"]), max_abs_zhat=finite_float(worst["z"]),
-        edge=edge, which=which, reason=why,  # type: ignore[arg-type]
-    )
 
 
 def check(
