@@ -114,7 +114,7 @@ def test_case_in_process(case: Path) -> None:
 
 
 def test_corpus_covers_the_issue() -> None:
-    """Issue 6 item 2: each kind of hostile input has at least one case."""
+    """Each kind of hostile input has at least one case."""
     names = {p.name for p in CASE_DIRS}
     for needle in (
         "import",

@@ -1,4 +1,4 @@
-"""Issue 6 item 4: no verdict path compares a float with zero.
+"""No verdict path compares a float with zero (docs/theory.md, "Theorem 1's conditions").
 
 Two halves. (1) Dynamic: the conditions run on values built to break float arithmetic — slacks of
 exactly 0, of ±1e-17 and ±1e-30, ``0.1 + 0.2`` against ``0.3``, and irrational ᾱ with a threshold
@@ -396,6 +396,7 @@ VERDICT_MODULES = [
     "ppc_verify/bounds/_alpha.py",
     "ppc_verify/design/_performance.py",
     "ppc_verify/theorem/_topology.py",
+    "ppc_verify/theorem/_assumption3.py",
     "ppc_verify/design/_numbers.py",
     "ppc_verify/bounds/_interval.py",
 ]
