@@ -35,6 +35,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .bounds._extremum import f1_infimum as f1_infimum
     from .bounds._extremum import nonpositive_set as nonpositive_set
     from .falsification._search import FalsifyResult as FalsifyResult
+    from .falsification._search import RegionResult as RegionResult
     from .falsification._search import falsify as falsify
     from .falsification._search import find_region as find_region
     from .report._check_report import CheckReport as CheckReport
@@ -81,6 +82,7 @@ _LAZY = {
     "falsify": (".falsification._search", "falsify"),
     "find_region": (".falsification._search", "find_region"),
     "FalsifyResult": (".falsification._search", "FalsifyResult"),
+    "RegionResult": (".falsification._search", "RegionResult"),
 }
 
 
@@ -108,6 +110,7 @@ __all__ = [
     "OutputError",
     "PPCVerifyError",
     "Problem",
+    "RegionResult",
     "SimulationResult",
     "Synthesis",
     "ValidationOutcome",
