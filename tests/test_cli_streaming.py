@@ -190,6 +190,35 @@ def test_ctrl_c_with_jobs_and_an_output_file_keeps_the_finished_reports(tmp_path
     assert f"(interrupted: {300 - len(written)} not checked)" in out.splitlines()[-1]
 
 
+def test_ctrl_c_marks_junit_and_sarif_files_as_interrupted(tmp_path: Path) -> None:
+    # a CI that reads only these files must not see a partial run as a complete pass
+    junit, sarif = tmp_path / "report.xml", tmp_path / "report.sarif"
+    code, out, err = _interrupted_run(tmp_path, ["--write", f"junit={junit}", "--write", f"sarif={sarif}"])
+    assert code == 130 and "Traceback" not in err, err
+    finished = out.count("\n  PASS\n")
+    import xml.etree.ElementTree as ET
+
+    suite = ET.parse(junit).getroot()
+    cases = suite.findall("testcase")
+    assert len(cases) == finished + 1 and suite.get("tests") == str(finished + 1)
+    assert suite.get("errors") == "1" and suite.get("failures") == "0"
+    error = cases[-1].find("error")
+    assert cases[-1].get("name") == "(interrupted)" and error is not None
+    assert error.get("message") == f"interrupted: {300 - finished} design(s) not checked"
+    log = json.loads(sarif.read_text())
+    invocation = log["runs"][0]["invocations"][0]
+    assert invocation["executionSuccessful"] is False
+    assert invocation["toolExecutionNotifications"][0]["message"]["text"] == error.get("message")
+
+
+def test_a_complete_run_has_no_interruption_marks(tmp_path: Path) -> None:
+    junit, sarif = tmp_path / "report.xml", tmp_path / "report.sarif"
+    path = write(tmp_path / "d.json", design("d"))
+    assert main(["check", "--no-simulate", "--write", f"junit={junit}", "--write", f"sarif={sarif}", str(path)]) == 0
+    assert "(interrupted)" not in junit.read_text()
+    assert "invocations" not in json.loads(sarif.read_text())["runs"][0]
+
+
 def test_a_worker_that_dies_fails_its_design_closed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from ppc_verify.verdict import _batch
     from ppc_verify.verdict._batch import check_inputs

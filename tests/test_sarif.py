@@ -129,3 +129,14 @@ def test_counterexample_onto_another_output_of_the_run_is_refused(
         assert main(args) == 2
         assert "already an output of the run" in capsys.readouterr().err
         assert not (tmp_path / "r.json").exists()
+
+
+def test_an_interrupted_run_is_a_valid_unsuccessful_invocation() -> None:
+    from ppc_verify.report._sarif import sarif_log
+
+    log = sarif_log([], unchecked=3)
+    jsonschema.Draft4Validator(SCHEMA, format_checker=jsonschema.FormatChecker()).validate(log)
+    assert log["runs"][0]["invocations"] == [{
+        "executionSuccessful": False,
+        "toolExecutionNotifications": [{"level": "error", "message": {"text": "interrupted: 3 design(s) not checked"}}],
+    }]

@@ -200,11 +200,11 @@ def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[st
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from ..report._reporters import reporter_named
+    from ..report._reporters import VerdictReporter, reporter_named
     from ..verdict._batch import check_inputs
     from ..verdict._inputs import expand_inputs
     from ..verdict._options import CheckOptions
-    from ._terminal import colourize_report, verdict_reporter
+    from ._terminal import colourize_report
 
     if args.falsify is not None and not 0 < args.falsify < 1e6:
         sys.stderr.write("ppc-verify check: --falsify must be a positive number of seconds\n")
@@ -240,11 +240,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
     ascii_only = args.ascii or not stdout_is_unicode()
     done, interrupted = emit_reports(
         with_progress(reports, terminal, len(items)), total=len(items), fmt=args.format, output=args.output,
-        ascii_only=ascii_only, text=verdict_reporter(ascii_only=ascii_only) if terminal.quiet else None,
+        ascii_only=ascii_only, text=VerdictReporter(ascii_only=ascii_only) if terminal.quiet else None,
         decorate=colourize_report if terminal.colour else None,
     )
+    unchecked = len(items) - len(done) if interrupted else 0
     for fmt, path in extra:
-        write_text_atomic(path, reporter_named(fmt).render(done))
+        write_text_atomic(path, reporter_named(fmt).render(done, unchecked=unchecked))
     terminal.info(f"done: {len(done)} design(s)")
     if interrupted:
         sys.stderr.write("ppc-verify check: interrupted\n")

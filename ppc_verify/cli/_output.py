@@ -159,9 +159,9 @@ def emit_reports(
     if stream is not None:
         write_stdout(show(stream.render_end(done, unchecked=unchecked)))
     if output:
-        write_text_atomic(output, machine.render(done))
+        write_text_atomic(output, machine.render(done, unchecked=unchecked))
     elif stream is None:
-        write_stdout(machine.render(done))
+        write_stdout(machine.render(done, unchecked=unchecked))
         if interrupted:
             sys.stderr.write(summary_line(done, unchecked=unchecked) + "\n")
     return done, interrupted

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import IO, Any
 
-__all__ = ["Terminal", "colour_enabled", "colourize_report", "progress_enabled", "verdict_reporter"]
+__all__ = ["Terminal", "colour_enabled", "colourize_report", "progress_enabled"]
 
 _GREEN, _RED, _YELLOW, _BOLD, _RESET = "\x1b[32m", "\x1b[31m", "\x1b[33m", "\x1b[1m", "\x1b[0m"
 _VERDICT_LINE = re.compile(r"^(\s*)(PASS|FAIL|INVALID INPUT|INVALID)(?=$|\s)")
@@ -132,33 +132,3 @@ class Terminal:
         # for a redirected standard output must never end up on standard error
         return Progress(*columns, TimeElapsedColumn(), console=console, transient=True,
                         redirect_stdout=_isatty(sys.stdout), redirect_stderr=False)
-
-
-def _verdict_reporter() -> Any:
-    from ..report._reporters import Reporter, failed_ids, summary_line
-
-    class VerdictReporter(Reporter):
-        """``-q``: one line per design, ``PASS  file``, ``FAIL  file  (C4, A2)``, ``INVALID  file``,
-        and the summary line after two or more."""
-
-        name = "verdicts"
-        streams = True
-
-        def render_item(self, report: Any, index: int) -> str:
-            word = {"pass": "PASS", "fail": "FAIL", "error": "INVALID"}[report.verdict]
-            what = f"  ({', '.join(failed_ids(report))})" if report.verdict == "fail" else ""
-            from ..report._reporters import one_line
-
-            return one_line(f"{word:<7} {report.file or report.name or 'design'}{what}") + "\n"
-
-        def render_end(self, reports: list[Any], *, unchecked: int = 0) -> str:
-            if len(reports) > 1 or unchecked:
-                return summary_line(reports, unchecked=unchecked) + "\n"
-            return ""
-
-    return VerdictReporter
-
-
-def verdict_reporter(*, ascii_only: bool = False) -> Any:
-    """The ``-q`` reporter of ``check`` (verdicts only)."""
-    return _verdict_reporter()(ascii_only=ascii_only)

@@ -15,8 +15,10 @@ __all__ = [
     "JsonReporter",
     "Reporter",
     "TextReporter",
+    "VerdictReporter",
     "design_title",
     "failed_ids",
+    "interrupted_message",
     "reporter_named",
     "summary_line",
 ]
@@ -42,11 +44,13 @@ class Reporter:
     def __init__(self, *, ascii_only: bool = False) -> None:
         self.ascii_only = ascii_only
 
-    def render(self, reports: list[CheckReport]) -> str:
+    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        """The whole output; ``unchecked`` designs were not reached (an interrupted run), which a
+        format that can say so says."""
         if not self.streams:
             raise NotImplementedError
         items = "".join(self.render_item(r, k) for k, r in enumerate(reports))
-        return items + self.render_end(reports)
+        return items + self.render_end(reports, unchecked=unchecked)
 
     def render_item(self, report: CheckReport, index: int) -> str:
         raise NotImplementedError
@@ -204,6 +208,11 @@ def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
     return lines
 
 
+def interrupted_message(unchecked: int) -> str:
+    """What an interrupted run's machine-readable output says in place of the designs it missed."""
+    return f"interrupted: {unchecked} design(s) not checked"
+
+
 def summary_line(reports: list[CheckReport], *, unchecked: int = 0) -> str:
     """``12 designs: 10 pass, 1 fail, 1 invalid``, and ``(interrupted: N not checked)`` after
     a run that stopped early."""
@@ -215,12 +224,30 @@ def summary_line(reports: list[CheckReport], *, unchecked: int = 0) -> str:
     return line + (f" (interrupted: {unchecked} not checked)" if unchecked else "")
 
 
+class VerdictReporter(Reporter):
+    """``check -q``: one line per design, ``PASS  file``, ``FAIL  file  (C4, A2)``,
+    ``INVALID  file``, and the summary line after two or more."""
+
+    name = "verdicts"
+    streams = True
+
+    def render_item(self, report: CheckReport, index: int) -> str:
+        word = {"pass": "PASS", "fail": "FAIL", "error": "INVALID"}[report.verdict]
+        what = f"  ({', '.join(failed_ids(report))})" if report.verdict == "fail" else ""
+        return one_line(f"{word:<7} {report.file or report.name or 'design'}{what}") + "\n"
+
+    def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        if len(reports) > 1 or unchecked:
+            return summary_line(reports, unchecked=unchecked) + "\n"
+        return ""
+
+
 class JsonReporter(Reporter):
     """One JSON object per file; a JSON array when there are several (docs/report-format.md)."""
 
     name = "json"
 
-    def render(self, reports: list[CheckReport]) -> str:
+    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
         data = [r.model_dump(mode="json") for r in reports]
         return json.dumps(data[0] if len(data) == 1 else data, indent=2, ensure_ascii=False) + "\n"
 
@@ -238,15 +265,17 @@ class JUnitReporter(Reporter):
 
     name = "junit"
 
-    def render(self, reports: list[CheckReport]) -> str:
+    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        """An interrupted run ends with one more ``testcase`` whose ``error`` says how many
+        designs were not checked, so a CI that reads only this file cannot take it for a pass."""
         import xml.etree.ElementTree as ET
 
         suite = ET.Element(
             "testsuite",
             name="ppc-verify",
-            tests=str(len(reports)),
+            tests=str(len(reports) + bool(unchecked)),
             failures=str(sum(r.verdict == "fail" for r in reports)),
-            errors=str(sum(r.verdict == "error" for r in reports)),
+            errors=str(sum(r.verdict == "error" for r in reports) + bool(unchecked)),
             skipped="0",
         )
         for r in reports:
@@ -273,6 +302,9 @@ class JUnitReporter(Reporter):
                 error.text = xml_safe("\n".join(r.failures))
             if r.warnings:
                 ET.SubElement(case, "system-out").text = xml_safe("\n".join(f"warning: {w}" for w in r.warnings))
+        if unchecked:
+            case = ET.SubElement(suite, "testcase", classname="ppc-verify", name="(interrupted)")
+            ET.SubElement(case, "error", message=interrupted_message(unchecked), type="interrupted")
         ET.indent(suite)
         return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
 

@@ -19,7 +19,7 @@ from urllib.parse import quote
 from ..design._jsonload import MAX_FILE_BYTES
 from ..theorem._conditions import CONDITION_TEXT
 from ._check_report import CheckReport
-from ._reporters import Reporter
+from ._reporters import Reporter, interrupted_message
 
 __all__ = ["RULES", "SarifReporter", "rule_of", "sarif_log"]
 
@@ -164,8 +164,9 @@ def _items(report: CheckReport) -> list[tuple[str, str, str]]:
     return out
 
 
-def sarif_log(reports: list[CheckReport]) -> dict[str, Any]:
-    """The SARIF log of a ``check`` run: one run, every rule, one result per failed item."""
+def sarif_log(reports: list[CheckReport], *, unchecked: int = 0) -> dict[str, Any]:
+    """The SARIF log of a ``check`` run: one run, every rule, one result per failed item; an
+    interrupted run (``unchecked`` designs not reached) says so in an unsuccessful invocation."""
     from .._version import __version__
 
     index = {rule_id: k for k, rule_id in enumerate(RULES)}
@@ -177,17 +178,21 @@ def sarif_log(reports: list[CheckReport]) -> dict[str, Any]:
                 index[rule_id] = len(rules)
                 rules.append(_rule_json(rule_id))
             results.append(_result(report, rule_id, message, key, index))
-    return {
-        "$schema": SARIF_SCHEMA,
-        "version": SARIF_VERSION,
-        "runs": [{
-            "tool": {"driver": {
-                "name": "ppc-verify", "version": __version__, "semanticVersion": __version__, "rules": rules,
-            }},
-            "results": results,
-            "columnKind": "unicodeCodePoints",
-        }],
+    run: dict[str, Any] = {
+        "tool": {"driver": {
+            "name": "ppc-verify", "version": __version__, "semanticVersion": __version__, "rules": rules,
+        }},
+        "results": results,
+        "columnKind": "unicodeCodePoints",
     }
+    if unchecked:
+        run["invocations"] = [{
+            "executionSuccessful": False,
+            "toolExecutionNotifications": [
+                {"level": "error", "message": {"text": interrupted_message(unchecked)}},
+            ],
+        }]
+    return {"$schema": SARIF_SCHEMA, "version": SARIF_VERSION, "runs": [run]}
 
 
 class SarifReporter(Reporter):
@@ -195,5 +200,5 @@ class SarifReporter(Reporter):
 
     name = "sarif"
 
-    def render(self, reports: list[CheckReport]) -> str:
-        return json.dumps(sarif_log(reports), indent=2, ensure_ascii=False) + "\n"
+    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        return json.dumps(sarif_log(reports, unchecked=unchecked), indent=2, ensure_ascii=False) + "\n"
