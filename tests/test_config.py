@@ -61,6 +61,18 @@ def test_flags_win_and_no_config_ignores(project: Path, capsys: pytest.CaptureFi
     assert code == 2 and "broken.json" in out                                    # nothing excluded
 
 
+def test_a_list_on_the_command_line_replaces_the_configured_list(
+    project: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    write_config(project, 'write = ["json=from-config.json"]\nno-simulate = true\n')
+    sub = project / "sub"
+    code, _, _ = run(["check", "--write", "junit=a.xml", "--write", "json=b.json", "../designs/good.json"], capsys)
+    assert code == 0 and (sub / "a.xml").is_file() and (sub / "b.json").is_file()
+    assert not (sub / "from-config.json").exists()                  # the flags replaced the list
+    code, _, _ = run(["check", "../designs/good.json"], capsys)
+    assert code == 0 and json.loads((sub / "from-config.json").read_text())["verdict"] == "pass"
+
+
 def test_nearest_pyproject_with_the_table_is_used(project: Path, capsys: pytest.CaptureFixture[str]) -> None:
     write_config(project, 'paths = ["designs/good.json"]\nno-simulate = true\n')
     (project / "sub" / "pyproject.toml").write_text('[project]\nname = "inner"\n', encoding="utf-8")

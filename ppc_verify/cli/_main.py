@@ -16,7 +16,7 @@ from .._atomic import write_text_atomic
 from .._errors import InputError, OutputError
 from .._version import __version__
 from ..report._reporters import FORMATS
-from ._options import common_options, configure, terminal_of, with_progress
+from ._options import ReplacingAppend, common_options, configure, terminal_of, with_progress
 from ._output import (
     EXIT_FAIL,
     EXIT_INTERRUPTED,
@@ -78,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--output", metavar="OUT",
                        help="write the chosen format to OUT (atomically, at the end; never one of the "
                        "input designs); the terminal gets the text report, design by design")
-    check.add_argument("--write", action="append", default=[], metavar="FORMAT=OUT",
+    check.add_argument("--write", action=ReplacingAppend, default=[], metavar="FORMAT=OUT",
                        help="also write FORMAT (json, junit, github, sarif, text) to OUT, from the same run "
                        "(repeatable)")
     check.add_argument("--jobs", type=int, default=1, metavar="N",
@@ -120,9 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("file", metavar="FILE", help="design file (gains may be partial or absent)")
     synth.add_argument("-o", "--output", metavar="OUT",
                        help="write the whole design with the gains and a certificate block to OUT")
-    synth.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
+    synth.add_argument("--fix", action=ReplacingAppend, default=[], metavar="NAME=VALUE",
                        help="fix a gain to an exact value, e.g. --fix phi=1 (repeatable)")
-    synth.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
+    synth.add_argument("--bound", action=ReplacingAppend, default=[], metavar="NAME=LO:HI",
                        help="bound a gain, e.g. --bound h1=0.1:100 (repeatable; default 1e-3:1e3)")
     synth.add_argument("--objective", choices=["balanced", "max-margin", "min-phi", "repair"], default="balanced",
                        help="balanced (default: largest margin with the free gains in [1/3, 3]), max-margin "

@@ -16,13 +16,26 @@ from ..report._check_report import CheckReport
 from ._project import apply_config, load_config
 from ._terminal import Terminal
 
-__all__ = ["CONFIGURABLE", "common_options", "configure", "terminal_of", "with_progress"]
+__all__ = ["CONFIGURABLE", "ReplacingAppend", "common_options", "configure", "terminal_of", "with_progress"]
 
 CONFIGURABLE = ("check", "report", "alpha", "synthesize", "simulate")
 """Commands that read defaults from ``[tool.ppc-verify]``."""
 
 INPUT_COMMANDS = ("check", "report")
 """Commands whose inputs may come from the configuration's ``paths``."""
+
+
+class ReplacingAppend(argparse._AppendAction):
+    """A repeatable option whose first use on the command line replaces its default list (the
+    configuration's), so that flags on the command line win for lists too; later uses append."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        given = f"_given_{self.dest}"
+        if not getattr(namespace, given, False):
+            setattr(namespace, self.dest, [])
+            setattr(namespace, given, True)
+        super().__call__(parser, namespace, values, option_string)
 
 
 def common_options() -> argparse.ArgumentParser:
