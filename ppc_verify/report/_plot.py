@@ -83,12 +83,34 @@ def plot_simulation(
     panels: Literal["all", "relative", "states"] = "all",
     dpi: int = 150,
 ) -> Path:
-    """Draw the simulation like the paper's figures and save it to ``path`` (PNG, PDF, SVG …).
+    """Draw a simulation like the paper's figures and save it, atomically.
 
-    ``panels="relative"`` is Fig. 2 (relative positions ``y_l`` with ``±ρ_y``, relative velocities
-    ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions and
-    velocities of the agents), ``"all"`` both side by side. Switching instants are dotted
-    vertical lines; a breach or violation is marked; the title carries the status."""
+    Parameters
+    ----------
+    result
+        What :func:`ppc_verify.simulate` returned for ``design``.
+    design
+        The simulated design (its graphs, switching and funnels are drawn).
+    path
+        The file to write; its suffix chooses the format (PNG, PDF, SVG …).
+    panels
+        ``"relative"`` is Fig. 2 (relative positions ``y_l`` with ``±ρ_y``, relative velocities
+        ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions
+        and velocities of the agents), ``"all"`` both side by side.
+    dpi
+        Resolution of raster formats.
+
+    Returns
+    -------
+    Path
+        ``path``. Switching instants are dotted vertical lines; a breach or violation is marked;
+        the title carries the status.
+
+    Raises
+    ------
+    InputError
+        When the suffix names no format matplotlib can write.
+    """
     problem = plot_format_problem(path)
     if problem:
         raise InputError(problem)

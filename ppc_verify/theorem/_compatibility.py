@@ -44,15 +44,11 @@ if TYPE_CHECKING:
 # sympy and the interval evaluators load only for performance functions given as expressions
 
 __all__ = [
-    "CompatibilityResult",
     "Interval",
     "active_edge_pairs",
     "compatibility",
     "margin_expression",
 ]
-
-CompatibilityResult = CompatibilityReport
-"""What `compatibility` returns: the report's own model (one representation per result)."""
 
 Interval = tuple[Fraction, Fraction | None]
 """An exact interval of t; ``None`` as the right end means unbounded."""
@@ -435,13 +431,25 @@ def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[l
 
 def compatibility(
     design: Design, *, signal: SwitchingSignal | None = None, budget_seconds: float = 10.0
-) -> CompatibilityResult:
-    """F1 on every ever-active edge of ``design`` (see docs/theory.md, 'Funnel compatibility').
+) -> CompatibilityReport:
+    """F1, funnel compatibility, on every ever-active edge (docs/theory.md, 'Funnel compatibility').
 
-    ``holds`` is True when proven for every edge, False when some edge provably violates it,
-    None (with ``reason``) when undecided. ``window`` is the union of the edges' windows (outer
-    enclosures, floats rounded outward); ``worst`` the edge pair with the smallest margin.
-    No ``counterexample`` here: see `ppc_verify.theorem._counterexample`.
+    Parameters
+    ----------
+    design
+        The design.
+    signal
+        Its switching signal, when the caller has it already.
+    budget_seconds
+        Time for deciding all the edges' pairs of performance functions.
+
+    Returns
+    -------
+    CompatibilityReport
+        ``holds`` is True when proven for every edge, False when some edge provably violates it,
+        None (with ``reason``) when undecided. ``window`` is the union of the edges' windows
+        (outer enclosures, floats rounded outward); ``worst`` the edge pair with the smallest
+        margin. No ``counterexample`` here: `ppc_verify.check` adds it.
     """
     from ._topology import signal_of
 
