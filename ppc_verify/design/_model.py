@@ -30,6 +30,7 @@ from .._errors import InputError, Problem, key_path, shown_name
 from ..synthesis._certificate import CertificateRecord
 from ._fields import NUMBER_SCHEMA, Exact
 from ._formats import read_design_file
+from ._gain_names import GAIN_NAMES
 from ._graphs import GRAPH_TAGS, EdgeFile, GraphSpec, edge_array, edge_problems, union_keys
 from ._initial import StateValues, read_state_file, state_from_arrays, state_from_rows
 from ._jsonload import MAX_EXPRESSION_LENGTH, MAX_FILE_BYTES
@@ -42,7 +43,6 @@ __all__ = [
     "design_from_data",
     "ExponentialPerformance",
     "ExpressionPerformance",
-    "GAIN_NAMES",
     "load_design",
     "validation_problems",
 ]
@@ -170,11 +170,6 @@ Switching = Annotated[
         ),
     ),
 ]
-
-GAIN_NAMES = ("h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi")
-REQUIRED_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
-"""Gains Theorem 1 needs; ``a1``, ``a3``, ``a5`` are optional (they enter no condition)."""
-
 
 class Gains(_Model):
     """The gains of Theorem 1; any subset may be given (``check`` needs the required ones)."""

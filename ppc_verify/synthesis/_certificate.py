@@ -7,20 +7,22 @@ A light module (no cvxpy): the design model imports it. Exact numbers are stored
 from __future__ import annotations
 
 from fractions import Fraction
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
+from ..design._gain_names import GainName
 from ..design._numbers import finite_float, format_exact, parse_exact
 
-__all__ = ["AttemptRecord", "CertificateRecord", "OBJECTIVES", "SYNTHESIS_GAINS"]
+__all__ = ["OBJECTIVES", "AttemptRecord", "CertificateRecord", "Method", "Objective", "Outcome"]
 
-OBJECTIVES = ("balanced", "max-margin", "min-phi", "repair")
-
-SYNTHESIS_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi")
-"""The gain names (the same as ``_design.GAIN_NAMES``; repeated here to avoid an import cycle)."""
-
-GainName = Literal["h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi"]
+Objective = Literal["balanced", "max-margin", "min-phi", "repair"]
+"""What the synthesis optimises (see docs/synthesis.md)."""
+OBJECTIVES: tuple[Objective, ...] = get_args(Objective)
+Outcome = Literal["certified", "infeasible", "failed"]
+"""``certified`` (C0–C5 hold exactly), ``infeasible`` (proven) or ``failed`` (neither)."""
+Method = Literal["solver", "witness", "unchanged"]
+"""How certified gains were found: rounded solver point, constructive witness, or kept as given."""
 
 
 def _exact_string(value: Any) -> str:
@@ -63,12 +65,12 @@ class AlphaUsed(_Record):
 class AttemptRecord(_Record):
     """One candidate the synthesis tried (see docs/synthesis.md, 'When the validation fails')."""
 
-    objective: Literal["balanced", "max-margin", "min-phi", "repair"]
+    objective: Objective
     box: Annotated[list[ExactString], Field(min_length=2, max_length=2)] | None = Field(
         None, description="default bounds of the free gains (balanced), [lo, hi]"
     )
     margin: ExactString | None = Field(None, description="the margin asked for (min-phi, repair)")
-    outcome: Literal["certified", "infeasible", "failed"]
+    outcome: Outcome
     achieved_margin: ExactString | None = None
     validation: Annotated[str, Field(max_length=100)] | None = Field(
         None, description="the validation simulation's status (null: not run)"
@@ -79,7 +81,7 @@ class AttemptRecord(_Record):
 class CertificateRecord(_Record):
     """How the gains of a design were synthesized, and their exact verification (C0–C5)."""
 
-    objective: Literal["balanced", "max-margin", "min-phi", "repair"]
+    objective: Objective
     objective_value: ExactString = Field(
         description="margin (balanced, max-margin), phi (min-phi) or the largest ratio change (repair)"
     )
@@ -88,7 +90,7 @@ class CertificateRecord(_Record):
         "> 1 means every condition holds"
     )
     margin_value: InfoFloat
-    method: Literal["solver", "witness", "unchanged"] = "solver"
+    method: Method = "solver"
     solver: Annotated[str, Field(max_length=100)]
     status: Annotated[str, Field(max_length=100)]
     solve_time_s: Annotated[float, Field(ge=0), BeforeValidator(_float)]

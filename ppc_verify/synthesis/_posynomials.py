@@ -22,9 +22,12 @@ from fractions import Fraction
 
 from ..design._numbers import format_exact, parse_decimal
 
-__all__ = ["Monomial", "centre", "posynomials", "prove_infeasible", "sides"]
+__all__ = ["DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "posynomials", "prove_infeasible", "sides"]
 
 VARIABLES = ("h1", "d", "h4", "h5", "h6", "a2", "a4", "phi")
+"""The variables of the geometric program (``d = h3 − h2``)."""
+DIRECT_GAINS = tuple(n for n in VARIABLES if n != "d")
+"""The gains that are variables of the geometric program themselves (all but ``h2``, ``h3``)."""
 CONDITIONS = ("C1", "C2", "C3", "C4", "C5")
 
 

@@ -23,11 +23,12 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
 from .._errors import InputError
-from ..design._model import GAIN_NAMES, Design, Gains
+from ..design._gain_names import GAIN_NAMES, REQUIRED_GAINS, UNCONDITIONED_GAINS
+from ..design._model import Design, Gains
 from ..design._numbers import format_exact, parse_decimal, parse_exact
 from ..theorem._conditions import CONDITION_TEXT, ConditionResult, evaluate_conditions
-from ._certificate import OBJECTIVES, AlphaUsed, CertificateRecord
-from ._posynomials import centre, prove_infeasible, sides
+from ._certificate import OBJECTIVES, AlphaUsed, CertificateRecord, Objective, Outcome
+from ._posynomials import DIRECT_GAINS, VARIABLES, centre, prove_infeasible, sides
 
 if TYPE_CHECKING:
     from ..theorem._conditions import Bound
@@ -44,9 +45,6 @@ __all__ = [
     "synthesize",
 ]
 
-Objective = Literal["balanced", "max-margin", "min-phi", "repair"]
-Outcome = Literal["certified", "infeasible", "failed"]
-
 DEFAULT_BOUNDS = (Fraction(1, 1000), Fraction(1000))
 """Bounds of every free variable unless the caller gives others (they keep the GP bounded)."""
 _WIDER_BOUNDS = ((Fraction(1, 10**6), Fraction(10**6)), (Fraction(1, 10**9), Fraction(10**9)))
@@ -55,13 +53,6 @@ DEFAULT_MARGIN = Fraction(101, 100)
 """Margin required by ``min-phi`` and ``repair`` unless the caller gives one."""
 DEFAULT_A3 = Fraction(1, 2)
 """``a3`` enters no condition; it is written so that the design is complete."""
-
-VARIABLES = ("h1", "d", "h4", "h5", "h6", "a2", "a4", "phi")
-"""The variables of the geometric program (``d = h3 − h2``)."""
-_DIRECT = ("h1", "h4", "h5", "h6", "a2", "a4", "phi")
-_BOUNDABLE = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
-_UNUSED = ("a1", "a3", "a5")
-_WRITTEN = ("h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi")
 
 # variables of each condition, in the order its text names them (messages)
 _CONDITION_VARIABLES = {
@@ -105,7 +96,7 @@ def parse_bound(text: str, extra: tuple[str, ...] = ()) -> tuple[str, tuple[Frac
     lo_text, colon, hi_text = rest.partition(":")
     if not sep or not name or not colon:
         raise InputError(f"expects NAME=LO:HI (e.g. h1=0.1:100), got {text!r}", "--bound")
-    _check_name(name, (*_BOUNDABLE, *extra), "--bound")
+    _check_name(name, (*REQUIRED_GAINS, *extra), "--bound")
     ends: list[Fraction | None] = []
     for label, part in (("lower", lo_text), ("upper", hi_text)):
         if not part.strip():
@@ -123,7 +114,7 @@ def parse_bound(text: str, extra: tuple[str, ...] = ()) -> tuple[str, tuple[Frac
 def _check_name(name: str, allowed: tuple[str, ...], path: str) -> None:
     if name not in allowed:
         hint = ""
-        if name in _UNUSED:
+        if name in UNCONDITIONED_GAINS:
             hint = f" ({name} enters no condition: fix it instead)"
         elif name in ("rate_y", "rate_z"):
             hint = f" ({name} is a decision variable only with --funnel-rates)"
@@ -158,7 +149,7 @@ def _normalise_fixed(fixed: Mapping[str, Any] | None) -> dict[str, Fraction]:
 def _normalise_bounds(bounds: Mapping[str, Any] | None) -> dict[str, tuple[Fraction | None, Fraction | None]]:
     out: dict[str, tuple[Fraction | None, Fraction | None]] = {}
     for name, pair in (bounds or {}).items():
-        _check_name(name, _BOUNDABLE, f"bounds.{name}")
+        _check_name(name, REQUIRED_GAINS, f"bounds.{name}")
         try:
             lo_raw, hi_raw = pair
         except (TypeError, ValueError):
@@ -239,7 +230,7 @@ class Certificate:
             solve_time_s=round(self.solve_time_s, 6),
             alpha_bar=AlphaUsed(y=format_exact(ay), z=format_exact(az)),
             conditions={c.id: c.slack or "" for c in self.conditions},
-            fixed=sorted(self.fixed, key=_WRITTEN.index),  # type: ignore[arg-type]
+            fixed=sorted(self.fixed, key=GAIN_NAMES.index),  # type: ignore[arg-type]
             bounds={n: [format_exact(lo), format_exact(hi)] for n, (lo, hi) in self.bounds.items()},  # type: ignore[misc]
             notes=list(self.notes)[:50],
             validation=None,
@@ -252,7 +243,7 @@ class Certificate:
         record = self.to_record()
         if validation is not None:
             record = record.model_copy(update={"validation": validation})
-        gains = Gains.model_validate({n: self.gains[n] for n in _WRITTEN if n in self.gains})
+        gains = Gains.model_validate({n: self.gains[n] for n in GAIN_NAMES if n in self.gains})
         return design.model_copy(update={"gains": gains, "certificate": record})
 
     def validated_design(self, design: Design, *, simulate: bool = True) -> tuple[Design, dict[str, Any] | None]:
@@ -390,7 +381,7 @@ def _setup(
 
     user_bounds: dict[str, tuple[Fraction, Fraction]] = {}
     boxes: dict[str, tuple[Fraction, Fraction]] = {}
-    for name in _BOUNDABLE:
+    for name in REQUIRED_GAINS:
         lo, hi = bounds.get(name, (None, None))
         box = (defaults[0] if lo is None else lo, defaults[1] if hi is None else hi)
         if lo is None and hi is None:
@@ -407,8 +398,8 @@ def _setup(
                 f"bounds.{name}",
             )
 
-    const = {n: effective[n] for n in _DIRECT if n in effective}
-    free_box = {n: boxes[n] for n in _DIRECT if n not in const}
+    const = {n: effective[n] for n in DIRECT_GAINS if n in effective}
+    free_box = {n: boxes[n] for n in DIRECT_GAINS if n not in const}
 
     h2, h3 = effective.get("h2"), effective.get("h3")
     b2, b3 = boxes["h2"], boxes["h3"]
@@ -439,11 +430,12 @@ def _setup(
             notes.append(f"h3 - h2 > 0 is impossible: {what}")
         else:
             if d_lo <= 0:
-                ranges = {n: (const[n], const[n]) if n in const else free_box[n] for n in _DIRECT}
+                ranges = {n: (const[n], const[n]) if n in const else free_box[n] for n in DIRECT_GAINS}
                 d_lo = _d_floor(ay, ranges, d_hi)
             free_box["d"] = (d_lo, d_hi)
 
-    extra = {n: effective[n] if n in effective else start[n] for n in _UNUSED if n in effective or n in start}
+    extra: dict[str, Fraction] = {n: effective[n] if n in effective else start[n]
+                                  for n in UNCONDITIONED_GAINS if n in effective or n in start}
     for name, default in (("a1", Fraction(1)), ("a3", DEFAULT_A3)):
         if name in start and start[name] <= 0:        # repair: C0 needs a1, a3 > 0 when given
             extra[name] = default
@@ -482,7 +474,7 @@ def _exact_sides(point: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> d
 
 
 def _point(gains: Mapping[str, Fraction]) -> dict[str, Fraction]:
-    point = {n: gains[n] for n in _DIRECT}
+    point = {n: gains[n] for n in DIRECT_GAINS}
     point["d"] = gains["h3"] - gains["h2"]
     return point
 
@@ -513,7 +505,7 @@ def _gp_sides(x: Mapping[str, Any], p: Mapping[str, Any], s: _Setup) -> dict[str
     C1 and C4 use ``|d|`` (a fixed ``d <= 0`` is possible only with ᾱ_y < 0).
     """
     v: dict[str, Any] = {n: x[n] if n in x else p.get(f"c:{n}") for n in VARIABLES}
-    h1, h4, h5, h6, a2, a4, phi = (v[n] for n in _DIRECT)
+    h1, h4, h5, h6, a2, a4, phi = (v[n] for n in DIRECT_GAINS)
     out: dict[str, Any] = {}
     if s.d_negative:
         if "negd" in p:
@@ -709,7 +701,7 @@ def _repair_problem(s: _Setup, w: float) -> Builder:
         cons = _box(x, p) + [side * p["m"] <= 1 for cid, side in _gp_sides(x, p, s).items() if cid in live]
         cons += [p["forced"] / t <= 1, 1 / t <= 1]
         ratios, loose = [], []
-        for name in _DIRECT:
+        for name in DIRECT_GAINS:
             if f"g0:{name}" in p:
                 u = cp.Variable(pos=True, name=f"u_{name}")
                 ratios.append(u)
@@ -741,7 +733,7 @@ def _repair_problem(s: _Setup, w: float) -> Builder:
 def _repair_data(s: _Setup, m: Fraction, w: float, forced: Fraction) -> dict[str, float]:
     data = _data(s)
     data["m"], data["forced"] = float(m), float(forced)
-    for name in _DIRECT:
+    for name in DIRECT_GAINS:
         g0 = s.start.get(name)
         if name in s.free and g0 is not None and g0 > 0:
             data[f"g0:{name}"] = float(g0)
@@ -795,7 +787,7 @@ def _round(value: float, digits: int) -> Fraction:
 
 
 def _gains_from(values: Mapping[str, Fraction], s: _Setup) -> dict[str, Fraction] | None:
-    gains = {n: values[n] if n in values else s.const[n] for n in _DIRECT}
+    gains = {n: values[n] if n in values else s.const[n] for n in DIRECT_GAINS}
     d = values["d"] if "d" in values else s.const["d"]
     h2, h3 = s.h23.split(d)
     if h2 <= 0 or h3 <= 0:
@@ -877,7 +869,7 @@ def _snap_targets(s: _Setup) -> dict[str, Fraction]:
     """Repair: the design's value of each GP variable (d from the design's h2, h3)."""
     if s.objective != "repair":
         return {}
-    out = {n: s.start[n] for n in _DIRECT if n in s.start and s.start[n] > 0}
+    out = {n: s.start[n] for n in DIRECT_GAINS if n in s.start and s.start[n] > 0}
     moving = _moving(s)
     if moving == "h3":
         out["d"] = s.start["h3"] - s.h23.h2  # type: ignore[operator]
@@ -888,7 +880,7 @@ def _snap_targets(s: _Setup) -> dict[str, Fraction]:
 
 def _witness(s: _Setup, bars: dict[str, Bound]) -> _Candidate | None:
     """The constructive witness (docs/synthesis.md, 'Honest solving'), if it fits the fixed gains and bounds."""
-    if any(n in s.const for n in ("h1", "d", "h4", "h5", "h6", "a2", "a4")) or s.d_negative:
+    if any(n in s.const for n in VARIABLES if n != "phi") or s.d_negative:
         return None
     phi = s.const.get("phi")
     if phi is None:
@@ -949,7 +941,7 @@ def _exact_conflicts(s: _Setup, bars: dict[str, Bound]) -> list[str]:
     """Conflicts decidable before solving: non-positive fixed gains, an empty range for d,
     and conditions whose variables are all fixed (decided exactly, as ``check`` does)."""
     conflicts = []
-    bad = [n for n in _WRITTEN if n in s.fixed and s.fixed[n] <= 0 and n != "a5"]
+    bad = [n for n in GAIN_NAMES if n in s.fixed and s.fixed[n] <= 0 and n != "a5"]
     if bad:
         items = [f"{n} = {format_exact(s.fixed[n])}" for n in bad]
         conflicts.append(f"C0 cannot hold: {_fixed_phrase(items)} (every gain must be > 0)")
@@ -966,7 +958,7 @@ def _exact_conflicts(s: _Setup, bars: dict[str, Bound]) -> list[str]:
     if conflicts:
         return conflicts
     # decide the all-fixed conditions exactly with the code check uses
-    probe = {n: s.const.get(n, Fraction(1)) for n in _DIRECT}
+    probe = {n: s.const.get(n, Fraction(1)) for n in DIRECT_GAINS}
     both = "d" in s.const
     probe["h2"], probe["h3"] = (s.fixed["h2"], s.fixed["h3"]) if both else (Fraction(1), Fraction(2))
     results = {r.id: r for r in evaluate_conditions(probe, bars["y"], bars["z"])}
@@ -1124,7 +1116,7 @@ def synthesize(
     if objective not in OBJECTIVES:
         raise InputError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
                          "objective")
-    obj: Objective = objective  # type: ignore[assignment]
+    obj: Objective = objective
     m: Fraction | None = None
     if margin is not None:
         try:
@@ -1293,7 +1285,7 @@ def _largest_ratio(s: _Setup, gains: Mapping[str, Fraction]) -> Fraction:
 def _unchanged(design: Design, s: _Setup, bars: dict[str, Bound]) -> _Candidate | None:
     """Repair of a design that already passes (and no margin was asked for): nothing to change."""
     given = {**design.gains.given(), **s.fixed}
-    if s.margin_given or any(n not in given for n in ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")):
+    if s.margin_given or any(n not in given for n in REQUIRED_GAINS):
         return None
     if any(not lo <= given[n] <= hi for n, (lo, hi) in s.user_bounds.items()):
         return None
@@ -1562,7 +1554,7 @@ def render_certificate(cert: Certificate, *, ascii_only: bool = False) -> str:
             value = cert.objective_value
             lines.append(f"  {label}: {float(value):.6g} (exact {format_exact(value)})")
         lines.append("  gains:")
-        for name in _WRITTEN:
+        for name in GAIN_NAMES:
             if name in cert.gains:
                 q = cert.gains[name]
                 tag = "  (fixed)" if name in cert.fixed else ""
@@ -1604,7 +1596,7 @@ def certificate_json(cert: Certificate) -> dict[str, Any]:
         "objective_value_float": None if cert.objective_value is None else float(cert.objective_value),
         "margin": exact(cert.margin),
         "margin_value": None if cert.margin is None else float(cert.margin),
-        "gains": {n: format_exact(cert.gains[n]) for n in _WRITTEN if n in cert.gains},
+        "gains": {n: format_exact(cert.gains[n]) for n in GAIN_NAMES if n in cert.gains},
         "conditions": [
             {"id": c.id, "text": c.text, "slack": c.slack, "slack_value": c.slack_value, "holds": c.holds,
              "exact": c.exact}

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Protocol
 
+from ..design._gain_names import REQUIRED_GAINS as POSITIVE_GAINS
 from ..design._numbers import finite_float, format_exact
 
 __all__ = ["CONDITION_TEXT", "ConditionResult", "evaluate_conditions", "Bound"]
@@ -25,7 +26,6 @@ CONDITION_TEXT = {
     "C5": "h5 > h4",
 }
 
-POSITIVE_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
 OPTIONAL_POSITIVE = ("a1", "a3")
 
 

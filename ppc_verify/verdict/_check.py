@@ -11,6 +11,7 @@ import numpy as np
 
 from .._errors import InputError, Problem, shown_name
 from ..design._formats import read_design_file
+from ..design._gain_names import REQUIRED_GAINS
 from ..design._jsonload import MAX_FILE_BYTES
 from ..design._model import Design, declared_name, design_from_data
 from ..design._numbers import finite_float, format_exact
@@ -27,7 +28,7 @@ from ..report._check_report import (
     FalsificationReport,
     SimulationReport,
 )
-from ..theorem._conditions import POSITIVE_GAINS, evaluate_conditions
+from ..theorem._conditions import evaluate_conditions
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
 
 if TYPE_CHECKING:
@@ -57,7 +58,7 @@ NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
 def missing_gains(design: Design) -> list[str]:
     """Required gains the design leaves out."""
     given = design.gains.given()
-    return [name for name in POSITIVE_GAINS if name not in given]
+    return [name for name in REQUIRED_GAINS if name not in given]
 
 
 def design_alpha_bars(
