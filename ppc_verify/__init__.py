@@ -45,9 +45,9 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .simulation._simulation import ValidationOutcome as ValidationOutcome
     from .simulation._simulation import simulate as simulate
     from .simulation._simulation import validate as validate
+    from .synthesis._result import Certificate as Certificate
     from .synthesis._search import Synthesis as Synthesis
     from .synthesis._search import search as synthesize_validated
-    from .synthesis._synthesis import Certificate as Certificate
     from .synthesis._synthesis import synthesize as synthesize
     from .theorem._compatibility import compatibility as compatibility
     from .verdict._check import check as check
@@ -68,7 +68,7 @@ _LAZY = {
     "nonpositive_set": (".bounds._extremum", "nonpositive_set"),
     # matplotlib loads only when a plot is drawn
     "plot_simulation": (".report._plot", "plot_simulation"),
-    "Certificate": (".synthesis._synthesis", "Certificate"),
+    "Certificate": (".synthesis._result", "Certificate"),
     "synthesize": (".synthesis._synthesis", "synthesize"),
     "Synthesis": (".synthesis._search", "Synthesis"),
     "synthesize_validated": (".synthesis._search", "search"),

@@ -16,14 +16,9 @@ from ppc_verify._errors import InputError
 from ppc_verify.bounds._alpha import AlphaBar
 from ppc_verify.design._model import Design, Gains, design_from_data, load_design
 from ppc_verify.synthesis._certificate import CertificateRecord
-from ppc_verify.synthesis._synthesis import (
-    Certificate,
-    certificate_json,
-    parse_bound,
-    parse_fix,
-    render_certificate,
-    synthesize,
-)
+from ppc_verify.synthesis._options import parse_bound, parse_fix
+from ppc_verify.synthesis._result import Certificate
+from ppc_verify.synthesis._synthesis import certificate_json, render_certificate, synthesize
 from ppc_verify.theorem._conditions import evaluate_conditions
 
 F = Fraction
@@ -375,13 +370,13 @@ def test_infeasible_status_from_the_solver_is_explained(
 
 def test_unverifiable_candidates_are_never_certified(bare: Design, monkeypatch: pytest.MonkeyPatch) -> None:
     # if the exact check rejected every candidate (and the witness), nothing may come out certified
-    import ppc_verify.synthesis._synthesis as synthesis
+    import ppc_verify.synthesis._rounding as rounding
 
     def rejecting(gains, alpha_y, alpha_z):  # type: ignore[no-untyped-def]
         results = evaluate_conditions(gains, alpha_y, alpha_z)
         return [replace(r, holds=False) if r.id == "C2" else r for r in results]
 
-    monkeypatch.setattr(synthesis, "evaluate_conditions", rejecting)
+    monkeypatch.setattr(rounding, "evaluate_conditions", rejecting)
     for objective in ("max-margin", "min-phi", "repair"):
         cert = synthesize(bare, fixed={"phi": 1} if objective != "min-phi" else {}, objective=objective,
                           alpha=ALPHA)

@@ -305,8 +305,9 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
     from .._errors import InputError
     from ..design._model import load_design
     from ..design._numbers import parse_exact
+    from ..synthesis._options import parse_bound, parse_fix
     from ..synthesis._search import render_search, search, search_json
-    from ..synthesis._synthesis import certificate_json, parse_bound, parse_fix, render_certificate
+    from ..synthesis._synthesis import certificate_json, render_certificate
 
     try:
         design = load_design(args.file, max_bytes=args.max_file_bytes)

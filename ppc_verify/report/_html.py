@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from ..design._model import Design
     from ..simulation._simulation import SimulationResult
     from ..synthesis._certificate import CertificateRecord
-    from ..synthesis._synthesis import Certificate
+    from ..synthesis._result import Certificate
 
 __all__ = [
     "ReportEntry",

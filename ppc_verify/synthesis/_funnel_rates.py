@@ -171,19 +171,19 @@ def _rho0_lower(func: PerformanceFunction) -> Fraction | None:
 
 
 def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fraction]]) -> tuple[Any, dict[str, Any]]:
-    from ._synthesis import _box, _data, _gp_sides
+    from ._program import box_constraints, gp_data, gp_sides
 
     m = float(F1_MARGIN)
     x = {n: cp.Variable(pos=True, name=n) for n in s.free}
     g = {path: cp.Variable(pos=True, name=f"g{i}") for i, path in enumerate(plan.variables)}
-    p: dict[str, Any] = dict(_data(s))
+    p: dict[str, Any] = dict(gp_data(s))
     alphas: dict[str, list[Any]] = {"y": [], "z": []}
     for path, var in plan.variables.items():
         if var.drop > 0:
             alphas[var.which].append(g[path] * float(var.drop / var.spec.rho0))
     for which in ("y", "z"):
         alphas[which] += [float(a) for a in plan.fixed_alpha[which] if a > 0]
-    cons: list[Any] = _box(x, p)
+    cons: list[Any] = box_constraints(x, p)
     bars = {}
     for which in ("y", "z"):
         if alphas[which]:
@@ -195,7 +195,7 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
         p["ay"] = bars["y"]
     if "z" in bars:
         p["az"] = bars["z"]
-    cons += [side * m <= 1 for side in _gp_sides(x, p, s).values()]
+    cons += [side * m <= 1 for side in gp_sides(x, p, s).values()]
     cons += _f1_constraints(plan, g, m)
     r = cp.Variable(pos=True, name="r")
     objective = r**_WEIGHT
@@ -310,13 +310,15 @@ def _rate_box(
 
 def _gain_setup(design: Design, fixed: Mapping[str, Any] | None, bounds: Mapping[str, Any] | None,
                 box: tuple[Fraction, Fraction] | None) -> Any:
-    from ._synthesis import BALANCED_BOX, _normalise_bounds, _normalise_fixed, _setup
+    from ._options import normalise_bounds, normalise_fixed
+    from ._setup import setup
+    from ._synthesis import BALANCED_BOX
 
     # ᾱ is a GP variable here; the placeholders (tiny and positive) only keep C2, C3 in the GP and
     # the floor of h3 - h2 (2 ᾱ_y h5_lo) below every feasible value
     tiny = Fraction(1, 10**6)
-    return _setup(design, _normalise_fixed(fixed), _normalise_bounds(bounds), "max-margin", None,
-                  tiny, tiny, box or BALANCED_BOX)
+    return setup(design, normalise_fixed(fixed), normalise_bounds(bounds), "max-margin", None,
+                 tiny, tiny, box or BALANCED_BOX)
 
 
 def with_rates(design: Design, rates: Mapping[str, Fraction]) -> Design:

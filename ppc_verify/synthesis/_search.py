@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 from ..design._numbers import format_exact
 from ._certificate import AttemptRecord
-from ._synthesis import BALANCED_BOX, Certificate, synthesize
+from ._result import Certificate
+from ._synthesis import BALANCED_BOX, synthesize
 
 if TYPE_CHECKING:
     from ..design._model import Design
