@@ -15,10 +15,11 @@ from hypothesis import strategies as st
 from ppc_verify._errors import InputError
 from ppc_verify.bounds._alpha import AlphaBar
 from ppc_verify.design._model import Design, Gains, design_from_data, load_design
+from ppc_verify.report._synthesis_text import render_certificate
 from ppc_verify.synthesis._certificate import CertificateRecord
 from ppc_verify.synthesis._options import parse_bound, parse_fix
 from ppc_verify.synthesis._result import Certificate
-from ppc_verify.synthesis._synthesis import certificate_json, render_certificate, synthesize
+from ppc_verify.synthesis._synthesis import synthesize
 from ppc_verify.theorem._conditions import evaluate_conditions
 
 F = Fraction
@@ -479,13 +480,28 @@ def test_certificate_block_is_strict(example: Design) -> None:
             design_from_data({**data, "certificate": {**good, **change}})
 
 
+def test_the_certificate_block_agrees_with_the_json_output(bare: Design) -> None:
+    # one serializer: the design file's block and `synthesize --format json` say the same
+    cert = synthesize(bare, fixed={"phi": 1}, bounds={"h1": (1, 100)}, alpha=ALPHA)
+    assert_certified(cert)
+    data = cert.to_json()
+    record = cert.to_record().model_dump(mode="json")
+    for key in ("objective", "objective_value", "margin", "margin_value", "solver", "status", "alpha_bar",
+                "bounds"):
+        assert record[key] == data[key], key
+    assert record["conditions"] == {c["id"]: c["slack"] for c in data["conditions"]}
+    assert record["fixed"] == list(data["fixed"]) == ["phi"] and record["method"] == data["method"] == "solver"
+    assert F(record["margin"]) == cert.margin and F(data["gains"]["h5"]) == cert.gains["h5"]
+    assert list(data["gains"]) == [n for n in ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a3", "a4", "phi")]
+
+
 def test_render_and_json(bare: Design) -> None:
     cert = synthesize(bare, fixed={"phi": 1}, alpha=ALPHA)
     text = render_certificate(cert)
     assert "margin" in text and "✓ C5" in text and "phi = 1" in text and "CLARABEL" in text
     plain = render_certificate(cert, ascii_only=True)
     assert plain.isascii() and "ok C5" in plain
-    data = certificate_json(cert)
+    data = cert.to_json()
     json.dumps(data)
     assert data["outcome"] == "certified" and data["gains"]["phi"] == "1"
     assert data["margin"] == f"{cert.margin.numerator}/{cert.margin.denominator}"
@@ -493,7 +509,7 @@ def test_render_and_json(bare: Design) -> None:
     infeasible = synthesize(bare, fixed={"h5": 1, "h4": 2}, alpha=ALPHA)
     assert "✗ C5 cannot hold" in render_certificate(infeasible)
     assert render_certificate(infeasible, ascii_only=True).isascii()
-    assert certificate_json(infeasible)["conflicts"]
+    assert infeasible.to_json()["conflicts"]
 
 
 # --------------------------------------------------------------------------- property tests

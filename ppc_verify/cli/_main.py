@@ -16,6 +16,7 @@ from .._atomic import write_text_atomic
 from .._errors import InputError, OutputError
 from .._version import __version__
 from ..report._reporters import FORMATS
+from ..synthesis._certificate import OBJECTIVES
 from ._options import common_options, configure, terminal_of, with_progress
 from ._output import (
     EXIT_FAIL,
@@ -124,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="fix a gain to an exact value, e.g. --fix phi=1 (repeatable)")
     synth.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
                        help="bound a gain, e.g. --bound h1=0.1:100 (repeatable; default 1e-3:1e3)")
-    synth.add_argument("--objective", choices=["balanced", "max-margin", "min-phi", "repair"], default="balanced",
+    synth.add_argument("--objective", choices=list(OBJECTIVES), default="balanced",
                        help="balanced (default: largest margin with the free gains in [1/3, 3]), max-margin "
                        "(within the bounds), min-phi (smallest phi with --margin), or repair (smallest change "
                        "of the design's gains); when the validation simulation rejects the result, further "
@@ -305,9 +306,9 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
     from .._errors import InputError
     from ..design._model import load_design
     from ..design._numbers import parse_exact
+    from ..report._synthesis_text import render_synthesis
     from ..synthesis._options import parse_bound, parse_fix
-    from ..synthesis._search import render_search, search, search_json
-    from ..synthesis._synthesis import certificate_json, render_certificate
+    from ..synthesis._search import search
 
     try:
         design = load_design(args.file, max_bytes=args.max_file_bytes)
@@ -333,21 +334,10 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
     except (InputError, OutputError) as exc:
         sys.stderr.write(f"ppc-verify synthesize: {exc}\n")
         return EXIT_INVALID
-    cert, validation = result.certificate, result.validation
     if args.format == "json":
-        data = {**certificate_json(cert), **search_json(result)}
-        write_stdout(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+        write_stdout(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
     else:
-        ascii_only = args.ascii or not stdout_is_unicode()
-        text = render_certificate(cert, ascii_only=ascii_only)
-        if validation is not None:
-            status = validation["status"]
-            text += f"\nvalidation simulation: {status}" + (
-                "" if status == "ok" else f" - the conditions hold but the closed loop does not: "
-                f"{validation.get('message') or ''}"
-            )
-        for line in render_search(result):
-            text += "\n" + line
+        text = render_synthesis(result, ascii_only=args.ascii or not stdout_is_unicode())
         if result.design is not None and args.output:
             text += f"\nwrote {args.output}"
         write_stdout(_quiet(args, text))

@@ -1,4 +1,4 @@
-"""The names of the gains of Theorem 1, defined once (see docs/design-format.md, 'gains').
+"""The names of the gains of Theorem 1, defined once (see docs/design-format.md, 'Keys').
 
 A light module without imports from the package: the design model, the ``certificate`` block
 (which the design model imports) and the theorem's conditions all take the names from here.

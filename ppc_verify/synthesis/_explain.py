@@ -1,7 +1,7 @@
 """Why no gains fit: conflicts decided exactly before solving, and the elastic GP that locates the rest.
 
 Messages name the condition, the fixed gains and the bounds that pin it, and by how much it
-fails (see docs/synthesis.md, 'When no gains fit'). A numerical explanation is never a proof:
+fails (see docs/synthesis.md, 'Infeasible only with a proof'). A numerical explanation is never a proof:
 "infeasible" needs :func:`~._posynomials.prove_infeasible`.
 """
 
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from ..design._gain_names import GAIN_NAMES
 from ..design._numbers import format_exact
 from ..theorem._conditions import CONDITION_TEXT, evaluate_conditions
-from ._posynomials import DIRECT_GAINS
+from ._posynomials import CONDITIONS, DIRECT_GAINS
 from ._posynomials import sides as exact_sides
 from ._program import elastic_problem, gp_data
 from ._rounding import gains_from, gp_point
@@ -82,7 +82,7 @@ def exact_conflicts(s: Setup, bars: dict[str, Bound]) -> list[str]:
     probe["h2"], probe["h3"] = (s.fixed["h2"], s.fixed["h3"]) if both else (Fraction(1), Fraction(2))
     results = {r.id: r for r in evaluate_conditions(probe, bars["y"], bars["z"])}
     sides = exact_sides(gp_point(probe), s.ay, s.az) or {}
-    for cid in ("C1", "C2", "C3", "C4", "C5"):
+    for cid in CONDITIONS:
         if not all_fixed(cid, s):
             continue
         r = results[cid]
@@ -171,14 +171,8 @@ def _involved(cid: str, s: Setup, values: Mapping[str, float]) -> str:
     """``: h4 = 2 (fixed) and h5 at its upper bound 10``: what pins a condition."""
     involved = [f"{text} (fixed)" for text in _named(cid, s)]
     for var in CONDITION_VARIABLES[cid]:
-        if var in values:
-            v = values[var]
-            lo, hi = s.box[var]
-            label = "h3 - h2" if var == "d" else var
-            if v <= float(lo) * (1 + 1e-4):
-                involved.append(f"{label} at its lower bound {format_exact(lo)}")
-            elif v >= float(hi) * (1 - 1e-4):
-                involved.append(f"{label} at its upper bound {format_exact(hi)}")
+        if var in values and (text := _on_bound(var, values[var], s.box[var], 1e-4)) is not None:
+            involved.append(text)
     return f": {_join(involved)}" if involved else ""
 
 
@@ -197,12 +191,16 @@ def proof_alpha(bars: dict[str, Bound], s: Setup) -> tuple[Fraction, Fraction] |
 
 
 def active_bounds(values: Mapping[str, float], s: Setup) -> list[str]:
-    out = []
-    for name, v in values.items():
-        lo, hi = s.box[name]
-        label = "h3 - h2" if name == "d" else name
-        if v <= float(lo) * (1 + 1e-5):
-            out.append(f"{label} at its lower bound {format_exact(lo)}")
-        elif v >= float(hi) * (1 - 1e-5):
-            out.append(f"{label} at its upper bound {format_exact(hi)}")
-    return out
+    """The GP variables a solver's point leaves on a bound, as ``h5 at its upper bound 10``."""
+    return [text for name, v in values.items() if (text := _on_bound(name, v, s.box[name], 1e-5)) is not None]
+
+
+def _on_bound(name: str, value: float, box: tuple[Fraction, Fraction], tolerance: float) -> str | None:
+    """``h5 at its upper bound 10`` when ``value`` is within a relative ``tolerance`` of an end."""
+    lo, hi = box
+    label = "h3 - h2" if name == "d" else name
+    if value <= float(lo) * (1 + tolerance):
+        return f"{label} at its lower bound {format_exact(lo)}"
+    if value >= float(hi) * (1 - tolerance):
+        return f"{label} at its upper bound {format_exact(hi)}"
+    return None

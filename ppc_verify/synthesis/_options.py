@@ -1,7 +1,7 @@
 """Reading the caller's synthesis options: ``--fix``/``--bound`` texts, fixed values, bounds, box, margin.
 
 Everything is read exactly (``0.1`` is 1/10) and checked before any solve; a bad value is an
-:class:`InputError` naming its path (see docs/synthesis.md, 'Fixing gains and bounds').
+:class:`InputError` naming its path (see docs/cli.md, '`synthesize`: gains with the largest margin').
 """
 
 from __future__ import annotations

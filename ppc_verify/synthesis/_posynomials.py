@@ -22,7 +22,7 @@ from fractions import Fraction
 
 from ..design._numbers import format_exact, parse_decimal
 
-__all__ = ["DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "posynomials", "prove_infeasible", "sides"]
+__all__ = ["CONDITIONS", "DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "posynomials", "prove_infeasible", "sides"]
 
 VARIABLES = ("h1", "d", "h4", "h5", "h6", "a2", "a4", "phi")
 """The variables of the geometric program (``d = h3 − h2``)."""

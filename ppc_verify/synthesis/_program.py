@@ -12,7 +12,7 @@ from collections.abc import Callable, Mapping
 from fractions import Fraction
 from typing import Any
 
-from ._posynomials import DIRECT_GAINS, VARIABLES
+from ._posynomials import CONDITIONS, DIRECT_GAINS, VARIABLES
 from ._setup import CONDITION_VARIABLES, Setup, all_fixed
 
 __all__ = [
@@ -76,7 +76,7 @@ def gp_sides(x: Mapping[str, Any], p: Mapping[str, Any], s: Setup) -> dict[str, 
     if "az" in p:
         out["C3"] = p["az"] * h6 / (h4 * phi)
     out["C5"] = h4 / h5
-    return {k: out[k] for k in ("C1", "C2", "C3", "C4", "C5") if k in out}
+    return {k: out[k] for k in CONDITIONS if k in out}
 
 
 def box_constraints(x: Mapping[str, Any], p: Mapping[str, Any]) -> list[Any]:

@@ -15,9 +15,16 @@ from ..design._gain_names import GAIN_NAMES
 from ..design._model import Design, Gains
 from ..design._numbers import format_exact
 from ..theorem._conditions import ConditionResult
-from ._certificate import AlphaUsed, CertificateRecord, Objective, Outcome
+from ._certificate import CertificateRecord, Method, Objective, Outcome
 
 __all__ = ["Certificate"]
+
+_RECORDED = ("objective", "objective_value", "margin", "margin_value", "solver", "status", "alpha_bar", "bounds")
+"""Fields of :meth:`Certificate.to_json` the ``certificate`` block records as they are."""
+
+
+def _exact(q: Fraction | None) -> str | None:
+    return None if q is None else format_exact(q)
 
 
 @dataclass(frozen=True)
@@ -39,7 +46,7 @@ class Certificate:
     status: str
     solve_time_s: float
     total_time_s: float
-    method: Literal["solver", "witness", "unchanged", "none"]
+    method: Method | Literal["none"]
     conditions: tuple[ConditionResult, ...]
     fixed: dict[str, Fraction]
     bounds: dict[str, tuple[Fraction, Fraction]]
@@ -64,31 +71,64 @@ class Certificate:
 
         return certificate_html(self)
 
+    def to_json(self) -> dict[str, Any]:
+        """The certificate as JSON-ready data: exact numbers as strings, floats beside them.
+
+        The one serializer of a synthesis result: ``synthesize --format json`` prints it and
+        :meth:`to_record` builds the design file's ``certificate`` block from it."""
+        return {
+            "outcome": self.outcome,
+            "feasible": self.feasible,
+            "objective": self.objective,
+            "objective_value": _exact(self.objective_value),
+            "objective_value_float": None if self.objective_value is None else float(self.objective_value),
+            "margin": _exact(self.margin),
+            "margin_value": None if self.margin is None else float(self.margin),
+            "gains": {n: format_exact(q) for n, q in self.ordered_gains().items()},
+            "conditions": [
+                {"id": c.id, "text": c.text, "slack": c.slack, "slack_value": c.slack_value, "holds": c.holds,
+                 "exact": c.exact}
+                for c in self.conditions
+            ],
+            "fixed": {n: format_exact(v) for n, v in self.fixed.items()},
+            "bounds": {n: [format_exact(lo), format_exact(hi)] for n, (lo, hi) in self.bounds.items()},
+            "alpha_bar": {w: _exact(v) for w, v in self.alpha_bar.items()},
+            "method": self.method,
+            "solver": self.solver,
+            "status": self.status,
+            "solve_time_s": self.solve_time_s,
+            "total_time_s": self.total_time_s,
+            "conflicts": list(self.conflicts),
+            "relaxations": dict(self.relaxations),
+            "notes": list(self.notes),
+            "message": self.message,
+        }
+
     def to_record(self) -> CertificateRecord:
-        """The ``certificate`` block written into the design file."""
+        """The ``certificate`` block written into the design file, built from :meth:`to_json`.
+
+        The block keeps what a reader of the design needs (see docs/design-format.md): each
+        condition's slack, the names of the fixed gains, at most 50 notes."""
         from .._version import __version__
 
         if not self.feasible or self.margin is None or self.objective_value is None:
             raise InputError(f"synthesis is {self.outcome}: there is no certificate to record")
-        ay, az = self.alpha_bar["y"], self.alpha_bar["z"]
-        assert ay is not None and az is not None
-        return CertificateRecord(
-            objective=self.objective,
-            objective_value=format_exact(self.objective_value),
-            margin=format_exact(self.margin),
-            margin_value=float(self.margin),
-            method="solver" if self.method == "none" else self.method,
-            solver=self.solver,
-            status=self.status,
-            solve_time_s=round(self.solve_time_s, 6),
-            alpha_bar=AlphaUsed(y=format_exact(ay), z=format_exact(az)),
-            conditions={c.id: c.slack or "" for c in self.conditions},
-            fixed=sorted(self.fixed, key=GAIN_NAMES.index),  # type: ignore[arg-type]
-            bounds={n: [format_exact(lo), format_exact(hi)] for n, (lo, hi) in self.bounds.items()},  # type: ignore[misc]
-            notes=list(self.notes)[:50],
-            validation=None,
-            ppc_verify_version=__version__,
-        )
+        assert self.alpha_bar["y"] is not None and self.alpha_bar["z"] is not None
+        data = self.to_json()
+        return CertificateRecord.model_validate({
+            **{key: data[key] for key in _RECORDED},
+            "method": "solver" if data["method"] == "none" else data["method"],
+            "solve_time_s": round(data["solve_time_s"], 6),
+            "conditions": {c["id"]: c["slack"] or "" for c in data["conditions"]},
+            "fixed": sorted(data["fixed"], key=GAIN_NAMES.index),
+            "notes": data["notes"][:50],
+            "validation": None,
+            "ppc_verify_version": __version__,
+        })
+
+    def ordered_gains(self) -> dict[str, Fraction]:
+        """The gains in the order of a design file (``h1`` … ``phi``)."""
+        return {n: self.gains[n] for n in GAIN_NAMES if n in self.gains}
 
     def design_with_gains(self, design: Design, *, validation: dict[str, Any] | None = None) -> Design:
         """``design`` with the synthesized gains filled in and the ``certificate`` block set
@@ -96,7 +136,7 @@ class Certificate:
         record = self.to_record()
         if validation is not None:
             record = record.model_copy(update={"validation": validation})
-        gains = Gains.model_validate({n: self.gains[n] for n in GAIN_NAMES if n in self.gains})
+        gains = Gains.model_validate(self.ordered_gains())
         return design.model_copy(update={"gains": gains, "certificate": record})
 
     def validated_design(self, design: Design, *, simulate: bool = True) -> tuple[Design, dict[str, Any] | None]:

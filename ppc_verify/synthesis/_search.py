@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from ..report._check_report import CompatibilityReport
     from ._funnel_rates import RateResult
 
-__all__ = ["Candidate", "Synthesis", "candidates", "render_search", "search", "search_json"]
+__all__ = ["Candidate", "Synthesis", "candidates", "search"]
 
 
 @dataclass(frozen=True)
@@ -41,14 +41,6 @@ class Candidate:
     def key(self) -> tuple[str, tuple[Fraction, Fraction] | None, Fraction | None]:
         box = self.box or BALANCED_BOX if self.objective == "balanced" else None
         return self.objective, box, self.margin
-
-    def describe(self) -> str:
-        text = self.objective
-        if self.box is not None:
-            text += f" in [{format_exact(self.box[0])}, {format_exact(self.box[1])}]"
-        if self.margin is not None:
-            text += f" with margin >= {format_exact(self.margin)}"
-        return text
 
 
 def candidates(objective: str, box: tuple[Fraction, Fraction] | None, margin: Fraction | None) -> list[Candidate]:
@@ -98,6 +90,25 @@ class Synthesis:
         ok = self.validation is None or self.validation.get("status") == "ok"
         rates_ok = self.rates is None or self.rates.outcome == "chosen"
         return self.certificate.feasible and ok and self.f1 != "fails" and rates_ok
+
+    def to_json(self) -> dict[str, Any]:
+        """The certificate's JSON (:meth:`Certificate.to_json`) with the validation, the attempts,
+        F1 and the funnel rates (``synthesize --format json``)."""
+        rates = self.rates
+        return {
+            **self.certificate.to_json(),
+            "validation": self.validation,
+            "attempts": [a.model_dump(mode="json") for a in self.attempts],
+            "compatibility": self.f1,
+            "compatibility_window": None if self.compatibility is None else self.compatibility.window,
+            "funnel_rates": None if rates is None else {
+                "outcome": rates.outcome, "message": rates.message,
+                "rates": {k: format_exact(v) for k, v in rates.rates.items()},
+                "slowest": None if rates.slowest is None else format_exact(rates.slowest),
+                "proofs": list(rates.proofs), "notes": list(rates.notes),
+            },
+            "guarantee": self.flies,
+        }
 
 
 def _attempt(cand: Candidate, cert: Certificate, validation: dict[str, Any] | None) -> AttemptRecord:
@@ -217,40 +228,3 @@ def _finish(cert: Certificate, out: Design | None, validation: dict[str, Any] | 
         })
         out = out.model_copy(update={"certificate": record})
     return replace(result, design=out)
-
-
-def render_search(result: Synthesis) -> list[str]:
-    """Text lines for the attempts and F1 (the CLI prints them after the certificate)."""
-    lines = []
-    if len(result.attempts) > 1:
-        lines.append("attempts (the validation simulation rejected the earlier ones):")
-        for i, a in enumerate(result.attempts, 1):
-            what = Candidate(a.objective, None if a.box is None else (Fraction(a.box[0]), Fraction(a.box[1])),
-                             None if a.margin is None else Fraction(a.margin)).describe()
-            margin = "" if a.achieved_margin is None else f", margin {float(Fraction(a.achieved_margin)):.6g}"
-            status = a.validation or "not validated"
-            lines.append(f"  {i}. {what}: {a.outcome}{margin}, validation {status}"
-                         + ("" if a.validation in (None, "ok") else f" - {a.message[:200]}"))
-    if result.f1 == "fails":
-        lines.append("F1 fails: " + ("the certificate proves C0-C5, not the funnel guarantee"
-                                     if result.certificate.feasible else "gains cannot repair it")
-                     + " (see the note above)")
-    return lines
-
-
-def search_json(result: Synthesis) -> dict[str, Any]:
-    """The JSON fields :func:`search` adds to the certificate's (the CLI merges both)."""
-    rates = result.rates
-    return {
-        "validation": result.validation,
-        "attempts": [a.model_dump(mode="json") for a in result.attempts],
-        "compatibility": result.f1,
-        "compatibility_window": None if result.compatibility is None else result.compatibility.window,
-        "funnel_rates": None if rates is None else {
-            "outcome": rates.outcome, "message": rates.message,
-            "rates": {k: format_exact(v) for k, v in rates.rates.items()},
-            "slowest": None if rates.slowest is None else format_exact(rates.slowest),
-            "proofs": list(rates.proofs), "notes": list(rates.notes),
-        },
-        "guarantee": result.flies,
-    }

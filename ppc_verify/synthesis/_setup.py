@@ -1,7 +1,7 @@
 """The problem setup of one synthesis: which GP variables are constant, their boxes, how h2, h3 follow from d.
 
 With ``d = h3 − h2`` the geometric program has the variables ``(h1, d, h4, h5, h6, a2, a4, φ)``
-(see docs/synthesis.md, 'The geometric program'); :func:`setup` turns the design, the fixed
+(see docs/synthesis.md, 'The reformulation, and why it is exact'); :func:`setup` turns the design, the fixed
 values and the bounds into a :class:`Setup` the programs, the rounding and the explanations share.
 """
 

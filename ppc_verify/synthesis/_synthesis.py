@@ -24,7 +24,6 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
 from .._errors import InputError
-from ..design._gain_names import GAIN_NAMES
 from ..design._model import Design
 from ..design._numbers import format_exact
 from ._certificate import OBJECTIVES, Objective, Outcome
@@ -39,7 +38,7 @@ from ._solver import Run
 if TYPE_CHECKING:
     from ..theorem._conditions import Bound
 
-__all__ = ["BALANCED_BOX", "certificate_json", "render_certificate", "synthesize"]
+__all__ = ["BALANCED_BOX", "synthesize"]
 
 
 def synthesize(
@@ -216,89 +215,3 @@ def _design_bars(design: Design) -> dict[str, Bound]:
     from ..verdict._check import design_alpha_bars
 
     return dict(design_alpha_bars(design))
-
-
-_ASCII = {"ᾱ": "alpha", "φ": "phi", "§": "S", "≤": "<=", "≥": ">=", "−": "-", "×": "x", "…": "...",
-          "²": "^2", "³": "^3", "⁴": "^4"}
-
-
-def _marks(ascii_only: bool) -> tuple[str, str]:
-    return ("ok", "FAIL") if ascii_only else ("✓", "✗")
-
-
-def render_certificate(cert: Certificate, *, ascii_only: bool = False) -> str:
-    """The text the CLI prints: gains, margin, each condition's slack, solve time, conflicts."""
-    ok, bad = _marks(ascii_only)
-    # a message that already starts with the outcome ("certified: margin ...") is not repeated
-    head = cert.message if cert.message.startswith(cert.outcome) else f"{cert.outcome} - {cert.message}"
-    lines = [f"synthesis ({cert.objective}): {head}"]
-    if cert.feasible:
-        assert cert.margin is not None and cert.objective_value is not None
-        lines.append(f"  margin {float(cert.margin):.6g} (exact {format_exact(cert.margin)}): every "
-                     "condition's left side times the margin stays <= 1")
-        if cert.objective not in ("max-margin", "balanced"):
-            label = "phi" if cert.objective == "min-phi" else "largest ratio change"
-            value = cert.objective_value
-            lines.append(f"  {label}: {float(value):.6g} (exact {format_exact(value)})")
-        lines.append("  gains:")
-        for name in GAIN_NAMES:
-            if name in cert.gains:
-                q = cert.gains[name]
-                tag = "  (fixed)" if name in cert.fixed else ""
-                lines.append(f"    {name:<4}= {format_exact(q):<14} {float(q):.6g}{tag}")
-        lines.append("  conditions:")
-        for c in cert.conditions:
-            lines.append(f"    {ok if c.holds else bad} {c.id}  {c.text:<46} slack {c.slack}")
-    for text in cert.conflicts:
-        lines.append(f"  {bad} {text}")
-    if cert.relaxations:
-        parts = ", ".join(f"{cid} by a factor {f:.4g}" for cid, f in cert.relaxations.items())
-        lines.append(f"  relaxation needed: {parts}")
-    for note in cert.notes:
-        lines.append(f"  note: {note}")
-    a = cert.alpha_bar
-    alpha = ", ".join(f"alpha_{w} <= {format_exact(v)}" for w, v in a.items() if v is not None)
-    if alpha:
-        lines.append(f"  using {alpha}")
-    lines.append(f"  solver {cert.solver}, status {cert.status}, {cert.solve_time_s * 1e3:.1f} ms in the "
-                 f"solver calls, {cert.total_time_s * 1e3:.1f} ms in all")
-    text = "\n".join(lines)
-    if ascii_only:
-        for char, plain in _ASCII.items():
-            text = text.replace(char, plain)
-        text = text.encode("ascii", "replace").decode("ascii")
-    return text
-
-
-def certificate_json(cert: Certificate) -> dict[str, Any]:
-    """A JSON-ready dict of the certificate (exact numbers as strings, floats beside them)."""
-    def exact(q: Fraction | None) -> str | None:
-        return None if q is None else format_exact(q)
-
-    return {
-        "outcome": cert.outcome,
-        "feasible": cert.feasible,
-        "objective": cert.objective,
-        "objective_value": exact(cert.objective_value),
-        "objective_value_float": None if cert.objective_value is None else float(cert.objective_value),
-        "margin": exact(cert.margin),
-        "margin_value": None if cert.margin is None else float(cert.margin),
-        "gains": {n: format_exact(cert.gains[n]) for n in GAIN_NAMES if n in cert.gains},
-        "conditions": [
-            {"id": c.id, "text": c.text, "slack": c.slack, "slack_value": c.slack_value, "holds": c.holds,
-             "exact": c.exact}
-            for c in cert.conditions
-        ],
-        "fixed": {n: format_exact(v) for n, v in cert.fixed.items()},
-        "bounds": {n: [format_exact(lo), format_exact(hi)] for n, (lo, hi) in cert.bounds.items()},
-        "alpha_bar": {w: exact(v) for w, v in cert.alpha_bar.items()},
-        "method": cert.method,
-        "solver": cert.solver,
-        "status": cert.status,
-        "solve_time_s": cert.solve_time_s,
-        "total_time_s": cert.total_time_s,
-        "conflicts": list(cert.conflicts),
-        "relaxations": dict(cert.relaxations),
-        "notes": list(cert.notes),
-        "message": cert.message,
-    }
