@@ -37,7 +37,7 @@ def parse_fix(text: str) -> tuple[str, Fraction]:
     name = name.strip()
     if not sep or not name or not value.strip():
         raise InputError(f"expects NAME=VALUE (e.g. phi=1), got {text!r}", "--fix")
-    check_name(name, GAIN_NAMES, "--fix")
+    _check_name(name, GAIN_NAMES, "--fix")
     try:
         return name, parse_exact(value.strip())
     except (TypeError, ValueError) as exc:
@@ -53,7 +53,7 @@ def parse_bound(text: str, extra: tuple[str, ...] = ()) -> tuple[str, tuple[Frac
     lo_text, colon, hi_text = rest.partition(":")
     if not sep or not name or not colon:
         raise InputError(f"expects NAME=LO:HI (e.g. h1=0.1:100), got {text!r}", "--bound")
-    check_name(name, (*REQUIRED_GAINS, *extra), "--bound")
+    _check_name(name, (*REQUIRED_GAINS, *extra), "--bound")
     ends: list[Fraction | None] = []
     for label, part in (("lower", lo_text), ("upper", hi_text)):
         if not part.strip():
@@ -68,7 +68,7 @@ def parse_bound(text: str, extra: tuple[str, ...] = ()) -> tuple[str, tuple[Frac
     return name, (lo, hi)
 
 
-def check_name(name: str, allowed: tuple[str, ...], path: str) -> None:
+def _check_name(name: str, allowed: tuple[str, ...], path: str) -> None:
     if name not in allowed:
         hint = ""
         if name in UNCONDITIONED_GAINS:
@@ -91,7 +91,7 @@ def check_bound(name: str, lo: Fraction | None, hi: Fraction | None, path: str) 
 def normalise_fixed(fixed: Mapping[str, Any] | None) -> dict[str, Fraction]:
     out: dict[str, Fraction] = {}
     for name, value in (fixed or {}).items():
-        check_name(name, GAIN_NAMES, f"fixed.{name}")
+        _check_name(name, GAIN_NAMES, f"fixed.{name}")
         try:
             q = parse_exact(value)
         except (TypeError, ValueError) as exc:
@@ -106,7 +106,7 @@ def normalise_fixed(fixed: Mapping[str, Any] | None) -> dict[str, Fraction]:
 def normalise_bounds(bounds: Mapping[str, Any] | None) -> dict[str, tuple[Fraction | None, Fraction | None]]:
     out: dict[str, tuple[Fraction | None, Fraction | None]] = {}
     for name, pair in (bounds or {}).items():
-        check_name(name, REQUIRED_GAINS, f"bounds.{name}")
+        _check_name(name, REQUIRED_GAINS, f"bounds.{name}")
         try:
             lo_raw, hi_raw = pair
         except (TypeError, ValueError):

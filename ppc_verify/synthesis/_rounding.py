@@ -55,6 +55,7 @@ def exact_margin(gains: Mapping[str, Fraction], s: Setup) -> Fraction:
 
 
 def gp_point(gains: Mapping[str, Fraction]) -> dict[str, Fraction]:
+    """The GP variables of complete gains (``d = h3 − h2``)."""
     point = {n: gains[n] for n in DIRECT_GAINS}
     point["d"] = gains["h3"] - gains["h2"]
     return point
@@ -66,6 +67,7 @@ def _round(value: float, digits: int) -> Fraction:
 
 
 def gains_from(values: Mapping[str, Fraction], s: Setup) -> dict[str, Fraction] | None:
+    """Complete gains from the free GP variables' ``values`` (None: h2 or h3 would not be positive)."""
     gains = {n: values[n] if n in values else s.const[n] for n in DIRECT_GAINS}
     d = values["d"] if "d" in values else s.const["d"]
     h2, h3 = s.h23.split(d)
@@ -77,12 +79,15 @@ def gains_from(values: Mapping[str, Fraction], s: Setup) -> dict[str, Fraction] 
 
 
 def verify(gains: dict[str, Fraction], bars: dict[str, Bound]) -> tuple[list[ConditionResult], bool]:
+    """C0–C5 decided exactly, by the code ``check`` uses; True when every one holds."""
     results = evaluate_conditions(gains, bars["y"], bars["z"])
     return results, all(r.holds for r in results)
 
 
 @dataclass
 class VerifiedGains:
+    """Complete gains that pass C0–C5 exactly, with the results, the exact margin and the digits kept."""
+
     gains: dict[str, Fraction]
     results: list[ConditionResult]
     margin: Fraction

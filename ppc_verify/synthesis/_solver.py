@@ -22,6 +22,8 @@ __all__ = ["Run", "Solve"]
 
 @dataclass
 class Solve:
+    """One solver call: its status and, when usable, the point (every outcome is data)."""
+
     status: str
     values: dict[str, float] | None       # the GP variables (None: no usable point)
     value: float | None                   # the objective's variable (s, t or phi)
@@ -32,6 +34,8 @@ class Solve:
 
 @dataclass
 class _Compiled:
+    """A compiled problem with its variables and parameters (re-solved with new parameter values)."""
+
     problem: Any
     variables: dict[str, Any]
     params: dict[str, Any]
