@@ -118,6 +118,15 @@ def test_per_edge_override_gets_its_own_rate() -> None:
     assert result.design is not None and compatibility(result.design).holds is True
 
 
+def test_rates_for_a_design_whose_gains_are_all_given() -> None:
+    # every gain fixed: C1, C4, C5 are numbers (no rate changes them), C2 and C3 still bound the rate
+    # through alpha; with the paper's gains they do not bind, so the optimum is the one derived above
+    result = choose_rates(load_design(EXAMPLES / "hou-cheng-2024.json"))
+    assert result.outcome == "chosen", result.message
+    assert result.solver_value == pytest.approx(5 / (float(F1_MARGIN) * 4.9), rel=1e-6)
+    assert result.rates == {"performance.y": F(101, 100)}
+
+
 def test_rate_bounds_that_exclude_the_sufficient_condition_are_reported() -> None:
     result = choose_rates(load_design(NO_GAINS), rate_bounds={"rate_y": (F(1, 10), F(1, 2))})
     assert result.outcome == "failed" and "not a proof" in result.message

@@ -195,7 +195,9 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
         p["ay"] = bars["y"]
     if "z" in bars:
         p["az"] = bars["z"]
-    cons += [side * m <= 1 for side in gp_sides(x, p, s).values()]
+    # a side of fixed gains only is a number, its comparison a bool: the rates cannot change it, and
+    # the synthesis that follows decides it exactly (a bool is no DGP constraint)
+    cons += [c for c in (side * m <= 1 for side in gp_sides(x, p, s).values()) if not isinstance(c, bool)]
     cons += _f1_constraints(plan, g, m)
     r = cp.Variable(pos=True, name="r")
     objective = r**_WEIGHT
@@ -255,7 +257,7 @@ def choose_rates(
     problem, handles = _build(cp, plan, s, rate_box)
     try:
         problem.solve(gp=True, solver=cp.CLARABEL)
-    except cp.SolverError as exc:
+    except (cp.SolverError, cp.error.DGPError) as exc:     # an outcome, never a traceback
         return RateResult("failed", f"the solver failed: {exc}", notes=tuple(plan.notes),
                           seconds=time.perf_counter() - started)
     values = {path: v.value for path, v in handles["g"].items()}
