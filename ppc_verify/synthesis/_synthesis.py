@@ -10,9 +10,9 @@ variables ``(h1, d, h4, h5, h6, a2, a4, φ)``::
 holds iff it is > 1. The solver's point is only a candidate: it is rounded to short rationals and
 re-verified with :func:`evaluate_conditions`, the code ``check`` uses. cvxpy is imported lazily.
 
-The stages live in sibling modules: reading the options (``_options``), the setup (``setup``),
+The stages live in sibling modules: reading the options (``_options``), the setup (``_setup``),
 the programs (``_program``), solving (``_solver``), exact rounding (``_rounding``), explanations
-(``explain``), the objectives (``_objectives``) and the result (``_result``).
+(``_explain``), the objectives (``_objectives``) and the result (``_result``).
 """
 
 from __future__ import annotations
