@@ -92,16 +92,6 @@ def test_paper_rate_is_the_hand_derived_optimum() -> None:
     assert any("performance.z is an expression" in n for n in result.notes)
 
 
-def test_rates_with_every_gain_fixed_are_the_same_optimum() -> None:
-    # the paper's design fixes every gain: C1 and C4-C5 become constants (zero sides among them,
-    # which a geometric program cannot take); they hold, so only the F1 constraint limits the rate
-    result = choose_rates(load_design(EXAMPLES / "hou-cheng-2024.json"))
-    assert result.outcome == "chosen", result.message
-    assert result.rates == {"performance.y": F(101, 100)}
-    assert result.design is not None
-    assert ppc_verify.check(result.design, simulate=False).verdict == "pass"
-
-
 def test_both_rates_chosen_with_the_tie_broken_towards_faster() -> None:
     # slowest = g_y* = 5/(1.01 * 4.9); g_z is then pushed to m alpha_z <= g_y*, i.e.
     # g_z <= g_y* * 5/(1.01 * 4.9) (alpha_z = g_z 4.9/5)
@@ -126,6 +116,17 @@ def test_per_edge_override_gets_its_own_rate() -> None:
     assert limit * 0.99 < float(rate) and rate <= F(str(limit))     # rounded down to 3 digits
     assert len(result.proofs) == 2
     assert result.design is not None and compatibility(result.design).holds is True
+
+
+def test_rates_for_a_design_whose_gains_are_all_given() -> None:
+    # every gain fixed: C1, C4, C5 are numbers (no rate changes them), C2 and C3 still bound the rate
+    # through alpha; with the paper's gains they do not bind, so the optimum is the one derived above
+    result = choose_rates(load_design(EXAMPLES / "hou-cheng-2024.json"))
+    assert result.outcome == "chosen", result.message
+    assert result.solver_value == pytest.approx(5 / (float(F1_MARGIN) * 4.9), rel=1e-6)
+    assert result.rates == {"performance.y": F(101, 100)}
+    assert result.design is not None
+    assert ppc_verify.check(result.design, simulate=False).verdict == "pass"
 
 
 def test_rate_bounds_that_exclude_the_sufficient_condition_are_reported() -> None:

@@ -13,6 +13,7 @@ from typing import Protocol
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ..design._gain_names import REQUIRED_GAINS as POSITIVE_GAINS
 from ..design._numbers import finite_float, format_exact
 
 __all__ = ["CONDITION_TEXT", "ConditionReport", "evaluate_conditions", "Bound"]
@@ -26,7 +27,6 @@ CONDITION_TEXT = {
     "C5": "h5 > h4",
 }
 
-POSITIVE_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
 OPTIONAL_POSITIVE = ("a1", "a3")
 
 

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from .._errors import InputError, Problem
 from ..design._formats import read_design_file
+from ..design._gain_names import REQUIRED_GAINS
 from ..design._jsonload import MAX_FILE_BYTES
 from ..design._model import Design, declared_name, design_from_data
 from ..design._numbers import format_exact
@@ -23,7 +24,7 @@ from ..report._check_report import (
     SimulationReport,
 )
 from ..theorem._assumption3 import assumption3_initial
-from ..theorem._conditions import POSITIVE_GAINS, evaluate_conditions
+from ..theorem._conditions import evaluate_conditions
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
 from ._options import CheckOptions
 
@@ -54,7 +55,7 @@ NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
 def missing_gains(design: Design) -> list[str]:
     """Required gains the design leaves out."""
     given = design.gains.given()
-    return [name for name in POSITIVE_GAINS if name not in given]
+    return [name for name in REQUIRED_GAINS if name not in given]
 
 
 def design_alpha_bars(
