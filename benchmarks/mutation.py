@@ -52,7 +52,8 @@ INTERVAL = "tests/test_interval.py"
 ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/theorem/_conditions.py", "ppc_verify/verdict/_check.py", "ppc_verify/theorem/_topology.py"
 PF = "ppc_verify/design/_performance.py"
-AL, IV, SIM = "ppc_verify/bounds/_alpha.py", "ppc_verify/bounds/_interval.py", "ppc_verify/simulation/_simulation.py"
+AL, SIM = "ppc_verify/bounds/_alpha.py", "ppc_verify/simulation/_simulation.py"
+AE, IV = "ppc_verify/bounds/_arb_eval.py", "ppc_verify/bounds/_ext_interval.py"
 AB = "ppc_verify/bounds/_alpha_bar.py"
 BOUNDS = "bounds-engine"
 
@@ -66,7 +67,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("alpha-over-unused-graphs", CK,
            "for func in distinct_functions(design, which, active):",
            "for func in distinct_functions(design, which):", (VP,)),
-    Mutant("sign-ball-containing-0-is-0", IV,
+    Mutant("sign-ball-containing-0-is-0", AE,
            "            if v.is_zero():\n                return 0",
            "            if v.contains(0):\n                return 0", (INTERVAL, ALPHA, VP), BOUNDS),
     Mutant("bnb-monotone-box-wrong-end", AL,
@@ -77,7 +78,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "        return ExtInterval(_round_down(lo), _round_up(hi))\n\n    def __sub__",
            "        return ExtInterval(_round_down(lo), _round_down(hi))\n\n    def __sub__",
            (INTERVAL, ALPHA), BOUNDS),
-    Mutant("real-power-upper-rounded-down", IV,
+    Mutant("real-power-upper-rounded-down", AE,
            "        return _finite(_box(low, _arb_point_pow(hi, r, q).upper()))",
            "        return _finite(_box(low, _arb_point_pow(hi, r, q).lower()))",
            (INTERVAL, ALPHA), BOUNDS),

@@ -397,7 +397,9 @@ VERDICT_MODULES = [
     "ppc_verify/design/_performance.py",
     "ppc_verify/theorem/_topology.py",
     "ppc_verify/design/_numbers.py",
-    "ppc_verify/bounds/_interval.py",
+    "ppc_verify/bounds/_expression_nodes.py",
+    "ppc_verify/bounds/_arb_eval.py",
+    "ppc_verify/bounds/_ext_interval.py",
 ]
 FLOAT_FIELDS = {"slack_value", "value", "max_abs_yhat", "max_abs_zhat"}
 """Report fields that hold floats; comparing one with a number in a verdict module is a float verdict."""

@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     import sympy
     from flint import arb
 
-    from ._interval import ArbFunction
+    from ._arb_eval import ArbFunction
 
 __all__ = [
     "AlphaBar",
@@ -95,7 +95,7 @@ class _Piece:
         return bool(x >= self.lo_in) and (self.hi_in is None or bool(x <= self.hi_in))
 
     def alpha(self, x: arb) -> arb:
-        from ._interval import Undefined
+        from ._expression_nodes import Undefined
 
         r0 = self.f0(x)
         if not r0 > 0:
@@ -104,7 +104,7 @@ class _Piece:
 
     def alpha_and_slope(self, x: arb) -> tuple[arb, arb]:
         """Enclosures of α and α' = (ρ'/ρ)² − ρ''/ρ on the ball x."""
-        from ._interval import Undefined
+        from ._expression_nodes import Undefined
 
         r0 = self.f0(x)
         if not r0 > 0:
@@ -156,7 +156,7 @@ class _Analysis:
     def __init__(self, expr: sympy.Expr, deadline: Deadline) -> None:
         import sympy
 
-        from ._interval import T
+        from ._expression_nodes import T
 
         self.sp = sympy
         self.t = T
@@ -191,12 +191,9 @@ class _Analysis:
     def prepare(self) -> str | None:
         """Split into pieces, differentiate, compile. Returns a problem or None."""
         sp = self.sp
-        from ._interval import (
-            ArbFunction,
-            UnsupportedExpression,
-            piecewise_regions,
-            working_precision,
-        )
+        from ._arb_eval import ArbFunction
+        from ._balls import working_precision
+        from ._expression_nodes import UnsupportedExpression, piecewise_regions
 
         e = self.expr
         if e.has(sp.Abs, sp.sign, sp.Heaviside, sp.floor, sp.ceiling, sp.Min, sp.Max):
@@ -247,7 +244,7 @@ class _Analysis:
         return None
 
     def set_bounds(self, p: _Piece) -> None:
-        from ._interval import const_arb
+        from ._arb_eval import const_arb
 
         a = const_arb(p.a)
         p.lo, p.lo_in = (a, a) if a.is_exact() else (a.lower(), a.upper())
@@ -260,7 +257,7 @@ class _Analysis:
     # -- C^1 at the breaks ------------------------------------------------------------------
 
     def check_c1(self) -> str | None:
-        from ._interval import sign_of_constant
+        from ._arb_eval import sign_of_constant
 
         def jump(left: sympy.Expr, right: sympy.Expr, c: sympy.Expr) -> int | None:
             lv, rv = self.subs_exact(left, c), self.subs_exact(right, c)
@@ -301,7 +298,8 @@ class _Analysis:
 
     def point_problem(self, p: _Piece, x: arb) -> str | None:
         """A definite problem at the exact point x (value <= 0 or undefined), else None."""
-        from ._interval import Undefined, arb_to_fraction
+        from ._balls import arb_to_fraction
+        from ._expression_nodes import Undefined
 
         tx = arb_to_fraction(x)
         try:
@@ -315,7 +313,7 @@ class _Analysis:
 
     def find_nonpositive(self, p: _Piece, upto: Fraction, n: int = 2048) -> str | None:
         """Search sample points of [start of p, upto] for a point where ρ <= 0 (certainly)."""
-        from ._interval import arb_to_fraction, fraction_to_arb
+        from ._balls import arb_to_fraction, fraction_to_arb
 
         a = arb_to_fraction(p.lo_in)
         for i in range(1, n + 1):
@@ -329,7 +327,8 @@ class _Analysis:
 
     def prove_positive(self, p: _Piece, lo: arb, hi: arb) -> str | None:
         """Prove ρ > 0 on [lo, hi] by bisection; a problem string otherwise."""
-        from ._interval import Undefined, _box
+        from ._arb_eval import _box
+        from ._expression_nodes import Undefined
 
         for x in (lo, hi):
             problem = self.point_problem(p, x)
@@ -443,7 +442,8 @@ class _Analysis:
 
     def tail_range(self, key: str, f: sympy.Expr, t0: Fraction) -> tuple[Any, Any]:
         """(lower, upper) enclosure of f over [t0, inf): the tightest over rewritings of f."""
-        from ._interval import ExtInterval, Undefined, UnsupportedExpression, eval_ext
+        from ._expression_nodes import Undefined, UnsupportedExpression
+        from ._ext_interval import ExtInterval, eval_ext
 
         lo: Any = -math.inf
         hi: Any = math.inf
@@ -504,7 +504,8 @@ class _Analysis:
 
     def interval_sign(self, g: sympy.Expr, t0: Fraction) -> int | None:
         """+1 / −1 when the interval enclosure of g over [t0, ∞) has one sign."""
-        from ._interval import Undefined, UnsupportedExpression, eval_ext
+        from ._expression_nodes import Undefined, UnsupportedExpression
+        from ._ext_interval import eval_ext
 
         try:
             r = eval_ext(g, t0)
@@ -553,7 +554,7 @@ class _Analysis:
         return result
 
     def tail_thresholds(self) -> list[Fraction]:
-        from ._interval import arb_to_fraction
+        from ._balls import arb_to_fraction
 
         c = arb_to_fraction(self.pieces[-1].lo)
         c = max(c, Fraction(0))
@@ -561,7 +562,8 @@ class _Analysis:
 
     def check_validity(self) -> str | None:
         """ρ defined, > 0 everywhere, inf ρ > 0. Returns a problem or None."""
-        from ._interval import fraction_to_arb, sign_of_constant, working_precision
+        from ._arb_eval import sign_of_constant
+        from ._balls import fraction_to_arb, working_precision
 
         sp = self.sp
         rho0 = self.subs_exact(self.pieces[0].rho, sp.Integer(0))
@@ -626,7 +628,8 @@ class _Analysis:
 
     def positive_floor(self, p: _Piece) -> sympy.Expr | None:
         """A short rational c > 0 below rho far out (half of rho at the last tail threshold)."""
-        from ._interval import Undefined, fraction_to_arb
+        from ._balls import fraction_to_arb
+        from ._expression_nodes import Undefined
 
         try:
             v = p.f0(fraction_to_arb(self.tail_thresholds()[-1]))
@@ -660,7 +663,7 @@ class _Analysis:
             return
         except Exception:  # periodicity raises on some inputs
             return
-        from ._interval import working_precision
+        from ._balls import working_precision
 
         p = self.pieces[0]
         p.b = period
@@ -679,7 +682,9 @@ class _Analysis:
 
     def find_tail(self, sampled_lb: Callable[[Fraction], arb | None]) -> _Tail | str:
         """Choose t0 and prove what α does on [t0, ∞); a problem string when impossible."""
-        from ._interval import Undefined, const_arb, fraction_to_arb, working_precision
+        from ._arb_eval import const_arb
+        from ._balls import fraction_to_arb, working_precision
+        from ._expression_nodes import Undefined
 
         sp = self.sp
         last = self.pieces[-1]
@@ -755,7 +760,8 @@ class _Analysis:
 
     def sample_lb(self, upto: Fraction, n: int = 64) -> arb | None:
         """max of certified lower values α(t_i) at sample points of [0, upto] (or None)."""
-        from ._interval import Undefined, arb_to_fraction, fraction_to_arb
+        from ._balls import arb_to_fraction, fraction_to_arb
+        from ._expression_nodes import Undefined
 
         best: arb | None = self.lb_hint
         for p in self.pieces:
@@ -783,7 +789,8 @@ class _Analysis:
         Upper bound: natural extension ∩ mean-value form; a box where α' has one sign is
         bounded by α at its right end. Point values seen on the way go to ``witness``.
         """
-        from ._interval import Undefined, _box
+        from ._arb_eval import _box
+        from ._expression_nodes import Undefined
 
         p = self.pieces[k]
         box = _box(lo, hi)
@@ -862,15 +869,9 @@ class _Analysis:
         concavity), α <= value on the rest of the bounded search (target branch-and-bound) and
         on the tail (from the numeric route's tail proof).
         """
-        from ._interval import (
-            ArbFunction,
-            Undefined,
-            UnsupportedExpression,
-            _box,
-            const_arb,
-            sign_of_constant,
-            working_precision,
-        )
+        from ._arb_eval import ArbFunction, _box, const_arb, sign_of_constant
+        from ._balls import working_precision
+        from ._expression_nodes import Undefined, UnsupportedExpression
 
         sp = self.sp
         if self.regions is None:
@@ -943,7 +944,8 @@ class _Analysis:
         """Branch-and-bound: (upper, lower, argmax point, remaining boxes) of α over regions."""
         from flint import arb as Arb
 
-        from ._interval import Undefined, arb_to_fraction
+        from ._balls import arb_to_fraction
+        from ._expression_nodes import Undefined
 
         seq = itertools.count()
         lb: arb | None = lb0
@@ -998,7 +1000,8 @@ class _Analysis:
 
     def numeric(self, rel_tol: float = REL_TOL, prec: int = PREC) -> _Numeric | str:
         """The rigorous numeric route (a problem string when something cannot be proven)."""
-        from ._interval import arb_to_fraction, const_arb, fraction_to_arb, working_precision
+        from ._arb_eval import const_arb
+        from ._balls import arb_to_fraction, fraction_to_arb, working_precision
 
         tail: _Tail | None = None
         with working_precision(prec):
@@ -1071,7 +1074,7 @@ class _Analysis:
 
     def exact_at_leaf(self, boxes: list[_Box]) -> tuple[sympy.Expr, float] | None:
         """If the maximum is a monotone box's end at an exact point of its piece: α there."""
-        from ._interval import arb_to_fraction
+        from ._balls import arb_to_fraction
 
         sp = self.sp
         top = min(boxes)
@@ -1093,12 +1096,9 @@ class _Analysis:
     def symbolic(self) -> tuple[sympy.Expr, float | str, str, tuple[int, Any] | None] | str:
         """(exact sup, argmax, method) from critical points, ends and the limit; or a reason."""
         sp = self.sp
-        from ._interval import (
-            Undefined,
-            UnsupportedExpression,
-            const_arb,
-            working_precision,
-        )
+        from ._arb_eval import const_arb
+        from ._balls import working_precision
+        from ._expression_nodes import Undefined, UnsupportedExpression
 
         candidates: list[tuple[sympy.Expr, float | str, tuple[int, Any] | None]] = []
         for k, p in enumerate(self.pieces):
@@ -1170,13 +1170,9 @@ class _Analysis:
         self, candidates: list[tuple[sympy.Expr, float | str, tuple[int, Any] | None]]
     ) -> tuple[sympy.Expr, float | str, tuple[int, Any] | None] | str:
         """The candidate with the largest value, decided rigorously (exact ties via sympy)."""
-        from ._interval import (
-            Undefined,
-            UnsupportedExpression,
-            const_arb,
-            sign_of_constant,
-            working_precision,
-        )
+        from ._arb_eval import const_arb, sign_of_constant
+        from ._balls import working_precision
+        from ._expression_nodes import Undefined, UnsupportedExpression
 
         alive = list(range(len(candidates)))
         prec = 64
@@ -1210,7 +1206,8 @@ class _Analysis:
 
     def arb_bounds(self, e: sympy.Expr) -> tuple[Fraction, Fraction, float]:
         """(lower, upper, float) of an exact constant (rigorous, tight to ~1e-25)."""
-        from ._interval import arb_to_fraction, const_arb, working_precision
+        from ._arb_eval import const_arb
+        from ._balls import arb_to_fraction, working_precision
 
         with working_precision(128):
             v = const_arb(e)
@@ -1218,7 +1215,7 @@ class _Analysis:
 
 
 def _frac_of(x: arb) -> Fraction:
-    from ._interval import arb_to_fraction
+    from ._balls import arb_to_fraction
 
     return arb_to_fraction(x if x.is_exact() else x.lower())
 
@@ -1243,7 +1240,7 @@ def _prepare_expr(expr: Any) -> sympy.Expr:
     the time symbol unified."""
     import sympy
 
-    from ._interval import T, as_expr
+    from ._expression_nodes import T, as_expr
 
     e = as_expr(expr)
     floats = e.atoms(sympy.Float)
@@ -1337,7 +1334,7 @@ def _run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alph
 
 def _validated(an: _Analysis, e: sympy.Expr, route: Route) -> AlphaBar | None:
     """The result when preparation, an exact route or the validity of ρ decides it, else None."""
-    from ._interval import UnsupportedExpression
+    from ._expression_nodes import UnsupportedExpression
 
     try:
         problem = an.prepare()
@@ -1353,7 +1350,7 @@ def _validated(an: _Analysis, e: sympy.Expr, route: Route) -> AlphaBar | None:
         if exact_bar is not None:
             return exact_bar
     if not e.has(an.t):
-        from ._interval import sign_of_constant
+        from ._arb_eval import sign_of_constant
 
         s = sign_of_constant(e)
         if s == 1:
@@ -1396,7 +1393,7 @@ def _with_symbolic(
     refine: Callable[[float], tuple[Fraction, Fraction] | None],
 ) -> AlphaBar:
     """sympy's exact candidate, accepted only as proven by the numeric enclosure ``num``."""
-    from ._interval import UnsupportedExpression
+    from ._expression_nodes import UnsupportedExpression
 
     # when the numeric route has proven a tight enclosure already, sympy only gets a short share
     if isinstance(num, _Numeric) and route == "auto":

@@ -101,7 +101,7 @@ class AlphaBar:
         if self.exact is not None:
             import sympy
 
-            from ._interval import sign_of_constant
+            from ._arb_eval import sign_of_constant
 
             s = sign_of_constant(self.exact - sympy.Rational(q.numerator, q.denominator))
             if s is not None:
@@ -302,7 +302,7 @@ def _compare_exact(a: AlphaBar, b: AlphaBar) -> int | None:
     if b.lower_bound == b.upper_bound and b.upper_bound is not None:
         return a.compare(b.upper_bound)
     if a.exact is not None and b.exact is not None:
-        from ._interval import sign_of_constant
+        from ._arb_eval import sign_of_constant
 
         return sign_of_constant(a.exact - b.exact)
     return None

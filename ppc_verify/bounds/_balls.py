@@ -1,7 +1,7 @@
 """Exact conversions between Fractions and flint ``arb`` balls, and the working precision.
 
 Kept free of sympy so that the closed-form paths (exponential family) can use arb without
-importing it; `ppc_verify.bounds._interval` re-exports these names.
+importing it; the evaluators of ``_arb_eval`` and ``_ext_interval`` import them from here.
 """
 
 from __future__ import annotations

@@ -122,7 +122,7 @@ def f1_infimum(
     import sympy
 
     from ..expressions._parser import parse_expression
-    from ._interval import T
+    from ._expression_nodes import T
 
     y = _prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
     z = _prepare_expr(parse_expression(rho_z) if isinstance(rho_z, str) else rho_z)
@@ -134,7 +134,7 @@ def _failed(problem: str, method: str = "not proven") -> Extremum:
 
 
 def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
-    from ._interval import UnsupportedExpression
+    from ._expression_nodes import UnsupportedExpression
 
     an = _ObjectiveAnalysis(e, deadline)
     try:
@@ -212,7 +212,7 @@ def nonpositive_set(
     ``[0, upto]`` is bisected with arb balls; boxes where f is not proven > 0 are kept (merged);
     ``[upto, ∞)`` is included (end None) unless f > 0 there is proven by the tail arguments.
     """
-    from ._interval import fraction_to_arb
+    from ._balls import fraction_to_arb
 
     if isinstance(expr, str):
         from ..expressions._parser import parse_expression
@@ -253,7 +253,8 @@ def nonpositive_set(
 
 def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb]) -> int | None:
     """+1: f > 0 on [a, b]; -1: f <= 0 on all of it; None: undecided (rigorous)."""
-    from ._interval import Undefined, _box
+    from ._arb_eval import _box
+    from ._expression_nodes import Undefined
 
     signs = set()
     for p in an.pieces:
@@ -275,7 +276,8 @@ def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb
 
 
 def _zero_at(an: Any, t0: Fraction) -> bool:
-    from ._interval import Undefined, fraction_to_arb
+    from ._balls import fraction_to_arb
+    from ._expression_nodes import Undefined
 
     try:
         return not an.pieces[-1].f0(fraction_to_arb(t0)) > 0

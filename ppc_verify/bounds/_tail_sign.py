@@ -191,7 +191,8 @@ def leading_term_sign(
 
     from flint import arb, fmpq
 
-    from ._interval import Undefined, UnsupportedExpression, const_arb, sign_of_constant
+    from ._arb_eval import const_arb, sign_of_constant
+    from ._expression_nodes import Undefined, UnsupportedExpression
 
     if cache is not None and g in cache:
         poly = cache[g]

@@ -52,7 +52,7 @@ and ``solve`` work on it) built only from numbers, ``pi``, ``E``, ``t``, ``Add``
 ``cos/sin``), ``Piecewise`` and, should sympy produce it, ``Abs``. Non-constant exponents and
 arguments are kept symbolic, so exact substitution of large values for ``t``
 (``(2**(1000*t)).subs(t, 10**6)``) can still be costly: evaluate numerically, or with the
-rigorous evaluators of ``_interval``, instead.
+rigorous evaluators of ``bounds._arb_eval`` and ``bounds._ext_interval``, instead.
 """
 
 from __future__ import annotations

@@ -157,7 +157,7 @@ def _plan(design: Design) -> _Plan:
 
 def _rho0_lower(func: PerformanceFunction) -> Fraction | None:
     """A rational ``<= ρ(0)``, exact for the family, else from a rigorous ball."""
-    from ..bounds._interval import arb_to_fraction
+    from ..bounds._balls import arb_to_fraction
     from ..design._performance import _rho0_ball
 
     s = func.spec

@@ -328,7 +328,7 @@ def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
             return s
     import sympy
 
-    from ..bounds._interval import sign_of_constant
+    from ..bounds._arb_eval import sign_of_constant
 
     def q(x: Fraction) -> sympy.Expr:
         return sympy.Rational(x.numerator, x.denominator)

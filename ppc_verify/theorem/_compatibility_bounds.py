@@ -52,7 +52,7 @@ class _Enclose:
     def __init__(self, m: sympy.Expr) -> None:
         import sympy
 
-        from ..bounds._interval import ArbFunction
+        from ..bounds._arb_eval import ArbFunction
         from ..expressions._parser import T
 
         self.f = ArbFunction(m)
@@ -64,7 +64,7 @@ class _Enclose:
         mid = fraction_to_arb((a + b) / 2)
         try:
             mean = self.f(mid) + self.df(x) * (x - mid)
-        except ArithmeticError:  # _interval.Undefined: no mean-value enclosure here
+        except ArithmeticError:  # _expression_nodes.Undefined: no mean-value enclosure here
             return natural
         both = natural.intersection(mean)
         return both if both.is_finite() else natural
@@ -78,7 +78,8 @@ def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fra
     more doublings after the first success sharpen that lower end, which bounds the infimum)."""
     found: tuple[Fraction | None, Fraction | None] = (None, None)
     extra = 0
-    from ..bounds._interval import Undefined, eval_ext
+    from ..bounds._expression_nodes import Undefined
+    from ..bounds._ext_interval import eval_ext
 
     for start in TAIL_STARTS:
         deadline.check("F1 tail")
@@ -105,7 +106,7 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
     best_t, best_ball = Fraction(0), arb("inf")
     try:
         best_ball = enc.point(Fraction(0))
-    except ArithmeticError:  # _interval.Undefined: m(0) has no enclosure (e.g. rho' infinite at 0)
+    except ArithmeticError:  # _expression_nodes.Undefined: m(0) has no enclosure (e.g. rho' infinite at 0)
         pass
     leaf_low: Fraction | None = None
     negative = bool(best_ball < 0)
@@ -120,7 +121,7 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
         scale = max(Fraction(1), b)
         try:
             v, pm = enc.box(a, b), enc.point(mid)
-        except ArithmeticError:  # _interval.Undefined
+        except ArithmeticError:  # _expression_nodes.Undefined
             v = pm = arb("nan")
         if pm.is_finite() and pm.upper() < best_ball.upper():
             best_t, best_ball = mid, pm
@@ -148,7 +149,7 @@ def _refine(enc: _Enclose, end: Fraction, deadline: Deadline) -> tuple[list[Inte
 
 def decide_by_intervals(m: sympy.Expr, deadline: Deadline) -> Decision:
     """Branch-and-bound on ``[0, T]`` and a proven tail."""
-    from ..bounds._interval import UnsupportedExpression
+    from ..bounds._expression_nodes import UnsupportedExpression
 
     method = "interval branch-and-bound with a proven tail"
     try:
@@ -163,7 +164,7 @@ def decide_by_intervals(m: sympy.Expr, deadline: Deadline) -> Decision:
         return Decision(holds=None, method=method, reason=f"F1 cannot be decided for this expression: {exc}")
     except BudgetExceeded:
         return Decision(holds=None, method=method, reason="time budget exhausted before F1 was decided")
-    except ArithmeticError as exc:  # _interval.Undefined outside a box: no information
+    except ArithmeticError as exc:  # _expression_nodes.Undefined outside a box: no information
         return Decision(holds=None, method=method, reason=f"rho_z + d/dt rho_y cannot be enclosed: {exc}")
     window = merge_intervals(suspects + ([] if start is not None else [(end, None)]))
     value = float(low.mid()) if low.is_finite() else None

@@ -8,7 +8,7 @@ The bound is proven with arb enclosures, the breach is then shown by simulation
 (see docs/theory.md, 'Funnel compatibility (beyond the paper)'). When both funnels are of the
 exponential family (also written as expressions), the margin is the closed form of
 `ppc_verify.theorem._compatibility` and everything is done in arb without sympy; any other margin is
-evaluated through sympy and `ppc_verify.bounds._interval.ArbFunction`.
+evaluated through sympy and `ppc_verify.bounds._arb_eval.ArbFunction`.
 """
 
 from __future__ import annotations
@@ -115,7 +115,8 @@ def _closed_edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_e
 
 def _sympy_edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
     """Any other margin: ``m`` formed by sympy, enclosed by `ArbFunction`."""
-    from ..bounds._interval import ArbFunction, Undefined, UnsupportedExpression
+    from ..bounds._arb_eval import ArbFunction
+    from ..bounds._expression_nodes import Undefined, UnsupportedExpression
     from ._compatibility import margin_expression
 
     try:
