@@ -52,7 +52,7 @@ INTERVAL = "tests/test_interval.py"
 ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/theorem/_conditions.py", "ppc_verify/verdict/_check.py", "ppc_verify/theorem/_topology.py"
 PF = "ppc_verify/design/_performance.py"
-AL, SIM = "ppc_verify/bounds/_alpha.py", "ppc_verify/simulation/_simulation.py"
+BB, SIM = "ppc_verify/bounds/_branch_and_bound.py", "ppc_verify/simulation/_simulation.py"
 AE, IV = "ppc_verify/bounds/_arb_eval.py", "ppc_verify/bounds/_ext_interval.py"
 AB = "ppc_verify/bounds/_alpha_bar.py"
 BOUNDS = "bounds-engine"
@@ -70,7 +70,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("sign-ball-containing-0-is-0", AE,
            "            if v.is_zero():\n                return 0",
            "            if v.contains(0):\n                return 0", (INTERVAL, ALPHA, VP), BOUNDS),
-    Mutant("bnb-monotone-box-wrong-end", AL,
+    Mutant("bnb-monotone-box-wrong-end", BB,
            "end = lo if d is not None and d <= 0 else hi if d is not None and d >= 0 else None",
            "end = hi if d is not None and d <= 0 else lo if d is not None and d >= 0 else None",
            (ALPHA,), BOUNDS),

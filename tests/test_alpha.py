@@ -509,9 +509,11 @@ def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fra
 
 def test_unproven_symbolic_candidate_never_decides(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the rigorous route fails, sympy's candidate is not returned as a bound."""
-    from ppc_verify.bounds import _alpha
+    from ppc_verify.bounds import _alpha_routes
+    from ppc_verify.bounds._outcomes import Failure, Outcome
 
-    monkeypatch.setattr(_alpha._Analysis, "numeric", lambda self, *a, **k: "forced failure")
+    forced = Failure(Outcome.non_finite_bound)
+    monkeypatch.setattr(_alpha_routes, "numeric", lambda an, *a, **k: forced)
     bar = alpha_bar_expression(parse("2 + sin(t)"))
     assert not bar.valid and bar.upper_bound is None
     assert bar.problem is not None and "could not prove" in bar.problem

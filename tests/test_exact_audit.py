@@ -394,6 +394,12 @@ VERDICT_MODULES = [
     "ppc_verify/verdict/_check.py",
     # the other modules a verdict passes through (ᾱ, ρ(0), topology, exact numbers)
     "ppc_verify/bounds/_alpha.py",
+    "ppc_verify/bounds/_alpha_routes.py",
+    "ppc_verify/bounds/_analysis.py",
+    "ppc_verify/bounds/_validity.py",
+    "ppc_verify/bounds/_tail.py",
+    "ppc_verify/bounds/_branch_and_bound.py",
+    "ppc_verify/bounds/_symbolic.py",
     "ppc_verify/design/_performance.py",
     "ppc_verify/theorem/_topology.py",
     "ppc_verify/design/_numbers.py",

@@ -7,7 +7,7 @@ compatibility" and "Computing ᾱ"). The same routes serve both:
 * **exact** for (piecewise) rational functions: critical points are real roots isolated with
   python-flint, the limit at infinity from the degrees (``_rational_alpha``);
 * **branch-and-bound** with arb balls on ``[0, T]`` and a proven tail (sign arguments,
-  ``_tail_sign``) for everything else (``_alpha._Analysis`` with this function as objective).
+  ``_tail``) for everything else (``_analysis.Analysis`` with this function as objective).
 
 An answer is an enclosure ``lower <= extremum <= upper`` with rational ends; when nothing can be
 proven the result carries a ``problem`` and no number. Never raises for a hard expression.
@@ -22,8 +22,11 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
-from ._alpha import _Analysis, _Piece, _prepare_expr
 from ._alpha_exact import sympy_rational_pieces
+from ._analysis import Analysis, Piece, prepare_expr
+from ._branch_and_bound import numeric
+from ._outcomes import Failure, Outcome
+from ._tail import tail_sign
 
 if TYPE_CHECKING:
     import sympy
@@ -100,7 +103,7 @@ def extremum(
         from ..expressions._parser import parse_expression
 
         expr = parse_expression(expr)
-    e = _prepare_expr(expr)
+    e = prepare_expr(expr)
     if kind == "inf":
         return _negated(extremum(-e, kind="sup", budget_seconds=budget_seconds))
     deadline = Deadline(budget_seconds)
@@ -124,8 +127,8 @@ def f1_infimum(
     from ..expressions._parser import parse_expression
     from ._expression_nodes import T
 
-    y = _prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
-    z = _prepare_expr(parse_expression(rho_z) if isinstance(rho_z, str) else rho_z)
+    y = prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
+    z = prepare_expr(parse_expression(rho_z) if isinstance(rho_z, str) else rho_z)
     return extremum(z + sympy.diff(y, T), kind="inf", budget_seconds=budget_seconds)
 
 
@@ -141,8 +144,8 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
         problem = an.prepare()
     except UnsupportedExpression as exc:
         return _failed(f"unsupported expression: {exc}")
-    if problem:
-        return _failed(problem.replace("rho", "the function"))
+    if problem is not None:
+        return _failed(problem.message.replace("rho", "the function"))
     if an.points:
         return _failed("isolated Piecewise points are not supported here")
     exact = _rational_sup(an)
@@ -150,13 +153,13 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
         return exact
     try:
         an.detect_period()
-        num = an.numeric()
+        num = numeric(an)
     except UnsupportedExpression as exc:
         return _failed(f"unsupported expression: {exc}")
-    if isinstance(num, str):
-        if num.startswith("alpha(t) is unbounded above"):
+    if isinstance(num, Failure):
+        if num.outcome is Outcome.unbounded_above:
             return Extremum("sup", float("inf"), float("inf"), "tail: unbounded above", "inf")
-        return _failed(num.replace("alpha", "the function"))
+        return _failed(num.message.replace("alpha", "the function"))
     method = num.method.replace("alpha", "f")
     return Extremum("sup", num.lower, num.upper, method, num.argmax)
 
@@ -179,7 +182,7 @@ def _rational_sup(an: Any) -> Extremum | None:
     return Extremum("sup", res.lower, res.upper, method, res.argmax, _decide=res.compare)
 
 
-class _ObjectivePiece(_Piece):
+class _ObjectivePiece(Piece):
     """A piece whose objective is the expression itself (``rho`` holds f, ``d1`` f')."""
 
     def alpha(self, x: arb) -> arb:
@@ -189,19 +192,18 @@ class _ObjectivePiece(_Piece):
         return self.f0(x), self.f1(x)
 
 
-class _ObjectiveAnalysis(_Analysis):
+class _ObjectiveAnalysis(Analysis):
     """Branch-and-bound and tail proofs with f itself as the objective."""
 
     piece_class = _ObjectivePiece
+    proves_interior_max = False  # its test is written for alpha'' (the enclosure stays the proof)
 
-    def alpha_expr(self, p: _Piece) -> sympy.Expr:
+    def alpha_expr(self, p: Piece) -> sympy.Expr:
         return p.rho
 
-    def slope_numerator(self, p: _Piece) -> sympy.Expr:
+    def slope_numerator(self, p: Piece) -> sympy.Expr:
         return p.d1
 
-    def prove_interior_max(self, k: int, c: Any, value: Any) -> bool:
-        return False  # its test is written for alpha'' (the enclosure stays the proof)
 
 
 def nonpositive_set(
@@ -218,10 +220,10 @@ def nonpositive_set(
         from ..expressions._parser import parse_expression
 
         expr = parse_expression(expr)
-    e = _prepare_expr(expr)
+    e = prepare_expr(expr)
     an = _ObjectiveAnalysis(e, Deadline(10.0))
     problem = an.prepare()
-    if problem:
+    if problem is not None:
         return [(Fraction(0), None)]
     upto_q = Fraction(upto)
     kept: list[tuple[Fraction, Fraction]] = []
@@ -236,7 +238,7 @@ def nonpositive_set(
             continue
         m = (a + b) / 2
         stack += [(m, b), (a, m)]
-    tail_ok = an.tail_sign("f", an.pieces[-1].rho, upto_q) == 1 and not _zero_at(an, upto_q)
+    tail_ok = tail_sign(an, "f", an.pieces[-1].rho, upto_q) == 1 and not _zero_at(an, upto_q)
     out: list[tuple[Fraction, Fraction | None]] = []
     for a, b in sorted(kept):
         if out and out[-1][1] == a:
