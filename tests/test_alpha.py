@@ -540,3 +540,19 @@ def test_exponential_family_written_out_is_the_closed_form_without_sympy() -> No
         "print(b.sup, b.method)\n"
     )
     assert _run_python(code).startswith("98/125 closed form")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.fractions() | st.integers(-(10**30), 10**30).map(F))
+def test_exact_spelling_of_a_rational_alpha_bar(q: Fraction) -> None:
+    """ᾱ's ``sup`` and JSON ``upper_bound`` spell a rational as ``p/q`` in lowest terms, ``p`` when
+    integral, negatives with a leading minus, and read back as the same Fraction."""
+    bar = AlphaBar.from_rational(q)
+    text = bar.to_json()["upper_bound"]
+    assert text == bar.sup
+    if q.denominator == 1:
+        assert text == str(q.numerator)
+    else:
+        num, den = text.split("/")
+        assert (int(num), int(den)) == (q.numerator, q.denominator) and int(den) > 1
+    assert F(text) == q

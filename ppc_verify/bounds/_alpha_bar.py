@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
-from ..design._numbers import finite_float, log_of
+from ..design._numbers import finite_float, format_exact, log_of
 
 if TYPE_CHECKING:
     import sympy
@@ -20,17 +20,11 @@ __all__ = [
     "AlphaBar",
     "alpha_bar_exponential",
     "combine_max",
-    "format_fraction",
 ]
 
 REL_TOL = 1e-10  # branch-and-bound stops when upper - lower <= REL_TOL * |lower| ...
 CLOSED_FORM = "closed form (exponential family)"
 CLOSED_FORM_TEXT = "closed form (exponential family, recognized from the expression)"
-
-
-def format_fraction(q: Fraction) -> str:
-    """``"p/q"``, or ``"p"`` when integral."""
-    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
 
 
 def _sign(x: Fraction) -> int:
@@ -124,7 +118,7 @@ class AlphaBar:
         return {
             "sup": self.sup,
             "value": self.value,
-            "upper_bound": None if self.upper_bound is None else format_fraction(self.upper_bound),
+            "upper_bound": None if self.upper_bound is None else format_exact(self.upper_bound),
             "method": self.method,
             "argmax": self.argmax,
             "tail_proven": self.tail_proven,
@@ -139,7 +133,7 @@ def _invalid(problem: str, method: str) -> AlphaBar:
 def _rational_bar(
     sup: Fraction, method: str, argmax: float | str, exact: sympy.Expr | None = None
 ) -> AlphaBar:
-    return AlphaBar(format_fraction(sup), finite_float(sup), sup, sup, method, True, argmax, exact=exact)
+    return AlphaBar(format_exact(sup), finite_float(sup), sup, sup, method, True, argmax, exact=exact)
 
 
 # --------------------------------------------------------------------------- closed form
@@ -171,14 +165,14 @@ def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
     r0, ri, g = _as_fraction(rho0), _as_fraction(rho_inf), _as_fraction(rate)
     a = r0 - ri
     if r0 <= 0:
-        return _invalid(f"rho(0) = rho0 = {format_fraction(r0)} <= 0", CLOSED_FORM)
+        return _invalid(f"rho(0) = rho0 = {format_exact(r0)} <= 0", CLOSED_FORM)
     if g == 0 or a == 0:
         return _rational_bar(Fraction(0), f"{CLOSED_FORM}: rho is constant, alpha = 0", 0.0)
     at_zero = g * a / r0
     if g > 0:
         if ri < 0:
             return _invalid(
-                f"rho(t) <= 0 at t = {_crossing(a / -ri, g)} (rho reaches 0: rho_inf = {format_fraction(ri)} < 0)",
+                f"rho(t) <= 0 at t = {_crossing(a / -ri, g)} (rho reaches 0: rho_inf = {format_exact(ri)} < 0)",
                 CLOSED_FORM,
             )
         if ri == 0:
@@ -200,7 +194,7 @@ def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
             at_zero, f"{CLOSED_FORM}: rate < 0, alpha decreases, sup at t = 0", 0.0
         )
     return AlphaBar(
-        format_fraction(g), finite_float(g), g, g,
+        format_exact(g), finite_float(g), g, g,
         f"{CLOSED_FORM}: rate < 0 and rho_inf < 0, alpha increases to the rate (not attained)",
         True, "inf",
     )

@@ -18,7 +18,8 @@ import sympy
 
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded
-from ._alpha_bar import AlphaBar, _invalid, _rational_bar, _short_above, _short_below, format_fraction
+from ..design._numbers import format_exact
+from ._alpha_bar import AlphaBar, _invalid, _rational_bar, _short_above, _short_below
 from ._analysis import PREC, Analysis, num_text
 from ._arb_eval import sign_of_constant
 from ._branch_and_bound import Numeric, numeric
@@ -225,5 +226,5 @@ def _from_numeric(an: Analysis, num: Numeric, refine: Refine, note: str | None =
 def _sup_string(e: sympy.Expr) -> str:
     """The exact sup as the report writes it (``p/q`` for a rational)."""
     if isinstance(e, sympy.Rational):
-        return format_fraction(Fraction(int(e.p), int(e.q)))
+        return format_exact(Fraction(int(e.p), int(e.q)))
     return str(e)

@@ -18,7 +18,8 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
-from ._alpha_bar import REL_TOL, format_fraction
+from ..design._numbers import format_exact
+from ._alpha_bar import REL_TOL
 from ._analysis import PREC, Analysis, num_text
 from ._arb_eval import _box, const_arb
 from ._balls import arb_to_fraction, fraction_to_arb, working_precision
@@ -279,14 +280,14 @@ def _method_text(an: Analysis, tail: Tail | None) -> str:
         else (tail.t0 if tail is not None else None)
     )
     method = (
-        f"interval branch-and-bound on [{format_fraction(span[0])}, {end}]"
+        f"interval branch-and-bound on [{format_exact(span[0])}, {end}]"
         + (f" ({len(an.pieces)} pieces)" if len(an.pieces) > 1 else "")
     )
     if an.periodic is not None:
         method += f", rho periodic with period {an.periodic} (checked symbolically)"
     elif tail is not None:
         method += ", " + tail.how
-        start = format_fraction(span[0])
+        start = format_exact(span[0])
         if len(an.pieces) == 1 and tail.t0 == span[0] and tail.kind is TailKind.decreasing:
             method = (
                 f"alpha' <= 0 on t >= {start} (interval proof): sup = alpha({start})"

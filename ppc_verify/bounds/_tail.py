@@ -23,7 +23,7 @@ import sympy as sp
 from flint import arb
 
 from .._errors import BudgetExceeded
-from ._alpha_bar import format_fraction
+from ..design._numbers import format_exact
 from ._analysis import PREC, Analysis, frac_of, num_text
 from ._arb_eval import const_arb
 from ._balls import fraction_to_arb, working_precision
@@ -252,14 +252,14 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
         an.check("tail proof")
         if tail_sign(an, "alpha'", numer, t0, full=False) == -1:
             return Tail(
-                t0, f"tail t >= {format_fraction(t0)} proven (alpha' <= 0)", kind=TailKind.decreasing
+                t0, f"tail t >= {format_exact(t0)} proven (alpha' <= 0)", kind=TailKind.decreasing
             )
     for t0 in an.tail_thresholds():
         an.check("tail proof")
         s = tail_sign(an, "alpha'", numer, t0)
         if s == -1:
             return Tail(
-                t0, f"tail t >= {format_fraction(t0)} proven (alpha' <= 0)", kind=TailKind.decreasing
+                t0, f"tail t >= {format_exact(t0)} proven (alpha' <= 0)", kind=TailKind.decreasing
             )
         if s == 1:
             limit = limit_at_infinity(an, "alpha", alpha)
@@ -275,7 +275,7 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
                 if consistent:
                     return Tail(
                         t0,
-                        f"tail t >= {format_fraction(t0)} proven (alpha' >= 0, "
+                        f"tail t >= {format_exact(t0)} proven (alpha' >= 0, "
                         "limit at infinity computed symbolically)",
                         limit,
                         kind=TailKind.increasing,
@@ -297,7 +297,7 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
                     uses_limit = lb is None or hi > frac_of(lb)
                     return Tail(
                         t0,
-                        f"tail t >= {format_fraction(t0)} proven (alpha <= {num_text(hi)} there "
+                        f"tail t >= {format_exact(t0)} proven (alpha <= {num_text(hi)} there "
                         "by interval evaluation)",
                         limit if uses_limit else None,
                     )
