@@ -556,3 +556,34 @@ def test_exact_spelling_of_a_rational_alpha_bar(q: Fraction) -> None:
         num, den = text.split("/")
         assert (int(num), int(den)) == (q.numerator, q.denominator) and int(den) > 1
     assert F(text) == q
+
+
+def test_engine_outcomes_are_distinct_messages_with_named_fields() -> None:
+    """Each outcome of the bounds engine is its own member (no two share a message, which would
+    make them aliases) and renders completely from the fields its message names."""
+    from string import Formatter
+
+    from ppc_verify.bounds._outcomes import Outcome, failure
+
+    assert len(list(Outcome)) == len(Outcome.__members__)
+    for outcome in Outcome:
+        fields = {name for _, name, _, _ in Formatter().parse(outcome.value) if name}
+        message = failure(outcome, **dict.fromkeys(fields, 7)).message
+        assert "{" not in message and "}" not in message, outcome
+    tail = failure(Outcome.tail_unproven, t=F(4097), note="")
+    assert tail.message == "could not prove a bound on alpha(t) for t >= T (tried T up to 4097)"
+    assert str(failure(Outcome.numeric_out_of_share, seconds=6.0)) == (
+        "ran out of its share (6 s) of the time budget"
+    )
+
+
+def test_an_objective_unbounded_above_is_decided_on_the_outcome() -> None:
+    """sup_t e^t = +inf: the tail proves f' >= 0 and f -> oo (the unbounded outcome), so the
+    extremum is +inf, never a number; the same for inf_t (-e^t) = -inf."""
+    from ppc_verify.bounds._extremum import extremum
+
+    sup = extremum("exp(t)")
+    assert sup.valid and sup.lower == sup.upper == float("inf")
+    assert sup.method == "tail: unbounded above" and sup.compare(10**9) == 1
+    inf = extremum("-exp(t)", kind="inf")
+    assert inf.valid and inf.lower == inf.upper == -float("inf") and inf.compare(-(10**9)) == -1
