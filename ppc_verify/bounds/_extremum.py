@@ -7,7 +7,8 @@ compatibility" and "Computing ᾱ"). The same routes serve both:
 * **exact** for (piecewise) rational functions: critical points are real roots isolated with
   python-flint, the limit at infinity from the degrees (``_rational_alpha``);
 * **branch-and-bound** with arb balls on ``[0, T]`` and a proven tail (sign arguments,
-  ``_tail``) for everything else (``_analysis.Analysis`` with this function as objective).
+  ``_tail``) for everything else (``_objective.ObjectiveAnalysis``: the engine with this function
+  as objective).
 
 An answer is an enclosure ``lower <= extremum <= upper`` with rational ends; when nothing can be
 proven the result carries a ``problem`` and no number. Never raises for a hard expression.
@@ -22,11 +23,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
-from ._alpha_exact import sympy_rational_pieces
-from ._analysis import Analysis, Piece, prepare_expr
-from ._branch_and_bound import numeric
 from ._outcomes import Failure, Outcome
-from ._tail import tail_sign
 
 if TYPE_CHECKING:
     import sympy
@@ -99,6 +96,8 @@ def extremum(
     """``sup`` (or ``inf``) over ``t >= 0`` of an expression (a string is parsed safely)."""
     if kind not in ("sup", "inf"):
         raise ValueError(f"kind must be 'sup' or 'inf', not {kind!r}")
+    from ._analysis import prepare_expr
+
     if isinstance(expr, str):
         from ..expressions._parser import parse_expression
 
@@ -125,6 +124,7 @@ def f1_infimum(
     import sympy
 
     from ..expressions._parser import parse_expression
+    from ._analysis import prepare_expr
     from ._expression_nodes import T
 
     y = prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
@@ -137,9 +137,11 @@ def _failed(problem: str, method: str = "not proven") -> Extremum:
 
 
 def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
+    from ._branch_and_bound import numeric
     from ._expression_nodes import UnsupportedExpression
+    from ._objective import ObjectiveAnalysis
 
-    an = _ObjectiveAnalysis(e, deadline)
+    an = ObjectiveAnalysis(e, deadline)
     try:
         problem = an.prepare()
     except UnsupportedExpression as exc:
@@ -165,6 +167,7 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
 
 
 def _rational_sup(an: Any) -> Extremum | None:
+    from ._alpha_exact import sympy_rational_pieces
     from ._rational_alpha import Unbounded, Undecided, analyse_rational
 
     pieces = sympy_rational_pieces(an)
@@ -182,30 +185,6 @@ def _rational_sup(an: Any) -> Extremum | None:
     return Extremum("sup", res.lower, res.upper, method, res.argmax, _decide=res.compare)
 
 
-class _ObjectivePiece(Piece):
-    """A piece whose objective is the expression itself (``rho`` holds f, ``d1`` f')."""
-
-    def alpha(self, x: arb) -> arb:
-        return self.f0(x)
-
-    def alpha_and_slope(self, x: arb) -> tuple[arb, arb]:
-        return self.f0(x), self.f1(x)
-
-
-class _ObjectiveAnalysis(Analysis):
-    """Branch-and-bound and tail proofs with f itself as the objective."""
-
-    piece_class = _ObjectivePiece
-    proves_interior_max = False  # its test is written for alpha'' (the enclosure stays the proof)
-
-    def alpha_expr(self, p: Piece) -> sympy.Expr:
-        return p.rho
-
-    def slope_numerator(self, p: Piece) -> sympy.Expr:
-        return p.d1
-
-
-
 def nonpositive_set(
     expr: sympy.Expr | str, *, upto: Fraction | int = 64, max_boxes: int = 4096
 ) -> list[tuple[Fraction, Fraction | None]]:
@@ -214,14 +193,17 @@ def nonpositive_set(
     ``[0, upto]`` is bisected with arb balls; boxes where f is not proven > 0 are kept (merged);
     ``[upto, ∞)`` is included (end None) unless f > 0 there is proven by the tail arguments.
     """
+    from ._analysis import prepare_expr
     from ._balls import fraction_to_arb
+    from ._objective import ObjectiveAnalysis
+    from ._tail import tail_sign
 
     if isinstance(expr, str):
         from ..expressions._parser import parse_expression
 
         expr = parse_expression(expr)
     e = prepare_expr(expr)
-    an = _ObjectiveAnalysis(e, Deadline(10.0))
+    an = ObjectiveAnalysis(e, Deadline(10.0))
     problem = an.prepare()
     if problem is not None:
         return [(Fraction(0), None)]
