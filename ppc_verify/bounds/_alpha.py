@@ -48,13 +48,32 @@ __all__ = [
 def alpha_bar_expression(
     expr: sympy.Expr | str, *, budget_seconds: float = 10.0, route: Route = "auto"
 ) -> AlphaBar:
-    """ᾱ of an arbitrary expression ρ(t) (a sympy expression in the shared symbol ``t``).
+    """ᾱ of an arbitrary expression ρ(t) (see docs/theory.md, "Computing ᾱ").
 
-    ``route``: ``"auto"`` (exact routes first, then branch-and-bound, sympy for an exact form),
-    ``"symbolic"`` (sympy's candidate, proven by the branch-and-bound; fails rather than fall back
-    to an enclosure) or ``"numeric"`` (branch-and-bound only). A candidate that is not proven is
-    never returned as a bound.
-    Never raises for a hard or invalid ρ: the outcome is in ``problem``.
+    Parameters
+    ----------
+    expr
+        A sympy expression in the shared symbol ``t``, or a string (parsed safely, never
+        evaluated).
+    budget_seconds
+        Time budget of the whole computation.
+    route
+        ``"auto"`` (exact routes first, then branch-and-bound, sympy for an exact form),
+        ``"symbolic"`` (sympy's candidate, proven by the branch-and-bound; fails rather than fall
+        back to an enclosure) or ``"numeric"`` (branch-and-bound only).
+
+    Returns
+    -------
+    AlphaBar
+        Certified bounds, or ``problem`` set. A candidate that is not proven is never returned as
+        a bound; a hard or invalid ρ is an outcome in ``problem``, not an exception.
+
+    Raises
+    ------
+    ValueError
+        ``route`` is not one of the three names.
+    InputError
+        The expression depends on a symbol other than ``t``, or its text does not parse.
     """
     if route not in ("auto", "symbolic", "numeric"):
         raise ValueError(f"route must be 'auto', 'symbolic' or 'numeric', not {route!r}")
@@ -95,11 +114,28 @@ def alpha_bar_expression(
 
 
 def alpha_bar(spec: Any, *, budget_seconds: float = 10.0) -> AlphaBar:
-    """ᾱ of a performance specification.
+    """ᾱ = sup_{t ≥ 0} −ρ'(t)/ρ(t) of a performance specification.
 
-    ``spec``: an expression string (parsed safely), a sympy expression, or an object/mapping
-    with ``family == "exponential"`` and ``rho0, rho_inf, rate`` (closed form, no sympy), or
-    with ``expr`` (a string).
+    See docs/api.md, "pv.alpha_bar: ᾱ of a performance function".
+
+    Parameters
+    ----------
+    spec
+        An expression string (parsed safely), a sympy expression, or an object/mapping with
+        ``family == "exponential"`` and ``rho0, rho_inf, rate`` (closed form, no sympy), or with
+        ``expr`` (a string).
+    budget_seconds
+        Time budget for an expression.
+
+    Returns
+    -------
+    AlphaBar
+        The certified result (see `alpha_bar_expression`).
+
+    Raises
+    ------
+    TypeError
+        ``spec`` is none of the above.
     """
     get: Callable[[str], Any]
     if isinstance(spec, Mapping):

@@ -93,7 +93,30 @@ def _neg(s: int | None) -> int | None:
 def extremum(
     expr: sympy.Expr | str, *, kind: Kind = "sup", budget_seconds: float = 10.0
 ) -> Extremum:
-    """``sup`` (or ``inf``) over ``t >= 0`` of an expression (a string is parsed safely)."""
+    """``sup`` (or ``inf``) over ``t >= 0`` of an expression.
+
+    See docs/api.md, "pv.extremum: sup or inf of an expression over t ≥ 0".
+
+    Parameters
+    ----------
+    expr
+        A sympy expression in ``t``, or a string (parsed safely).
+    kind
+        ``"sup"`` or ``"inf"``.
+    budget_seconds
+        Time budget of the whole computation.
+
+    Returns
+    -------
+    Extremum
+        A certified enclosure ``lower <= value <= upper`` (``±inf`` when unbounded), or
+        ``problem`` set; a hard expression is an outcome, not an exception.
+
+    Raises
+    ------
+    ValueError
+        ``kind`` is neither ``"sup"`` nor ``"inf"``.
+    """
     if kind not in ("sup", "inf"):
         raise ValueError(f"kind must be 'sup' or 'inf', not {kind!r}")
     from ._analysis import prepare_expr
@@ -120,7 +143,21 @@ def extremum(
 def f1_infimum(
     rho_y: sympy.Expr | str, rho_z: sympy.Expr | str, *, budget_seconds: float = 10.0
 ) -> Extremum:
-    """``inf_{t >= 0} (ρ_z(t) + ρ̇_y(t))``: funnel compatibility holds when its sign is +1."""
+    """``inf_{t >= 0} (ρ_z(t) + ρ̇_y(t))`` (docs/theory.md, "Funnel compatibility (beyond
+    the paper)").
+
+    Parameters
+    ----------
+    rho_y, rho_z
+        The two performance functions (sympy expressions in ``t`` or strings, parsed safely).
+    budget_seconds
+        Time budget of the whole computation.
+
+    Returns
+    -------
+    Extremum
+        Funnel compatibility holds when its ``sign()`` is +1.
+    """
     import sympy
 
     from ..expressions._parser import parse_expression
@@ -192,6 +229,20 @@ def nonpositive_set(
 
     ``[0, upto]`` is bisected with arb balls; boxes where f is not proven > 0 are kept (merged);
     ``[upto, ∞)`` is included (end None) unless f > 0 there is proven by the tail arguments.
+
+    Parameters
+    ----------
+    expr
+        A sympy expression in ``t``, or a string (parsed safely).
+    upto
+        End of the bisected interval.
+    max_boxes
+        Bound on the number of boxes kept.
+
+    Returns
+    -------
+    list of (Fraction, Fraction or None)
+        Disjoint, sorted intervals; ``[(0, None)]`` when f cannot be prepared.
     """
     from ._analysis import prepare_expr
     from ._balls import fraction_to_arb
