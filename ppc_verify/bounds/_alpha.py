@@ -27,9 +27,9 @@ from typing import TYPE_CHECKING, Any
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
 from ._alpha_bar import AlphaBar as AlphaBar
-from ._alpha_bar import _invalid
 from ._alpha_bar import alpha_bar_exponential as alpha_bar_exponential
 from ._alpha_bar import combine_max as combine_max
+from ._alpha_bar import invalid_bar
 
 if TYPE_CHECKING:
     import sympy
@@ -100,7 +100,7 @@ def alpha_bar_expression(
         with time_limit(budget_seconds + 0.5, "alpha_bar"):
             return run(e, deadline, route, budget_seconds)
     except BudgetExceeded as exc:
-        return _invalid(
+        return invalid_bar(
             f"could not be proven within the time budget of {budget_seconds:g} s ({exc})",
             "time budget exhausted",
         )
@@ -108,7 +108,7 @@ def alpha_bar_expression(
         raise
     except (RecursionError, MemoryError, ArithmeticError, ValueError, TypeError, KeyError) as exc:
         # sympy (or flint) failing on odd input: an outcome on the safe side, not a traceback
-        return _invalid(
+        return invalid_bar(
             f"could not analyse rho ({type(exc).__name__}: {str(exc)[:200]})", "internal error"
         )
 

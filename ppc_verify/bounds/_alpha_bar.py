@@ -20,6 +20,10 @@ __all__ = [
     "AlphaBar",
     "alpha_bar_exponential",
     "combine_max",
+    "invalid_bar",
+    "rational_bar",
+    "short_above",
+    "short_below",
 ]
 
 REL_TOL = 1e-10  # branch-and-bound stops when upper - lower <= REL_TOL * |lower| ...
@@ -62,12 +66,12 @@ class AlphaBar:
     @classmethod
     def from_rational(cls, sup: Fraction, *, method: str = "given exactly") -> AlphaBar:
         """A ᾱ known exactly as a rational (e.g. from the closed form, or for tests)."""
-        return _rational_bar(Fraction(sup), method, 0.0)
+        return rational_bar(Fraction(sup), method, 0.0)
 
     @classmethod
     def invalid(cls, problem: str, *, method: str = "given") -> AlphaBar:
         """A ᾱ that is not available: ``problem`` says why ρ cannot be used."""
-        return _invalid(problem, method)
+        return invalid_bar(problem, method)
 
     def compare(self, q: Fraction | int | str) -> int | None:
         """Rigorous sign of ``sup − q``: −1, 0, +1, or None when it cannot be decided."""
@@ -126,13 +130,15 @@ class AlphaBar:
         }
 
 
-def _invalid(problem: str, method: str) -> AlphaBar:
+def invalid_bar(problem: str, method: str) -> AlphaBar:
+    """An `AlphaBar` with no bound: ``problem`` says why."""
     return AlphaBar(None, None, None, None, method, False, None, problem=problem)
 
 
-def _rational_bar(
+def rational_bar(
     sup: Fraction, method: str, argmax: float | str, exact: sympy.Expr | None = None
 ) -> AlphaBar:
+    """An `AlphaBar` known exactly as the rational ``sup``."""
     return AlphaBar(format_exact(sup), finite_float(sup), sup, sup, method, True, argmax, exact=exact)
 
 
@@ -165,32 +171,32 @@ def alpha_bar_exponential(rho0: Any, rho_inf: Any, rate: Any) -> AlphaBar:
     r0, ri, g = _as_fraction(rho0), _as_fraction(rho_inf), _as_fraction(rate)
     a = r0 - ri
     if r0 <= 0:
-        return _invalid(f"rho(0) = rho0 = {format_exact(r0)} <= 0", CLOSED_FORM)
+        return invalid_bar(f"rho(0) = rho0 = {format_exact(r0)} <= 0", CLOSED_FORM)
     if g == 0 or a == 0:
-        return _rational_bar(Fraction(0), f"{CLOSED_FORM}: rho is constant, alpha = 0", 0.0)
+        return rational_bar(Fraction(0), f"{CLOSED_FORM}: rho is constant, alpha = 0", 0.0)
     at_zero = g * a / r0
     if g > 0:
         if ri < 0:
-            return _invalid(
+            return invalid_bar(
                 f"rho(t) <= 0 at t = {_crossing(a / -ri, g)} (rho reaches 0: rho_inf = {format_exact(ri)} < 0)",
                 CLOSED_FORM,
             )
         if ri == 0:
-            return _invalid("inf rho = 0 (rho -> 0 as t -> infinity: rho_inf = 0)", CLOSED_FORM)
+            return invalid_bar("inf rho = 0 (rho -> 0 as t -> infinity: rho_inf = 0)", CLOSED_FORM)
         if a > 0:
-            return _rational_bar(at_zero, f"{CLOSED_FORM}: g (rho0 - rho_inf)/rho0 at t = 0", 0.0)
+            return rational_bar(at_zero, f"{CLOSED_FORM}: g (rho0 - rho_inf)/rho0 at t = 0", 0.0)
         return AlphaBar(
             "0", 0.0, Fraction(0), Fraction(0),
             f"{CLOSED_FORM}: rho0 < rho_inf, alpha < 0 increases to 0 (not attained)",
             True, "inf",
         )
     if a < 0:
-        return _invalid(
+        return invalid_bar(
             f"rho(t) <= 0 at t = {_crossing(ri / (ri - r0), -g)} (rho reaches 0: rate < 0 and rho0 < rho_inf)",
             CLOSED_FORM,
         )
     if ri >= 0:
-        return _rational_bar(
+        return rational_bar(
             at_zero, f"{CLOSED_FORM}: rate < 0, alpha decreases, sup at t = 0", 0.0
         )
     return AlphaBar(
@@ -229,12 +235,13 @@ def _slack(x: Fraction) -> Fraction:
     return abs(x) / 2**42 if x != 0 else Fraction(1, 10**15)
 
 
-def _short_above(x: Fraction) -> Fraction:
+def short_above(x: Fraction) -> Fraction:
     """A short rational >= x, within ~2e-13 relative (1e-15 absolute at 0)."""
     return _simplest_between(x, x + _slack(x))
 
 
-def _short_below(x: Fraction) -> Fraction:
+def short_below(x: Fraction) -> Fraction:
+    """A short rational <= x, within ~2e-13 relative (1e-15 absolute at 0)."""
     return _simplest_between(x - _slack(x), x)
 
 
@@ -247,7 +254,7 @@ def combine_max(bars: Sequence[AlphaBar]) -> AlphaBar:
         return bars[0]
     for b in bars:
         if not b.valid:
-            return _invalid(b.problem or "no certified bound", b.method)
+            return invalid_bar(b.problem or "no certified bound", b.method)
     uppers = [b.upper_bound for b in bars]
     lowers = [b.lower_bound for b in bars]
     upper = max(u for u in uppers if u is not None)

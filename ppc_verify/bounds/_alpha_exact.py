@@ -13,11 +13,11 @@ from ._alpha_bar import (
     CLOSED_FORM,
     CLOSED_FORM_TEXT,
     AlphaBar,
-    _invalid,
-    _rational_bar,
-    _short_above,
-    _short_below,
     alpha_bar_exponential,
+    invalid_bar,
+    rational_bar,
+    short_above,
+    short_below,
 )
 
 __all__ = ["RATIONAL", "recognized", "rational_from_text", "rational_pieces", "sympy_rational_pieces"]
@@ -59,12 +59,12 @@ def rational_pieces(pieces: Any) -> AlphaBar | None:
         return None
     where = f" ({len(pieces)} pieces)" if len(pieces) > 1 else ""
     if res.problem is not None:
-        return _invalid(res.problem, f"validity check, {RATIONAL}{where}")
+        return invalid_bar(res.problem, f"validity check, {RATIONAL}{where}")
     assert res.upper is not None and res.lower is not None
     method = RATIONAL + where
     if res.exact is not None:
-        return _rational_bar(res.exact, method, res.argmax if res.argmax is not None else 0.0)
-    up, lo = _short_above(res.upper), _short_below(res.lower)
+        return rational_bar(res.exact, method, res.argmax if res.argmax is not None else 0.0)
+    up, lo = short_above(res.upper), short_below(res.lower)
     return AlphaBar(
         None, float((res.upper + res.lower) / 2), up, lo, method, True, res.argmax,
         _decide=res.compare,

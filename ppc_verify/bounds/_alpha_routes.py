@@ -19,7 +19,7 @@ import sympy
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded
 from ..design._numbers import format_exact
-from ._alpha_bar import AlphaBar, _invalid, _rational_bar, _short_above, _short_below
+from ._alpha_bar import AlphaBar, invalid_bar, rational_bar, short_above, short_below
 from ._analysis import PREC, Analysis, num_text
 from ._arb_eval import sign_of_constant
 from ._branch_and_bound import Numeric, numeric
@@ -57,12 +57,12 @@ def run(e: sympy.Expr, deadline: Deadline, route: Route, budget: float) -> Alpha
     # route "symbolic" it still runs, as the proof of sympy's candidate (never as the answer)
     num = _numeric_step(an, deadline, route, budget)
     if isinstance(num, Failure) and num.outcome is Outcome.unbounded_above:
-        return _invalid(num.message, "interval branch-and-bound")
+        return invalid_bar(num.message, "interval branch-and-bound")
     if route == "numeric" or (
         route == "auto" and isinstance(num, Numeric) and num.exact is not None
     ):
         if isinstance(num, Failure):
-            return _invalid(num.message, "interval branch-and-bound")
+            return invalid_bar(num.message, "interval branch-and-bound")
         return _from_numeric(an, num, refine)
     return _with_symbolic(an, num, deadline, route, budget, refine)
 
@@ -72,9 +72,9 @@ def _validated(an: Analysis, e: sympy.Expr, route: Route) -> AlphaBar | None:
     try:
         problem = an.prepare()
     except UnsupportedExpression as exc:
-        return _invalid(f"unsupported expression: {exc}", "validity check")
+        return invalid_bar(f"unsupported expression: {exc}", "validity check")
     if problem is not None:
-        return _invalid(problem.message, "validity check")
+        return invalid_bar(problem.message, "validity check")
     if route == "auto" and not an.points:
         from ._alpha_exact import rational_pieces, sympy_rational_pieces
 
@@ -85,20 +85,20 @@ def _validated(an: Analysis, e: sympy.Expr, route: Route) -> AlphaBar | None:
     if not e.has(an.t):
         s = sign_of_constant(e)
         if s == 1:
-            return _rational_bar(Fraction(0), "constant rho: alpha = 0", 0.0, exact=sympy.S.Zero)
+            return rational_bar(Fraction(0), "constant rho: alpha = 0", 0.0, exact=sympy.S.Zero)
         if s is None:
-            return _invalid("could not decide the sign of the constant rho", "validity check")
-        return _invalid(f"rho(t) <= 0 at t = 0 (rho = {e})", "validity check")
+            return invalid_bar("could not decide the sign of the constant rho", "validity check")
+        return invalid_bar(f"rho(t) <= 0 at t = 0 (rho = {e})", "validity check")
     try:
         problem = check_c1(an)
         if problem is not None:
-            return _invalid(problem.message, "validity check (C^1 at the Piecewise breaks)")
+            return invalid_bar(problem.message, "validity check (C^1 at the Piecewise breaks)")
         an.detect_period()
         problem = check_validity(an)
         if problem is not None:
-            return _invalid(problem.message, "validity check (rho > 0, inf rho > 0)")
+            return invalid_bar(problem.message, "validity check (rho > 0, inf rho > 0)")
     except UnsupportedExpression as exc:
-        return _invalid(f"unsupported expression: {exc}", "validity check")
+        return invalid_bar(f"unsupported expression: {exc}", "validity check")
     return None
 
 
@@ -139,18 +139,18 @@ def _with_symbolic(
         an.deadline = deadline
     if isinstance(sym, Failure):
         if sym.outcome is Outcome.unbounded_above:
-            return _invalid(sym.message, "symbolic: limit at infinity")
+            return invalid_bar(sym.message, "symbolic: limit at infinity")
         if route == "symbolic":
-            return _invalid(f"symbolic route failed: {sym.message}", "symbolic")
+            return invalid_bar(f"symbolic route failed: {sym.message}", "symbolic")
         if isinstance(num, Numeric):
             return _from_numeric(an, num, refine, note=f"symbolic route: {sym.message}")
-        return _invalid(num.message, "interval branch-and-bound")
+        return invalid_bar(num.message, "interval branch-and-bound")
     exact, where, method, interior = sym
     lo, hi, val = exact_bounds(exact)
     if not isinstance(num, Numeric):
         # sympy's candidate is not a proof (its critical points and limit are not certified):
         # an unproven bound never decides a condition
-        return _invalid(
+        return invalid_bar(
             f"could not prove alpha_bar: the symbolic candidate {num_text(val)} was not confirmed "
             f"by the rigorous route ({num.message})",
             method + "; not proven",
@@ -159,7 +159,7 @@ def _with_symbolic(
         # a certified value of alpha beats the "exact" sup: sympy missed a critical point
         return _from_numeric(an, num, refine, note="symbolic result rejected by the check")
     if lo > num.upper:
-        return _invalid("internal inconsistency of the symbolic and numeric routes", method)
+        return invalid_bar("internal inconsistency of the symbolic and numeric routes", method)
     return _proven_candidate(an, num, deadline, sym, (lo, hi, val), refine)
 
 
@@ -175,8 +175,8 @@ def _proven_candidate(
     exact, where, method, interior = sym
     lo, hi, val = bounds
     rational = Fraction(int(exact.p), int(exact.q)) if exact.is_Rational else None
-    upper = rational if rational is not None else _short_above(hi)
-    lower = rational if rational is not None else _short_below(lo)
+    upper = rational if rational is not None else short_above(hi)
+    lower = rational if rational is not None else short_below(lo)
     proven = False
     if interior is not None:
         try:
@@ -192,7 +192,7 @@ def _proven_candidate(
     else:
         # the exact value is sympy's; the certified upper bound is the numeric enclosure's
         if num.upper > upper:
-            upper = _short_above(num.upper)
+            upper = short_above(num.upper)
         method += "; not proven exact (upper_bound from " + num.method + ")"
     return AlphaBar(
         _sup_string(exact), val, upper, lower, method, True, where, exact=exact, _refine=refine,
@@ -214,11 +214,11 @@ def _from_numeric(an: Analysis, num: Numeric, refine: Refine, note: str | None =
             q = Fraction(int(exact.p), int(exact.q))
             return AlphaBar(_sup_string(exact), val, q, q, method, True, num.argmax, exact=exact)
         return AlphaBar(
-            _sup_string(exact), val, _short_above(hi), _short_below(lo), method, True,
+            _sup_string(exact), val, short_above(hi), short_below(lo), method, True,
             num.argmax, exact=exact,
         )
-    upper = _short_above(num.upper)
-    lower = _short_below(num.lower)
+    upper = short_above(num.upper)
+    lower = short_below(num.lower)
     value = float((num.upper + num.lower) / 2)
     return AlphaBar(None, value, upper, lower, method, True, num.argmax, _refine=refine)
 

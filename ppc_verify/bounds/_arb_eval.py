@@ -18,14 +18,24 @@ import sympy
 from flint import arb, ctx, fmpq
 
 from ._balls import fraction_to_arb, working_precision
-from ._expression_nodes import T, Undefined, UnsupportedExpression, _rational_of, as_expr, piecewise_regions
+from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
 
-__all__ = ["ArbFunction", "const_arb", "sign_of_constant"]
+__all__ = [
+    "ArbFunction",
+    "arb_atan",
+    "arb_log",
+    "arb_real_power",
+    "const_arb",
+    "finite_ball",
+    "interval_ball",
+    "sign_of_constant",
+]
 
 ArbFn = Callable[[arb], arb]
 
 
-def _finite(x: arb) -> arb:
+def finite_ball(x: arb) -> arb:
+    """x itself when finite; raises `Undefined` otherwise (never a finite wrong ball)."""
     if not x.is_finite():
         raise Undefined("non-finite intermediate value")
     return x
@@ -35,7 +45,7 @@ def _hull(a: arb, b: arb) -> arb:
     return a.union(b)
 
 
-def _box(lo: arb, hi: arb) -> arb:
+def interval_ball(lo: arb, hi: arb) -> arb:
     """Ball containing the real interval [lo, hi] (exact points)."""
     return lo if lo == hi else lo.union(hi)
 
@@ -64,14 +74,14 @@ def _arb_ipow(x: arb, n: int) -> arb:
     if n % 2 == 0:
         alo, ahi = x.abs_lower(), x.abs_upper()
         low = arb(0) if alo == 0 else _pow_point(alo, n).lower()
-        return _finite(_box(low, _pow_point(ahi, n).upper()))
-    return _finite(_box(_pow_point(lo, n).lower(), _pow_point(hi, n).upper()))
+        return finite_ball(interval_ball(low, _pow_point(ahi, n).upper()))
+    return finite_ball(interval_ball(_pow_point(lo, n).lower(), _pow_point(hi, n).upper()))
 
 
 def _arb_recip(x: arb) -> arb:
     if x.lower() <= 0 <= x.upper():
         raise Undefined("division by a quantity that may be zero")
-    return _finite(1 / x)
+    return finite_ball(1 / x)
 
 
 def _arb_point_pow(p: arb, r: arb, q: Fraction | None) -> arb:
@@ -79,17 +89,17 @@ def _arb_point_pow(p: arb, r: arb, q: Fraction | None) -> arb:
     if q is not None and q.denominator == 2:
         s = p.sqrt()
         return s if q.numerator == 1 else _arb_ipow_ball(s, q.numerator)
-    return _finite((r * p.log()).exp())
+    return finite_ball((r * p.log()).exp())
 
 
 def _arb_ipow_ball(x: arb, n: int) -> arb:
     # x > 0 here: repeated multiplication of a positive ball is monotone and rigorous.
     if n < 0:
         return _arb_recip(_arb_ipow_ball(x, -n))
-    return _finite(_pow_point(x, n))
+    return finite_ball(_pow_point(x, n))
 
 
-def _arb_cpow(x: arb, r: arb, q: Fraction | None, nonneg: bool = False) -> arb:
+def arb_real_power(x: arb, r: arb, q: Fraction | None, nonneg: bool = False) -> arb:
     """x**r for a constant non-integer exponent r (q: r as a rational, when it is one).
 
     ``nonneg``: the base is known to be >= 0 on the whole domain (sympy's assumptions on ``t``),
@@ -102,41 +112,43 @@ def _arb_cpow(x: arb, r: arb, q: Fraction | None, nonneg: bool = False) -> arb:
         raise Undefined("real power of a quantity that may be negative")
     if r > 0:
         low = arb(0) if lo == 0 else _arb_point_pow(lo, r, q).lower()
-        return _finite(_box(low, _arb_point_pow(hi, r, q).upper()))
+        return finite_ball(interval_ball(low, _arb_point_pow(hi, r, q).upper()))
     if r < 0:
         if lo == 0:
             raise Undefined("negative power of a quantity that may be zero")
-        return _finite(
-            _box(_arb_point_pow(hi, r, q).lower(), _arb_point_pow(lo, r, q).upper())
+        return finite_ball(
+            interval_ball(_arb_point_pow(hi, r, q).lower(), _arb_point_pow(lo, r, q).upper())
         )
     raise Undefined("power with an exponent of uncertain sign")
 
 
-def _arb_log(x: arb) -> arb:
+def arb_log(x: arb) -> arb:
+    """Ball of log on a ball certainly > 0 (else `Undefined`)."""
     if not x.lower() > 0:
         raise Undefined("log of a quantity that may be <= 0")
-    return _finite(x.log())
+    return finite_ball(x.log())
 
 
 def _arb_cosh(x: arb) -> arb:
-    return _finite(x.cosh())
+    return finite_ball(x.cosh())
 
 
-def _arb_atan(x: arb) -> arb:
-    return _finite(x.atan())
+def arb_atan(x: arb) -> arb:
+    """Ball of atan."""
+    return finite_ball(x.atan())
 
 
 _ARB_UNARY: dict[type, Callable[[arb], arb]] = {
-    sympy.exp: lambda x: _finite(x.exp()),
-    sympy.log: _arb_log,
-    sympy.sin: lambda x: _finite(x.sin()),
-    sympy.cos: lambda x: _finite(x.cos()),
-    sympy.tan: lambda x: _finite(x.tan()),
-    sympy.sinh: lambda x: _finite(x.sinh()),
+    sympy.exp: lambda x: finite_ball(x.exp()),
+    sympy.log: arb_log,
+    sympy.sin: lambda x: finite_ball(x.sin()),
+    sympy.cos: lambda x: finite_ball(x.cos()),
+    sympy.tan: lambda x: finite_ball(x.tan()),
+    sympy.sinh: lambda x: finite_ball(x.sinh()),
     sympy.cosh: _arb_cosh,
-    sympy.tanh: lambda x: _finite(x.tanh()),
-    sympy.atan: _arb_atan,
-    sympy.Abs: lambda x: _finite(abs(x)),
+    sympy.tanh: lambda x: finite_ball(x.tanh()),
+    sympy.atan: arb_atan,
+    sympy.Abs: lambda x: finite_ball(abs(x)),
 }
 
 
@@ -216,7 +228,7 @@ def _compile_node(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
             s = parts[0](x)
             for p in parts[1:]:
                 s = s + p(x)
-            return _finite(s)
+            return finite_ball(s)
 
         return add
     if isinstance(e, sympy.Mul):
@@ -226,7 +238,7 @@ def _compile_node(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
             s = parts[0](x)
             for p in parts[1:]:
                 s = s * p(x)
-            return _finite(s)
+            return finite_ball(s)
 
         return mul
     if isinstance(e, sympy.Pow):
@@ -238,7 +250,7 @@ def _compile_node(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
         branch = int(e.args[1]) if len(e.args) > 1 else 0
         if branch not in (0, -1):
             raise UnsupportedExpression(f"unsupported LambertW branch in {e}")
-        return lambda x: _finite(arg(x).lambertw(branch=branch))
+        return lambda x: finite_ball(arg(x).lambertw(branch=branch))
     fn = _ARB_UNARY.get(type(e))
     if fn is not None and len(e.args) == 1:
         arg = _compile(e.args[0], t)
@@ -255,15 +267,15 @@ def _compile_pow(e: sympy.Pow, t: sympy.Symbol) -> ArbFn:
             return lambda x: _arb_recip(base(x))
         return lambda x: _arb_ipow(base(x), n)
     if not exp_e.has(t):
-        q = _rational_of(exp_e)
+        q = rational_of(exp_e)
         r = _compile(exp_e, t)(arb(0))
         nonneg = bool(base_e.is_nonnegative)
-        return lambda x: _arb_cpow(base(x), r, q, nonneg)
+        return lambda x: arb_real_power(base(x), r, q, nonneg)
     expo = _compile(exp_e, t)
 
     def gpow(x: arb) -> arb:
         b = base(x)
-        return _finite((expo(x) * _arb_log(b)).exp())
+        return finite_ball((expo(x) * arb_log(b)).exp())
 
     return gpow
 
@@ -287,7 +299,7 @@ def _compile_piecewise(e: sympy.Piecewise, t: sympy.Symbol) -> ArbFn:
                     continue
                 lo = a if a > xl else xl
                 hi = xu if b is None or b > xu else b
-                v = fn(_box(lo, hi))
+                v = fn(interval_ball(lo, hi))
                 result = v if result is None else _hull(result, v)
         if result is None:
             raise Undefined("no Piecewise branch applies")

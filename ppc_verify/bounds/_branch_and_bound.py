@@ -21,7 +21,7 @@ from flint import arb
 from ..design._numbers import format_exact
 from ._alpha_bar import REL_TOL
 from ._analysis import PREC, Analysis, num_text
-from ._arb_eval import _box, const_arb
+from ._arb_eval import const_arb, interval_ball
 from ._balls import arb_to_fraction, fraction_to_arb, working_precision
 from ._expression_nodes import Undefined
 from ._outcomes import Failure, Outcome, failure
@@ -94,7 +94,7 @@ def bound_box(
     bounded by α at its right end. Point values seen on the way go to ``witness``.
     """
     p = an.pieces[k]
-    box = _box(lo, hi)
+    box = interval_ball(lo, hi)
     if lo == hi:
         try:
             v = p.alpha(lo)

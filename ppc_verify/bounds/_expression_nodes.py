@@ -16,7 +16,7 @@ import sympy
 
 from .._errors import PPCVerifyError
 
-__all__ = ["T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions"]
+__all__ = ["T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions", "rational_of"]
 
 T = sympy.Symbol("t", real=True, nonnegative=True)
 
@@ -42,7 +42,8 @@ class UnsupportedExpression(PPCVerifyError, ValueError):
     """The expression contains a node the rigorous evaluators do not know."""
 
 
-def _rational_of(e: sympy.Expr) -> Fraction | None:
+def rational_of(e: sympy.Expr) -> Fraction | None:
+    """The exact value of a sympy Rational, None for anything else."""
     if isinstance(e, sympy.Rational):
         return Fraction(int(e.p), int(e.q))
     return None

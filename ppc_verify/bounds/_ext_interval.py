@@ -17,9 +17,9 @@ from fractions import Fraction
 import sympy
 from flint import arb, ctx
 
-from ._arb_eval import _arb_atan, _arb_cpow, _arb_log, _box, _finite, const_arb
+from ._arb_eval import arb_atan, arb_log, arb_real_power, const_arb, finite_ball, interval_ball
 from ._balls import arb_to_fraction, fraction_to_arb
-from ._expression_nodes import T, Undefined, UnsupportedExpression, _rational_of, as_expr, piecewise_regions
+from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
 
 __all__ = ["ExtInterval", "eval_ext"]
 
@@ -34,11 +34,11 @@ def _is_inf(x: Endpoint) -> bool:
 
 def _down(x: arb) -> Endpoint:
     """Lower endpoint of a ball: exact, or rounded down when extreme (see `_end`)."""
-    return _end(_finite(x).lower(), up=False)
+    return _end(finite_ball(x).lower(), up=False)
 
 
 def _up(x: arb) -> Endpoint:
-    return _end(_finite(x).upper(), up=True)
+    return _end(finite_ball(x).upper(), up=True)
 
 
 END_BITS = 4096  # endpoints beyond 2**±END_BITS are rounded outward to a short rational or ±inf
@@ -128,7 +128,7 @@ class ExtInterval:
         """Ball containing the interval (only when bounded)."""
         if not self.is_bounded():
             raise Undefined("unbounded interval")
-        return _box(_to_arb(self.lo).lower(), _to_arb(self.hi).upper())
+        return interval_ball(_to_arb(self.lo).lower(), _to_arb(self.hi).upper())
 
     def __neg__(self) -> ExtInterval:
         return ExtInterval(-self.hi, -self.lo)
@@ -192,11 +192,11 @@ def _monotone(
 def _ext_log(x: ExtInterval) -> ExtInterval:
     if not x.lo > 0:
         raise Undefined("log of an interval reaching 0 or below")
-    return _monotone(x, _arb_log, -INF, INF)
+    return _monotone(x, arb_log, -INF, INF)
 
 
 def _ext_exp(x: ExtInterval) -> ExtInterval:
-    return _monotone(x, lambda a: _finite(a.exp()), Fraction(0), INF)
+    return _monotone(x, lambda a: finite_ball(a.exp()), Fraction(0), INF)
 
 
 def _ext_cpow(x: ExtInterval, r: arb, q: Fraction | None) -> ExtInterval:
@@ -218,7 +218,7 @@ def _ext_cpow(x: ExtInterval, r: arb, q: Fraction | None) -> ExtInterval:
 
 def _arb_point_pow_ball(p: arb, r: arb, q: Fraction | None) -> arb:
     # p may be a (tiny) ball when the endpoint is not dyadic: use the ball formula.
-    return _arb_cpow(p, r, q)
+    return arb_real_power(p, r, q)
 
 
 def _ext_sincos(x: ExtInterval, f: Callable[[arb], arb]) -> ExtInterval:
@@ -232,7 +232,7 @@ def _ext_sincos(x: ExtInterval, f: Callable[[arb], arb]) -> ExtInterval:
 def _ext_tan(x: ExtInterval) -> ExtInterval:
     if not x.is_bounded():
         raise Undefined("tan over an unbounded interval")
-    return ExtInterval.from_arb(_finite(x.to_arb().tan()))
+    return ExtInterval.from_arb(finite_ball(x.to_arb().tan()))
 
 
 def _ext_cosh(x: ExtInterval) -> ExtInterval:
@@ -242,7 +242,7 @@ def _ext_cosh(x: ExtInterval) -> ExtInterval:
     if x.contains_zero():
         return ExtInterval(Fraction(1), max(ch(x.lo), ch(x.hi)))
     # cosh is even: on an interval of one sign it is the increasing image of |x|.
-    return _monotone(x if x.lo > 0 else -x, lambda a: _finite(a.cosh()), INF, INF)
+    return _monotone(x if x.lo > 0 else -x, lambda a: finite_ball(a.cosh()), INF, INF)
 
 
 def _ext_abs(x: ExtInterval) -> ExtInterval:
@@ -259,7 +259,7 @@ def _half_pi(up: bool) -> Fraction:
 
 
 def _ext_atan(x: ExtInterval) -> ExtInterval:
-    return _monotone(x, _arb_atan, -_half_pi(True), _half_pi(True))
+    return _monotone(x, arb_atan, -_half_pi(True), _half_pi(True))
 
 
 _EXT_UNARY: dict[type, Callable[[ExtInterval], ExtInterval]] = {
@@ -268,9 +268,9 @@ _EXT_UNARY: dict[type, Callable[[ExtInterval], ExtInterval]] = {
     sympy.sin: lambda x: _ext_sincos(x, lambda a: a.sin()),
     sympy.cos: lambda x: _ext_sincos(x, lambda a: a.cos()),
     sympy.tan: _ext_tan,
-    sympy.sinh: lambda x: _monotone(x, lambda a: _finite(a.sinh()), -INF, INF),
+    sympy.sinh: lambda x: _monotone(x, lambda a: finite_ball(a.sinh()), -INF, INF),
     sympy.cosh: _ext_cosh,
-    sympy.tanh: lambda x: _monotone(x, lambda a: _finite(a.tanh()), Fraction(-1), Fraction(1)),
+    sympy.tanh: lambda x: _monotone(x, lambda a: finite_ball(a.tanh()), Fraction(-1), Fraction(1)),
     sympy.atan: _ext_atan,
     sympy.Abs: _ext_abs,
 }
@@ -317,7 +317,7 @@ def _ext(e: sympy.Expr, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
         if isinstance(exp_e, sympy.Integer):
             return base.ipow(int(exp_e))
         if not exp_e.has(t):
-            return _ext_cpow(base, const_arb(exp_e), _rational_of(exp_e))
+            return _ext_cpow(base, const_arb(exp_e), rational_of(exp_e))
         return _ext_exp(_ext(exp_e, tr, t) * _ext_log(base))
     if isinstance(e, sympy.Piecewise):
         return _ext_piecewise(e, tr, t)

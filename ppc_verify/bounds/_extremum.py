@@ -288,7 +288,7 @@ def nonpositive_set(
 
 def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb]) -> int | None:
     """+1: f > 0 on [a, b]; -1: f <= 0 on all of it; None: undecided (rigorous)."""
-    from ._arb_eval import _box
+    from ._arb_eval import interval_ball
     from ._expression_nodes import Undefined
 
     signs = set()
@@ -303,7 +303,7 @@ def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb
         lo_b = box_lo if box_lo > lo else lo
         hi_b = box_hi if hi is None or box_hi < hi else hi
         try:
-            v = p.f0(_box(lo_b.lower(), hi_b.upper()))
+            v = p.f0(interval_ball(lo_b.lower(), hi_b.upper()))
         except Undefined:
             return None
         signs.add(1 if v > 0 else -1 if v <= 0 else None)

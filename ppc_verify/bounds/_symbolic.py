@@ -18,7 +18,7 @@ from flint import arb
 
 from .._errors import BudgetExceeded
 from ._analysis import PREC, Analysis, Piece, float_or
-from ._arb_eval import ArbFunction, _box, const_arb, sign_of_constant
+from ._arb_eval import ArbFunction, const_arb, interval_ball, sign_of_constant
 from ._balls import arb_to_fraction, working_precision
 from ._branch_and_bound import all_below
 from ._expression_nodes import Undefined, UnsupportedExpression
@@ -215,7 +215,7 @@ def _concave_box(
         if not (blo <= cb.lower() and cb.upper() <= bhi):
             return None  # c is not inside the bounded search
         try:
-            box = _box(blo, bhi)
+            box = interval_ball(blo, bhi)
             r0 = p.f0(box)
             if r0 > 0:
                 r1, r2, r3 = p.f1(box) / r0, p.f2(box) / r0, f3(box) / r0

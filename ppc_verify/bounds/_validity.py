@@ -14,9 +14,9 @@ import sympy
 import sympy as sp
 from flint import arb
 
-from ._alpha_bar import _short_below
+from ._alpha_bar import short_below
 from ._analysis import PREC, Analysis, Piece, frac_of, num_text
-from ._arb_eval import _box, sign_of_constant
+from ._arb_eval import interval_ball, sign_of_constant
 from ._balls import arb_to_fraction, fraction_to_arb, working_precision
 from ._expression_nodes import Undefined
 from ._outcomes import Failure, Outcome, failure
@@ -100,7 +100,7 @@ def prove_positive(an: Analysis, p: Piece, lo: arb, hi: arb) -> Failure | None:
     while stack:
         an.check("proving rho > 0")
         a, b, depth = stack.pop()
-        box = _box(a, b)
+        box = interval_ball(a, b)
         m = ((a + b) / 2).mid()
         try:
             if p.f0(box) > 0:
@@ -191,7 +191,7 @@ def positive_floor(an: Analysis, p: Piece) -> sympy.Expr | None:
         return None
     if not v > 0:
         return None
-    c = _short_below(frac_of(v.lower()) / 2)
+    c = short_below(frac_of(v.lower()) / 2)
     return sp.Rational(c.numerator, c.denominator) if c > 0 else None
 
 
