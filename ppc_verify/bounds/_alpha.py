@@ -78,12 +78,13 @@ def alpha_bar_expression(
     if route not in ("auto", "symbolic", "numeric"):
         raise ValueError(f"route must be 'auto', 'symbolic' or 'numeric', not {route!r}")
     if isinstance(expr, str) and route == "auto":
-        from ._alpha_exact import _read_rational, rational_from_text, recognized
+        from ._alpha_exact import rational_from_text, recognized
+        from ._closed_forms import read_rational
 
         fast = recognized(expr)
         if fast is not None:
             return fast
-        ratio = _read_rational(expr)
+        ratio = read_rational(expr)
         bar = None if ratio is None else rational_from_text(ratio)
         if bar is not None:
             return bar

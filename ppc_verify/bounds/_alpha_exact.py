@@ -37,12 +37,6 @@ def recognized(text: str) -> AlphaBar | None:
 RATIONAL = "exact (rational rho: real roots of alpha' isolated with flint)"
 
 
-def _read_rational(text: str) -> Any:
-    from ._closed_forms import read_rational
-
-    return read_rational(text)
-
-
 def rational_from_text(ratio: Any) -> AlphaBar | None:
     """ᾱ of a rational ρ given as (numerator, denominator) coefficients, or None (too hard)."""
     from ._rational_alpha import RationalPiece
