@@ -53,7 +53,8 @@ ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/theorem/_conditions.py", "ppc_verify/verdict/_check.py", "ppc_verify/theorem/_topology.py"
 PF = "ppc_verify/design/_performance.py"
 A3 = "ppc_verify/theorem/_assumption3.py"
-AL, IV, SIM = "ppc_verify/bounds/_alpha.py", "ppc_verify/bounds/_interval.py", "ppc_verify/simulation/_simulation.py"
+BB, SIM = "ppc_verify/bounds/_branch_and_bound.py", "ppc_verify/simulation/_simulation.py"
+AE, IV = "ppc_verify/bounds/_arb_eval.py", "ppc_verify/bounds/_ext_interval.py"
 AB = "ppc_verify/bounds/_alpha_bar.py"
 BOUNDS = "bounds-engine"
 
@@ -67,21 +68,21 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("alpha-over-unused-graphs", CK,
            "for func in distinct_functions(design, which, active):",
            "for func in distinct_functions(design, which):", (VP,)),
-    Mutant("sign-ball-containing-0-is-0", IV,
+    Mutant("sign-ball-containing-0-is-0", AE,
            "            if v.is_zero():\n                return 0",
-           "            if v.contains(0):\n                return 0", (INTERVAL, ALPHA, VP), BOUNDS),
-    Mutant("bnb-monotone-box-wrong-end", AL,
+           "            if v.contains(0):\n                return 0", (ALPHA, INTERVAL, VP), BOUNDS),
+    Mutant("bnb-monotone-box-wrong-end", BB,
            "end = lo if d is not None and d <= 0 else hi if d is not None and d >= 0 else None",
            "end = hi if d is not None and d <= 0 else lo if d is not None and d >= 0 else None",
            (ALPHA,), BOUNDS),
     Mutant("interval-add-upper-rounded-down", IV,
            "        return ExtInterval(_round_down(lo), _round_up(hi))\n\n    def __sub__",
            "        return ExtInterval(_round_down(lo), _round_down(hi))\n\n    def __sub__",
-           (INTERVAL, ALPHA), BOUNDS),
-    Mutant("real-power-upper-rounded-down", IV,
-           "        return _finite(_box(low, _arb_point_pow(hi, r, q).upper()))",
-           "        return _finite(_box(low, _arb_point_pow(hi, r, q).lower()))",
-           (INTERVAL, ALPHA), BOUNDS),
+           (ALPHA, INTERVAL), BOUNDS),
+    Mutant("real-power-upper-rounded-down", AE,
+           "        return finite_ball(interval_ball(low, _arb_point_pow(hi, r, q).upper()))",
+           "        return finite_ball(interval_ball(low, _arb_point_pow(hi, r, q).lower()))",
+           (ALPHA, INTERVAL), BOUNDS),
     Mutant("breach-threshold-1e-4", SIM,
            "DEFAULT_BREACH_MARGIN = 1e-6", "DEFAULT_BREACH_MARGIN = 1e-4",
            ("tests/test_simulation_near_miss.py",)),

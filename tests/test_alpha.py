@@ -509,9 +509,11 @@ def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fra
 
 def test_unproven_symbolic_candidate_never_decides(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the rigorous route fails, sympy's candidate is not returned as a bound."""
-    from ppc_verify.bounds import _alpha
+    from ppc_verify.bounds import _alpha_routes
+    from ppc_verify.bounds._outcomes import Failure, Outcome
 
-    monkeypatch.setattr(_alpha._Analysis, "numeric", lambda self, *a, **k: "forced failure")
+    forced = Failure(Outcome.non_finite_bound)
+    monkeypatch.setattr(_alpha_routes, "numeric", lambda an, *a, **k: forced)
     bar = alpha_bar_expression(parse("2 + sin(t)"))
     assert not bar.valid and bar.upper_bound is None
     assert bar.problem is not None and "could not prove" in bar.problem
@@ -538,3 +540,50 @@ def test_exponential_family_written_out_is_the_closed_form_without_sympy() -> No
         "print(b.sup, b.method)\n"
     )
     assert _run_python(code).startswith("98/125 closed form")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.fractions() | st.integers(-(10**30), 10**30).map(F))
+def test_exact_spelling_of_a_rational_alpha_bar(q: Fraction) -> None:
+    """ᾱ's ``sup`` and JSON ``upper_bound`` spell a rational as ``p/q`` in lowest terms, ``p`` when
+    integral, negatives with a leading minus, and read back as the same Fraction."""
+    bar = AlphaBar.from_rational(q)
+    text = bar.to_json()["upper_bound"]
+    assert text == bar.sup
+    if q.denominator == 1:
+        assert text == str(q.numerator)
+    else:
+        num, den = text.split("/")
+        assert (int(num), int(den)) == (q.numerator, q.denominator) and int(den) > 1
+    assert F(text) == q
+
+
+def test_engine_outcomes_are_distinct_messages_with_named_fields() -> None:
+    """Each outcome of the bounds engine is its own member (no two share a message, which would
+    make them aliases) and renders completely from the fields its message names."""
+    from string import Formatter
+
+    from ppc_verify.bounds._outcomes import Outcome, failure
+
+    assert len(list(Outcome)) == len(Outcome.__members__)
+    for outcome in Outcome:
+        fields = {name for _, name, _, _ in Formatter().parse(outcome.value) if name}
+        message = failure(outcome, **dict.fromkeys(fields, 7)).message
+        assert "{" not in message and "}" not in message, outcome
+    tail = failure(Outcome.tail_unproven, t=F(4097), note="")
+    assert tail.message == "could not prove a bound on alpha(t) for t >= T (tried T up to 4097)"
+    assert str(failure(Outcome.numeric_out_of_share, seconds=6.0)) == (
+        "ran out of its share (6 s) of the time budget"
+    )
+
+
+def test_an_objective_unbounded_above_is_decided_on_the_outcome() -> None:
+    """sup_t e^t = +inf: the tail proves f' >= 0 and f -> oo (the unbounded outcome), so the
+    extremum is +inf, never a number; the same for inf_t (-e^t) = -inf."""
+    from ppc_verify.bounds._extremum import extremum
+
+    sup = extremum("exp(t)")
+    assert sup.valid and sup.lower == sup.upper == float("inf")
+    assert sup.method == "tail: unbounded above" and sup.compare(10**9) == 1
+    inf = extremum("-exp(t)", kind="inf")
+    assert inf.valid and inf.lower == inf.upper == -float("inf") and inf.compare(-(10**9)) == -1

@@ -394,11 +394,19 @@ VERDICT_MODULES = [
     "ppc_verify/verdict/_check.py",
     # the other modules a verdict passes through (ᾱ, ρ(0), topology, exact numbers)
     "ppc_verify/bounds/_alpha.py",
+    "ppc_verify/bounds/_alpha_routes.py",
+    "ppc_verify/bounds/_analysis.py",
+    "ppc_verify/bounds/_validity.py",
+    "ppc_verify/bounds/_tail.py",
+    "ppc_verify/bounds/_branch_and_bound.py",
+    "ppc_verify/bounds/_symbolic.py",
     "ppc_verify/design/_performance.py",
     "ppc_verify/theorem/_topology.py",
     "ppc_verify/theorem/_assumption3.py",
     "ppc_verify/design/_numbers.py",
-    "ppc_verify/bounds/_interval.py",
+    "ppc_verify/bounds/_expression_nodes.py",
+    "ppc_verify/bounds/_arb_eval.py",
+    "ppc_verify/bounds/_ext_interval.py",
 ]
 FLOAT_FIELDS = {"slack_value", "value", "max_abs_yhat", "max_abs_zhat"}
 """Report fields that hold floats; comparing one with a number in a verdict module is a float verdict."""

@@ -7,7 +7,8 @@ compatibility" and "Computing ᾱ"). The same routes serve both:
 * **exact** for (piecewise) rational functions: critical points are real roots isolated with
   python-flint, the limit at infinity from the degrees (``_rational_alpha``);
 * **branch-and-bound** with arb balls on ``[0, T]`` and a proven tail (sign arguments,
-  ``_tail_sign``) for everything else (``_alpha._Analysis`` with this function as objective).
+  ``_tail``) for everything else (``_objective.ObjectiveAnalysis``: the engine with this function
+  as objective).
 
 An answer is an enclosure ``lower <= extremum <= upper`` with rational ends; when nothing can be
 proven the result carries a ``problem`` and no number. Never raises for a hard expression.
@@ -22,8 +23,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
-from ._alpha import _Analysis, _Piece, _prepare_expr
-from ._alpha_exact import sympy_rational_pieces
+from ._outcomes import Failure, Outcome
 
 if TYPE_CHECKING:
     import sympy
@@ -93,14 +93,39 @@ def _neg(s: int | None) -> int | None:
 def extremum(
     expr: sympy.Expr | str, *, kind: Kind = "sup", budget_seconds: float = 10.0
 ) -> Extremum:
-    """``sup`` (or ``inf``) over ``t >= 0`` of an expression (a string is parsed safely)."""
+    """``sup`` (or ``inf``) over ``t >= 0`` of an expression.
+
+    See docs/api.md, "pv.extremum: sup or inf of an expression over t ≥ 0".
+
+    Parameters
+    ----------
+    expr
+        A sympy expression in ``t``, or a string (parsed safely).
+    kind
+        ``"sup"`` or ``"inf"``.
+    budget_seconds
+        Time budget of the whole computation.
+
+    Returns
+    -------
+    Extremum
+        A certified enclosure ``lower <= value <= upper`` (``±inf`` when unbounded), or
+        ``problem`` set; a hard expression is an outcome, not an exception.
+
+    Raises
+    ------
+    ValueError
+        ``kind`` is neither ``"sup"`` nor ``"inf"``.
+    """
     if kind not in ("sup", "inf"):
         raise ValueError(f"kind must be 'sup' or 'inf', not {kind!r}")
+    from ._analysis import prepare_expr
+
     if isinstance(expr, str):
         from ..expressions._parser import parse_expression
 
         expr = parse_expression(expr)
-    e = _prepare_expr(expr)
+    e = prepare_expr(expr)
     if kind == "inf":
         return _negated(extremum(-e, kind="sup", budget_seconds=budget_seconds))
     deadline = Deadline(budget_seconds)
@@ -118,14 +143,29 @@ def extremum(
 def f1_infimum(
     rho_y: sympy.Expr | str, rho_z: sympy.Expr | str, *, budget_seconds: float = 10.0
 ) -> Extremum:
-    """``inf_{t >= 0} (ρ_z(t) + ρ̇_y(t))``: funnel compatibility holds when its sign is +1."""
+    """``inf_{t >= 0} (ρ_z(t) + ρ̇_y(t))`` (docs/theory.md, "Funnel compatibility (beyond
+    the paper)").
+
+    Parameters
+    ----------
+    rho_y, rho_z
+        The two performance functions (sympy expressions in ``t`` or strings, parsed safely).
+    budget_seconds
+        Time budget of the whole computation.
+
+    Returns
+    -------
+    Extremum
+        Funnel compatibility holds when its ``sign()`` is +1.
+    """
     import sympy
 
     from ..expressions._parser import parse_expression
-    from ._interval import T
+    from ._analysis import prepare_expr
+    from ._expression_nodes import T
 
-    y = _prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
-    z = _prepare_expr(parse_expression(rho_z) if isinstance(rho_z, str) else rho_z)
+    y = prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
+    z = prepare_expr(parse_expression(rho_z) if isinstance(rho_z, str) else rho_z)
     return extremum(z + sympy.diff(y, T), kind="inf", budget_seconds=budget_seconds)
 
 
@@ -134,15 +174,17 @@ def _failed(problem: str, method: str = "not proven") -> Extremum:
 
 
 def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
-    from ._interval import UnsupportedExpression
+    from ._branch_and_bound import numeric
+    from ._expression_nodes import UnsupportedExpression
+    from ._objective import ObjectiveAnalysis
 
-    an = _ObjectiveAnalysis(e, deadline)
+    an = ObjectiveAnalysis(e, deadline)
     try:
         problem = an.prepare()
     except UnsupportedExpression as exc:
         return _failed(f"unsupported expression: {exc}")
-    if problem:
-        return _failed(problem.replace("rho", "the function"))
+    if problem is not None:
+        return _failed(problem.message.replace("rho", "the function"))
     if an.points:
         return _failed("isolated Piecewise points are not supported here")
     exact = _rational_sup(an)
@@ -150,18 +192,19 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
         return exact
     try:
         an.detect_period()
-        num = an.numeric()
+        num = numeric(an)
     except UnsupportedExpression as exc:
         return _failed(f"unsupported expression: {exc}")
-    if isinstance(num, str):
-        if num.startswith("alpha(t) is unbounded above"):
+    if isinstance(num, Failure):
+        if num.outcome is Outcome.unbounded_above:
             return Extremum("sup", float("inf"), float("inf"), "tail: unbounded above", "inf")
-        return _failed(num.replace("alpha", "the function"))
+        return _failed(num.message.replace("alpha", "the function"))
     method = num.method.replace("alpha", "f")
     return Extremum("sup", num.lower, num.upper, method, num.argmax)
 
 
 def _rational_sup(an: Any) -> Extremum | None:
+    from ._alpha_exact import sympy_rational_pieces
     from ._rational_alpha import Unbounded, Undecided, analyse_rational
 
     pieces = sympy_rational_pieces(an)
@@ -179,31 +222,6 @@ def _rational_sup(an: Any) -> Extremum | None:
     return Extremum("sup", res.lower, res.upper, method, res.argmax, _decide=res.compare)
 
 
-class _ObjectivePiece(_Piece):
-    """A piece whose objective is the expression itself (``rho`` holds f, ``d1`` f')."""
-
-    def alpha(self, x: arb) -> arb:
-        return self.f0(x)
-
-    def alpha_and_slope(self, x: arb) -> tuple[arb, arb]:
-        return self.f0(x), self.f1(x)
-
-
-class _ObjectiveAnalysis(_Analysis):
-    """Branch-and-bound and tail proofs with f itself as the objective."""
-
-    piece_class = _ObjectivePiece
-
-    def alpha_expr(self, p: _Piece) -> sympy.Expr:
-        return p.rho
-
-    def slope_numerator(self, p: _Piece) -> sympy.Expr:
-        return p.d1
-
-    def prove_interior_max(self, k: int, c: Any, value: Any) -> bool:
-        return False  # its test is written for alpha'' (the enclosure stays the proof)
-
-
 def nonpositive_set(
     expr: sympy.Expr | str, *, upto: Fraction | int = 64, max_boxes: int = 4096
 ) -> list[tuple[Fraction, Fraction | None]]:
@@ -211,17 +229,34 @@ def nonpositive_set(
 
     ``[0, upto]`` is bisected with arb balls; boxes where f is not proven > 0 are kept (merged);
     ``[upto, ∞)`` is included (end None) unless f > 0 there is proven by the tail arguments.
+
+    Parameters
+    ----------
+    expr
+        A sympy expression in ``t``, or a string (parsed safely).
+    upto
+        End of the bisected interval.
+    max_boxes
+        Bound on the number of boxes kept.
+
+    Returns
+    -------
+    list of (Fraction, Fraction or None)
+        Disjoint, sorted intervals; ``[(0, None)]`` when f cannot be prepared.
     """
-    from ._interval import fraction_to_arb
+    from ._analysis import prepare_expr
+    from ._balls import fraction_to_arb
+    from ._objective import ObjectiveAnalysis
+    from ._tail import tail_sign
 
     if isinstance(expr, str):
         from ..expressions._parser import parse_expression
 
         expr = parse_expression(expr)
-    e = _prepare_expr(expr)
-    an = _ObjectiveAnalysis(e, Deadline(10.0))
+    e = prepare_expr(expr)
+    an = ObjectiveAnalysis(e, Deadline(10.0))
     problem = an.prepare()
-    if problem:
+    if problem is not None:
         return [(Fraction(0), None)]
     upto_q = Fraction(upto)
     kept: list[tuple[Fraction, Fraction]] = []
@@ -236,7 +271,7 @@ def nonpositive_set(
             continue
         m = (a + b) / 2
         stack += [(m, b), (a, m)]
-    tail_ok = an.tail_sign("f", an.pieces[-1].rho, upto_q) == 1 and not _zero_at(an, upto_q)
+    tail_ok = tail_sign(an, "f", an.pieces[-1].rho, upto_q) == 1 and not _zero_at(an, upto_q)
     out: list[tuple[Fraction, Fraction | None]] = []
     for a, b in sorted(kept):
         if out and out[-1][1] == a:
@@ -253,7 +288,8 @@ def nonpositive_set(
 
 def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb]) -> int | None:
     """+1: f > 0 on [a, b]; -1: f <= 0 on all of it; None: undecided (rigorous)."""
-    from ._interval import Undefined, _box
+    from ._arb_eval import interval_ball
+    from ._expression_nodes import Undefined
 
     signs = set()
     for p in an.pieces:
@@ -267,7 +303,7 @@ def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb
         lo_b = box_lo if box_lo > lo else lo
         hi_b = box_hi if hi is None or box_hi < hi else hi
         try:
-            v = p.f0(_box(lo_b.lower(), hi_b.upper()))
+            v = p.f0(interval_ball(lo_b.lower(), hi_b.upper()))
         except Undefined:
             return None
         signs.add(1 if v > 0 else -1 if v <= 0 else None)
@@ -275,7 +311,8 @@ def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb
 
 
 def _zero_at(an: Any, t0: Fraction) -> bool:
-    from ._interval import Undefined, fraction_to_arb
+    from ._balls import fraction_to_arb
+    from ._expression_nodes import Undefined
 
     try:
         return not an.pieces[-1].f0(fraction_to_arb(t0)) > 0
