@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from ppc_verify._errors import InputError
-from ppc_verify.cli._main import _ALPHA_VALUE_OPTIONS, build_parser, main
+from ppc_verify.cli._alpha import ALPHA_VALUE_OPTIONS
+from ppc_verify.cli._main import build_parser, main
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
@@ -103,7 +104,7 @@ def test_the_minus_rule_knows_every_option_of_alpha_that_takes_a_value() -> None
         option for action in alpha._actions if action.option_strings and action.nargs != 0
         for option in action.option_strings
     }
-    assert taking == set(_ALPHA_VALUE_OPTIONS)
+    assert taking == set(ALPHA_VALUE_OPTIONS)
     assert "minus sign" in alpha.format_help()
 
 

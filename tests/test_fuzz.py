@@ -977,12 +977,12 @@ def test_random_bytes(files: DesignFiles, content: bytes, fmt: str) -> None:
 
 def test_harness_catches_escaping_exceptions(monkeypatch: pytest.MonkeyPatch) -> None:
     """``run_cli`` turns an exception escaping ``main`` into a test failure (not a pass)."""
-    import ppc_verify.cli._main as cli
+    import ppc_verify.cli._alpha as alpha_command
 
     def boom(args: Any) -> int:
         raise ZeroDivisionError("boom")
 
-    monkeypatch.setattr(cli, "_cmd_alpha", boom)
+    monkeypatch.setattr(alpha_command, "cmd_alpha", boom)
     with pytest.raises(AssertionError, match="escaped main"):
         _run_cli(["alpha", "t"], SECONDS)
 

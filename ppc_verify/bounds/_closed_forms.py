@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ast
 import re
+import warnings
 from fractions import Fraction
 
 __all__ = ["ExpPoly", "read_exp_poly", "read_rational", "recognized_exponential", "value_at_zero"]
@@ -154,7 +155,9 @@ def _tree(text: str) -> ast.expr | None:
     if any(ch in text for ch in "_#\\'\""):
         return None  # digit separators, comments, strings (other literals: see _NUMBER)
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # e.g. SyntaxWarning "invalid decimal literal" on "0if"
+            tree = ast.parse(text.strip(), mode="eval")
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return None
     return tree.body if sum(1 for _ in ast.walk(tree)) <= MAX_NODES else None

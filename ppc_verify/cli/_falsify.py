@@ -12,7 +12,7 @@ import math
 import sys
 from typing import Any
 
-EXIT_PASS, EXIT_FAIL, EXIT_INVALID = 0, 1, 2
+from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS
 
 __all__ = ["add_parser", "run"]
 
