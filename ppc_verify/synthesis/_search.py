@@ -138,12 +138,28 @@ def search(
     rate_bounds: Mapping[str, tuple[Fraction | None, Fraction | None]] | None = None,
     **options: Any,
 ) -> Synthesis:
-    """Synthesize, validate, and try the next candidate while the validation fails.
+    """Synthesize, validate by simulation, and try the next candidate while the validation fails.
 
-    Returns the first candidate that validates; when none does, the requested one with its
-    failing validation (and when the requested one has no certificate, that outcome at once:
-    other objectives answer other questions). ``compatibility`` is F1 of the design (computed when not given).
-    ``options`` go to :func:`synthesize` (``solver_options``, ``alpha``).
+    Parameters
+    ----------
+    design, fixed, bounds, objective, margin, box
+        As for :func:`ppc_verify.synthesize`.
+    simulate
+        Validate each certificate by the design's validation simulation.
+    compatibility
+        F1 of the design, when the caller has it (computed otherwise).
+    funnel_rates
+        Also choose the rates of exponential-family performance functions so that F1 holds
+        (``rate_bounds``: ``{"rate_y": (lo, hi), "rate_z": (lo, hi)}``).
+    **options
+        Passed to :func:`ppc_verify.synthesize` (``solver_options``, ``alpha``).
+
+    Returns
+    -------
+    Synthesis
+        The first candidate that validates; when none does, the requested one with its failing
+        validation (when the requested one has no certificate, that outcome at once: other
+        objectives answer other questions).
     """
     from ..design._numbers import parse_exact
 

@@ -69,8 +69,16 @@ def synthesize(
     solver_options : passed to ``cvxpy.Problem.solve`` (``solver`` overrides Clarabel).
     alpha : precomputed ``{"y": AlphaBar, "z": AlphaBar}`` (default: from the design).
 
-    Infeasible constraints are a result (``outcome == "infeasible"`` with ``conflicts``);
-    malformed arguments raise :class:`InputError`.
+    Returns
+    -------
+    Certificate
+        The gains, their exact margin and conditions, and how they were found. Infeasible
+        constraints are a result (``outcome == "infeasible"`` with ``conflicts``), not an error.
+
+    Raises
+    ------
+    InputError
+        On malformed arguments (an unknown objective or gain name, a bound that is not a number).
     """
     started = time.perf_counter()
     if objective not in OBJECTIVES:
