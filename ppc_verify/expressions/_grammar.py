@@ -1,0 +1,125 @@
+"""The allow-list of the expression language and the tokens named in messages.
+
+See docs/design-format.md, "Expressions": the names, functions and operators an expression may
+use. Everything else in the grammar is refused by `ppc_verify.expressions._walker`.
+"""
+
+from __future__ import annotations
+
+import ast
+from typing import Any
+
+import sympy
+
+__all__ = [
+    "ADDITIVE",
+    "ALLOWED_CONSTANTS",
+    "ALLOWED_FUNCTIONS",
+    "ALLOWED_LIST",
+    "CONSTRUCT_NAMES",
+    "FUNCTION_ORDER",
+    "MULTIPLICATIVE",
+    "OPERATOR_TOKENS",
+    "SYMPY_FUNCTIONS",
+    "TIME_NAME",
+    "T",
+    "suggest",
+]
+
+T: sympy.Symbol = sympy.Symbol("t", real=True, nonnegative=True)
+"""The time symbol; every parsed expression is a function of this symbol only."""
+
+TIME_NAME = "t"
+"""The name of the time variable in expression strings."""
+
+ALLOWED_FUNCTIONS: frozenset[str] = frozenset(
+    {"exp", "log", "sqrt", "sin", "cos", "tan", "sinh", "cosh", "tanh", "atan", "Piecewise"}
+)
+ALLOWED_CONSTANTS: frozenset[str] = frozenset({"pi", "E"})
+
+FUNCTION_ORDER = ("exp", "log", "sqrt", "sin", "cos", "tan", "sinh", "cosh", "tanh", "atan")
+ALLOWED_LIST = ", ".join((TIME_NAME, "pi", "E", *FUNCTION_ORDER, "Piecewise"))
+
+SYMPY_FUNCTIONS: dict[str, Any] = {
+    "exp": sympy.exp,
+    "log": sympy.log,
+    "sin": sympy.sin,
+    "cos": sympy.cos,
+    "tan": sympy.tan,
+    "sinh": sympy.sinh,
+    "cosh": sympy.cosh,
+    "tanh": sympy.tanh,
+    "atan": sympy.atan,
+}
+
+_SUGGESTIONS = {
+    "e": "E",
+    "ln": "log",
+    "arctan": "atan",
+    "x": "t",
+    "s": "t",
+    "time": "t",
+}
+
+
+ADDITIVE = (ast.Add, ast.Sub)
+MULTIPLICATIVE = (ast.Mult, ast.Div)
+OPERATOR_TOKENS: dict[type[ast.AST], str] = {
+    ast.Add: "+",
+    ast.Sub: "-",
+    ast.Mult: "*",
+    ast.Div: "/",
+    ast.Pow: "**",
+    ast.FloorDiv: "//",
+    ast.Mod: "%",
+    ast.MatMult: "@",
+    ast.LShift: "<<",
+    ast.RShift: ">>",
+    ast.BitOr: "|",
+    ast.BitXor: "^",
+    ast.BitAnd: "&",
+    ast.Lt: "<",
+    ast.LtE: "<=",
+    ast.Gt: ">",
+    ast.GtE: ">=",
+    ast.Eq: "==",
+    ast.NotEq: "!=",
+    ast.Is: "is",
+    ast.IsNot: "is not",
+    ast.In: "in",
+    ast.NotIn: "not in",
+    ast.Invert: "~",
+    ast.Not: "not",
+}
+CONSTRUCT_NAMES: dict[type[ast.AST], str] = {
+    ast.Attribute: "attribute access",
+    ast.Subscript: "subscript '[...]'",
+    ast.Lambda: "lambda",
+    ast.IfExp: "conditional expression '... if ... else ...'",
+    ast.NamedExpr: "assignment expression ':='",
+    ast.List: "list display '[...]'",
+    ast.Tuple: "tuple outside a Piecewise argument list",
+    ast.Set: "set display '{...}'",
+    ast.Dict: "dict display '{...}'",
+    ast.ListComp: "list comprehension",
+    ast.SetComp: "set comprehension",
+    ast.DictComp: "dict comprehension",
+    ast.GeneratorExp: "generator expression",
+    ast.JoinedStr: "f-string",
+    ast.FormattedValue: "f-string",
+    ast.Starred: "'*' unpacking",
+    ast.Await: "'await'",
+    ast.Yield: "'yield'",
+    ast.YieldFrom: "'yield from'",
+    ast.Slice: "slice",
+    ast.BoolOp: "boolean operator ('and'/'or')",
+}
+
+
+def suggest(ident: str) -> str:
+    """`` (did you mean 'log'?)`` for a near miss of an allowed name, else empty."""
+    allowed = (TIME_NAME, *sorted(ALLOWED_CONSTANTS), *sorted(ALLOWED_FUNCTIONS))
+    lowered = ident.lower()
+    close = _SUGGESTIONS.get(ident) or next((a for a in allowed if a.lower() == lowered), None)
+    return f" (did you mean '{close}'?)" if close is not None and close != ident else ""
+

@@ -1,0 +1,65 @@
+"""The size limits of one parse (docs/limits.md): every field can be overridden from the API."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ppc_verify.design._jsonload import MAX_EXPRESSION_LENGTH
+
+__all__ = ["DEFAULT_LIMITS", "ExpressionLimits"]
+
+
+@dataclass(frozen=True)
+class ExpressionLimits:
+    """Size limits applied while parsing an expression; every field can be overridden.
+
+    Attributes
+    ----------
+    max_length:
+        Characters in the expression string.
+    max_depth:
+        Nesting depth of the syntax tree (also bracket nesting and runs of operator signs).
+    max_nodes:
+        Nodes of the syntax tree.
+    max_literal_digits:
+        Digits in one numeric literal, exponent digits included.
+    max_int_power:
+        ``|p|`` and ``q`` of a constant exponent ``p/q``.
+    max_constant_bits:
+        Bit size of the numerator and denominator of every exact rational produced.
+    max_magnitude_bits:
+        Every constant subexpression must provably lie within ``±2**max_magnitude_bits``.
+    max_root_work:
+        Budget for sympy's exact root extraction: the sum, over fractional powers, of the bit
+        sizes of the numbers in the base times ``max(|p|, q)``.
+    max_constant_nesting:
+        Nested function applications inside one constant subexpression (``sin(2*sin(3))`` is
+        2). Sympy evaluates constants numerically while building them, at a cost that grows
+        exponentially with this nesting.
+    max_seconds:
+        Wall-clock backstop for building the sympy expression (main thread only, see
+        :func:`ppc_verify._budget.time_limit`): sympy's automatic simplification can still
+        meet a pathological case the rules above do not foresee; it is refused, not waited for.
+    """
+
+    max_length: int = MAX_EXPRESSION_LENGTH
+    max_depth: int = 40
+    max_nodes: int = 400
+    max_literal_digits: int = 60
+    max_int_power: int = 64
+    max_constant_bits: int = 4096
+    max_magnitude_bits: int = 1024
+    max_root_work: int = 1024
+    max_constant_nesting: int = 4
+    max_seconds: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name, value in vars(self).items():
+            if name == "max_seconds":
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+                    raise ValueError("ExpressionLimits.max_seconds must be a positive number")
+            elif not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"ExpressionLimits.{name} must be a positive integer")
+
+
+DEFAULT_LIMITS = ExpressionLimits()
