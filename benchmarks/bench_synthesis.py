@@ -21,7 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ppc_verify.design._model import Gains, load_design  # noqa: E402
+from ppc_verify.design._model import load_design  # noqa: E402
+from ppc_verify.design._settings import Gains  # noqa: E402
 from ppc_verify.synthesis._synthesis import synthesize  # noqa: E402
 
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
@@ -73,7 +74,8 @@ def _first_call_ms() -> tuple[float, float]:
 import sys, time
 sys.path[:0] = [{str(ROOT)!r}, {str(Path(__file__).parent)!r}]
 from fractions import Fraction
-from ppc_verify.design._model import Gains, load_design
+from ppc_verify.design._model import load_design
+from ppc_verify.design._settings import Gains
 from ppc_verify.synthesis._synthesis import synthesize
 from ppc_verify.bounds._alpha import AlphaBar
 d = load_design({str(EXAMPLE)!r}); bare = d.model_copy(update={{'gains': Gains()}})

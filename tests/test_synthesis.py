@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from ppc_verify._errors import InputError
 from ppc_verify.bounds._alpha import AlphaBar
-from ppc_verify.design._model import Design, Gains, design_from_data, load_design
+from ppc_verify.design._model import Design, design_from_data, load_design
+from ppc_verify.design._settings import Gains
 from ppc_verify.synthesis._certificate import CertificateRecord
 from ppc_verify.synthesis._synthesis import (
     Certificate,

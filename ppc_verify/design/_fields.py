@@ -1,15 +1,15 @@
-"""Pydantic field types shared by the design's models: exact numbers."""
+"""Pydantic field types and the base model shared by the design's models: exact numbers."""
 
 from __future__ import annotations
 
 from fractions import Fraction
 from typing import Annotated
 
-from pydantic import PlainSerializer, PlainValidator, WithJsonSchema
+from pydantic import BaseModel, ConfigDict, PlainSerializer, PlainValidator, WithJsonSchema
 
 from ._numbers import exact_to_json, parse_exact
 
-__all__ = ["NUMBER_SCHEMA", "Exact"]
+__all__ = ["NUMBER_SCHEMA", "Exact", "StrictModel"]
 
 NUMBER_SCHEMA = {
     "anyOf": [
@@ -29,3 +29,9 @@ Exact = Annotated[
     WithJsonSchema(NUMBER_SCHEMA),
 ]
 """A number read exactly (see :func:`ppc_verify.design._numbers.parse_exact`)."""
+
+
+class StrictModel(BaseModel):
+    """Base of every design model: unknown keys refused, immutable, fields by name or alias."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)

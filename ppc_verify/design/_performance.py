@@ -9,8 +9,9 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING, Literal
 
-from ._model import Design, ExponentialPerformance, ExpressionPerformance, parse_edge_key
+from ._model import Design
 from ._numbers import finite_float
+from ._performance_models import ExponentialPerformance, ExpressionPerformance, parse_edge_key
 
 if TYPE_CHECKING:
     import numpy as np

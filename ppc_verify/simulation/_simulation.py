@@ -40,9 +40,11 @@ from scipy.integrate._ivp.base import OdeSolver
 from .._errors import InputError
 from ..design._graphs import first_occurrences, union_keys
 from ..design._initial import StateValues
-from ..design._model import Design, ExponentialPerformance, InitialState
+from ..design._model import Design
 from ..design._numbers import format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes, rho_at_zero_exceeds
+from ..design._performance_models import ExponentialPerformance
+from ..design._state_models import InitialState
 from ..theorem._topology import signal_of
 from ._kernels import COMPILE_MIN_SIZE, compiled_closed_loop, use_compiled
 from ._sampling import sample_initial_states

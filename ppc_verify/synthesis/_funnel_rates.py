@@ -25,8 +25,9 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
 from .._errors import InputError
-from ..design._model import Design, ExponentialPerformance
+from ..design._model import Design
 from ..design._numbers import format_exact, parse_decimal
+from ..design._performance_models import ExponentialPerformance
 
 if TYPE_CHECKING:
     from ..design._performance import PerformanceFunction

@@ -23,8 +23,9 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
 from .._errors import InputError
-from ..design._model import GAIN_NAMES, Design, Gains
+from ..design._model import Design
 from ..design._numbers import format_exact, parse_decimal, parse_exact
+from ..design._settings import GAIN_NAMES, Gains
 from ..theorem._conditions import CONDITION_TEXT, ConditionResult, evaluate_conditions
 from ._certificate import OBJECTIVES, AlphaUsed, CertificateRecord
 from ._posynomials import centre, prove_infeasible, sides

@@ -31,9 +31,10 @@ from flint import arb
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded
 from ..bounds._balls import arb_to_fraction, fraction_to_arb, working_precision
-from ..design._model import Design, ExponentialPerformance
+from ..design._model import Design
 from ..design._numbers import finite_float, format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes
+from ..design._performance_models import ExponentialPerformance
 from ..report._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
 if TYPE_CHECKING:

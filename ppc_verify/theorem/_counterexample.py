@@ -27,9 +27,10 @@ from .._budget import time_limit
 from .._errors import BudgetExceeded, InputError
 from ..bounds._balls import arb_to_fraction, fraction_to_arb
 from ..bounds._balls import working_precision as _precision
-from ..design._model import Design, InitialState
+from ..design._model import Design
 from ..design._numbers import exact_to_json, log_of
 from ..design._performance import PerformanceFunction
+from ..design._state_models import InitialState
 from ..report._check_report import CompatibilityReport, CounterexampleReport
 from ._compatibility import active_edge_pairs, exponential_family_sum
 

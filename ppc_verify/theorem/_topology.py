@@ -13,7 +13,8 @@ from fractions import Fraction
 import numpy as np
 
 from .._errors import shown_name
-from ..design._model import Design, SequenceSwitching
+from ..design._model import Design
+from ..design._switching import SequenceSwitching
 
 __all__ = [
     "JointConnectivity",

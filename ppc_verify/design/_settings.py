@@ -1,0 +1,83 @@
+"""The gains, the claimed ᾱ bounds and the validation-simulation settings of a design file.
+
+See docs/design-format.md.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Annotated, Literal
+
+from pydantic import Field, StrictInt, model_validator
+
+from ._fields import Exact, StrictModel
+
+__all__ = [
+    "DEFAULT_HORIZON",
+    "DEFAULT_SAMPLES",
+    "GAIN_NAMES",
+    "REQUIRED_GAINS",
+    "AlphaBarClaim",
+    "Gains",
+    "SimulationSettings",
+]
+
+GAIN_NAMES = ("h1", "h2", "h3", "h4", "h5", "h6", "a1", "a2", "a3", "a4", "a5", "phi")
+REQUIRED_GAINS = ("h1", "h2", "h3", "h4", "h5", "h6", "a2", "a4", "phi")
+"""Gains Theorem 1 needs; ``a1``, ``a3``, ``a5`` are optional (they enter no condition)."""
+
+
+class Gains(StrictModel):
+    """The gains of Theorem 1; any subset may be given (``check`` needs the required ones)."""
+
+    h1: Exact | None = None
+    h2: Exact | None = None
+    h3: Exact | None = None
+    h4: Exact | None = None
+    h5: Exact | None = None
+    h6: Exact | None = None
+    a1: Exact | None = None
+    a2: Exact | None = None
+    a3: Exact | None = None
+    a4: Exact | None = None
+    a5: Exact | None = None
+    phi: Exact | None = None
+
+    def given(self) -> dict[str, Fraction]:
+        """The gains that are set, by name."""
+        return {n: v for n in GAIN_NAMES if (v := getattr(self, n)) is not None}
+
+
+class AlphaBarClaim(StrictModel):
+    """The designer's claimed bounds ᾱ_y, ᾱ_z; each must be ≥ the true supremum."""
+
+    y: Exact | None = None
+    z: Exact | None = None
+
+
+DEFAULT_HORIZON = Fraction(5)
+DEFAULT_SAMPLES = 8
+
+
+class SimulationSettings(StrictModel):
+    """Settings of the validation simulation (docs/design-format.md)."""
+
+    horizon: Exact = DEFAULT_HORIZON
+    samples: Annotated[StrictInt, Field(ge=1, le=1000)] = DEFAULT_SAMPLES
+    seed: Annotated[StrictInt, Field(ge=0, le=2**63 - 1)] = 0
+    # integrator settings (ppc_verify.simulation._simulation): tolerances, scipy method, work budget
+    rtol: Exact = Fraction(1, 10**8)
+    atol: Exact = Fraction(1, 10**10)
+    method: Literal["auto", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"] = "auto"
+    max_steps: Annotated[StrictInt, Field(ge=1, le=10**9)] = 200_000
+    wall_time: Exact = Fraction(120)
+    """Seconds for the whole validation (all runs)."""
+
+    @model_validator(mode="after")
+    def _positive_settings(self) -> SimulationSettings:
+        for name in ("rtol", "atol", "wall_time"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"simulation.{name} must be > 0")
+        if self.rtol >= 1:
+            raise ValueError("simulation.rtol must be < 1")
+        return self
