@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from ._model import Design
 from ._numbers import finite_float
-from ._performance_models import ExponentialPerformance, ExpressionPerformance, parse_edge_key
+from ._performance_models import PerformanceFamily, parse_edge_key
 
 if TYPE_CHECKING:
     import numpy as np
@@ -26,14 +26,12 @@ __all__ = [
     "rho_at_zero_exceeds",
 ]
 
-Spec = ExponentialPerformance | ExpressionPerformance
-
 
 @dataclass(frozen=True)
 class PerformanceFunction:
     """One ρ(t) with the JSON path where it was written."""
 
-    spec: Spec
+    spec: PerformanceFamily
     path: str
 
     @property
@@ -43,24 +41,16 @@ class PerformanceFunction:
 
     def sympy_expr(self) -> sympy.Expr:
         """ρ as a sympy expression in the shared time symbol (parsed safely)."""
-        import sympy
-
-        from ..expressions._parser import T, parse_expression
-
-        if isinstance(self.spec, ExponentialPerformance):
-            s = self.spec
-            r0, ri, g = (sympy.Rational(v.numerator, v.denominator) for v in (s.rho0, s.rho_inf, s.rate))
-            return (r0 - ri) * sympy.exp(-g * T) + ri
-        return parse_expression(self.spec.expr, path=f"{self.path}.expr")
+        return self.spec.sympy_expr(self.path)
 
     def exact_rational_at_zero(self) -> Fraction | None:
         """ρ(0) when it is rational and known without sympy (the exponential family, also
         written as an expression)."""
-        if isinstance(self.spec, ExponentialPerformance):
-            return self.spec.rho0
-        from ..bounds._closed_forms import value_at_zero
+        return self.spec.rational_at_zero()
 
-        return value_at_zero(self.spec.expr)
+    def numpy_function(self) -> Callable[[Any], Any]:
+        """ρ as numpy code, vectorized over ``t``."""
+        return self.spec.numpy_function(self.path)
 
 
 def distinct_functions(

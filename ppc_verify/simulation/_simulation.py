@@ -43,7 +43,6 @@ from ..design._initial import StateValues
 from ..design._model import Design
 from ..design._numbers import format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes, rho_at_zero_exceeds
-from ..design._performance_models import ExponentialPerformance
 from ..design._state_models import InitialState
 from ..theorem._topology import signal_of
 from ._kernels import COMPILE_MIN_SIZE, compiled_closed_loop, use_compiled
@@ -328,17 +327,15 @@ class _FunnelTable:
     """The distinct ρ of one of y/z; ``values(t)`` gives them all (exponentials vectorized)."""
 
     def __init__(self, funcs: list[PerformanceFunction]) -> None:
-        exps = [(f.path, f.spec) for f in funcs if isinstance(f.spec, ExponentialPerformance)]
+        exps = [(f.path, params) for f in funcs if (params := f.spec.parameters()) is not None]
         self.n_exp = len(exps)
-        self.r0 = np.array([_float_of(s.rho0, f"{p}.rho0") for p, s in exps])
-        self.ri = np.array([_float_of(s.rho_inf, f"{p}.rho_inf") for p, s in exps])
-        self.rate = np.array([_float_of(s.rate, f"{p}.rate") for p, s in exps])
-        self.exprs: list[tuple[str, Callable[[float], Any]]] = []
-        for f in funcs:
-            if not isinstance(f.spec, ExponentialPerformance):
-                self.exprs.append((f.path, _lambdify(f)))
-        self.paths = [f.path for f in funcs if isinstance(f.spec, ExponentialPerformance)]
-        self.paths += [p for p, _ in self.exprs]
+        self.r0 = np.array([_float_of(s[0], f"{p}.rho0") for p, s in exps])
+        self.ri = np.array([_float_of(s[1], f"{p}.rho_inf") for p, s in exps])
+        self.rate = np.array([_float_of(s[2], f"{p}.rate") for p, s in exps])
+        self.exprs: list[tuple[str, Callable[[float], Any]]] = [
+            (f.path, f.numpy_function()) for f in funcs if f.spec.parameters() is None
+        ]
+        self.paths = [p for p, _ in exps] + [p for p, _ in self.exprs]
         self._params = [
             (float(a - b), float(b), -float(g)) for a, b, g in zip(self.r0, self.ri, self.rate, strict=True)
         ]
@@ -370,24 +367,13 @@ class _FunnelTable:
         return out
 
 
-def _lambdify(func: PerformanceFunction) -> Callable[[float], Any]:
-    import sympy
-
-    from ..expressions._parser import T
-
-    expr = func.sympy_expr()
-    # the tree comes from the allow-listed parser, so the generated code is plain numpy arithmetic
-    fn: Callable[[float], Any] = sympy.lambdify([T], expr, "numpy")
-    return fn
-
-
 def _function_codes(
     design: Design, which: Which, edges: np.ndarray
 ) -> tuple[_FunnelTable, np.ndarray, list[PerformanceFunction]]:
     """The funnel table for y or z (exponentials first, vectorized) and, for every edge of
     ``edges``, its column in the table (`ppc_verify.design._performance.edge_function_codes`)."""
     funcs, codes = edge_function_codes(design, which, edges)
-    order = sorted(range(len(funcs)), key=lambda k: not isinstance(funcs[k].spec, ExponentialPerformance))
+    order = sorted(range(len(funcs)), key=lambda k: funcs[k].spec.parameters() is None)
     position = np.empty(len(funcs), dtype=np.intp)
     position[order] = np.arange(len(funcs))
     ordered = [funcs[k] for k in order]

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from .._errors import InputError
 from ..design._model import Design
 from ..design._numbers import format_exact, parse_decimal
-from ..design._performance_models import ExponentialPerformance
+from ..design._performance_models import Exponential
 
 if TYPE_CHECKING:
     from ..design._performance import PerformanceFunction
@@ -61,28 +61,33 @@ class RateResult:
 class _Var:
     path: str
     which: Literal["y", "z"]
-    spec: ExponentialPerformance
+    parameters: Exponential
+
+    @property
+    def rho0(self) -> Fraction:
+        return self.parameters[0]
 
     @property
     def drop(self) -> Fraction:
-        return self.spec.rho0 - self.spec.rho_inf
+        return self.parameters[0] - self.parameters[1]
 
 
-def _variable(func: PerformanceFunction) -> bool:
-    s = func.spec
-    return isinstance(s, ExponentialPerformance) and s.rate > 0 and s.rho0 > 0 and s.rho_inf > 0
+def _variable(func: PerformanceFunction) -> Exponential | None:
+    """The parameters of ``func`` when its rate can be chosen (all three positive), else None."""
+    params = func.spec.parameters()
+    return params if params is not None and all(v > 0 for v in params) else None
 
 
 # --------------------------------------------------------------------------- the exact sufficient condition
 
 
 def _alpha_of(func: PerformanceFunction, rate: Fraction | None) -> Any:
-    from ..bounds._alpha import alpha_bar, alpha_bar_exponential
+    from ..bounds._alpha import alpha_bar_exponential
 
-    s = func.spec
-    if isinstance(s, ExponentialPerformance):
-        return alpha_bar_exponential(s.rho0, s.rho_inf, s.rate if rate is None else rate)
-    return alpha_bar(s)
+    params = func.spec.parameters()
+    if params is not None:
+        return alpha_bar_exponential(params[0], params[1], params[2] if rate is None else rate)
+    return func.spec.alpha_bar()
 
 
 def sufficient_f1(fy: PerformanceFunction, fz: PerformanceFunction,
@@ -95,18 +100,18 @@ def sufficient_f1(fy: PerformanceFunction, fz: PerformanceFunction,
     from ..design._performance import rho_at_zero_exceeds
 
     rates = rates or {}
-    y = fy.spec
-    if not isinstance(y, ExponentialPerformance) or y.rate <= 0:
+    y = fy.spec.parameters()
+    if y is None or y[2] <= 0:
         return None
-    g = rates.get(fy.path, y.rate)
-    drop = y.rho0 - y.rho_inf
+    g = rates.get(fy.path, y[2])
+    drop = y[0] - y[1]
     if drop <= 0:
         return f"{fy.path}: rho_y is nondecreasing (rho0 <= rho_inf), so d/dt rho_y >= 0 < rho_z"
     speed = g * drop
-    z = fz.spec
-    if isinstance(z, ExponentialPerformance):
-        first = z.rho0 > speed
-        z0 = format_exact(z.rho0)
+    z = fz.spec.parameters()
+    if z is not None:
+        first = z[0] > speed
+        z0 = format_exact(z[0])
     else:
         first = rho_at_zero_exceeds(fz, speed) is True
         z0 = "rho_z(0)"
@@ -143,15 +148,16 @@ def _plan(design: Design) -> _Plan:
             if func.path in seen:
                 continue
             seen.add(func.path)
-            if _variable(func):
-                variables[func.path] = _Var(func.path, which, func.spec)  # type: ignore[arg-type]
+            params = _variable(func)
+            if params is not None:
+                variables[func.path] = _Var(func.path, which, params)  # type: ignore[arg-type]
                 continue
             bar = _alpha_of(func, None)
             if bar.problem is not None or bar.upper_bound is None:
                 raise InputError(f"rho_{which} cannot be used: {bar.problem or 'no certified bound on alpha'}",
                                  func.path)
             fixed_alpha[which].append(bar.upper_bound)
-            kind = "an expression" if not isinstance(func.spec, ExponentialPerformance) else "not of a decreasing form"
+            kind = "an expression" if func.spec.parameters() is None else "not of a decreasing form"
             notes.append(f"{func.path} is {kind}: its rate is kept (alpha_{which} <= {format_exact(bar.upper_bound)})")
     return _Plan(variables, [(fy, fz) for fy, fz, _ in groups.values()], fixed_alpha, notes)
 
@@ -161,9 +167,9 @@ def _rho0_lower(func: PerformanceFunction) -> Fraction | None:
     from ..bounds._interval import arb_to_fraction
     from ..design._performance import _rho0_ball
 
-    s = func.spec
-    if isinstance(s, ExponentialPerformance):
-        return s.rho0
+    params = func.spec.parameters()
+    if params is not None:
+        return params[0]
     ball = _rho0_ball(func, 128)
     if ball is None:
         return None
@@ -181,7 +187,7 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
     alphas: dict[str, list[Any]] = {"y": [], "z": []}
     for path, var in plan.variables.items():
         if var.drop > 0:
-            alphas[var.which].append(g[path] * float(var.drop / var.spec.rho0))
+            alphas[var.which].append(g[path] * float(var.drop / var.rho0))
     for which in ("y", "z"):
         alphas[which] += [float(a) for a in plan.fixed_alpha[which] if a > 0]
     cons: list[Any] = _box(x, p)
@@ -211,18 +217,18 @@ def _f1_constraints(plan: _Plan, g: Mapping[str, Any], m: float) -> list[Any]:
     """``m g_y A / ρ_z(0) <= 1`` and ``m ᾱ_z <= g_y`` for every pair with an exponential ρ_y."""
     cons: list[Any] = []
     for fy, fz in plan.groups:
-        y = fy.spec
-        if not isinstance(y, ExponentialPerformance) or y.rate <= 0 or y.rho0 <= y.rho_inf:
+        y = fy.spec.parameters()
+        if y is None or y[2] <= 0 or y[0] <= y[1]:
             continue
-        gy: Any = g.get(fy.path, float(y.rate))
+        gy: Any = g.get(fy.path, float(y[2]))
         low = _rho0_lower(fz)
         if low is None:
             continue
-        cons.append(gy * (m * float(y.rho0 - y.rho_inf) / float(low)) <= 1)
+        cons.append(gy * (m * float(y[0] - y[1]) / float(low)) <= 1)
         if fz.path in g:
             z = plan.variables[fz.path]
             if z.drop > 0:
-                cons.append(g[fz.path] * (m * float(z.drop / z.spec.rho0)) / gy <= 1)
+                cons.append(g[fz.path] * (m * float(z.drop / z.rho0)) / gy <= 1)
         else:
             bar = _alpha_of(fz, None)
             if bar.upper_bound is not None and bar.upper_bound > 0:
@@ -277,7 +283,7 @@ def _round(design: Design, plan: _Plan, values: dict[str, float], rate_box: dict
             lo, hi = rate_box[plan.variables[path].which]
             rates[path] = min(max(_round_down(v, digits), lo), hi)
         proofs = [sufficient_f1(fy, fz, rates) for fy, fz in plan.groups]
-        needed = [isinstance(fy.spec, ExponentialPerformance) for fy, _ in plan.groups]
+        needed = [fy.spec.parameters() is not None for fy, _ in plan.groups]
         if all(p is not None for p, need in zip(proofs, needed, strict=True) if need):
             new = with_rates(design, rates)
             return RateResult(

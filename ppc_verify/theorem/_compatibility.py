@@ -34,7 +34,6 @@ from ..bounds._balls import arb_to_fraction, fraction_to_arb, working_precision
 from ..design._model import Design
 from ..design._numbers import finite_float, format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes
-from ..design._performance_models import ExponentialPerformance
 from ..report._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
 if TYPE_CHECKING:
@@ -229,20 +228,10 @@ def _exp_sum(c0: Fraction, terms: dict[Fraction, Fraction]) -> _ExpSum | None:
     return _ExpSum(c0, nonzero)
 
 
-def _family(func: PerformanceFunction) -> tuple[Fraction, Fraction, Fraction] | None:
-    """(rho0, rho_inf, rate) of the exponential family, also when written as an expression
-    (read from its text by ``_closed_forms``, no sympy)."""
-    spec = func.spec
-    if isinstance(spec, ExponentialPerformance):
-        return spec.rho0, spec.rho_inf, spec.rate
-    from ..bounds._closed_forms import recognized_exponential
-
-    return recognized_exponential(spec.expr)
-
-
 def exponential_family_sum(fy: PerformanceFunction, fz: PerformanceFunction) -> _ExpSum | None:
-    """``ρ_z + ρ̇_y`` when both are of the exponential family (no sympy needed)."""
-    y, z = _family(fy), _family(fz)
+    """``ρ_z + ρ̇_y`` when both have the exponential closed form (``PerformanceFamily.closed_form``,
+    no sympy needed)."""
+    y, z = fy.spec.closed_form(), fz.spec.closed_form()
     if y is None or z is None:
         return None
     (y0, yi, yr), (z0, zi, zr) = y, z

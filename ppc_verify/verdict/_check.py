@@ -67,7 +67,7 @@ def design_alpha_bars(
     the graphs its switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
     import time
 
-    from ..bounds._alpha import alpha_bar, combine_max
+    from ..bounds._alpha import combine_max
 
     active = reached_graphs(signal or signal_of(design))
     # one budget for the whole design (however many performance functions it has), shared in turn
@@ -78,7 +78,7 @@ def design_alpha_bars(
         for func in distinct_functions(design, which, active):
             share = min(budget_seconds, max(ends - time.monotonic(), MIN_FUNCTION_BUDGET))
             try:
-                bars.append(alpha_bar(func.spec, budget_seconds=share))
+                bars.append(func.spec.alpha_bar(budget_seconds=share))
             except InputError as exc:
                 # re-anchor the parser's message at the function's own JSON path
                 raise InputError(
