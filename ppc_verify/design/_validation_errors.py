@@ -8,6 +8,7 @@ from pydantic import ValidationError
 
 from .._errors import Problem, key_path
 from ._graphs import GRAPH_TAGS
+from ._performance_models import FAMILY_TAGS
 
 __all__ = ["Inconsistent", "validation_problems"]
 
@@ -23,15 +24,29 @@ class Inconsistent(ValueError):
 
 
 _UNION_TAGS = frozenset(
-    {"exponential-family", "expression", "sequence-switching", "schedule-switching",
+    {*FAMILY_TAGS, "sequence-switching", "schedule-switching",
      "list", "file", "given", "sampled", *GRAPH_TAGS}
 )
 _VALIDATOR_PARTS = re.compile(r"(function-\w+|list|tuple|union|nullable|lax-or-strict)\[.*\]|int|str|float|bool")
 
 
+_USER_KEYED = frozenset({("graphs",), ("performance", "edges")})
+"""Locations of the objects whose keys the user chooses (dicts in the schema): the part after
+them is a key, whatever its name (a graph may be called ``list`` or ``G: x``)."""
+
+
 def _is_internal(part: int | str) -> bool:
     """Parts of a pydantic error location that name a union member or validator, not a key."""
     return isinstance(part, str) and (part in _UNION_TAGS or _VALIDATOR_PARTS.fullmatch(part) is not None)
+
+
+def _user_location(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
+    """The parts of a pydantic error location that are keys and indices of the design file."""
+    kept: list[int | str] = []
+    for part in loc:
+        if tuple(kept) in _USER_KEYED or not _is_internal(part):
+            kept.append(part)
+    return tuple(kept)
 
 
 def _format_loc(loc: tuple[int | str, ...]) -> str:
@@ -52,11 +67,9 @@ def validation_problems(error: ValidationError) -> list[Problem]:
         if isinstance(cause, Inconsistent):
             problems.extend(cause.problems)
             continue
-        message = item["msg"]
-        if message.startswith("Value error, "):
-            message = message[len("Value error, "):]
-        loc = tuple(p for p in item["loc"] if not _is_internal(p))
-        path = _format_loc(loc)
+        # a validator's own ValueError is the message (pydantic's "msg" prefixes "Value error, ")
+        message = str(cause) if item["type"] == "value_error" and cause is not None else item["msg"]
+        path = _format_loc(_user_location(item["loc"]))
         if item["type"] == "extra_forbidden":
             message = "unknown key (not in schema_version 1)"
         elif item["type"] == "missing":
