@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._errors import InputError, Problem, key_path, shown_name
-from ._graphs import EdgeFile, edge_array, edge_problems, union_keys
+from ._graphs import EdgeFile, edge_array, edge_problems, pair_key, union_keys
 from ._initial import StateValues, read_state_file, state_from_rows
 from ._limits import MAX_EDGES
 from ._numbers import format_exact
@@ -131,8 +131,7 @@ def _performance_problems(design: Design, all_keys: np.ndarray) -> list[Problem]
         if pair is None or len(pair) != 2:
             problems.append(Problem(path, 'edge keys are written "i-j" with two different agents'))
             continue
-        lo, hi = sorted(pair)
-        code = lo * (design.agents + 1) + hi
+        code = pair_key(pair, design.agents)
         at = int(np.searchsorted(all_keys, code))
         if max(pair) > design.agents or at >= len(all_keys) or all_keys[at] != code:
             problems.append(Problem(path, "this edge is in no graph (a typo?)"))

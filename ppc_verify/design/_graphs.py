@@ -8,15 +8,16 @@ docs/design-format.md, 'Graphs').
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, StrictInt, Tag
+from pydantic import Discriminator, Field, StrictInt, Tag
 
 from .._errors import InputError, Problem, key_path
 from ._datafiles import load_npy, parse_csv_numbers, read_data_file, resolve_data_file
-from ._fields import Exact
+from ._fields import Exact, StrictModel
 from ._limits import MAX_AGENTS, MAX_EDGES
 from ._numbers import format_exact
 
@@ -24,14 +25,11 @@ __all__ = ["GraphSpec", "edge_array", "edge_problems", "first_occurrences", "uni
 
 Nodes = Annotated[StrictInt, Field(ge=1, le=MAX_AGENTS)]
 Edge = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
-_STRICT = ConfigDict(extra="forbid", frozen=True)
 MAX_PROBLEMS = 20
 """Problems listed per graph (the rest are counted)."""
 
 
-class _Form(BaseModel):
-    model_config = _STRICT
-
+class _Form(StrictModel):
     def nodes(self) -> int:
         """The largest node the form uses (nodes are 1 .. nodes())."""
         raise NotImplementedError
@@ -324,6 +322,13 @@ def union_keys(edges: np.ndarray, n: int) -> np.ndarray:
     hi = np.maximum(edges[:, 0], edges[:, 1])
     out: np.ndarray = lo * (n + 1) + hi
     return out
+
+
+def pair_key(pair: Collection[int], n: int) -> int:
+    """The key of :func:`union_keys` for one unordered pair of agents."""
+    lo, hi = sorted(pair)
+    key: int = lo * (n + 1) + hi
+    return key
 
 
 def first_occurrences(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -130,7 +130,7 @@ def edge_function_codes(
     always first; the list holds only functions some edge uses (the default when M = 0)."""
     import numpy as np
 
-    from ._graphs import union_keys
+    from ._graphs import pair_key, union_keys
 
     n = design.agents
     default = PerformanceFunction(getattr(design.performance, which), f"performance.{which}")
@@ -146,8 +146,7 @@ def edge_function_codes(
         if func.key not in funcs:
             funcs[func.key] = len(ordered)
             ordered.append(func)
-        lo, hi = sorted(pair)
-        keys.append(lo * (n + 1) + hi)
+        keys.append(pair_key(pair, n))
         positions.append(funcs[func.key])
     codes = np.zeros(len(edges), dtype=np.intp)
     if keys and len(edges):
