@@ -31,6 +31,7 @@ class Construction:
         self.root_work = 0
 
     def refuse(self, message: str, where: str) -> NoReturn:
+        """Raise the ExpressionError of ``message`` at the position ``where``."""
         self.source.fail(f"{message}{where}")
 
     def checked(self, expr: sympy.Expr, node: ast.AST, where: str | None = None) -> sympy.Expr:

@@ -44,6 +44,7 @@ def short(expr: object, limit: int = 60) -> str:
 
 
 def rational_bits(value: sympy.Rational) -> int:
+    """Bit size of the larger of the numerator and denominator."""
     return max(abs(int(value.p)).bit_length(), int(value.q).bit_length())
 
 
@@ -58,6 +59,7 @@ class ConstantBounds:
         self.exp_limit = limits.max_magnitude_bits * math.log(2) + 1
 
     def is_positive(self, value: sympy.Expr) -> bool | None:
+        """Whether the constant ``value`` is > 0, decided exactly (None: undecided)."""
         if value == 0:
             return False
         try:

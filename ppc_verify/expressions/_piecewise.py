@@ -22,6 +22,7 @@ __all__ = ["build_piecewise"]
 
 
 def build_piecewise(walker: TreeWalker, node: ast.Call, depth: int) -> sympy.Expr:
+    """The sympy ``Piecewise`` of a ``Piecewise(...)`` call, its pairs built by ``walker``."""
     if not node.args:
         walker.source.fail(f"Piecewise() needs at least one pair (expression, condition){walker.source.at(node)}")
     pairs: list[tuple[sympy.Expr, Any]] = []
@@ -62,6 +63,7 @@ def build_piecewise(walker: TreeWalker, node: ast.Call, depth: int) -> sympy.Exp
 
 
 def _condition(walker: TreeWalker, node: ast.expr, depth: int) -> tuple[sympy.Expr, bool]:
+    """The break point ``c`` of ``t < c`` / ``t <= c``, and whether the comparison is strict."""
     walker.count(node, depth)
     shape = (
         isinstance(node, ast.Compare)

@@ -51,6 +51,7 @@ class TreeWalker:
         self.construct = Construction(source, self.bounds, limits)
 
     def count(self, node: ast.AST, depth: int) -> None:
+        """Count one node at ``depth`` against ``max_nodes`` and ``max_depth``."""
         self.nodes += 1
         if self.nodes > self.limits.max_nodes:
             self.source.fail(f"expression has too many parts{self.source.at(node)}: "
@@ -60,6 +61,7 @@ class TreeWalker:
                              f"at most {self.limits.max_depth} levels")
 
     def build(self, node: ast.expr, depth: int, in_piecewise: bool) -> sympy.Expr:
+        """The sympy expression of ``node``, or an ExpressionError naming what is not allowed."""
         self.count(node, depth)
         if isinstance(node, ast.Constant):
             return self.constant(node)
@@ -74,6 +76,7 @@ class TreeWalker:
         self.refuse_construct(node)
 
     def refuse_construct(self, node: ast.AST) -> NoReturn:
+        """Refuse a Python construct outside the grammar, naming it and its position."""
         if isinstance(node, ast.Attribute):
             where = self.source.at_token(node.value, None, ".", node)
             self.source.fail(f"attribute access '.{node.attr}' is not allowed{where}")
