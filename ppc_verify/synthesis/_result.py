@@ -12,8 +12,9 @@ from typing import Any, Literal
 
 from .._errors import InputError
 from ..design._gain_names import GAIN_NAMES
-from ..design._model import Design, Gains
+from ..design._model import Design
 from ..design._numbers import format_exact
+from ..design._settings import Gains
 from ..theorem._conditions import ConditionReport
 from ._certificate import CertificateRecord, Method, Objective, Outcome
 
