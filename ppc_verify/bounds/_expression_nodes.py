@@ -15,11 +15,9 @@ from fractions import Fraction
 import sympy
 
 from .._errors import PPCVerifyError
+from ..expressions._grammar import T
 
 __all__ = ["T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions", "rational_of"]
-
-T = sympy.Symbol("t", real=True, nonnegative=True)
-
 
 def as_expr(value: object) -> sympy.Expr:
     """A sympy object as it is, or an exact number converted; never a string (untrusted text

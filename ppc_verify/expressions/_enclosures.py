@@ -99,7 +99,7 @@ class ConstantBounds:
 
     def _scan(self, e: sympy.Basic) -> Any:
         S = sympy.S
-        if e is T:
+        if e == T:  # equal, not identical: sympy may rebuild the symbol after a cache clear
             return None
         if e is S.ComplexInfinity:
             raise Refusal("division by zero")
