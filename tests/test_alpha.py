@@ -73,18 +73,17 @@ def test_spec_reference_closed_form(rate: Fraction, sup: Fraction) -> None:
     assert bar.compare(F(3, 2)) == (-1 if sup < F(3, 2) else 0) and bar.compare(sup) == 0
 
 
-def test_closed_form_is_fast_and_sympy_free() -> None:
+def test_closed_form_is_sympy_free() -> None:
+    # its speed (microseconds) is measured by benchmarks/bench_funnels.py, not here
     code = (
-        "import sys, time\n"
+        "import sys\n"
         "from fractions import Fraction as F\n"
         "from ppc_verify.bounds._alpha import alpha_bar_exponential\n"
-        "t0 = time.perf_counter()\n"
-        "for _ in range(1000): alpha_bar_exponential(F(5), F(1, 10), F(3, 2))\n"
-        "per_call = (time.perf_counter() - t0) / 1000\n"
+        "bar = alpha_bar_exponential(F(5), F(1, 10), F(3, 2))\n"
         "assert 'sympy' not in sys.modules, 'closed form imported sympy'\n"
-        "print(per_call)\n"
+        "print(bar.sup)\n"
     )
-    assert float(_run_python(code)) < 1e-3  # microseconds in practice (~20 us)
+    assert _run_python(code).strip() == "147/100"
 
 
 def _run_python(code: str) -> str:
@@ -176,10 +175,7 @@ def _gauss_true_sup() -> tuple[mpmath.mpf, mpmath.mpf]:
 
 def test_gaussian_funnel_numeric_route() -> None:
     star, true_sup = _gauss_true_sup()
-    t0 = time.perf_counter()
     bar = alpha_bar_expression(R(49, 10) * sympy.exp(-(t**2)) + R(1, 10))
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 2.0
     assert_tight(bar, true_sup)
     assert bar.sup is None and bar.tail_proven and "branch-and-bound" in bar.method
     assert abs(float(bar.argmax) - float(star)) < 1e-3  # type: ignore[arg-type]
@@ -291,9 +287,7 @@ def test_periodic_funnel_symbolic_over_one_period() -> None:
 
 
 def test_budget_exhaustion_is_an_outcome() -> None:
-    t0 = time.perf_counter()
     bar = alpha_bar_expression(R(49, 10) * sympy.exp(-(t**2)) + R(1, 10), budget_seconds=0.01)
-    assert time.perf_counter() - t0 < 2.0
     assert bar.problem is not None and "time budget" in bar.problem
     assert bar.upper_bound is None
 
