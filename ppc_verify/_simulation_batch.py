@@ -29,8 +29,11 @@ from typing import Any
 
 import numpy as np
 
+from ._batch_compiled import kernel_inputs, run_compiled
 from ._batch_dynamics import VectorLoop
 from ._design import Design
+from ._errors import InputError
+from ._kernels import numba_available
 from ._simulation import (
     _AUTO_LSODA_MAX_STATES,
     DEFAULT_BREACH_MARGIN,
@@ -288,13 +291,17 @@ def _breaches(b: _Batch, loop: VectorLoop, sched: _Schedule, step: Accepted, hit
     s_ev = step.at(hi, hits)
     s_ev[end] = step.y_new[hits][end]
     for c, t, s, limit in zip(rows, t_ev, s_ev, lim, strict=True):
-        g1 = b.single.graphs[sched.names[sched.segment[c]]]
-        yh1, zh1 = b.single.normalized(g1, float(t), s)
-        b.record_graph(g1, int(c), yh1, zh1)
-        where = _locate(b.single, g1, yh1, zh1)
-        where["t_event"] = float(t)
-        message = breach_message(g1.name, float(t), float(limit), where, b.single.d)
-        b.retire(int(c), "funnel-breach", message, float(t), s, where)
+        retire_breach(b, b.single.graphs[sched.names[sched.segment[c]]], int(c), float(t), s, float(limit))
+
+
+def retire_breach(b: _Batch, g1: _GraphSystem, c: int, t: float, s: np.ndarray, limit: float) -> None:
+    """Copy ``c`` left its funnel on graph ``g1`` at ``(t, s)``: its maxima, location and message."""
+    yh1, zh1 = b.single.normalized(g1, t, s)
+    b.record_graph(g1, c, yh1, zh1)
+    where = _locate(b.single, g1, yh1, zh1)
+    where["t_event"] = t
+    message = breach_message(g1.name, t, limit, where, b.single.d)
+    b.retire(c, "funnel-breach", message, t, s, where)
 
 
 _BISECTIONS = 52
@@ -331,7 +338,7 @@ def _result(b: _Batch, c: int, x0: np.ndarray, v0: np.ndarray, design: Design,
 def simulate_batch(
     design: Design, initial_states: Sequence[Any], *, horizon: Any = None, rtol: float | None = None,
     atol: float | None = None, max_steps: int | None = None, wall_time: float | None = None,
-    breach_margin: float = DEFAULT_BREACH_MARGIN,
+    breach_margin: float = DEFAULT_BREACH_MARGIN, compiled: bool | None = None,
 ) -> list[SimulationResult]:
     """Simulate ``initial_states`` (anything `simulate` accepts as ``initial_state``) in one
     vectorized integration; the i-th result is what ``simulate(design, initial_state=s_i)`` gives
@@ -340,7 +347,9 @@ def simulate_batch(
     ``wall_time`` bounds the whole batch; ``max_steps`` each run (a copy that reaches it is
     simulated alone). Designs with more than 200 states per
     copy, or a ``simulation.method`` other than ``auto``/``LSODA``, are simulated one at a time.
-    See docs/falsify.md, 'Batched simulation'."""
+    ``compiled``: integrate with the numba kernel (the ``fast`` extra) when installed and every
+    funnel has a program (None, True), or with the numpy integrator (False); both give the same
+    results within the tolerances. See docs/falsify.md, 'Batched simulation'."""
     settings = resolve_settings(design, horizon=horizon, rtol=rtol, atol=atol, method=None,
                                 max_steps=max_steps, wall_time=wall_time, breach_margin=breach_margin)
     options = {"horizon": horizon, "rtol": rtol, "atol": atol, "max_steps": max_steps,
@@ -354,15 +363,22 @@ def simulate_batch(
             or _segment_estimate(signal, settings[0]) > settings[4]):
         return [simulate(design, initial_state=s, **options) for s in initial_states]
     states = [np.concatenate([x.ravel(), v.ravel()]) for x, v, _ in arrays]
+    if compiled and not numba_available():
+        raise InputError("compiled=True needs numba: pip install 'ppc-verify[fast]'")
     b = _Batch(design, states, settings, breach_margin)
     sched = _Schedule(design, b.horizon_q, b.p)
+    inputs = None if compiled is False else kernel_inputs(b.single)
     try:
         with _single_threaded_blas(), np.errstate(all="ignore"):
-            _run(b, sched, [e for _, _, e in arrays])
+            if inputs is None:
+                _run(b, sched, [e for _, _, e in arrays])
+            else:
+                run_compiled(b, sched, [e for _, _, e in arrays], inputs)
     except _Abort:
         b.hand_over(np.flatnonzero(b.alive))
     segments = int(b.segments.max(initial=0))
-    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies)", b.nfev, 0, 0, b.steps, segments,
+    engine = "numpy" if inputs is None else "compiled"
+    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies, {engine})", b.nfev, 0, 0, b.steps, segments,
                             time.monotonic() - b.started)
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
     for c in map(int, np.flatnonzero(b.alone)):
