@@ -64,7 +64,7 @@ def run_compiled(b: _Batch, sched: _Schedule, exact: list[Any], inputs: KernelIn
     phase = np.zeros(p, dtype=np.int64)
     segment = sched.segment.astype(np.int64)
     st = (b.y, np.zeros_like(b.y), np.zeros(p), np.zeros(p), np.zeros(p), segment, phase,
-          np.zeros((p, 4), dtype=np.int64), b.limits, b.last_y, b.last_z, b.max_y, b.max_z, b.active,
+          np.zeros((p, 5), dtype=np.int64), b.limits, b.last_y, b.last_z, b.max_y, b.max_z, b.active,
           b.segments)
     schedule = (sched.starts, sched.ends, np.array([inputs.graph_of[n] for n in sched.names], dtype=np.int64))
     par = np.array([b.rtol, b.atol, b.limit0, b.single.phi, _S_MAX, float(b.single.chain)])

@@ -19,17 +19,18 @@ chain)``; ``ipar = (d, max_steps, stiff_rejections, stiff_steps)``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any
 
-import numba
 import numpy as np
 from scipy.integrate._ivp.rk import RK45
 
-__all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "NEED_ENTRY", "RETIRED", "RUNNING", "run"]
+from ._batch_kernel_core import dense, errors, jit, rhs, rms_scaled
+from ._batch_rosenbrock import EXPONENT as ROSENBROCK_EXPONENT
+from ._batch_rosenbrock import MAX_FACTOR as ROSENBROCK_MAX_FACTOR
+from ._batch_rosenbrock import dense_coefficients as rodas_dense_coefficients
+from ._batch_rosenbrock import rodas4
 
-F = TypeVar("F", bound=Callable[..., Any])
-_jit: Callable[[F], F] = numba.njit(cache=True, nogil=True, error_model="numpy")
+__all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "NEED_ENTRY", "RETIRED", "RUNNING", "run"]
 
 NEED_ENTRY, CHECKED, RUNNING, DONE, BREACH, CANDIDATE, HANDOVER, RETIRED = range(8)
 """A copy's phase: to enter its segment (Assumption 3 first), to enter it (Assumption 3 decided
@@ -43,176 +44,12 @@ _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_estimator_order + 1)
 _A3_CANDIDATE = 1e-9
+_IMPLICIT_REJECTIONS = 200
+"""Rejected Rosenbrock steps in one segment after which a copy is handed to `simulate`."""
 _BISECTIONS = 52
 
 
-@_jit
-def _column(code: Any, consts: Any, lo: int, hi: int, t: float, stack: Any) -> float:
-    """One performance function at ``t``: the stack program ``code[lo:hi]``."""
-    sp = 0
-    pc = lo
-    while pc < hi:
-        op, a = code[pc, 0], code[pc, 1]
-        if op == 0:
-            stack[sp] = consts[a]
-            sp += 1
-        elif op == 1:
-            stack[sp] = t
-            sp += 1
-        elif op == 2:
-            sp -= 1
-            stack[sp - 1] = stack[sp - 1] + stack[sp]
-        elif op == 3:
-            sp -= 1
-            stack[sp - 1] = stack[sp - 1] * stack[sp]
-        elif op == 4:
-            sp -= 1
-            stack[sp - 1] = np.power(stack[sp - 1], stack[sp])
-        elif op == 5:
-            stack[sp - 1] = 1.0 / stack[sp - 1]
-        elif op == 17:
-            stack[sp] = (consts[a] - consts[a + 1]) * np.exp(-consts[a + 2] * t) + consts[a + 1]
-            sp += 1
-        elif op == 18 or op == 19:
-            if not (t < consts[a] if op == 18 else t <= consts[a]):
-                pc = code[pc, 2]
-                continue
-        elif op == 20:
-            pc = code[pc, 2]
-            continue
-        elif op == 21:
-            stack[sp] = np.nan
-            sp += 1
-        else:
-            stack[sp - 1] = _unary(op, stack[sp - 1])
-        pc += 1
-    return float(stack[0])
-
-
-@_jit
-def _unary(op: int, x: float) -> float:
-    if op == 6:
-        return float(np.sqrt(x))
-    if op == 7:
-        return float(np.exp(x))
-    if op == 8:
-        return float(np.log(x))
-    if op == 9:
-        return float(np.sin(x))
-    if op == 10:
-        return float(np.cos(x))
-    if op == 11:
-        return float(np.tan(x))
-    if op == 12:
-        return float(np.sinh(x))
-    if op == 13:
-        return float(np.cosh(x))
-    if op == 14:
-        return float(np.tanh(x))
-    if op == 15:
-        return float(np.arctan(x))
-    return float(np.abs(x))
-
-
-@_jit
-def _rhos(fun: Any, t: float, rho: Any, stack: Any) -> bool:
-    """Every funnel column at ``t`` into ``rho``; False when one is not a positive finite number."""
-    code, consts, start, _ = fun
-    good = True
-    for k in range(start.size - 1):
-        v = _column(code, consts, start[k], start[k + 1], t, stack)
-        rho[k] = v
-        if not (v > 0.0 and v < np.inf):
-            good = False
-    return good
-
-
-@_jit
-def _force(s: float, s_max: float) -> float:
-    sc = min(max(s, -s_max), s_max)
-    return float(4.0 * np.arctanh(sc) / ((1.0 - sc) * (1.0 + sc)))
-
-
-@_jit
-def _rhs(t: float, y: Any, out: Any, g: int, net: Any, fun: Any, work: Any, par: Any, d: int) -> bool:
-    """``out = [v, −B(F(ŷ) + φ F(ẑ))]`` on graph ``g``; False where it is undefined."""
-    tail, head, code_y, code_z, gptr, gedge = net
-    rho, stack, count = work
-    count[0] += 1
-    if not _rhos(fun, t, rho, stack):
-        return False
-    ky = fun[3]
-    phi, s_max, chain = par[3], par[4], par[5] != 0.0
-    nd = y.size // 2
-    for a in range(nd):
-        out[a] = y[nd + a]
-        out[nd + a] = 0.0
-    for q in range(gptr[g], gptr[g + 1]):
-        e = gedge[q]
-        i, j = tail[e] * d, head[e] * d
-        py, pz = rho[code_y[e]], rho[ky + code_z[e]]
-        for k in range(d):
-            fy = _force((y[i + k] - y[j + k]) / py, s_max)
-            fz = _force((y[nd + i + k] - y[nd + j + k]) / pz, s_max)
-            if chain:
-                fy /= py
-                fz /= pz
-            f = fy + phi * fz
-            out[nd + i + k] -= f
-            out[nd + j + k] += f
-    for a in range(2 * nd):
-        if not np.isfinite(out[a]):
-            return False
-    return True
-
-
-@_jit
-def _errors(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, d: int, sy: Any, sz: Any) -> float:
-    """Signed ŷ, ẑ of ``g``'s edges (rows in graph order) into ``sy``, ``sz``; returns their
-    largest magnitude (inf when one is NaN), or −1 when a funnel is not positive there."""
-    tail, head, code_y, code_z, gptr, gedge = net
-    rho, stack = work[0], work[1]
-    if not _rhos(fun, t, rho, stack):
-        return -1.0
-    ky = fun[3]
-    nd = y.size // 2
-    worst = 0.0
-    for q in range(gptr[g], gptr[g + 1]):
-        e, r = gedge[q], q - gptr[g]
-        i, j = tail[e] * d, head[e] * d
-        py, pz = rho[code_y[e]], rho[ky + code_z[e]]
-        for k in range(d):
-            a = (y[i + k] - y[j + k]) / py
-            b = (y[nd + i + k] - y[nd + j + k]) / pz
-            sy[r, k], sz[r, k] = a, b
-            if abs(a) <= np.inf and abs(b) <= np.inf:
-                worst = max(worst, abs(a), abs(b))
-            else:
-                worst = np.inf
-    return worst
-
-
-@_jit
-def _dense(y0: Any, h: float, q: Any, tau: float, out: Any) -> None:
-    """The step's quartic dense output at the fraction ``tau`` (scipy's ``RkDenseOutput``)."""
-    p1 = tau
-    p2 = p1 * tau
-    p3 = p2 * tau
-    p4 = p3 * tau
-    for i in range(y0.size):
-        out[i] = y0[i] + h * (q[i, 0] * p1 + q[i, 1] * p2 + q[i, 2] * p3 + q[i, 3] * p4)
-
-
-@_jit
-def _rms_scaled(a: Any, b: Any, scale: Any) -> float:
-    total = 0.0
-    for i in range(a.size):
-        v = (a[i] - b[i]) / scale[i]
-        total += v * v
-    return float(np.sqrt(total / a.size))
-
-
-@_jit
+@jit
 def _initial_step(t0: float, y0: Any, f0: Any, t_end: float, g: int, net: Any, fun: Any, work: Any,
                   par: Any, d: int, buf: Any) -> float:
     """scipy's ``select_initial_step`` for one copy (``buf``: (4, n) scratch)."""
@@ -221,21 +58,21 @@ def _initial_step(t0: float, y0: Any, f0: Any, t_end: float, g: int, net: Any, f
     for i in range(y0.size):
         scale[i] = atol + abs(y0[i]) * rtol
         zero[i] = 0.0
-    d0, d1 = _rms_scaled(y0, zero, scale), _rms_scaled(f0, zero, scale)
+    d0, d1 = rms_scaled(y0, zero, scale), rms_scaled(f0, zero, scale)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
     h0 = min(h0, t_end - t0)
     for i in range(y0.size):
         y1[i] = y0[i] + h0 * f0[i]
-    if not _rhs(t0 + h0, y1, f1, g, net, fun, work, par, d):
+    if not rhs(t0 + h0, y1, f1, g, net, fun, work, par, d):
         for i in range(y0.size):
             f1[i] = 0.0  # the numpy path's NaN row, through nan_to_num
-    d2 = _rms_scaled(f1, f0, scale) / h0
+    d2 = rms_scaled(f1, f0, scale) / h0
     big = max(d1, d2)
     h1 = max(1e-6, h0 * 1e-3) if big <= 1e-15 else (0.01 / big) ** (-_EXPONENT)
     return float(min(min(100 * h0, h1), t_end - t0))
 
 
-@_jit
+@jit
 def _attempt(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: Any, fun: Any,
              work: Any, par: Any, d: int, kk: Any, y_new: Any, tmp: Any) -> bool:
     """One Dormand–Prince stage sequence of size ``h`` from ``(t, y0)`` (``f0`` its derivative):
@@ -251,19 +88,19 @@ def _attempt(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: An
             for j in range(s):
                 acc += _A[s, j] * kk[j, i]
             tmp[i] = y0[i] + acc * h
-        if not _rhs(t + _C[s] * h, tmp, kk[s], g, net, fun, work, par, d):
+        if not rhs(t + _C[s] * h, tmp, kk[s], g, net, fun, work, par, d):
             good = False
     for i in range(n):
         acc = 0.0
         for j in range(6):
             acc += _B[j] * kk[j, i]
         y_new[i] = y0[i] + h * acc
-    if not _rhs(t_new, y_new, kk[6], g, net, fun, work, par, d):
+    if not rhs(t_new, y_new, kk[6], g, net, fun, work, par, d):
         good = False
     return good
 
 
-@_jit
+@jit
 def _judge(y0: Any, y_new: Any, kk: Any, h: float, par: Any) -> tuple[float, float]:
     """The step's error norm (scipy's) and Hairer's stiffness estimate ``|λ|``."""
     rtol, atol = par[0], par[1]
@@ -284,7 +121,7 @@ def _judge(y0: Any, y_new: Any, kk: Any, h: float, par: Any) -> tuple[float, flo
     return float(np.sqrt(total / n)), float(np.sqrt(num / den))
 
 
-@_jit
+@jit
 def _peak(a: float, b: float, c: float, limit: float) -> float:
     """`ppc_verify._simulation.step_peak` of one entry (start, middle, end)."""
     c2 = 2.0 * (c - 2.0 * b + a)
@@ -299,7 +136,7 @@ def _peak(a: float, b: float, c: float, limit: float) -> float:
     return peak
 
 
-@_jit
+@jit
 def _record(c: int, g: int, net: Any, st: Any, sy: Any, sz: Any, upto: int, limit: float, d: int) -> None:
     """Raise copy ``c``'s per-edge maxima from the samples ``0..upto`` of one step (``upto`` 8:
     the whole step, with the parabola peak of each quarter step; else only the samples' values)."""
@@ -320,7 +157,7 @@ def _record(c: int, g: int, net: Any, st: Any, sy: Any, sz: Any, upto: int, limi
         max_z[c, e] = max(max_z[c, e], best_z)
 
 
-@_jit
+@jit
 def _events(c: int, t0: float, h: float, t_new: float, y0: Any, y_new: Any, g: int, net: Any,
             fun: Any, work: Any, st: Any, scr: Any, d: int) -> int:
     """Check one accepted step of copy ``c``: samples at the eighths of the step, maxima, and a
@@ -337,8 +174,8 @@ def _events(c: int, t0: float, h: float, t_new: float, y0: Any, y_new: Any, g: i
     for i in range(1, 9):
         tau = i / 8.0
         if i < 8:
-            _dense(y0, h, q, tau, ys)
-        w = _errors(t0 + tau * h, ys if i < 8 else y_new, g, net, fun, work, d, sy[i], sz[i])
+            dense(y0, h, q, tau, ys)
+        w = errors(t0 + tau * h, ys if i < 8 else y_new, g, net, fun, work, d, sy[i], sz[i])
         if w < 0.0:
             return HANDOVER
         if not w < limit:
@@ -355,8 +192,8 @@ def _events(c: int, t0: float, h: float, t_new: float, y0: Any, y_new: Any, g: i
     hi = (first + 1) / 8.0
     for _ in range(_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        _dense(y0, h, q, mid, ys)
-        w = _errors(t0 + mid * h, ys, g, net, fun, work, d, sy[0], sz[0])
+        dense(y0, h, q, mid, ys)
+        w = errors(t0 + mid * h, ys, g, net, fun, work, d, sy[0], sz[0])
         if w < 0.0:
             return HANDOVER
         if not w < limit:
@@ -369,12 +206,12 @@ def _events(c: int, t0: float, h: float, t_new: float, y0: Any, y_new: Any, g: i
         y[c, :] = y_new
     else:
         t[c] = t0 + hi * h
-        _dense(y0, h, q, hi, ys)
+        dense(y0, h, q, hi, ys)
         y[c, :] = ys
     return BREACH
 
 
-@_jit
+@jit
 def _dense_coefficients(kk: Any, q: Any) -> None:
     for i in range(q.shape[0]):
         for j in range(4):
@@ -384,11 +221,26 @@ def _dense_coefficients(kk: Any, q: Any) -> None:
             q[i, j] = acc
 
 
-@_jit
+@jit
+def _try(c: int, tc: float, h: float, t_new: float, g: int, net: Any, fun: Any, work: Any, st: Any,
+         scr: Any, par: Any, d: int) -> tuple[bool, float, float, float, float]:
+    """One step of copy ``c`` by its current method: (defined, error norm, |λ|, step exponent,
+    largest step factor)."""
+    y, f, flags = st[0], st[1], st[7]
+    kk, y_new, tmp = scr[0], scr[1], scr[2]
+    if flags[c, 4] == 0:
+        good = _attempt(y[c], f[c], tc, h, t_new, g, net, fun, work, par, d, kk, y_new, tmp)
+        norm, lam = _judge(y[c], y_new, kk, h, par)
+        return good, norm, lam, _EXPONENT, 10.0
+    good, norm = rodas4(y[c], f[c], tc, h, t_new, g, net, fun, work, par, d, kk, y_new, tmp, scr[8])
+    return good, norm, 0.0, ROSENBROCK_EXPONENT, ROSENBROCK_MAX_FACTOR
+
+
+@jit
 def _step(c: int, g: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, par: Any, ipar: Any) -> int:
     """One attempt of copy ``c`` (scipy's controller); returns the copy's phase after it."""
     y, f, t, hs, t_end, flags = st[0], st[1], st[2], st[3], st[4], st[7]
-    kk, y_new, tmp, q = scr[0], scr[1], scr[2], scr[3]
+    kk, y_new, q = scr[0], scr[1], scr[3]
     d = ipar[0]
     tc, te = t[c], t_end[c]
     min_step = 10.0 * abs(np.nextafter(tc, np.inf) - tc)
@@ -397,11 +249,9 @@ def _step(c: int, g: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, par:
     if ends:
         h = te - tc
     t_new = te if ends else tc + h
-    y0 = y[c]
-    good = _attempt(y0, f[c], tc, h, t_new, g, net, fun, work, par, d, kk, y_new, tmp)
-    norm, lam = _judge(y0, y_new, kk, h, par)
-    power = 0.9 * norm ** _EXPONENT
-    grow = 10.0 if norm == 0.0 else min(10.0, power)
+    good, norm, lam, exponent, max_factor = _try(c, tc, h, t_new, g, net, fun, work, st, scr, par, d)
+    power = 0.9 * norm ** exponent
+    grow = max_factor if norm == 0.0 else min(max_factor, power)
     ok = norm < 1.0 and good
     if flags[c, 0] != 0:
         grow = min(1.0, grow)
@@ -416,8 +266,11 @@ def _step(c: int, g: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, par:
     if h * lam > 3.25:
         flags[c, 2] += 1
     flags[c, 3] += 1
-    _dense_coefficients(kk, q)
-    phase = _events(c, tc, h, t_new, y0, y_new, g, net, fun, work, st, scr, d)
+    if flags[c, 4] == 0:
+        _dense_coefficients(kk, q)
+    else:
+        rodas_dense_coefficients(y[c], y_new, kk, h, q)
+    phase = _events(c, tc, h, t_new, y[c], y_new, g, net, fun, work, st, scr, d)
     if phase != RUNNING:
         return phase
     t[c] = t_new
@@ -426,7 +279,7 @@ def _step(c: int, g: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, par:
     return RUNNING
 
 
-@_jit
+@jit
 def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any, par: Any, d: int) -> int:
     """Copy ``c`` at the start of its segment: Assumption 3 candidates go back to the caller;
     else the entry values are recorded, the threshold set and the integration restarted."""
@@ -436,7 +289,7 @@ def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
     k = seg[c]
     g = graph[k]
     t[c] = starts[k]
-    w = _errors(t[c], y[c], g, net, fun, work, d, sy[0], sz[0])
+    w = errors(t[c], y[c], g, net, fun, work, d, sy[0], sz[0])
     if w < 0.0:
         return HANDOVER
     if phase[c] == NEED_ENTRY and not w < 1.0 - _A3_CANDIDATE:
@@ -451,9 +304,9 @@ def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
     _record(c, g, net, st, sy, sz, 0, 1.0, d)
     st[8][c] = max(par[2], 0.5 * (1.0 + w))
     t_end[c] = ends[k]
-    if not _rhs(t[c], y[c], f[c], g, net, fun, work, par, d):
+    if not rhs(t[c], y[c], f[c], g, net, fun, work, par, d):
         return HANDOVER
-    flags[c, 0] = flags[c, 1] = flags[c, 2] = 0
+    flags[c, 0] = flags[c, 1] = flags[c, 2] = flags[c, 4] = 0
     if hs[c] == 0.0:
         hs[c] = _initial_step(t[c], y[c], f[c], t_end[c], g, net, fun, work, par, d, scr[5])
     else:
@@ -461,7 +314,7 @@ def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
     return RUNNING
 
 
-@_jit
+@jit
 def _advance(c: int, budget: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
              par: Any, ipar: Any) -> int:
     """Copy ``c`` until it finishes, needs the caller, or ``budget`` attempts are spent; returns
@@ -479,9 +332,12 @@ def _advance(c: int, budget: int, net: Any, fun: Any, work: Any, st: Any, scr: A
         used += 1
         if phase[c] != RUNNING:
             return used
-        if flags[c, 3] >= max_steps or flags[c, 1] >= stiff_rejections or flags[c, 2] >= stiff_steps:
+        if flags[c, 3] >= max_steps or (flags[c, 4] == 1 and flags[c, 1] >= _IMPLICIT_REJECTIONS):
             phase[c] = HANDOVER
             return used
+        if flags[c, 4] == 0 and (flags[c, 1] >= stiff_rejections or flags[c, 2] >= stiff_steps):
+            flags[c, 4] = 1  # stiff: RODAS4 for the rest of the segment
+            flags[c, 1] = 0
         if t[c] >= t_end[c]:
             seg[c] += 1
             if seg[c] >= graph.size:
@@ -491,14 +347,15 @@ def _advance(c: int, budget: int, net: Any, fun: Any, work: Any, st: Any, scr: A
     return used
 
 
-@_jit
+@jit
 def run(budget: int, net: Any, fun: Any, st: Any, sched: Any, par: Any, ipar: Any, count: Any) -> int:
     """Advance every pending copy (phase NEED_ENTRY, CHECKED or RUNNING), in order, until each
     finishes or needs the caller, or ``budget`` step attempts are spent; returns the attempts
 (``count[0]`` counts the right-hand sides evaluated).
 
     ``st = (y (P, n), f (P, n), t, h (0: choose the first step), t_end, segment, phase,
-    flags (P, 4): rejected, rejections and stiff steps in the segment, accepted steps,
+    flags (P, 5): rejected, rejections and stiff steps in the segment, accepted steps, method
+    (0 Dormand–Prince, 1 RODAS4),
     limit, last_y, last_z (P, M, d), max_y, max_z (P, M), active (P, M), segments)``."""
     y, phase = st[0], st[6]
     n = y.shape[1]
@@ -506,7 +363,8 @@ def run(budget: int, net: Any, fun: Any, st: Any, sched: Any, par: Any, ipar: An
     code = fun[0]
     work = (np.empty(max(fun[2].size - 1, 1)), np.empty(code.shape[0] + 1), count)
     scr = (np.empty((7, n)), np.empty(n), np.empty(n), np.empty((n, 4)), np.empty(n), np.empty((4, n)),
-           np.zeros((9, max(m, 1), d)), np.zeros((9, max(m, 1), d)))
+           np.zeros((9, max(m, 1), d)), np.zeros((9, max(m, 1), d)),
+           (np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty(n)))
     used = 0
     for c in range(y.shape[0]):
         if phase[c] <= RUNNING and used < budget:

@@ -1,0 +1,202 @@
+"""The compiled batch integrator's stiff method (numba): the Rosenbrock method RODAS4 of Hairer
+and Wanner (order 4, embedded order 3, L-stable, stiffly accurate; the coefficients of their
+``rodas.f``) with the closed loop's analytic Jacobian, ``∂f/∂t`` by a forward difference and a
+dense LU factorization per step; its dense output is the method's own of order 3.
+
+A copy whose explicit steps turn stiff (its funnel boundary near, where the artanh transform
+steepens) goes on with this method for the rest of its dwell segment instead of being
+re-simulated alone. The dense output is written as the explicit method's quartic coefficients, so
+the breach search and the maxima are shared. See docs/falsify.md, 'Compiled batch integrator'.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ._batch_kernel_core import jit, rhos, rhs
+
+__all__ = ["EXPONENT", "MAX_FACTOR", "dense_coefficients", "jacobian", "rodas4"]
+
+_GAMMA = 0.25
+_C = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
+_D = np.array([0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0])
+_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.1544000000000000e+01, 0.0, 0.0, 0.0, 0.0],
+    [0.9466785280815826e+00, 0.2557011698983284e+00, 0.0, 0.0, 0.0],
+    [0.3314825187068521e+01, 0.2896124015972201e+01, 0.9986419139977817e+00, 0.0, 0.0],
+    [0.1221224509226641e+01, 0.6019134481288629e+01, 0.1253708332932087e+02, -0.6878860361058950e+00, 0.0],
+])
+_GC = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [-0.5668800000000000e+01, 0.0, 0.0, 0.0, 0.0],
+    [-0.2430093356833875e+01, -0.2063599157091915e+00, 0.0, 0.0, 0.0],
+    [-0.1073529058151375e+00, -0.9594562251023355e+01, -0.2047028614809616e+02, 0.0, 0.0],
+    [0.7496443313967647e+01, -0.1024680431464352e+02, -0.3399990352819905e+02, 0.1170890893206160e+02, 0.0],
+    [0.8083246795921522e+01, -0.7981132988064893e+01, -0.3152159432874371e+02, 0.1631930543123136e+02,
+     -0.6058818238834054e+01],
+])
+"""Rows i: the coefficients ``c_ij`` of stage i + 1 (the sixth row is the error stage)."""
+_DENSE = np.array([
+    [0.1012623508344586e+02, -0.7487995877610167e+01, -0.3480091861555747e+02, -0.7992771707568823e+01,
+     0.1025137723295662e+01],
+    [-0.6762803392801253e+00, 0.6087714651680015e+01, 0.1643084320892478e+02, 0.2476722511418386e+02,
+     -0.6594389125716872e+01],
+])
+EXPONENT = -0.25
+"""Step-size exponent: the error estimate is of order 3."""
+MAX_FACTOR = 5.0
+_SLOPE_MAX = 1.0 - 1e-8
+"""Saturation of ``ŝ`` in the Jacobian (as `pv.simulate`'s implicit methods)."""
+_DELTA = math.sqrt(np.finfo(float).eps)
+
+
+@jit
+def _slope(s: float) -> float:
+    """``d/dŝ [J(ŝ) ε(ŝ)] = 4 (1 + 2 ŝ artanh ŝ) / (1 − ŝ²)²``, saturated."""
+    sc = min(max(s, -_SLOPE_MAX), _SLOPE_MAX)
+    om = (1.0 - sc) * (1.0 + sc)
+    return float(4.0 * (1.0 + sc * 2.0 * np.arctanh(sc)) / (om * om))
+
+
+@jit
+def _weight(w: float) -> float:
+    return 0.0 if np.isnan(w) else min(w, 1e200)
+
+
+@jit
+def jacobian(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, par: Any, d: int, jac: Any) -> bool:
+    """``∂f/∂y = [[0, I], [−L_y, −φ L_z]]`` (edge-weighted Laplacians) into ``jac``."""
+    tail, head, code_y, code_z, gptr, gedge = net
+    rho, stack = work[0], work[1]
+    if not rhos(fun, t, rho, stack):
+        return False
+    ky, phi, chain = fun[3], par[3], par[5] != 0.0
+    nd = y.size // 2
+    jac[:, :] = 0.0
+    for a in range(nd):
+        jac[a, nd + a] = 1.0
+    for q in range(gptr[g], gptr[g + 1]):
+        e = gedge[q]
+        i, j = tail[e] * d, head[e] * d
+        py, pz = rho[code_y[e]], rho[ky + code_z[e]]
+        for k in range(d):
+            wy = _slope((y[i + k] - y[j + k]) / py) / py
+            wz = phi * _slope((y[nd + i + k] - y[nd + j + k]) / pz) / pz
+            if chain:
+                wy /= py
+                wz /= pz
+            wy, wz = _weight(wy), _weight(wz)
+            for col, w in ((i + k, wy), (j + k, -wy), (nd + i + k, wz), (nd + j + k, -wz)):
+                jac[nd + i + k, col] -= w
+                jac[nd + j + k, col] += w
+    return True
+
+
+@jit
+def _lu(a: Any, piv: Any) -> bool:
+    """LU factorization with partial pivoting in place; False when singular."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > abs(a[p, k]):
+                p = i
+        piv[k] = p
+        if not (a[p, k] != 0.0 and np.isfinite(a[p, k])):
+            return False
+        if p != k:
+            for j in range(n):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+        for i in range(k + 1, n):
+            a[i, k] /= a[k, k]
+            for j in range(k + 1, n):
+                a[i, j] -= a[i, k] * a[k, j]
+    return True
+
+
+@jit
+def _solve(a: Any, piv: Any, b: Any) -> None:
+    """``b ← A⁻¹ b`` from `_lu`'s factors."""
+    n = a.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for i in range(n):
+        for j in range(i):
+            b[i] -= a[i, j] * b[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            b[i] -= a[i, j] * b[j]
+        b[i] /= a[i, i]
+
+
+@jit
+def rodas4(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: Any, fun: Any,
+           work: Any, par: Any, d: int, kk: Any, y_new: Any, tmp: Any, lin: Any) -> tuple[bool, float]:
+    """One RODAS4 step of size ``h`` from ``(t, y0)``: the stages into ``kk[0:5]``, ``∂f/∂t``
+    into ``kk[5]``, the new state into ``y_new`` and its derivative into ``kk[6]``; returns
+    (defined, scipy-style error norm of the step)."""
+    jac, w, piv, rhs_buf = lin
+    n = y0.size
+    dt = _DELTA * max(1.0, abs(t))
+    if not (rhs(t + dt, y0, kk[5], g, net, fun, work, par, d) and jacobian(t, y0, g, net, fun, work, par, d, jac)):
+        return False, np.nan
+    for i in range(n):
+        kk[5, i] = (kk[5, i] - f0[i]) / dt
+        for j in range(n):
+            w[i, j] = (1.0 / (_GAMMA * h) if i == j else 0.0) - jac[i, j]
+    if not _lu(w, piv):
+        return False, np.nan
+    for s in range(6):
+        if s == 0:
+            for i in range(n):
+                rhs_buf[i] = f0[i]
+        elif s < 5:
+            for i in range(n):
+                acc = 0.0
+                for j in range(s):
+                    acc += _A[s, j] * kk[j, i]
+                tmp[i] = y0[i] + acc
+            if not rhs(t_new if s == 4 else t + _C[s] * h, tmp, rhs_buf, g, net, fun, work, par, d):
+                return False, np.nan
+        else:
+            for i in range(n):
+                tmp[i] += kk[4, i]  # the stiffly accurate stage: y0 + Σ a_5j k_j + k_5
+            if not rhs(t_new, tmp, rhs_buf, g, net, fun, work, par, d):
+                return False, np.nan
+        dt_coef = _D[s] if s < 4 else 0.0
+        row = s if s < 5 else 6  # the error stage goes to kk[6] (its state's derivative is recomputed)
+        for i in range(n):
+            acc = 0.0
+            for j in range(min(s, 5)):
+                acc += _GC[s, j] * kk[j, i]
+            kk[row, i] = rhs_buf[i] + h * dt_coef * kk[5, i] + acc / h
+        _solve(w, piv, kk[row])
+    total = 0.0
+    for i in range(n):
+        y_new[i] = tmp[i] + kk[6, i]
+        v = kk[6, i] / (par[1] + max(abs(y0[i]), abs(y_new[i])) * par[0])
+        total += v * v
+    if not rhs(t_new, y_new, kk[6], g, net, fun, work, par, d):
+        return False, np.nan
+    return True, float(np.sqrt(total / n))
+
+
+@jit
+def dense_coefficients(y0: Any, y1: Any, kk: Any, h: float, q: Any) -> None:
+    """RODAS4's dense output ``y0 (1 − τ) + τ (y1 + (1 − τ)(c3 + τ c4))`` as
+    ``y0 + h Σ_j q[:, j] τ^(j+1)``."""
+    for i in range(y0.size):
+        c3 = c4 = 0.0
+        for j in range(5):
+            c3 += _DENSE[0, j] * kk[j, i]
+            c4 += _DENSE[1, j] * kk[j, i]
+        q[i, 0] = (y1[i] - y0[i] + c3) / h
+        q[i, 1] = (c4 - c3) / h
+        q[i, 2] = -c4 / h
+        q[i, 3] = 0.0
