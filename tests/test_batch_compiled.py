@@ -1,0 +1,145 @@
+"""The compiled batch integrator: its results equal `simulate` one by one (as the numpy path's
+do), stiff copies stay in the kernel, the funnel programs equal sympy's numpy code, the kernel's
+Jacobian equals the model's."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from scipy.stats import qmc
+
+import ppc_verify as pv
+from ppc_verify import _batch_compiled, _batch_kernel_core, _batch_rosenbrock, _simulation_batch
+from ppc_verify._design import design_from_data
+from ppc_verify._expressions import T, parse_expression
+from ppc_verify._funnel_program import compile_functions
+from ppc_verify._search_space import SearchSpace
+from ppc_verify._simulation import _lambdify, _Model, sample_initial_states
+
+from .test_simulation_batch import Y_BREACH, Z_BREACH, assert_same
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
+
+
+def _data() -> dict[str, object]:
+    data: dict[str, object] = json.loads(EXAMPLE.read_text(encoding="utf-8"))
+    return data
+
+
+def _search_states(design: pv.Design, count: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The falsifier's start population: mostly breaches that turn stiff near the boundary."""
+    space = SearchSpace(design)
+    points = 2.0 * qmc.Halton(d=space.dimension, scramble=True, rng=0).random(count) - 1.0
+    return space.states(points)
+
+
+@pytest.mark.parametrize("compiled", [None, False])
+def test_both_paths_equal_one_by_one_with_stiff_breaches(compiled: bool | None) -> None:
+    design = pv.load_design(EXAMPLE)
+    starts = [Y_BREACH, Z_BREACH, *_search_states(design, 16), *sample_initial_states(design, 4, 3)]
+    batch = pv.simulate_batch(design, starts, compiled=compiled)
+    alone = [pv.simulate(design, initial_state=s) for s in starts]
+    assert sum(a.status == "funnel-breach" for a in alone) >= 6
+    for b, a in zip(batch, alone, strict=True):
+        assert_same(b, a)
+    methods = {b.stats.method for b in batch}
+    engine = "compiled" if compiled is None else "numpy"
+    assert any(engine in m for m in methods)
+    # the numpy path hands the stiff breaches to simulate (LSODA); the kernel finishes them with
+    # RODAS4, none alone
+    alone_runs = sum(b.stats.method == "LSODA" for b in batch)
+    assert alone_runs == 0 if compiled is None else alone_runs >= 4
+
+
+def test_chain_rule_two_dimensions_and_per_edge_funnels() -> None:
+    data = _data()
+    data["dimension"] = 2
+    data["jacobian"] = "chain-rule"
+    data["performance"]["edges"] = {  # type: ignore[index]
+        "2-3": {"y": {"family": "exponential", "rho0": 6, "rho_inf": "1/5", "rate": 1}},
+        "1-5": {"z": {"expr": "Piecewise((5, t < 0.35), (4 + exp(-t), True))"}}}
+    data.pop("initial_state")
+    design = design_from_data(data)
+    starts = [*sample_initial_states(design, 6, 5), *_search_states(design, 6)]
+    batch = pv.simulate_batch(design, starts)
+    assert all("compiled" in b.stats.method for b in batch if b.stats.method.startswith("DOP5"))
+    for b, s in zip(batch, starts, strict=True):
+        assert_same(b, pv.simulate(design, initial_state=s))
+
+
+def test_without_numba_the_numpy_path_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    design = pv.load_design(EXAMPLE)
+    starts = sample_initial_states(design, 3, 2)
+    compiled = pv.simulate_batch(design, starts)
+    monkeypatch.setattr(_batch_compiled, "numba_available", lambda: False)
+    fallback = pv.simulate_batch(design, starts)
+    assert all("numpy" in r.stats.method for r in fallback if r.stats.method.startswith("DOP5"))
+    for c, f in zip(compiled, fallback, strict=True):
+        assert_same(c, f)
+    monkeypatch.setattr(_simulation_batch, "numba_available", lambda: False)
+    with pytest.raises(pv.InputError, match="numba"):
+        pv.simulate_batch(design, starts, compiled=True)
+
+
+EXPRESSIONS = [
+    "(5 - 0.1)*exp(-0.8*t) + 0.1",
+    "Piecewise((3 - t, t < 1), (2, True))",
+    "Piecewise((4, t <= 0.5), (3 + sin(t), t < 2), (1 + exp(-t), True))",
+    "sqrt(t + 1)/(t + 2)**2 + 1",
+    "2**(-t) + atan(t) + 1/sqrt(t + 4)",
+    "cosh(t)/sinh(t + 1) + tanh(3*t) + log(t + 2)",
+    "E**(-t/3) + pi/10 + cos(t)**2 + tan(t/4)",
+    "tan(t + pi/2) + 5",
+    "1 - t",
+]
+
+
+def test_funnel_programs_equal_sympys_numpy_code() -> None:
+    times = np.linspace(0.0, 6.0, 241)
+    for text in EXPRESSIONS:
+        func = SimpleNamespace(spec=SimpleNamespace(expr=text), path="p",
+                               sympy_expr=lambda text=text: parse_expression(text))
+        program = compile_functions([func])  # type: ignore[list-item]
+        assert program is not None, text
+        stack = np.empty(len(program.code) + 1)
+        got = np.array([_batch_kernel_core._column(program.code, program.consts, 0, len(program.code), t, stack)
+                        for t in times])
+        with np.errstate(all="ignore"):
+            want = np.array([float(_lambdify(func)(t)) for t in times])  # type: ignore[arg-type]
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15, err_msg=text)
+
+
+def test_a_node_without_an_opcode_has_no_program() -> None:
+    import sympy
+
+    func = SimpleNamespace(spec=SimpleNamespace(expr="x"), path="p", sympy_expr=lambda: sympy.besselj(0, T) + 2)
+    assert compile_functions([func]) is None  # type: ignore[list-item]
+
+
+def test_the_kernels_jacobian_is_the_models() -> None:
+    data = _data()
+    data["dimension"] = 2
+    data["jacobian"] = "chain-rule"
+    data.pop("initial_state")
+    design = design_from_data(data)
+    model = _Model(design)
+    inputs = _batch_compiled.kernel_inputs(model)
+    assert inputs is not None
+    x, v = sample_initial_states(design, 1, 7)[0]
+    y = np.concatenate([np.ravel(x), np.ravel(v)])
+    par = np.array([1e-8, 1e-10, 1 - 1e-6, model.phi, 1 - 1e-13, 1.0])
+    work = (np.empty(8), np.empty(len(inputs.fun[0]) + 1), np.zeros(1, dtype=np.int64))
+    for k, g in enumerate(model.graphs.values()):
+        jac = np.empty((y.size, y.size))
+        assert _batch_rosenbrock.jacobian(0.3, y, k, inputs.net, inputs.fun, work, par, 2, jac)
+        np.testing.assert_allclose(jac, model.jacobian(g, 0.3, y).toarray(), rtol=1e-14, atol=1e-14)
+        out = np.empty(y.size)
+        assert _batch_kernel_core.rhs(0.3, y, out, k, inputs.net, inputs.fun, work, par, 2)
+        np.testing.assert_allclose(out, model.rhs(g, 0.3, y), rtol=1e-13, atol=1e-13)
+    assert math.isfinite(float(jac.sum()))
