@@ -1,7 +1,7 @@
 """Falsification throughput: simulations per second on the paper's example (5 agents, 5 s),
 batched (`simulate_batch`) against one `simulate` at a time, side by side in one run.
 
-Run: ``python benchmarks/bench_falsify.py [--states 64] [--repeat 3] [--workers 2] [--json]``.
+Run: ``python benchmarks/bench_falsify.py [--states 64] [--repeat 3] [--workers 2] [--cold] [--json]``.
 
 Two workloads of ``--states`` initial states each:
 
@@ -10,9 +10,13 @@ Two workloads of ``--states`` initial states each:
 - ``sampled``: the validation sampler's states (``|ŝ| < 0.9`` on the first graph) — most runs
   cover the whole 5 s horizon.
 
-For each: one `simulate` at a time; `simulate_batch` in units of 16, 64 (when fewer than the
-states) and all states in this process; and the falsifier's path (its default units through a
-process pool of ``--workers``).
+For each: one `simulate` at a time; `simulate_batch` (the compiled kernel when numba is
+installed) in units of 16, 64 (when fewer than the states) and all states in this process; the
+numpy path (``compiled=False``) in units of all states; and the falsifier's path (its default
+units through a process pool of ``--workers``).
+The first compiled call of the process (numba compiling the kernel, or loading it from its disk
+cache) is timed apart and not part of any rate; ``--cold`` points numba at an empty cache
+directory first, so that it measures the compilation.
 Every mode runs ``--repeat`` times, the modes interleaved round by round (so a change of the
 machine's load hits all of them alike), and the table shows each mode's median. Every batched
 result is compared with the one-at-a-time result (status; event time within 1e-6). The load
@@ -28,6 +32,7 @@ import os
 import platform
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -75,6 +80,7 @@ def _modes(design: pv.Design, states: list[Any], executor: Any, engine: str) -> 
     for unit in sorted({u for u in (DEFAULT_BATCH, 64) if u < len(states)} | {len(states)}):
         modes[f"simulate_batch, units of {unit}"] = lambda unit=unit: [
             r for k in range(0, len(states), unit) for r in pv.simulate_batch(design, states[k:k + unit])]
+    modes[f"numpy path, units of {len(states)}"] = lambda: pv.simulate_batch(design, states, compiled=False)
     modes[f"falsifier: units of {DEFAULT_BATCH}, {engine}"] = lambda: evaluate_population(
         executor, payload, states, DEFAULT_BATCH, 600.0) and None
     return modes
@@ -82,7 +88,8 @@ def _modes(design: pv.Design, states: list[Any], executor: Any, engine: str) -> 
 
 def measure(count: int = 64, workers: int = 2, repeat: int = 3) -> dict[str, Any]:
     design = pv.load_design(EXAMPLE)
-    pv.simulate_batch(design, sample_initial_states(design, 2, 1))  # warm-up: imports, first lambdify
+    pv.simulate_batch(design, sample_initial_states(design, 2, 1), compiled=False)  # imports, first lambdify
+    first_call, _ = _timed(lambda: pv.simulate_batch(design, sample_initial_states(design, 2, 1)))
     load_start = os.getloadavg()
     rows: list[dict[str, Any]] = []
     with open_executor(workers) as (executor, engine):
@@ -104,7 +111,8 @@ def measure(count: int = 64, workers: int = 2, repeat: int = 3) -> dict[str, Any
                 median = statistics.median(values)
                 rows.append({"workload": name, "mode": mode, "seconds": median, "runs": values,
                              "agree": agree[mode], "rate": count / median, "ratio": base / median})
-    return {"states": count, "workers": workers, "repeat": repeat, "rows": rows,
+    return {"states": count, "workers": workers, "repeat": repeat, "rows": rows, "first_compiled_call": first_call,
+            "numba_cache": os.environ.get("NUMBA_CACHE_DIR", "in-tree __pycache__"),
             "load_average_start": [round(x, 2) for x in load_start],
             "load_average_end": [round(x, 2) for x in os.getloadavg()],
             "cpus": os.cpu_count(), "python": platform.python_version()}
@@ -121,6 +129,8 @@ def _lines(result: dict[str, Any]) -> Iterator[str]:
     yield (f"best: {best['rate']:.1f} sims/s, {best['ratio']:.1f}x one at a time ({best['workload']}, {best['mode']}); "
            f"targets {TARGET_RATE:.0f} sims/s: {'met' if best['rate'] >= TARGET_RATE else 'NOT met'}, "
            f"{TARGET_RATIO:.0f}x: {'met' if best['ratio'] >= TARGET_RATIO else 'NOT met'}")
+    yield (f"first compiled call (compile, or load from the cache at {result['numba_cache']}): "
+           f"{result['first_compiled_call']:.2f} s, not in the rates")
     yield (f"{result['states']} states per workload, median of {result['repeat']} runs, {result['cpus']} CPUs, "
            f"load average {result['load_average_start']} at the start, {result['load_average_end']} at the end, "
            f"Python {result['python']}")
@@ -132,9 +142,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="runs of every mode; the median is shown (default 3)")
     parser.add_argument("--workers", type=int, default=2, help="process pool of the falsifier path (default 2)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--cold", action="store_true", help="compile the kernel into an empty numba cache first")
     args = parser.parse_args(argv)
     if args.states < 2 or args.workers < 1 or args.repeat < 1:
         parser.error("--states must be >= 2, --workers and --repeat >= 1")
+    if args.cold:
+        # read by numba when the kernel is first compiled (and inherited by the pool's workers)
+        os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="ppc-verify-numba-")
+        if "numba" in sys.modules:
+            sys.modules["numba"].config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
     result = measure(args.states, args.workers, args.repeat)
     print(json.dumps(result, indent=2) if args.json else "\n".join(_lines(result)))
     return 0

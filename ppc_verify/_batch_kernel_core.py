@@ -9,7 +9,7 @@ integrator'.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
@@ -17,9 +17,12 @@ import numpy as np
 __all__ = ["dense", "errors", "jit", "rhos", "rhs", "rms_scaled"]
 
 F = TypeVar("F", bound=Callable[..., Any])
-jit: Callable[[F], F] = numba.njit(cache=True, nogil=True, error_model="numpy")
-"""Compiled once and cached on disk (``__pycache__``); numpy's error model (1/0 is inf, not an
-exception), as the numpy path."""
+jit = cast(Callable[[F], F], numba.njit(cache=True, nogil=True, error_model="numpy"))
+"""Compiled once and cached on disk (numba's cache); numpy's error model (1/0 is inf, not an
+exception), as the numpy path. numba keys a cached function on its own source file only, so the
+compiled functions of `ppc_verify._batch_kernels` (which embed this module's and
+`ppc_verify._batch_rosenbrock`'s code) carry a digest of both files: see
+`ppc_verify._batch_kernels.HELPERS_DIGEST`."""
 
 
 @jit

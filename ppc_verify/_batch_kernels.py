@@ -30,7 +30,8 @@ from ._batch_rosenbrock import MAX_FACTOR as ROSENBROCK_MAX_FACTOR
 from ._batch_rosenbrock import dense_coefficients as rodas_dense_coefficients
 from ._batch_rosenbrock import rodas4
 
-__all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "NEED_ENTRY", "RETIRED", "RUNNING", "run"]
+__all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "HELPERS_DIGEST", "NEED_ENTRY", "RETIRED", "RUNNING",
+           "run"]
 
 NEED_ENTRY, CHECKED, RUNNING, DONE, BREACH, CANDIDATE, HANDOVER, RETIRED = range(8)
 """A copy's phase: to enter its segment (Assumption 3 first), to enter it (Assumption 3 decided
@@ -43,6 +44,11 @@ _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_estimator_order + 1)
+HELPERS_DIGEST = "7f35cf4fa1beae9c35f1030ee4acfdde8993735898e7d7d62cb92193b6408ac3"
+"""SHA-256 of ``_batch_kernel_core.py`` and ``_batch_rosenbrock.py`` (in this order). numba keys
+each cached function on its own file, and the functions here embed those modules' compiled code:
+after an edit there this digest must be updated (a test checks it), which changes this file and
+so invalidates the stale cache."""
 _A3_CANDIDATE = 1e-9
 _IMPLICIT_REJECTIONS = 200
 """Rejected Rosenbrock steps in one segment after which a copy is handed to `simulate`."""

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ._performance import ExponentialPerformance, PerformanceFunction
+from ._design import ExponentialPerformance
+from ._performance import PerformanceFunction
 
 __all__ = ["FunnelProgram", "OPCODES", "compile_functions"]
 
@@ -121,7 +123,7 @@ class _Emitter:
             self.expr(exponent)
             self.op("pow")
 
-    def piecewise(self, pairs: Sequence[object]) -> None:
+    def piecewise(self, pairs: Sequence[Any]) -> None:
         """``(e_1, t < c_1), …, (e_n, True)`` as: unless t < c_1 jump to the next test; e_1;
         jump to the end; …; e_n (no other condition is interpreted)."""
         import sympy
@@ -129,15 +131,20 @@ class _Emitter:
         from ._expressions import T
 
         ends: list[int] = []
-        for expr, cond in pairs:  # type: ignore[misc]
+        for pair in pairs:
+            expr, cond = pair.args
             if cond is sympy.true:
                 self.expr(expr)
                 break
             if not (isinstance(cond, (sympy.StrictLessThan, sympy.LessThan)) and cond.lhs == T
-                    and isinstance(cond.rhs, sympy.Number)):
+                    and cond.rhs.is_number):
                 raise _Unsupported("condition")
             kind = "jump_unless_lt" if isinstance(cond, sympy.StrictLessThan) else "jump_unless_le"
-            test = self.op(kind, self.const(float(cond.rhs)))
+            try:
+                bound = float(cond.rhs)
+            except (OverflowError, TypeError, ValueError):
+                raise _Unsupported("condition") from None
+            test = self.op(kind, self.const(bound))
             self.expr(expr)
             ends.append(self.op("jump"))
             self.code[test][2] = len(self.code)
@@ -159,7 +166,7 @@ def compile_functions(funcs: Sequence[PerformanceFunction]) -> FunnelProgram | N
             else:
                 emit.expr(func.sympy_expr())
             start.append(len(emit.code))
-    except _Unsupported:
+    except (_Unsupported, OverflowError):
         return None
     code = np.array(emit.code, dtype=np.int64).reshape(-1, 3)
     return FunnelProgram(code, np.array(emit.consts, dtype=np.float64), np.array(start, dtype=np.int64))

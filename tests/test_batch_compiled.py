@@ -4,6 +4,7 @@ Jacobian equals the model's."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -91,6 +92,7 @@ EXPRESSIONS = [
     "(5 - 0.1)*exp(-0.8*t) + 0.1",
     "Piecewise((3 - t, t < 1), (2, True))",
     "Piecewise((4, t <= 0.5), (3 + sin(t), t < 2), (1 + exp(-t), True))",
+    "Piecewise((2 + t, t < pi/2), (2 + pi/2, True))",
     "sqrt(t + 1)/(t + 2)**2 + 1",
     "2**(-t) + atan(t) + 1/sqrt(t + 4)",
     "cosh(t)/sinh(t + 1) + tanh(3*t) + log(t + 2)",
@@ -143,3 +145,14 @@ def test_the_kernels_jacobian_is_the_models() -> None:
         assert _batch_kernel_core.rhs(0.3, y, out, k, inputs.net, inputs.fun, work, par, 2)
         np.testing.assert_allclose(out, model.rhs(g, 0.3, y), rtol=1e-13, atol=1e-13)
     assert math.isfinite(float(jac.sum()))
+
+
+def test_the_kernels_carry_the_digest_of_their_helpers() -> None:
+    # numba caches each compiled function keyed on its own file: an edit of a helper module must
+    # change _batch_kernels.py too, or its cached functions would run the old helpers
+    from ppc_verify import _batch_kernels
+
+    digest = hashlib.sha256()
+    for module in (_batch_kernel_core, _batch_rosenbrock):
+        digest.update(Path(module.__file__).read_bytes())  # type: ignore[arg-type]
+    assert _batch_kernels.HELPERS_DIGEST == digest.hexdigest(), "update HELPERS_DIGEST in _batch_kernels.py"
