@@ -19,8 +19,9 @@ cache) is timed apart and not part of any rate; ``--cold`` points numba at an em
 directory first, so that it measures the compilation.
 Every mode runs ``--repeat`` times, the modes interleaved round by round (so a change of the
 machine's load hits all of them alike), and the table shows each mode's median. Every batched
-result is compared with the one-at-a-time result (status; event time within 1e-6). The load
-average is read at the start and at the end (the machine is shared).
+result is compared with the one-at-a-time result (status; event time within 1e-6), and the
+column ``alone`` counts the copies a batch handed to `simulate` (stiff on the numpy path, or
+failed). The load average is read at the start and at the end (the machine is shared).
 Targets: ≥ 30 × the one-at-a-time rate and ≥ 100 simulations per second on 2 cores.
 """
 
@@ -99,18 +100,22 @@ def measure(count: int = 64, workers: int = 2, repeat: int = 3) -> dict[str, Any
             modes = _modes(design, states, executor, engine)
             times: dict[str, list[float]] = {mode: [] for mode in modes}
             agree: dict[str, bool | None] = {}
+            by_simulate: dict[str, int | None] = {}
             for _ in range(repeat):
                 alone = None
                 for mode, run in modes.items():
                     seconds, out = _timed(run)
                     times[mode].append(seconds)
+                    by_simulate[mode] = None if out is None or alone is None else sum(
+                        not r.stats.method.startswith("DOP5") for r in out)
                     alone = out if alone is None else alone
                     agree[mode] = None if out is None else (agree.get(mode, True) and _agree(out, alone))
             base = statistics.median(times["one simulate at a time"])
             for mode, values in times.items():
                 median = statistics.median(values)
                 rows.append({"workload": name, "mode": mode, "seconds": median, "runs": values,
-                             "agree": agree[mode], "rate": count / median, "ratio": base / median})
+                             "agree": agree[mode], "rate": count / median, "ratio": base / median,
+                             "finished_alone": by_simulate[mode]})
     return {"states": count, "workers": workers, "repeat": repeat, "rows": rows, "first_compiled_call": first_call,
             "numba_cache": os.environ.get("NUMBA_CACHE_DIR", "in-tree __pycache__"),
             "load_average_start": [round(x, 2) for x in load_start],
@@ -119,11 +124,12 @@ def measure(count: int = 64, workers: int = 2, repeat: int = 3) -> dict[str, Any
 
 
 def _lines(result: dict[str, Any]) -> Iterator[str]:
-    yield f"{'workload':<8}  {'mode':<48}  {'median s':>8}  {'sims/s':>7}  {'ratio':>6}  agrees"
+    yield f"{'workload':<8}  {'mode':<48}  {'median s':>8}  {'sims/s':>7}  {'ratio':>6}  agrees  alone"
     for row in result["rows"]:
         agree = "-" if row["agree"] is None else ("yes" if row["agree"] else "NO")
+        alone = "-" if row["finished_alone"] is None else str(row["finished_alone"])
         yield (f"{row['workload']:<8}  {row['mode']:<48}  {row['seconds']:8.2f}  {row['rate']:7.1f}  "
-               f"{row['ratio']:5.1f}x  {agree}")
+               f"{row['ratio']:5.1f}x  {agree:<6}  {alone}")
     best = max(result["rows"], key=lambda r: r["rate"])
     yield ""
     yield (f"best: {best['rate']:.1f} sims/s, {best['ratio']:.1f}x one at a time ({best['workload']}, {best['mode']}); "

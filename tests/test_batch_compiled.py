@@ -112,8 +112,9 @@ def test_funnel_programs_equal_sympys_numpy_code() -> None:
         stack = np.empty(len(program.code) + 1)
         got = np.array([_batch_kernel_core._column(program.code, program.consts, 0, len(program.code), t, stack)
                         for t in times])
+        reference = _lambdify(func)  # type: ignore[arg-type]
         with np.errstate(all="ignore"):
-            want = np.array([float(_lambdify(func)(t)) for t in times])  # type: ignore[arg-type]
+            want = np.array([float(reference(t)) for t in times])
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15, err_msg=text)
 
 
