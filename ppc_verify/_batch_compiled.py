@@ -36,11 +36,27 @@ class KernelInputs:
     graph_of: dict[str, int]
 
 
+_INPUTS: dict[int, tuple[_Model, KernelInputs | None]] = {}
+_INPUTS_SIZE = 4
+
+
 def kernel_inputs(model: _Model) -> KernelInputs | None:
     """The kernel's view of ``model``, or None when numba is missing or a funnel has no program
-    (an expression the interpreter does not cover): the numpy path then runs."""
+    (an expression the interpreter does not cover): the numpy path then runs. Kept for the last
+    few models (by identity)."""
     if not numba_available():
         return None
+    hit = _INPUTS.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    inputs = _build_inputs(model)
+    if len(_INPUTS) >= _INPUTS_SIZE:
+        _INPUTS.pop(next(iter(_INPUTS)))
+    _INPUTS[id(model)] = (model, inputs)
+    return inputs
+
+
+def _build_inputs(model: _Model) -> KernelInputs | None:
     program: FunnelProgram | None = compile_functions([*model.funcs_y, *model.funcs_z])
     if program is None:
         return None

@@ -22,6 +22,7 @@ here per copy (see docs/falsify.md, 'Batched simulation'):
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -80,10 +81,10 @@ class _Copy:
 class _Batch:
     """The P copies: states (copy by copy), who is still running, per-edge maxima, counters."""
 
-    def __init__(self, design: Design, states: list[np.ndarray], settings: tuple[Any, ...],
+    def __init__(self, model: _Model, states: list[np.ndarray], settings: tuple[Any, ...],
                  breach_margin: float) -> None:
         self.horizon_q, self.rtol, self.atol, _, self.max_steps, self.wall_time = settings
-        self.single = _Model(design)
+        self.single = model
         self.p = len(states)
         self.nd = self.single.n * self.single.d
         self.y = np.stack(states)  # (P, 2Nd)
@@ -140,16 +141,46 @@ class _Batch:
         self.alone[rows] = True
 
 
-class _Schedule:
-    """The switching instants (shared by all copies) and each copy's place in them."""
+@dataclass(frozen=True)
+class _Plan:
+    """The switching instants up to the horizon (shared by all copies) and their graphs."""
 
-    def __init__(self, design: Design, horizon: Fraction, copies: int) -> None:
-        signal = signal_of(design)
-        self.bounds = [Fraction(0), *signal.switching_instants(horizon), horizon]
-        self.starts = np.array([float(t) for t in self.bounds[:-1]])
-        self.ends = np.array([float(t) for t in self.bounds[1:]])
-        self.names = [signal.graph_at(t) for t in self.bounds[:-1]]
+    bounds: list[Fraction]
+    starts: np.ndarray
+    ends: np.ndarray
+    names: list[str]
+
+
+class _Schedule:
+    """The switching instants and each copy's place in them."""
+
+    def __init__(self, plan: _Plan, copies: int) -> None:
+        self.bounds, self.starts, self.ends, self.names = plan.bounds, plan.starts, plan.ends, plan.names
         self.segment = np.zeros(copies, dtype=np.intp)
+
+
+_PREPARED: OrderedDict[tuple[int, Fraction], tuple[Design, _Model, _Plan]] = OrderedDict()
+_PREPARED_SIZE = 4
+"""Designs whose model and switching plan are kept (by identity: designs are frozen): the
+falsifier simulates one design in many batches, and building them costs ≈ 20 ms a batch."""
+
+
+def _prepare(design: Design, horizon: Fraction) -> tuple[_Model, _Plan]:
+    """The closed-loop model and switching plan of ``design`` up to ``horizon`` (cached)."""
+    key = (id(design), horizon)
+    hit = _PREPARED.get(key)
+    if hit is not None and hit[0] is design:
+        _PREPARED.move_to_end(key)
+        return hit[1], hit[2]
+    signal = signal_of(design)
+    bounds = [Fraction(0), *signal.switching_instants(horizon), horizon]
+    plan = _Plan(bounds, np.array([float(t) for t in bounds[:-1]]), np.array([float(t) for t in bounds[1:]]),
+                 [signal.graph_at(t) for t in bounds[:-1]])
+    model = _Model(design)
+    _PREPARED[key] = (design, model, plan)
+    while len(_PREPARED) > _PREPARED_SIZE:
+        _PREPARED.popitem(last=False)
+    return model, plan
 
 
 def _enter(b: _Batch, loop: VectorLoop, sched: _Schedule, rows: np.ndarray, exact: list[Any]) -> np.ndarray:
@@ -365,13 +396,15 @@ def simulate_batch(
     states = [np.concatenate([x.ravel(), v.ravel()]) for x, v, _ in arrays]
     if compiled and not numba_available():
         raise InputError("compiled=True needs numba: pip install 'ppc-verify[fast]'")
-    b = _Batch(design, states, settings, breach_margin)
-    sched = _Schedule(design, b.horizon_q, b.p)
+    model, plan = _prepare(design, settings[0])
+    b = _Batch(model, states, settings, breach_margin)
+    sched = _Schedule(plan, b.p)
     inputs = None if compiled is False else kernel_inputs(b.single)
     try:
-        with _single_threaded_blas(), np.errstate(all="ignore"):
+        with np.errstate(all="ignore"):
             if inputs is None:
-                _run(b, sched, [e for _, _, e in arrays])
+                with _single_threaded_blas():
+                    _run(b, sched, [e for _, _, e in arrays])
             else:
                 run_compiled(b, sched, [e for _, _, e in arrays], inputs)
     except _Abort:

@@ -105,6 +105,6 @@ def test_budgets_end_every_copy_with_an_error() -> None:
     assert [r.status for r in results] == ["error"] * 3
     assert all("max_steps = 60" in r.message for r in results)
     # wall_time is the whole batch's
-    timed = pv.simulate_batch(design, starts, wall_time=1e-3)
+    timed = pv.simulate_batch(design, starts, wall_time=1e-6)  # spent before the first step
     assert [r.status for r in timed] == ["error"] * 3
     assert all("wall-time budget" in r.message for r in timed)
