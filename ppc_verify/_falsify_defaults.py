@@ -10,7 +10,8 @@ DEFAULT_BUDGET = 10.0
 DEFAULT_POPULATION = 32
 """Initial states per generation."""
 DEFAULT_BATCH = 16
-"""States per work unit (one batched integration): small enough that one stiff copy does not
-slow many others down, large enough to share the per-step overhead."""
+"""States per work unit (one batched integration): a default population makes two units, one
+for each worker of a 2-core machine; with the compiled batch integrator larger units gain little
+(docs/performance.md, 'Falsification throughput')."""
 DEFAULT_REGION = 0.999
 """Default bound ``c`` on ``|ŷ|``, ``|ẑ|`` at ``t = 0``: just below the funnel boundary."""
