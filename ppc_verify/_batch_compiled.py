@@ -1,6 +1,7 @@
 """The compiled path of `pv.simulate_batch`: the batch handed to the numba kernel
 (`ppc_verify._batch_kernels`) in chunks of step attempts, with the decisions that need Python
-between chunks — the exact Assumption 3 check of a copy whose entry value is within 1e-9 of 1,
+between chunks — the Assumption 3 check (exact at t = 0) of a copy whose entry value is not
+below 1 − 1e-9,
 the breach's location and message, the wall-time budget. See docs/falsify.md, 'Compiled batch
 integrator'.
 """
@@ -100,7 +101,7 @@ def run_compiled(b: _Batch, sched: _Schedule, exact: list[Any], inputs: KernelIn
 
 
 def _entry_check(b: _Batch, sched: _Schedule, c: int, k: int, exact: list[Any], kern: Any) -> int:
-    """Assumption 3 for a copy stopped at its entry value within 1e-9 of 1 (exact at t = 0)."""
+    """Assumption 3 for a copy stopped at an entry value not below 1 − 1e-9 (exact at t = 0)."""
     g1 = b.single.graphs[sched.names[k]]
     violation = _assumption3(b.single, g1, sched.bounds[k], b.y[c], exact[c] if k == 0 else None)
     if violation is None:
