@@ -157,3 +157,19 @@ def test_the_kernels_carry_the_digest_of_their_helpers() -> None:
     for module in (_batch_kernel_core, _batch_rosenbrock):
         digest.update(Path(module.__file__).read_bytes())  # type: ignore[arg-type]
     assert _batch_kernels.HELPERS_DIGEST == digest.hexdigest(), "update HELPERS_DIGEST in _batch_kernels.py"
+
+
+def test_the_compiled_path_checks_the_wall_time_between_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    design = pv.load_design(EXAMPLE)
+    starts = sample_initial_states(design, 3, 2)
+    readings = iter([-math.inf])  # the clock passes the deadline after the first chunk
+
+    monkeypatch.setattr(_batch_compiled, "CHUNK", 100)
+    monkeypatch.setattr(_batch_compiled, "time", SimpleNamespace(monotonic=lambda: next(readings, math.inf)))
+    results = pv.simulate_batch(design, starts)
+    assert [r.status for r in results] == ["error"] * 3
+    assert all("wall-time budget" in r.message for r in results)
+    # the first copy had its 100 attempts, the others none; all report the earliest time reached
+    assert results[0].t_final == results[1].t_final == 0.0
+    assert results[0].spread_x != results[0].initial_spread_x
+    assert results[1].spread_x == results[1].initial_spread_x
