@@ -22,6 +22,7 @@ here per copy (see docs/falsify.md, 'Batched simulation'):
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -29,9 +30,12 @@ from typing import Any
 
 import numpy as np
 
+from .._errors import InputError
 from ..design._model import Design
 from ..theorem._topology import signal_of
+from ._batch_compiled import kernel_inputs, run_compiled
 from ._batch_dynamics import VectorLoop
+from ._kernels import numba_available
 from ._simulation import (
     _AUTO_LSODA_MAX_STATES,
     DEFAULT_BREACH_MARGIN,
@@ -77,10 +81,10 @@ class _Copy:
 class _Batch:
     """The P copies: states (copy by copy), who is still running, per-edge maxima, counters."""
 
-    def __init__(self, design: Design, states: list[np.ndarray], settings: tuple[Any, ...],
+    def __init__(self, model: _Model, states: list[np.ndarray], settings: tuple[Any, ...],
                  breach_margin: float) -> None:
         self.horizon_q, self.rtol, self.atol, _, self.max_steps, self.wall_time = settings
-        self.single = _Model(design)
+        self.single = model
         self.p = len(states)
         self.nd = self.single.n * self.single.d
         self.y = np.stack(states)  # (P, 2Nd)
@@ -137,16 +141,46 @@ class _Batch:
         self.alone[rows] = True
 
 
-class _Schedule:
-    """The switching instants (shared by all copies) and each copy's place in them."""
+@dataclass(frozen=True)
+class _Plan:
+    """The switching instants up to the horizon (shared by all copies) and their graphs."""
 
-    def __init__(self, design: Design, horizon: Fraction, copies: int) -> None:
-        signal = signal_of(design)
-        self.bounds = [Fraction(0), *signal.switching_instants(horizon), horizon]
-        self.starts = np.array([float(t) for t in self.bounds[:-1]])
-        self.ends = np.array([float(t) for t in self.bounds[1:]])
-        self.names = [signal.graph_at(t) for t in self.bounds[:-1]]
+    bounds: list[Fraction]
+    starts: np.ndarray
+    ends: np.ndarray
+    names: list[str]
+
+
+class _Schedule:
+    """The switching instants and each copy's place in them."""
+
+    def __init__(self, plan: _Plan, copies: int) -> None:
+        self.bounds, self.starts, self.ends, self.names = plan.bounds, plan.starts, plan.ends, plan.names
         self.segment = np.zeros(copies, dtype=np.intp)
+
+
+_PREPARED: OrderedDict[tuple[int, Fraction], tuple[Design, _Model, _Plan]] = OrderedDict()
+_PREPARED_SIZE = 4
+"""Designs whose model and switching plan are kept (by identity: designs are frozen): the
+falsifier simulates one design in many batches, and building them costs ≈ 20 ms a batch."""
+
+
+def _prepare(design: Design, horizon: Fraction) -> tuple[_Model, _Plan]:
+    """The closed-loop model and switching plan of ``design`` up to ``horizon`` (cached)."""
+    key = (id(design), horizon)
+    hit = _PREPARED.get(key)
+    if hit is not None and hit[0] is design:
+        _PREPARED.move_to_end(key)
+        return hit[1], hit[2]
+    signal = signal_of(design)
+    bounds = [Fraction(0), *signal.switching_instants(horizon), horizon]
+    plan = _Plan(bounds, np.array([float(t) for t in bounds[:-1]]), np.array([float(t) for t in bounds[1:]]),
+                 [signal.graph_at(t) for t in bounds[:-1]])
+    model = _Model(design)
+    _PREPARED[key] = (design, model, plan)
+    while len(_PREPARED) > _PREPARED_SIZE:
+        _PREPARED.popitem(last=False)
+    return model, plan
 
 
 def _enter(b: _Batch, loop: VectorLoop, sched: _Schedule, rows: np.ndarray, exact: list[Any]) -> np.ndarray:
@@ -288,13 +322,17 @@ def _breaches(b: _Batch, loop: VectorLoop, sched: _Schedule, step: Accepted, hit
     s_ev = step.at(hi, hits)
     s_ev[end] = step.y_new[hits][end]
     for c, t, s, limit in zip(rows, t_ev, s_ev, lim, strict=True):
-        g1 = b.single.graphs[sched.names[sched.segment[c]]]
-        yh1, zh1 = b.single.normalized(g1, float(t), s)
-        b.record_graph(g1, int(c), yh1, zh1)
-        where = _locate(b.single, g1, yh1, zh1)
-        where["t_event"] = float(t)
-        message = breach_message(g1.name, float(t), float(limit), where, b.single.d)
-        b.retire(int(c), "funnel-breach", message, float(t), s, where)
+        retire_breach(b, b.single.graphs[sched.names[sched.segment[c]]], int(c), float(t), s, float(limit))
+
+
+def retire_breach(b: _Batch, g1: _GraphSystem, c: int, t: float, s: np.ndarray, limit: float) -> None:
+    """Copy ``c`` left its funnel on graph ``g1`` at ``(t, s)``: its maxima, location and message."""
+    yh1, zh1 = b.single.normalized(g1, t, s)
+    b.record_graph(g1, c, yh1, zh1)
+    where = _locate(b.single, g1, yh1, zh1)
+    where["t_event"] = t
+    message = breach_message(g1.name, t, limit, where, b.single.d)
+    b.retire(c, "funnel-breach", message, t, s, where)
 
 
 _BISECTIONS = 52
@@ -331,7 +369,7 @@ def _result(b: _Batch, c: int, x0: np.ndarray, v0: np.ndarray, design: Design,
 def simulate_batch(
     design: Design, initial_states: Sequence[Any], *, horizon: Any = None, rtol: float | None = None,
     atol: float | None = None, max_steps: int | None = None, wall_time: float | None = None,
-    breach_margin: float = DEFAULT_BREACH_MARGIN,
+    breach_margin: float = DEFAULT_BREACH_MARGIN, compiled: bool | None = None,
 ) -> list[SimulationResult]:
     """Simulate ``initial_states`` (anything `simulate` accepts as ``initial_state``) in one
     vectorized integration; the i-th result is what ``simulate(design, initial_state=s_i)`` gives
@@ -340,7 +378,9 @@ def simulate_batch(
     ``wall_time`` bounds the whole batch; ``max_steps`` each run (a copy that reaches it is
     simulated alone). Designs with more than 200 states per
     copy, or a ``simulation.method`` other than ``auto``/``LSODA``, are simulated one at a time.
-    See docs/falsify.md, 'Batched simulation'."""
+    ``compiled``: integrate with the numba kernel (the ``fast`` extra) when installed and every
+    funnel has a program (None, True), or with the numpy integrator (False); both give the same
+    results within the tolerances. See docs/falsify.md, 'Batched simulation'."""
     settings = resolve_settings(design, horizon=horizon, rtol=rtol, atol=atol, method=None,
                                 max_steps=max_steps, wall_time=wall_time, breach_margin=breach_margin)
     options = {"horizon": horizon, "rtol": rtol, "atol": atol, "max_steps": max_steps,
@@ -354,15 +394,24 @@ def simulate_batch(
             or _segment_estimate(signal, settings[0]) > settings[4]):
         return [simulate(design, initial_state=s, **options) for s in initial_states]
     states = [np.concatenate([x.ravel(), v.ravel()]) for x, v, _ in arrays]
-    b = _Batch(design, states, settings, breach_margin)
-    sched = _Schedule(design, b.horizon_q, b.p)
+    if compiled and not numba_available():
+        raise InputError("compiled=True needs numba: pip install 'ppc-verify[fast]'")
+    model, plan = _prepare(design, settings[0])
+    b = _Batch(model, states, settings, breach_margin)
+    sched = _Schedule(plan, b.p)
+    inputs = None if compiled is False else kernel_inputs(b.single)
     try:
-        with _single_threaded_blas(), np.errstate(all="ignore"):
-            _run(b, sched, [e for _, _, e in arrays])
+        with np.errstate(all="ignore"):
+            if inputs is None:
+                with _single_threaded_blas():
+                    _run(b, sched, [e for _, _, e in arrays])
+            else:
+                run_compiled(b, sched, [e for _, _, e in arrays], inputs)
     except _Abort:
         b.hand_over(np.flatnonzero(b.alive))
     segments = int(b.segments.max(initial=0))
-    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies)", b.nfev, 0, 0, b.steps, segments,
+    engine = "numpy" if inputs is None else "compiled"
+    stats = IntegratorStats(f"DOP5 vectorized ({b.p} copies, {engine})", b.nfev, 0, 0, b.steps, segments,
                             time.monotonic() - b.started)
     results = [_result(b, c, x, v, design, stats) for c, (x, v, _) in enumerate(arrays)]
     for c in map(int, np.flatnonzero(b.alone)):
