@@ -161,7 +161,25 @@ def declared_name(data: Any) -> str:
 
 
 def load_design(path: str | Path, *, max_bytes: int = MAX_FILE_BYTES) -> Design:
-    """Read a design file: JSON, or YAML (``.yaml``/``.yml``) or TOML (``.toml``) with the same
-    schema (see docs/design-format.md). Raises :class:`InputError` naming each JSON path."""
+    """Read a design file.
+
+    Parameters
+    ----------
+    path
+        JSON, or YAML (``.yaml``/``.yml``) or TOML (``.toml``) with the same schema (see
+        docs/design-format.md). Files the design names are resolved in its directory.
+    max_bytes
+        The largest file read.
+
+    Returns
+    -------
+    Design
+        The validated design, with exact numbers.
+
+    Raises
+    ------
+    InputError
+        Naming the JSON path of each problem.
+    """
     path = Path(path)
     return design_from_data(read_design_file(path, max_bytes=max_bytes), base_dir=path.parent)

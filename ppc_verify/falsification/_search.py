@@ -249,13 +249,39 @@ def falsify(
     dask_scheduler: str | None = None, batch: int = DEFAULT_BATCH,
     progress: Callable[[Progress], None] | None = None,
 ) -> FalsifyResult:
-    """Search admissible initial states of ``design`` for a counterexample (docs/falsify.md).
+    """Search admissible initial states of a design for a counterexample (docs/falsify.md).
 
-    Stops at the first counterexample (``all_violations``: go on; ``stop_on="any"``: also at
-    the first assumption-3 violation), after ``budget`` seconds or ``max_sims`` simulations.
-    ``batch`` states are integrated together (one work unit). Deterministic for a given
-    ``seed``, ``population`` and ``batch``, on any engine and worker count (with ``max_sims``; a
-    time budget cuts the same sequence at a point that depends on the machine)."""
+    Parameters
+    ----------
+    design
+        The design (its gains complete).
+    budget, max_sims
+        Stop after ``budget`` seconds or ``max_sims`` simulations, whichever comes first.
+    region
+        Search initial states with ``|ŷ|, |ẑ| ≤ region`` on the first graph at t = 0.
+    seed, population, batch
+        The search's seed, states per generation, and states integrated together (one work
+        unit). The result is deterministic for given values on any engine and worker count
+        (with ``max_sims``; a time budget cuts the same sequence at a machine-dependent point).
+    all_violations, stop_on
+        Stop at the first counterexample (default), go on (``all_violations``), or stop also at
+        the first Assumption 3 violation (``stop_on="any"``).
+    workers, dask_scheduler
+        A local process pool of ``workers``, or the Dask scheduler at that address.
+    progress
+        Called with a ``Progress`` after every generation.
+
+    Returns
+    -------
+    FalsifyResult
+        ``status`` ``counterexample``, ``assumption3-violation`` or ``none-found`` (evidence
+        within the budget, not a proof), with every violation found and the search history.
+
+    Raises
+    ------
+    InputError
+        On invalid options or a design that cannot be simulated.
+    """
     _check_options(budget, max_sims, population, seed, stop_on)
     if not 1 <= batch <= 4096:
         raise InputError("--batch must be between 1 and 4096")
@@ -353,8 +379,27 @@ class RegionResult:
 
 def find_region(design: Design, *, budget: float = DEFAULT_BUDGET, region: float = DEFAULT_REGION,
                 steps: int = 6, **options: Any) -> RegionResult:
-    """Bisect the largest ``c ≤ region`` for which `falsify` finds no violation of either kind,
-    each probe with ``budget / (steps + 1)`` seconds (the empirical safe region)."""
+    """The empirical safe region: the largest ``c ≤ region`` for which `falsify` finds no violation.
+
+    Parameters
+    ----------
+    design
+        The design.
+    budget
+        Seconds in all; each of the ``steps + 1`` probes gets ``budget / (steps + 1)``.
+    region
+        The largest region tried (the first probe).
+    steps
+        Bisection steps after the first probe.
+    **options
+        Passed to :func:`falsify` (``seed``, ``population``, ``workers`` …).
+
+    Returns
+    -------
+    RegionResult
+        ``safe_region`` (None when a violation was found at every probe), the probes, and the
+        violation found just above the safe region.
+    """
     started = time.monotonic()
     share = budget / (steps + 1)
     probes: list[dict[str, Any]] = []

@@ -371,16 +371,33 @@ def simulate_batch(
     atol: float | None = None, max_steps: int | None = None, wall_time: float | None = None,
     breach_margin: float = DEFAULT_BREACH_MARGIN, compiled: bool | None = None,
 ) -> list[SimulationResult]:
-    """Simulate ``initial_states`` (anything `simulate` accepts as ``initial_state``) in one
-    vectorized integration; the i-th result is what ``simulate(design, initial_state=s_i)`` gives
-    (status, event time and location, maxima; integrator statistics are the shared ones).
+    """Simulate many initial states of one design in one vectorized integration.
 
-    ``wall_time`` bounds the whole batch; ``max_steps`` each run (a copy that reaches it is
-    simulated alone). Designs with more than 200 states per
-    copy, or a ``simulation.method`` other than ``auto``/``LSODA``, are simulated one at a time.
-    ``compiled``: integrate with the numba kernel (the ``fast`` extra) when installed and every
-    funnel has a program (None, True), or with the numpy integrator (False); both give the same
-    results within the tolerances. See docs/falsify.md, 'Batched simulation'."""
+    Parameters
+    ----------
+    design
+        The design.
+    initial_states
+        Anything :func:`ppc_verify.simulate` accepts as ``initial_state``, one per run.
+    horizon, rtol, atol, breach_margin
+        As for :func:`ppc_verify.simulate`.
+    max_steps
+        Steps of each run (a copy that reaches it is simulated alone).
+    wall_time
+        Seconds for the whole batch.
+    compiled
+        Integrate with the numba kernel (the ``fast`` extra) when it is installed and every
+        funnel has a program (None, True), or with the numpy integrator (False); both give the
+        same results within the tolerances.
+
+    Returns
+    -------
+    list[SimulationResult]
+        The i-th is what ``simulate(design, initial_state=initial_states[i])`` gives (status,
+        event time and location, maxima; integrator statistics are the shared ones). Designs with
+        more than 200 states per copy, or a ``simulation.method`` other than ``auto``/``LSODA``,
+        are simulated one at a time. See docs/falsify.md, 'Batched simulation'.
+    """
     settings = resolve_settings(design, horizon=horizon, rtol=rtol, atol=atol, method=None,
                                 max_steps=max_steps, wall_time=wall_time, breach_margin=breach_margin)
     options = {"horizon": horizon, "rtol": rtol, "atol": atol, "max_steps": max_steps,
