@@ -30,14 +30,13 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
-from scipy.integrate._ivp.base import OdeSolver
 
 from ._design import Design, ExponentialPerformance, InitialState
+from ._dopri import DOP853, DormandPrince, Stepper
 from ._errors import InputError
 from ._graphs import first_occurrences, union_keys
 from ._initial import StateValues
@@ -46,6 +45,9 @@ from ._numbers import format_exact
 from ._performance import PerformanceFunction, edge_function_codes, rho_at_zero_exceeds
 from ._sampling import sample_initial_states
 from ._topology import signal_of
+
+if TYPE_CHECKING:
+    from scipy.integrate._ivp.base import OdeSolver
 
 __all__ = [
     "DEFAULT_ATOL",
@@ -96,10 +98,20 @@ _CRAWL_FACTOR = 4
 """... when, at the last step's size, the rest of the segment would take more than this many
 times the steps taken so far (the explicit method crawls: the segment is stiff)."""
 
-_METHODS: dict[str, type[OdeSolver]] = {
-    "LSODA": LSODA, "BDF": BDF, "Radau": Radau, "RK45": RK45, "RK23": RK23, "DOP853": DOP853,
-}
+_METHODS = ("LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853")
 _IMPLICIT = {"BDF", "Radau", "LSODA"}
+_OWN_STEPPERS: dict[str, type[DormandPrince] | type[DOP853]] = {"RK45": DormandPrince, "DOP853": DOP853}
+_OWN_STEPPER_OPTIONS = {"first_step", "max_step"}
+"""``RK45`` and ``DOP853`` are `ppc_verify._dopri`'s (the same steps as scipy's) unless other
+solver options are given; the other methods are scipy's, imported when first used."""
+
+
+def _solver_class(method: str) -> type[OdeSolver]:
+    """scipy's ``OdeSolver`` class for ``method`` (``scipy.integrate`` costs ≈ 0.2 s to import)."""
+    import scipy.integrate
+
+    solver: type[OdeSolver] = getattr(scipy.integrate, method)
+    return solver
 
 
 # ---------------------------------------------------------------------------------------------
@@ -459,6 +471,11 @@ class _GraphSystem:
     jac_structure: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
 
 
+def _column(rho: np.ndarray) -> np.ndarray:
+    """ρ per edge as a column (M, 1) that broadcasts over coordinates; one shared ρ stays (1,)."""
+    return rho[:, None] if len(rho) != 1 else rho
+
+
 def _uniform(codes: np.ndarray) -> int:
     """The code all entries share, or −1."""
     return int(codes[0]) if len(codes) and (codes == codes[0]).all() else -1
@@ -529,19 +546,29 @@ class _Model:
         nd = self.n * self.d
         x = state[:nd].reshape(self.n, self.d)
         v = state[nd:].reshape(self.n, self.d)
+        if self.d == 1:
+            e, ry, rz = self._pair_errors(g, t, state)
+            return e[0][:, None], e[1][:, None], _column(ry), _column(rz)
         ry, rz = self._rhos(g, t)
-        ry = ry[:, None] if len(ry) != 1 else ry
-        rz = rz[:, None] if len(rz) != 1 else rz
+        ry, rz = _column(ry), _column(rz)
         with np.errstate(all="ignore"):
-            if self.d == 1:  # y = x_i − x_j by two gathers: cheaper than a sparse product's dispatch
-                y = x.take(g.tail, axis=0)
-                y -= x.take(g.head, axis=0)
-                z = v.take(g.tail, axis=0)
-                z -= v.take(g.head, axis=0)
-                y /= ry
-                z /= rz
-                return y, z, ry, rz
             return (g.Bt @ x) / ry, (g.Bt @ v) / rz, ry, rz
+
+    def _pair_errors(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dimension 1: raw ŷ, ẑ as the two rows of one (2, M) array (y = x_i − x_j by gathers,
+        cheaper than a sparse product's dispatch; both at once halve the numpy calls) and the
+        edges' ρ_y, ρ_z (shape (M,), or (1,) when all edges share one function)."""
+        ry, rz = self._rhos(g, t)
+        pair = state.reshape(2, self.n)
+        with np.errstate(all="ignore"):
+            e = pair.take(g.tail, axis=1)
+            e -= pair.take(g.head, axis=1)
+            if len(ry) == 1 and len(rz) == 1:
+                e /= np.array([ry, rz])
+            else:
+                e[0] /= ry
+                e[1] /= rz
+        return e, ry, rz
 
     def normalized(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Raw ŷ, ẑ (shape (M, d), union orientation) at one state."""
@@ -559,7 +586,10 @@ class _Model:
 
     def rhs(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
         """``[v, −B (F_y(ŷ) + φ F_z(ẑ))]`` on graph ``g`` (fused: compiled kernel or in-place numpy)."""
-        out = np.empty_like(state)
+        return self.rhs_into(g, t, state, np.empty_like(state))
+
+    def rhs_into(self, g: _GraphSystem, t: float, state: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """`rhs` written into ``out`` (shape of ``state``, contiguous), which is returned."""
         if self.uses_kernel(g):
             ry, rz = self._rhos(g, t)
             kernel, _ = compiled_closed_loop()
@@ -570,26 +600,40 @@ class _Model:
         if not np.isfinite(state).all():
             self._not_finite(t, state)
         nd = self.n * self.d
-        fy, fz, ry, rz = self._errors(g, t, state)
-        with np.errstate(all="ignore"):
-            _force_inplace(fy)
-            _force_inplace(fz)
-            if self.chain:
-                fy /= ry
-                fz /= rz
-            fz *= self.phi
-            fy += fz
-            if self.d == 1:
-                f = fy[:, 0]
-                acc = np.bincount(g.head, weights=f, minlength=self.n)
-                acc -= np.bincount(g.tail, weights=f, minlength=self.n)
-            else:
+        if self.d == 1:
+            acc = self._acceleration_d1(g, t, state)
+        else:
+            fy, fz, ry, rz = self._errors(g, t, state)
+            with np.errstate(all="ignore"):
+                _force_inplace(fy)
+                _force_inplace(fz)
+                if self.chain:
+                    fy /= ry
+                    fz /= rz
+                fz *= self.phi
+                fy += fz
                 acc = g.negB @ fy
         if not np.isfinite(acc).all():
             self._not_finite(t, state)
         out[:nd] = state[nd:]
         out[nd:] = acc.ravel()
         return out
+
+    def _acceleration_d1(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
+        """Dimension 1: ``−B (F_y + φ F_z)`` with ŷ and ẑ in one array (the same operations,
+        element by element, as for ``d > 1``)."""
+        e, ry, rz = self._pair_errors(g, t, state)
+        with np.errstate(all="ignore"):
+            _force_inplace(e)
+            if self.chain:
+                e[0] /= ry
+                e[1] /= rz
+            f = e[0]
+            e[1] *= self.phi
+            f += e[1]
+            acc = np.bincount(g.head, weights=f, minlength=self.n)
+            acc -= np.bincount(g.tail, weights=f, minlength=self.n)
+        return acc
 
     def _not_finite(self, t: float, state: np.ndarray) -> None:
         if not np.isfinite(state).all():
@@ -1079,7 +1123,7 @@ def _integrate_segment(
             ))
         return _SegmentOutcome(status, message, t, s, where or {})
 
-    solvers: list[OdeSolver] = []
+    solvers: list[Stepper] = []
     try:
         return _step_segment(
             model, run, g, t0, t1, state, opts, record, finish, counter, solvers, (seg_max_y, seg_max_z)
@@ -1096,7 +1140,7 @@ def _integrate_segment(
 def _step_segment(
     model: _Model, run: _Run, g: _GraphSystem, t0: float, t1: float, state: np.ndarray, opts: _Options,
     record: Callable[..., None], finish: Callable[..., _SegmentOutcome], counter: dict[str, int],
-    solvers: list[OdeSolver], scan_into: tuple[np.ndarray, np.ndarray],
+    solvers: list[Stepper], scan_into: tuple[np.ndarray, np.ndarray],
 ) -> _SegmentOutcome:
     nd = model.n * model.d
     yh0, zh0 = model.normalized(g, t0, state)
@@ -1114,13 +1158,18 @@ def _step_segment(
             record(t, flight(t), yh0, zh0)
         return finish("ok", "", t1, flight(t1))
 
-    def fun(t: float, s: np.ndarray) -> np.ndarray:
+    def fun_into(t: float, s: np.ndarray, out: np.ndarray) -> None:
         counter["nfev"] += 1
         if counter["nfev"] % 32 == 0 and time.monotonic() > opts.deadline:
             raise _Budget()
-        return model.rhs(g, t, s)
+        model.rhs_into(g, t, s, out)
 
-    def make_solver(method: str, t_start: float, s_start: np.ndarray) -> OdeSolver:
+    def fun(t: float, s: np.ndarray) -> np.ndarray:
+        out = np.empty_like(s)
+        fun_into(t, s, out)
+        return out
+
+    def make_solver(method: str, t_start: float, s_start: np.ndarray) -> Stepper:
         kwargs: dict[str, Any] = {"rtol": opts.rtol, "atol": opts.atol}
         if method in _IMPLICIT:
             dense_jac = method == "LSODA"
@@ -1134,7 +1183,10 @@ def _step_segment(
         kwargs.update(opts.solver_options)
         if method not in run.methods:
             run.methods.append(method)
-        solvers.append(_METHODS[method](fun, t_start, s_start, t1, **kwargs))
+        if method in _OWN_STEPPERS and set(opts.solver_options) <= _OWN_STEPPER_OPTIONS:
+            solvers.append(_OWN_STEPPERS[method](fun_into, t_start, s_start, t1, **kwargs))
+        else:
+            solvers.append(_solver_class(method)(fun, t_start, s_start, t1, **kwargs))
         return solvers[-1]
 
     primary, _, fallback = opts.method.partition(_SWITCH)
@@ -1186,7 +1238,7 @@ def _step_segment(
             if near > 1.0 - _STALL_NEAR:
                 where = _locate(model, g, yh, zh)
                 where["t_event"] = t_prev
-                return finish("funnel-breach", stall_message(g.name, t_prev, near, where, message),
+                return finish("funnel-breach", stall_message(g.name, t_prev, near, where, str(message)),
                               t_prev, s_prev, where)
             return finish(
                 "error", f"the integrator ({current}) failed at t = {t_prev:.9g}: {message}",
@@ -1197,13 +1249,15 @@ def _step_segment(
         t_new, s_new = float(solver.t), np.array(solver.y, copy=True)
         h_last = t_new - t_prev
         dense = solver.dense_output()
+        probe = _probe(solver, dense, run.keep)
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
         checkpoints_mid = 0.5 * (t_prev + t_new)
         checkpoints = sorted({checkpoints_mid, *run.grid(t_prev, t_new)})
         if model.fused_scan(g) and not run.keep:
             # fused scan (large designs, compiled or numpy alike): per-edge maxima from the
             # checked instants; smaller designs raise them to each step's parabola vertex
-            breach_at, t_lo = _scan_step(model, g, dense, checkpoints, t_prev, t_new, s_new, limit, scan_into)
+            breach_at, t_lo = _scan_step(model, g, (probe, dense), checkpoints, t_prev, t_new, s_new, limit,
+                                         scan_into)
             if breach_at is None:
                 t_prev, s_prev = t_new, s_new
                 run.t_last = t_new
@@ -1212,8 +1266,11 @@ def _step_segment(
             evaluated: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
             breach_at = None
             for t in [*checkpoints, t_new]:
-                s = s_new if t == t_new else dense(t)
+                s = s_new if t == t_new else probe(t)
                 yh, zh = model.normalized(g, t, s)
+                if not _worst(yh, zh) < limit and t != t_new and probe is not dense:
+                    s = dense(t)  # what the probe flags, the accurate interpolant decides
+                    yh, zh = model.normalized(g, t, s)
                 if not _worst(yh, zh) < limit:
                     breach_at = t
                     break
@@ -1288,19 +1345,32 @@ def ok_message(horizon: float) -> str:
 
 
 def _scan_step(
-    model: _Model, g: _GraphSystem, dense: Any, checkpoints: list[float], t_prev: float, t_new: float,
-    s_new: np.ndarray, limit: float, scan_into: tuple[np.ndarray, np.ndarray],
+    model: _Model, g: _GraphSystem, interpolants: tuple[Any, Any], checkpoints: list[float], t_prev: float,
+    t_new: float, s_new: np.ndarray, limit: float, scan_into: tuple[np.ndarray, np.ndarray],
 ) -> tuple[float | None, float]:
     """The compiled kernel's fused check of one step: raw ``|ŝ|`` at the checkpoints and the end,
     per-edge maxima raised in place while below ``limit``. Returns the first instant at or past
-    ``limit`` (None if none) and the last instant checked before it."""
+    ``limit`` (None if none) and the last instant checked before it. ``interpolants``: the probe
+    of the checks and the dense output that decides what the probe flags (see `_probe`)."""
+    probe, dense = interpolants
     t_lo = t_prev
     for t in [*checkpoints, t_new]:
-        s = s_new if t == t_new else dense(t)
-        if not model.scan(g, t, s, *scan_into, limit) < limit:
+        s = s_new if t == t_new else probe(t)
+        worst = model.scan(g, t, s, *scan_into, limit)
+        if not worst < limit and t != t_new and probe is not dense:
+            worst = model.scan(g, t, dense(t), *scan_into, limit)
+        if not worst < limit:
             return t, t_lo
         t_lo = t
     return None, t_lo
+
+
+def _probe(solver: Stepper, dense: Any, keep: bool) -> Any:
+    """The interpolant of a step's funnel checks: the solver's cheap ``probe`` when it has one
+    (DOP853: the cubic Hermite of the step's ends, no evaluation), else — and always when
+    trajectories are recorded — the dense output."""
+    probe = getattr(solver, "probe", None)
+    return dense if keep or probe is None else probe()
 
 
 def _root(
