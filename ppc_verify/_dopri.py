@@ -293,10 +293,20 @@ class DOP853(_ExplicitRK):
     def probe(self) -> Callable[[float], np.ndarray]:
         """The cubic Hermite interpolant of the step's end values and slopes (the first three
         terms of the order-7 one): no evaluation, error O(h⁴); used for the funnel checks."""
-        t_old, y_old, h = self.t_old, self.y_old, self.t - self.t_old
-        delta = self.y - y_old
-        F = np.stack([delta, h * self.K[0] - delta, 2 * delta - h * (self.f + self.K[0])])
-        return lambda t: _horner(F, y_old, (t - t_old) / h)
+        t_old, y_old, y_new, h = self.t_old, self.y_old, self.y, self.t - self.t_old
+        f_old, f_new = self.K[0], self.f
+
+        def at(t: float) -> np.ndarray:
+            x = (t - t_old) / h
+            c = x * x * (3.0 - 2.0 * x)  # the Hermite basis: y_old (1 − c) + y_new c + h (…)
+            out = y_old * (1.0 - c)
+            part = y_new * c
+            out += part
+            out += np.multiply(f_old, h * x * (1.0 - x) ** 2, out=part)
+            out += np.multiply(f_new, -h * x * x * (1.0 - x), out=part)
+            return out
+
+        return at
 
 
 def _horner(F: np.ndarray, y_old: np.ndarray, x: float) -> np.ndarray:

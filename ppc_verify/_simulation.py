@@ -7,8 +7,9 @@ The closed loop is ``ẋ = v``, ``v̇ = −B F_y(ŷ) − φ B F_z(ẑ)`` with ``
 How it is integrated:
 
 - one fresh integration per dwell segment, started exactly at each switching instant (the
-  right-hand side jumps there), with a scipy ``OdeSolver`` stepped by hand (what ``solve_ivp``
-  does inside) so that every accepted step is checked, counted and timed;
+  right-hand side jumps there), with a scipy ``OdeSolver`` (or, for RK45 and DOP853, the same
+  method from `ppc_verify._dopri`) stepped by hand (what ``solve_ivp`` does inside) so that
+  every accepted step is checked, counted and timed;
 - Assumption 3 is checked at ``t = 0`` (exactly, from the design's numbers, when an edge is close
   to its boundary) and at every switching instant for every edge of the incoming graph;
 - after every accepted step the normalized errors are evaluated at the step's midpoint and end
@@ -89,11 +90,16 @@ _STALL_NEAR = 1e-3
 """An integrator that stalls with ``|ŝ| > 1 − _STALL_NEAR`` is reported as a breach."""
 _AUTO_LSODA_MAX_STATES = 200
 """``method="auto"``: LSODA (dense analytic Jacobian) up to this many states (2 · agents ·
-dimension); above, RK45, switching to BDF with the sparse analytic Jacobian in a segment that
-turns out stiff."""
+dimension); above, an explicit method (RK45, or DOP853 from `_AUTO_DOP853_MIN_STATES`),
+switching to BDF with the sparse analytic Jacobian in a segment that turns out stiff."""
+_AUTO_DOP853_MIN_STATES = 2_000
+"""``method="auto"``: DOP853 instead of RK45 from this many states: at rtol 1e-8 it needs ≈ 30 %
+fewer evaluations and a third of the steps (docs/performance.md, 'Large designs'); the designs
+below keep RK45, and their results."""
 _SWITCH = "+"
 _STIFF_SWITCH_STEPS = 200
-"""Accepted explicit steps in one dwell segment after which ``auto`` may switch to BDF."""
+"""Accepted explicit steps in one dwell segment after which ``auto`` may switch to BDF (RK45, 6
+evaluations a step; DOP853, 12 a step, after half as many: the same evaluations)."""
 _CRAWL_FACTOR = 4
 """... when, at the last step's size, the rest of the segment would take more than this many
 times the steps taken so far (the explicit method crawls: the segment is stiff)."""
@@ -836,13 +842,15 @@ def simulate(
 
     Options left at None come from ``design.simulation`` (defaults: horizon 5, ``rtol`` 1e-8,
     ``atol`` 1e-10, ``method`` "auto" — LSODA with the analytic Jacobian up to 200 states, else
-    RK45, switching to BDF with the sparse analytic Jacobian in a segment that turns out stiff —,
+    RK45 (DOP853 from 2000 states), switching to BDF with the sparse analytic Jacobian in a
+    segment that turns out stiff —,
     ``max_steps`` 200000 accepted steps in all, ``wall_time`` 120 s). ``breach_margin``: inside a
     segment ``|ŝ| ≥ 1 − breach_margin`` is a funnel breach.
     ``initial_state`` (default: the design's) is an `InitialState`, a mapping with ``x``/``v``,
     or a pair ``(x, v)`` of arrays of shape (agents,) or (agents, dimension).
     ``keep_trajectories`` records every accepted step plus ``output_points`` uniform instants.
-    ``solver_options`` go to the scipy ``OdeSolver`` (e.g. ``max_step``, ``first_step``).
+    ``solver_options`` go to the ``OdeSolver`` (e.g. ``max_step``, ``first_step``; RK45 and
+    DOP853 are `ppc_verify._dopri`'s, the same steps as scipy's, unless other options are given).
     ``compiled``: evaluate with the numba kernels (True; needs the ``fast`` extra), with numpy
     (False), or numba from `ppc_verify._kernels.COMPILE_MIN_SIZE` agents up when installed (None).
     Raises `InputError` on misuse; every outcome, including running out of budget, is a
@@ -858,7 +866,7 @@ def simulate(
     x0, v0, exact = _initial_arrays(design, initial_state)
     nd = model.n * model.d
     if method == "auto":
-        method = "LSODA" if 2 * nd <= _AUTO_LSODA_MAX_STATES else f"RK45{_SWITCH}BDF"
+        method = _auto_method(2 * nd)
     started = time.monotonic()
     opts = _Options(
         method, rtol, atol, max_steps, started + wall_time, wall_time, 1.0 - breach_margin,
@@ -919,6 +927,14 @@ def simulate(
     state = outcome_or_result
     # the maxima are fields of the result (and a line of its summary), not part of the message
     return result("ok", ok_message(horizon_f), horizon_f, state)
+
+
+def _auto_method(states: int) -> str:
+    """What ``method="auto"`` integrates a system of ``states`` states with."""
+    if states <= _AUTO_LSODA_MAX_STATES:
+        return "LSODA"
+    explicit = "DOP853" if states >= _AUTO_DOP853_MIN_STATES else "RK45"
+    return f"{explicit}{_SWITCH}BDF"
 
 
 def resolve_settings(
@@ -1190,6 +1206,7 @@ def _step_segment(
         return solvers[-1]
 
     primary, _, fallback = opts.method.partition(_SWITCH)
+    switch_steps = _STIFF_SWITCH_STEPS // 2 if primary == "DOP853" else _STIFF_SWITCH_STEPS
     current = primary
     try:
         solver = make_solver(current, t0, state)
@@ -1211,7 +1228,7 @@ def _step_segment(
         if time.monotonic() > opts.deadline:
             return finish("error", _budget_message(opts.wall_time, t_prev), t_prev, s_prev)
         crawling = force_switch or (t1 - t_prev) > _CRAWL_FACTOR * segment_steps * max(h_last, 1e-300)
-        if fallback and current == primary and segment_steps >= _STIFF_SWITCH_STEPS and crawling:
+        if fallback and current == primary and segment_steps >= switch_steps and crawling:
             # the explicit method is crawling: the segment is stiff (|ŝ| near 1), go implicit
             current, nlu_seen = fallback, 0
             try:
@@ -1230,7 +1247,7 @@ def _step_segment(
         run.nlu += nlu - nlu_seen
         nlu_seen = nlu
         if solver.status == "failed" and fallback and current == primary:
-            segment_steps, force_switch = max(segment_steps, _STIFF_SWITCH_STEPS), True
+            segment_steps, force_switch = max(segment_steps, switch_steps), True
             continue
         if solver.status == "failed":
             yh, zh = model.normalized(g, t_prev, s_prev)
