@@ -96,6 +96,9 @@ class _ExplicitRK:
         self.n = self.y.size
         self.rtol, self.atol, self.max_step = float(rtol), float(atol), float(max_step)
         self.status = "running"
+        self.next_step = math.inf
+        """Once finished: the step the controller proposed before it was cut to end at t_bound
+        (where an integration continuing past t_bound may start)."""
         self.exponent = -1 / (self.error_order + 1)
         self.K_extended = np.empty((len(self.C) + 1 + self.extra_rows, self.n))
         self.K = self.K_extended[: len(self.C) + 1]
@@ -166,7 +169,7 @@ class _ExplicitRK:
         t = self.t
         min_step = 10 * abs(float(np.nextafter(t, math.inf)) - t)
         h_abs = self.max_step if self.h_abs > self.max_step else max(self.h_abs, min_step)
-        rejected = False
+        proposed, rejected = h_abs, False
         while True:
             if h_abs < min_step:
                 self.status = "failed"
@@ -191,6 +194,7 @@ class _ExplicitRK:
         np.copyto(self.f, self.K[-1])
         if self.t >= self.t_bound:
             self.status = "finished"
+            self.next_step = proposed
         return None
 
     def dense_output(self) -> Callable[[float], np.ndarray]:

@@ -800,6 +800,7 @@ class _Run:
         self.t_last = 0.0
         self.state: np.ndarray | None = None  # at the end of the last segment integrated
         self.methods: list[str] = []
+        self.next_step = math.inf  # auto: the first trial step of the next segment (see _dopri)
 
     def grid(self, t_lo: float, t_hi: float) -> list[float]:
         """Uniform output instants strictly inside (t_lo, t_hi)."""
@@ -1200,12 +1201,15 @@ def _step_segment(
         if method not in run.methods:
             run.methods.append(method)
         if method in _OWN_STEPPERS and set(opts.solver_options) <= _OWN_STEPPER_OPTIONS:
+            if fallback and "first_step" not in kwargs and math.isfinite(carried):
+                kwargs["first_step"] = min(carried, t1 - t_start)  # auto: the step size goes on over the switch
             solvers.append(_OWN_STEPPERS[method](fun_into, t_start, s_start, t1, **kwargs))
         else:
             solvers.append(_solver_class(method)(fun, t_start, s_start, t1, **kwargs))
         return solvers[-1]
 
     primary, _, fallback = opts.method.partition(_SWITCH)
+    carried, run.next_step = run.next_step, math.inf
     switch_steps = _STIFF_SWITCH_STEPS // 2 if primary == "DOP853" else _STIFF_SWITCH_STEPS
     current = primary
     try:
@@ -1310,6 +1314,8 @@ def _step_segment(
         where = _locate(model, g, yh, zh)
         where["t_event"] = t_ev
         return finish("funnel-breach", breach_message(g.name, t_ev, limit, where, model.d), t_ev, s_ev, where)
+    if current == primary:
+        run.next_step = float(getattr(solver, "next_step", math.inf))
     return finish("ok", "", t1, s_prev)
 
 
