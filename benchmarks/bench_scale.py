@@ -8,8 +8,10 @@ Designs: a ring of N agents whose edges are dealt round-robin into three graphs 
 0.1 s (50 dwell segments over the 5 s horizon; ``.npy`` edge files), the paper's funnels and
 gains, small relative errors along the ring in ``.npy`` files that both the design and the
 baseline (benchmarks/baseline_rk45.py, same rtol 1e-8 and atol 1e-10, restarted at every switch)
-read; and, for ``check`` with its validation simulation, benchmarks/designs/ring-million.json (a
-single ring of 10⁶ agents, one sampled initial state, a 674-byte file). Every figure is a whole
+read; and, for ``check`` with its validation simulation, two compact files of 10⁶ agents with one
+sampled initial state: benchmarks/designs/ring-million.json (a single ring) and
+benchmarks/designs/switching-million.json (a ring and a path switching every 0.25 s, 20 dwell
+segments). Every figure is a whole
 process (interpreter start, imports, loading) measured with ``os.wait4``: wall time, CPU time
 (user + system) and peak resident memory; the median of ``--repeat`` runs. The machine may be
 shared: the load average is printed, and the ratios compare runs made side by side, alternating.
@@ -21,7 +23,7 @@ Tables printed:
 3. simulate per size (10⁵ and up), time and peak memory;
 4. one right-hand side at 10⁶ agents (the ring): time, bytes moved, achieved bandwidth as a
    fraction of a numpy copy's on this machine;
-5. check (with its validation simulation) and simulate of the 10⁶-agent ring design.
+5. check (with its validation simulation) and simulate of the two compact 10⁶-agent designs.
 """
 
 from __future__ import annotations
@@ -152,18 +154,21 @@ def scale(sizes: list[int], folders: dict[int, Path], repeat: int) -> None:
 
 
 def check_million() -> None:
-    design = ROOT / "benchmarks" / "designs" / "ring-million.json"
-    chk = run([PYTHON, "-m", "ppc_verify", "check", str(design), "--format", "json"], design.parent)
-    report = json.loads(str(chk["out"]))
-    sim = run([PYTHON, "-m", "ppc_verify", "simulate", str(design), "--format", "json"], design.parent)
-    stats = json.loads(str(sim["out"]))["stats"]
-    print(f"\n5. {design.relative_to(ROOT)} ({design.stat().st_size} bytes), whole process, one run each")
-    print("| command | wall s | CPU s | peak RSS MiB | outcome |")
-    print("|---|---|---|---|---|")
-    print(f"| check (with its validation simulation) | {chk['wall']:.1f} | {chk['cpu']:.1f} | {chk['rss']:.0f} | "
-          f"{report['verdict']}, simulation {report['simulation']['status']} |")
-    print(f"| simulate | {sim['wall']:.1f} | {sim['cpu']:.1f} | {sim['rss']:.0f} | {stats['steps']} steps, "
-          f"{stats['nfev']} evaluations |")
+    print("\n5. the compact 10⁶-agent designs, whole process, one run each")
+    print("| design | command | wall s | CPU s | peak RSS MiB | outcome |")
+    print("|---|---|---|---|---|---|")
+    for name in ("ring-million.json", "switching-million.json"):
+        design = ROOT / "benchmarks" / "designs" / name
+        label = f"{name} ({design.stat().st_size} bytes)"
+        chk = run([PYTHON, "-m", "ppc_verify", "check", str(design), "--format", "json"], design.parent)
+        report = json.loads(str(chk["out"]))
+        sim = run([PYTHON, "-m", "ppc_verify", "simulate", str(design), "--format", "json"], design.parent)
+        result = json.loads(str(sim["out"]))
+        stats = result["stats"]
+        print(f"| {label} | check (with its validation simulation) | {chk['wall']:.1f} | {chk['cpu']:.1f} | "
+              f"{chk['rss']:.0f} | {report['verdict']}, simulation {report['simulation']['status']} |")
+        print(f"| {label} | simulate | {sim['wall']:.1f} | {sim['cpu']:.1f} | {sim['rss']:.0f} | "
+              f"{result['status']}: {stats['method']}, {stats['steps']} steps, {stats['nfev']} evaluations |")
 
 
 BANDWIDTH = r"""
@@ -216,7 +221,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000, 1_000_000])
     parser.add_argument("--compare", type=int, default=10_000, help="agents of the side-by-side comparison")
-    parser.add_argument("--skip-million", action="store_true", help="no tables 4 and 5 (10⁶-agent ring)")
+    parser.add_argument("--skip-million", action="store_true", help="no tables 4 and 5 (the compact 10⁶-agent designs)")
     args = parser.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} CPUs)")
     with tempfile.TemporaryDirectory() as tmp:

@@ -13,6 +13,7 @@ like a scipy ``OdeSolver``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any, Protocol
@@ -63,6 +64,22 @@ _P = np.array([  # the dense output of order 4 (Shampine's c6 choice, as scipy)
 ])
 
 
+def _compiled_rk() -> tuple[Callable[..., Any], Callable[..., Any]]:
+    from ._kernels import compiled_rk
+
+    return compiled_rk()
+
+
+@functools.cache
+def _used_rows_of(coeffs: tuple[float, ...]) -> np.ndarray:
+    return np.flatnonzero(np.asarray(coeffs))
+
+
+def _used_rows(*coeffs: np.ndarray) -> np.ndarray:
+    """The stages (rows of K) with a nonzero coefficient in any of ``coeffs``."""
+    return _used_rows_of(tuple(np.logical_or.reduce([c != 0 for c in coeffs]).astype(float)))
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.linalg.norm(x)) / float(x.size ** 0.5)
 
@@ -83,7 +100,7 @@ class _ExplicitRK:
 
     def __init__(
         self, fun: Fun, t0: float, y0: np.ndarray, t_bound: float, *, rtol: float, atol: float,
-        first_step: float | None = None, max_step: float = math.inf,
+        first_step: float | None = None, max_step: float = math.inf, compiled: bool = False,
     ) -> None:
         if not t_bound > t0:
             raise ValueError("the integration runs forward: t_bound must exceed t0")
@@ -105,6 +122,7 @@ class _ExplicitRK:
         self._stage = np.empty(self.n)
         self._scale = np.empty(self.n)
         self._spare = np.empty(self.n)  # the next step's y_new (y and y_old rotate with it)
+        self._kernels = _compiled_rk() if compiled else None
         fun(self.t, self.y, self.K[0])
         self.f = self.K[0].copy()  # K[0] of the last step stays intact for its dense output
         if first_step is None:
@@ -136,10 +154,19 @@ class _ExplicitRK:
         """Stages ``first..last − 1`` into the rows of K (``y + h Σ a_j K_j`` in the stage buffer)."""
         K, stage = self.K_extended, self._stage
         for s in range(first, last):
-            np.dot(K[:s].T, self.A[s, :s], out=stage)
-            stage *= h
-            stage += y
+            self._combine(K[:s], self.A[s, :s], h, y, stage)
             self.fun(t + self.C_all[s] * h, stage, K[s])
+
+    def _combine(self, rows: np.ndarray, coeffs: np.ndarray, h: float, y: np.ndarray, out: np.ndarray) -> None:
+        """``out = (Σ_j coeffs[j] rows[j]) h + y``: scipy's gemv, or the compiled single pass over
+        the rows with a nonzero coefficient."""
+        if self._kernels is None:
+            np.dot(rows.T, coeffs, out=out)
+            out *= h
+            out += y
+        else:
+            used = _used_rows(coeffs)
+            self._kernels[0](rows, used, coeffs[used], h, y, out)
 
     def _trial(self, h: float) -> tuple[np.ndarray, float]:
         """One trial step of size ``h``: the new state (in the spare buffer; its derivative in the
@@ -148,10 +175,10 @@ class _ExplicitRK:
         K[0] = self.f
         self._stages(t, y, h, 1, len(self.C))
         y_new = self._spare
-        np.dot(K[:-1].T, self.B, out=y_new)
-        y_new *= h
-        y_new += y
+        self._combine(K[:-1], self.B, h, y, y_new)
         self.fun(t + h, y_new, K[-1])
+        if self._kernels is not None:
+            return y_new, self._compiled_error_norm(h, y, y_new)
         scale = self._scale
         np.abs(y, out=scale)
         np.maximum(scale, np.abs(y_new, out=self._stage), out=scale)
@@ -161,6 +188,16 @@ class _ExplicitRK:
 
     def _error_norm(self, h: float, scale: np.ndarray) -> float:
         raise NotImplementedError
+
+    def _compiled_error_norm(self, h: float, y: np.ndarray, y_new: np.ndarray) -> float:
+        raise NotImplementedError
+
+    def _error_sums(self, e1: np.ndarray, e2: np.ndarray, y: np.ndarray, y_new: np.ndarray) -> tuple[float, float]:
+        """The compiled kernel's ``Σ (e_k · K / scale)²`` for two error vectors, in one pass."""
+        assert self._kernels is not None
+        used = _used_rows(e1, e2)
+        s1, s2 = self._kernels[1](self.K, used, e1[used], e2[used], y, y_new, self.rtol, self.atol)
+        return float(s1), float(s2)
 
     def step(self) -> str | None:
         """One accepted step (rejected trials retried with a smaller step, as scipy's)."""
@@ -239,6 +276,10 @@ class DormandPrince(_ExplicitRK):
         err /= scale
         return _rms(err)
 
+    def _compiled_error_norm(self, h: float, y: np.ndarray, y_new: np.ndarray) -> float:
+        total, _ = self._error_sums(self.E, self.E, y, y_new)
+        return abs(h) * math.sqrt(total / self.n)
+
     def dense_output(self) -> Callable[[float], np.ndarray]:
         t_old, h, y_old, K, P = self.t_old, self.t - self.t_old, self.y_old, self.K, self.P
 
@@ -275,6 +316,12 @@ class DOP853(_ExplicitRK):
             return 0.0
         denom = err5_norm_2 + 0.01 * err3_norm_2
         return abs(h) * err5_norm_2 / math.sqrt(denom * len(scale))
+
+    def _compiled_error_norm(self, h: float, y: np.ndarray, y_new: np.ndarray) -> float:
+        err5_norm_2, err3_norm_2 = self._error_sums(self.E5, self.E3, y, y_new)
+        if err5_norm_2 == 0 and err3_norm_2 == 0:
+            return 0.0
+        return abs(h) * err5_norm_2 / math.sqrt((err5_norm_2 + 0.01 * err3_norm_2) * self.n)
 
     def dense_output(self) -> Callable[[float], np.ndarray]:
         t_old, t_new, y_old, y_new = self.t_old, self.t, self.y_old, self.y

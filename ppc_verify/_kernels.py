@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["COMPILE_MIN_SIZE", "numba_available", "tree_sums"]
+__all__ = ["COMPILE_MIN_SIZE", "compiled_closed_loop", "compiled_rk", "numba_available", "tree_sums", "use_compiled"]
 
 COMPILE_MIN_SIZE = 50_000
 """Smallest problem (agents) for which the numba kernels are compiled and used."""
@@ -157,3 +157,61 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
         return worst
 
     return rhs, scan
+
+
+@cache
+def compiled_rk() -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """The linear algebra of an explicit Runge–Kutta step in single passes (numba), reading
+    only the stages a coefficient vector uses (see `ppc_verify._dopri`).
+
+    ``combine(K, rows, coeffs, h, y, out)``: ``out = (Σ_r coeffs[r] K[rows[r]]) h + y``.
+    ``error_sums(K, rows, e1, e2, y, y_new, rtol, atol) -> (s1, s2)``: ``s_k = Σ_i (Σ_r e_k[r]
+    K[rows[r], i] / scale_i)²`` with ``scale = atol + max(|y|, |y_new|) rtol`` (scipy's).
+    The sums run over the stages in order; they may differ from BLAS's in the last bits."""
+    import numba
+
+    block = 512  # elements per pass over the used rows: cache-resident, vectorizable
+
+    @numba.njit(cache=False, nogil=True)
+    def combine(K: np.ndarray, rows: np.ndarray, coeffs: np.ndarray, h: float, y: np.ndarray,
+                out: np.ndarray) -> None:
+        n = y.size
+        acc = np.empty(block)
+        for start in range(0, n, block):
+            m = min(block, n - start)
+            c, row = coeffs[0], rows[0]
+            for i in range(m):
+                acc[i] = c * K[row, start + i]
+            for r in range(1, rows.size):
+                c, row = coeffs[r], rows[r]
+                for i in range(m):
+                    acc[i] += c * K[row, start + i]
+            for i in range(m):
+                out[start + i] = acc[i] * h + y[start + i]
+
+    @numba.njit(cache=False, nogil=True)
+    def error_sums(K: np.ndarray, rows: np.ndarray, e1: np.ndarray, e2: np.ndarray, y: np.ndarray,
+                   y_new: np.ndarray, rtol: float, atol: float) -> tuple[float, float]:
+        n = y.size
+        a1 = np.empty(block)
+        a2 = np.empty(block)
+        s1 = s2 = 0.0
+        for start in range(0, n, block):
+            m = min(block, n - start)
+            for i in range(m):
+                a1[i] = 0.0
+                a2[i] = 0.0
+            for r in range(rows.size):
+                c1, c2, row = e1[r], e2[r], rows[r]
+                for i in range(m):
+                    k = K[row, start + i]
+                    a1[i] += c1 * k
+                    a2[i] += c2 * k
+            for i in range(m):
+                scale = atol + max(abs(y[start + i]), abs(y_new[start + i])) * rtol
+                q1, q2 = a1[i] / scale, a2[i] / scale
+                s1 += q1 * q1
+                s2 += q2 * q2
+        return s1, s2
+
+    return combine, error_sums

@@ -1203,6 +1203,7 @@ def _step_segment(
         if method in _OWN_STEPPERS and set(opts.solver_options) <= _OWN_STEPPER_OPTIONS:
             if fallback and "first_step" not in kwargs and math.isfinite(carried):
                 kwargs["first_step"] = min(carried, t1 - t_start)  # auto: the step size goes on over the switch
+            kwargs["compiled"] = model.uses_kernel(g)
             solvers.append(_OWN_STEPPERS[method](fun_into, t_start, s_start, t1, **kwargs))
         else:
             solvers.append(_solver_class(method)(fun, t_start, s_start, t1, **kwargs))

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ppc_verify._design import Design
+from ppc_verify._dopri import DOP853, DormandPrince
 from ppc_verify._kernels import tree_sums
 from ppc_verify._simulation import simulate
 
@@ -66,3 +67,31 @@ def test_simulation_with_and_without_the_kernel_agree(changes: dict[str, Any]) -
         assert fast.t_event == pytest.approx(slow.t_event, rel=1e-9)
     else:
         assert fast.spread_x == pytest.approx(slow.spread_x, rel=1e-9)
+
+
+@pytest.mark.parametrize("stepper", [DormandPrince, DOP853])
+def test_compiled_runge_kutta_steps_agree_with_numpy(stepper: Any) -> None:
+    """The compiled single-pass combinations and error sums integrate like numpy's BLAS: the
+    sums differ in the last bits, which the error estimate (a difference of nearly equal stages)
+    amplifies to ≈ 1e-6 relative, so the step sizes differ slightly, the solution does not."""
+    rng = np.random.default_rng(5)
+    n = 300
+    matrix = rng.normal(size=(n, n)) / 10
+
+    def fun(t: float, y: np.ndarray, out: np.ndarray) -> None:
+        out[:] = np.tanh(matrix @ y) - 0.3 * y + np.cos(2 * t)
+
+    y0 = rng.normal(size=n)
+    runs = [stepper(fun, 0.0, y0, 3.0, rtol=1e-9, atol=1e-11, compiled=c) for c in (True, False)]
+    steps = []
+    for r in runs:
+        first = r.h_abs
+        count = 0
+        while r.status == "running":
+            r.step()
+            count += 1
+        steps.append((first, count))
+    assert runs[0].status == runs[1].status == "finished"
+    assert steps[0][0] == pytest.approx(steps[1][0], rel=1e-12)  # the initial step: no cancellation
+    assert abs(steps[0][1] - steps[1][1]) <= 1 and steps[1][1] > 5
+    assert np.allclose(runs[0].y, runs[1].y, rtol=1e-8, atol=1e-10)
