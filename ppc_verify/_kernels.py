@@ -89,47 +89,77 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
     """The fused right-hand side and the fused funnel scan of protocol (u1) (numba).
 
     ``rhs(state, tail, head, ry, rz, phi, chain, d, s_max, out) -> int``: ``out = [v, −B(F_y +
-    φ F_z)]`` in one pass over the edges; 0, or 1 when the state is not finite, 2 when the
-    acceleration is not.
+    φ F_z)]``; 0, or 1 when the state is not finite, 2 when the acceleration is not. Three
+    passes over the edges: the saturated ``ŝ`` (numba), their ``artanh`` by numpy (vectorized:
+    several times faster than the scalar ``atanh`` a compiled loop calls) and the forces with
+    their accumulation (numba), through work arrays kept between calls (one per size).
     ``scan(state, tail, head, ry, rz, d, max_y, max_z, limit) -> float``: the largest ``|ŷ|``,
     ``|ẑ|`` (inf when one is NaN); when it is below ``limit``, the per-edge running maxima
     ``max_y``, ``max_z`` are updated in place.
     ``ry``/``rz`` hold one ρ per edge, or one for all edges (length 1)."""
     import numba
 
-    @numba.njit(cache=False, nogil=True, inline="always")
-    def force(s: float, s_max: float) -> float:
-        sc = min(max(s, -s_max), s_max)
-        value: float = 4.0 * np.arctanh(sc) / ((1.0 - sc) * (1.0 + sc))
-        return value
-
     @numba.njit(cache=False, nogil=True)
-    def rhs(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
-            phi: float, chain: bool, d: int, s_max: float, out: np.ndarray) -> int:
+    def saturated(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
+                  d: int, s_max: float, s: np.ndarray) -> None:
         nd = state.size // 2
-        for a in range(nd):
-            if not (np.isfinite(state[a]) and np.isfinite(state[nd + a])):
-                return 1
-            out[a] = state[nd + a]
-            out[nd + a] = 0.0
         per_y, per_z = ry.size > 1, rz.size > 1
         for e in range(tail.size):
             i, j = tail[e] * d, head[e] * d
             py = ry[e] if per_y else ry[0]
             pz = rz[e] if per_z else rz[0]
             for k in range(d):
-                fy = force((state[i + k] - state[j + k]) / py, s_max)
-                fz = force((state[nd + i + k] - state[nd + j + k]) / pz, s_max)
+                y = (state[i + k] - state[j + k]) / py
+                z = (state[nd + i + k] - state[nd + j + k]) / pz
+                s[0, e * d + k] = min(max(y, -s_max), s_max)
+                s[1, e * d + k] = min(max(z, -s_max), s_max)
+
+    @numba.njit(cache=False, nogil=True)
+    def accumulate(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
+                   phi: float, chain: bool, d: int, s: np.ndarray, a: np.ndarray, out: np.ndarray) -> int:
+        nd = state.size // 2
+        for x in range(nd):
+            if not (np.isfinite(state[x]) and np.isfinite(state[nd + x])):
+                return 1
+            out[x] = state[nd + x]
+            out[nd + x] = 0.0
+        per_y, per_z = ry.size > 1, rz.size > 1
+        for e in range(tail.size):
+            i, j = tail[e] * d, head[e] * d
+            py = ry[e] if per_y else ry[0]
+            pz = rz[e] if per_z else rz[0]
+            for k in range(d):
+                q = e * d + k
+                sy, sz = s[0, q], s[1, q]
+                # J ε = 4 artanh(ŝ)/((1 − ŝ)(1 + ŝ)), the operations of the numpy fallback
+                fy = a[0, q] * 4.0 / ((1.0 - sy) * (1.0 + sy))
+                fz = a[1, q] * 4.0 / ((1.0 - sz) * (1.0 + sz))
                 if chain:
                     fy /= py
                     fz /= pz
                 f = fy + phi * fz
                 out[nd + i + k] -= f
                 out[nd + j + k] += f
-        for a in range(nd, 2 * nd):
-            if not np.isfinite(out[a]):
+        for x in range(nd, 2 * nd):
+            if not np.isfinite(out[x]):
                 return 2
         return 0
+
+    work: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def rhs(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
+            phi: float, chain: bool, d: int, s_max: float, out: np.ndarray) -> int:
+        size = tail.size * d
+        if size not in work:
+            if len(work) > 4:  # a few graph sizes per process; never an unbounded cache
+                work.clear()
+            work[size] = (np.empty((2, size)), np.empty((2, size)))
+        s, a = work[size]
+        saturated(state, tail, head, ry, rz, d, s_max, s)
+        with np.errstate(all="ignore"):  # NaN from a non-finite state: reported by accumulate
+            np.arctanh(s, out=a)
+        code: int = accumulate(state, tail, head, ry, rz, phi, chain, d, s, a, out)
+        return code
 
     @numba.njit(cache=False, nogil=True)
     def scan(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
