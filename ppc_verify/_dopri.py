@@ -89,7 +89,10 @@ class _ExplicitRK:
 
     ``first_step``: the first trial step (default: scipy's ``select_initial_step``, two
     evaluations); ``max_step`` bounds every step. ``status`` is ``running``, ``finished`` or
-    ``failed``; `step` returns None or the reason of a failure."""
+    ``failed``; `step` returns None or the reason of a failure. ``workspace``: a dict whose
+    arrays (stages, states) are reused and refilled, so that a new integration from the end of
+    the last one (the next dwell segment) allocates nothing — at 10⁶ agents its 256 MB of
+    stages would be fresh pages each time; only one integration may use it at a time."""
 
     A: np.ndarray
     B: np.ndarray
@@ -101,6 +104,7 @@ class _ExplicitRK:
     def __init__(
         self, fun: Fun, t0: float, y0: np.ndarray, t_bound: float, *, rtol: float, atol: float,
         first_step: float | None = None, max_step: float = math.inf, compiled: bool = False,
+        workspace: dict[str, np.ndarray] | None = None,
     ) -> None:
         if not t_bound > t0:
             raise ValueError("the integration runs forward: t_bound must exceed t0")
@@ -108,23 +112,27 @@ class _ExplicitRK:
             raise ValueError("`max_step` must be positive.")
         self.fun = fun
         self.t, self.t_old, self.t_bound = float(t0), float(t0), float(t_bound)
-        self.y = np.array(y0, dtype=float, copy=True)
+        self.n = int(np.size(y0))
+        self._workspace = {} if workspace is None else workspace
+        self._states = [self._buffer(f"state{k}", (self.n,)) for k in range(3)]  # y, y_old, y_new rotate
+        self.y = self._states[0]
+        np.copyto(self.y, y0)
         self.y_old = self.y
-        self.n = self.y.size
         self.rtol, self.atol, self.max_step = float(rtol), float(atol), float(max_step)
         self.status = "running"
         self.next_step = math.inf
         """Once finished: the step the controller proposed before it was cut to end at t_bound
         (where an integration continuing past t_bound may start)."""
         self.exponent = -1 / (self.error_order + 1)
-        self.K_extended = np.empty((len(self.C) + 1 + self.extra_rows, self.n))
+        self.K_extended = self._buffer("K", (len(self.C) + 1 + self.extra_rows, self.n))
         self.K = self.K_extended[: len(self.C) + 1]
-        self._stage = np.empty(self.n)
-        self._scale = np.empty(self.n)
-        self._spare = np.empty(self.n)  # the next step's y_new (y and y_old rotate with it)
+        self._stage = self._buffer("stage", (self.n,))
+        self._scale = self._buffer("scale", (self.n,))
+        self._spare = self._states[1]  # the next step's y_new
         self._kernels = _compiled_rk() if compiled else None
         fun(self.t, self.y, self.K[0])
-        self.f = self.K[0].copy()  # K[0] of the last step stays intact for its dense output
+        self.f = self._buffer("f", (self.n,))  # K[0] of the last step stays intact for its dense output
+        np.copyto(self.f, self.K[0])
         if first_step is None:
             self.h_abs = self._initial_step()
         else:
@@ -224,8 +232,8 @@ class _ExplicitRK:
             h_abs *= max(_MIN_FACTOR, _SAFETY * error_norm ** self.exponent)
             rejected = True
         # rotate the buffers: the old state stays valid for the dense output of this step
-        self._spare = self.y_old if self.y_old is not self.y else np.empty(self.n)
         self.y_old, self.y = self.y, y_new
+        self._spare = next(b for b in self._states if b is not self.y and b is not self.y_old)
         self.t_old, self.t = t, t_new
         self.h_abs = h_abs
         np.copyto(self.f, self.K[-1])
@@ -233,6 +241,13 @@ class _ExplicitRK:
             self.status = "finished"
             self.next_step = proposed
         return None
+
+    def _buffer(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        """The workspace's array ``name`` of ``shape`` (made once; contents undefined)."""
+        found = self._workspace.get(name)
+        if found is None or found.shape != shape:
+            found = self._workspace[name] = np.empty(shape)
+        return found
 
     def dense_output(self) -> Callable[[float], np.ndarray]:
         """The interpolant over the last accepted step, valid until the next `step` (it reads
@@ -346,16 +361,17 @@ class DOP853(_ExplicitRK):
         terms of the order-7 one): no evaluation, error O(h⁴); used for the funnel checks."""
         t_old, y_old, y_new, h = self.t_old, self.y_old, self.y, self.t - self.t_old
         f_old, f_new = self.K[0], self.f
+        out, part = self._buffer("probe", (self.n,)), self._stage
 
         def at(t: float) -> np.ndarray:
+            """The value at ``t``, in a buffer that the next call (or `step`) overwrites."""
             x = (t - t_old) / h
             c = x * x * (3.0 - 2.0 * x)  # the Hermite basis: y_old (1 − c) + y_new c + h (…)
-            out = y_old * (1.0 - c)
-            part = y_new * c
-            out += part
-            out += np.multiply(f_old, h * x * (1.0 - x) ** 2, out=part)
-            out += np.multiply(f_new, -h * x * x * (1.0 - x), out=part)
-            return out
+            value: np.ndarray = np.multiply(y_old, 1.0 - c, out=out)
+            value += np.multiply(y_new, c, out=part)
+            value += np.multiply(f_old, h * x * (1.0 - x) ** 2, out=part)
+            value += np.multiply(f_new, -h * x * x * (1.0 - x), out=part)
+            return value
 
         return at
 

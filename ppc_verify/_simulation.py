@@ -801,6 +801,7 @@ class _Run:
         self.state: np.ndarray | None = None  # at the end of the last segment integrated
         self.methods: list[str] = []
         self.next_step = math.inf  # auto: the first trial step of the next segment (see _dopri)
+        self.workspace: dict[str, np.ndarray] = {}  # the own steppers' arrays, segment after segment
 
     def grid(self, t_lo: float, t_hi: float) -> list[float]:
         """Uniform output instants strictly inside (t_lo, t_hi)."""
@@ -1204,6 +1205,7 @@ def _step_segment(
             if fallback and "first_step" not in kwargs and math.isfinite(carried):
                 kwargs["first_step"] = min(carried, t1 - t_start)  # auto: the step size goes on over the switch
             kwargs["compiled"] = model.uses_kernel(g)
+            kwargs["workspace"] = run.workspace
             solvers.append(_OWN_STEPPERS[method](fun_into, t_start, s_start, t1, **kwargs))
         else:
             solvers.append(_solver_class(method)(fun, t_start, s_start, t1, **kwargs))
