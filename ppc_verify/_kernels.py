@@ -1,6 +1,8 @@
 """Compiled kernels (numba, the optional ``fast`` extra) with numpy fallbacks giving the same
-results bit for bit. numba is used only above `COMPILE_MIN_SIZE` elements, where compiling
-(≈ 0.5 s once per process) pays; ``PPC_VERIFY_NUMBA=0`` turns it off."""
+results (the tree sums bit for bit; the right-hand side the same operations per edge, summed in
+another order; the Runge–Kutta combinations to the last bits, see `compiled_rk`). numba is
+used only above `COMPILE_MIN_SIZE` elements, where compiling (≈ 0.5 s once per process) pays;
+``PPC_VERIFY_NUMBA=0`` turns it off."""
 
 from __future__ import annotations
 
