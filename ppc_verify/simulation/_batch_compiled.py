@@ -1,5 +1,5 @@
 """The compiled path of `pv.simulate_batch`: the batch handed to the numba kernel
-(`ppc_verify._batch_kernels`) in chunks of step attempts, with the decisions that need Python
+(`ppc_verify.simulation._batch_kernels`) in chunks of step attempts, with the decisions that need Python
 between chunks — the Assumption 3 check (exact at t = 0) of a copy whose entry value is not
 below 1 − 1e-9,
 the breach's location and message, the wall-time budget. See docs/falsify.md, 'Compiled batch

@@ -1,7 +1,7 @@
 """Primitives of the compiled batch integrator (numba): the funnel stack programs, the closed
 loop's right-hand side and normalized errors of one copy, the dense output.
 
-Imported only when numba is available; see `ppc_verify._batch_kernels` for the integrator and the
+Imported only when numba is available; see `ppc_verify.simulation._batch_kernels` for the integrator and the
 argument tuples (``net``, ``fun``, ``work``, ``par``), and docs/falsify.md, 'Compiled batch
 integrator'.
 """
@@ -20,9 +20,9 @@ F = TypeVar("F", bound=Callable[..., Any])
 jit = cast(Callable[[F], F], numba.njit(cache=True, nogil=True, error_model="numpy"))
 """Compiled once and cached on disk (numba's cache); numpy's error model (1/0 is inf, not an
 exception), as the numpy path. numba keys a cached function on its own source file only, so the
-compiled functions of `ppc_verify._batch_kernels` (which embed this module's and
-`ppc_verify._batch_rosenbrock`'s code) carry a digest of both files: see
-`ppc_verify._batch_kernels.HELPERS_DIGEST`."""
+compiled functions of `ppc_verify.simulation._batch_kernels` (which embed this module's and
+`ppc_verify.simulation._batch_rosenbrock`'s code) carry a digest of both files: see
+`ppc_verify.simulation._batch_kernels.HELPERS_DIGEST`."""
 
 
 @jit

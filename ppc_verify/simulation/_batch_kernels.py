@@ -1,13 +1,13 @@
 """The compiled batch integrator (numba, the optional ``fast`` extra): every copy of a batch
 integrated on its own by Dormand–Prince 5(4), with no Python per step.
 
-Imported only when numba is available (`ppc_verify._kernels.numba_available`); the driver is
-`ppc_verify._batch_compiled`. The arithmetic is that of the numpy path
-(`ppc_verify._vector_rk`, `ppc_verify._batch_dynamics`, `ppc_verify._simulation_batch`), copy by
+Imported only when numba is available (`ppc_verify.simulation._kernels.numba_available`); the driver is
+`ppc_verify.simulation._batch_compiled`. The arithmetic is that of the numpy path
+(`ppc_verify.simulation._vector_rk`, `ppc_verify.simulation._batch_dynamics`, `ppc_verify.simulation._batch`), copy by
 copy: scipy's RK45 tableau, error norm and step controller; an exact stop at every switching
 instant; eight dense-output samples per accepted step for the breach test and the parabola peaks;
 52 bisections of an eighth of a step to locate a breach; Hairer's stiffness test. The funnels
-come from the stack programs of `ppc_verify._funnel_program`. See docs/falsify.md, 'Compiled
+come from the stack programs of `ppc_verify.simulation._funnel_program`. See docs/falsify.md, 'Compiled
 batch integrator'.
 
 Arguments are grouped in tuples: ``net = (tail, head, code_y, code_z, gptr, gedge)`` (union
@@ -44,7 +44,7 @@ _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_estimator_order + 1)
-HELPERS_DIGEST = "7f35cf4fa1beae9c35f1030ee4acfdde8993735898e7d7d62cb92193b6408ac3"
+HELPERS_DIGEST = "849c44506668878a0fe63adc18bb57f34c4a8b81b2c453b5a1b3bd4ba5b60730"
 """SHA-256 of ``_batch_kernel_core.py`` and ``_batch_rosenbrock.py`` (in this order). numba keys
 each cached function on its own file, and the functions here embed those modules' compiled code:
 after an edit there this digest must be updated (a test checks it), which changes this file and
@@ -129,7 +129,7 @@ def _judge(y0: Any, y_new: Any, kk: Any, h: float, par: Any) -> tuple[float, flo
 
 @jit
 def _peak(a: float, b: float, c: float, limit: float) -> float:
-    """`ppc_verify._simulation.step_peak` of one entry (start, middle, end)."""
+    """`ppc_verify.simulation._simulation.step_peak` of one entry (start, middle, end)."""
     c2 = 2.0 * (c - 2.0 * b + a)
     b2 = c - a - c2
     peak = max(max(abs(a), abs(b)), abs(c))

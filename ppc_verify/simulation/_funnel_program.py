@@ -1,8 +1,8 @@
 """Performance functions as small stack programs, for the compiled batch integrator.
 
-The compiled kernel (`ppc_verify._batch_kernels`) cannot call sympy's numpy code, and generated
+The compiled kernel (`ppc_verify.simulation._batch_kernels`) cannot call sympy's numpy code, and generated
 source is never executed. Instead the package's own parsed expression tree (the allow-listed
-parser of `ppc_verify._expressions`) is translated here into a flat postfix program of a few
+parser of `ppc_verify.expressions`) is translated here into a flat postfix program of a few
 opcodes — constants, ``t``, ``+ * / **``, the allowed functions and ``Piecewise`` as conditional
 jumps — that the kernel interprets. The exponential family is one opcode in closed form. A tree
 with anything else (or a constant beyond the float range) has no program: the design keeps the

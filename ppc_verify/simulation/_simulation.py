@@ -7,8 +7,9 @@ The closed loop is ``ẋ = v``, ``v̇ = −B F_y(ŷ) − φ B F_z(ẑ)`` with ``
 How it is integrated:
 
 - one fresh integration per dwell segment, started exactly at each switching instant (the
-  right-hand side jumps there), with a scipy ``OdeSolver`` stepped by hand (what ``solve_ivp``
-  does inside) so that every accepted step is checked, counted and timed;
+  right-hand side jumps there), with a scipy ``OdeSolver`` (or, for RK45 and DOP853, the same
+  method from `ppc_verify.simulation._dopri`) stepped by hand (what ``solve_ivp`` does inside) so that
+  every accepted step is checked, counted and timed;
 - Assumption 3 is checked at ``t = 0`` (exactly, from the design's numbers, when an edge is close
   to its boundary) and at every switching instant for every edge of the incoming graph;
 - after every accepted step the normalized errors are evaluated at the step's midpoint and end
@@ -30,12 +31,10 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
-from scipy.integrate._ivp.base import OdeSolver
 
 from .._errors import InputError
 from ..design._graphs import first_occurrences, union_keys
@@ -45,8 +44,12 @@ from ..design._numbers import format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes, rho_at_zero_exceeds
 from ..design._state_models import InitialState
 from ..theorem._topology import signal_of
+from ._dopri import DOP853, DormandPrince, Stepper
 from ._kernels import COMPILE_MIN_SIZE, compiled_closed_loop, use_compiled
 from ._sampling import sample_initial_states
+
+if TYPE_CHECKING:
+    from scipy.integrate._ivp.base import OdeSolver
 
 __all__ = [
     "DEFAULT_ATOL",
@@ -88,19 +91,34 @@ _STALL_NEAR = 1e-3
 """An integrator that stalls with ``|ŝ| > 1 − _STALL_NEAR`` is reported as a breach."""
 _AUTO_LSODA_MAX_STATES = 200
 """``method="auto"``: LSODA (dense analytic Jacobian) up to this many states (2 · agents ·
-dimension); above, RK45, switching to BDF with the sparse analytic Jacobian in a segment that
-turns out stiff."""
+dimension); above, an explicit method (RK45, or DOP853 from `_AUTO_DOP853_MIN_STATES`),
+switching to BDF with the sparse analytic Jacobian in a segment that turns out stiff."""
+_AUTO_DOP853_MIN_STATES = 2_000
+"""``method="auto"``: DOP853 instead of RK45 from this many states: at rtol 1e-8 it needs ≈ 30 %
+fewer evaluations and a third of the steps (docs/performance.md, 'Large designs'); the designs
+below keep RK45, and their results."""
 _SWITCH = "+"
 _STIFF_SWITCH_STEPS = 200
-"""Accepted explicit steps in one dwell segment after which ``auto`` may switch to BDF."""
+"""Accepted explicit steps in one dwell segment after which ``auto`` may switch to BDF (RK45, 6
+evaluations a step; DOP853, 12 a step, after half as many: the same evaluations)."""
 _CRAWL_FACTOR = 4
 """... when, at the last step's size, the rest of the segment would take more than this many
 times the steps taken so far (the explicit method crawls: the segment is stiff)."""
 
-_METHODS: dict[str, type[OdeSolver]] = {
-    "LSODA": LSODA, "BDF": BDF, "Radau": Radau, "RK45": RK45, "RK23": RK23, "DOP853": DOP853,
-}
+_METHODS = ("LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853")
 _IMPLICIT = {"BDF", "Radau", "LSODA"}
+_OWN_STEPPERS: dict[str, type[DormandPrince] | type[DOP853]] = {"RK45": DormandPrince, "DOP853": DOP853}
+_OWN_STEPPER_OPTIONS = {"first_step", "max_step"}
+"""``RK45`` and ``DOP853`` are `ppc_verify.simulation._dopri`'s (the same steps as scipy's) unless other
+solver options are given; the other methods are scipy's, imported when first used."""
+
+
+def _solver_class(method: str) -> type[OdeSolver]:
+    """scipy's ``OdeSolver`` class for ``method`` (``scipy.integrate`` costs ≈ 0.2 s to import)."""
+    import scipy.integrate
+
+    solver: type[OdeSolver] = getattr(scipy.integrate, method)
+    return solver
 
 
 # ---------------------------------------------------------------------------------------------
@@ -447,6 +465,11 @@ class _GraphSystem:
     jac_structure: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
 
 
+def _column(rho: np.ndarray) -> np.ndarray:
+    """ρ per edge as a column (M, 1) that broadcasts over coordinates; one shared ρ stays (1,)."""
+    return rho[:, None] if len(rho) != 1 else rho
+
+
 def _uniform(codes: np.ndarray) -> int:
     """The code all entries share, or −1."""
     return int(codes[0]) if len(codes) and (codes == codes[0]).all() else -1
@@ -517,19 +540,29 @@ class _Model:
         nd = self.n * self.d
         x = state[:nd].reshape(self.n, self.d)
         v = state[nd:].reshape(self.n, self.d)
+        if self.d == 1:
+            e, ry, rz = self._pair_errors(g, t, state)
+            return e[0][:, None], e[1][:, None], _column(ry), _column(rz)
         ry, rz = self._rhos(g, t)
-        ry = ry[:, None] if len(ry) != 1 else ry
-        rz = rz[:, None] if len(rz) != 1 else rz
+        ry, rz = _column(ry), _column(rz)
         with np.errstate(all="ignore"):
-            if self.d == 1:  # y = x_i − x_j by two gathers: cheaper than a sparse product's dispatch
-                y = x.take(g.tail, axis=0)
-                y -= x.take(g.head, axis=0)
-                z = v.take(g.tail, axis=0)
-                z -= v.take(g.head, axis=0)
-                y /= ry
-                z /= rz
-                return y, z, ry, rz
             return (g.Bt @ x) / ry, (g.Bt @ v) / rz, ry, rz
+
+    def _pair_errors(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dimension 1: raw ŷ, ẑ as the two rows of one (2, M) array (y = x_i − x_j by gathers,
+        cheaper than a sparse product's dispatch; both at once halve the numpy calls) and the
+        edges' ρ_y, ρ_z (shape (M,), or (1,) when all edges share one function)."""
+        ry, rz = self._rhos(g, t)
+        pair = state.reshape(2, self.n)
+        with np.errstate(all="ignore"):
+            e = pair.take(g.tail, axis=1)
+            e -= pair.take(g.head, axis=1)
+            if len(ry) == 1 and len(rz) == 1:
+                e /= np.array([ry, rz])
+            else:
+                e[0] /= ry
+                e[1] /= rz
+        return e, ry, rz
 
     def normalized(self, g: _GraphSystem, t: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Raw ŷ, ẑ (shape (M, d), union orientation) at one state."""
@@ -547,7 +580,10 @@ class _Model:
 
     def rhs(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
         """``[v, −B (F_y(ŷ) + φ F_z(ẑ))]`` on graph ``g`` (fused: compiled kernel or in-place numpy)."""
-        out = np.empty_like(state)
+        return self.rhs_into(g, t, state, np.empty_like(state))
+
+    def rhs_into(self, g: _GraphSystem, t: float, state: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """`rhs` written into ``out`` (shape of ``state``, contiguous), which is returned."""
         if self.uses_kernel(g):
             ry, rz = self._rhos(g, t)
             kernel, _ = compiled_closed_loop()
@@ -558,26 +594,40 @@ class _Model:
         if not np.isfinite(state).all():
             self._not_finite(t, state)
         nd = self.n * self.d
-        fy, fz, ry, rz = self._errors(g, t, state)
-        with np.errstate(all="ignore"):
-            _force_inplace(fy)
-            _force_inplace(fz)
-            if self.chain:
-                fy /= ry
-                fz /= rz
-            fz *= self.phi
-            fy += fz
-            if self.d == 1:
-                f = fy[:, 0]
-                acc = np.bincount(g.head, weights=f, minlength=self.n)
-                acc -= np.bincount(g.tail, weights=f, minlength=self.n)
-            else:
+        if self.d == 1:
+            acc = self._acceleration_d1(g, t, state)
+        else:
+            fy, fz, ry, rz = self._errors(g, t, state)
+            with np.errstate(all="ignore"):
+                _force_inplace(fy)
+                _force_inplace(fz)
+                if self.chain:
+                    fy /= ry
+                    fz /= rz
+                fz *= self.phi
+                fy += fz
                 acc = g.negB @ fy
         if not np.isfinite(acc).all():
             self._not_finite(t, state)
         out[:nd] = state[nd:]
         out[nd:] = acc.ravel()
         return out
+
+    def _acceleration_d1(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
+        """Dimension 1: ``−B (F_y + φ F_z)`` with ŷ and ẑ in one array (the same operations,
+        element by element, as for ``d > 1``)."""
+        e, ry, rz = self._pair_errors(g, t, state)
+        with np.errstate(all="ignore"):
+            _force_inplace(e)
+            if self.chain:
+                e[0] /= ry
+                e[1] /= rz
+            f = e[0]
+            e[1] *= self.phi
+            f += e[1]
+            acc = np.bincount(g.head, weights=f, minlength=self.n)
+            acc -= np.bincount(g.tail, weights=f, minlength=self.n)
+        return acc
 
     def _not_finite(self, t: float, state: np.ndarray) -> None:
         if not np.isfinite(state).all():
@@ -738,6 +788,8 @@ class _Run:
         self.t_last = 0.0
         self.state: np.ndarray | None = None  # at the end of the last segment integrated
         self.methods: list[str] = []
+        self.next_step = math.inf  # auto: the first trial step of the next segment (see _dopri)
+        self.workspace: dict[str, np.ndarray] = {}  # the own steppers' arrays, segment after segment
 
     def grid(self, t_lo: float, t_hi: float) -> list[float]:
         """Uniform output instants strictly inside (t_lo, t_hi)."""
@@ -780,13 +832,15 @@ def simulate(
 
     Options left at None come from ``design.simulation`` (defaults: horizon 5, ``rtol`` 1e-8,
     ``atol`` 1e-10, ``method`` "auto" — LSODA with the analytic Jacobian up to 200 states, else
-    RK45, switching to BDF with the sparse analytic Jacobian in a segment that turns out stiff —,
+    RK45 (DOP853 from 2000 states), switching to BDF with the sparse analytic Jacobian in a
+    segment that turns out stiff —,
     ``max_steps`` 200000 accepted steps in all, ``wall_time`` 120 s). ``breach_margin``: inside a
     segment ``|ŝ| ≥ 1 − breach_margin`` is a funnel breach.
     ``initial_state`` (default: the design's) is an `InitialState`, a mapping with ``x``/``v``,
     or a pair ``(x, v)`` of arrays of shape (agents,) or (agents, dimension).
     ``keep_trajectories`` records every accepted step plus ``output_points`` uniform instants.
-    ``solver_options`` go to the scipy ``OdeSolver`` (e.g. ``max_step``, ``first_step``).
+    ``solver_options`` go to the ``OdeSolver`` (e.g. ``max_step``, ``first_step``; RK45 and
+    DOP853 are `ppc_verify.simulation._dopri`'s, the same steps as scipy's, unless other options are given).
     ``compiled``: evaluate with the numba kernels (True; needs the ``fast`` extra), with numpy
     (False), or numba from `ppc_verify.simulation._kernels.COMPILE_MIN_SIZE` agents up when installed (None).
     Raises `InputError` on misuse; every outcome, including running out of budget, is a
@@ -802,7 +856,7 @@ def simulate(
     x0, v0, exact = _initial_arrays(design, initial_state)
     nd = model.n * model.d
     if method == "auto":
-        method = "LSODA" if 2 * nd <= _AUTO_LSODA_MAX_STATES else f"RK45{_SWITCH}BDF"
+        method = _auto_method(2 * nd)
     started = time.monotonic()
     opts = _Options(
         method, rtol, atol, max_steps, started + wall_time, wall_time, 1.0 - breach_margin,
@@ -863,6 +917,14 @@ def simulate(
     state = outcome_or_result
     # the maxima are fields of the result (and a line of its summary), not part of the message
     return result("ok", ok_message(horizon_f), horizon_f, state)
+
+
+def _auto_method(states: int) -> str:
+    """What ``method="auto"`` integrates a system of ``states`` states with."""
+    if states <= _AUTO_LSODA_MAX_STATES:
+        return "LSODA"
+    explicit = "DOP853" if states >= _AUTO_DOP853_MIN_STATES else "RK45"
+    return f"{explicit}{_SWITCH}BDF"
 
 
 def resolve_settings(
@@ -1067,7 +1129,7 @@ def _integrate_segment(
             ))
         return _SegmentOutcome(status, message, t, s, where or {})
 
-    solvers: list[OdeSolver] = []
+    solvers: list[Stepper] = []
     try:
         return _step_segment(
             model, run, g, t0, t1, state, opts, record, finish, counter, solvers, (seg_max_y, seg_max_z)
@@ -1084,7 +1146,7 @@ def _integrate_segment(
 def _step_segment(
     model: _Model, run: _Run, g: _GraphSystem, t0: float, t1: float, state: np.ndarray, opts: _Options,
     record: Callable[..., None], finish: Callable[..., _SegmentOutcome], counter: dict[str, int],
-    solvers: list[OdeSolver], scan_into: tuple[np.ndarray, np.ndarray],
+    solvers: list[Stepper], scan_into: tuple[np.ndarray, np.ndarray],
 ) -> _SegmentOutcome:
     nd = model.n * model.d
     yh0, zh0 = model.normalized(g, t0, state)
@@ -1102,13 +1164,18 @@ def _step_segment(
             record(t, flight(t), yh0, zh0)
         return finish("ok", "", t1, flight(t1))
 
-    def fun(t: float, s: np.ndarray) -> np.ndarray:
+    def fun_into(t: float, s: np.ndarray, out: np.ndarray) -> None:
         counter["nfev"] += 1
         if counter["nfev"] % 32 == 0 and time.monotonic() > opts.deadline:
             raise _Budget()
-        return model.rhs(g, t, s)
+        model.rhs_into(g, t, s, out)
 
-    def make_solver(method: str, t_start: float, s_start: np.ndarray) -> OdeSolver:
+    def fun(t: float, s: np.ndarray) -> np.ndarray:
+        out = np.empty_like(s)
+        fun_into(t, s, out)
+        return out
+
+    def make_solver(method: str, t_start: float, s_start: np.ndarray) -> Stepper:
         kwargs: dict[str, Any] = {"rtol": opts.rtol, "atol": opts.atol}
         if method in _IMPLICIT:
             dense_jac = method == "LSODA"
@@ -1122,10 +1189,19 @@ def _step_segment(
         kwargs.update(opts.solver_options)
         if method not in run.methods:
             run.methods.append(method)
-        solvers.append(_METHODS[method](fun, t_start, s_start, t1, **kwargs))
+        if method in _OWN_STEPPERS and set(opts.solver_options) <= _OWN_STEPPER_OPTIONS:
+            if fallback and "first_step" not in kwargs and math.isfinite(carried):
+                kwargs["first_step"] = min(carried, t1 - t_start)  # auto: the step size goes on over the switch
+            kwargs["compiled"] = model.uses_kernel(g)
+            kwargs["workspace"] = run.workspace
+            solvers.append(_OWN_STEPPERS[method](fun_into, t_start, s_start, t1, **kwargs))
+        else:
+            solvers.append(_solver_class(method)(fun, t_start, s_start, t1, **kwargs))
         return solvers[-1]
 
     primary, _, fallback = opts.method.partition(_SWITCH)
+    carried, run.next_step = run.next_step, math.inf
+    switch_steps = _STIFF_SWITCH_STEPS // 2 if primary == "DOP853" else _STIFF_SWITCH_STEPS
     current = primary
     try:
         solver = make_solver(current, t0, state)
@@ -1147,7 +1223,7 @@ def _step_segment(
         if time.monotonic() > opts.deadline:
             return finish("error", _budget_message(opts.wall_time, t_prev), t_prev, s_prev)
         crawling = force_switch or (t1 - t_prev) > _CRAWL_FACTOR * segment_steps * max(h_last, 1e-300)
-        if fallback and current == primary and segment_steps >= _STIFF_SWITCH_STEPS and crawling:
+        if fallback and current == primary and segment_steps >= switch_steps and crawling:
             # the explicit method is crawling: the segment is stiff (|ŝ| near 1), go implicit
             current, nlu_seen = fallback, 0
             try:
@@ -1166,7 +1242,7 @@ def _step_segment(
         run.nlu += nlu - nlu_seen
         nlu_seen = nlu
         if solver.status == "failed" and fallback and current == primary:
-            segment_steps, force_switch = max(segment_steps, _STIFF_SWITCH_STEPS), True
+            segment_steps, force_switch = max(segment_steps, switch_steps), True
             continue
         if solver.status == "failed":
             yh, zh = model.normalized(g, t_prev, s_prev)
@@ -1174,7 +1250,7 @@ def _step_segment(
             if near > 1.0 - _STALL_NEAR:
                 where = _locate(model, g, yh, zh)
                 where["t_event"] = t_prev
-                return finish("funnel-breach", stall_message(g.name, t_prev, near, where, message),
+                return finish("funnel-breach", stall_message(g.name, t_prev, near, where, str(message)),
                               t_prev, s_prev, where)
             return finish(
                 "error", f"the integrator ({current}) failed at t = {t_prev:.9g}: {message}",
@@ -1185,13 +1261,15 @@ def _step_segment(
         t_new, s_new = float(solver.t), np.array(solver.y, copy=True)
         h_last = t_new - t_prev
         dense = solver.dense_output()
+        probe = _probe(solver, dense, run.keep)
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
         checkpoints_mid = 0.5 * (t_prev + t_new)
         checkpoints = sorted({checkpoints_mid, *run.grid(t_prev, t_new)})
         if model.fused_scan(g) and not run.keep:
             # fused scan (large designs, compiled or numpy alike): per-edge maxima from the
             # checked instants; smaller designs raise them to each step's parabola vertex
-            breach_at, t_lo = _scan_step(model, g, dense, checkpoints, t_prev, t_new, s_new, limit, scan_into)
+            breach_at, t_lo = _scan_step(model, g, (probe, dense), checkpoints, t_prev, t_new, s_new, limit,
+                                         scan_into)
             if breach_at is None:
                 t_prev, s_prev = t_new, s_new
                 run.t_last = t_new
@@ -1200,8 +1278,11 @@ def _step_segment(
             evaluated: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
             breach_at = None
             for t in [*checkpoints, t_new]:
-                s = s_new if t == t_new else dense(t)
+                s = s_new if t == t_new else probe(t)
                 yh, zh = model.normalized(g, t, s)
+                if not _worst(yh, zh) < limit and t != t_new and probe is not dense:
+                    s = dense(t)  # what the probe flags, the accurate interpolant decides
+                    yh, zh = model.normalized(g, t, s)
                 if not _worst(yh, zh) < limit:
                     breach_at = t
                     break
@@ -1224,6 +1305,8 @@ def _step_segment(
         where = _locate(model, g, yh, zh)
         where["t_event"] = t_ev
         return finish("funnel-breach", breach_message(g.name, t_ev, limit, where, model.d), t_ev, s_ev, where)
+    if current == primary:
+        run.next_step = float(getattr(solver, "next_step", math.inf))
     return finish("ok", "", t1, s_prev)
 
 
@@ -1276,19 +1359,32 @@ def ok_message(horizon: float) -> str:
 
 
 def _scan_step(
-    model: _Model, g: _GraphSystem, dense: Any, checkpoints: list[float], t_prev: float, t_new: float,
-    s_new: np.ndarray, limit: float, scan_into: tuple[np.ndarray, np.ndarray],
+    model: _Model, g: _GraphSystem, interpolants: tuple[Any, Any], checkpoints: list[float], t_prev: float,
+    t_new: float, s_new: np.ndarray, limit: float, scan_into: tuple[np.ndarray, np.ndarray],
 ) -> tuple[float | None, float]:
     """The compiled kernel's fused check of one step: raw ``|ŝ|`` at the checkpoints and the end,
     per-edge maxima raised in place while below ``limit``. Returns the first instant at or past
-    ``limit`` (None if none) and the last instant checked before it."""
+    ``limit`` (None if none) and the last instant checked before it. ``interpolants``: the probe
+    of the checks and the dense output that decides what the probe flags (see `_probe`)."""
+    probe, dense = interpolants
     t_lo = t_prev
     for t in [*checkpoints, t_new]:
-        s = s_new if t == t_new else dense(t)
-        if not model.scan(g, t, s, *scan_into, limit) < limit:
+        s = s_new if t == t_new else probe(t)
+        worst = model.scan(g, t, s, *scan_into, limit)
+        if not worst < limit and t != t_new and probe is not dense:
+            worst = model.scan(g, t, dense(t), *scan_into, limit)
+        if not worst < limit:
             return t, t_lo
         t_lo = t
     return None, t_lo
+
+
+def _probe(solver: Stepper, dense: Any, keep: bool) -> Any:
+    """The interpolant of a step's funnel checks: the solver's cheap ``probe`` when it has one
+    (DOP853: the cubic Hermite of the step's ends, no evaluation), else — and always when
+    trajectories are recorded — the dense output."""
+    probe = getattr(solver, "probe", None)
+    return dense if keep or probe is None else probe()
 
 
 def _root(
