@@ -13,10 +13,10 @@ from hypothesis import strategies as st
 
 from ppc_verify._errors import InputError
 from ppc_verify.bounds._alpha import AlphaBar
+from ppc_verify.design._certificate import CertificateRecord
 from ppc_verify.design._model import Design, design_from_data, load_design
 from ppc_verify.design._settings import Gains
 from ppc_verify.report._synthesis_text import render_certificate
-from ppc_verify.synthesis._certificate import CertificateRecord
 from ppc_verify.synthesis._options import parse_bound, parse_fix
 from ppc_verify.synthesis._result import Certificate
 from ppc_verify.synthesis._synthesis import synthesize
@@ -634,7 +634,7 @@ def test_importing_synthesis_does_not_import_cvxpy() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, ppc_verify.synthesis._synthesis, ppc_verify.synthesis._certificate, ppc_verify.design._model; "
+    code = ("import sys, ppc_verify.synthesis._synthesis, ppc_verify.design._certificate, ppc_verify.design._model; "
             "print('cvxpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parent.parent)

@@ -9,7 +9,7 @@ from typing import Any
 
 from .._atomic import write_text_atomic
 from .._errors import OutputError
-from ..synthesis._certificate import OBJECTIVES
+from ..design._certificate import OBJECTIVES
 from ._options import ReplacingAppend, terminal_of
 from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS, output_problem, stdout_is_unicode, write_stdout
 from ._report import add_max_file_bytes

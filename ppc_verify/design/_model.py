@@ -23,7 +23,7 @@ from pydantic import (
 )
 
 from .._errors import InputError
-from ..synthesis._certificate import CertificateRecord
+from ._certificate import CertificateRecord
 from ._consistency import read_initial_state, resolve_arrays, semantic_problems
 from ._fields import StrictModel
 from ._formats import read_design_file

@@ -20,9 +20,9 @@ from typing import TYPE_CHECKING, Any
 from ._check_report import CheckReport
 
 if TYPE_CHECKING:
+    from ..design._certificate import CertificateRecord
     from ..design._model import Design
     from ..simulation._simulation import SimulationResult
-    from ..synthesis._certificate import CertificateRecord
     from ..synthesis._result import Certificate
 
 __all__ = [
@@ -215,8 +215,8 @@ _VERDICT_WORDS = {"pass": "PASS", "fail": "FAIL", "error": "INVALID INPUT"}
 
 def certificate_html(cert: Certificate | CertificateRecord, *, index: int = 0) -> str:
     """A certificate (from :func:`synthesize`, or the block of a design file) as tables."""
+    from ..design._certificate import CertificateRecord
     from ..design._numbers import format_exact
-    from ..synthesis._certificate import CertificateRecord
 
     k = str(index)
     if isinstance(cert, CertificateRecord):

@@ -39,7 +39,7 @@ def schema_of(which: str) -> dict[str, Any]:
         schema = CheckReport.model_json_schema(mode="serialization")
         schema["title"] = "ppc-verify check report"
     elif which == "certificate":
-        from ..synthesis._certificate import CertificateRecord
+        from ..design._certificate import CertificateRecord
 
         schema = CertificateRecord.model_json_schema(mode="validation")
         schema["title"] = "ppc-verify certificate block"

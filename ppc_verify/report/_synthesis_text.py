@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from ..design._numbers import format_exact
 
 if TYPE_CHECKING:
-    from ..synthesis._certificate import AttemptRecord
+    from ..design._certificate import AttemptRecord
     from ..synthesis._result import Certificate
     from ..synthesis._search import Synthesis
 

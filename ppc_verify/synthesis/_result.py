@@ -1,7 +1,7 @@
 """The result of :func:`~._synthesis.synthesize`: exact gains and their verification, or why not.
 
 ``Certificate`` is the public result (``pv.Certificate``, docs/api.md); the design file's
-``certificate`` block (:class:`~._certificate.CertificateRecord`) is built from it.
+``certificate`` block (:class:`~ppc_verify.design._certificate.CertificateRecord`) is built from it.
 """
 
 from __future__ import annotations
@@ -11,12 +11,12 @@ from fractions import Fraction
 from typing import Any, Literal
 
 from .._errors import InputError
+from ..design._certificate import CertificateRecord, Method, Objective, Outcome
 from ..design._gain_names import GAIN_NAMES
 from ..design._model import Design
 from ..design._numbers import format_exact
 from ..design._settings import Gains
 from ..theorem._conditions import ConditionReport
-from ._certificate import CertificateRecord, Method, Objective, Outcome
 
 __all__ = ["Certificate"]
 

@@ -16,8 +16,8 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
+from ..design._certificate import AttemptRecord
 from ..design._numbers import format_exact
-from ._certificate import AttemptRecord
 from ._result import Certificate
 from ._synthesis import BALANCED_BOX, synthesize
 

@@ -14,10 +14,10 @@ from fractions import Fraction
 from typing import Literal
 
 from .._errors import InputError
+from ..design._certificate import Objective
 from ..design._gain_names import REQUIRED_GAINS, UNCONDITIONED_GAINS
 from ..design._model import Design
 from ..design._numbers import format_exact, parse_decimal
-from ._certificate import Objective
 from ._options import GP_RANGE, check_bound
 from ._posynomials import DIRECT_GAINS, VARIABLES
 

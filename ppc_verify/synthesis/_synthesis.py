@@ -24,9 +24,9 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
 from .._errors import InputError
+from ..design._certificate import OBJECTIVES, Objective, Outcome
 from ..design._model import Design
 from ..design._numbers import format_exact
-from ._certificate import OBJECTIVES, Objective, Outcome
 from ._explain import alpha_conflicts, exact_conflicts
 from ._objectives import Finish, run_max_margin, run_target
 from ._options import check_range, normalise_bounds, normalise_box, normalise_fixed, normalise_margin
