@@ -282,8 +282,8 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
     compat = report.compatibility
     if compat is None or compat.holds is True or demonstrated(report):
         return []
-    if compat.reason is not None and compat.reason.startswith(NOT_CHECKED):
-        return []  # the design fails on its performance functions already
+    if report.alpha_bar is not None and any(bar.problem for bar in report.alpha_bar.values()):
+        return []  # F1 was not checked: the design fails on its performance functions already
     if compat.holds is None:
         return [f"F1 (funnel compatibility, not part of the paper) could not be decided: {compat.reason}"]
     where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
