@@ -175,7 +175,7 @@ BANDWIDTH = r"""
 import json, sys, time
 import numpy as np
 from ppc_verify.design._model import load_design
-from ppc_verify.simulation._simulation import _Model
+from ppc_verify.simulation._model import _Model
 d = load_design(sys.argv[1])
 values = d.initial_values()
 state = np.concatenate([values.x.ravel(), values.v.ravel()])

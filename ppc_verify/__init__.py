@@ -42,8 +42,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .report._check_report import CompatibilityReport as CompatibilityReport
     from .report._plot import plot_simulation as plot_simulation
     from .simulation._batch import simulate_batch as simulate_batch
-    from .simulation._simulation import SimulationResult as SimulationResult
-    from .simulation._simulation import ValidationOutcome as ValidationOutcome
+    from .simulation._results import SimulationResult as SimulationResult
+    from .simulation._results import ValidationOutcome as ValidationOutcome
     from .simulation._simulation import simulate as simulate
     from .simulation._simulation import validate as validate
     from .synthesis._result import Certificate as Certificate
@@ -76,8 +76,8 @@ _LAZY = {
     # numpy/scipy load only when the simulation is used
     "simulate": (".simulation._simulation", "simulate"),
     "validate": (".simulation._simulation", "validate"),
-    "SimulationResult": (".simulation._simulation", "SimulationResult"),
-    "ValidationOutcome": (".simulation._simulation", "ValidationOutcome"),
+    "SimulationResult": (".simulation._results", "SimulationResult"),
+    "ValidationOutcome": (".simulation._results", "ValidationOutcome"),
     "simulate_batch": (".simulation._batch", "simulate_batch"),
     "falsify": (".falsification._search", "falsify"),
     "find_region": (".falsification._search", "find_region"),

@@ -64,7 +64,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         problem = _simulate_outputs_problem(args)
         if problem:
             raise InputError(problem)
-        from ..simulation._simulation import sample_initial_states, simulate
+        from ..simulation._sampling import sample_initial_states
+        from ..simulation._simulation import simulate
 
         initial = None
         if design.initial_state is None:
@@ -88,7 +89,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.format == "json":
         write_stdout(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
     else:
-        text = result.summary()
+        from ..report._simulation_text import render_simulation
+
+        text = render_simulation(result)
         if initial is not None:
             text += "\n  (no initial_state in the design: simulated the first seeded sample inside the funnels)"
         if (args.plot or args.save) and result.trajectories is None:

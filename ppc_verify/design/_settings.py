@@ -14,10 +14,15 @@ from ._fields import Exact, StrictModel
 from ._gain_names import GAIN_NAMES
 
 __all__ = [
+    "DEFAULT_ATOL",
     "DEFAULT_HORIZON",
+    "DEFAULT_MAX_STEPS",
+    "DEFAULT_RTOL",
     "DEFAULT_SAMPLES",
+    "DEFAULT_WALL_TIME",
     "AlphaBarClaim",
     "Gains",
+    "Method",
     "SimulationSettings",
 ]
 
@@ -53,6 +58,14 @@ class AlphaBarClaim(StrictModel):
 
 DEFAULT_HORIZON = Fraction(5)
 DEFAULT_SAMPLES = 8
+DEFAULT_RTOL = Fraction(1, 10**8)
+DEFAULT_ATOL = Fraction(1, 10**10)
+DEFAULT_MAX_STEPS = 200_000
+"""Accepted steps over the whole horizon (all segments together)."""
+DEFAULT_WALL_TIME = Fraction(120)
+"""Seconds for one ``simulate`` call (``validate`` shares it between its runs)."""
+Method = Literal["auto", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"]
+"""The integration methods: ``auto`` or one of scipy's (docs/design-format.md)."""
 
 
 class SimulationSettings(StrictModel):
@@ -61,12 +74,12 @@ class SimulationSettings(StrictModel):
     horizon: Exact = DEFAULT_HORIZON
     samples: Annotated[StrictInt, Field(ge=1, le=1000)] = DEFAULT_SAMPLES
     seed: Annotated[StrictInt, Field(ge=0, le=2**63 - 1)] = 0
-    # integrator settings (ppc_verify.simulation._simulation): tolerances, scipy method, work budget
-    rtol: Exact = Fraction(1, 10**8)
-    atol: Exact = Fraction(1, 10**10)
-    method: Literal["auto", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"] = "auto"
-    max_steps: Annotated[StrictInt, Field(ge=1, le=10**9)] = 200_000
-    wall_time: Exact = Fraction(120)
+    # integrator settings (ppc_verify.simulation._settings): tolerances, scipy method, work budget
+    rtol: Exact = DEFAULT_RTOL
+    atol: Exact = DEFAULT_ATOL
+    method: Method = "auto"
+    max_steps: Annotated[StrictInt, Field(ge=1, le=10**9)] = DEFAULT_MAX_STEPS
+    wall_time: Exact = DEFAULT_WALL_TIME
     """Seconds for the whole validation (all runs)."""
 
     @model_validator(mode="after")

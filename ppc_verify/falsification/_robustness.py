@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from ..simulation._simulation import SimulationResult
+from ..simulation._results import SimulationResult
 
 __all__ = ["Evaluation", "Kind", "evaluate"]
 

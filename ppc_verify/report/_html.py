@@ -21,7 +21,7 @@ from ._check_report import CheckReport
 
 if TYPE_CHECKING:
     from ..design._model import Design
-    from ..simulation._simulation import SimulationResult
+    from ..simulation._results import SimulationResult
     from ..synthesis._certificate import CertificateRecord
     from ..synthesis._result import Certificate
 

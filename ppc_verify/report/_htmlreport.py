@@ -26,7 +26,8 @@ def _plot(design: Design, report: CheckReport, index: int) -> tuple[str | None, 
     if report.verdict == "error":
         return None, ""
     try:
-        from ..simulation._simulation import sample_initial_states, simulate
+        from ..simulation._sampling import sample_initial_states
+        from ..simulation._simulation import simulate
         from ._plot import simulation_figure
 
         initial = None

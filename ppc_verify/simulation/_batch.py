@@ -35,30 +35,15 @@ from ..design._model import Design
 from ..theorem._topology import signal_of
 from ._batch_compiled import kernel_inputs, run_compiled
 from ._batch_dynamics import VectorLoop
+from ._events import _assumption3, _locate, breach_message, ok_message, segment_limit
 from ._kernels import numba_available
-from ._simulation import (
-    _AUTO_LSODA_MAX_STATES,
-    DEFAULT_BREACH_MARGIN,
-    IntegratorStats,
-    SimulationResult,
-    Status,
-    _Abort,
-    _assumption3,
-    _budget_message,
-    _GraphSystem,
-    _initial_arrays,
-    _locate,
-    _Model,
-    _segment_estimate,
-    _single_threaded_blas,
-    _spread,
-    breach_message,
-    ok_message,
-    resolve_settings,
-    segment_limit,
-    simulate,
-    step_peak,
-)
+from ._model import _Abort, _GraphSystem, _Model
+from ._results import IntegratorStats, SimulationResult, Status
+from ._segment import _budget_message
+from ._settings import _AUTO_LSODA_MAX_STATES, DEFAULT_BREACH_MARGIN, resolve_settings
+from ._simulation import _segment_estimate, _single_threaded_blas, simulate
+from ._states import _initial_arrays, _spread
+from ._step_checks import step_peak
 from ._vector_rk import Accepted, VectorRK
 
 __all__ = ["simulate_batch"]

@@ -14,9 +14,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._events import _assumption3
 from ._funnel_program import FunnelProgram, compile_functions
 from ._kernels import numba_available
-from ._simulation import _S_MAX, _assumption3, _Model
+from ._model import _S_MAX, _Model
 
 if TYPE_CHECKING:
     from ._batch import _Batch, _Schedule

@@ -1,4 +1,4 @@
-"""The closed loop of `ppc_verify.simulation._simulation` for P copies at once, each copy at its own time.
+"""The closed loop of `ppc_verify.simulation._model` for P copies at once, each copy at its own time.
 
 `simulate` evaluates the funnels at one instant; the vectorized integrator
 (`ppc_verify.simulation._vector_rk`) advances every copy with its own step, so here the performance-function
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._simulation import _force, _FunnelTable, _GraphSystem, _Model
+from ._model import _force, _FunnelTable, _GraphSystem, _Model
 
 __all__ = ["VectorLoop", "table_at"]
 

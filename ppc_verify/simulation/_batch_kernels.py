@@ -129,7 +129,7 @@ def _judge(y0: Any, y_new: Any, kk: Any, h: float, par: Any) -> tuple[float, flo
 
 @jit
 def _peak(a: float, b: float, c: float, limit: float) -> float:
-    """`ppc_verify.simulation._simulation.step_peak` of one entry (start, middle, end)."""
+    """`ppc_verify.simulation._step_checks.step_peak` of one entry (start, middle, end)."""
     c2 = 2.0 * (c - 2.0 * b + a)
     b2 = c - a - c2
     peak = max(max(abs(a), abs(b)), abs(c))
