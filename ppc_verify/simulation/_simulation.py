@@ -60,23 +60,41 @@ def simulate(
     solver_options: Mapping[str, Any] | None = None,
     compiled: bool | None = None,
 ) -> SimulationResult:
-    """Simulate the closed loop of protocol (u1) from ``initial_state`` over ``[0, horizon]``.
+    """Simulate the closed loop of protocol (u1) from one initial state over ``[0, horizon]``.
 
-    Options left at None come from ``design.simulation`` (defaults: horizon 5, ``rtol`` 1e-8,
-    ``atol`` 1e-10, ``method`` "auto" — LSODA with the analytic Jacobian up to 200 states, else
-    RK45 (DOP853 from 2000 states), switching to BDF with the sparse analytic Jacobian in a
-    segment that turns out stiff —,
-    ``max_steps`` 200000 accepted steps in all, ``wall_time`` 120 s). ``breach_margin``: inside a
-    segment ``|ŝ| ≥ 1 − breach_margin`` is a funnel breach.
-    ``initial_state`` (default: the design's) is an `InitialState`, a mapping with ``x``/``v``,
-    or a pair ``(x, v)`` of arrays of shape (agents,) or (agents, dimension).
-    ``keep_trajectories`` records every accepted step plus ``output_points`` uniform instants.
-    ``solver_options`` go to the ``OdeSolver`` (e.g. ``max_step``, ``first_step``; RK45 and
-    DOP853 are `ppc_verify.simulation._dopri`'s, the same steps as scipy's, unless other options are given).
-    ``compiled``: evaluate with the numba kernels (True; needs the ``fast`` extra), with numpy
-    (False), or numba from `ppc_verify.simulation._kernels.COMPILE_MIN_SIZE` agents up when installed (None).
-    Raises `InputError` on misuse; every outcome, including running out of budget, is a
-    `SimulationResult`.
+    Parameters
+    ----------
+    design
+        The design (``gains.phi`` is required).
+    horizon, rtol, atol, method, max_steps, wall_time
+        Left at None, they come from ``design.simulation`` (defaults: horizon 5, ``rtol`` 1e-8,
+        ``atol`` 1e-10, ``max_steps`` 200000 accepted steps in all, ``wall_time`` 120 s, and
+        ``method`` "auto" — LSODA with the analytic Jacobian up to 200 states, else RK45
+        (DOP853 from 2000 states), switching to BDF with the sparse analytic Jacobian in a
+        segment that turns out stiff; see docs/performance.md, 'Large designs').
+    initial_state
+        The design's when None; else an `InitialState`, a mapping with ``x``/``v``, or a pair
+        ``(x, v)`` of arrays of shape (agents,) or (agents, dimension).
+    keep_trajectories, output_points
+        Record every accepted step plus ``output_points`` uniform instants.
+    breach_margin
+        Inside a segment ``|ŝ| ≥ 1 − breach_margin`` is a funnel breach.
+    solver_options
+        Passed to the ``OdeSolver`` (e.g. ``max_step``, ``first_step``); RK45 and DOP853 are
+        `ppc_verify.simulation._dopri`'s, the same steps as scipy's, unless other options are given.
+    compiled
+        Evaluate with the numba kernels (True; needs the ``fast`` extra), with numpy (False), or
+        numba from `ppc_verify.simulation._kernels.COMPILE_MIN_SIZE` agents up when installed (None).
+
+    Returns
+    -------
+    SimulationResult
+        Every outcome, including a breach and running out of budget (status ``error``).
+
+    Raises
+    ------
+    InputError
+        On misuse: a bad option, a malformed initial state, a design without ``gains.phi``.
     """
     horizon_q, rtol, atol, method, max_steps, wall_time = resolve_settings(
         design, horizon=horizon, rtol=rtol, atol=atol, method=method, max_steps=max_steps,
@@ -218,11 +236,27 @@ def validate(
     design: Design, *, samples: int | None = None, seed: int | None = None, horizon: Any = None,
     **options: Any,
 ) -> ValidationOutcome:
-    """Simulate the design's ``initial_state``, or else ``samples`` seeded random initial states
-    inside the funnels, and aggregate (``ok`` only if every run is ok; stops at the first failure).
+    """Simulate the design's initial state, or else seeded random initial states inside the funnels.
 
-    The wall-time budget (``simulation.wall_time`` or ``wall_time=``) is shared by all runs;
-    other keyword options go to `simulate`."""
+    Parameters
+    ----------
+    design
+        The design.
+    samples, seed
+        How many initial states to sample, and the seed, when the design has no
+        ``initial_state`` (default: ``simulation.samples`` and ``simulation.seed``; see
+        docs/theory.md, 'Sampled initial states').
+    horizon
+        As for `simulate`.
+    **options
+        ``wall_time`` (default ``simulation.wall_time``) is shared by all runs; the other
+        keyword options go to `simulate`.
+
+    Returns
+    -------
+    ValidationOutcome
+        ``ok`` only if every run is ok; the runs stop at the first failure.
+    """
     settings = design.simulation
     budget = float(options.pop("wall_time", None) or settings.wall_time)
     end = time.monotonic() + budget
