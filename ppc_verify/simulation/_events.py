@@ -17,7 +17,7 @@ from ..design._performance import rho_at_zero_exceeds
 from ._model import _GraphSystem, _Model
 from ._results import Which
 
-__all__ = ["breach_message", "ok_message", "segment_limit", "stall_message"]
+__all__ = ["breach_message", "ok_message", "segment_limit", "stall_message", "too_many_segments_message"]
 
 _STALL_NEAR = 1e-3
 """An integrator that stalls with ``|ŝ| > 1 − _STALL_NEAR`` is reported as a breach."""
@@ -126,3 +126,12 @@ def stall_message(graph: str, t: float, near: float, where: Mapping[str, Any], w
 def ok_message(horizon: float) -> str:
     """The message of a run that stayed inside both funnels (the maxima are fields of the result)."""
     return f"every active edge stayed inside both funnels on [0, {horizon:g}]"
+
+
+def too_many_segments_message(estimate: float, horizon: float, max_steps: int) -> str:
+    """The message of a run refused before its start: more dwell segments than ``max_steps``."""
+    return (
+        f"the switching signal has about {estimate:.0f} dwell segments before the horizon "
+        f"{horizon:g}, more than max_steps = {max_steps} (each segment needs at least one step); "
+        "shorten the horizon or raise max_steps"
+    )

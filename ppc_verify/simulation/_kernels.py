@@ -98,7 +98,10 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
     ``scan(state, tail, head, ry, rz, d, max_y, max_z, limit) -> float``: the largest ``|ŷ|``,
     ``|ẑ|`` (inf when one is NaN); when it is below ``limit``, the per-edge running maxima
     ``max_y``, ``max_z`` are updated in place.
-    ``ry``/``rz`` hold one ρ per edge, or one for all edges (length 1)."""
+    ``ry``/``rz`` hold one ρ per edge, or one for all edges (length 1).
+
+    Over 80 lines for a reason: the kernels are defined inside so that numba is imported only
+    when a large design needs them (the function is a cached factory of four short kernels)."""
     import numba
 
     @numba.njit(cache=False, nogil=True)

@@ -33,7 +33,7 @@ from .._errors import InputError
 from ..design._initial import StateValues
 from ..design._model import Design
 from ..theorem._topology import signal_of
-from ._events import _assumption3, ok_message
+from ._events import _assumption3, ok_message, too_many_segments_message
 from ._model import _Abort, _Model
 from ._results import IntegratorStats, SimulationResult, Status, Trajectories, ValidationOutcome
 from ._sampling import sample_initial_states
@@ -45,19 +45,10 @@ __all__ = ["simulate", "validate"]
 
 
 def simulate(
-    design: Design,
-    *,
-    horizon: Any = None,
-    initial_state: Any = None,
-    rtol: float | None = None,
-    atol: float | None = None,
-    method: str | None = None,
-    max_steps: int | None = None,
-    wall_time: float | None = None,
-    keep_trajectories: bool = False,
-    output_points: int = 1001,
-    breach_margin: float = DEFAULT_BREACH_MARGIN,
-    solver_options: Mapping[str, Any] | None = None,
+    design: Design, *, horizon: Any = None, initial_state: Any = None, rtol: float | None = None,
+    atol: float | None = None, method: str | None = None, max_steps: int | None = None,
+    wall_time: float | None = None, keep_trajectories: bool = False, output_points: int = 1001,
+    breach_margin: float = DEFAULT_BREACH_MARGIN, solver_options: Mapping[str, Any] | None = None,
     compiled: bool | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop of protocol (u1) from one initial state over ``[0, horizon]``.
@@ -67,11 +58,10 @@ def simulate(
     design
         The design (``gains.phi`` is required).
     horizon, rtol, atol, method, max_steps, wall_time
-        Left at None, they come from ``design.simulation`` (defaults: horizon 5, ``rtol`` 1e-8,
-        ``atol`` 1e-10, ``max_steps`` 200000 accepted steps in all, ``wall_time`` 120 s, and
-        ``method`` "auto" — LSODA with the analytic Jacobian up to 200 states, else RK45
-        (DOP853 from 2000 states), switching to BDF with the sparse analytic Jacobian in a
-        segment that turns out stiff; see docs/performance.md, 'Large designs').
+        Left at None, from ``design.simulation`` (horizon 5, 1e-8, 1e-10, "auto", 200000
+        accepted steps in all, 120 s). "auto": LSODA with the analytic Jacobian up to 200
+        states, else RK45 (DOP853 from 2000 states), switching to BDF with the sparse analytic
+        Jacobian in a segment that turns out stiff (docs/performance.md, 'Large designs').
     initial_state
         The design's when None; else an `InitialState`, a mapping with ``x``/``v``, or a pair
         ``(x, v)`` of arrays of shape (agents,) or (agents, dimension).
@@ -94,7 +84,7 @@ def simulate(
     Raises
     ------
     InputError
-        On misuse: a bad option, a malformed initial state, a design without ``gains.phi``.
+        On misuse: a bad option, a malformed initial state, no ``gains.phi``.
     """
     horizon_q, rtol, atol, method, max_steps, wall_time = resolve_settings(
         design, horizon=horizon, rtol=rtol, atol=atol, method=method, max_steps=max_steps,
@@ -119,13 +109,7 @@ def simulate(
     result = _ResultOf(design, model, run, method, started, x0, v0, tuple(instants), horizon_f)
     state = np.concatenate([x0.ravel(), v0.ravel()])
     if estimate > max_steps:
-        return result(
-            "error",
-            f"the switching signal has about {estimate:.0f} dwell segments before the horizon "
-            f"{horizon_f:g}, more than max_steps = {max_steps} (each segment needs at least one step); "
-            "shorten the horizon or raise max_steps",
-            0.0, state,
-        )
+        return result("error", too_many_segments_message(estimate, horizon_f, max_steps), 0.0, state)
     bounds = [Fraction(0), *instants, horizon_q]
     try:
         with _single_threaded_blas():
