@@ -67,6 +67,9 @@ class _Run:
 
 @dataclass(frozen=True)
 class _Options:
+    """The resolved options of one run: method, tolerances, budgets (``deadline`` on
+    ``time.monotonic``), the breach threshold ``limit`` and the solver's own options."""
+
     method: str
     rtol: float
     atol: float

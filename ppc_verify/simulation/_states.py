@@ -19,6 +19,7 @@ __all__: list[str] = []
 
 
 def _as_rows(values: Sequence[Any], n: int, d: int, label: str) -> np.ndarray:
+    """A state given as lists (one number or one list of ``d`` numbers per agent) as an ``(n, d)`` array."""
     try:
         path = f"initial_state.{label}"
         arr = np.array([[_float_of(c, path) for c in (v if isinstance(v, tuple | list) else (v,))] for v in values])
