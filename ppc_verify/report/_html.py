@@ -22,7 +22,7 @@ from ._check_report import CheckReport
 if TYPE_CHECKING:
     from ..design._certificate import CertificateRecord
     from ..design._model import Design
-    from ..simulation._simulation import SimulationResult
+    from ..simulation._results import SimulationResult
     from ..synthesis._result import Certificate
 
 __all__ = [
