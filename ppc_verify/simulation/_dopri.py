@@ -43,7 +43,6 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 
 
-
 def _compiled_rk() -> tuple[Callable[..., Any], Callable[..., Any]]:
     from ._kernels import compiled_rk
 
