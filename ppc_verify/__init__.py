@@ -35,6 +35,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .bounds._extremum import f1_infimum as f1_infimum
     from .bounds._extremum import nonpositive_set as nonpositive_set
     from .falsification._search import FalsifyResult as FalsifyResult
+    from .falsification._search import Found as Found
+    from .falsification._search import Progress as Progress
     from .falsification._search import RegionResult as RegionResult
     from .falsification._search import falsify as falsify
     from .falsification._search import find_region as find_region
@@ -82,6 +84,8 @@ _LAZY = {
     "falsify": (".falsification._search", "falsify"),
     "find_region": (".falsification._search", "find_region"),
     "FalsifyResult": (".falsification._search", "FalsifyResult"),
+    "Found": (".falsification._search", "Found"),
+    "Progress": (".falsification._search", "Progress"),
     "RegionResult": (".falsification._search", "RegionResult"),
 }
 
@@ -104,12 +108,14 @@ __all__ = [
     "CompatibilityReport",
     "Design",
     "FalsifyResult",
+    "Found",
     "ExpressionError",
     "Extremum",
     "InputError",
     "OutputError",
     "PPCVerifyError",
     "Problem",
+    "Progress",
     "RegionResult",
     "SimulationResult",
     "Synthesis",
