@@ -1,7 +1,7 @@
 """Compiled kernels (numba, the optional ``fast`` extra) with numpy fallbacks giving the same
 results (the tree sums bit for bit; the right-hand side the same operations per edge, summed in
 another order; the Runge–Kutta combinations to the last bits, see `compiled_rk`). numba is
-used only above `COMPILE_MIN_SIZE` elements, where compiling (≈ 0.5 s once per process) pays;
+used only from `COMPILE_MIN_SIZE` agents, where compiling (about 1.5 s once per process) pays;
 ``PPC_VERIFY_NUMBA=0`` turns it off."""
 
 from __future__ import annotations
@@ -15,8 +15,10 @@ import numpy as np
 
 __all__ = ["COMPILE_MIN_SIZE", "compiled_closed_loop", "compiled_rk", "numba_available", "tree_sums", "use_compiled"]
 
-COMPILE_MIN_SIZE = 50_000
-"""Smallest problem (agents) for which the numba kernels are compiled and used."""
+COMPILE_MIN_SIZE = 250_000
+"""Smallest problem (agents) for which the numba kernels are compiled and used: where they pay
+for their compilation (measured with ``benchmarks/bench_simulation.py`` on a ring, 5 s: 6.58 s
+compiled against 5.04 s numpy at 10⁵ agents, 19.1 s against 20.5 s at 3·10⁵)."""
 
 
 @cache
