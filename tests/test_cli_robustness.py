@@ -391,12 +391,12 @@ def test_simulate_that_never_starts_says_so_and_writes_nothing(
 def test_synthesize_output_is_checked_before_the_solve(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from ppc_verify.synthesis import _synthesis
+    from ppc_verify.synthesis import _search
 
     def refuse(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("synthesis ran although its output cannot be written")
 
-    monkeypatch.setattr(_synthesis, "synthesize", refuse)
+    monkeypatch.setattr(_search, "synthesize", refuse)  # what the CLI's search calls
     target = tmp_path / "missing" / "out.json"
     code, out, err = run(["synthesize", str(NO_GAINS), "--fix", "phi=1", "-o", str(target)], capsys)
     assert code == 2 and not out

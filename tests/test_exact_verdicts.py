@@ -394,6 +394,13 @@ VERDICT_MODULES = [
     "ppc_verify/verdict/_check.py",
     # the other modules a verdict passes through (ᾱ, ρ(0), topology, exact numbers)
     "ppc_verify/bounds/_alpha.py",
+    "ppc_verify/bounds/_alpha_bar.py",
+    "ppc_verify/bounds/_alpha_exact.py",
+    "ppc_verify/bounds/_rational_alpha.py",
+    "ppc_verify/bounds/_tail_sign.py",
+    "ppc_verify/bounds/_closed_forms.py",
+    "ppc_verify/bounds/_balls.py",
+    "ppc_verify/design/_performance_models.py",
     "ppc_verify/bounds/_alpha_routes.py",
     "ppc_verify/bounds/_analysis.py",
     "ppc_verify/bounds/_validity.py",

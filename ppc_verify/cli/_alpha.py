@@ -13,7 +13,7 @@ from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS, write_stdout
 __all__ = ["ALPHA_VALUE_OPTIONS", "add_parser", "cmd_alpha", "expression_after_dashes"]
 
 ALPHA_VALUE_OPTIONS = ("--format", "--budget")
-"""The options of ``alpha`` that take a value (see :func:`_expression_after_dashes`)."""
+"""The options of ``alpha`` that take a value (see :func:`expression_after_dashes`)."""
 
 
 def add_parser(commands: Any, common: list[Any]) -> None:

@@ -1,6 +1,6 @@
 """The performance functions of a design file: the families of ρ(t) and the per-edge overrides.
 
-See docs/design-format.md, "Performance functions".
+See docs/design-format.md, "performance".
 """
 
 from __future__ import annotations

@@ -1,2 +1,2 @@
 """Performance functions written as text: the safe parser and its expression trees
-(docs/design-format.md, "Expressions")."""
+(docs/design-format.md, "performance")."""

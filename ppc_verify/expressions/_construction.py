@@ -1,8 +1,8 @@
 """Building sympy nodes under the limits: arithmetic, powers and functions, each verified.
 
 Every node is checked by :class:`~ppc_verify.expressions._enclosures.ConstantBounds` right after
-it is built; powers and roots are bounded *before* sympy computes them (docs/design-format.md,
-"Expressions": exponents, integer powers of constants, the root-extraction budget).
+it is built; powers and roots are bounded *before* sympy computes them (docs/limits.md,
+"Performance expressions": exponents, integer powers of constants, the root-extraction budget).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Rigorous enclosures of constant subexpressions: every constant is provably real and bounded.
 
-Each sympy node the walker builds is scanned here (docs/design-format.md, "Expressions"): an
+Each sympy node the walker builds is scanned here (docs/design-format.md, "performance"): an
 mpmath interval enclosure at 256 bits must lie within ``±2**max_magnitude_bits``, which also
 refuses division by a constant not provably non-zero and ``log`` or fractional powers of
 constants not provably positive. A refusal is a :class:`Refusal`, which the caller turns into an

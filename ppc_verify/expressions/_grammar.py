@@ -1,6 +1,6 @@
 """The allow-list of the expression language and the tokens named in messages.
 
-See docs/design-format.md, "Expressions": the names, functions and operators an expression may
+See docs/design-format.md, "performance": the names, functions and operators an expression may
 use. Everything else in the grammar is refused by `ppc_verify.expressions._walker`.
 """
 

@@ -1,4 +1,4 @@
-"""Safe parsing of performance functions ``ρ(t)`` (docs/design-format.md, "Expressions").
+"""Safe parsing of performance functions ``ρ(t)`` (docs/design-format.md, "performance").
 
 Design files arrive in pull requests, so an expression string is hostile input. It is never
 evaluated as Python and never handed to ``sympify``/``parse_expr``: the text is size-checked,

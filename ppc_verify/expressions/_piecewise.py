@@ -1,6 +1,6 @@
 """``Piecewise((expr, t < c), ..., (expr, True))``: pairs, conditions and break points.
 
-See docs/design-format.md, "Expressions": positional pairs, a constant break point per condition,
+See docs/design-format.md, "performance": positional pairs, a constant break point per condition,
 break points positive and strictly increasing (decided exactly), the last condition ``True``,
 no nesting; equal neighbouring branches are merged.
 """

@@ -1,6 +1,6 @@
 """The text of one expression: its positions in messages, and the character-level pre-check.
 
-The pre-check (docs/design-format.md, "Expressions") runs before :func:`ast.parse`: plain ASCII,
+The pre-check (docs/design-format.md, "performance") runs before :func:`ast.parse`: plain ASCII,
 no strings, comments or backslashes, bounded bracket nesting, literal length and sign runs, so
 that parsing is cheap and its input balanced.
 """

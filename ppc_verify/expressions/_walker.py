@@ -4,7 +4,7 @@ The tree comes from :func:`ast.parse` (syntax only, never evaluated). The walker
 and depth against the limits (a chain of ``+``/``-`` or of ``*``/``/`` is one level), reads
 numeric literals exactly from their source text, and refuses every construct outside the
 allow-list of `ppc_verify.expressions._grammar` with its position (docs/design-format.md,
-"Expressions").
+"performance").
 """
 
 from __future__ import annotations

@@ -1,3 +1,3 @@
 """Closed-loop simulation of protocol (u1): one design at a time, large designs with compiled kernels,
-seeded initial states, and many initial states batched in one integration (docs/theory.md,
-"Simulation", docs/falsify.md, "Batched simulation")."""
+seeded initial states, and many initial states batched in one integration (docs/paper-example.md,
+"How the simulation works (and what it reports)", docs/falsify.md, "Batched simulation")."""

@@ -35,7 +35,7 @@ from ..design._model import Design
 from ..theorem._topology import signal_of
 from ._batch_compiled import kernel_inputs, run_compiled
 from ._batch_dynamics import VectorLoop
-from ._events import _assumption3, _locate, breach_message, ok_message, segment_limit
+from ._events import A3_CANDIDATE, _assumption3, _locate, breach_message, ok_message, segment_limit
 from ._kernels import numba_available
 from ._model import _Abort, _GraphSystem, _Model
 from ._results import IntegratorStats, SimulationResult, Status
@@ -48,7 +48,6 @@ from ._vector_rk import Accepted, VectorRK
 
 __all__ = ["simulate_batch"]
 
-_A3_CANDIDATE = 1e-9
 """Copies whose entry value is within this of 1 get the exact per-copy Assumption 3 check."""
 
 
@@ -177,7 +176,7 @@ def _enter(b: _Batch, loop: VectorLoop, sched: _Schedule, rows: np.ndarray, exac
         loop.switch(rows[ks == k], b.single.graphs[sched.names[k]])
     yh, zh = loop.normalized(rows, sched.starts[ks], b.y[rows])
     entry = b.worst(yh, zh)
-    for local in np.flatnonzero(~(np.nan_to_num(entry, nan=np.inf) < 1.0 - _A3_CANDIDATE)):
+    for local in np.flatnonzero(~(np.nan_to_num(entry, nan=np.inf) < 1.0 - A3_CANDIDATE)):
         c, k = int(rows[local]), int(ks[local])
         g1 = b.single.graphs[sched.names[k]]
         violation = _assumption3(b.single, g1, sched.bounds[k], b.y[c], exact[c] if k == 0 else None)

@@ -29,6 +29,7 @@ from ._batch_rosenbrock import EXPONENT as ROSENBROCK_EXPONENT
 from ._batch_rosenbrock import MAX_FACTOR as ROSENBROCK_MAX_FACTOR
 from ._batch_rosenbrock import dense_coefficients as rodas_dense_coefficients
 from ._batch_rosenbrock import rodas4
+from ._events import A3_CANDIDATE
 
 __all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "HELPERS_DIGEST", "NEED_ENTRY", "RETIRED", "RUNNING",
            "run"]
@@ -44,12 +45,11 @@ _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_estimator_order + 1)
-HELPERS_DIGEST = "849c44506668878a0fe63adc18bb57f34c4a8b81b2c453b5a1b3bd4ba5b60730"
+HELPERS_DIGEST = "3adf1a51879bd18ef92176a10e60d8172667591d565434a48fa4652209a7be9a"
 """SHA-256 of ``_batch_kernel_core.py`` and ``_batch_rosenbrock.py`` (in this order). numba keys
 each cached function on its own file, and the functions here embed those modules' compiled code:
 after an edit there this digest must be updated (a test checks it), which changes this file and
 so invalidates the stale cache."""
-_A3_CANDIDATE = 1e-9
 _IMPLICIT_REJECTIONS = 200
 """Rejected Rosenbrock steps in one segment after which a copy is handed to `simulate`."""
 _BISECTIONS = 52
@@ -298,7 +298,7 @@ def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
     w = errors(t[c], y[c], g, net, fun, work, d, sy[0], sz[0])
     if w < 0.0:
         return HANDOVER
-    if phase[c] == NEED_ENTRY and not w < 1.0 - _A3_CANDIDATE:
+    if phase[c] == NEED_ENTRY and not w < 1.0 - A3_CANDIDATE:
         return CANDIDATE
     st[14][c] += 1
     gptr, gedge = net[4], net[5]

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ._batch_kernel_core import jit, rhos, rhs
+from ._model import _S_MAX_JACOBIAN as _SLOPE_MAX
 
 __all__ = ["EXPONENT", "MAX_FACTOR", "dense_coefficients", "jacobian", "rodas4"]
 
@@ -49,8 +50,6 @@ _DENSE = np.array([
 EXPONENT = -0.25
 """Step-size exponent: the error estimate is of order 3."""
 MAX_FACTOR = 5.0
-_SLOPE_MAX = 1.0 - 1e-8
-"""Saturation of ``ŝ`` in the Jacobian (as `pv.simulate`'s implicit methods)."""
 _DELTA = math.sqrt(np.finfo(float).eps)
 
 

@@ -17,6 +17,10 @@ from ..design._performance import rho_at_zero_exceeds
 from ._model import _GraphSystem, _Model
 from ._results import Which
 
+A3_CANDIDATE = 1e-9
+"""An entry value within this of 1 is decided from the design's exact numbers (at t = 0), by
+every path: the one-at-a-time simulation, the numpy batch and the compiled batch."""
+
 __all__ = ["breach_message", "ok_message", "segment_limit", "stall_message", "too_many_segments_message"]
 
 _STALL_NEAR = 1e-3
@@ -53,7 +57,7 @@ def _assumption3(
         mag = np.where(np.isfinite(mag), mag, np.inf)
         if exact is not None:
             # near the boundary, decide from the design's exact numbers (t = 0 only)
-            for row, k in np.argwhere(np.abs(mag - 1.0) < 1e-9):
+            for row, k in np.argwhere(np.abs(mag - 1.0) < A3_CANDIDATE):
                 verdict = _exact_inside(model, g, which, int(row), int(k), exact)
                 if verdict is not None:
                     mag[row, k] = 0.5 if verdict else 1.0

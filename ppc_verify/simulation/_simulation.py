@@ -38,7 +38,15 @@ from ._model import _Abort, _Model
 from ._results import IntegratorStats, SimulationResult, Status, Trajectories, ValidationOutcome
 from ._sampling import sample_initial_states
 from ._segment import _integrate_segment, _Options, _Run
-from ._settings import _SWITCH, DEFAULT_BREACH_MARGIN, _auto_method, _float_of, resolve_settings
+from ._settings import (
+    _OWN_STEPPERS,
+    _SWITCH,
+    DEFAULT_BREACH_MARGIN,
+    _auto_method,
+    _float_of,
+    _solver_class,
+    resolve_settings,
+)
 from ._states import _initial_arrays, _spread
 
 __all__ = ["simulate", "validate"]
@@ -96,6 +104,9 @@ def simulate(
     x0, v0, exact = _initial_arrays(design, initial_state)
     if method == "auto":
         method = _auto_method(2 * model.n * model.d)
+    first = method.split(_SWITCH)[0]
+    if first not in _OWN_STEPPERS:
+        _solver_class(first)  # scipy.integrate's import (≈ 0.2 s) before the clock and the budget start
     started = time.monotonic()
     opts = _Options(
         method, rtol, atol, max_steps, started + wall_time, wall_time, 1.0 - breach_margin,

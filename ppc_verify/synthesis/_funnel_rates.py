@@ -3,7 +3,7 @@
 Gains cannot repair F1 (``ρ_z,l + ρ̇_y,l > 0`` for all t ≥ 0 on every ever-active edge): it
 involves only the performance functions. For ``ρ(t) = (ρ0 − ρ∞) e^{−g t} + ρ∞`` the rates ``g``
 can be chosen next to the gains in one geometric program (see docs/synthesis.md, 'Funnel
-repair'):
+compatibility (F1) and --funnel-rates'):
 
 * ᾱ of the family is the monomial ``g (ρ0 − ρ∞)/ρ0`` when ``ρ0 > ρ∞ > 0`` (and ≤ 0 otherwise);
 * F1 follows from ``g_y (ρ_y0 − ρ_y∞) < ρ_z(0)`` together with ``ᾱ_z ≤ g_y`` (proved there),
