@@ -202,11 +202,9 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
         p["ay"] = bars["y"]
     if "z" in bars:
         p["az"] = bars["z"]
-    # a side of fixed gains only is a number (its comparison a bool) or a cvxpy constant: the rates
-    # cannot change it, and the synthesis that follows decides it exactly (neither is a DGP
-    # constraint; a zero constant is not even one in log space)
-    cons += [c for c in (side * m <= 1 for side in gp_sides(x, p, s).values() if not _holds_as_constant(side, m))
-             if not isinstance(c, bool)]
+    # a side of fixed gains only is a number, its comparison a bool: the rates cannot change it,
+    # and the synthesis that follows decides it exactly (a bool is no DGP constraint)
+    cons += [c for c in (side * m <= 1 for side in gp_sides(x, p, s).values()) if not isinstance(c, bool)]
     cons += _f1_constraints(plan, g, m)
     r = cp.Variable(pos=True, name="r")
     objective = r**_WEIGHT
@@ -215,12 +213,6 @@ def _build(cp: Any, plan: _Plan, s: Any, rate_box: dict[str, tuple[Fraction, Fra
         cons += [float(lo) / var <= 1, var / float(hi) <= 1, r / var <= 1]
         objective = objective * var
     return cp.Problem(cp.Maximize(objective), cons), {"g": g, "r": r}
-
-
-def _holds_as_constant(side: Any, margin: float) -> bool:
-    """Whether a condition's side is a constant that satisfies ``side · margin <= 1``."""
-    value = getattr(side, "value", side) if getattr(side, "is_constant", lambda: True)() else None
-    return value is not None and float(value) * margin <= 1
 
 
 def _f1_constraints(plan: _Plan, g: Mapping[str, Any], m: float) -> list[Any]:
