@@ -27,7 +27,6 @@ __all__ = [
 ]
 
 
-
 class Gains(StrictModel):
     """The gains of Theorem 1; any subset may be given (``check`` needs the required ones)."""
 

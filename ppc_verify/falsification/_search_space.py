@@ -31,7 +31,6 @@ from ._defaults import DEFAULT_REGION
 __all__ = ["DEFAULT_REGION", "SearchSpace"]
 
 
-
 @dataclass(frozen=True)
 class _Forest:
     parent: np.ndarray

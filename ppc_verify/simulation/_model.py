@@ -112,7 +112,6 @@ def funnel_widths(design: Design, which: Which, times: np.ndarray) -> tuple[np.n
     return codes, values
 
 
-
 def _force_inplace(s: np.ndarray) -> None:
     """``s ← J(ŝ) ε(ŝ) = 4 artanh(ŝ)/((1 − ŝ)(1 + ŝ))`` of ``ŝ`` saturated to ``±_S_MAX``, in place."""
     np.clip(s, -_S_MAX, _S_MAX, out=s)

@@ -60,7 +60,6 @@ def _float_of(value: Any, path: str) -> float:
         raise InputError("too large for a float (the simulation computes in floats)", path=path) from None
 
 
-
 def _as_fraction(value: Any, what: str) -> Fraction:
     if isinstance(value, Fraction):
         return value

@@ -79,7 +79,6 @@ def _initial_arrays(design: Design, initial_state: Any) -> tuple[np.ndarray, np.
     return x, v, None
 
 
-
 def _spread(a: np.ndarray) -> tuple[float, ...]:
     """Spread (max − min over the agents) of every coordinate of ``a`` (shape (N, d))."""
     return tuple(float(s) for s in (a.max(axis=0) - a.min(axis=0)))
