@@ -1,0 +1,105 @@
+"""Protocol (u1) on one graph: the per-edge force and the right-hand side ``ẋ = v, v̇ = u``.
+
+For edge ``l = (i, j)`` (tail i, head j), ``y_l = x_i − x_j`` and ``z_l = v_i − v_j``, normalized
+``ŷ = y/ρ_y``, ``ẑ = z/ρ_z``. The edge's force is ``f_l = F(ŷ)/c_y + φ F(ẑ)/c_z`` with
+``F = J ε`` and ``c = ρ`` under the chain-rule Jacobian (``c = 1`` as printed in the paper);
+``u_i = −Σ_l b_il f_l``: the tail loses ``f_l``, the head gains it. A state is laid out as the
+simulator's: positions ``x[agent·d + k]`` then velocities, ``2·N·d`` values.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ._arithmetic import Arithmetic
+from ._transformation import LOG, Transformation
+
+
+def edge_force(
+    a: Arithmetic, y_hat: Any, z_hat: Any, rho_y: Any, rho_z: Any, phi: Any, chain: bool,
+    transformation: Transformation = LOG,
+) -> Any:
+    """``f = F(ŷ)/c_y + φ F(ẑ)/c_z`` of one edge and coordinate (``c = ρ`` when ``chain``)."""
+    fy = transformation.force(a, y_hat)
+    fz = transformation.force(a, z_hat)
+    if chain:
+        fy = fy / rho_y
+        fz = fz / rho_z
+    return fy + phi * fz
+
+
+def edge_force_slope(
+    a: Arithmetic, y_hat: Any, z_hat: Any, rho_y: Any, rho_z: Any, phi: Any, chain: bool,
+    transformation: Transformation = LOG,
+) -> tuple[Any, Any]:
+    """``(∂f/∂y, ∂f/∂z)`` of one edge and coordinate: ``F'(ŷ)/(ρ_y c_y)`` and
+    ``φ F'(ẑ)/(ρ_z c_z)`` (both positive)."""
+    wy = transformation.force_slope(a, y_hat) / rho_y
+    wz = phi * transformation.force_slope(a, z_hat) / rho_z
+    if chain:
+        wy = wy / rho_y
+        wz = wz / rho_z
+    return wy, wz
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """Protocol (u1) on one graph of ``agents`` agents in ``dimension`` coordinates.
+
+    ``tail[l]``, ``head[l]`` are the 0-based agents of edge ``l``; the funnels are given per call
+    as ``ρ_y``, ``ρ_z`` of every edge, in the arithmetic's values.
+    """
+
+    agents: int
+    dimension: int
+    tail: Sequence[int]
+    head: Sequence[int]
+    phi: Any
+    chain: bool = False
+    transformation: Transformation = LOG
+
+    def normalized(self, state: Sequence[Any], rho_y: Sequence[Any], rho_z: Sequence[Any]) -> tuple[list[Any], list[Any]]:
+        """``ŷ``, ``ẑ`` of every edge and coordinate, edge-major (``[l·d + k]``)."""
+        d, nd = self.dimension, self.agents * self.dimension
+        ys: list[Any] = []
+        zs: list[Any] = []
+        for edge, (i, j) in enumerate(zip(self.tail, self.head, strict=True)):
+            for k in range(d):
+                ys.append((state[i * d + k] - state[j * d + k]) / rho_y[edge])
+                zs.append((state[nd + i * d + k] - state[nd + j * d + k]) / rho_z[edge])
+        return ys, zs
+
+    def vector_field(self, a: Arithmetic, state: Sequence[Any], rho_y: Sequence[Any], rho_z: Sequence[Any]) -> list[Any]:
+        """``[v, u]``: the right-hand side at ``state`` with the funnels' values ``ρ_y``, ``ρ_z``."""
+        d, nd = self.dimension, self.agents * self.dimension
+        ys, zs = self.normalized(state, rho_y, rho_z)
+        out: list[Any] = list(state[nd:]) + [a.constant(0)] * nd
+        for edge, (i, j) in enumerate(zip(self.tail, self.head, strict=True)):
+            for k in range(d):
+                f = edge_force(a, ys[edge * d + k], zs[edge * d + k], rho_y[edge], rho_z[edge], self.phi, self.chain,
+                               self.transformation)
+                out[nd + i * d + k] = out[nd + i * d + k] - f
+                out[nd + j * d + k] = out[nd + j * d + k] + f
+        return out
+
+    def jacobian(self, a: Arithmetic, state: Sequence[Any], rho_y: Sequence[Any], rho_z: Sequence[Any]) -> list[list[Any]]:
+        """``∂(ẋ, v̇)/∂(x, v)``, dense: ``[[0, I], [−L_y, −L_z]]`` with the edges' slopes as weights."""
+        d, nd = self.dimension, self.agents * self.dimension
+        zero = a.constant(0)
+        jac: list[list[Any]] = [[zero] * (2 * nd) for _ in range(2 * nd)]
+        for p in range(nd):
+            jac[p][nd + p] = a.constant(1)
+        ys, zs = self.normalized(state, rho_y, rho_z)
+        for edge, (i, j) in enumerate(zip(self.tail, self.head, strict=True)):
+            for k in range(d):
+                wy, wz = edge_force_slope(a, ys[edge * d + k], zs[edge * d + k], rho_y[edge], rho_z[edge], self.phi,
+                                          self.chain, self.transformation)
+                p, q = i * d + k, j * d + k
+                for row, sign in ((nd + p, -1), (nd + q, 1)):
+                    jac[row][p] = jac[row][p] + sign * wy
+                    jac[row][q] = jac[row][q] - sign * wy
+                    jac[row][nd + p] = jac[row][nd + p] + sign * wz
+                    jac[row][nd + q] = jac[row][nd + q] - sign * wz
+        return jac
