@@ -16,6 +16,9 @@ from typing import Any
 from ._arithmetic import Arithmetic
 from ._transformation import LOG, Transformation
 
+Values = Sequence[Any]
+"""A state or the funnels' values of every edge, in one arithmetic."""
+
 
 def edge_force(
     a: Arithmetic, y_hat: Any, z_hat: Any, rho_y: Any, rho_z: Any, phi: Any, chain: bool,
@@ -60,7 +63,7 @@ class ClosedLoop:
     chain: bool = False
     transformation: Transformation = LOG
 
-    def normalized(self, state: Sequence[Any], rho_y: Sequence[Any], rho_z: Sequence[Any]) -> tuple[list[Any], list[Any]]:
+    def normalized(self, state: Values, rho_y: Values, rho_z: Values) -> tuple[list[Any], list[Any]]:
         """``ŷ``, ``ẑ`` of every edge and coordinate, edge-major (``[l·d + k]``)."""
         d, nd = self.dimension, self.agents * self.dimension
         ys: list[Any] = []
@@ -71,7 +74,7 @@ class ClosedLoop:
                 zs.append((state[nd + i * d + k] - state[nd + j * d + k]) / rho_z[edge])
         return ys, zs
 
-    def vector_field(self, a: Arithmetic, state: Sequence[Any], rho_y: Sequence[Any], rho_z: Sequence[Any]) -> list[Any]:
+    def vector_field(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
         """``[v, u]``: the right-hand side at ``state`` with the funnels' values ``ρ_y``, ``ρ_z``."""
         d, nd = self.dimension, self.agents * self.dimension
         ys, zs = self.normalized(state, rho_y, rho_z)
@@ -84,7 +87,7 @@ class ClosedLoop:
                 out[nd + j * d + k] = out[nd + j * d + k] + f
         return out
 
-    def jacobian(self, a: Arithmetic, state: Sequence[Any], rho_y: Sequence[Any], rho_z: Sequence[Any]) -> list[list[Any]]:
+    def jacobian(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[list[Any]]:
         """``∂(ẋ, v̇)/∂(x, v)``, dense: ``[[0, I], [−L_y, −L_z]]`` with the edges' slopes as weights."""
         d, nd = self.dimension, self.agents * self.dimension
         zero = a.constant(0)
