@@ -63,11 +63,11 @@ COMMANDS: list[list[str]] = [
 ]
 
 _TIMES = [
-    (re.compile(r'"(wall_time_s|solve_time_s|elapsed_s|seconds|time_s|wall_s|cpu_s|duration_s)": [0-9.eE+-]+'),
+    (re.compile(r'"(wall_time_s|wall_time|total_time_s|solve_time_s|elapsed_s|seconds|time_s|wall_s|cpu_s|duration_s)": [0-9.eE+-]+'),
      r'"\1": T'),
     (re.compile(r'time="[0-9.]+"'), 'time="T"'),
     (re.compile(r"\b[0-9]+(\.[0-9]+)? ?(s|ms)\b"), "T s"),
-    (re.compile(r"[0-9.]+ sims?/s"), "N sims/s"),
+    (re.compile(r"[0-9.]+ (sims?|simulations?)/s"), r"N \1/s"),
     (re.compile(r'"(startTimeUtc|endTimeUtc|timestamp)": "[^"]*"'), r'"\1": "T"'),
     (re.compile(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?(Z|[+-]\d\d:\d\d)?"), "DATE"),
 ]
@@ -104,7 +104,8 @@ def compare(a: Path, b: Path) -> int:
     differ = 0
     for left in sorted(a.glob("*.out")):
         right = b / left.name
-        if not right.exists() or right.read_bytes() != left.read_bytes():
+        # normalized again here, so that captures taken before a pattern was added still compare
+        if not right.exists() or normalize(right.read_text(), "{tmp}") != normalize(left.read_text(), "{tmp}"):
             differ += 1
             print(f"DIFFERS {left.name}: {left.read_text().splitlines()[0]}")
     print(f"{differ} of {len(list(a.glob('*.out')))} differ")
