@@ -151,15 +151,25 @@ def test_the_kernels_jacobian_is_the_models() -> None:
     assert math.isfinite(float(jac.sum()))
 
 
-def test_the_kernels_carry_the_digest_of_their_helpers() -> None:
-    # numba caches each compiled function keyed on its own file: an edit of a helper module must
-    # change _batch_kernels.py too, or its cached functions would run the old helpers
-    from ppc_verify.simulation import _batch_kernels
+@pytest.mark.parametrize(("module", "embedded"), [
+    ("_batch_kernel_core", ["closed_loop/_formulas.py"]),
+    ("_batch_rosenbrock", ["simulation/_batch_kernel_core.py", "simulation/_tableaus.py"]),
+    ("_batch_kernels", ["simulation/_batch_kernel_core.py", "simulation/_batch_rosenbrock.py",
+                        "simulation/_tableaus.py", "simulation/_events.py"]),
+])
+def test_the_kernels_carry_the_digest_of_their_helpers(module: str, embedded: list[str]) -> None:
+    # numba caches each compiled function keyed on its own file: an edit of a module whose code or
+    # constants it embeds must change the embedding file too, or its cache would run the old code
+    import importlib
 
+    import ppc_verify
+
+    root = Path(ppc_verify.__file__).parent
     digest = hashlib.sha256()
-    for module in (_batch_kernel_core, _batch_rosenbrock):
-        digest.update(Path(module.__file__).read_bytes())  # type: ignore[arg-type]
-    assert _batch_kernels.HELPERS_DIGEST == digest.hexdigest(), "update HELPERS_DIGEST in _batch_kernels.py"
+    for name in embedded:
+        digest.update((root / name).read_bytes())
+    found = importlib.import_module(f"ppc_verify.simulation.{module}").HELPERS_DIGEST
+    assert found == digest.hexdigest(), f"update HELPERS_DIGEST in {module}.py"
 
 
 def test_the_compiled_path_checks_the_wall_time_between_chunks(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -4,13 +4,22 @@ The normalized errors, the transformation ε with its Jacobian J, the per-edge f
 and its slope, and the right-hand side ``ẋ = v, v̇ = u`` are written here once, over an
 `Arithmetic`: plain floats (`FLOAT`), numpy arrays (`NUMPY`) and outward-rounded arb balls
 (`ARB`, python-flint) evaluate the same formulas. The simulator's vectorized paths and the
-compiled kernels are copies that the tests pin to this definition.
+compiled kernels call `log_force` and `log_force_slope` (plain functions numba compiles) or
+`log_force_inplace` (numpy, in place), or are copies that tests/test_closed_loop_copies.py pins to
+this definition. `log_force_inplace` is loaded on first use (it imports numpy).
 """
+
+from typing import TYPE_CHECKING, Any
 
 from ._arithmetic import ARB as ARB
 from ._arithmetic import FLOAT as FLOAT
 from ._arithmetic import NUMPY as NUMPY
 from ._arithmetic import Arithmetic as Arithmetic
+from ._formulas import SATURATION as SATURATION
+from ._formulas import SLOPE_SATURATION as SLOPE_SATURATION
+from ._formulas import log_force as log_force
+from ._formulas import log_force_slope as log_force_slope
+from ._formulas import saturate as saturate
 from ._protocol import ClosedLoop as ClosedLoop
 from ._protocol import edge_force as edge_force
 from ._protocol import edge_force_slope as edge_force_slope
@@ -18,15 +27,33 @@ from ._transformation import LOG as LOG
 from ._transformation import TRANSFORMATIONS as TRANSFORMATIONS
 from ._transformation import Transformation as Transformation
 
+if TYPE_CHECKING:
+    from ._inplace import log_force_inplace as log_force_inplace
+
 __all__ = [
     "ARB",
     "FLOAT",
     "LOG",
     "NUMPY",
+    "SATURATION",
+    "SLOPE_SATURATION",
     "TRANSFORMATIONS",
     "Arithmetic",
     "ClosedLoop",
     "Transformation",
     "edge_force",
     "edge_force_slope",
+    "log_force",
+    "log_force_inplace",
+    "log_force_slope",
+    "saturate",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """`log_force_inplace` on first use (numpy is imported then, not with the package)."""
+    if name == "log_force_inplace":
+        from ._inplace import log_force_inplace
+
+        return log_force_inplace
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,7 +6,8 @@ Protocol (u1) applies ``J(ŝ) ε(ŝ)`` per edge, ``J = dε/dŝ``. For the paper'
 * force ``F(ŝ) = J(ŝ) ε(ŝ) = 4 artanh(ŝ) / ((1 − ŝ)(1 + ŝ))``,
 * slope ``F'(ŝ) = 4 (1 + 2 ŝ artanh ŝ) / (1 − ŝ²)²``.
 
-Each formula is written once, over an `Arithmetic`; the operation order is the one the
+Each formula is written once (`ppc_verify.closed_loop._formulas`, plain functions of ``artanh ŝ``
+and ``ŝ`` that numba compiles too), over an `Arithmetic`; the operation order is the one the
 simulator's numpy path uses, so that floats agree bit for bit.
 """
 
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ._arithmetic import Arithmetic
+from ._formulas import log_force, log_force_slope
 
 
 @dataclass(frozen=True)
@@ -34,12 +36,11 @@ class Transformation:
 
     def force(self, a: Arithmetic, s: Any) -> Any:
         """``J(ŝ) ε(ŝ) = 4 artanh(ŝ) / ((1 − ŝ)(1 + ŝ))``."""
-        return a.atanh(s) * 4 / ((1 - s) * (1 + s))
+        return log_force(a.atanh(s), s)
 
     def force_slope(self, a: Arithmetic, s: Any) -> Any:
         """``d/dŝ [J(ŝ) ε(ŝ)] = 4 (1 + 2 ŝ artanh ŝ) / ((1 − ŝ)(1 + ŝ))²`` (positive)."""
-        one_minus = (1 - s) * (1 + s)
-        return 4 * (1 + s * 2 * a.atanh(s)) / (one_minus * one_minus)
+        return log_force_slope(a.atanh(s), s)
 
 
 LOG = Transformation("log")

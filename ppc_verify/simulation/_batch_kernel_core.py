@@ -14,7 +14,9 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 
-__all__ = ["dense", "errors", "jit", "rhos", "rhs", "rms_scaled"]
+from ..closed_loop import log_force, log_force_slope, saturate
+
+__all__ = ["HELPERS_DIGEST", "dense", "errors", "force_slope", "jit", "rhos", "rhs", "rms_scaled"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 jit = cast(Callable[[F], F], numba.njit(cache=True, nogil=True, error_model="numpy"))
@@ -23,6 +25,15 @@ exception), as the numpy path. numba keys a cached function on its own source fi
 compiled functions of `ppc_verify.simulation._batch_kernels` (which embed this module's and
 `ppc_verify.simulation._batch_rosenbrock`'s code) carry a digest of both files: see
 `ppc_verify.simulation._batch_kernels.HELPERS_DIGEST`."""
+
+HELPERS_DIGEST = "f061c2f62a7c1ce847fe3672bef16a4bcd25153f547876d98661021c4e72b43b"
+"""SHA-256 of ``ppc_verify/closed_loop/_formulas.py``, whose functions the compiled functions
+here embed (numba keys a cached function on its own file only): after an edit there this digest
+must be updated (tests/test_batch_compiled.py checks it), which invalidates this file's cache."""
+
+_log_force = jit(log_force)
+_log_force_slope = jit(log_force_slope)
+_saturate = jit(saturate)
 
 
 @jit
@@ -108,8 +119,16 @@ def rhos(fun: Any, t: float, rho: Any, stack: Any) -> bool:
 
 @jit
 def _force(s: float, s_max: float) -> float:
-    sc = min(max(s, -s_max), s_max)
-    return float(4.0 * np.arctanh(sc) / ((1.0 - sc) * (1.0 + sc)))
+    """``F(ŝ)`` (`ppc_verify.closed_loop.log_force`) of ``ŝ`` saturated to ``±s_max``."""
+    sc = _saturate(s, s_max)
+    return float(_log_force(np.arctanh(sc), sc))
+
+
+@jit
+def force_slope(s: float, s_max: float) -> float:
+    """``F'(ŝ)`` (`ppc_verify.closed_loop.log_force_slope`) of ``ŝ`` saturated to ``±s_max``."""
+    sc = _saturate(s, s_max)
+    return float(_log_force_slope(np.arctanh(sc), sc))
 
 
 @jit

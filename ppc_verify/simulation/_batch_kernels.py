@@ -22,7 +22,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.integrate._ivp.rk import RK45
 
 from ._batch_kernel_core import dense, errors, jit, rhs, rms_scaled
 from ._batch_rosenbrock import EXPONENT as ROSENBROCK_EXPONENT
@@ -30,6 +29,7 @@ from ._batch_rosenbrock import MAX_FACTOR as ROSENBROCK_MAX_FACTOR
 from ._batch_rosenbrock import dense_coefficients as rodas_dense_coefficients
 from ._batch_rosenbrock import rodas4
 from ._events import A3_CANDIDATE
+from ._tableaus import RK45
 
 __all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "HELPERS_DIGEST", "NEED_ENTRY", "RETIRED", "RUNNING",
            "run"]
@@ -44,12 +44,14 @@ _B = np.ascontiguousarray(RK45.B, dtype=np.float64)
 _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
-_EXPONENT = -1.0 / (RK45.error_estimator_order + 1)
-HELPERS_DIGEST = "3adf1a51879bd18ef92176a10e60d8172667591d565434a48fa4652209a7be9a"
-"""SHA-256 of ``_batch_kernel_core.py`` and ``_batch_rosenbrock.py`` (in this order). numba keys
-each cached function on its own file, and the functions here embed those modules' compiled code:
-after an edit there this digest must be updated (a test checks it), which changes this file and
-so invalidates the stale cache."""
+_EXPONENT = -1.0 / (RK45.error_order + 1)
+HELPERS_DIGEST = "de5f021b96bd0bd6ad3e82795d4af5b43d4c7ccf0fa68d914865a00e88765bec"
+"""SHA-256 of ``_batch_kernel_core.py``, ``_batch_rosenbrock.py``, ``_tableaus.py`` and
+``_events.py`` (in this order). numba keys each cached function on its own file, and the
+functions here embed those modules' compiled code and constants: after an edit there this digest
+must be updated (a test checks it), which changes this file and so invalidates the stale cache.
+The helpers carry their own digests of what they embed, so one edit of
+``ppc_verify/closed_loop/_formulas.py`` changes all three files."""
 _IMPLICIT_REJECTIONS = 200
 """Rejected Rosenbrock steps in one segment after which a copy is handed to `simulate`."""
 _BISECTIONS = 52

@@ -1,7 +1,8 @@
 """The compiled batch integrator's stiff method (numba): the Rosenbrock method RODAS4 of Hairer
 and Wanner (order 4, embedded order 3, L-stable, stiffly accurate; the coefficients of their
-``rodas.f``) with the closed loop's analytic Jacobian, ``∂f/∂t`` by a forward difference and a
-dense LU factorization per step; its dense output is the method's own of order 3.
+``rodas.f``, `ppc_verify.simulation._tableaus.RODAS4`) with the closed loop's analytic Jacobian,
+``∂f/∂t`` by a forward difference and a dense LU factorization per step; its dense output is the
+method's own of order 3.
 
 A copy whose explicit steps turn stiff (its funnel boundary near, where the artanh transform
 steepens) goes on with this method for the rest of its dwell segment instead of being
@@ -16,38 +17,20 @@ from typing import Any
 
 import numpy as np
 
-from ._batch_kernel_core import jit, rhos, rhs
-from ._model import _S_MAX_JACOBIAN as _SLOPE_MAX
+from ..closed_loop import SLOPE_SATURATION as _SLOPE_MAX
+from ._batch_kernel_core import force_slope, jit, rhos, rhs
+from ._tableaus import RODAS4
 
-__all__ = ["EXPONENT", "MAX_FACTOR", "dense_coefficients", "jacobian", "rodas4"]
+__all__ = ["EXPONENT", "HELPERS_DIGEST", "MAX_FACTOR", "dense_coefficients", "jacobian", "rodas4"]
 
-_GAMMA = 0.25
-_C = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
-_D = np.array([0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0])
-_A = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [0.1544000000000000e+01, 0.0, 0.0, 0.0, 0.0],
-    [0.9466785280815826e+00, 0.2557011698983284e+00, 0.0, 0.0, 0.0],
-    [0.3314825187068521e+01, 0.2896124015972201e+01, 0.9986419139977817e+00, 0.0, 0.0],
-    [0.1221224509226641e+01, 0.6019134481288629e+01, 0.1253708332932087e+02, -0.6878860361058950e+00, 0.0],
-])
-_GC = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [-0.5668800000000000e+01, 0.0, 0.0, 0.0, 0.0],
-    [-0.2430093356833875e+01, -0.2063599157091915e+00, 0.0, 0.0, 0.0],
-    [-0.1073529058151375e+00, -0.9594562251023355e+01, -0.2047028614809616e+02, 0.0, 0.0],
-    [0.7496443313967647e+01, -0.1024680431464352e+02, -0.3399990352819905e+02, 0.1170890893206160e+02, 0.0],
-    [0.8083246795921522e+01, -0.7981132988064893e+01, -0.3152159432874371e+02, 0.1631930543123136e+02,
-     -0.6058818238834054e+01],
-])
-"""Rows i: the coefficients ``c_ij`` of stage i + 1 (the sixth row is the error stage)."""
-_DENSE = np.array([
-    [0.1012623508344586e+02, -0.7487995877610167e+01, -0.3480091861555747e+02, -0.7992771707568823e+01,
-     0.1025137723295662e+01],
-    [-0.6762803392801253e+00, 0.6087714651680015e+01, 0.1643084320892478e+02, 0.2476722511418386e+02,
-     -0.6594389125716872e+01],
-])
-EXPONENT = -0.25
+HELPERS_DIGEST = "c43df225c5b8ea64345a37068e80ad0f39cb0952e1c62d4321adc7cf07246076"
+"""SHA-256 of ``_batch_kernel_core.py`` and ``_tableaus.py`` (in this order), whose code and
+coefficients the compiled functions here embed: see
+`ppc_verify.simulation._batch_kernel_core.HELPERS_DIGEST`."""
+
+_GAMMA = RODAS4.gamma
+_C, _D, _A, _GC, _DENSE = RODAS4.C, RODAS4.D, RODAS4.A, RODAS4.GC, RODAS4.DENSE
+EXPONENT = -1.0 / (RODAS4.error_order + 1)
 """Step-size exponent: the error estimate is of order 3."""
 MAX_FACTOR = 5.0
 _DELTA = math.sqrt(np.finfo(float).eps)
@@ -55,10 +38,8 @@ _DELTA = math.sqrt(np.finfo(float).eps)
 
 @jit
 def _slope(s: float) -> float:
-    """``d/dŝ [J(ŝ) ε(ŝ)] = 4 (1 + 2 ŝ artanh ŝ) / (1 − ŝ²)²``, saturated."""
-    sc = min(max(s, -_SLOPE_MAX), _SLOPE_MAX)
-    om = (1.0 - sc) * (1.0 + sc)
-    return float(4.0 * (1.0 + sc * 2.0 * np.arctanh(sc)) / (om * om))
+    """``d/dŝ [J(ŝ) ε(ŝ)]`` saturated at `ppc_verify.closed_loop.SLOPE_SATURATION`."""
+    return force_slope(s, _SLOPE_MAX)
 
 
 @jit

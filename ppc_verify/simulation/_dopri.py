@@ -1,7 +1,8 @@
 """Explicit Runge–Kutta pairs of Dormand & Prince with scipy's step control, for large designs
 (see docs/performance.md, 'Large designs').
 
-`DormandPrince` (5(4), scipy's ``RK45``) and `DOP853` (8(5,3)) use the same tableaus, error
+`DormandPrince` (5(4), scipy's ``RK45``) and `DOP853` (8(5,3)) use the same tableaus
+(`ppc_verify.simulation._tableaus`), error
 norms, step-size controller and initial step as ``scipy.integrate`` (the same floating-point
 operations in the same order: for the same right-hand side the steps and states are identical),
 without scipy's per-call layers: the right-hand side writes each stage into a preallocated row
@@ -20,7 +21,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from . import _dop853_coefficients as _d8
+from ._tableaus import DOP853 as _D8
+from ._tableaus import RK45
 
 __all__ = ["DOP853", "DormandPrince", "Stepper"]
 
@@ -241,27 +243,9 @@ class _ExplicitRK:
 class DormandPrince(_ExplicitRK):
     """Dormand–Prince 5(4): scipy's ``RK45``, with its quartic dense output."""
 
-    C = C_all = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
-    A = np.array([
-        [0, 0, 0, 0, 0],
-        [1 / 5, 0, 0, 0, 0],
-        [3 / 40, 9 / 40, 0, 0, 0],
-        [44 / 45, -56 / 15, 32 / 9, 0, 0],
-        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
-        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-    ])
-    B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-    E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-    P = np.array([  # Shampine's c6 choice, as scipy
-        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-        [0, 0, 0, 0],
-        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-    ])
-    error_order = 4
+    C = C_all = RK45.C
+    A, B, E, P = RK45.A, RK45.B, RK45.E, RK45.P
+    error_order = RK45.error_order
 
     def _error_norm(self, h: float, scale: np.ndarray) -> float:
         err = self._stage
@@ -291,12 +275,12 @@ class DOP853(_ExplicitRK):
     """Dormand–Prince 8(5,3): scipy's ``DOP853``, with its dense output of order 7 (three more
     evaluations, made when the interpolant is first used) and a free cubic Hermite `probe`."""
 
-    C, C_all = _d8.C[:_d8.N_STAGES], _d8.C
-    A = _d8.A
-    B = _d8.B
-    E3, E5, D = _d8.E3, _d8.E5, _d8.D
-    error_order = 7
-    extra_rows = _d8.N_STAGES_EXTENDED - _d8.N_STAGES - 1
+    C, C_all = _D8.C[:_D8.n_stages], _D8.C
+    A = _D8.A
+    B = _D8.B
+    E3, E5, D = _D8.E3, _D8.E5, _D8.D
+    error_order = _D8.error_order
+    extra_rows = _D8.n_stages_extended - _D8.n_stages - 1
 
     def _error_norm(self, h: float, scale: np.ndarray) -> float:
         err5 = np.dot(self.K.T, self.E5)

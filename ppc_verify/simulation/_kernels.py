@@ -106,6 +106,11 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
     when a large design needs them (the function is a cached factory of four short kernels)."""
     import numba
 
+    from ..closed_loop import log_force, saturate
+
+    force = numba.njit(cache=False, nogil=True)(log_force)
+    clip = numba.njit(cache=False, nogil=True)(saturate)
+
     @numba.njit(cache=False, nogil=True)
     def saturated(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
                   d: int, s_max: float, s: np.ndarray) -> None:
@@ -118,8 +123,8 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
             for k in range(d):
                 y = (state[i + k] - state[j + k]) / py
                 z = (state[nd + i + k] - state[nd + j + k]) / pz
-                s[0, e * d + k] = min(max(y, -s_max), s_max)
-                s[1, e * d + k] = min(max(z, -s_max), s_max)
+                s[0, e * d + k] = clip(y, s_max)
+                s[1, e * d + k] = clip(z, s_max)
 
     @numba.njit(cache=False, nogil=True)
     def accumulate(state: np.ndarray, tail: np.ndarray, head: np.ndarray, ry: np.ndarray, rz: np.ndarray,
@@ -137,10 +142,8 @@ def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:
             pz = rz[e] if per_z else rz[0]
             for k in range(d):
                 q = e * d + k
-                sy, sz = s[0, q], s[1, q]
-                # J ε = 4 artanh(ŝ)/((1 − ŝ)(1 + ŝ)), the operations of the numpy fallback
-                fy = a[0, q] * 4.0 / ((1.0 - sy) * (1.0 + sy))
-                fz = a[1, q] * 4.0 / ((1.0 - sz) * (1.0 + sz))
+                fy = force(a[0, q], s[0, q])  # ppc_verify.closed_loop.log_force(artanh ŝ, ŝ)
+                fz = force(a[1, q], s[1, q])
                 if chain:
                     fy /= py
                     fz /= pz

@@ -1,6 +1,9 @@
 """The closed loop of protocol (u1) on each graph of a design, evaluated numerically (see
 docs/theory.md): the funnels ρ as a table, the force ``J(ŝ) ε(ŝ)``, the incidence matrices of
-every graph, the right-hand side, its sparse Jacobian and the funnel scan of one state.
+every graph, the right-hand side, its sparse Jacobian and the funnel scan of one state. The
+formulas are `ppc_verify.closed_loop`'s (the force in place, the slopes by `edge_force_slope`);
+the fused right-hand side is the definition's `ClosedLoop.vector_field` in numpy operations,
+pinned to it by tests/test_closed_loop_copies.py.
 
 The right-hand side saturates ``ŝ`` to ``[−s_max, s_max]`` (``s_max = 1 − 1e−13``) before taking
 ``artanh``, so a trial state outside the funnel gives a huge but finite force and is rejected by
@@ -21,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import InputError
+from ..closed_loop import NUMPY, SATURATION, SLOPE_SATURATION, edge_force_slope, log_force_inplace
 from ..design._graphs import first_occurrences, union_keys
 from ..design._model import Design
 from ..design._performance import PerformanceFunction, edge_function_codes
@@ -30,11 +34,10 @@ from ._settings import _float_of
 
 __all__ = ["funnel_widths"]
 
-_S_MAX = 1.0 - 1e-13
-"""Saturation of ``ŝ`` inside the right-hand side (trial states only)."""
-_S_MAX_JACOBIAN = 1.0 - 1e-8
-"""Saturation of ``ŝ`` in the Jacobian: it only steers Newton's iteration, and larger slopes make
-``I − cJ`` numerically singular (``1 + a − a`` with ``a ≈ 1e27``)."""
+_S_MAX = SATURATION
+"""Saturation of ``ŝ`` inside the right-hand side (`ppc_verify.closed_loop.SATURATION`)."""
+_S_MAX_JACOBIAN = SLOPE_SATURATION
+"""Saturation of ``ŝ`` in the Jacobian (`ppc_verify.closed_loop.SLOPE_SATURATION`)."""
 
 
 class _Abort(Exception):
@@ -113,13 +116,10 @@ def funnel_widths(design: Design, which: Which, times: np.ndarray) -> tuple[np.n
 
 
 def _force_inplace(s: np.ndarray) -> None:
-    """``s ← J(ŝ) ε(ŝ) = 4 artanh(ŝ)/((1 − ŝ)(1 + ŝ))`` of ``ŝ`` saturated to ``±_S_MAX``, in place."""
+    """``s ← J(ŝ) ε(ŝ)`` (`ppc_verify.closed_loop.log_force_inplace`) of ``ŝ`` saturated to
+    ``±_S_MAX``, in place."""
     np.clip(s, -_S_MAX, _S_MAX, out=s)
-    den = 1.0 - s
-    den *= 1.0 + s
-    np.arctanh(s, out=s)
-    s *= 4.0
-    s /= den
+    log_force_inplace(s)
 
 
 def _force(s: np.ndarray) -> np.ndarray:
@@ -129,11 +129,9 @@ def _force(s: np.ndarray) -> np.ndarray:
     return out
 
 
-def _force_slope(s: np.ndarray) -> np.ndarray:
-    """``d/dŝ [J(ŝ) ε(ŝ)] = 4 (1 + ŝ ε(ŝ)) / (1 − ŝ²)²`` (positive), saturated at ``_S_MAX_JACOBIAN``."""
-    sc = np.clip(s, -_S_MAX_JACOBIAN, _S_MAX_JACOBIAN)
-    one_minus = (1.0 - sc) * (1.0 + sc)
-    out: np.ndarray = 4.0 * (1.0 + sc * 2.0 * np.arctanh(sc)) / (one_minus * one_minus)
+def _slope_saturated(s: np.ndarray) -> np.ndarray:
+    """``ŝ`` saturated to ``±_S_MAX_JACOBIAN`` for the slopes (a copy)."""
+    out: np.ndarray = np.clip(s, -_S_MAX_JACOBIAN, _S_MAX_JACOBIAN)
     return out
 
 
@@ -349,12 +347,9 @@ class _Model:
         """Sparse Jacobian ``[[0, I], [−L_y, −φ L_z]]`` with edge-weighted Laplacians."""
         nd = self.n * self.d
         yhat, zhat, ry, rz = self._errors(g, t, state)
-        with np.errstate(all="ignore"):
-            wy = _force_slope(yhat) / ry
-            wz = self.phi * _force_slope(zhat) / rz
-            if self.chain:
-                wy /= ry
-                wz /= rz
+        with np.errstate(all="ignore"):  # the edges' slopes (ppc_verify.closed_loop.edge_force_slope)
+            wy, wz = edge_force_slope(NUMPY, _slope_saturated(yhat), _slope_saturated(zhat), ry, rz, self.phi,
+                                      self.chain)
         wy = np.nan_to_num(wy, nan=0.0, posinf=1e200)
         wz = np.nan_to_num(wz, nan=0.0, posinf=1e200)
         slot, indices, indptr, nslots = self._jac_structure(g)

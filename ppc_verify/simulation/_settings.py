@@ -17,7 +17,7 @@ from ..design._settings import Method
 from ._dopri import DOP853, DormandPrince
 
 if TYPE_CHECKING:
-    from scipy.integrate._ivp.base import OdeSolver
+    from scipy.integrate import OdeSolver
 
 __all__ = ["DEFAULT_BREACH_MARGIN", "resolve_settings"]
 

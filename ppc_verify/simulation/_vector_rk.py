@@ -1,7 +1,7 @@
 """A vectorized Dormand–Prince 5(4) integrator: P independent copies of one ODE, each with its
 own time, step size, error control and acceptance, advanced together in numpy.
 
-The tableau, error estimator and dense output are scipy's ``RK45`` (``scipy.integrate``), and the
+The tableau, error estimator and dense output are scipy's ``RK45`` (`ppc_verify.simulation._tableaus`), and the
 step-size controller is scipy's (error norm ``rms(err / (atol + max(|y|, |y_new|) · rtol))``,
 safety 0.9, factors in [0.2, 10], no growth right after a rejection, initial step by scipy's
 ``select_initial_step`` rule), applied row by row: a copy's steps are the ones `solve_ivp` with
@@ -16,7 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate._ivp.rk import RK45
+
+from ._tableaus import RK45
 
 __all__ = ["Accepted", "VectorRK"]
 
@@ -26,7 +27,7 @@ a NaN row means the derivative is undefined for that copy."""
 
 _A, _B, _C, _E, _P = RK45.A, RK45.B, RK45.C, RK45.E, RK45.P
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
-_EXPONENT = -1.0 / (RK45.error_estimator_order + 1)
+_EXPONENT = -1.0 / (RK45.error_order + 1)
 
 
 def _rms(a: np.ndarray) -> np.ndarray:
