@@ -201,3 +201,23 @@ def test_what_the_probe_flags_the_dense_output_decides(monkeypatch: pytest.Monke
     assert flagged.stats.steps == honest.stats.steps
     assert np.array_equal(flagged.edge_max_abs_yhat, honest.edge_max_abs_yhat)
     assert np.array_equal(flagged.edge_max_abs_zhat, honest.edge_max_abs_zhat)
+
+
+def test_the_tableaus_are_scipys() -> None:
+    # one tableau per method (ppc_verify.simulation._tableaus), bit for bit scipy's public classes'
+    from ppc_verify.simulation._tableaus import DOP853 as D8
+    from ppc_verify.simulation._tableaus import RK45
+
+    for name in ("A", "B", "C", "E", "P"):
+        np.testing.assert_array_equal(getattr(RK45, name), getattr(ScipyRK45, name), err_msg=name)
+    assert RK45.error_order == ScipyRK45.error_estimator_order
+    n = ScipyDOP853.n_stages
+    assert D8.n_stages == n and D8.error_order == ScipyDOP853.error_estimator_order
+    np.testing.assert_array_equal(D8.A[:n, :n], ScipyDOP853.A)
+    np.testing.assert_array_equal(D8.A[n + 1:], ScipyDOP853.A_EXTRA)
+    np.testing.assert_array_equal(D8.C[:n], ScipyDOP853.C)
+    np.testing.assert_array_equal(D8.C[n + 1:], ScipyDOP853.C_EXTRA)
+    for name in ("B", "E3", "E5", "D"):
+        np.testing.assert_array_equal(getattr(D8, name), getattr(ScipyDOP853, name), err_msg=name)
+    # the solvers step with them
+    assert DormandPrince.A is RK45.A and DOP853.E5 is D8.E5
