@@ -87,8 +87,7 @@ def main() -> None:
 
 def catalogue_rows(runs: int) -> list[dict[str, Any]]:
     """Per catalogue entry: time and route of ``alpha_bar``, then of ``f1_infimum`` per F1 pair."""
-    from ppc_verify.bounds._alpha import alpha_bar
-    from ppc_verify.bounds._extremum import f1_infimum
+    from ppc_verify.bounds import alpha_bar, f1_infimum
     from tests.funnels.catalogue import CATALOGUE, F1_PAIRS
 
     alpha_bar("2 + exp(-t**2)")  # warm-up: imports, first compilation

@@ -77,7 +77,7 @@ from fractions import Fraction
 from ppc_verify.design._model import load_design
 from ppc_verify.design._settings import Gains
 from ppc_verify.synthesis._synthesis import synthesize
-from ppc_verify.bounds._alpha import AlphaBar
+from ppc_verify.bounds import AlphaBar
 d = load_design({str(EXAMPLE)!r}); bare = d.model_copy(update={{'gains': Gains()}})
 a = {{'y': AlphaBar.from_rational(Fraction(147, 100)), 'z': AlphaBar.from_rational(Fraction(98, 125))}}
 t0 = time.perf_counter(); import cvxpy; t1 = time.perf_counter()

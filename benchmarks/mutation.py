@@ -55,7 +55,7 @@ PF = "ppc_verify/design/_performance.py"
 A3 = "ppc_verify/theorem/_assumption3.py"
 BB, SIM = "ppc_verify/bounds/_branch_and_bound.py", "ppc_verify/simulation/_settings.py"
 AE, IV = "ppc_verify/bounds/_arb_eval.py", "ppc_verify/bounds/_ext_interval.py"
-AB = "ppc_verify/bounds/_alpha_bar.py"
+AB = "ppc_verify/bounds/_alpha_result.py"
 BOUNDS = "bounds-engine"
 
 MUTANTS: tuple[Mutant, ...] = (

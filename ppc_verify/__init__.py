@@ -28,12 +28,12 @@ from .design._model import Design as Design
 from .design._model import load_design as load_design
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
-    from .bounds._alpha import AlphaBar as AlphaBar
-    from .bounds._alpha import alpha_bar as alpha_bar
-    from .bounds._extremum import Extremum as Extremum
-    from .bounds._extremum import extremum as extremum
-    from .bounds._extremum import f1_infimum as f1_infimum
-    from .bounds._extremum import nonpositive_set as nonpositive_set
+    from .bounds import AlphaBar as AlphaBar
+    from .bounds import Extremum as Extremum
+    from .bounds import alpha_bar as alpha_bar
+    from .bounds import extremum as extremum
+    from .bounds import f1_infimum as f1_infimum
+    from .bounds import nonpositive_set as nonpositive_set
     from .falsification._search import FalsifyResult as FalsifyResult
     from .falsification._search import Found as Found
     from .falsification._search import Progress as Progress
@@ -58,17 +58,17 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
 
 _LAZY = {
     # loaded on first use, so that `simulate` does not pay for the ᾱ engine and synthesis
-    "AlphaBar": (".bounds._alpha", "AlphaBar"),
-    "alpha_bar": (".bounds._alpha", "alpha_bar"),
+    "AlphaBar": (".bounds", "AlphaBar"),
+    "alpha_bar": (".bounds", "alpha_bar"),
     "check": (".verdict._check", "check"),
     "check_file": (".verdict._check", "check_file"),
     "compatibility": (".theorem._compatibility", "compatibility"),
     "CheckReport": (".report._check_report", "CheckReport"),
     "CompatibilityReport": (".report._check_report", "CompatibilityReport"),
-    "Extremum": (".bounds._extremum", "Extremum"),
-    "extremum": (".bounds._extremum", "extremum"),
-    "f1_infimum": (".bounds._extremum", "f1_infimum"),
-    "nonpositive_set": (".bounds._extremum", "nonpositive_set"),
+    "Extremum": (".bounds", "Extremum"),
+    "extremum": (".bounds", "extremum"),
+    "f1_infimum": (".bounds", "f1_infimum"),
+    "nonpositive_set": (".bounds", "nonpositive_set"),
     # matplotlib loads only when a plot is drawn
     "plot_simulation": (".report._plot", "plot_simulation"),
     "Certificate": (".synthesis._result", "Certificate"),

@@ -13,7 +13,11 @@ from typing import Any
 
 from ._errors import BudgetExceeded
 
-__all__ = ["Deadline", "time_limit"]
+__all__ = ["SYMBOLIC_BUDGET_SECONDS", "Deadline", "time_limit"]
+
+SYMBOLIC_BUDGET_SECONDS = 10.0
+"""The default time budget (seconds) of the rigorous engine: ᾱ of one performance function, F1 of a
+design, ``check --budget`` / ``alpha --budget`` / ``report --budget``."""
 
 
 class Deadline:

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from ppc_verify._budget import Deadline, time_limit
 from ppc_verify._errors import BudgetExceeded
-from ppc_verify.bounds._alpha import (
+from ppc_verify.bounds import (
     AlphaBar,
     alpha_bar,
     alpha_bar_exponential,
@@ -78,7 +78,7 @@ def test_closed_form_is_sympy_free() -> None:
     code = (
         "import sys\n"
         "from fractions import Fraction as F\n"
-        "from ppc_verify.bounds._alpha import alpha_bar_exponential\n"
+        "from ppc_verify.bounds import alpha_bar_exponential\n"
         "bar = alpha_bar_exponential(F(5), F(1, 10), F(3, 2))\n"
         "assert 'sympy' not in sys.modules, 'closed form imported sympy'\n"
         "print(bar.sup)\n"
@@ -503,11 +503,10 @@ def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fra
 
 def test_unproven_symbolic_candidate_never_decides(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the rigorous route fails, sympy's candidate is not returned as a bound."""
-    from ppc_verify.bounds import _alpha_routes
-    from ppc_verify.bounds._outcomes import Failure, Outcome
+    from ppc_verify.bounds import Failure, Outcome
 
     forced = Failure(Outcome.non_finite_bound)
-    monkeypatch.setattr(_alpha_routes, "numeric", lambda an, *a, **k: forced)
+    monkeypatch.setattr(_route_order, "numeric", lambda an, *a, **k: forced)
     bar = alpha_bar_expression(parse("2 + sin(t)"))
     assert not bar.valid and bar.upper_bound is None
     assert bar.problem is not None and "could not prove" in bar.problem
@@ -528,7 +527,7 @@ def test_rational_funnel_of_the_audit_is_proven_exactly() -> None:
 def test_exponential_family_written_out_is_the_closed_form_without_sympy() -> None:
     code = (
         "import sys\n"
-        "from ppc_verify.bounds._alpha import alpha_bar\n"
+        "from ppc_verify.bounds import alpha_bar\n"
         "b = alpha_bar('(5 - 0.1)*exp(-0.8*t) + 0.1')\n"
         "assert 'sympy' not in sys.modules, 'sympy imported'\n"
         "print(b.sup, b.method)\n"
@@ -557,7 +556,7 @@ def test_engine_outcomes_are_distinct_messages_with_named_fields() -> None:
     make them aliases) and renders completely from the fields its message names."""
     from string import Formatter
 
-    from ppc_verify.bounds._outcomes import Outcome, failure
+    from ppc_verify.bounds import Outcome, failure
 
     assert len(list(Outcome)) == len(Outcome.__members__)
     for outcome in Outcome:
@@ -574,7 +573,7 @@ def test_engine_outcomes_are_distinct_messages_with_named_fields() -> None:
 def test_an_objective_unbounded_above_is_decided_on_the_outcome() -> None:
     """sup_t e^t = +inf: the tail proves f' >= 0 and f -> oo (the unbounded outcome), so the
     extremum is +inf, never a number; the same for inf_t (-e^t) = -inf."""
-    from ppc_verify.bounds._extremum import extremum
+    from ppc_verify.bounds import extremum
 
     sup = extremum("exp(t)")
     assert sup.valid and sup.lower == sup.upper == float("inf")

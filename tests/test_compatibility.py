@@ -15,8 +15,12 @@ from hypothesis import strategies as st
 import ppc_verify as pv
 from ppc_verify._budget import Deadline
 from ppc_verify.expressions._parser import T
-from ppc_verify.theorem._compatibility import compatibility, decide_exponential, exponential_sum
-from ppc_verify.theorem._compatibility_bounds import decide_by_intervals
+from ppc_verify.theorem._compatibility import (
+    compatibility,
+    decide_by_intervals,
+    decide_exponential,
+    exponential_sum,
+)
 from ppc_verify.theorem._topology import signal_of
 
 from .conftest import COMPATIBLE, EXAMPLE

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ppc_verify.bounds._alpha import AlphaBar
+from ppc_verify.bounds import AlphaBar
 from ppc_verify.theorem._conditions import evaluate_conditions
 
 F = Fraction
@@ -133,7 +133,7 @@ def test_phi_enters_c3_and_c4() -> None:
 
 
 def test_an_undecidable_c2_fails_and_says_so() -> None:
-    from ppc_verify.bounds._alpha import alpha_bar
+    from ppc_verify.bounds import alpha_bar
 
     from .test_verdict_paths import _atan_sup
 

@@ -194,7 +194,7 @@ def test_counterexample_in_two_dimensions_moves_the_first_coordinate() -> None:
 
 def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPatch) -> None:
     # a Piecewise rho_y goes to the branch-and-bound; allowed a single box it cannot decide
-    import ppc_verify.theorem._compatibility_bounds as bounds
+    import ppc_verify.theorem._compatibility as bounds
 
     monkeypatch.setattr(bounds, "MAX_BOXES", 1)
     monkeypatch.setattr(bounds, "decide_by_extremum", lambda m, deadline: None)  # undecided there

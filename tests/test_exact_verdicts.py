@@ -134,6 +134,10 @@ class RationalBound:
     def sup(self) -> str:
         return f"{self.q.numerator}/{self.q.denominator}"
 
+    @property
+    def rational(self) -> Fraction:
+        return self.q
+
     def compare(self, q: Fraction) -> int:
         return (self.q > q) - (self.q < q)
 
@@ -393,16 +397,15 @@ VERDICT_MODULES = [
     "ppc_verify/theorem/_conditions.py",
     "ppc_verify/verdict/_check.py",
     # the other modules a verdict passes through (ᾱ, ρ(0), topology, exact numbers)
-    "ppc_verify/bounds/_alpha.py",
-    "ppc_verify/bounds/_alpha_bar.py",
-    "ppc_verify/bounds/_alpha_exact.py",
-    "ppc_verify/bounds/_rational_alpha.py",
+    "ppc_verify/bounds/_entry_points.py",
+    "ppc_verify/bounds/_alpha_result.py",
+    "ppc_verify/bounds/_exact_routes.py",
+    "ppc_verify/bounds/_flint_exact.py",
     "ppc_verify/bounds/_tail_sign.py",
     "ppc_verify/bounds/_closed_forms.py",
-    "ppc_verify/bounds/_balls.py",
     "ppc_verify/design/_performance_models.py",
-    "ppc_verify/bounds/_alpha_routes.py",
-    "ppc_verify/bounds/_analysis.py",
+    "ppc_verify/bounds/_route_order.py",
+    "ppc_verify/bounds/_pieces.py",
     "ppc_verify/bounds/_validity.py",
     "ppc_verify/bounds/_tail.py",
     "ppc_verify/bounds/_branch_and_bound.py",

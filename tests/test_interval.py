@@ -12,10 +12,19 @@ from flint import arb, ctx
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ppc_verify.bounds._arb_eval import ArbFunction, const_arb, sign_of_constant
-from ppc_verify.bounds._balls import arb_to_fraction, fraction_to_arb, working_precision
-from ppc_verify.bounds._expression_nodes import T, Undefined, UnsupportedExpression
-from ppc_verify.bounds._ext_interval import ExtInterval, eval_ext
+from ppc_verify.bounds import (
+    ArbFunction,
+    ExtInterval,
+    T,
+    Undefined,
+    UnsupportedExpression,
+    arb_to_fraction,
+    const_arb,
+    eval_ext,
+    fraction_to_arb,
+    sign_of_constant,
+    working_precision,
+)
 
 t = T
 R = sympy.Rational

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from ppc_verify._errors import InputError
-from ppc_verify.bounds._alpha import AlphaBar
+from ppc_verify.bounds import AlphaBar
 from ppc_verify.design._certificate import CertificateRecord
 from ppc_verify.design._model import Design, design_from_data, load_design
 from ppc_verify.design._settings import Gains

@@ -107,7 +107,7 @@ def test_an_undecidable_claim_fails_and_says_why() -> None:
     assert "could not be compared" in line and "--budget" in line and "below" not in line
     assert f"certified upper bound {bar.upper_bound}" in line
     # the advice is right: a claim at the certified upper bound is decided (and true)
-    from ppc_verify.bounds._alpha import alpha_bar
+    from ppc_verify.bounds import alpha_bar
 
     exact = alpha_bar("3 - atan(t)")
     assert exact.upper_bound is not None and exact.upper_bound >= sup

@@ -17,8 +17,8 @@ from fractions import Fraction
 import sympy
 from flint import arb, ctx, fmpq
 
-from ._balls import fraction_to_arb, working_precision
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
+from ._flint_exact import fraction_to_arb, working_precision
 
 __all__ = [
     "ArbFunction",

@@ -1,9 +1,15 @@
-"""The interval branch-and-bound: a rigorous enclosure of sup α over the bounded search ``[0, T]``.
+"""The interval branch-and-bound: boxes of ``[0, T]`` enclosed with arb balls, split, bounded.
 
-Boxes are bounded with arb balls (natural interval extension intersected with the mean-value
-form; a box where α' has one sign is bounded by α at its maximizing end) and split in order of
-their exact upper bounds until the best certified value of α is within the tolerance; the tail
-``t >= T`` comes proven from ``_tail`` (see docs/theory.md, "Computing ᾱ").
+Two searches over one box enclosure (the natural interval extension intersected with the
+mean-value form):
+
+* `numeric`: a rigorous enclosure of sup α (or of another objective) over the bounded search
+  ``[0, T]``; a box where α' has one sign is bounded by α at its maximizing end, boxes are split
+  in order of their exact upper bounds until the best certified value is within the tolerance;
+  the tail ``t >= T`` comes proven from ``_tail`` (see docs/theory.md, "Computing ᾱ");
+* `sign_search`: where a function ``m`` may be ``<= 0`` (an outer enclosure) and an enclosure of
+  its minimum, with a tail ``[T, ∞)`` proven positive by `eval_ext` and a box budget — funnel
+  compatibility F1 for any expression (docs/theory.md, "Funnel compatibility (beyond the paper)").
 """
 
 from __future__ import annotations
@@ -14,20 +20,24 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
+from typing import TYPE_CHECKING
 
 import sympy
 from flint import arb
 
 from ..design._numbers import format_exact
-from ._alpha_bar import REL_TOL
-from ._analysis import PREC, Analysis, num_text
+from ._alpha_result import REL_TOL
 from ._arb_eval import const_arb, interval_ball
-from ._balls import arb_to_fraction, fraction_to_arb, working_precision
 from ._expression_nodes import Undefined
+from ._flint_exact import arb_to_fraction, fraction_to_arb, working_precision
 from ._outcomes import Failure, Outcome, failure
+from ._pieces import PREC, Analysis, num_text
 from ._tail import Tail, TailKind, find_tail
 
-__all__ = ["Numeric", "all_below", "numeric"]
+if TYPE_CHECKING:
+    from .._budget import Deadline
+
+__all__ = ["Numeric", "NumericMethod", "SignSearch", "all_below", "numeric", "sign_search"]
 
 ABS_TOL = 1e-13  # ... or <= ABS_TOL near 0
 
@@ -61,7 +71,12 @@ class Numeric:
     lower: Fraction
     argmax: float | str | None
     exact: sympy.Expr | None
-    method: str
+    how: NumericMethod
+
+    @property
+    def method(self) -> str:
+        """How the enclosure was proven, for ᾱ (`NumericMethod.render`)."""
+        return self.how.render("alpha")
 
 
 def sample_lb(an: Analysis, upto: Fraction, n: int = 64) -> arb | None:
@@ -245,7 +260,7 @@ def numeric(an: Analysis, rel_tol: float = REL_TOL, prec: int = PREC) -> Numeric
             exact_at = exact_at_leaf(an, boxes)
             if exact_at is not None:
                 exact, argmax = exact_at
-        method = _method_text(an, tail)
+        method = _method(an, tail)
         try:
             up_f = arb_to_fraction(upper)
             lo_f = arb_to_fraction(lower)
@@ -271,33 +286,49 @@ def _search_regions(an: Analysis, tail: Tail | None) -> list[tuple[int, arb, arb
     return regions
 
 
-def _method_text(an: Analysis, tail: Tail | None) -> str:
-    """How the numeric route proved its enclosure, as the report's ``method`` says it."""
-    span = [arb_to_fraction(p.lo) for p in an.pieces]
+@dataclass(frozen=True)
+class NumericMethod:
+    """How the numeric route proved its enclosure: the bounded search and the tail's proof.
+
+    A value, rendered by `render` with the objective's name (``alpha`` for ᾱ, ``f`` for an
+    `~ppc_verify.bounds.Extremum`), never edited as text.
+    """
+
+    start: Fraction
+    end: object  # the search's right end: the period's end, the tail's t0, or None
+    pieces: int
+    periodic: sympy.Expr | None
+    tail: Tail | None
+
+    def render(self, name: str = "alpha") -> str:
+        """The report's ``method`` text."""
+        start = format_exact(self.start)
+        method = f"interval branch-and-bound on [{start}, {self.end}]" + (
+            f" ({self.pieces} pieces)" if self.pieces > 1 else ""
+        )
+        tail = self.tail
+        if self.periodic is not None:
+            return method + f", rho periodic with period {self.periodic} (checked symbolically)"
+        if tail is None:
+            return method
+        if self.pieces == 1 and tail.t0 == self.start and tail.kind is TailKind.decreasing:
+            return f"{name}' <= 0 on t >= {start} (interval proof): sup = {name}({start})"
+        if self.pieces == 1 and tail.t0 == self.start and tail.kind is TailKind.increasing:
+            return (
+                f"{name}' >= 0 on t >= {start} (interval proof): sup = limit at infinity "
+                "(computed symbolically)"
+            )
+        return method + ", " + tail.how(name)
+
+
+def _method(an: Analysis, tail: Tail | None) -> NumericMethod:
+    """How the numeric route proved its enclosure (see `NumericMethod`)."""
     end = (
         an.pieces[-1].b
         if an.periodic is not None
         else (tail.t0 if tail is not None else None)
     )
-    method = (
-        f"interval branch-and-bound on [{format_exact(span[0])}, {end}]"
-        + (f" ({len(an.pieces)} pieces)" if len(an.pieces) > 1 else "")
-    )
-    if an.periodic is not None:
-        method += f", rho periodic with period {an.periodic} (checked symbolically)"
-    elif tail is not None:
-        method += ", " + tail.how
-        start = format_exact(span[0])
-        if len(an.pieces) == 1 and tail.t0 == span[0] and tail.kind is TailKind.decreasing:
-            method = (
-                f"alpha' <= 0 on t >= {start} (interval proof): sup = alpha({start})"
-            )
-        elif len(an.pieces) == 1 and tail.t0 == span[0] and tail.kind is TailKind.increasing:
-            method = (
-                f"alpha' >= 0 on t >= {start} (interval proof): sup = limit at infinity "
-                "(computed symbolically)"
-            )
-    return method
+    return NumericMethod(arb_to_fraction(an.pieces[0].lo), end, len(an.pieces), an.periodic, tail)
 
 
 def exact_at_leaf(an: Analysis, boxes: list[Box]) -> tuple[sympy.Expr, float] | None:
@@ -317,3 +348,163 @@ def exact_at_leaf(an: Analysis, boxes: list[Box]) -> tuple[sympy.Expr, float] | 
     return an.alpha_expr(p).subs(an.t, point), float(q)
 
 
+
+
+# --------------------------------------------------------------------------- where m may be <= 0
+
+TAIL_STARTS = [Fraction(2) ** k for k in range(-2, 21)]
+"""Where `sign_search` tries to prove the tail ``[T, ∞)`` positive."""
+SIGN_WIDTH = Fraction(1, 2**42)
+"""Boxes straddling 0 are split down to this width (relative to max(1, t))."""
+MIN_WIDTH = Fraction(1, 10**7)
+"""Boxes that may hold the minimum are split down to this width (relative to max(1, t))."""
+TAIL_SHARPENING = 6
+"""Doublings of ``T`` tried after the tail is first proven positive."""
+SIGN_SEARCH_BOXES = 40_000
+"""Box evaluations of one `sign_search` (its default box budget)."""
+
+
+@dataclass
+class SignSearch:
+    """What `sign_search` proved about ``m`` on ``t >= 0``.
+
+    ``suspects`` cover every point of ``[0, end]`` where ``m <= 0`` may hold (an outer enclosure,
+    also when the box budget or the deadline ran out: the unexplored boxes are suspects then);
+    ``tail_start`` is the ``T`` from which ``m > 0`` is proven (None: no tail proven, ``[end, ∞)``
+    is not covered); ``low`` encloses ``inf m`` from below (``-inf`` when the search was cut
+    short); ``best_t`` is the point with the smallest value seen; ``negative``: some point or
+    box is proven negative.
+    """
+
+    suspects: list[tuple[Fraction, Fraction]]
+    low: arb
+    best_t: Fraction
+    negative: bool
+    tail_start: Fraction | None
+    end: Fraction
+
+
+class _Enclose:
+    """Enclosures of ``m`` on boxes: the natural one intersected with a mean-value form."""
+
+    def __init__(self, m: sympy.Expr) -> None:
+        from ._arb_eval import ArbFunction
+        from ._expression_nodes import T
+
+        self.f = ArbFunction(m)
+        self.df = ArbFunction(sympy.diff(m, T))
+
+    def box(self, a: Fraction, b: Fraction) -> arb:
+        x = fraction_to_arb(a) if a == b else fraction_to_arb(a).union(fraction_to_arb(b))
+        natural = self.f(x)
+        mid = fraction_to_arb((a + b) / 2)
+        try:
+            mean = self.f(mid) + self.df(x) * (x - mid)
+        except ArithmeticError:  # Undefined (or a ball arithmetic error): no mean-value form here
+            return natural
+        both = natural.intersection(mean)
+        return both if both.is_finite() else natural
+
+    def point(self, t: Fraction) -> arb:
+        return self.f(fraction_to_arb(t))
+
+
+def _prove_tail(m: sympy.Expr, deadline: Deadline) -> tuple[Fraction | None, Fraction | None]:
+    """A ``T`` with ``m > 0`` proven on ``[T, ∞)``, and the enclosure's lower end there (a few
+    more doublings after the first success sharpen that lower end, which bounds the infimum)."""
+    from ._ext_interval import eval_ext
+
+    found: tuple[Fraction | None, Fraction | None] = (None, None)
+    extra = 0
+    for start in TAIL_STARTS:
+        deadline.check("F1 tail")
+        try:
+            tail = eval_ext(m, start)
+        except Undefined:
+            continue
+        if isinstance(tail.lo, Fraction) and tail.lo > 0:
+            if found[1] is not None and tail.lo <= found[1] * Fraction(1001, 1000):
+                break
+            found = (start, tail.lo)
+        if found[0] is not None:
+            extra += 1
+            if extra > TAIL_SHARPENING:
+                break
+    return found
+
+
+def _lower_end(x: arb) -> Fraction:
+    return arb_to_fraction(x.lower())
+
+
+def _refine(enc: _Enclose, end: Fraction, deadline: Deadline, max_boxes: int
+            ) -> tuple[list[tuple[Fraction, Fraction]], arb, Fraction, bool]:
+    """Branch-and-bound on ``[0, end]``: the suspect boxes (lower end ≤ 0), an enclosure of the
+    minimum, the best point found, and whether some point or box is proven negative."""
+    queue: list[tuple[Fraction, Fraction]] = [(Fraction(0), end)]
+    suspects: list[tuple[Fraction, Fraction]] = []
+    best_t, best_ball = Fraction(0), arb("inf")
+    try:
+        best_ball = enc.point(Fraction(0))
+    except ArithmeticError:  # Undefined: m(0) has no enclosure (e.g. rho' infinite at 0)
+        pass
+    leaf_low: Fraction | None = None
+    negative = bool(best_ball < 0)
+    evaluations = 0
+    while queue:
+        a, b = queue.pop(0)
+        evaluations += 1
+        if evaluations > max_boxes or deadline.expired():
+            # out of budget: every unexplored box is a suspect, the minimum unbounded below
+            suspects += [(a, b), *queue]
+            return suspects, best_ball.union(arb("-inf")), best_t, negative
+        mid = (a + b) / 2
+        scale = max(Fraction(1), b)
+        try:
+            v, pm = enc.box(a, b), enc.point(mid)
+        except ArithmeticError:  # Undefined
+            v = pm = arb("nan")
+        if pm.is_finite() and pm.upper() < best_ball.upper():
+            best_t, best_ball = mid, pm
+        negative = negative or bool(pm < 0) or bool(v < 0)
+        if not v.is_finite():
+            if b - a > SIGN_WIDTH * scale:
+                queue += [(a, mid), (mid, b)]
+            else:
+                suspects.append((a, b))
+                leaf_low = None if leaf_low is None else min(leaf_low, _lower_end(best_ball))
+            continue
+        lo = _lower_end(v)
+        best_hi = best_ball.upper()
+        near_min = (
+            (not best_hi.is_finite() or lo < arb_to_fraction(best_hi.upper()))
+            and b - a > MIN_WIDTH * scale
+        )
+        straddles = lo <= 0 and not v < 0 and b - a > SIGN_WIDTH * scale
+        if near_min or straddles:
+            queue += [(a, mid), (mid, b)]
+            continue
+        leaf_low = lo if leaf_low is None else min(leaf_low, lo)
+        if lo <= 0:
+            suspects.append((a, b))
+    low = best_ball if leaf_low is None else fraction_to_arb(leaf_low).union(best_ball)
+    return suspects, low, best_t, negative
+
+
+def sign_search(
+    m: sympy.Expr, deadline: Deadline, *, prec: int = PREC, max_boxes: int = SIGN_SEARCH_BOXES
+) -> SignSearch:
+    """Where ``m`` may be ``<= 0`` on ``t >= 0``, and ``inf m`` enclosed (see `SignSearch`).
+
+    Raises `UnsupportedExpression` for a node the evaluators do not know, `BudgetExceeded` when
+    the deadline passes during the tail proof, and `Undefined` (an ArithmeticError) when ``m``
+    cannot be evaluated outside a box.
+    """
+    enc = _Enclose(m)
+    with working_precision(prec):
+        start, tail_lo = _prove_tail(m, deadline)
+        end = start if start is not None else TAIL_STARTS[-1]
+        suspects, low, best_t, negative = _refine(enc, end, deadline, max_boxes)
+        if tail_lo is not None and fraction_to_arb(tail_lo) < low:
+            low = low.union(fraction_to_arb(tail_lo))
+    return SignSearch(suspects, low, best_t, negative, start, end)

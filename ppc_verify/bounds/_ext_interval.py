@@ -18,8 +18,8 @@ import sympy
 from flint import arb, ctx
 
 from ._arb_eval import arb_atan, arb_log, arb_real_power, const_arb, finite_ball, interval_ball
-from ._balls import arb_to_fraction, fraction_to_arb
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
+from ._flint_exact import arb_to_fraction, fraction_to_arb
 
 __all__ = ["ExtInterval", "eval_ext"]
 

@@ -1,13 +1,13 @@
 """Rigorous sup / inf over t ≥ 0 of an expression in t, and where it is ≤ 0.
 
-The second use of the bounds engine (the first is ᾱ, in ``_alpha``): funnel compatibility
+The second use of the bounds engine (the first is ᾱ, in ``_entry_points``): funnel compatibility
 needs ``inf_t (ρ_z(t) + ρ̇_y(t)) > 0`` decided rigorously (see docs/theory.md, "Funnel
 compatibility" and "Computing ᾱ"). The same routes serve both:
 
 * **exact** for (piecewise) rational functions: critical points are real roots isolated with
-  python-flint, the limit at infinity from the degrees (``_rational_alpha``);
+  python-flint, the limit at infinity from the degrees (``_flint_exact``);
 * **branch-and-bound** with arb balls on ``[0, T]`` and a proven tail (sign arguments,
-  ``_tail``) for everything else (``_objective.ObjectiveAnalysis``: the engine with this function
+  ``_tail``) for everything else (``_pieces.ObjectiveAnalysis``: the engine with this function
   as objective).
 
 An answer is an enclosure ``lower <= extremum <= upper`` with rational ends; when nothing can be
@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
-from .._budget import Deadline, time_limit
+from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
 from ._outcomes import Failure, Outcome
 
@@ -91,7 +91,7 @@ def _neg(s: int | None) -> int | None:
 
 
 def extremum(
-    expr: sympy.Expr | str, *, kind: Kind = "sup", budget_seconds: float = 10.0
+    expr: sympy.Expr | str, *, kind: Kind = "sup", budget_seconds: float = SYMBOLIC_BUDGET_SECONDS
 ) -> Extremum:
     """``sup`` (or ``inf``) over ``t >= 0`` of an expression.
 
@@ -119,7 +119,7 @@ def extremum(
     """
     if kind not in ("sup", "inf"):
         raise ValueError(f"kind must be 'sup' or 'inf', not {kind!r}")
-    from ._analysis import prepare_expr
+    from ._pieces import prepare_expr
 
     if isinstance(expr, str):
         from ..expressions._parser import parse_expression
@@ -141,7 +141,7 @@ def extremum(
 
 
 def f1_infimum(
-    rho_y: sympy.Expr | str, rho_z: sympy.Expr | str, *, budget_seconds: float = 10.0
+    rho_y: sympy.Expr | str, rho_z: sympy.Expr | str, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS
 ) -> Extremum:
     """``inf_{t >= 0} (ρ_z(t) + ρ̇_y(t))`` (docs/theory.md, "Funnel compatibility (beyond
     the paper)").
@@ -161,8 +161,8 @@ def f1_infimum(
     import sympy
 
     from ..expressions._parser import parse_expression
-    from ._analysis import prepare_expr
     from ._expression_nodes import T
+    from ._pieces import prepare_expr
 
     y = prepare_expr(parse_expression(rho_y) if isinstance(rho_y, str) else rho_y)
     z = prepare_expr(parse_expression(rho_z) if isinstance(rho_z, str) else rho_z)
@@ -176,7 +176,7 @@ def _failed(problem: str, method: str = "not proven") -> Extremum:
 def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
     from ._branch_and_bound import numeric
     from ._expression_nodes import UnsupportedExpression
-    from ._objective import ObjectiveAnalysis
+    from ._pieces import ObjectiveAnalysis
 
     an = ObjectiveAnalysis(e, deadline)
     try:
@@ -199,13 +199,12 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
         if num.outcome is Outcome.unbounded_above:
             return Extremum("sup", float("inf"), float("inf"), "tail: unbounded above", "inf")
         return _failed(num.message.replace("alpha", "the function"))
-    method = num.method.replace("alpha", "f")
-    return Extremum("sup", num.lower, num.upper, method, num.argmax)
+    return Extremum("sup", num.lower, num.upper, num.how.render("f"), num.argmax)
 
 
 def _rational_sup(an: Any) -> Extremum | None:
-    from ._alpha_exact import sympy_rational_pieces
-    from ._rational_alpha import Unbounded, Undecided, analyse_rational
+    from ._exact_routes import sympy_rational_pieces
+    from ._flint_exact import Unbounded, Undecided, analyse_rational
 
     pieces = sympy_rational_pieces(an)
     if pieces is None:
@@ -244,9 +243,8 @@ def nonpositive_set(
     list of (Fraction, Fraction or None)
         Disjoint, sorted intervals; ``[(0, None)]`` when f cannot be prepared.
     """
-    from ._analysis import prepare_expr
-    from ._balls import fraction_to_arb
-    from ._objective import ObjectiveAnalysis
+    from ._flint_exact import fraction_to_arb
+    from ._pieces import ObjectiveAnalysis, prepare_expr
     from ._tail import tail_sign
 
     if isinstance(expr, str):
@@ -254,7 +252,7 @@ def nonpositive_set(
 
         expr = parse_expression(expr)
     e = prepare_expr(expr)
-    an = ObjectiveAnalysis(e, Deadline(10.0))
+    an = ObjectiveAnalysis(e, Deadline(SYMBOLIC_BUDGET_SECONDS))
     problem = an.prepare()
     if problem is not None:
         return [(Fraction(0), None)]
@@ -311,8 +309,8 @@ def _sign_on(an: Any, a: Fraction, b: Fraction, to_arb: Callable[[Fraction], arb
 
 
 def _zero_at(an: Any, t0: Fraction) -> bool:
-    from ._balls import fraction_to_arb
     from ._expression_nodes import Undefined
+    from ._flint_exact import fraction_to_arb
 
     try:
         return not an.pieces[-1].f0(fraction_to_arb(t0)) > 0

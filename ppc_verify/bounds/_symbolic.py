@@ -17,12 +17,12 @@ import sympy as sp
 from flint import arb
 
 from .._errors import BudgetExceeded
-from ._analysis import PREC, Analysis, Piece, float_or
 from ._arb_eval import ArbFunction, const_arb, interval_ball, sign_of_constant
-from ._balls import arb_to_fraction, working_precision
 from ._branch_and_bound import all_below
 from ._expression_nodes import Undefined, UnsupportedExpression
+from ._flint_exact import arb_to_fraction, working_precision
 from ._outcomes import Failure, Outcome, failure
+from ._pieces import PREC, Analysis, Piece, float_or
 from ._tail import limit_at_infinity
 
 __all__ = ["exact_bounds", "prove_interior_max", "symbolic"]

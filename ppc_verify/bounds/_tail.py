@@ -24,12 +24,12 @@ from flint import arb
 
 from .._errors import BudgetExceeded
 from ..design._numbers import format_exact
-from ._analysis import PREC, Analysis, frac_of, num_text
 from ._arb_eval import const_arb
-from ._balls import fraction_to_arb, working_precision
 from ._expression_nodes import Undefined, UnsupportedExpression
 from ._ext_interval import ExtInterval, eval_ext
+from ._flint_exact import fraction_to_arb, working_precision
 from ._outcomes import Failure, Outcome, failure
+from ._pieces import PREC, Analysis, frac_of, num_text
 from ._tail_sign import leading_term_sign
 
 __all__ = ["Tail", "TailKind", "find_tail", "limit_at_infinity", "tail_range", "tail_sign"]
@@ -48,9 +48,18 @@ class Tail:
     """The proof for ``t >= t0`` (the bounded search covers the last piece up to t0)."""
 
     t0: Fraction
-    how: str
+    kind: TailKind
     limit: sympy.Expr | None = None  # sup over t >= t0 equals this limit (increasing case)
-    kind: TailKind = TailKind.dominated
+    below: Fraction | float | None = None  # dominated: the objective is <= this there
+
+    def how(self, name: str = "alpha") -> str:
+        """The proof as the report's ``method`` says it, with the objective called ``name``."""
+        start = f"tail t >= {format_exact(self.t0)} proven"
+        if self.kind is TailKind.decreasing:
+            return f"{start} ({name}' <= 0)"
+        if self.kind is TailKind.increasing:
+            return f"{start} ({name}' >= 0, limit at infinity computed symbolically)"
+        return f"{start} ({name} <= {num_text(self.below)} there by interval evaluation)"
 
 
 def positive_structure(an: Analysis, x: sympy.Expr) -> bool:
@@ -251,16 +260,12 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
         # the common case first, with cheap rewritings only: alpha decreasing on a tail
         an.check("tail proof")
         if tail_sign(an, "alpha'", numer, t0, full=False) == -1:
-            return Tail(
-                t0, f"tail t >= {format_exact(t0)} proven (alpha' <= 0)", kind=TailKind.decreasing
-            )
+            return Tail(t0, TailKind.decreasing)
     for t0 in an.tail_thresholds():
         an.check("tail proof")
         s = tail_sign(an, "alpha'", numer, t0)
         if s == -1:
-            return Tail(
-                t0, f"tail t >= {format_exact(t0)} proven (alpha' <= 0)", kind=TailKind.decreasing
-            )
+            return Tail(t0, TailKind.decreasing)
         if s == 1:
             limit = limit_at_infinity(an, "alpha", alpha)
             if limit == sp.oo:
@@ -273,13 +278,7 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
                     except Undefined:
                         consistent = False
                 if consistent:
-                    return Tail(
-                        t0,
-                        f"tail t >= {format_exact(t0)} proven (alpha' >= 0, "
-                        "limit at infinity computed symbolically)",
-                        limit,
-                        kind=TailKind.increasing,
-                    )
+                    return Tail(t0, TailKind.increasing, limit)
         _lo, hi = tail_range(an, "alpha", alpha, t0)
         if hi > 0 and tail_sign(an, "rho'", last.d1, t0) == 1:
             hi = Fraction(0)  # rho' >= 0 there and rho > 0 (proven): alpha <= 0
@@ -296,10 +295,7 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
                 if any(hi <= frac_of(c) for c in candidates):
                     uses_limit = lb is None or hi > frac_of(lb)
                     return Tail(
-                        t0,
-                        f"tail t >= {format_exact(t0)} proven (alpha <= {num_text(hi)} there "
-                        "by interval evaluation)",
-                        limit if uses_limit else None,
+                        t0, TailKind.dominated, limit if uses_limit else None, below=hi
                     )
     limit = limit_at_infinity(an, "alpha", alpha)
     if limit == sp.oo:

@@ -14,12 +14,12 @@ import sympy
 import sympy as sp
 from flint import arb
 
-from ._alpha_bar import short_below
-from ._analysis import PREC, Analysis, Piece, frac_of, num_text
+from ._alpha_result import short_below
 from ._arb_eval import interval_ball, sign_of_constant
-from ._balls import arb_to_fraction, fraction_to_arb, working_precision
 from ._expression_nodes import Undefined
+from ._flint_exact import arb_to_fraction, fraction_to_arb, working_precision
 from ._outcomes import Failure, Outcome, failure
+from ._pieces import PREC, Analysis, Piece, frac_of, num_text
 from ._tail import limit_at_infinity, tail_range, tail_sign
 
 __all__ = ["check_c1", "check_validity"]

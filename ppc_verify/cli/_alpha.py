@@ -8,6 +8,7 @@ import json
 import sys
 from typing import Any
 
+from .._budget import SYMBOLIC_BUDGET_SECONDS
 from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS, write_stdout
 
 __all__ = ["ALPHA_VALUE_OPTIONS", "add_parser", "cmd_alpha", "expression_after_dashes"]
@@ -28,13 +29,13 @@ def add_parser(commands: Any, common: list[Any]) -> None:
     alpha.add_argument("expr", metavar="EXPR", help='performance function, e.g. "4.9*exp(-1.5*t) + 0.1"; '
                        'it may start with a minus sign ("-exp(-t) + 2")')
     alpha.add_argument("--format", choices=["text", "json"], default="text")
-    alpha.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
+    alpha.add_argument("--budget", type=float, default=SYMBOLIC_BUDGET_SECONDS, metavar="SECONDS",
                        help="time budget (default: 10)")
 
 
 def cmd_alpha(args: argparse.Namespace) -> int:
     from .._errors import InputError
-    from ..bounds._alpha import alpha_bar
+    from ..bounds import alpha_bar
 
     try:
         bar = alpha_bar(args.expr, budget_seconds=args.budget)

@@ -8,6 +8,7 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from .._atomic import write_text_atomic
+from .._budget import SYMBOLIC_BUDGET_SECONDS
 from ..report._reporters import FORMATS
 from ._options import ReplacingAppend, terminal_of, with_progress
 from ._output import EXIT_INTERRUPTED, EXIT_INVALID, emit_reports, exit_code_of, output_problem, stdout_is_unicode
@@ -42,7 +43,7 @@ def add_parser(commands: Any, common: list[Any]) -> None:
                        help="check N designs in parallel (results keep the input order)")
     check.add_argument("--no-simulate", action="store_true",
                        help="skip the closed-loop validation simulation")
-    check.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
+    check.add_argument("--budget", type=float, default=SYMBOLIC_BUDGET_SECONDS, metavar="SECONDS",
                        help="time budget for symbolic work per performance function (default: 10)")
     check.add_argument("--ascii", action="store_true", help="plain ASCII marks in text output")
     add_max_file_bytes(check)

@@ -8,6 +8,7 @@ import sys
 from typing import Any
 
 from .._atomic import write_text_atomic
+from .._budget import SYMBOLIC_BUDGET_SECONDS
 from ._options import terminal_of
 from ._output import EXIT_INVALID, EXIT_PASS, exit_code_of, output_problem, write_stdout
 
@@ -36,7 +37,7 @@ def add_report_parsers(commands: Any, common: list[Any]) -> None:
     report.add_argument("--title", default="ppc-verify report", help="the page title")
     report.add_argument("--no-plots", action="store_true", help="leave out the funnel plots (no extra simulation)")
     report.add_argument("--no-simulate", action="store_true", help="skip the validation simulation")
-    report.add_argument("--budget", type=float, default=10.0, metavar="SECONDS",
+    report.add_argument("--budget", type=float, default=SYMBOLIC_BUDGET_SECONDS, metavar="SECONDS",
                         help="time budget for symbolic work per performance function (default: 10)")
     report.add_argument("--jobs", type=int, default=1, metavar="N", help="check N designs in parallel")
     add_max_file_bytes(report)

@@ -67,9 +67,7 @@ def _rho0_ball(func: PerformanceFunction, bits: int) -> arb | None:
     substitution, which can build astronomically large exact constants)."""
     from flint import arb
 
-    from ..bounds._arb_eval import ArbFunction
-    from ..bounds._balls import working_precision
-    from ..bounds._expression_nodes import Undefined, UnsupportedExpression
+    from ..bounds import ArbFunction, Undefined, UnsupportedExpression, working_precision
 
     try:
         with working_precision(bits):
@@ -84,7 +82,7 @@ def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool 
     exact = func.exact_rational_at_zero()
     if exact is not None:
         return exact > magnitude
-    from ..bounds._balls import fraction_to_arb
+    from ..bounds import fraction_to_arb
 
     for bits in (64, 256, 1024):
         ball = _rho0_ball(func, bits)
@@ -100,7 +98,7 @@ def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool 
 
     from .._budget import time_limit
     from .._errors import BudgetExceeded
-    from ..bounds._arb_eval import sign_of_constant
+    from ..bounds import sign_of_constant
     from ..expressions._parser import T
 
     try:

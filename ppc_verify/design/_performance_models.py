@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 
 from pydantic import Discriminator, Field, Tag
 
+from .._budget import SYMBOLIC_BUDGET_SECONDS
 from ._fields import Exact, StrictModel
 from ._jsonload import MAX_EXPRESSION_LENGTH
 from ._numbers import format_exact
@@ -20,7 +21,7 @@ from ._numbers import format_exact
 if TYPE_CHECKING:
     import sympy
 
-    from ..bounds._alpha_bar import AlphaBar
+    from ..bounds import AlphaBar
 
 __all__ = [
     "FAMILY_TAGS",
@@ -60,7 +61,7 @@ class PerformanceFamily(StrictModel, ABC):
         """ρ(0) when it is rational and known without sympy, else None."""
 
     @abstractmethod
-    def alpha_bar(self, *, budget_seconds: float = 10.0) -> AlphaBar:
+    def alpha_bar(self, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS) -> AlphaBar:
         """ᾱ of ρ (docs/theory.md, "ᾱ: the rate bound"): a closed form, else the expression engine."""
 
     def closed_form(self) -> Exponential | None:
@@ -110,8 +111,8 @@ class ExponentialPerformance(PerformanceFamily):
     def rational_at_zero(self) -> Fraction | None:
         return self.rho0
 
-    def alpha_bar(self, *, budget_seconds: float = 10.0) -> AlphaBar:
-        from ..bounds._alpha_bar import alpha_bar_exponential
+    def alpha_bar(self, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS) -> AlphaBar:
+        from ..bounds import alpha_bar_exponential
 
         return alpha_bar_exponential(self.rho0, self.rho_inf, self.rate)
 
@@ -138,17 +139,17 @@ class ExpressionPerformance(PerformanceFamily):
         return parse_expression(self.expr, path=f"{path}.expr")
 
     def rational_at_zero(self) -> Fraction | None:
-        from ..bounds._closed_forms import value_at_zero
+        from ..bounds import value_at_zero
 
         return value_at_zero(self.expr)
 
-    def alpha_bar(self, *, budget_seconds: float = 10.0) -> AlphaBar:
-        from ..bounds._alpha import alpha_bar_expression
+    def alpha_bar(self, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS) -> AlphaBar:
+        from ..bounds import alpha_bar_expression
 
         return alpha_bar_expression(self.expr, budget_seconds=budget_seconds)
 
     def closed_form(self) -> Exponential | None:
-        from ..bounds._closed_forms import recognized_exponential
+        from ..bounds import recognized_exponential
 
         return recognized_exponential(self.expr)
 

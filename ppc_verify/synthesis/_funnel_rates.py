@@ -82,7 +82,7 @@ def _variable(func: PerformanceFunction) -> Exponential | None:
 
 
 def _alpha_of(func: PerformanceFunction, rate: Fraction | None) -> Any:
-    from ..bounds._alpha import alpha_bar_exponential
+    from ..bounds import alpha_bar_exponential
 
     params = func.spec.parameters()
     if params is not None:
@@ -164,7 +164,7 @@ def _plan(design: Design) -> _Plan:
 
 def _rho0_lower(func: PerformanceFunction) -> Fraction | None:
     """A rational ``<= ρ(0)``, exact for the family, else from a rigorous ball."""
-    from ..bounds._balls import arb_to_fraction
+    from ..bounds import arb_to_fraction
     from ..design._performance import _rho0_ball
 
     params = func.spec.parameters()

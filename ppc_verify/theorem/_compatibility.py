@@ -10,9 +10,9 @@ Two deciders, both rigorous:
   rational coefficients and rates (the exponential family, and expressions of that shape): ``m``
   has at most one critical point, so it is monotone on at most two pieces; each sign change is
   isolated by arb bisection between rationals whose signs are proven;
-* interval branch-and-bound on ``[0, T]`` (arb balls, with a mean-value form) plus a tail
-  ``[T, ∞)`` proven positive by `eval_ext`, for any other expression
-  (`ppc_verify.theorem._compatibility_bounds`).
+* for any other expression, the bounds engine: its rigorous ``inf_t m(t)``
+  (`ppc_verify.bounds.extremum`), and when that proves nothing its `~ppc_verify.bounds.sign_search`
+  (interval branch-and-bound on ``[0, T]`` plus a tail ``[T, ∞)`` proven positive).
 
 The window is an outer enclosure: F1 holds outside it. Undecided is ``holds = None`` with a
 reason, never a guess.
@@ -28,9 +28,9 @@ from typing import TYPE_CHECKING
 
 from flint import arb
 
-from .._budget import Deadline, time_limit
+from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
 from .._errors import BudgetExceeded
-from ..bounds._balls import arb_to_fraction, fraction_to_arb, working_precision
+from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
 from ..design._model import Design
 from ..design._numbers import finite_float, format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes
@@ -47,6 +47,8 @@ __all__ = [
     "Interval",
     "active_edge_pairs",
     "compatibility",
+    "decide_by_extremum",
+    "decide_by_intervals",
     "margin_expression",
 ]
 
@@ -59,6 +61,10 @@ ROOT_WIDTH = Fraction(1, 2**56)
 """Crossing times are isolated to this width (relative to max(1, t))."""
 LISTED_EDGES = 1000
 """Edges listed per (ρ_y, ρ_z) pair in the report (``count`` has them all)."""
+MAX_BOXES = 40_000
+"""The box budget of the bounds engine's `sign_search` for one margin function."""
+NONPOSITIVE_UPTO = 64
+"""The set where the margin is <= 0 is enclosed by bisection on [0, 64] (beyond: tail proof)."""
 
 
 @dataclass
@@ -314,7 +320,7 @@ def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
             return s
     import sympy
 
-    from ..bounds._arb_eval import sign_of_constant
+    from ..bounds import sign_of_constant
 
     def q(x: Fraction) -> sympy.Expr:
         return sympy.Rational(x.numerator, x.denominator)
@@ -374,6 +380,69 @@ def _key(q: Fraction) -> float:
     return value if value is not None else (math.inf if q > 0 else -math.inf)
 
 
+# --------------------------------------------------------------------------- bounds engine
+
+
+def decide_by_intervals(m: sympy.Expr, deadline: Deadline) -> Decision:
+    """The bounds engine's `sign_search`: branch-and-bound on ``[0, T]`` and a proven tail."""
+    from ..bounds import UnsupportedExpression, sign_search
+
+    method = "interval branch-and-bound with a proven tail"
+    try:
+        found = sign_search(m, deadline, prec=PREC, max_boxes=MAX_BOXES)
+    except UnsupportedExpression as exc:
+        return Decision(holds=None, method=method, reason=f"F1 cannot be decided for this expression: {exc}")
+    except BudgetExceeded:
+        return Decision(holds=None, method=method, reason="time budget exhausted before F1 was decided")
+    except ArithmeticError as exc:  # Undefined outside a box: no information
+        return Decision(holds=None, method=method, reason=f"rho_z + d/dt rho_y cannot be enclosed: {exc}")
+    start, end, low = found.tail_start, found.end, found.low
+    window = merge_intervals([*found.suspects, *([] if start is not None else [(end, None)])])
+    value = float(low.mid()) if low.is_finite() else None
+    worst = Decision(holds=None, worst_t=found.best_t, margin=enclosure_text(low),
+                     margin_value=value if value is not None and math.isfinite(value) else None, method=method)
+    if not window:
+        worst.holds = True
+        return worst
+    worst.window = window
+    if found.negative:
+        worst.holds = False
+        return worst
+    where = ", ".join(f"[{float(a):.6g}, {'inf' if b is None else f'{float(b):.6g}'}]" for a, b in window[:3])
+    worst.reason = (
+        f"rho_z + d/dt rho_y could not be shown positive on {where}"
+        + ("" if start is not None else f" (no tail beyond t = {end} proven positive)")
+        + f"; smallest enclosure {worst.margin}"
+    )
+    return worst
+
+
+def decide_by_extremum(m: sympy.Expr, deadline: Deadline) -> Decision | None:
+    """F1 from the bounds engine's rigorous ``inf_t m(t)`` (see docs/theory.md, "Computing ᾱ");
+    None when that infimum could not be proven or is exactly 0 (the caller tries another route).
+    """
+    from ..bounds import extremum, nonpositive_set
+
+    res = extremum(m, kind="inf", budget_seconds=max(0.5, deadline.remaining() / 2))
+    sign = res.sign() if res.valid else None
+    if sign is None or sign == 0:
+        return None
+    assert res.lower is not None and res.upper is not None
+
+    def text(q: Fraction | float, up: bool) -> str:
+        return _decimal(q, up) if isinstance(q, Fraction) else ("inf" if q > 0 else "-inf")
+
+    margin = f"[{text(res.lower, False)}, {text(res.upper, True)}]"
+    finite = [q for q in (res.lower, res.upper) if isinstance(q, Fraction)]
+    value = float(sum(finite, Fraction(0)) / len(finite)) if len(finite) == 2 else None
+    at = Fraction(res.at) if isinstance(res.at, float) and math.isfinite(res.at) else None
+    decision = Decision(holds=sign > 0, worst_t=at, margin=margin, margin_value=value,
+                        method="bounds engine: " + res.method)
+    if sign < 0:
+        decision.window = merge_intervals(nonpositive_set(m, upto=NONPOSITIVE_UPTO))
+    return decision
+
+
 # --------------------------------------------------------------------------- entry point
 
 
@@ -392,10 +461,8 @@ def _decide(fy: PerformanceFunction, fz: PerformanceFunction, deadline: Deadline
             closed = exponential_sum(m)
             if closed is not None:
                 return decide_exponential(closed)
-            from ._compatibility_bounds import decide_by_extremum, decide_by_intervals
-
-            # the bounds engine first (exact for rational margins, sign-argument tails); its own
-            # branch-and-bound when that proves nothing
+            # the bounds engine's infimum first (exact for rational margins, sign-argument
+            # tails); its sign search when that proves nothing
             return decide_by_extremum(m, deadline) or decide_by_intervals(m, deadline)
     except BudgetExceeded:
         return Decision(holds=None, reason="time budget exhausted before F1 was decided")
@@ -420,7 +487,7 @@ def _edge_report(fy: PerformanceFunction, fz: PerformanceFunction, edges: list[l
 
 
 def compatibility(
-    design: Design, *, signal: SwitchingSignal | None = None, budget_seconds: float = 10.0
+    design: Design, *, signal: SwitchingSignal | None = None, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS
 ) -> CompatibilityReport:
     """F1, funnel compatibility, on every ever-active edge (docs/theory.md, 'Funnel compatibility').
 

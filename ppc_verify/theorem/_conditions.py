@@ -39,6 +39,8 @@ class Bound(Protocol):
     def problem(self) -> str | None: ...
     @property
     def sup(self) -> str | None: ...
+    @property
+    def rational(self) -> Fraction | None: ...
 
     def compare(self, q: Fraction) -> int | None: ...
 
@@ -76,14 +78,10 @@ def _fmt(q: Fraction) -> str:
 def _alpha_term(alpha: Bound, coefficient: Fraction, constant: Fraction) -> tuple[str, float | None, bool]:
     """Slack ``constant − coefficient·ᾱ`` as text: exact when ᾱ's sup is rational."""
     sup = alpha.sup
-    if sup is not None:
-        try:
-            q = Fraction(sup)
-        except (ValueError, ZeroDivisionError):
-            q = None
-        if q is not None:
-            slack = constant - coefficient * q
-            return _fmt(slack), finite_float(slack), True
+    q = alpha.rational
+    if q is not None:
+        slack = constant - coefficient * q
+        return _fmt(slack), finite_float(slack), True
     ub = alpha.upper_bound
     assert ub is not None
     lower = constant - coefficient * ub

@@ -25,8 +25,8 @@ from flint import arb
 
 from .._budget import time_limit
 from .._errors import BudgetExceeded, InputError
-from ..bounds._balls import arb_to_fraction, fraction_to_arb
-from ..bounds._balls import working_precision as _precision
+from ..bounds import arb_to_fraction, fraction_to_arb
+from ..bounds import working_precision as _precision
 from ..design._model import Design
 from ..design._numbers import exact_to_json, log_of
 from ..design._performance import PerformanceFunction
@@ -116,8 +116,7 @@ def _closed_edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_e
 
 def _sympy_edge_data(fy: PerformanceFunction, fz: PerformanceFunction, window_end: float | None) -> _EdgeData | None:
     """Any other margin: ``m`` formed by sympy, enclosed by `ArbFunction`."""
-    from ..bounds._arb_eval import ArbFunction
-    from ..bounds._expression_nodes import Undefined, UnsupportedExpression
+    from ..bounds import ArbFunction, Undefined, UnsupportedExpression
     from ._compatibility import margin_expression
 
     try:

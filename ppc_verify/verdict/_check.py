@@ -6,6 +6,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._budget import SYMBOLIC_BUDGET_SECONDS
 from .._errors import InputError, Problem
 from ..design._formats import read_design_file
 from ..design._gain_names import REQUIRED_GAINS
@@ -29,7 +30,7 @@ from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_gra
 from ._options import CheckOptions
 
 if TYPE_CHECKING:
-    from ..bounds._alpha import AlphaBar
+    from ..bounds import AlphaBar
 
 __all__ = [
     "check",
@@ -59,13 +60,13 @@ def missing_gains(design: Design) -> list[str]:
 
 
 def design_alpha_bars(
-    design: Design, *, budget_seconds: float = 10.0, signal: SwitchingSignal | None = None
+    design: Design, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS, signal: SwitchingSignal | None = None
 ) -> dict[str, AlphaBar]:
     """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of the edges of
     the graphs its switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
     import time
 
-    from ..bounds._alpha import combine_max
+    from ..bounds import combine_max
 
     active = reached_graphs(signal or signal_of(design))
     # one budget for the whole design (however many performance functions it has), shared in turn
@@ -127,7 +128,7 @@ def check(
     *,
     simulate: bool = True,
     file: str | None = None,
-    budget_seconds: float = 10.0,
+    budget_seconds: float = SYMBOLIC_BUDGET_SECONDS,
     strict: bool = False,
     falsify_seconds: float | None = None,
 ) -> CheckReport:
@@ -367,7 +368,7 @@ def check_file(
     path: str | Path,
     *,
     simulate: bool = True,
-    budget_seconds: float = 10.0,
+    budget_seconds: float = SYMBOLIC_BUDGET_SECONDS,
     max_file_bytes: int = MAX_FILE_BYTES,
     strict: bool = False,
     falsify_seconds: float | None = None,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .._budget import SYMBOLIC_BUDGET_SECONDS
 from ..design._jsonload import MAX_FILE_BYTES
 
 __all__ = ["CheckOptions"]
@@ -16,7 +17,7 @@ class CheckOptions:
 
     simulate: bool = True
     """Run the validation simulation (``--no-simulate`` turns it off)."""
-    budget_seconds: float = 10.0
+    budget_seconds: float = SYMBOLIC_BUDGET_SECONDS
     """Time for the bounds of one performance function (``--budget``)."""
     strict: bool = False
     """Warnings (F1 failing or undecided) fail the design (``--strict``)."""

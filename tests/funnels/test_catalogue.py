@@ -14,8 +14,7 @@ from pathlib import Path
 import mpmath as mp
 import pytest
 
-from ppc_verify.bounds._alpha import alpha_bar
-from ppc_verify.bounds._extremum import f1_infimum
+from ppc_verify.bounds import alpha_bar, f1_infimum
 
 from .catalogue import CATALOGUE, F1_PAIRS
 from .reference import alpha_sup

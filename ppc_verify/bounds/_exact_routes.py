@@ -1,6 +1,6 @@
 """The exact routes of ᾱ before any symbolic work: closed forms read from the text, rational ρ.
 
-See docs/theory.md, "Computing ᾱ". Used first by ``_alpha.alpha_bar_expression``.
+See docs/theory.md, "Computing ᾱ". Used first by ``_entry_points.alpha_bar_expression``.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
-from ._alpha_bar import (
+from ._alpha_result import (
     CLOSED_FORM,
     CLOSED_FORM_TEXT,
     AlphaBar,
@@ -39,13 +39,13 @@ RATIONAL = "exact (rational rho: real roots of alpha' isolated with flint)"
 
 def rational_from_text(ratio: Any) -> AlphaBar | None:
     """ᾱ of a rational ρ given as (numerator, denominator) coefficients, or None (too hard)."""
-    from ._rational_alpha import RationalPiece
+    from ._flint_exact import RationalPiece
 
     return rational_pieces([RationalPiece(ratio[0], ratio[1], Fraction(0), None)])
 
 
 def rational_pieces(pieces: Any) -> AlphaBar | None:
-    from ._rational_alpha import Undecided, analyse_rational
+    from ._flint_exact import Undecided, analyse_rational
 
     try:
         res = analyse_rational(pieces)
@@ -67,7 +67,7 @@ def rational_pieces(pieces: Any) -> AlphaBar | None:
 
 def sympy_rational_pieces(an: Any) -> list[Any] | None:
     """The pieces of ρ as rational functions with rational coefficients and ends, or None."""
-    from ._rational_alpha import RationalPiece
+    from ._flint_exact import RationalPiece
 
     sp = an.sp
     out = []

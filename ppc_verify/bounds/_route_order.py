@@ -1,7 +1,7 @@
 """ᾱ of an expression ρ(t): the routes of the rigorous sup engine, in order.
 
-Preparation and validity first (``_analysis``, ``_validity``: a failure is the outcome), then the
-exact rational route (``_alpha_exact``), then the interval branch-and-bound with its tail proof
+Preparation and validity first (``_pieces``, ``_validity``: a failure is the outcome), then the
+exact rational route (``_exact_routes``), then the interval branch-and-bound with its tail proof
 (``_branch_and_bound``, ``_tail``), then sympy's exact candidate (``_symbolic``), accepted only
 as proven by the numeric enclosure (see docs/theory.md, "Computing ᾱ"). An unproven candidate
 is never returned as a bound.
@@ -19,12 +19,12 @@ import sympy
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded
 from ..design._numbers import format_exact
-from ._alpha_bar import AlphaBar, invalid_bar, rational_bar, short_above, short_below
-from ._analysis import PREC, Analysis, num_text
+from ._alpha_result import AlphaBar, invalid_bar, rational_bar, short_above, short_below
 from ._arb_eval import sign_of_constant
 from ._branch_and_bound import Numeric, numeric
 from ._expression_nodes import UnsupportedExpression
 from ._outcomes import Failure, Outcome, failure
+from ._pieces import PREC, Analysis, num_text
 from ._symbolic import Candidate4, exact_bounds, prove_interior_max, symbolic
 from ._validity import check_c1, check_validity
 
@@ -76,7 +76,7 @@ def _validated(an: Analysis, e: sympy.Expr, route: Route) -> AlphaBar | None:
     if problem is not None:
         return invalid_bar(problem.message, "validity check")
     if route == "auto" and not an.points:
-        from ._alpha_exact import rational_pieces, sympy_rational_pieces
+        from ._exact_routes import rational_pieces, sympy_rational_pieces
 
         pieces_q = sympy_rational_pieces(an)
         exact_bar = None if pieces_q is None else rational_pieces(pieces_q)

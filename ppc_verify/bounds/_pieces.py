@@ -5,7 +5,7 @@
 Piecewise points, a verified period, the caches of the tail arguments, the deadline. The routes
 are functions over it: ``_validity`` (is ρ a usable performance function), ``_tail`` (what α does
 on ``[T, ∞)``), ``_branch_and_bound`` (the interval maximization on ``[0, T]``) and ``_symbolic``
-(sympy's exact candidate and its proof); ``_alpha_routes`` runs them in order.
+(sympy's exact candidate and its proof); ``_route_order`` runs them in order.
 
 The objective is α = −ρ'/ρ; a subclass may maximize another function of the pieces by overriding
 ``piece_class``, `Analysis.alpha_expr` and `Analysis.slope_numerator` (see ``_extremum``).
@@ -23,14 +23,14 @@ from flint import arb
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
 from ._arb_eval import ArbFunction, const_arb
-from ._balls import arb_to_fraction, working_precision
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions
+from ._flint_exact import arb_to_fraction, working_precision
 from ._outcomes import Failure, Outcome, failure
 
 if TYPE_CHECKING:
     from ._tail import Tail
 
-__all__ = ["PREC", "Analysis", "Piece", "prepare_expr"]
+__all__ = ["PREC", "Analysis", "ObjectiveAnalysis", "ObjectivePiece", "Piece", "prepare_expr"]
 
 PREC = 96  # working precision (bits) of the balls
 TAIL_DOUBLINGS = 12  # tail thresholds c, c + 1, c + 2, ..., c + 2**12
@@ -246,6 +246,38 @@ class Analysis:
         with working_precision(PREC):
             self.set_bounds(p)
         self.periodic = period
+
+
+# ------------------------------------------------------- another objective: f itself, not −ρ'/ρ
+# Used by ``_extremum`` (funnel compatibility): the pieces hold f in ``rho`` and f' in ``d1``;
+# the branch-and-bound and the tail proofs run unchanged on it.
+
+
+class ObjectivePiece(Piece):
+    """A piece whose objective is the expression itself (``rho`` holds f, ``d1`` f')."""
+
+    def alpha(self, x: arb) -> arb:
+        """Enclosure of f on the ball x."""
+        return self.f0(x)
+
+    def alpha_and_slope(self, x: arb) -> tuple[arb, arb]:
+        """Enclosures of f and f' on the ball x."""
+        return self.f0(x), self.f1(x)
+
+
+class ObjectiveAnalysis(Analysis):
+    """Branch-and-bound and tail proofs with f itself as the objective."""
+
+    piece_class = ObjectivePiece
+    proves_interior_max = False  # its test is written for alpha'' (the enclosure stays the proof)
+
+    def alpha_expr(self, p: Piece) -> sympy.Expr:
+        """The objective is f itself."""
+        return p.rho
+
+    def slope_numerator(self, p: Piece) -> sympy.Expr:
+        """f' (its sign is the slope's)."""
+        return p.d1
 
 
 def prepare_expr(expr: Any) -> sympy.Expr:

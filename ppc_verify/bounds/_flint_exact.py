@@ -1,4 +1,9 @@
-"""ᾱ of a (piecewise) rational ρ, exactly: real roots isolated with python-flint, no tail.
+"""Exact work with python-flint and no sympy: Fraction ↔ arb conversions, the working precision,
+and ᾱ of a (piecewise) rational ρ exactly (real roots isolated, no tail).
+
+The conversions and `working_precision` are kept free of sympy so that the closed-form paths
+(exponential family) can use arb without importing it; every evaluator imports them from here.
+
 
 On a piece ``ρ = P/Q`` (integer polynomials), ``α = −ρ'/ρ = A/B`` with ``A = PQ' − P'Q`` and
 ``B = PQ``, and ``α' = C/B²`` with ``C = A'B − AB'``. The supremum over a piece is the largest of
@@ -13,17 +18,53 @@ See docs/theory.md, "Computing ᾱ".
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from flint import arb, arb_poly, fmpq, fmpq_poly, fmpz_poly
+from flint import arb, arb_poly, ctx, fmpq, fmpq_poly, fmpz_poly
 
-from ._balls import fraction_to_arb
-from ._balls import working_precision as _precision
+__all__ = [
+    "RationalPiece",
+    "RationalResult",
+    "Unbounded",
+    "Undecided",
+    "analyse_rational",
+    "arb_to_fraction",
+    "fraction_to_arb",
+    "working_precision",
+]
 
-__all__ = ["RationalPiece", "RationalResult", "Unbounded", "Undecided", "analyse_rational"]
+# ------------------------------------------------------------------------ Fractions and arb balls
+@contextmanager
+def working_precision(bits: int) -> Iterator[None]:
+    """Set ``flint.ctx.prec`` to at least ``bits`` for the block, then restore it."""
+    old = ctx.prec
+    ctx.prec = max(int(bits), 2)
+    try:
+        yield
+    finally:
+        ctx.prec = old
+
+
+def arb_to_fraction(x: arb) -> Fraction:
+    """The exact value of an exact (radius 0), finite arb point."""
+    if not x.is_finite() or not x.is_exact():
+        raise ValueError(f"not an exact finite point: {x}")
+    man, exp = x.mid().man_exp()
+    m = int(man)
+    e = int(exp)
+    return Fraction(m * 2**e) if e >= 0 else Fraction(m, 2**-e)
+
+
+def fraction_to_arb(q: Fraction) -> arb:
+    """A ball containing ``q`` (exact when ``q`` is dyadic and fits the precision)."""
+    return arb(fmpq(q.numerator, q.denominator))
+
+
+# ------------------------------------------------------------------------ rational ρ, exactly
 
 MAX_DEGREE = 160  # of the critical-point polynomial C; larger problems take the general route
 MAX_PREC = 4096
@@ -80,7 +121,7 @@ def _squarefree(p: fmpz_poly) -> fmpz_poly:
 
 
 def _exact_ball(q: Fraction, prec: int) -> arb:
-    with _precision(prec):
+    with working_precision(prec):
         return fraction_to_arb(q)
 
 
@@ -88,7 +129,7 @@ def _real_roots(p: fmpz_poly, prec: int) -> list[arb]:
     """Disjoint balls, one per distinct real root of ``p`` (p not zero), at ``prec`` bits."""
     if p.degree() <= 0:
         return []
-    with _precision(prec):
+    with working_precision(prec):
         roots: Any = _squarefree(p).complex_roots()  # (root, multiplicity) pairs at runtime
         return [r.real for r, _m in roots if r.imag == 0]
 
@@ -263,7 +304,7 @@ def _ball(pieces: list[_Piece], c: _Candidate, prec: int) -> arb:
         return _exact_ball(c.exact, prec)
     pc = pieces[c.piece]
     r = _root(pc, c, prec)
-    with _precision(prec):
+    with working_precision(prec):
         return arb_poly(pc.A)(r) / arb_poly(pc.B)(r)
 
 
@@ -309,7 +350,7 @@ def analyse_rational(spec: Sequence[RationalPiece], *, objective: bool = False) 
     ``objective=True``: the supremum of the (piecewise) rational function itself, which need
     only be defined (no pole on [0, ∞)); `Unbounded` when it tends to ±∞.
     """
-    from ._balls import arb_to_fraction
+    from ._flint_exact import arb_to_fraction
 
     pieces = []
     for s in spec:

@@ -1,6 +1,6 @@
 """The ᾱ result (`AlphaBar`), the exponential family's closed form, and the max over several.
 
-`AlphaBar` is the one contract of every route of the bounds engine (see ``_alpha``); the closed
+`AlphaBar` is the one contract of every route of the bounds engine (see ``_entry_points``); the closed
 form needs no sympy (see docs/theory.md, "ᾱ: the rate bound").
 """
 
@@ -62,6 +62,17 @@ class AlphaBar:
     @property
     def valid(self) -> bool:
         return self.problem is None and self.upper_bound is not None
+
+    @property
+    def rational(self) -> Fraction | None:
+        """ᾱ exactly as a Fraction when it is a known rational number (None: irrational, or only
+        enclosed). Every route that writes ``sup`` without a sympy form writes a rational with
+        ``upper_bound == lower_bound == sup``; a sympy form is rational when it is a Rational."""
+        if self.sup is None:
+            return None
+        if self.exact is not None:
+            return Fraction(int(self.exact.p), int(self.exact.q)) if self.exact.is_Rational else None
+        return self.upper_bound
 
     @classmethod
     def from_rational(cls, sup: Fraction, *, method: str = "given exactly") -> AlphaBar:

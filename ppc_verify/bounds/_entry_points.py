@@ -1,12 +1,12 @@
 """ᾱ = sup_{t ≥ 0} α(t), α(t) = −ρ'/ρ(t): exact where possible, rigorously enclosed otherwise.
 
-The entry points of the bounds engine. Routes, one contract (`AlphaBar`, in ``_alpha_bar``), tried
+The entry points of the bounds engine. Routes, one contract (`AlphaBar`, in ``_alpha_result``), tried
 in this order (see docs/theory.md, "Computing ᾱ"):
 
 * **closed form** — the exponential family, also read from an expression's text, exact rational
-  arithmetic, no sympy (``_alpha_bar``, ``_closed_forms``);
+  arithmetic, no sympy (``_alpha_result``, ``_closed_forms``);
 * **exact rational** — (piecewise) rational ρ: real roots isolated with python-flint, no tail
-  (``_alpha_exact``, ``_rational_alpha``);
+  (``_exact_routes``, ``_flint_exact``);
 * **numeric** — branch-and-bound with arb balls on ``[0, T]`` (``_branch_and_bound``) plus a
   proof for the tail ``t ≥ T`` by sign arguments and half-infinite interval arithmetic
   (``_tail``, ``_tail_sign``, ``_ext_interval``);
@@ -15,7 +15,7 @@ in this order (see docs/theory.md, "Computing ᾱ"):
 
 Validity of ρ (defined, C¹ at Piecewise breaks, ``ρ > 0``, ``inf ρ > 0``) is always proven
 rigorously, whatever the route (``_validity``); a failure is an outcome (``problem``), never a
-guess. ``_alpha_routes`` runs the routes over the shared state of ``_analysis``. This module
+guess. ``_route_order`` runs the routes over the shared state of ``_pieces``. This module
 imports no sympy: the closed forms stay fast.
 """
 
@@ -24,17 +24,17 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from .._budget import Deadline, time_limit
+from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
 from .._errors import BudgetExceeded, InputError
-from ._alpha_bar import AlphaBar as AlphaBar
-from ._alpha_bar import alpha_bar_exponential as alpha_bar_exponential
-from ._alpha_bar import combine_max as combine_max
-from ._alpha_bar import invalid_bar
+from ._alpha_result import AlphaBar as AlphaBar
+from ._alpha_result import alpha_bar_exponential as alpha_bar_exponential
+from ._alpha_result import combine_max as combine_max
+from ._alpha_result import invalid_bar
 
 if TYPE_CHECKING:
     import sympy
 
-    from ._alpha_routes import Route
+    from ._route_order import Route
 
 __all__ = [
     "AlphaBar",
@@ -46,7 +46,7 @@ __all__ = [
 
 
 def alpha_bar_expression(
-    expr: sympy.Expr | str, *, budget_seconds: float = 10.0, route: Route = "auto"
+    expr: sympy.Expr | str, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS, route: Route = "auto"
 ) -> AlphaBar:
     """ᾱ of an arbitrary expression ρ(t) (see docs/theory.md, "Computing ᾱ").
 
@@ -78,8 +78,8 @@ def alpha_bar_expression(
     if route not in ("auto", "symbolic", "numeric"):
         raise ValueError(f"route must be 'auto', 'symbolic' or 'numeric', not {route!r}")
     if isinstance(expr, str) and route == "auto":
-        from ._alpha_exact import rational_from_text, recognized
         from ._closed_forms import read_rational
+        from ._exact_routes import rational_from_text, recognized
 
         fast = recognized(expr)
         if fast is not None:
@@ -92,8 +92,8 @@ def alpha_bar_expression(
         from ..expressions._parser import parse_expression
 
         expr = parse_expression(expr)
-    from ._alpha_routes import run
-    from ._analysis import prepare_expr
+    from ._pieces import prepare_expr
+    from ._route_order import run
 
     e = prepare_expr(expr)
     deadline = Deadline(budget_seconds)
@@ -114,7 +114,7 @@ def alpha_bar_expression(
         )
 
 
-def alpha_bar(spec: Any, *, budget_seconds: float = 10.0) -> AlphaBar:
+def alpha_bar(spec: Any, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS) -> AlphaBar:
     """ᾱ = sup_{t ≥ 0} −ρ'(t)/ρ(t) of a performance specification.
 
     See docs/api.md, "pv.alpha_bar: ᾱ of a performance function".
