@@ -503,7 +503,7 @@ def test_numeric_route_never_below_a_sup_at_a_piece_boundary(expr: str, sup: Fra
 
 def test_unproven_symbolic_candidate_never_decides(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the rigorous route fails, sympy's candidate is not returned as a bound."""
-    from ppc_verify.bounds import Failure, Outcome
+    from ppc_verify.bounds import Failure, Outcome, _route_order  # white-box: the route order
 
     forced = Failure(Outcome.non_finite_bound)
     monkeypatch.setattr(_route_order, "numeric", lambda an, *a, **k: forced)
@@ -580,3 +580,22 @@ def test_an_objective_unbounded_above_is_decided_on_the_outcome() -> None:
     assert sup.method == "tail: unbounded above" and sup.compare(10**9) == 1
     inf = extremum("-exp(t)", kind="inf")
     assert inf.valid and inf.lower == inf.upper == -float("inf") and inf.compare(-(10**9)) == -1
+
+
+def test_rational_is_the_sup_exactly_when_it_is_rational() -> None:
+    """`AlphaBar.rational`: the closed form's 147/100, a rational sympy form, never an enclosure
+    or an irrational exact value (the conditions' exact slacks read it)."""
+    bar = alpha_bar("4.9*exp(-1.5*t) + 0.1")
+    assert bar.rational == F(147, 100) == F(bar.sup or "")
+    assert AlphaBar("3/2", 1.5, F(2), F(1), "m", True, None, exact=R(3, 2)).rational == F(3, 2)
+    assert AlphaBar("sqrt(2)", 1.4, F(3, 2), F(7, 5), "m", True, None, exact=sympy.sqrt(2)).rational is None
+    assert AlphaBar(None, 1.5, F(2), F(1), "m", True, None).rational is None
+    assert combine_max([bar, AlphaBar.from_rational(F(1, 3))]).rational == F(147, 100)
+
+
+def test_the_bounds_face_loads_every_name_it_lists() -> None:
+    import ppc_verify.bounds as face
+
+    assert all(getattr(face, name) is not None for name in face.__all__)
+    with pytest.raises(AttributeError):
+        face.__getattr__("no_such_name")
