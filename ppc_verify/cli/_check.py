@@ -8,7 +8,7 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from .._atomic import write_text_atomic
-from ..report._reporters import FORMATS
+from ..report._reporters import DEFAULT_FORMAT, FORMATS, REPORTERS, format_help
 from ._options import ReplacingAppend, terminal_of, with_progress
 from ._output import EXIT_INTERRUPTED, EXIT_INVALID, emit_reports, exit_code_of, output_problem, stdout_is_unicode
 from ._report import add_max_file_bytes
@@ -29,15 +29,12 @@ def add_parser(commands: Any, common: list[Any]) -> None:
     check.add_argument("files", nargs="*", metavar="FILE",
                        help="design files, directories (every .json/.yaml/.yml/.toml below, sorted) or globs "
                        "(default: paths in [tool.ppc-verify])")
-    check.add_argument("--format", choices=list(FORMATS), default="text",
-                       help="output format (default: text): json (one object per design), junit (JUnit XML), "
-                       "github (GitHub Actions ::error commands plus the text report), sarif (SARIF 2.1.0)")
+    format_text, write_text = format_help()
+    check.add_argument("--format", choices=list(FORMATS), default=DEFAULT_FORMAT, help=format_text)
     check.add_argument("--output", metavar="OUT",
                        help="write the chosen format to OUT (atomically, at the end; never one of the "
                        "input designs); the terminal gets the text report, design by design")
-    check.add_argument("--write", action=ReplacingAppend, default=[], metavar="FORMAT=OUT",
-                       help="also write FORMAT (json, junit, github, sarif, text) to OUT, from the same run "
-                       "(repeatable)")
+    check.add_argument("--write", action=ReplacingAppend, default=[], metavar="FORMAT=OUT", help=write_text)
     check.add_argument("--jobs", type=int, default=1, metavar="N",
                        help="check N designs in parallel (results keep the input order)")
     check.add_argument("--no-simulate", action="store_true",
@@ -62,7 +59,7 @@ def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[st
         fmt, _, path = item.partition("=")
         if fmt not in FORMATS or not path:
             return f"--write {item!r}: expected FORMAT=OUT with FORMAT one of {', '.join(FORMATS)}"
-        problem = output_problem(path, inputs=inputs)
+        problem = output_problem(path, inputs=inputs, suffixes=REPORTERS[fmt].suffixes)
         if problem:
             return f"--write {problem}"
         if os.path.abspath(path) in used:
@@ -86,7 +83,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)
     inputs = [item.path for item in items if item.ok]
     if args.output:
-        problem = output_problem(args.output, inputs=inputs)
+        problem = output_problem(args.output, inputs=inputs, suffixes=REPORTERS[args.format].suffixes)
         if problem:
             sys.stderr.write(f"ppc-verify check: --output {problem}\n")
             return EXIT_INVALID
@@ -131,7 +128,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 def _write_counterexample(reports: list[CheckReport], out: str) -> int | None:
     """Write the counterexample design of the one checked design (a note when there is none)."""
     from .._errors import InputError
-    from ..theorem._counterexample import write_counterexample_design
+    from ..design._model import load_design
+    from ..design._writing import write_counterexample_design
 
     if len(reports) != 1:
         sys.stderr.write("ppc-verify check: --counterexample takes exactly one design file\n")
@@ -142,7 +140,7 @@ def _write_counterexample(reports: list[CheckReport], out: str) -> int | None:
         sys.stderr.write("ppc-verify check: no counterexample to write (F1 does not fail at t = 0)\n")
         return None
     try:
-        write_counterexample_design(report.file, found, out)
+        write_counterexample_design(load_design(report.file), found.initial_state, out)
     except (InputError, OSError) as exc:
         sys.stderr.write(f"ppc-verify check: cannot write {out}: {exc}\n")
         return EXIT_INVALID

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from typing import Any
 
@@ -52,9 +51,9 @@ def add_parser(commands: Any) -> None:
 
 
 def _progress(p: Any) -> None:
-    best = "—" if not math.isfinite(p.best_robustness) else f"{p.best_robustness:.4g}"
-    line = (f"falsify: {p.simulations} simulations, best robustness {best}, "
-            f"{p.rate:.1f} simulations/s ({p.phase})")
+    from ..report._falsify_text import render_progress
+
+    line = render_progress(p)
     if sys.stderr.isatty():
         sys.stderr.write("\r" + line.ljust(78))
     else:
@@ -73,8 +72,11 @@ def run(args: argparse.Namespace, write: Any) -> int:
     from .._atomic import check_writable
     from .._errors import InputError, PPCVerifyError
     from ..design._model import load_design
-    from ..falsification._search import falsify, find_region
+    from ..design._writing import write_counterexample_design
+    from ..falsification._search import FalsifyStatus, falsify, find_region
+    from ..report._falsify_text import render_falsify, render_region
 
+    written = None
     try:
         if args.output and (problem := check_writable(args.output)):
             raise InputError(f"-o: {problem}")
@@ -82,74 +84,30 @@ def run(args: argparse.Namespace, write: Any) -> int:
         if args.find_region:
             region = find_region(design, budget=args.budget, region=args.region, **_options(args))
             _end_progress()
-            data = region.to_json()
-            write(json.dumps(data, indent=2, ensure_ascii=False) + "\n" if args.format == "json"
-                  else _region_text(data))
+            write(_json(region.to_json()) if args.format == "json" else render_region(region))
             return EXIT_PASS
         result = falsify(design, budget=args.budget, region=args.region, all_violations=args.all,
                          **_options(args))
         _end_progress()
         if args.output and result.counterexamples:
-            _write_counterexample(design, result, args.output)
+            state = result.counterexamples[0].initial_state(result.dimension)
+            try:
+                write_counterexample_design(design, state, args.output)
+            except OSError as exc:
+                raise InputError(f"cannot write {args.output}: {exc.strerror or exc}") from None
+            written = args.output
     except PPCVerifyError as exc:
         _end_progress()
         sys.stderr.write(f"ppc-verify falsify: {exc}\n")
         return EXIT_INVALID
-    data = result.to_json()
-    if args.format == "json":
-        write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
-    else:
-        text = _text(args.file, data)
-        if args.output and result.counterexamples:
-            text += f"  wrote {args.output} (check fails on it)\n"
-        write(text)
-    return EXIT_FAIL if result.status == "counterexample" else EXIT_PASS
+    write(_json(result.to_json()) if args.format == "json" else render_falsify(args.file, result, written=written))
+    return EXIT_FAIL if result.status is FalsifyStatus.COUNTEREXAMPLE else EXIT_PASS
+
+
+def _json(data: dict[str, Any]) -> str:
+    return json.dumps(data, indent=2, ensure_ascii=False) + "\n"
 
 
 def _end_progress() -> None:
     if sys.stderr.isatty():
         sys.stderr.write("\n")
-
-
-def _write_counterexample(design: Any, result: Any, output: str) -> None:
-    """The design (exact numbers as written) with the counterexample's ``initial_state``, atomically."""
-    from .._atomic import write_text_atomic
-    from .._errors import InputError
-
-    data = design.model_dump(mode="json", by_alias=True, exclude_unset=True)
-    data["initial_state"] = result.counterexamples[0].initial_state(result.dimension)
-    try:
-        write_text_atomic(output, json.dumps(data, indent=2, ensure_ascii=False) + "\n")
-    except OSError as exc:
-        raise InputError(f"cannot write {output}: {exc.strerror or exc}") from None
-
-
-def _text(file: str, data: dict[str, Any]) -> str:
-    lines = [f"falsify {file}: {data['status']} after {data['simulations']} simulations "
-             f"({data['seconds']:.3g} s, stopped: {data['stopped']})", f"  {data['message']}"]
-    state = data["initial_state"]
-    if state is not None:
-        label = "least robust initial state" if data["status"] == "none-found" else "initial state"
-        lines.append(f"  {label}: x = {state['x']}, v = {state['v']}")
-    if data["t_event"] is not None:
-        kind = "leaves" if data["status"] == "counterexample" else "switches in outside"
-        lines.append(f"  edge {data['edge']} {kind} its {data['which']} funnel at t = {data['t_event']:.9g}")
-    if data["min_robustness"] is not None:
-        lines.append(f"  min robustness {data['min_robustness']:.6g}")
-    counts = data["counts"]
-    lines.append(f"  runs: {counts.get('ok', 0)} inside, {counts.get('counterexample', 0)} counterexamples, "
-                 f"{counts.get('assumption3-violation', 0)} assumption-3 violations, "
-                 f"{counts.get('error', 0)} not completed")
-    search = data["search"]
-    lines.append(f"  search: {search['space']}; seed {search['seed']}, population {search['population']}, "
-                 f"{search['engine']}")
-    return "\n".join(lines) + "\n"
-
-
-def _region_text(data: dict[str, Any]) -> str:
-    safe = data["safe_region"]
-    lines = [f"empirical safe region: c = {safe:.6g}" if safe is not None
-             else "empirical safe region: none found (a violation at every probed c)",
-             f"  {data['message']}"]
-    lines += [f"  c = {p['region']:.6g}: {p['status']} ({p['simulations']} simulations)" for p in data["probes"]]
-    return "\n".join(lines) + "\n"

@@ -51,14 +51,15 @@ def add_report_parsers(commands: Any, common: list[Any]) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from ..report._htmlreport import html_report, report_entries
-    from ..report._reporters import summary_line
+    from ..report._htmlreport import report_entries
+    from ..report._reporters import HtmlReporter, summary_line
     from ..verdict._inputs import expand_inputs
     from ..verdict._options import CheckOptions
 
     terminal = terminal_of(args)
     items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)
-    problem = output_problem(args.output, inputs=[item.path for item in items if item.ok], suffixes=(".html", ".htm"))
+    problem = output_problem(args.output, inputs=[item.path for item in items if item.ok],
+                             suffixes=HtmlReporter.suffixes)
     if problem:
         sys.stderr.write(f"ppc-verify report: --output {problem}\n")
         return EXIT_INVALID
@@ -71,7 +72,7 @@ def cmd_report(args: argparse.Namespace) -> int:
             terminal.info(f"{entry.report.file}: {entry.report.verdict}{note}")
             advance(entry.report.file or "")
             entries.append(entry)
-    write_text_atomic(args.output, html_report(entries, title=args.title))
+    write_text_atomic(args.output, HtmlReporter(title=args.title).render_entries(entries))
     reports = [entry.report for entry in entries]
     if not terminal.quiet:
         write_stdout(f"wrote {args.output}: {summary_line(reports)}\n")

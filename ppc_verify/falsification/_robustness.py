@@ -20,13 +20,52 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from enum import StrEnum
+from typing import Any
 
-from ..simulation._results import SimulationResult
+from ..simulation._results import SimulationResult, SimulationStatus
 
-__all__ = ["Evaluation", "Kind", "evaluate"]
+__all__ = ["KIND_OF_STATUS", "Evaluation", "FalsifyStatus", "RunKind", "StopReason", "evaluate"]
 
-Kind = Literal["ok", "counterexample", "assumption3-violation", "error"]
+
+class RunKind(StrEnum):
+    """What one run is to the falsifier (the values are the JSON spellings: ``kind``, ``counts``).
+
+    The falsifier's reading of a `SimulationStatus`: a funnel breach is a counterexample, an
+    edge that switches in outside its funnel an assumption-3 violation (spelled ``-violation``
+    here, ``-violated`` in the simulation's JSON; both spellings are kept for compatibility)."""
+
+    OK = "ok"
+    COUNTEREXAMPLE = "counterexample"
+    ASSUMPTION3_VIOLATION = "assumption3-violation"
+    ERROR = "error"
+
+
+KIND_OF_STATUS = {
+    SimulationStatus.OK: RunKind.OK,
+    SimulationStatus.FUNNEL_BREACH: RunKind.COUNTEREXAMPLE,
+    SimulationStatus.ASSUMPTION3_VIOLATED: RunKind.ASSUMPTION3_VIOLATION,
+    SimulationStatus.ERROR: RunKind.ERROR,
+}
+"""How the falsifier reads each simulation outcome."""
+
+
+class FalsifyStatus(StrEnum):
+    """What a search concludes (``status`` of its JSON): the worst kind of run it found."""
+
+    COUNTEREXAMPLE = RunKind.COUNTEREXAMPLE.value
+    ASSUMPTION3_VIOLATION = RunKind.ASSUMPTION3_VIOLATION.value
+    NONE_FOUND = "none-found"
+
+
+class StopReason(StrEnum):
+    """Why a search stopped (``stopped`` of its JSON)."""
+
+    COUNTEREXAMPLE = RunKind.COUNTEREXAMPLE.value
+    ASSUMPTION3_VIOLATION = RunKind.ASSUMPTION3_VIOLATION.value
+    MAX_SIMS = "max-sims"
+    BUDGET = "budget"
+    EXHAUSTED = "exhausted"
 
 
 @dataclass(frozen=True)
@@ -34,7 +73,7 @@ class Evaluation:
     """One run, judged: ``robustness`` (NaN for an error), ``kind``, the optimizer's ``score``
     and where the run ended."""
 
-    kind: Kind
+    kind: RunKind
     robustness: float
     score: float
     t_event: float | None
@@ -55,15 +94,16 @@ def evaluate(result: SimulationResult) -> Evaluation:
     """Robustness, kind and score of one simulation result."""
     peak = max(result.max_abs_yhat, result.max_abs_zhat)
     where = (result.t_event, result.edge, result.which, result.graph, result.message)
-    if result.status == "ok":
+    kind = KIND_OF_STATUS[SimulationStatus(result.status)]
+    if kind is RunKind.OK:
         r = 1.0 - peak
-        return Evaluation("ok", r, r, *where)
-    if result.status == "funnel-breach":
+        return Evaluation(kind, r, r, *where)
+    if kind is RunKind.COUNTEREXAMPLE:
         t_event = result.t_event if result.t_event is not None else result.t_final
         remaining = max(0.0, 1.0 - t_event / result.horizon) if result.horizon > 0 else 0.0
-        return Evaluation("counterexample", 0.0, -1.0 - remaining, *where)
-    if result.status == "assumption3-violated":
+        return Evaluation(kind, 0.0, -1.0 - remaining, *where)
+    if kind is RunKind.ASSUMPTION3_VIOLATION:
         value = abs(result.value) if result.value is not None and math.isfinite(result.value) else math.inf
         r = max(1.0 - value, -1e300)
-        return Evaluation("assumption3-violation", r, 2.0 - min(peak, 1.0), *where)
-    return Evaluation("error", math.nan, 3.0, *where)
+        return Evaluation(kind, r, 2.0 - min(peak, 1.0), *where)
+    return Evaluation(kind, math.nan, 3.0, *where)

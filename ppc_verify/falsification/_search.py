@@ -14,7 +14,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
@@ -22,13 +22,12 @@ from .._errors import InputError
 from ..design._model import Design
 from ._defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 from ._executors import design_payload, evaluate_population, open_executor
-from ._robustness import Evaluation, Kind, evaluate
+from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluate
 from ._search_space import SearchSpace
 
-__all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "FalsifyResult", "Found", "Progress",
-           "falsify", "find_region"]
+__all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "FalsifyResult", "FalsifyStatus", "Found",
+           "Progress", "RunKind", "StopReason", "falsify", "find_region"]
 
-FalsifyStatus = Literal["counterexample", "assumption3-violation", "none-found"]
 MAX_KEPT = 20
 """Violations of each kind kept (and re-simulated alone) in a result; the rest are counted."""
 CONFIRM_SECONDS = 5.0
@@ -41,7 +40,7 @@ EVIDENCE = ("no counterexample was found within the budget: this is evidence, no
 class Found:
     """A violation, re-simulated alone by `simulate`: its kind, the initial state and where."""
 
-    kind: Kind
+    kind: RunKind
     robustness: float
     x: list[list[float]]
     v: list[list[float]]
@@ -87,7 +86,7 @@ class FalsifyResult:
     min_robustness: float | None
     simulations: int
     seconds: float
-    stopped: str
+    stopped: StopReason
     dimension: int
     region: float
     seed: int
@@ -100,7 +99,7 @@ class FalsifyResult:
     worst: Found | None = None
     counterexamples: list[Found] = field(default_factory=list)
     assumption3_violations: list[Found] = field(default_factory=list)
-    counts: dict[str, int] = field(default_factory=dict)
+    counts: dict[RunKind, int] = field(default_factory=dict)
     history: list[dict[str, Any]] = field(default_factory=list)
 
     @property
@@ -111,17 +110,17 @@ class FalsifyResult:
         return self.assumption3_violations[0] if self.assumption3_violations else self.worst
 
     def message(self) -> str:
-        unfinished = self.counts.get("error", 0)
+        unfinished = self.counts.get(RunKind.ERROR, 0)
         note = (f"; {unfinished} of the runs could not be completed (work or time budget, integrator "
                 "failure: see simulation.max_steps, simulation.wall_time)") if unfinished else ""
         return self._verdict() + note
 
     def _verdict(self) -> str:
-        if self.status == "counterexample":
+        if self.status is FalsifyStatus.COUNTEREXAMPLE:
             return ("counterexample: from an admissible initial state the closed loop leaves a funnel "
                     "inside a dwell segment with Assumption 3 holding at every switch before: "
                     "Theorem 1's conclusion fails for this design")
-        if self.status == "assumption3-violation":
+        if self.status is FalsifyStatus.ASSUMPTION3_VIOLATION:
             return ("no counterexample; assumption-3 violations only: from some admissible initial "
                     "states an edge switches in outside its funnel, so the theorem's hypothesis "
                     "fails there (this does not refute the theorem). "
@@ -134,9 +133,9 @@ class FalsifyResult:
             "status": self.status, "min_robustness": self.min_robustness,
             "simulations": self.simulations, "seconds": round(self.seconds, 3),
             "initial_state": None if found is None else found.initial_state(self.dimension),
-            "t_event": None if found is None or found.kind == "ok" else found.t_event,
-            "edge": None if found is None or found.kind == "ok" else found.edge,
-            "which": None if found is None or found.kind == "ok" else found.which,
+            "t_event": None if found is None or found.kind is RunKind.OK else found.t_event,
+            "edge": None if found is None or found.kind is RunKind.OK else found.edge,
+            "which": None if found is None or found.kind is RunKind.OK else found.which,
             "message": self.message(), "stopped": self.stopped, "counts": self.counts,
             "counterexamples": [f.to_json(self.dimension) for f in self.counterexamples],
             "assumption3_violations": [f.to_json(self.dimension) for f in self.assumption3_violations],
@@ -155,24 +154,24 @@ class _Search:
         self.design, self.space = design, space
         self.all, self.stop_on, self.max_sims, self.deadline = all_violations, stop_on, max_sims, deadline
         self.sims = 0
-        self.counts = {"ok": 0, "counterexample": 0, "assumption3-violation": 0, "error": 0}
+        self.counts = {kind: 0 for kind in RunKind}
         self.min_r = math.inf
         self.worst: tuple[float, np.ndarray] | None = None
-        self.found: dict[str, list[Found]] = {"counterexample": [], "assumption3-violation": []}
+        self.found: dict[RunKind, list[Found]] = {RunKind.COUNTEREXAMPLE: [], RunKind.ASSUMPTION3_VIOLATION: []}
 
     def remaining(self) -> int | None:
         return None if self.max_sims is None else self.max_sims - self.sims
 
-    def done(self) -> str | None:
+    def done(self) -> StopReason | None:
         """Why the search stops now (None: go on)."""
-        if self.found["counterexample"] and not self.all:
-            return "counterexample"
-        if self.stop_on == "any" and self.found["assumption3-violation"] and not self.all:
-            return "assumption3-violation"
+        if self.found[RunKind.COUNTEREXAMPLE] and not self.all:
+            return StopReason.COUNTEREXAMPLE
+        if self.stop_on == "any" and self.found[RunKind.ASSUMPTION3_VIOLATION] and not self.all:
+            return StopReason.ASSUMPTION3_VIOLATION
         if self.max_sims is not None and self.sims >= self.max_sims:
-            return "max-sims"
+            return StopReason.MAX_SIMS
         if time.monotonic() >= self.deadline:
-            return "budget"
+            return StopReason.BUDGET
         return None
 
     def take(self, points: np.ndarray, evaluations: list[Evaluation]) -> np.ndarray:
@@ -180,11 +179,11 @@ class _Search:
         counterexamples first (assumption-3 violations are not, once a counterexample ends the
         search)."""
         evaluations = list(evaluations)
-        for kind in ("counterexample", "assumption3-violation"):
-            if kind == "assumption3-violation" and self.found["counterexample"] and not self.all:
+        for kind in (RunKind.COUNTEREXAMPLE, RunKind.ASSUMPTION3_VIOLATION):
+            if kind is RunKind.ASSUMPTION3_VIOLATION and self.found[RunKind.COUNTEREXAMPLE] and not self.all:
                 break
             for k, ev in enumerate(evaluations):
-                if ev.kind == kind and len(self.found[kind]) < MAX_KEPT:
+                if ev.kind is kind and len(self.found[kind]) < MAX_KEPT:
                     evaluations[k] = self._confirm(points[k], self.sims + k)
         scores = np.empty(len(points))
         for k, (u, ev) in enumerate(zip(points, evaluations, strict=True)):
@@ -193,7 +192,7 @@ class _Search:
             scores[k] = ev.score
             if not math.isnan(ev.robustness):
                 self.min_r = min(self.min_r, ev.robustness)
-                if ev.kind == "ok" and (self.worst is None or ev.robustness < self.worst[0]):
+                if ev.kind is RunKind.OK and (self.worst is None or ev.robustness < self.worst[0]):
                     self.worst = (ev.robustness, np.array(u, copy=True))
         return scores
 
@@ -215,7 +214,7 @@ class _Search:
         if self.worst is None:
             return None
         x, v = self.space.state(self.worst[1])
-        return Found("ok", self.worst[0], x.tolist(), v.tolist(), None, None, None, None,
+        return Found(RunKind.OK, self.worst[0], x.tolist(), v.tolist(), None, None, None, None,
                      "the least robust run found", -1)
 
 
@@ -313,7 +312,7 @@ def falsify(
 
 
 def _optimize(dimension: int, population: int, seed: int, search: _Search,
-              generation: Callable[[np.ndarray, str], np.ndarray]) -> str:
+              generation: Callable[[np.ndarray, str], np.ndarray]) -> StopReason:
     """Halton start, then CMA-ES with restarts, until `_Search.done` says stop."""
     from scipy.stats import qmc
 
@@ -325,7 +324,7 @@ def _optimize(dimension: int, population: int, seed: int, search: _Search,
     restart = 0
     while (why := search.done()) is None:
         if dimension == 0:
-            return "exhausted"  # one admissible state up to translation: nothing else to try
+            return StopReason.EXHAUSTED  # one admissible state up to translation: nothing else to try
         es = _cma(cube, best, 0.5, population, seed + 1 + restart)
         while (why := search.done()) is None and not es.stop():
             asked = np.asarray(es.ask())
@@ -346,10 +345,11 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _result(search: _Search, space: SearchSpace, stopped: str, started: float, seed: int,
+def _result(search: _Search, space: SearchSpace, stopped: StopReason, started: float, seed: int,
             population: int, workers: int, engine: str, history: list[dict[str, Any]]) -> FalsifyResult:
-    ce, a3 = search.found["counterexample"], search.found["assumption3-violation"]
-    status: FalsifyStatus = "counterexample" if ce else "assumption3-violation" if a3 else "none-found"
+    ce, a3 = search.found[RunKind.COUNTEREXAMPLE], search.found[RunKind.ASSUMPTION3_VIOLATION]
+    status = (FalsifyStatus.COUNTEREXAMPLE if ce else FalsifyStatus.ASSUMPTION3_VIOLATION if a3
+              else FalsifyStatus.NONE_FOUND)
     return FalsifyResult(
         status=status, min_robustness=_finite(search.min_r), simulations=search.sims,
         seconds=time.monotonic() - started, stopped=stopped, dimension=space.d,
@@ -410,7 +410,7 @@ def find_region(design: Design, *, budget: float = DEFAULT_BUDGET, region: float
         outcome = falsify(design, budget=share, region=c, stop_on="any", **options)
         sims += outcome.simulations
         probes.append({"region": c, "status": outcome.status, "simulations": outcome.simulations})
-        if outcome.status == "none-found":
+        if outcome.status is FalsifyStatus.NONE_FOUND:
             lo = c
             if c == region:
                 break

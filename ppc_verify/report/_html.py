@@ -1,6 +1,7 @@
 """The HTML report: one self-contained page (no network, no script) and notebook fragments.
 
-``ppc-verify report FILE... -o report.html`` writes :func:`html_report`; the ``_repr_html_`` of
+``ppc-verify report FILE... -o report.html`` and ``check --format html`` write :func:`html_page`
+(through the registry's `~ppc_verify.report._reporters.HtmlReporter`); the ``_repr_html_`` of
 check reports, simulation results and certificates use the fragment functions below. Every
 string that comes from a design file is escaped. Plots are inline SVG drawn by matplotlib's SVG
 backend (each figure with its own id salt, so several can share a page). See docs/cli.md,

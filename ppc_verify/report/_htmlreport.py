@@ -16,9 +16,9 @@ from ..verdict._batch import check_inputs
 from ..verdict._inputs import InputItem
 from ..verdict._options import CheckOptions
 from ._check_report import CheckReport
-from ._html import ReportEntry, figure_svg, html_page
+from ._html import ReportEntry, figure_svg
 
-__all__ = ["html_report", "report_entries"]
+__all__ = ["report_entries"]
 
 
 def _plot(design: Design, report: CheckReport, index: int) -> tuple[str | None, str]:
@@ -63,8 +63,3 @@ def report_entries(
             continue
         svg, note = _plot(design, report, index)
         yield ReportEntry(report, design, svg, note)
-
-
-def html_report(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report") -> str:
-    """The self-contained page for the entries."""
-    return html_page(entries, title=title)

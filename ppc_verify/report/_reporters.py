@@ -1,23 +1,40 @@
-"""Reporters: turn check reports into text a person reads or JSON a machine reads."""
+"""Reporters: turn check reports into text a person reads or JSON a machine reads.
+
+Every output format of ``check`` is one `Reporter` class in `REPORTERS` (text, json, junit,
+github, sarif, html), with its name, a one-line help, whether it streams and the file suffixes
+it requires; the command line's ``--format`` and ``--write`` choices and their help are made
+from that registry (:func:`format_help`). Formats whose rendering needs more (SARIF's rules,
+the HTML page) import it when they render, so that building the parser stays light.
+"""
 
 from __future__ import annotations
 
 import json
 import re
+from collections.abc import Sequence
 from pathlib import Path
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from ._check_report import CheckReport
 
+if TYPE_CHECKING:
+    from ._html import ReportEntry
+
 __all__ = [
+    "DEFAULT_FORMAT",
+    "FORMATS",
+    "REPORTERS",
     "GitHubReporter",
+    "HtmlReporter",
     "JUnitReporter",
     "JsonReporter",
     "Reporter",
+    "SarifReporter",
     "TextReporter",
     "VerdictReporter",
     "design_title",
     "failed_ids",
+    "format_help",
     "interrupted_message",
     "reporter_named",
     "summary_line",
@@ -39,7 +56,12 @@ class Reporter:
     """
 
     name: ClassVar[str] = ""
+    """The format's name: ``check --format NAME``, ``--write NAME=OUT``."""
+    help: ClassVar[str] = ""
+    """One line for ``check --help``."""
     streams: ClassVar[bool] = False
+    suffixes: ClassVar[tuple[str, ...]] = ()
+    """A file written in this format must end in one of these (empty: any name)."""
 
     def __init__(self, *, ascii_only: bool = False) -> None:
         self.ascii_only = ascii_only
@@ -75,6 +97,10 @@ def xml_safe(text: str) -> str:
     return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", text)
 
 
+SKIPPED = "skipped"
+"""The report's simulation status when no simulation ran (a report state, not a simulation outcome)."""
+
+
 def _mark(ok: bool | None, ascii_only: bool) -> str:
     if ok is None:
         return "-"
@@ -87,6 +113,7 @@ class TextReporter(Reporter):
     """One block per design: ᾱ with its method, one line per condition, assumptions, verdict."""
 
     name = "text"
+    help = "one block per design: alpha_bar, conditions, assumptions, verdict"
     streams = True
 
     def render_item(self, report: CheckReport, index: int) -> str:
@@ -152,11 +179,14 @@ class TextReporter(Reporter):
             else:
                 lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
         lines += _compatibility_lines(r, a)
+        from ..falsification._robustness import FalsifyStatus
+        from ..simulation._results import SimulationStatus
+
         sim = r.simulation
-        if sim.status == "skipped":
+        if sim.status == SKIPPED:
             lines.append(f"  {_mark(None, a)} simulation skipped" + (f" ({sim.message})" if sim.message else ""))
         else:
-            ok = sim.status == "ok"
+            ok = sim.status == SimulationStatus.OK.value
             runs = f" ({sim.runs} run{'s' if sim.runs != 1 else ''})" if sim.runs else ""
             detail = ""
             if sim.max_abs_yhat is not None:
@@ -167,7 +197,8 @@ class TextReporter(Reporter):
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
         found = r.falsification
         if found is not None:
-            mark = _mark({"counterexample": False, "none-found": True}.get(found.status), a)
+            mark = _mark({FalsifyStatus.COUNTEREXAMPLE: False, FalsifyStatus.NONE_FOUND: True}.get(
+                FalsifyStatus(found.status)), a)
             lines.append(f"  {mark} falsify {found.status} ({found.simulations} simulations, "
                          f"{found.seconds:.3g} s): {found.message}")
         lines += [f"  warning: {w}" for w in r.warnings]
@@ -198,7 +229,10 @@ def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
         lines = [f"{head}: fails for t in {_window_text(c.window)}{worst}"]
     x = c.counterexample
     if x is not None:
-        seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if x.status == "funnel-breach"
+        from ..simulation._results import SimulationStatus
+
+        breach = x.status == SimulationStatus.FUNNEL_BREACH.value
+        seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if breach
                 and x.t_event is not None else f"simulation {x.status}")
         bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
         lines.append(f"        counterexample: edge {x.edge} from y^ = 1 - {x.delta}, z^ = 0: {seen}{bound}")
@@ -229,6 +263,7 @@ class VerdictReporter(Reporter):
     ``INVALID  file``, and the summary line after two or more."""
 
     name = "verdicts"
+    help = "one line per design (check -q)"
     streams = True
 
     def render_item(self, report: CheckReport, index: int) -> str:
@@ -246,6 +281,7 @@ class JsonReporter(Reporter):
     """One JSON object per file; a JSON array when there are several (docs/report-format.md)."""
 
     name = "json"
+    help = "one object per design"
 
     def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
         data = [r.model_dump(mode="json") for r in reports]
@@ -264,6 +300,7 @@ class JUnitReporter(Reporter):
     with slacks, ``error`` marks invalid input."""
 
     name = "junit"
+    help = "JUnit XML"
 
     def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
         """An interrupted run ends with one more ``testcase`` whose ``error`` says how many
@@ -325,6 +362,7 @@ class GitHubReporter(Reporter):
     just before that design's block of the text report, then the summary."""
 
     name = "github"
+    help = "GitHub Actions ::error commands plus the text report"
     streams = True
 
     def render_item(self, report: CheckReport, index: int) -> str:
@@ -352,19 +390,64 @@ class GitHubReporter(Reporter):
         return warnings + f"::error file={file},title={_escape_property(title)}::{message}\n"
 
 
+class SarifReporter(Reporter):
+    """``--format sarif``: a SARIF 2.1.0 log (GitHub code scanning, GitLab, IDE viewers); the log
+    and its rules are :mod:`ppc_verify.report._sarif`'s."""
+
+    name = "sarif"
+    help = "SARIF 2.1.0"
+
+    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        from ._sarif import sarif_log
+
+        return json.dumps(sarif_log(reports, unchecked=unchecked), indent=2, ensure_ascii=False) + "\n"
+
+
+class HtmlReporter(Reporter):
+    """``--format html``: one self-contained HTML page (the page of ``ppc-verify report``,
+    without the funnel plots and certificates, which need the designs)."""
+
+    name = "html"
+    help = "one self-contained HTML page"
+    suffixes = (".html", ".htm")
+
+    def __init__(self, *, ascii_only: bool = False, title: str = "ppc-verify report") -> None:
+        super().__init__(ascii_only=ascii_only)
+        self.title = title
+
+    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        from ._html import ReportEntry
+
+        return self.render_entries([ReportEntry(r) for r in reports])
+
+    def render_entries(self, entries: Sequence[ReportEntry]) -> str:
+        """The page of ``entries`` (check reports with their designs and plots: ``report``)."""
+        from ._html import html_page
+
+        return html_page(entries, title=self.title)
+
+
 REPORTERS: dict[str, type[Reporter]] = {
-    cls.name: cls for cls in (TextReporter, JsonReporter, JUnitReporter, GitHubReporter)
+    cls.name: cls
+    for cls in (TextReporter, JsonReporter, JUnitReporter, GitHubReporter, SarifReporter, HtmlReporter)
 }
+"""Every output format of ``check``, by name, in the order the help lists them."""
+
+FORMATS = tuple(REPORTERS)
+"""Every ``check --format`` and ``--write`` name."""
+
+DEFAULT_FORMAT = TextReporter.name
 
 
-FORMATS = (*REPORTERS, "sarif")
-"""Every ``check --format`` name (``sarif`` lives in :mod:`ppc_verify.report._sarif`)."""
+def format_help() -> tuple[str, str]:
+    """The help of ``check --format`` and of ``--write``, made from `REPORTERS`."""
+    others = [cls for name, cls in REPORTERS.items() if name != DEFAULT_FORMAT]
+    listed = ", ".join(f"{cls.name} ({cls.help})" for cls in others)
+    names = ", ".join([*(cls.name for cls in others), DEFAULT_FORMAT])
+    return (f"output format (default: {DEFAULT_FORMAT}): {listed}",
+            f"also write FORMAT ({names}) to OUT, from the same run (repeatable)")
 
 
-def reporter_named(name: str, **options: bool) -> Reporter:
-    """The reporter for ``--format NAME``."""
-    if name == "sarif":
-        from ._sarif import SarifReporter
-
-        return SarifReporter(**options)
-    return REPORTERS[name](**options)
+def reporter_named(name: str, **options: object) -> Reporter:
+    """The reporter for ``--format NAME`` (``KeyError`` for a name not in `REPORTERS`)."""
+    return REPORTERS[name](**options)  # type: ignore[arg-type]

@@ -10,7 +10,6 @@ See docs/ci.md, "SARIF and code scanning".
 from __future__ import annotations
 
 import hashlib
-import json
 import re
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,8 @@ from urllib.parse import quote
 from ..design._jsonload import MAX_FILE_BYTES
 from ..theorem._conditions import CONDITION_TEXT
 from ._check_report import CheckReport
-from ._reporters import Reporter, interrupted_message
+from ._reporters import SarifReporter as SarifReporter
+from ._reporters import interrupted_message
 
 __all__ = ["RULES", "SarifReporter", "rule_of", "sarif_log"]
 
@@ -193,12 +193,3 @@ def sarif_log(reports: list[CheckReport], *, unchecked: int = 0) -> dict[str, An
             ],
         }]
     return {"$schema": SARIF_SCHEMA, "version": SARIF_VERSION, "runs": [run]}
-
-
-class SarifReporter(Reporter):
-    """``--format sarif``: a SARIF 2.1.0 log (GitHub code scanning, GitLab, IDE viewers)."""
-
-    name = "sarif"
-
-    def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
-        return json.dumps(sarif_log(reports, unchecked=unchecked), indent=2, ensure_ascii=False) + "\n"

@@ -4,6 +4,7 @@ the result of one run and the aggregate of the validation runs (see docs/api.md)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 from fractions import Fraction
 from typing import Any, Literal
 
@@ -15,13 +16,35 @@ __all__ = [
     "IntegratorStats",
     "SegmentTrace",
     "SimulationResult",
+    "SimulationStatus",
     "Status",
+    "StatusName",
     "Trajectories",
     "ValidationOutcome",
     "Which",
+    "status_name",
 ]
 
-Status = Literal["ok", "funnel-breach", "assumption3-violated", "error"]
+
+class SimulationStatus(StrEnum):
+    """How a closed-loop run ended; the values are the JSON spellings (``status``)."""
+
+    OK = "ok"
+    FUNNEL_BREACH = "funnel-breach"
+    ASSUMPTION3_VIOLATED = "assumption3-violated"
+    ERROR = "error"
+
+
+StatusName = Literal["ok", "funnel-breach", "assumption3-violated", "error"]
+"""The spellings of `SimulationStatus`, as the report models hold them."""
+Status = SimulationStatus | StatusName
+"""A status as the integrators pass it (member or spelling); results store the member."""
+
+
+def status_name(status: Status) -> StatusName:
+    """The JSON spelling of a status."""
+    return SimulationStatus(status).value
+
 Which = Literal["y", "z"]
 
 
@@ -125,9 +148,12 @@ class SimulationResult:
     stats: IntegratorStats = field(default_factory=lambda: IntegratorStats("none"))
     trajectories: Trajectories | None = None
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "status", SimulationStatus(self.status))
+
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        return self.status is SimulationStatus.OK
 
     def _repr_html_(self) -> str:
         """Jupyter display: status, maxima and the funnel plot of the normalized errors."""
@@ -203,6 +229,9 @@ class ValidationOutcome:
     runs: int
     message: str
     results: tuple[SimulationResult, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "status", SimulationStatus(self.status))
 
     def to_json(self) -> dict[str, Any]:
         """The report's ``simulation`` object; no maxima (``null``) when no run got past t = 0."""

@@ -13,12 +13,10 @@ evaluated through sympy and `ppc_verify.bounds._arb_eval.ArbFunction`.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from flint import arb
@@ -39,7 +37,7 @@ if TYPE_CHECKING:
 
 # sympy loads only for a margin outside the closed form (see `_sympy_edge_data`)
 
-__all__ = ["Construction", "construct", "counterexample", "write_counterexample_design"]
+__all__ = ["Construction", "construct", "counterexample"]
 
 SHARE = Fraction(1, 4)
 """The breach is aimed at this share of the first dwell segment (and of the F1 window)."""
@@ -247,6 +245,7 @@ def counterexample(
     if not simulate:
         report.message = "not simulated (--no-simulate)"
         return report
+    from ..simulation._results import status_name
     from ..simulation._simulation import simulate as run
 
     try:
@@ -256,22 +255,8 @@ def counterexample(
     except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
         report.status, report.message = "error", f"simulation failed: {type(exc).__name__}: {exc}"
         return report
-    report.status, report.t_event, report.which = result.status, result.t_event, result.which
+    report.status, report.t_event, report.which = status_name(result.status), result.t_event, result.which
     if result.edge is not None:
         report.edge = result.edge
     report.message = result.message
     return report
-
-
-def write_counterexample_design(design_file: str | Path, found: CounterexampleReport, out: str | Path) -> None:
-    """Write ``design_file`` with the counterexample's ``initial_state`` to ``out`` (atomically)."""
-    from .._atomic import write_text_atomic
-    from ..design._model import load_design
-
-    design = load_design(design_file)
-    state = InitialState.model_validate(found.initial_state)
-    data = design.model_copy(update={"initial_state": state}).model_dump(
-        mode="json", by_alias=True, exclude_unset=True
-    )
-    data["initial_state"] = found.initial_state
-    write_text_atomic(out, json.dumps(data, indent=2, ensure_ascii=False) + "\n")
