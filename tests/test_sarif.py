@@ -112,7 +112,8 @@ def test_write_gives_several_formats_from_one_run(
     log = json.loads(sarif_path.read_text(encoding="utf-8"))
     assert [r["ruleId"] for r in log["runs"][0]["results"]] == ["C4"]
     assert 'failures="1"' in junit_path.read_text(encoding="utf-8")
-    refused = ((f"html={tmp_path}/x", "expected FORMAT=OUT"), (f"sarif={sarif_path}", "already an output"))
+    refused = ((f"xml={tmp_path}/x", "expected FORMAT=OUT"), (f"html={tmp_path}/x", "must end in .html or .htm"),
+               (f"sarif={sarif_path}", "already an output"))
     for bad, message in refused:
         args = ["check", "--no-config", "--write", f"sarif={sarif_path}", "--write", bad, str(EXAMPLE)]
         assert main(args) == 2 and message in capsys.readouterr().err
