@@ -14,6 +14,7 @@ import pytest
 
 import ppc_verify as pv
 from ppc_verify.cli._main import build_parser, main
+from ppc_verify.design._state_models import InitialState
 from ppc_verify.design._writing import design_with_initial_state, write_counterexample_design
 from ppc_verify.falsification._robustness import KIND_OF_STATUS, FalsifyStatus, RunKind, StopReason, evaluate
 from ppc_verify.falsification._search import FalsifyResult, Found, RegionResult
@@ -37,8 +38,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _check_action(option: str) -> argparse.Action:
     commands = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    check = commands.choices["check"]
-    return next(a for a in check._actions if option in a.option_strings)
+    check: argparse.ArgumentParser = commands.choices["check"]
+    action: argparse.Action = next(a for a in check._actions if option in a.option_strings)
+    return action
 
 
 # ---------------------------------------------------------------------------------------------
@@ -170,7 +172,7 @@ def test_results_hold_members_whatever_spelling_they_were_given() -> None:
         r = _result(member.value, max_abs_yhat=0.5, value=1.5, t_event=1.0)
         assert r.status is member and r.ok is (member is SimulationStatus.OK)
         assert r.to_json()["status"] == member.value and json.loads(json.dumps(r.to_json()))["status"] == member.value
-        v = ValidationOutcome(member.value, 0.0, 0.0, None, None, None, 1, "m")  # type: ignore[arg-type]
+        v = ValidationOutcome(member.value, 0.0, 0.0, None, None, None, 1, "m")
         assert v.status is member
         assert evaluate(r).kind is KIND_OF_STATUS[member]
     with pytest.raises(ValueError):
@@ -234,7 +236,9 @@ def test_region_text() -> None:
 # one counterexample writer
 
 
-def test_the_one_writer_writes_what_check_counterexample_writes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_one_writer_writes_what_check_counterexample_writes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "cx.json"
     assert main(["check", str(EXAMPLE), "--counterexample", str(out)]) == 1
     capsys.readouterr()
@@ -247,11 +251,12 @@ def test_the_writers_file_rechecks_as_failing(tmp_path: Path, capsys: pytest.Cap
     """A state on the edge's y funnel boundary side (ŷ = 0.99 on edge (1, 2) of the paper's
     first graph) written by the writer: the file loads with exactly that state and fails check."""
     design = pv.load_design(EXAMPLE)
-    state = {"x": [4.95, 0, 0, 0, 0], "v": [0, 0, 0, 0, 0]}
+    state: dict[str, list[Any]] = {"x": [4.95, 0, 0, 0, 0], "v": [0, 0, 0, 0, 0]}
     out = tmp_path / "ce.json"
     write_counterexample_design(design, state, out)
     written = pv.load_design(out)
-    assert [float(a) for a in written.initial_state.x] == state["x"]  # type: ignore[union-attr]
+    assert isinstance(written.initial_state, InitialState)
+    assert [float(a) for a in written.initial_state.x] == state["x"]  # type: ignore[arg-type]
     assert written.gains == design.gains and written.switching == design.switching
     assert main(["check", "--format", "json", str(out)]) == 1
     data = json.loads(capsys.readouterr().out)

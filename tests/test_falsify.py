@@ -18,8 +18,9 @@ from scipy.integrate import solve_ivp
 import ppc_verify as pv
 from ppc_verify.cli._main import main
 from ppc_verify.design._model import design_from_data
-from ppc_verify.falsification._robustness import evaluate
+from ppc_verify.falsification._robustness import FalsifyStatus, RunKind, evaluate
 from ppc_verify.falsification._search_space import SearchSpace
+from ppc_verify.simulation._results import SimulationStatus
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
@@ -160,14 +161,14 @@ def test_a_cycle_in_the_first_graph_is_scaled_inside() -> None:
 def test_robustness_of_each_kind() -> None:
     design = pv.load_design(EXAMPLE)
     ok = pv.simulate(design)
-    assert evaluate(ok).kind == "ok"
+    assert evaluate(ok).kind is RunKind.OK
     assert evaluate(ok).robustness == pytest.approx(1 - max(ok.max_abs_yhat, ok.max_abs_zhat))
     breach = evaluate(pv.simulate(design, initial_state=([4.95, 0, 4.95, 0, 0], [0] * 5)))
-    assert breach.kind == "counterexample" and breach.robustness <= 0 and breach.score < -1
+    assert breach.kind is RunKind.COUNTEREXAMPLE and breach.robustness <= 0 and breach.score < -1
     violated = pv.simulate(design, initial_state=([0, 0, 0, 0, 4.99], [0] * 5), horizon=1)
-    assert violated.status == "assumption3-violated"
+    assert violated.status is SimulationStatus.ASSUMPTION3_VIOLATED
     a3 = evaluate(violated)
-    assert a3.kind == "assumption3-violation" and a3.robustness <= 0 and 1 <= a3.score <= 2
+    assert a3.kind is RunKind.ASSUMPTION3_VIOLATION and a3.robustness <= 0 and 1 <= a3.score <= 2
 
 
 # ---------------------------------------------------------------------------------------------
@@ -177,7 +178,7 @@ def test_robustness_of_each_kind() -> None:
 def test_finds_a_reproducible_counterexample_on_the_paper_design() -> None:
     design = pv.load_design(EXAMPLE)
     result = pv.falsify(design, budget=60, seed=0)
-    assert result.status == "counterexample" and result.simulations <= 64
+    assert result.status is FalsifyStatus.COUNTEREXAMPLE and result.simulations <= 64
     assert_reproduced(design, PAPER, result)
 
 
@@ -196,10 +197,10 @@ def test_counterexamples_on_another_design_are_reproduced() -> None:
 
 def test_compatible_design_has_no_counterexample() -> None:
     result = pv.falsify(compatible_design(), budget=120, max_sims=32, seed=3)
-    assert result.status in ("none-found", "assumption3-violation")
-    assert result.counterexamples == [] and result.counts["counterexample"] == 0
+    assert result.status in (FalsifyStatus.NONE_FOUND, FalsifyStatus.ASSUMPTION3_VIOLATION)
+    assert result.counterexamples == [] and result.counts[RunKind.COUNTEREXAMPLE] == 0
     for found in result.assumption3_violations:
-        assert found.kind == "assumption3-violation" and found.t_event > 0
+        assert found.kind is RunKind.ASSUMPTION3_VIOLATION and found.t_event > 0
     assert "evidence, not a proof" in result.message()
 
 
@@ -305,5 +306,5 @@ def test_runs_that_cannot_complete_are_never_violations() -> None:
     data = _data()
     data["simulation"] = {"horizon": 5, "max_steps": 10}
     result = pv.falsify(design_from_data(data), max_sims=4, population=4, seed=0)
-    assert result.status == "none-found" and result.counts["error"] == 4
+    assert result.status is FalsifyStatus.NONE_FOUND and result.counts[RunKind.ERROR] == 4
     assert result.min_robustness is None and "could not be completed" in result.message()
