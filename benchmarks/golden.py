@@ -63,8 +63,8 @@ COMMANDS: list[list[str]] = [
 ]
 
 _TIMES = [
-    (re.compile(r'"(wall_time_s|wall_time|total_time_s|solve_time_s|elapsed_s|seconds|time_s|wall_s|cpu_s|duration_s)": [0-9.eE+-]+'),
-     r'"\1": T'),
+    (re.compile(r'"(wall_time_s|wall_time|total_time_s|solve_time_s|elapsed_s|seconds|time_s|wall_s|cpu_s'
+                r'|duration_s)": [0-9.eE+-]+'), r'"\1": T'),
     (re.compile(r'time="[0-9.]+"'), 'time="T"'),
     (re.compile(r"\b[0-9]+(\.[0-9]+)? ?(s|ms)\b"), "T s"),
     (re.compile(r"[0-9.]+ (sims?|simulations?)/s"), r"N \1/s"),
