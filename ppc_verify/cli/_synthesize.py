@@ -9,7 +9,8 @@ from typing import Any
 
 from .._atomic import write_text_atomic
 from .._errors import OutputError
-from ..design._certificate import OBJECTIVES
+from ..synthesis._objective import OBJECTIVE_REGISTRY
+from ..synthesis._objective import cli_help as objective_help
 from ._options import ReplacingAppend, terminal_of
 from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS, output_problem, stdout_is_unicode, write_stdout
 from ._report import add_max_file_bytes
@@ -34,11 +35,8 @@ def add_parser(commands: Any, common: list[Any]) -> None:
                        help="fix a gain to an exact value, e.g. --fix phi=1 (repeatable)")
     synth.add_argument("--bound", action=ReplacingAppend, default=[], metavar="NAME=LO:HI",
                        help="bound a gain, e.g. --bound h1=0.1:100 (repeatable; default 1e-3:1e3)")
-    synth.add_argument("--objective", choices=list(OBJECTIVES), default="balanced",
-                       help="balanced (default: largest margin with the free gains in [1/3, 3]), max-margin "
-                       "(within the bounds), min-phi (smallest phi with --margin), or repair (smallest change "
-                       "of the design's gains); when the validation simulation rejects the result, further "
-                       "candidates are tried and reported")
+    synth.add_argument("--objective", choices=list(OBJECTIVE_REGISTRY), default="balanced",
+                       help=objective_help())
     synth.add_argument("--funnel-rates", action="store_true",
                        help="also choose the rates of exponential-family performance functions so that "
                        "funnel compatibility (F1) holds; bound them with --bound rate_y=LO:HI, rate_z=LO:HI")

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
 from ..theorem._conditions import ConditionReport
 
@@ -13,6 +14,7 @@ __all__ = [
     "AssumptionA2",
     "AssumptionA3",
     "CheckReport",
+    "Failure",
     "CompatibilityReport",
     "CompatibilityWorst",
     "CounterexampleReport",
@@ -171,6 +173,17 @@ class ErrorReport(_Out):
     message: str
 
 
+@dataclass(frozen=True)
+class Failure:
+    """One failed item of a check: its short ``id`` (``C2``, ``A2``, ``alpha_bar.y``, ``rho_z``,
+    ``simulation``), the ``rule`` it breaks (a SARIF rule id: ``C2``, ``ALPHA``, ``SIM`` ...) and
+    its line of text (one entry of :attr:`CheckReport.failures`)."""
+
+    id: str
+    rule: str
+    text: str
+
+
 class CheckReport(_Out):
     """The verdict on one design file."""
 
@@ -187,6 +200,18 @@ class CheckReport(_Out):
     falsification: FalsificationReport | None = Field(default=None, description="with check --falsify SECONDS")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
+    _failure_records: tuple[Failure, ...] = PrivateAttr(default=())
+
+    @property
+    def failure_records(self) -> tuple[Failure, ...]:
+        """The failed items as records, computed once by ``check`` (empty on a report read back
+        from JSON: ``verdict._check.failure_records`` recomputes them then)."""
+        return self._failure_records
+
+    def record_failures(self, records: list[Failure]) -> None:
+        """Set the failed items: the records and the ``failures`` lines they carry."""
+        self._failure_records = tuple(records)
+        self.failures = [f.text for f in records]
 
     @property
     def passed(self) -> bool:

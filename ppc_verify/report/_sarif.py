@@ -17,7 +17,7 @@ from typing import Any
 from urllib.parse import quote
 
 from ..design._jsonload import MAX_FILE_BYTES
-from ..theorem._conditions import CONDITION_TEXT
+from ..theorem._theorem1 import THEOREM_1
 from ._check_report import CheckReport
 from ._reporters import Reporter, interrupted_message
 
@@ -26,20 +26,8 @@ __all__ = ["RULES", "SarifReporter", "rule_of", "sarif_log"]
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
 SARIF_VERSION = "2.1.0"
 
-_CONDITION_HELP = {
-    "C0": "Every gain Theorem 1 uses must be strictly positive. Give the gain a positive value.",
-    "C1": "Increase h1 or h4, or bring h3 and h2 closer together.",
-    "C2": "Increase h3 - h2, reduce h5, or choose a slower performance function rho_y (smaller alpha_y).",
-    "C3": "Increase h4 or phi, reduce h6, or choose a slower performance function rho_z (smaller alpha_z).",
-    "C4": "Reduce a2 or a4, or increase h6 or phi (the report names the exact threshold).",
-    "C5": "Make h5 larger than h4.",
-}
-
 RULES: dict[str, tuple[str, str, str]] = {
-    **{
-        cid: (f"Theorem 1 condition {cid}", f"{cid}: {text}", _CONDITION_HELP[cid])
-        for cid, text in CONDITION_TEXT.items()
-    },
+    **{c.id: (f"{THEOREM_1.name} condition {c.id}", f"{c.id}: {c.text}", c.help) for c in THEOREM_1},
     "A2": (
         "Assumption 2 (joint connectivity)",
         "A2: the switching signal has a positive dwell time and the union of the graphs over every "
@@ -152,15 +140,15 @@ def _result(report: CheckReport, rule_id: str, message: str, key: str, index: di
 
 def _items(report: CheckReport) -> list[tuple[str, str, str]]:
     """``(rule, message, top-level key)`` for each result of one report."""
-    from ..verdict._check import failure_items
+    from ..verdict._check import failure_records
 
     if report.verdict == "error":
         return [("INPUT", f"{e.path}: {e.message}" if e.path else e.message, e.path.split(".")[0].split("[")[0])
                 for e in report.errors] or [("INPUT", "; ".join(report.failures) or "invalid input", "")]
     out = []
-    for item_id, line in failure_items(report):
-        rule = rule_of(item_id)
-        out.append((rule, line, "gains" if rule in CONDITION_TEXT else _KEY_OF_RULE.get(rule, "")))
+    for failure in failure_records(report):
+        rule = failure.rule
+        out.append((rule, failure.text, "gains" if rule in THEOREM_1 else _KEY_OF_RULE.get(rule, "")))
     return out
 
 

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING
 
 from ..design._gain_names import GAIN_NAMES
 from ..design._numbers import format_exact
-from ..theorem._conditions import CONDITION_TEXT, evaluate_conditions
+from ..theorem._conditions import evaluate_conditions
+from ..theorem._theorem1 import THEOREM_1
 from ._posynomials import CONDITIONS, DIRECT_GAINS
 from ._posynomials import sides as exact_sides
 from ._program import elastic_problem, gp_data
@@ -25,12 +26,6 @@ if TYPE_CHECKING:
     from ..theorem._conditions import Bound
 
 __all__ = ["active_bounds", "alpha_conflicts", "exact_conflicts", "explain", "proof_alpha"]
-
-
-_LEFT_SIDE = {
-    "C1": "(h3 - h2)^2/(4 h1 h4)", "C2": "2 alpha_y h5/(h3 - h2)", "C3": "alpha_z h6/(h4 phi)",
-    "C4": "a2 (h3 - h2)/(2 h6) + a4/phi", "C5": "h4/h5",
-}
 
 
 def _join(items: list[str]) -> str:
@@ -89,7 +84,7 @@ def exact_conflicts(s: Setup, bars: dict[str, Bound]) -> list[str]:
         names = _named(cid, s)
         if not r.holds:
             why = f"slack {r.slack}" if r.slack is not None else (r.message or "")
-            conflicts.append(f"{cid} cannot hold: {_fixed_phrase(names)} ({CONDITION_TEXT[cid]}; {why})")
+            conflicts.append(f"{cid} cannot hold: {_fixed_phrase(names)} ({THEOREM_1[cid].text}; {why})")
         elif cid in sides and s.margin > 1 and 1 / sides[cid] < s.margin:
             conflicts.append(
                 f"{cid} holds but only with margin {float(1 / sides[cid]):.6g} < {float(s.margin):.6g}: "
@@ -100,7 +95,7 @@ def exact_conflicts(s: Setup, bars: dict[str, Bound]) -> list[str]:
 
 def alpha_conflicts(bars: dict[str, Bound]) -> list[str]:
     out = []
-    for which, cid in (("y", "C2"), ("z", "C3")):
+    for which, cid in sorted((c.alpha, c.id) for c in THEOREM_1 if c.alpha is not None):
         bar = bars[which]
         if bar.problem is not None or bar.upper_bound is None:
             reason = bar.problem or "no certified bound on alpha"
@@ -124,7 +119,7 @@ def explain(run: Run, m: Fraction) -> tuple[list[str], dict[str, float]]:
     conflicts = []
     for cid, factor in needed.items():
         conflicts.append(
-            f"{cid} cannot hold under the fixed gains and bounds (its left side {_LEFT_SIDE[cid]} "
+            f"{cid} cannot hold under the fixed gains and bounds (its left side {THEOREM_1[cid].left_side} "
             f"must be {target} but stays {factor:.4g} times too large){_involved(cid, s, result.values)}"
         )
     values = {n: Fraction(v) for n, v in result.values.items()}
@@ -136,7 +131,7 @@ def explain(run: Run, m: Fraction) -> tuple[list[str], dict[str, float]]:
     if not needed:
         for cid in binding:
             conflicts.append(
-                f"{cid} can at best hold with equality (its left side {_LEFT_SIDE[cid]} must be {target} "
+                f"{cid} can at best hold with equality (its left side {THEOREM_1[cid].left_side} must be {target} "
                 f"but is at least {target[2:].strip()}){_involved(cid, s, result.values)}"
             )
     run.default_limited = any(_at_default_bound(cid, s, result.values) for cid in (*needed, *binding))

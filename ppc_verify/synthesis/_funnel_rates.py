@@ -319,6 +319,7 @@ def _rate_box(
 
 def _gain_setup(design: Design, fixed: Mapping[str, Any] | None, bounds: Mapping[str, Any] | None,
                 box: tuple[Fraction, Fraction] | None) -> Any:
+    from ._objective import OBJECTIVE_REGISTRY
     from ._options import normalise_bounds, normalise_fixed
     from ._setup import setup
     from ._synthesis import BALANCED_BOX
@@ -326,7 +327,7 @@ def _gain_setup(design: Design, fixed: Mapping[str, Any] | None, bounds: Mapping
     # ᾱ is a GP variable here; the placeholders (tiny and positive) only keep C2, C3 in the GP and
     # the floor of h3 - h2 (2 ᾱ_y h5_lo) below every feasible value
     tiny = Fraction(1, 10**6)
-    return setup(design, normalise_fixed(fixed), normalise_bounds(bounds), "max-margin", None,
+    return setup(design, normalise_fixed(fixed), normalise_bounds(bounds), OBJECTIVE_REGISTRY["max-margin"], None,
                  tiny, tiny, box or BALANCED_BOX)
 
 

@@ -13,16 +13,16 @@ from typing import TYPE_CHECKING
 
 from ._explain import active_bounds, explain, proof_alpha
 from ._posynomials import prove_infeasible
-from ._program import gp_data, max_margin_problem, min_phi_problem, moving_anchor, repair_data, repair_problem
+from ._program import gp_data, max_margin_problem, moving_anchor, repair_data, repair_problem
 from ._result import Certificate
-from ._rounding import VerifiedGains, certify, largest_ratio, objective_of, witness
+from ._rounding import VerifiedGains, certify, objective_of, witness
 from ._setup import Setup
 from ._solver import Run, Solve
 
 if TYPE_CHECKING:
     from ..theorem._conditions import Bound
 
-__all__ = ["Finish", "run_max_margin", "run_target"]
+__all__ = ["Finish", "run_max_margin", "run_target", "solve_repair"]
 
 
 _HEADROOMS = (Fraction(1, 1000), Fraction(1, 100))
@@ -150,13 +150,8 @@ def run_target(run: Run, bars: dict[str, Bound], finish: Finish) -> Certificate:
             continue
         for text in active_bounds(result.values, s):
             run.note(f"at the optimum, {text}")
-        if s.objective == "min-phi" and "phi" in result.values:
-            if result.values["phi"] <= float(s.box["phi"][0]) * (1 + 1e-5):
-                run.note("phi sits on its lower bound: Theorem 1 holds for every phi > 0, so min-phi is "
-                         "limited only by the bounds")
-            else:
-                run.note("Theorem 1 holds for every phi > 0: the smallest phi is set by the bounds of the "
-                         "other gains listed above")
+        for text in s.objective.solved_notes(s, result.values):
+            run.note(text)
         if result.status != "optimal":
             run.note(f"solver status {result.status}: the point was verified exactly, but may not be optimal")
         if headroom:
@@ -165,7 +160,7 @@ def run_target(run: Run, bars: dict[str, Bound], finish: Finish) -> Certificate:
         if cand.margin < m:
             run.note(f"after rounding the margin is {float(cand.margin):.9g}, just below the requested "
                      f"{float(m):.6g}; every condition holds exactly")
-        label = "phi" if s.objective == "min-phi" else "largest ratio change"
+        label = s.objective.value_label
         value = float(objective_of(s, cand))
         summary = f"{label} {value:.6g}, margin {float(cand.margin):.6g}"
         return finish("certified", cand, "solver", summary, status=result.status, solver_value=result.value)
@@ -191,15 +186,16 @@ def _near_optimum(s: Setup, result: Solve) -> Callable[[dict[str, Fraction]], bo
     if result.value is None:
         return None
     limit = Fraction(result.value) * Fraction(1001, 1000)
-    if s.objective == "min-phi":
-        return lambda gains: gains["phi"] <= limit
-    return lambda gains: largest_ratio(s, gains) <= limit
+    return s.objective.near_optimum(s, limit)
 
 
 def _solve_target(run: Run, m: Fraction) -> Solve:
+    return run.setup.objective.solve_target(run, m)
+
+
+def solve_repair(run: Run, m: Fraction) -> Solve:
+    """repair's program at margin ``m``, its weight re-centred (see :func:`~._program.repair_problem`)."""
     s = run.setup
-    if s.objective == "min-phi":
-        return run.solve("min-phi", min_phi_problem(s), {**gp_data(s), "m": float(m)})
     forced = Fraction(1)
     if s.h23.mode in ("h2", "h3"):
         anchor = "h2" if s.h23.mode == "h2" else "h3"

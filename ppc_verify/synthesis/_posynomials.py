@@ -21,14 +21,20 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from ..design._numbers import format_exact, parse_decimal
+from ..theorem._conditions import HOLDS, fold
+from ..theorem._theorem1 import THEOREM_1
 
-__all__ = ["CONDITIONS", "DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "posynomials", "prove_infeasible", "sides"]
+__all__ = [
+    "CONDITIONS", "DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "constants", "posynomials", "prove_infeasible",
+    "sides",
+]
 
 VARIABLES = ("h1", "d", "h4", "h5", "h6", "a2", "a4", "phi")
 """The variables of the geometric program (``d = h3 − h2``)."""
 DIRECT_GAINS = tuple(n for n in VARIABLES if n != "d")
 """The gains that are variables of the geometric program themselves (all but ``h2``, ``h3``)."""
-CONDITIONS = ("C1", "C2", "C3", "C4", "C5")
+CONDITIONS = tuple(c.id for c in THEOREM_1.posynomial)
+"""The conditions written as posynomials (C1–C5; C0 is the positivity of the variables)."""
 
 
 @dataclass(frozen=True)
@@ -51,44 +57,31 @@ class Monomial:
 Posynomials = dict[str, list[Monomial]]
 
 
-def _term(coef: Fraction, const: Mapping[str, Fraction], **exps: int) -> Monomial:
-    """A monomial with the constants substituted (``const``: variables held fixed)."""
-    kept = []
-    for name, e in exps.items():
-        if name in const:
-            coef *= const[name] ** e
-        elif e:
-            kept.append((name, e))
-    return Monomial(coef, tuple(kept))
-
-
 def posynomials(const: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> Posynomials | None:
-    """The left sides ``P_k`` (conditions that hold identically are left out).
+    """The left sides ``P_k`` of Theorem 1's conditions (those that hold identically are left out),
+    derived from their definitions (``theorem/_theorem1``).
 
     ``const`` holds the fixed variables; a fixed ``d`` may be ``<= 0`` (then C1 and C4 use
-    ``|d|``, and C2 needs ``ᾱ_y < 0``). None: C2 cannot hold (``d <= 0`` fixed, ``ᾱ_y >= 0``).
+    ``|d|``, and C2 needs ``ᾱ_y < 0``). None: a condition cannot hold (say C2 with ``d <= 0``
+    fixed and ``ᾱ_y >= 0``).
     """
-    c = dict(const)
+    values = constants(const, ay, az)
     out: Posynomials = {}
-    d = c.get("d")
-    if d is not None and d <= 0:
-        if ay >= 0:
+    for cond in THEOREM_1.posynomial:
+        terms = cond.posynomial(values)
+        if terms is None:
             return None
-        c["d"] = -d
-        if d < 0:
-            out["C2"] = [_term(-d / (2 * -ay), c, h5=-1)]
-    elif ay > 0:
-        out["C2"] = [_term(2 * ay, c, h5=1, d=-1)]
-    if c.get("d") != 0:
-        out["C1"] = [_term(Fraction(1, 4), c, d=2, h1=-1, h4=-1)]
-    if az > 0:
-        out["C3"] = [_term(az, c, h6=1, h4=-1, phi=-1)]
-    c4 = [_term(Fraction(1), c, a4=1, phi=-1)]
-    if c.get("d") != 0:
-        c4.insert(0, _term(Fraction(1, 2), c, a2=1, d=1, h6=-1))
-    out["C4"] = c4
-    out["C5"] = [_term(Fraction(1), c, h4=1, h5=-1)]
-    return {k: out[k] for k in CONDITIONS if k in out}
+        if terms is not HOLDS:
+            out[cond.id] = [Monomial(*fold(t, values)) for t in terms]
+    return out
+
+
+def constants(const: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> dict[str, Fraction]:
+    """The constant symbols of the conditions: the fixed variables (``d`` also as ``abs_d``) and ᾱ."""
+    values = {**const, "alpha_y": ay, "alpha_z": az}
+    if "d" in const:
+        values["abs_d"] = abs(const["d"])
+    return values
 
 
 def sides(point: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> dict[str, Fraction] | None:

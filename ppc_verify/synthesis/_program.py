@@ -12,7 +12,9 @@ from collections.abc import Callable, Mapping
 from fractions import Fraction
 from typing import Any
 
-from ._posynomials import CONDITIONS, DIRECT_GAINS, VARIABLES
+from ..theorem._conditions import HOLDS, Term
+from ..theorem._theorem1 import THEOREM_1
+from ._posynomials import DIRECT_GAINS, constants
 from ._setup import CONDITION_VARIABLES, Setup, all_fixed
 
 __all__ = [
@@ -55,28 +57,52 @@ def gp_data(s: Setup) -> dict[str, float]:
 def gp_sides(x: Mapping[str, Any], p: Mapping[str, Any], s: Setup) -> dict[str, Any]:
     """The left sides ``P_k`` as DGP expressions: free gains are Variables, numbers Parameters.
 
-    C1 and C4 use ``|d|`` (a fixed ``d <= 0`` is possible only with ᾱ_y < 0).
+    Derived from the conditions' definitions with the signs of the setup's constants (C1 and C4
+    use ``|d|``; a fixed ``d <= 0`` is possible only with ᾱ_y < 0).
     """
-    v: dict[str, Any] = {n: x[n] if n in x else p.get(f"c:{n}") for n in VARIABLES}
-    h1, h4, h5, h6, a2, a4, phi = (v[n] for n in DIRECT_GAINS)
+    values = constants(s.const, s.ay, s.az)
     out: dict[str, Any] = {}
-    if s.d_negative:
-        if "negd" in p:
-            out["C1"] = p["negd"] ** 2 / (4 * h1 * h4)
-            out["C2"] = p["negd"] / (2 * p["nay"] * h5)
-            out["C4"] = a2 * p["negd"] / (2 * h6) + a4 / phi
+    for cond in THEOREM_1.posynomial:
+        terms = cond.posynomial(values)
+        if terms is None or terms is HOLDS:
+            continue
+        total: Any = None
+        for t in terms:
+            expr = _dgp_term(t, x, p, values)
+            total = expr if total is None else total + expr
+        out[cond.id] = total
+    return out
+
+
+def _parameter(symbol: str, value: Fraction) -> str:
+    """The name of the Parameter that holds a constant symbol's magnitude (see :func:`gp_data`)."""
+    base = "d" if symbol == "abs_d" else symbol
+    if base in ALPHA_PARAMETERS:
+        return ALPHA_PARAMETERS[base][value < 0]
+    if base == "d" and value < 0:
+        return "negd"
+    return f"c:{base}"
+
+
+ALPHA_PARAMETERS = {"alpha_y": ("ay", "nay"), "alpha_z": ("az", "naz")}
+"""Parameter names of ᾱ_y and ᾱ_z (positive, and the magnitude of a negative one)."""
+
+
+def _dgp_term(t: Term, x: Mapping[str, Any], p: Mapping[str, Any], values: Mapping[str, Fraction]) -> Any:
+    """``num / den``: the coefficient's numerator and the positive powers over its denominator and
+    the negative ones, each factor a Variable (free) or a Parameter (constant)."""
+    num: Any = None if t.coef.numerator == 1 else t.coef.numerator
+    den: Any = None if t.coef.denominator == 1 else t.coef.denominator
+    for name, e in t.exps:
+        factor = p[_parameter(name, values[name])] if name in values else x["d" if name == "abs_d" else name]
+        power = factor if abs(e) == 1 else factor ** abs(e)
+        if e > 0:
+            num = power if num is None else num * power
         else:
-            out["C4"] = a4 / phi
-    else:
-        d = v["d"]
-        out["C1"] = d**2 / (4 * h1 * h4)
-        if "ay" in p:
-            out["C2"] = 2 * p["ay"] * h5 / d
-        out["C4"] = a2 * d / (2 * h6) + a4 / phi
-    if "az" in p:
-        out["C3"] = p["az"] * h6 / (h4 * phi)
-    out["C5"] = h4 / h5
-    return {k: out[k] for k in CONDITIONS if k in out}
+            den = power if den is None else den * power
+    if num is None:
+        num = 1
+    return num if den is None else num / den
 
 
 def box_constraints(x: Mapping[str, Any], p: Mapping[str, Any]) -> list[Any]:

@@ -151,7 +151,7 @@ def _centred(values: Mapping[str, float], s: Setup, bars: dict[str, Bound], floo
 
 def _snap_targets(s: Setup) -> dict[str, Fraction]:
     """Repair: the design's value of each GP variable (d from the design's h2, h3)."""
-    if s.objective != "repair":
+    if not s.objective.starts_from_design:
         return {}
     out = {n: s.start[n] for n in DIRECT_GAINS if n in s.start and s.start[n] > 0}
     moving = moving_anchor(s)
@@ -207,11 +207,8 @@ def already_passing(design: Design, s: Setup, bars: dict[str, Bound]) -> Verifie
 
 
 def objective_of(s: Setup, cand: VerifiedGains) -> Fraction:
-    if s.objective == "max-margin":
-        return cand.margin
-    if s.objective == "min-phi":
-        return cand.gains["phi"]
-    return largest_ratio(s, cand.gains)
+    """The value of the setup's objective at certified gains."""
+    return s.objective.value(s, cand)
 
 
 def largest_ratio(s: Setup, gains: Mapping[str, Fraction]) -> Fraction:

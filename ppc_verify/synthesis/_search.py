@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..design._certificate import AttemptRecord
 from ..design._numbers import format_exact
+from ._objective import objective as objective_named
 from ._result import Certificate
 from ._synthesis import BALANCED_BOX, synthesize
 
@@ -39,25 +40,19 @@ class Candidate:
 
     @property
     def key(self) -> tuple[str, tuple[Fraction, Fraction] | None, Fraction | None]:
-        box = self.box or BALANCED_BOX if self.objective == "balanced" else None
+        box = self.box or BALANCED_BOX if objective_named(self.objective).own_box else None
         return self.objective, box, self.margin
 
 
-def candidates(objective: str, box: tuple[Fraction, Fraction] | None, margin: Fraction | None) -> list[Candidate]:
+def candidates(name: str, box: tuple[Fraction, Fraction] | None, margin: Fraction | None) -> list[Candidate]:
     """The requested candidate first, then the ones tried when its validation fails.
 
     Tighter boxes trade margin for gains closer together (the closed loop is less stiff);
     wider ones and other objectives trade the other way; ``repair`` asks for more margin.
     """
-    first = Candidate(objective, box if objective == "balanced" else None, margin)
-    if objective == "repair":
-        larger = [Fraction(11, 10), Fraction(3, 2), Fraction(2)]
-        rest = [Candidate("repair", None, m) for m in larger if margin is None or m > margin]
-    else:
-        boxes = [BALANCED_BOX, (Fraction(1, 2), Fraction(2)), (Fraction(2, 3), Fraction(3, 2)),
-                 (Fraction(1, 10), Fraction(10))]
-        rest = [Candidate("balanced", b) for b in boxes]
-        rest += [Candidate("max-margin"), Candidate("min-phi")]
+    requested = objective_named(name)
+    first = Candidate(name, box if requested.own_box else None, margin)
+    rest = [Candidate(*fallback) for fallback in requested.fallbacks(margin)]
     out = [first]
     for cand in rest:
         if all(cand.key != c.key for c in out):

@@ -14,10 +14,12 @@ from fractions import Fraction
 from typing import Literal
 
 from .._errors import InputError
-from ..design._certificate import Objective
 from ..design._gain_names import REQUIRED_GAINS, UNCONDITIONED_GAINS
 from ..design._model import Design
 from ..design._numbers import format_exact, parse_decimal
+from ..theorem._theorem1 import THEOREM_1
+from ._objective import SynthesisObjective
+from ._objective import objective as objective_named
 from ._options import GP_RANGE, check_bound
 from ._posynomials import DIRECT_GAINS, VARIABLES
 
@@ -36,11 +38,8 @@ DEFAULT_A3 = Fraction(1, 2)
 """``a3`` enters no condition; it is written so that the design is complete."""
 
 
-# variables of each condition, in the order its text names them (messages)
-CONDITION_VARIABLES = {
-    "C1": ("h1", "h4", "d"), "C2": ("d", "h5"), "C3": ("h4", "phi", "h6"),
-    "C4": ("h6", "phi", "a2", "d", "a4"), "C5": ("h5", "h4"),
-}
+CONDITION_VARIABLES = {c.id: c.variables for c in THEOREM_1.posynomial}
+"""The GP variables of each condition, in the order its text names them (messages)."""
 
 
 @dataclass
@@ -78,7 +77,7 @@ class H23:
 class Setup:
     """One synthesis problem: the constant and free GP variables, their boxes, the margin to reach."""
 
-    objective: Objective
+    objective: SynthesisObjective     # what is solved (balanced solves max-margin)
     ay: Fraction                      # the ᾱ bounds used (certified ≥ the suprema)
     az: Fraction
     const: dict[str, Fraction]        # GP variables held constant (fixed), by name
@@ -142,20 +141,21 @@ def setup(
     design: Design,
     fixed: dict[str, Fraction],
     bounds: dict[str, tuple[Fraction | None, Fraction | None]],
-    objective: Objective,
+    objective: SynthesisObjective | str,
     margin: Fraction | None,
     ay: Fraction,
     az: Fraction,
     defaults: tuple[Fraction, Fraction] = DEFAULT_BOUNDS,
 ) -> Setup:
     """The setup of one synthesis (``defaults``: the bounds of free gains without bounds of their own)."""
+    objective = objective_named(objective)
     notes: list[str] = []
-    effective, start = _effective_gains(design.gains.given(), fixed, objective, notes)
+    effective, start = objective.effective_gains(design.gains.given(), fixed, notes)
     boxes, user_bounds = _boxes(bounds, defaults, effective, fixed, start)
     const = {n: effective[n] for n in DIRECT_GAINS if n in effective}
     free_box = {n: boxes[n] for n in DIRECT_GAINS if n not in const}
     h23 = _h2_h3(effective, start, boxes, objective, ay, const, free_box, notes)
-    default = DEFAULT_MARGIN if objective not in ("max-margin", "balanced") else Fraction(1)
+    default = DEFAULT_MARGIN if objective.needs_margin else Fraction(1)
     required = margin if margin is not None else default
     return Setup(
         objective=objective, ay=ay, az=az, const=const, box=free_box, h23=h23,
@@ -165,23 +165,6 @@ def setup(
                    if q is not None},
         margin_given=margin is not None, notes=notes,
     )
-
-
-def _effective_gains(
-    given: dict[str, Fraction], fixed: dict[str, Fraction], objective: Objective, notes: list[str]
-) -> tuple[dict[str, Fraction], dict[str, Fraction]]:
-    """The gains held fixed, and (repair) the design's gains the result is measured from."""
-    if objective == "repair":
-        return dict(fixed), {n: v for n, v in given.items() if n not in fixed}
-    effective = {**given, **fixed}
-    if objective == "min-phi":
-        if "phi" in fixed:
-            raise InputError("min-phi minimises phi: do not fix it", "fixed.phi")
-        if "phi" in given:
-            effective.pop("phi")
-            notes.append(f"the design's phi = {format_exact(given['phi'])} is ignored: "
-                         "min-phi chooses phi")
-    return effective, {}
 
 
 def _boxes(
@@ -217,7 +200,7 @@ def _h2_h3(
     effective: dict[str, Fraction],
     start: dict[str, Fraction],
     boxes: dict[str, tuple[Fraction, Fraction]],
-    objective: Objective,
+    objective: SynthesisObjective,
     ay: Fraction,
     const: dict[str, Fraction],
     free_box: dict[str, tuple[Fraction, Fraction]],
@@ -229,7 +212,7 @@ def _h2_h3(
     if h2 is not None and h3 is not None:
         const["d"] = h3 - h2
         return H23("fixed", h2, h3, b2, b3)
-    if h2 is None and h3 is None and objective == "repair":
+    if h2 is None and h3 is None and objective.starts_from_design:
         # repair changes only one of h2, h3 (only d = h3 - h2 matters): keep h2 when it is known
         if start.get("h2", 0) > 0:
             h2 = min(max(start["h2"], b2[0]), b2[1])

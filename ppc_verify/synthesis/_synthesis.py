@@ -23,12 +23,13 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
-from .._errors import InputError
-from ..design._certificate import OBJECTIVES, Objective, Outcome
+from ..design._certificate import Outcome
 from ..design._model import Design
 from ..design._numbers import format_exact
 from ._explain import alpha_conflicts, exact_conflicts
-from ._objectives import Finish, run_max_margin, run_target
+from ._objective import SynthesisObjective
+from ._objective import objective as objective_named
+from ._objectives import Finish
 from ._options import check_range, normalise_bounds, normalise_box, normalise_fixed, normalise_margin
 from ._result import Certificate
 from ._rounding import VerifiedGains, already_passing, exact_margin, gains_from, objective_of, verify
@@ -81,17 +82,14 @@ def synthesize(
         On malformed arguments (an unknown objective or gain name, a bound that is not a number).
     """
     started = time.perf_counter()
-    if objective not in OBJECTIVES:
-        raise InputError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
-                         "objective")
-    obj: Objective = objective
+    obj = objective_named(objective)
     m = normalise_margin(margin)
     user_fixed, user_bounds = normalise_fixed(fixed), normalise_bounds(bounds)
     bars: dict[str, Bound] = dict(alpha) if alpha is not None else _design_bars(design)
     used = {w: bars[w].upper_bound if bars[w].problem is None else None for w in ("y", "z")}
     req = _Request(
         design=design, fixed=user_fixed, bounds=user_bounds,
-        objective="max-margin" if obj == "balanced" else obj, margin=m,
+        objective=obj.runs_as, margin=m,
         ay=used["y"] if used["y"] is not None else Fraction(0),
         az=used["z"] if used["z"] is not None else Fraction(0),
         options=dict(solver_options or {}), bars=bars, used=used, problems=alpha_conflicts(bars),
@@ -100,7 +98,7 @@ def synthesize(
     check_range({"alpha_bar.y": req.ay, "alpha_bar.z": req.az, **{f"gains.{n}": v for n, v in req.fixed.items()},
                  **{f"bounds.{n}": e for n, (lo, hi) in req.bounds.items() for e in (lo, hi) if e is not None},
                  **{f"gains.{n}": v for n, v in design.gains.given().items()}})
-    return replace(_widening(req, _ladder(obj, normalise_box(box))), objective=obj)
+    return replace(_widening(req, _ladder(obj, normalise_box(box))), objective=obj.name)
 
 
 @dataclass(frozen=True)
@@ -110,7 +108,7 @@ class _Request:
     design: Design
     fixed: dict[str, Fraction]
     bounds: dict[str, tuple[Fraction | None, Fraction | None]]
-    objective: Objective              # balanced runs as max-margin (its box is the first default box)
+    objective: SynthesisObjective     # balanced runs as max-margin (its box is the first default box)
     margin: Fraction | None
     ay: Fraction                      # the ᾱ bounds used (certified ≥ the suprema; 0 when unknown)
     az: Fraction
@@ -147,9 +145,9 @@ _WIDER_BOUNDS = ((Fraction(1, 10**6), Fraction(10**6)), (Fraction(1, 10**9), Fra
 _BALANCED_LADDER = ((Fraction(1, 10), Fraction(10)), (Fraction(1, 100), Fraction(100)), DEFAULT_BOUNDS)
 
 
-def _ladder(obj: Objective, box: tuple[Fraction, Fraction] | None) -> list[tuple[Fraction, Fraction]]:
+def _ladder(obj: SynthesisObjective, box: tuple[Fraction, Fraction] | None) -> list[tuple[Fraction, Fraction]]:
     """The default boxes tried in turn while nothing satisfies the conditions inside them."""
-    if obj != "balanced":
+    if not obj.own_box:
         first = box or DEFAULT_BOUNDS
         return [first, *(b for b in _WIDER_BOUNDS if b[0] < first[0] and b[1] > first[1])]
     first = box or BALANCED_BOX
@@ -166,21 +164,19 @@ def _synthesize(req: _Request, defaults: tuple[Fraction, Fraction]) -> Certifica
         return finish("infeasible", None, "none", "Theorem 1 cannot be applied", req.problems)
     conflicts = exact_conflicts(s, req.bars)
     if conflicts:
-        if req.objective != "repair" and set(req.design.gains.given()) - set(req.fixed):
+        if not req.objective.starts_from_design and set(req.design.gains.given()) - set(req.fixed):
             s.notes.append("gains given in the design count as fixed: objective 'repair' changes them "
                            "(or remove them from the design)")
         return finish("infeasible", None, "none", "the fixed gains and bounds exclude every solution",
                       conflicts)
-    if req.objective == "repair":
+    if req.objective.starts_from_design:
         unchanged = already_passing(req.design, s, req.bars)
         if unchanged is not None:
             return finish("certified", unchanged, "unchanged", "the design already satisfies every condition",
                           status="not-solved")
     if not s.free:
         return _every_gain_fixed(s, req.bars, finish)
-    if req.objective == "max-margin":
-        return run_max_margin(run, req.bars, finish)
-    return run_target(run, req.bars, finish)
+    return req.objective.run(run, req.bars, finish)
 
 
 def _finisher(req: _Request, s: Setup, run: Run) -> Finish:
@@ -192,7 +188,7 @@ def _finisher(req: _Request, s: Setup, run: Run) -> Finish:
         if cand is not None:
             value = objective_of(s, cand)
         return Certificate(
-            outcome=outcome, objective=req.objective, gains=dict(cand.gains) if cand else {},
+            outcome=outcome, objective=req.objective.name, gains=dict(cand.gains) if cand else {},
             objective_value=value, margin=cand.margin if cand else None,
             solver=run.solver, status=status or (run.statuses[0] if run.statuses else "not-solved"),
             solve_time_s=run.seconds, total_time_s=time.perf_counter() - req.started,

@@ -20,11 +20,13 @@ from ..report._check_report import (
     CheckReport,
     CompatibilityReport,
     ErrorReport,
+    Failure,
     FalsificationReport,
     SimulationReport,
 )
 from ..theorem._assumption3 import assumption3_initial
-from ..theorem._conditions import evaluate_conditions
+from ..theorem._conditions import ConditionSet
+from ..theorem._theorem1 import THEOREM_1
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
 from ._options import CheckOptions
 
@@ -39,6 +41,7 @@ __all__ = [
     "demonstrated",
     "design_alpha_bars",
     "failure_items",
+    "failure_records",
     "failures_of",
     "missing_gains",
 ]
@@ -165,8 +168,11 @@ def check(
     return check_design(design, options, file=file)
 
 
-def check_design(design: Design, options: CheckOptions, *, file: str | None = None) -> CheckReport:
-    """:func:`check` with its settings in one object."""
+def check_design(
+    design: Design, options: CheckOptions, *, file: str | None = None, theorem: ConditionSet = THEOREM_1
+) -> CheckReport:
+    """:func:`check` with its settings in one object; ``theorem``: the conditions decided (each
+    one's report, and a failure for each that fails)."""
     simulate, budget_seconds, strict = options.simulate, options.budget_seconds, options.strict
     falsify_seconds = options.falsify_seconds
     missing = missing_gains(design)
@@ -190,7 +196,7 @@ def check_design(design: Design, options: CheckOptions, *, file: str | None = No
         for which in ("y", "z")
     }
     gains = design.gains.given()
-    conditions = evaluate_conditions(gains, bars["y"], bars["z"])
+    conditions = theorem.evaluate(gains, bars)
     a2 = joint_connectivity(design, signal)
     a2_report = AssumptionA2(
         holds=a2.holds,
@@ -216,7 +222,7 @@ def check_design(design: Design, options: CheckOptions, *, file: str | None = No
         falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
     )
     report.warnings = [] if strict else compatibility_warnings(report)
-    report.failures = failures_of(report)
+    report.record_failures(_failures(report))
     report.verdict = "fail" if report.failures else "pass"
     return report
 
@@ -320,38 +326,54 @@ def falsification_report(design: Design, seconds: float) -> FalsificationReport:
 def failure_items(report: CheckReport) -> list[tuple[str, str]]:
     """``(id, line)`` for each failed item of a report, in a fixed order; the ids are short
     (``C2``, ``A2``, ``A3``, ``alpha_bar.y``, ``rho_z``, ``simulation``)."""
-    items: list[tuple[str, str]] = []
+    return [(f.id, f.text) for f in failure_records(report)]
+
+
+def failure_records(report: CheckReport) -> tuple[Failure, ...]:
+    """The report's failed items: those ``check`` recorded, else (a report read back from JSON,
+    an error report) computed from its results."""
+    if report.failure_records or not report.failures:
+        return report.failure_records
+    return tuple(_failures(report))
+
+
+def _failures(report: CheckReport) -> list[Failure]:
+    """Each failed item of a report as a :class:`Failure`, in a fixed order (computed once, by
+    :func:`check_design`)."""
+    items: list[Failure] = []
     for which, bar in (report.alpha_bar or {}).items():
         if bar.problem:
-            items.append((f"rho_{which}", f"rho_{which}: {bar.problem}"))
+            items.append(Failure(f"rho_{which}", "ALPHA", f"rho_{which}: {bar.problem}"))
         if bar.claim_ok is False:
-            items.append((f"alpha_bar.{which}", _claim_failure(which, bar)))
+            items.append(Failure(f"alpha_bar.{which}", "ALPHA", _claim_failure(which, bar)))
     for c in report.conditions:
         if not c.holds:
             detail = f"slack {c.slack}" if c.slack is not None else (c.message or "")
-            items.append((c.id, f"{c.id} fails: {c.text} ({detail})"))
+            items.append(Failure(c.id, c.id, f"{c.id} fails: {c.text} ({detail})"))
     if report.assumptions is not None:
         if not report.assumptions.A2.holds:
-            items.append(("A2", f"A2 fails: {report.assumptions.A2.reason}"))
+            items.append(Failure("A2", "A2", f"A2 fails: {report.assumptions.A2.reason}"))
         if report.assumptions.A3_initial.holds is False:
-            items.append(("A3", f"A3 fails: {report.assumptions.A3_initial.reason}"))
+            items.append(Failure("A3", "A3", f"A3 fails: {report.assumptions.A3_initial.reason}"))
     if demonstrated(report):
-        items.append(("F1", _counterexample_line(report)))
+        items.append(Failure("F1", "F1", _counterexample_line(report)))
     elif report.strict:
-        items += [("F1", line) for line in compatibility_warnings(report)]
+        items += [Failure("F1", "F1", line) for line in compatibility_warnings(report)]
     sim = report.simulation
     if sim.status not in ("ok", "skipped"):
-        items.append(("simulation", f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
+        items.append(Failure("simulation", "SIM",
+                             f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
     found = report.falsification
     if found is not None and found.status == "counterexample":
-        items.append(("falsify", f"falsify: counterexample: edge {found.edge} leaves its {found.which} funnel "
-                      f"at t = {found.t_event:.6g} from initial_state {found.initial_state}"))
+        items.append(Failure("falsify", "falsify", f"falsify: counterexample: edge {found.edge} leaves its "
+                             f"{found.which} funnel at t = {found.t_event:.6g} from initial_state "
+                             f"{found.initial_state}"))
     return items
 
 
 def failures_of(report: CheckReport) -> list[str]:
     """One line for each failed item of a report, in a fixed order."""
-    return [line for _, line in failure_items(report)]
+    return [f.text for f in failure_records(report)]
 
 
 def error_report(file: str | None, error: InputError, name: str = "") -> CheckReport:
