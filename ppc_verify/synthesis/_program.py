@@ -74,12 +74,13 @@ def gp_sides(x: Mapping[str, Any], p: Mapping[str, Any], s: Setup) -> dict[str, 
     return out
 
 
-def _parameter(symbol: str, value: Fraction) -> str:
-    """The name of the Parameter that holds a constant symbol's magnitude (see :func:`gp_data`)."""
+def _parameter(symbol: str, values: Mapping[str, Fraction]) -> str:
+    """The name of the Parameter that holds a constant symbol's magnitude (see :func:`gp_data`):
+    ``c:NAME`` for a fixed gain, ``negd`` for ``-d`` or ``|d|`` when ``d < 0``, ``ay``/``nay``, ``az``."""
     base = "d" if symbol == "abs_d" else symbol
     if base in ALPHA_PARAMETERS:
-        return ALPHA_PARAMETERS[base][value < 0]
-    if base == "d" and value < 0:
+        return ALPHA_PARAMETERS[base][values[base] < 0]
+    if base == "d" and values["d"] < 0:
         return "negd"
     return f"c:{base}"
 
@@ -94,7 +95,7 @@ def _dgp_term(t: Term, x: Mapping[str, Any], p: Mapping[str, Any], values: Mappi
     num: Any = None if t.coef.numerator == 1 else t.coef.numerator
     den: Any = None if t.coef.denominator == 1 else t.coef.denominator
     for name, e in t.exps:
-        factor = p[_parameter(name, values[name])] if name in values else x["d" if name == "abs_d" else name]
+        factor = p[_parameter(name, values)] if name in values else x["d" if name == "abs_d" else name]
         power = factor if abs(e) == 1 else factor ** abs(e)
         if e > 0:
             num = power if num is None else num * power
