@@ -135,6 +135,7 @@ def test_failure_records_are_computed_once_and_survive_pickling_and_json() -> No
     assert pickle.loads(pickle.dumps(report)).failure_records == records
     again = CheckReport.model_validate(json.loads(report.model_dump_json()))
     assert again.failure_records == () and failure_records(again) == records
+    assert again == report                 # the records are derived, not part of the report's value
     assert failures_of(again) == report.failures
     assert "_failure_records" not in report.model_dump(mode="json")
 

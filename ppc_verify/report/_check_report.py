@@ -208,6 +208,13 @@ class CheckReport(_Out):
         from JSON: ``verdict._check.failure_records`` recomputes them then)."""
         return self._failure_records
 
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field is: the failure records are derived from the fields (a report
+        read back from JSON equals the one written)."""
+        if not isinstance(other, CheckReport):
+            return NotImplemented
+        return type(self) is type(other) and self.__dict__ == other.__dict__
+
     def record_failures(self, records: list[Failure]) -> None:
         """Set the failed items: the records and the ``failures`` lines they carry."""
         self._failure_records = tuple(records)
