@@ -12,7 +12,7 @@ from typing import Any, get_args
 
 import pytest
 
-from ppc_verify.bounds._alpha import AlphaBar
+from ppc_verify.bounds import AlphaBar
 from ppc_verify.design._certificate import OBJECTIVES, Objective
 from ppc_verify.design._model import load_design
 from ppc_verify.report._check_report import CheckReport
