@@ -11,6 +11,7 @@ from fractions import Fraction
 from typing import TYPE_CHECKING
 
 from ..design._numbers import format_exact
+from ..synthesis._objective import objective
 
 if TYPE_CHECKING:
     from ..design._certificate import AttemptRecord
@@ -53,8 +54,8 @@ def render_certificate(cert: Certificate, *, ascii_only: bool = False) -> str:
         assert cert.margin is not None and cert.objective_value is not None
         lines.append(f"  margin {float(cert.margin):.6g} (exact {format_exact(cert.margin)}): every "
                      "condition's left side times the margin stays <= 1")
-        if cert.objective not in ("max-margin", "balanced"):
-            label = "phi" if cert.objective == "min-phi" else "largest ratio change"
+        label = objective(cert.objective).value_label
+        if label is not None:  # the objective reports a value of its own beside the margin
             value = cert.objective_value
             lines.append(f"  {label}: {float(value):.6g} (exact {format_exact(value)})")
         lines.append("  gains:")
