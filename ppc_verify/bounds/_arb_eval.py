@@ -17,6 +17,7 @@ from fractions import Fraction
 import sympy
 from flint import arb, ctx, fmpq
 
+from ..expressions._dispatch import NodeDispatch
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
 from ._flint_exact import fraction_to_arb, working_precision
 
@@ -214,47 +215,63 @@ def _compile(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
 
 
 def _compile_node(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
+    return _ARB_NODES.handler(type(e))(e, t)
+
+
+def _compile_symbol(e: sympy.Symbol, t: sympy.Symbol) -> ArbFn:
     if e == t:
         return lambda x: x
-    if e.is_Atom:
-        if isinstance(e, sympy.Symbol):
-            raise UnsupportedExpression(f"unknown symbol {e}")
-        v = _number_arb(e)
-        return _const(v)
-    if isinstance(e, sympy.Add):
-        parts = [_compile(a, t) for a in e.args]
+    raise UnsupportedExpression(f"unknown symbol {e}")
 
-        def add(x: arb) -> arb:
-            s = parts[0](x)
-            for p in parts[1:]:
-                s = s + p(x)
-            return finite_ball(s)
 
-        return add
-    if isinstance(e, sympy.Mul):
-        parts = [_compile(a, t) for a in e.args]
+def _compile_atom(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
+    v = _number_arb(e)
+    return _const(v)
 
-        def mul(x: arb) -> arb:
-            s = parts[0](x)
-            for p in parts[1:]:
-                s = s * p(x)
-            return finite_ball(s)
 
-        return mul
-    if isinstance(e, sympy.Pow):
-        return _compile_pow(e, t)
-    if isinstance(e, sympy.Piecewise):
-        return _compile_piecewise(e, t)
-    if isinstance(e, sympy.LambertW):
-        arg = _compile(e.args[0], t)
-        branch = int(e.args[1]) if len(e.args) > 1 else 0
-        if branch not in (0, -1):
-            raise UnsupportedExpression(f"unsupported LambertW branch in {e}")
-        return lambda x: finite_ball(arg(x).lambertw(branch=branch))
-    fn = _ARB_UNARY.get(type(e))
-    if fn is not None and len(e.args) == 1:
-        arg = _compile(e.args[0], t)
-        return lambda x: fn(arg(x))
+def _compile_add(e: sympy.Add, t: sympy.Symbol) -> ArbFn:
+    parts = [_compile(a, t) for a in e.args]
+
+    def add(x: arb) -> arb:
+        s = parts[0](x)
+        for p in parts[1:]:
+            s = s + p(x)
+        return finite_ball(s)
+
+    return add
+
+
+def _compile_mul(e: sympy.Mul, t: sympy.Symbol) -> ArbFn:
+    parts = [_compile(a, t) for a in e.args]
+
+    def mul(x: arb) -> arb:
+        s = parts[0](x)
+        for p in parts[1:]:
+            s = s * p(x)
+        return finite_ball(s)
+
+    return mul
+
+
+def _compile_lambertw(e: sympy.LambertW, t: sympy.Symbol) -> ArbFn:
+    arg = _compile(e.args[0], t)
+    branch = int(e.args[1]) if len(e.args) > 1 else 0
+    if branch not in (0, -1):
+        raise UnsupportedExpression(f"unsupported LambertW branch in {e}")
+    return lambda x: finite_ball(arg(x).lambertw(branch=branch))
+
+
+def _compile_unary(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
+    if len(e.args) != 1:
+        _compile_other(e, t)
+    fn = _ARB_UNARY[type(e)]
+    arg = _compile(e.args[0], t)
+    return lambda x: fn(arg(x))
+
+
+def _compile_other(e: sympy.Expr, t: sympy.Symbol) -> ArbFn:
+    if e.is_Atom:  # an atom outside sympy.Atom (e.g. a boolean): refused as a constant
+        return _compile_atom(e, t)
     raise UnsupportedExpression(f"unsupported function or node {type(e).__name__}: {e}")
 
 
@@ -306,6 +323,21 @@ def _compile_piecewise(e: sympy.Piecewise, t: sympy.Symbol) -> ArbFn:
         return result
 
     return piecewise
+
+
+_ARB_NODES: NodeDispatch[Callable[[sympy.Expr, sympy.Symbol], ArbFn]] = NodeDispatch(
+    "ArbFunction", _compile_other
+)
+"""The node compilers of `ArbFunction`: the evaluator node set of ``_expression_nodes``
+(`TREE_NODES`, Abs) and LambertW; every other node is `UnsupportedExpression`."""
+_ARB_NODES.on(sympy.Symbol)(_compile_symbol)
+_ARB_NODES.on(sympy.Atom)(_compile_atom)
+_ARB_NODES.on(sympy.Add)(_compile_add)
+_ARB_NODES.on(sympy.Mul)(_compile_mul)
+_ARB_NODES.on(sympy.Pow)(_compile_pow)
+_ARB_NODES.on(sympy.Piecewise)(_compile_piecewise)
+_ARB_NODES.on(sympy.LambertW)(_compile_lambertw)
+_ARB_NODES.on(*_ARB_UNARY)(_compile_unary)
 
 
 def sign_of_constant(

@@ -17,7 +17,11 @@ from __future__ import annotations
 import ast
 import re
 import warnings
+from collections.abc import Callable
 from fractions import Fraction
+from typing import NoReturn
+
+from ..expressions._dispatch import NodeDispatch
 
 __all__ = ["ExpPoly", "read_exp_poly", "read_rational", "recognized_exponential", "value_at_zero"]
 
@@ -92,22 +96,27 @@ class _Reader:
         return _clean({(0, Fraction(0)): Fraction(segment)})
 
     def read(self, node: ast.expr) -> ExpPoly:
-        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        result: ExpPoly = _READ.handler(type(node))(self, node)
+        return result
+
+    def constant(self, node: ast.Constant) -> ExpPoly:
+        if isinstance(node.value, int | float):
             return self.number(node)
-        if isinstance(node, ast.Name) and node.id == "t":
+        raise _NotClosed
+
+    def name(self, node: ast.Name) -> ExpPoly:
+        if node.id == "t":
             return {(1, Fraction(0)): Fraction(1)}
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        raise _NotClosed
+
+    def unary(self, node: ast.UnaryOp) -> ExpPoly:
+        if isinstance(node.op, ast.USub | ast.UAdd):
             v = self.read(node.operand)
             return v if isinstance(node.op, ast.UAdd) else _add({}, v, -1)
-        if isinstance(node, ast.BinOp):
-            return self.binop(node)
-        if (
-            isinstance(node, ast.Call)
-            and isinstance(node.func, ast.Name)
-            and node.func.id == "exp"
-            and len(node.args) == 1
-            and not node.keywords
-        ):
+        raise _NotClosed
+
+    def call(self, node: ast.Call) -> ExpPoly:
+        if isinstance(node.func, ast.Name) and node.func.id == "exp" and len(node.args) == 1 and not node.keywords:
             arg = self.read(node.args[0])
             # exp(λ t) only: exp of a non-zero constant is irrational
             if set(arg) - {(1, Fraction(0))}:
@@ -246,18 +255,28 @@ def _checked(r: Ratio) -> Ratio:
 
 class _RationalReader(_Reader):
     def ratio(self, node: ast.expr) -> Ratio:
-        one = [Fraction(1)]
-        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        result: Ratio = _RATIO.handler(type(node))(self, node)
+        return result
+
+    def rconstant(self, node: ast.Constant) -> Ratio:
+        if isinstance(node.value, int | float):
             c = self.number(node).get((0, Fraction(0)), Fraction(0))
-            return _trim([c]), one
-        if isinstance(node, ast.Name) and node.id == "t":
-            return [Fraction(0), Fraction(1)], one
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+            return _trim([c]), [Fraction(1)]
+        raise _NotClosed
+
+    def rname(self, node: ast.Name) -> Ratio:
+        if node.id == "t":
+            return [Fraction(0), Fraction(1)], [Fraction(1)]
+        raise _NotClosed
+
+    def runary(self, node: ast.UnaryOp) -> Ratio:
+        if isinstance(node.op, ast.USub | ast.UAdd):
             n, d = self.ratio(node.operand)
             return (n if isinstance(node.op, ast.UAdd) else [-c for c in n]), d
-        if isinstance(node, ast.BinOp):
-            return _checked(self.rbinop(node))
         raise _NotClosed
+
+    def rbinop_checked(self, node: ast.BinOp) -> Ratio:
+        return _checked(self.rbinop(node))
 
     def rbinop(self, node: ast.BinOp) -> Ratio:
         (n1, d1), (n2, d2) = self.ratio(node.left), self.ratio(node.right)
@@ -282,6 +301,32 @@ class _RationalReader(_Reader):
 
 
 MAX_POWER = 64  # the full parser's max_int_power
+
+
+def _not_closed(reader: _Reader, node: ast.expr) -> NoReturn:
+    """The default of both readers: the node is outside the fast subset."""
+    raise _NotClosed
+
+
+_READ: NodeDispatch[Callable[..., ExpPoly]] = NodeDispatch("read_exp_poly", _not_closed)
+_READ.on(ast.Constant)(_Reader.constant)
+_READ.on(ast.Name)(_Reader.name)
+_READ.on(ast.UnaryOp)(_Reader.unary)
+_READ.on(ast.BinOp)(_Reader.binop)
+_READ.on(ast.Call)(_Reader.call)
+# The syntax node types are those of expressions/_grammar.SYNTAX_NODES (not imported: that module
+# loads sympy, which this pass avoids); tests/test_walkers.py checks the tables against it.
+_PIECEWISE_SYNTAX = (ast.Tuple, ast.Compare)
+_READ.decline(_PIECEWISE_SYNTAX, "Piecewise is outside the fast subset: the full parser")
+
+_RATIO: NodeDispatch[Callable[..., Ratio]] = NodeDispatch("read_rational", _not_closed)
+_RATIO.on(ast.Constant)(_RationalReader.rconstant)
+_RATIO.on(ast.Name)(_RationalReader.rname)
+_RATIO.on(ast.UnaryOp)(_RationalReader.runary)
+_RATIO.on(ast.BinOp)(_RationalReader.rbinop_checked)
+_RATIO.decline(
+    (ast.Call, *_PIECEWISE_SYNTAX), "a function of t is not a rational function: the full parser"
+)
 
 
 def read_rational(text: str) -> Ratio | None:

@@ -17,6 +17,7 @@ from fractions import Fraction
 import sympy
 from flint import arb, ctx
 
+from ..expressions._dispatch import NodeDispatch
 from ._arb_eval import arb_atan, arb_log, arb_real_power, const_arb, finite_ball, interval_ball
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
 from ._flint_exact import arb_to_fraction, fraction_to_arb
@@ -295,35 +296,57 @@ def eval_ext(
 
 
 def _ext(e: sympy.Expr, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
-    if isinstance(e, sympy.Rational):
-        return ExtInterval.point(Fraction(int(e.p), int(e.q)))
-    if not e.has(t):
-        return ExtInterval.from_arb(const_arb(e))
-    if e == t:
-        return tr
-    if isinstance(e, sympy.Add):
-        acc = _ext(e.args[0], tr, t)
-        for a in e.args[1:]:
-            acc = acc + _ext(a, tr, t)
-        return acc
-    if isinstance(e, sympy.Mul):
-        acc = _ext(e.args[0], tr, t)
-        for a in e.args[1:]:
-            acc = acc * _ext(a, tr, t)
-        return acc
-    if isinstance(e, sympy.Pow):
-        base_e, exp_e = e.args
-        base = _ext(base_e, tr, t)
-        if isinstance(exp_e, sympy.Integer):
-            return base.ipow(int(exp_e))
-        if not exp_e.has(t):
-            return _ext_cpow(base, const_arb(exp_e), rational_of(exp_e))
-        return _ext_exp(_ext(exp_e, tr, t) * _ext_log(base))
-    if isinstance(e, sympy.Piecewise):
-        return _ext_piecewise(e, tr, t)
-    fn = _EXT_UNARY.get(type(e))
-    if fn is not None and len(e.args) == 1:
-        return fn(_ext(e.args[0], tr, t))
+    if e.is_Atom or e.has(t):
+        return _EXT_NODES.handler(type(e))(e, tr, t)
+    return ExtInterval.from_arb(const_arb(e))
+
+
+def _ext_rational(e: sympy.Rational, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    return ExtInterval.point(Fraction(int(e.p), int(e.q)))
+
+
+def _ext_constant(e: sympy.Expr, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    """A node without t: the ball of `const_arb` (which refuses what it does not know)."""
+    return ExtInterval.from_arb(const_arb(e))
+
+
+def _ext_symbol(e: sympy.Symbol, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    return tr if e == t else _ext_constant(e, tr, t)
+
+
+def _ext_add(e: sympy.Add, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    acc = _ext(e.args[0], tr, t)
+    for a in e.args[1:]:
+        acc = acc + _ext(a, tr, t)
+    return acc
+
+
+def _ext_mul(e: sympy.Mul, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    acc = _ext(e.args[0], tr, t)
+    for a in e.args[1:]:
+        acc = acc * _ext(a, tr, t)
+    return acc
+
+
+def _ext_pow(e: sympy.Pow, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    base_e, exp_e = e.args
+    base = _ext(base_e, tr, t)
+    if isinstance(exp_e, sympy.Integer):
+        return base.ipow(int(exp_e))
+    if not exp_e.has(t):
+        return _ext_cpow(base, const_arb(exp_e), rational_of(exp_e))
+    return _ext_exp(_ext(exp_e, tr, t) * _ext_log(base))
+
+
+def _ext_unary(e: sympy.Expr, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    if len(e.args) != 1:
+        _ext_unsupported(e, tr, t)
+    return _EXT_UNARY[type(e)](_ext(e.args[0], tr, t))
+
+
+def _ext_unsupported(e: sympy.Expr, tr: ExtInterval, t: sympy.Symbol) -> ExtInterval:
+    if e.is_Atom:  # an atom outside sympy.Atom (e.g. a boolean): refused as a constant
+        return _ext_constant(e, tr, t)
     raise UnsupportedExpression(f"unsupported function or node {type(e).__name__}: {e}")
 
 
@@ -342,4 +365,19 @@ def _ext_piecewise(e: sympy.Piecewise, tr: ExtInterval, t: sympy.Symbol) -> ExtI
         raise Undefined("no Piecewise branch applies")
     return result
 
+
+_EXT_NODES: NodeDispatch[Callable[[sympy.Expr, ExtInterval, sympy.Symbol], ExtInterval]] = NodeDispatch(
+    "eval_ext", _ext_unsupported
+)
+"""The node handlers of `eval_ext` (the evaluator node set of ``_expression_nodes``); a node
+without t is a constant, enclosed by `const_arb`, whatever its type."""
+_EXT_NODES.on(sympy.Rational)(_ext_rational)
+_EXT_NODES.on(sympy.Symbol)(_ext_symbol)
+_EXT_NODES.on(sympy.Atom)(_ext_constant)
+_EXT_NODES.on(sympy.Add)(_ext_add)
+_EXT_NODES.on(sympy.Mul)(_ext_mul)
+_EXT_NODES.on(sympy.Pow)(_ext_pow)
+_EXT_NODES.on(sympy.Piecewise)(_ext_piecewise)
+_EXT_NODES.on(*_EXT_UNARY)(_ext_unary)
+_EXT_NODES.decline((sympy.LambertW,), "no half-infinite enclosure of LambertW of t (a constant one is enclosed)")
 

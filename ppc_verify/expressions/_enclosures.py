@@ -10,12 +10,14 @@ constants not provably positive. A refusal is a :class:`Refusal`, which the call
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import sympy
 from mpmath.ctx_iv import MPIntervalContext
 from mpmath.ctx_mp import MPContext
 
+from ._dispatch import NodeDispatch
 from ._grammar import T
 from ._limits import ExpressionLimits
 
@@ -98,75 +100,82 @@ class ConstantBounds:
         return result
 
     def _scan(self, e: sympy.Basic) -> Any:
-        S = sympy.S
+        return _SCAN.handler(type(e))(self, e)
+
+    def _refuse_special(self, e: sympy.Basic) -> Any:
+        raise Refusal(_SPECIAL[type(e)])
+
+    def _symbol(self, e: sympy.Symbol) -> Any:
         if e == T:  # equal, not identical: sympy may rebuild the symbol after a cache clear
             return None
-        if e is S.ComplexInfinity:
-            raise Refusal("division by zero")
-        if e is S.NaN:
-            raise Refusal("undefined value (nan)")
-        if e is S.Infinity or e is S.NegativeInfinity:
-            raise Refusal("infinite value")
-        if e is S.ImaginaryUnit:
-            raise Refusal("complex value (e.g. sqrt or log of a negative number)")
-        if isinstance(e, sympy.Symbol):
-            raise Refusal(f"unexpected symbol '{e}'")
-        if isinstance(e, sympy.Rational):
-            bits = rational_bits(e)
-            if bits > self.limits.max_constant_bits:
-                raise Refusal(f"an exact constant needs {bits} bits "
-                              f"(at most {self.limits.max_constant_bits})")
-            return self.bounded(_IV.mpf(int(e.p)) / int(e.q), e)
-        if e is S.Pi:
-            return _IV.pi
-        if e is S.Exp1:
-            return _IV.e
-        if isinstance(e, sympy.logic.boolalg.BooleanAtom):
+        raise Refusal(f"unexpected symbol '{e}'")
+
+    def _rational(self, e: sympy.Rational) -> Any:
+        bits = rational_bits(e)
+        if bits > self.limits.max_constant_bits:
+            raise Refusal(f"an exact constant needs {bits} bits "
+                          f"(at most {self.limits.max_constant_bits})")
+        return self.bounded(_IV.mpf(int(e.p)) / int(e.q), e)
+
+    def _pi(self, e: sympy.Basic) -> Any:
+        return _IV.pi
+
+    def _e(self, e: sympy.Basic) -> Any:
+        return _IV.e
+
+    def _boolean(self, e: sympy.Basic) -> Any:
+        return None
+
+    def _condition(self, e: sympy.Basic) -> Any:
+        for arg in e.args:
+            self.scan(arg)
+        return None
+
+    def _add_mul(self, e: sympy.Basic) -> Any:
+        parts = [self.scan(arg) for arg in e.args]
+        if any(part is None for part in parts):
             return None
-        if isinstance(e, (sympy.core.relational.Relational, sympy.Piecewise,
-                          sympy.functions.elementary.piecewise.ExprCondPair)):
-            for arg in e.args:
-                self.scan(arg)
+        acc = parts[0]
+        for part in parts[1:]:
+            acc = acc + part if e.is_Add else acc * part
+        return self.bounded(acc, e)
+
+    def _pow(self, e: sympy.Basic) -> Any:
+        base, exponent = e.args
+        if base.is_Number and base.is_negative and exponent.is_Rational \
+                and not exponent.is_Integer:
+            raise Refusal(f"complex value: '{short(e)}' is a fractional power of a "
+                          "negative number")
+        eb, ex = self.scan(base), self.scan(exponent)
+        if ex is None:
+            if eb is not None and not eb.a > 0:
+                raise Refusal(f"the base '{short(base)}' of a power with a non-constant "
+                              "exponent must be positive")
             return None
-        if e.is_Add or e.is_Mul:
-            parts = [self.scan(arg) for arg in e.args]
-            if any(part is None for part in parts):
-                return None
-            acc = parts[0]
-            for part in parts[1:]:
-                acc = acc + part if e.is_Add else acc * part
-            return self.bounded(acc, e)
-        if e.is_Pow:
-            base, exponent = e.args
-            if base.is_Number and base.is_negative and exponent.is_Rational \
-                    and not exponent.is_Integer:
-                raise Refusal(f"complex value: '{short(e)}' is a fractional power of a "
-                              "negative number")
-            eb, ex = self.scan(base), self.scan(exponent)
-            if ex is None:
-                if eb is not None and not eb.a > 0:
-                    raise Refusal(f"the base '{short(base)}' of a power with a non-constant "
-                                  "exponent must be positive")
-                return None
-            if eb is None:
-                return None
-            if exponent.is_Rational:
-                return self.bounded(self.interval_power(eb, int(exponent.p),
-                                                        int(exponent.q), base), e)
-            if not eb.a > 0:
-                raise Refusal(f"the base of '{short(e)}' must be positive")
-            logged = self.bounded(_IV.log(eb) * ex, e)
-            if logged.b > self.exp_limit:
-                raise Refusal(f"the constant '{short(e)}' is too large")
-            return self.bounded(_IV.exp(logged), e)
-        if isinstance(e, sympy.Function) and len(e.args) == 1:
-            name = type(e).__name__
-            inner = self.scan(e.args[0])
-            if name not in _INTERVAL_FUNCTIONS:
-                raise Refusal(f"unsupported subexpression '{short(e)}'")
-            if inner is None:
-                return None
-            return self.bounded(self.interval_function(name, inner, e.args[0]), e)
+        if eb is None:
+            return None
+        if exponent.is_Rational:
+            return self.bounded(self.interval_power(eb, int(exponent.p),
+                                                    int(exponent.q), base), e)
+        if not eb.a > 0:
+            raise Refusal(f"the base of '{short(e)}' must be positive")
+        logged = self.bounded(_IV.log(eb) * ex, e)
+        if logged.b > self.exp_limit:
+            raise Refusal(f"the constant '{short(e)}' is too large")
+        return self.bounded(_IV.exp(logged), e)
+
+    def _function(self, e: sympy.Basic) -> Any:
+        if len(e.args) != 1:
+            self._unsupported(e)
+        name = type(e).__name__
+        inner = self.scan(e.args[0])
+        if name not in _INTERVAL_FUNCTIONS:
+            raise Refusal(f"unsupported subexpression '{short(e)}'")
+        if inner is None:
+            return None
+        return self.bounded(self.interval_function(name, inner, e.args[0]), e)
+
+    def _unsupported(self, e: sympy.Basic) -> Any:
         raise Refusal(f"unsupported subexpression '{short(e)}'")
 
     def bounded(self, enc: Any, expr: sympy.Basic | None) -> Any:
@@ -242,6 +251,30 @@ _INTERVAL_FUNCTIONS = frozenset(
     {"exp", "log", "sin", "cos", "tan", "cot", "sec", "csc", "sinh", "cosh", "tanh", "atan",
      "Abs"}
 )
+
+
+_SPECIAL: dict[type, str] = {
+    type(sympy.S.ComplexInfinity): "division by zero",
+    type(sympy.S.NaN): "undefined value (nan)",
+    type(sympy.S.Infinity): "infinite value",
+    type(sympy.S.NegativeInfinity): "infinite value",
+    type(sympy.S.ImaginaryUnit): "complex value (e.g. sqrt or log of a negative number)",
+}
+
+_SCAN: NodeDispatch[Callable[..., Any]] = NodeDispatch("ConstantBounds", ConstantBounds._unsupported)
+"""The node handlers of `ConstantBounds.scan`: `TREE_NODES`, `CONDITION_NODES` and the special
+values sympy may produce (each refused with its own message)."""
+_SCAN.on(*_SPECIAL)(ConstantBounds._refuse_special)
+_SCAN.on(sympy.Symbol)(ConstantBounds._symbol)
+_SCAN.on(sympy.Rational)(ConstantBounds._rational)
+_SCAN.on(type(sympy.pi))(ConstantBounds._pi)
+_SCAN.on(type(sympy.E))(ConstantBounds._e)
+_SCAN.on(sympy.logic.boolalg.BooleanAtom)(ConstantBounds._boolean)
+_SCAN.on(sympy.core.relational.Relational, sympy.Piecewise,
+         sympy.functions.elementary.piecewise.ExprCondPair)(ConstantBounds._condition)
+_SCAN.on(sympy.Add, sympy.Mul)(ConstantBounds._add_mul)
+_SCAN.on(sympy.Pow)(ConstantBounds._pow)
+_SCAN.on(sympy.Function)(ConstantBounds._function)
 
 
 def _tanh_point(v: Any) -> Any:

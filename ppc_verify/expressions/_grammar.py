@@ -16,13 +16,17 @@ __all__ = [
     "ALLOWED_CONSTANTS",
     "ALLOWED_FUNCTIONS",
     "ALLOWED_LIST",
+    "CONDITION_NODES",
     "CONSTRUCT_NAMES",
     "FUNCTION_ORDER",
     "MULTIPLICATIVE",
     "OPERATOR_TOKENS",
+    "PIECEWISE_SYNTAX",
     "SYMPY_FUNCTIONS",
+    "SYNTAX_NODES",
     "TIME_NAME",
     "T",
+    "TREE_NODES",
     "suggest",
 ]
 
@@ -51,6 +55,36 @@ SYMPY_FUNCTIONS: dict[str, Any] = {
     "tanh": sympy.tanh,
     "atan": sympy.atan,
 }
+
+# ----------------------------------------------------------------- node types, for the walkers
+
+SYNTAX_NODES: tuple[type[ast.expr], ...] = (ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp, ast.Call)
+"""The syntax-tree node types an expression is built from (everything else is refused)."""
+
+PIECEWISE_SYNTAX: tuple[type[ast.expr], ...] = (ast.Tuple, ast.Compare)
+"""Allowed only as ``Piecewise`` arguments: the pairs and their conditions ``t < c``."""
+
+TREE_NODES: tuple[type[sympy.Basic], ...] = (
+    sympy.Rational,
+    type(sympy.pi),
+    type(sympy.E),
+    sympy.Symbol,
+    sympy.Add,
+    sympy.Mul,
+    sympy.Pow,
+    sympy.Piecewise,
+    *SYMPY_FUNCTIONS.values(),
+)
+"""The sympy node types of a parsed expression: exact numbers, pi, E, t, + * ** (sqrt and /
+are powers), the functions, Piecewise (whose conditions are `CONDITION_NODES`)."""
+
+CONDITION_NODES: tuple[type[sympy.Basic], ...] = (
+    sympy.functions.elementary.piecewise.ExprCondPair,
+    sympy.StrictLessThan,
+    sympy.LessThan,
+    type(sympy.true),
+)
+"""The sympy node types inside a Piecewise: its pairs and conditions ``t < c``, ``t <= c``, True."""
 
 _SUGGESTIONS = {
     "e": "E",

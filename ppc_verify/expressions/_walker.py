@@ -12,11 +12,13 @@ from __future__ import annotations
 import ast
 import math
 import re
+from collections.abc import Callable
 from typing import NoReturn
 
 import sympy
 
 from ._construction import Construction
+from ._dispatch import NodeDispatch
 from ._enclosures import ConstantBounds
 from ._grammar import (
     ADDITIVE,
@@ -26,6 +28,7 @@ from ._grammar import (
     FUNCTION_ORDER,
     MULTIPLICATIVE,
     OPERATOR_TOKENS,
+    PIECEWISE_SYNTAX,
     TIME_NAME,
     T,
     suggest,
@@ -63,16 +66,11 @@ class TreeWalker:
     def build(self, node: ast.expr, depth: int, in_piecewise: bool) -> sympy.Expr:
         """The sympy expression of ``node``, or an ExpressionError naming what is not allowed."""
         self.count(node, depth)
-        if isinstance(node, ast.Constant):
-            return self.constant(node)
-        if isinstance(node, ast.Name):
-            return self.name(node)
-        if isinstance(node, ast.BinOp):
-            return self.binop(node, depth, in_piecewise)
-        if isinstance(node, ast.UnaryOp):
-            return self.unary(node, depth, in_piecewise)
-        if isinstance(node, ast.Call):
-            return self.call(node, depth, in_piecewise)
+        result: sympy.Expr = _SYNTAX.handler(type(node))(self, node, depth, in_piecewise)
+        return result
+
+    def refuse(self, node: ast.expr, depth: int, in_piecewise: bool) -> NoReturn:
+        """The default of the dispatch: refuse a construct outside `SYNTAX_NODES`."""
         self.refuse_construct(node)
 
     def refuse_construct(self, node: ast.AST) -> NoReturn:
@@ -89,7 +87,7 @@ class TreeWalker:
         hint = "; use Piecewise((expr, t < c), (expr, True))" if isinstance(node, ast.IfExp) else ""
         self.source.fail(f"{what} is not allowed{self.source.at(node)}{hint}")
 
-    def constant(self, node: ast.Constant) -> sympy.Expr:
+    def constant(self, node: ast.Constant, depth: int = 0, in_piecewise: bool = False) -> sympy.Expr:
         value = node.value
         if isinstance(value, bool):
             self.source.fail(f"boolean '{value}' is not allowed{self.source.at(node)}; "
@@ -138,7 +136,7 @@ class TreeWalker:
             value = sympy.Rational(mantissa, 10**-exponent)
         return self.construct.checked(value, node)
 
-    def name(self, node: ast.Name) -> sympy.Expr:
+    def name(self, node: ast.Name, depth: int = 0, in_piecewise: bool = False) -> sympy.Expr:
         ident = node.id
         if ident == TIME_NAME:
             return T
@@ -225,3 +223,15 @@ class TreeWalker:
             return self.construct.power(arg, sympy.Rational(1, 2), node, where)
         return self.construct.function(fname, arg, node, where)
 
+
+
+_SYNTAX: NodeDispatch[Callable[..., sympy.Expr]] = NodeDispatch("TreeWalker", TreeWalker.refuse)
+"""The node handlers of `TreeWalker.build`: one per type of `SYNTAX_NODES`."""
+_SYNTAX.on(ast.Constant)(TreeWalker.constant)
+_SYNTAX.on(ast.Name)(TreeWalker.name)
+_SYNTAX.on(ast.BinOp)(TreeWalker.binop)
+_SYNTAX.on(ast.UnaryOp)(TreeWalker.unary)
+_SYNTAX.on(ast.Call)(TreeWalker.call)
+_SYNTAX.decline(
+    (*CONSTRUCT_NAMES, *PIECEWISE_SYNTAX), "refused with its name and position (refuse_construct)"
+)
