@@ -265,3 +265,20 @@ def test_extreme_endpoints_are_rounded_outward_not_expanded() -> None:
     assert v < fraction_to_arb(r.hi)
     big = eval_ext(sympy.exp(t), 10**6, 10**6)
     assert big.hi == math.inf and isinstance(big.lo, Fraction) and big.lo > 2**4000
+
+
+def test_failure_messages_name_the_function_through_the_template() -> None:
+    """`extremum` renders the engine's outcomes with "the function" for rho (preparation) or
+    alpha (the numeric route); the other name and the values stay as they are."""
+    from ppc_verify.bounds import Outcome, extremum, failure
+
+    near = failure(Outcome.not_enclosable_near, t="3")
+    assert near.message.startswith("alpha could not be enclosed near t = 3 (is rho C^1")
+    assert near.render(alpha="the function") == (
+        "the function could not be enclosed near t = 3 (is rho C^1 there, with rho' and rho'' finite?)"
+    )
+    result = extremum(sympy.Abs(sympy.Symbol("t", real=True, nonnegative=True) - 1))
+    assert not result.valid and result.problem == (
+        "the function contains a non-smooth function (Abs, sign, min/max, ...; sqrt(x**2) becomes "
+        "Abs(x)): cannot prove that the function is C^1; write the pieces with Piecewise"
+    )

@@ -15,9 +15,14 @@ from fractions import Fraction
 import sympy
 
 from .._errors import PPCVerifyError
-from ..expressions._grammar import T
+from ..expressions._grammar import TREE_NODES, T
 
-__all__ = ["T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions", "rational_of"]
+__all__ = ["EVALUATOR_NODES", "T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions", "rational_of"]
+
+EVALUATOR_NODES: tuple[type[sympy.Basic], ...] = (*TREE_NODES, sympy.Abs)
+"""The node types both evaluators must handle: a parsed expression's (`TREE_NODES`) and Abs,
+which derivatives and simplification bring in."""
+
 
 def as_expr(value: object) -> sympy.Expr:
     """A sympy object as it is, or an exact number converted; never a string (untrusted text

@@ -184,7 +184,7 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
     except UnsupportedExpression as exc:
         return _failed(f"unsupported expression: {exc}")
     if problem is not None:
-        return _failed(problem.message.replace("rho", "the function"))
+        return _failed(problem.render(rho="the function"))
     if an.points:
         return _failed("isolated Piecewise points are not supported here")
     exact = _rational_sup(an)
@@ -198,7 +198,7 @@ def _sup(e: sympy.Expr, deadline: Deadline) -> Extremum:
     if isinstance(num, Failure):
         if num.outcome is Outcome.unbounded_above:
             return Extremum("sup", float("inf"), float("inf"), "tail: unbounded above", "inf")
-        return _failed(num.message.replace("alpha", "the function"))
+        return _failed(num.render(alpha="the function"))
     return Extremum("sup", num.lower, num.upper, num.how.render("f"), num.argmax)
 
 
