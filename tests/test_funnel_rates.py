@@ -181,3 +181,79 @@ def test_a_rejected_certificate_is_followed_by_the_next_candidate() -> None:
     assert result.validation is not None and result.validation["status"] == "ok"
     assert result.design is not None and result.design.certificate is not None
     assert [a.validation for a in result.design.certificate.attempts] == [a.validation for a in result.attempts]
+
+
+# --------------------------------------------------------------------------- issue 21: defects 9, 10, 11
+
+
+def _faster_design() -> Design:
+    # rho_z(0) = 10 lets g_y rise to 10/(1.01 * 4.9) = 2.0206: the new alpha_y = g_y 4.9/5 = 4949/2500
+    # (g_y = 101/50 after rounding down) is above the claimed 3/2, alpha_z = 0.5 * 9.9/10 rises too
+    data = json.loads(NO_GAINS.read_text())
+    data["performance"] = {"y": family(5, F(1, 10), 1), "z": family(10, F(1, 10), F(1, 2))}
+    data["alpha_bar"] = {"y": "3/2", "z": 1}
+    return design_from_data(data)
+
+
+def test_funnel_rates_replace_an_alpha_claim_below_the_new_supremum() -> None:
+    result = search(_faster_design(), funnel_rates=True, simulate=False)
+    assert result.rates is not None and result.rates.rates["performance.y"] == F(101, 50)
+    assert result.design is not None and result.design.alpha_bar is not None
+    # the claims are the new exact suprema g (rho0 - rho_inf)/rho0, by hand
+    assert result.design.alpha_bar.y == F(101, 50) * F(49, 50) == F(4949, 2500)
+    assert result.design.alpha_bar.z == result.rates.rates["performance.z"] * F(99, 100)
+    report = ppc_verify.check(result.design, simulate=False)
+    assert report.verdict == "pass", report.failures
+
+
+def test_funnel_rates_keep_a_design_without_claims_without_claims() -> None:
+    d = design_with(family(5, F(1, 10), 1), family(10, F(1, 10), F(1, 2)))
+    result = search(d, funnel_rates=True, simulate=False)
+    assert result.design is not None and result.design.alpha_bar is None
+
+
+@pytest.mark.parametrize(
+    ("make", "options"),
+    [
+        (lambda: load_design(NO_GAINS), {}),
+        (lambda: load_design(NO_GAINS), {"objective": "min-phi"}),
+        (lambda: load_design(EXAMPLES / "hou-cheng-2024.json"), {}),
+        (_faster_design, {}),
+        (_faster_design, {"objective": "max-margin"}),
+        (lambda: load_design(NO_GAINS), {"fixed": {"h2": 1, "h3": 6, "h5": F(8, 5)}}),
+    ],
+)
+def test_every_written_design_that_flies_passes_check(make: object, options: dict[str, object]) -> None:
+    # what `synthesize --funnel-rates -o` writes: when the result says it flies, `check` passes it
+    result = search(make(), funnel_rates=True, simulate=False, **options)  # type: ignore[operator, arg-type]
+    assert result.flies, result.certificate.message
+    assert result.design is not None
+    report = ppc_verify.check(result.design, simulate=False)
+    assert report.verdict == "pass", report.failures
+
+
+def test_the_rate_program_widens_the_gain_box_as_the_gain_program_does() -> None:
+    # h2 = 1, h3 = 6, h5 = 8/5 fixed: C1 needs 4 h1 h4 > 25 * 1.01 and C5 h4 < 8/5, so h1 > 3.9: nothing
+    # fits the balanced box [1/3, 3]; the gain program then tries [1/10, 10], and so must the rates
+    fixed = {"h2": 1, "h3": 6, "h5": F(8, 5)}
+    result = choose_rates(load_design(NO_GAINS), fixed=fixed)
+    assert result.outcome == "chosen", result.message
+    assert result.rates == {"performance.y": F(101, 100)}
+    assert any("[1/10, 10]" in n for n in result.notes)
+    assert result.design is not None
+    # and the synthesis that follows certifies gains for those rates (h1 beyond 3)
+    found = search(load_design(NO_GAINS), funnel_rates=True, simulate=False, fixed=fixed)
+    assert found.flies and found.certificate.gains["h1"] > 3
+
+
+def test_an_inapplicable_fallback_is_skipped_and_said() -> None:
+    # phi = 3/10 fixed: the balanced certificate fails its validation, and the fallback min-phi
+    # (which chooses phi) cannot apply: it is skipped, not an invalid input
+    result = search(load_design(NO_GAINS), fixed={"phi": F(3, 10)})
+    assert all(a.objective != "min-phi" for a in result.attempts)
+    assert any(n.startswith("candidate min-phi skipped") for n in result.certificate.notes)
+    assert result.skipped and "phi" in result.skipped[0]
+    assert any(n.startswith("candidate min-phi skipped") for n in result.to_json()["notes"])
+    # asked for itself, it is still refused
+    with pytest.raises(ppc_verify.InputError, match="min-phi minimises phi"):
+        search(load_design(NO_GAINS), fixed={"phi": F(3, 10)}, objective="min-phi")

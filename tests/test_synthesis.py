@@ -753,3 +753,45 @@ def test_balanced_widens_its_box_for_a_large_alpha(bare: Design) -> None:
     cert = synthesize(bare, fixed={"phi": 1}, alpha=big)
     assert_certified(cert, F(100), F(100))
     assert "within the default bounds [1/3, 3]" in cert.notes[0]
+
+
+# --------------------------------------------------------------------------- issue 21: defect 13
+
+
+def test_a_written_design_is_byte_identical_across_runs(tmp_path: Path) -> None:
+    # timing is not reproducible: it stays in the printed and JSON result, never in the file
+    from ppc_verify.cli._main import main
+
+    bare = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024-no-gains.json"
+    texts = []
+    for name in ("a.json", "b.json"):
+        out = tmp_path / name
+        assert main(["synthesize", "--no-simulate", "--funnel-rates", str(bare), "-o", str(out)]) == 0
+        texts.append(out.read_bytes())
+    assert texts[0] == texts[1]
+    block = json.loads(texts[0])["certificate"]
+    assert "solve_time_s" not in block and "total_time_s" not in block
+    assert load_design(tmp_path / "a.json").certificate is not None     # still a valid design file
+
+
+def test_an_old_certificate_block_with_solve_time_still_loads(example: Design) -> None:
+    data = json.loads(EXAMPLE.read_text())
+    block = {"objective": "max-margin", "objective_value": "5", "margin": 5, "margin_value": 5.0,
+             "solver": "CLARABEL", "status": "optimal", "alpha_bar": {"y": "147/100", "z": 0.784},
+             "conditions": {"C1": "35"}, "ppc_verify_version": "0.1.0"}
+    assert design_from_data({**data, "certificate": block}).certificate is not None
+    old = design_from_data({**data, "certificate": {**block, "solve_time_s": 0.01}})
+    assert old.certificate is not None and old.certificate.solve_time_s == 0.01
+
+
+def test_synthesize_and_synthesize_validated_say_how_they_differ_first() -> None:
+    import ppc_verify as pv
+
+    first = {name: (getattr(pv, name).__doc__ or "").strip().splitlines()[0]
+             for name in ("synthesize", "synthesize_validated")}
+    assert "synthesize_validated" in first["synthesize"] and "no simulation" in first["synthesize"]
+    assert "pv.synthesize" in first["synthesize_validated"] and "simulation" in first["synthesize_validated"]
+    api = (Path(__file__).resolve().parent.parent / "docs" / "api.md").read_text()
+    for name in ("synthesize", "synthesize_validated"):
+        heading = api.index(f"## `pv.{name}`") if f"## `pv.{name}`" in api else api.index(f"`pv.{name}(")
+        assert "simulation" in api[heading:heading + 600]
