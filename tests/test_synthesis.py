@@ -792,6 +792,8 @@ def test_synthesize_and_synthesize_validated_say_how_they_differ_first() -> None
     assert "synthesize_validated" in first["synthesize"] and "no simulation" in first["synthesize"]
     assert "pv.synthesize" in first["synthesize_validated"] and "simulation" in first["synthesize_validated"]
     api = (Path(__file__).resolve().parent.parent / "docs" / "api.md").read_text()
-    for name in ("synthesize", "synthesize_validated"):
-        heading = api.index(f"## `pv.{name}`") if f"## `pv.{name}`" in api else api.index(f"`pv.{name}(")
-        assert "simulation" in api[heading:heading + 600]
+    section = api.split("## `pv.synthesize`", 1)[1]
+    first = section.split("\n\n")[1]              # the paragraph under the heading
+    assert "pv.synthesize_validated" in first and "no simulation" in first
+    validated = section[section.index("`pv.synthesize_validated(design"):]
+    assert "is `pv.synthesize` plus the\nvalidation simulation" in validated.split("\n\n")[0]

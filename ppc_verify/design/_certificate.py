@@ -93,7 +93,10 @@ class CertificateRecord(_Record):
     method: Method = "solver"
     solver: Annotated[str, Field(max_length=100)]
     status: Annotated[str, Field(max_length=100)]
-    solve_time_s: Annotated[float, Field(ge=0), BeforeValidator(_float)]
+    solve_time_s: Annotated[float, Field(ge=0), BeforeValidator(_float)] | None = Field(
+        None, description="not written by synthesize -o (a written design is byte-reproducible: the "
+        "time is in the printed and JSON result); accepted in files written before"
+    )
     alpha_bar: AlphaUsed
     conditions: Annotated[
         dict[Annotated[str, Field(pattern=r"^C[0-5]$")], Text], Field(max_length=6)

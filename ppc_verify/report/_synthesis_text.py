@@ -97,6 +97,8 @@ def render_search(result: Synthesis) -> list[str]:
             status = a.validation or "not validated"
             lines.append(f"  {i}. {what}: {a.outcome}{margin}, validation {status}"
                          + ("" if a.validation in (None, "ok") else f" - {a.message[:200]}"))
+    for skipped in result.skipped:      # a fallback that cannot apply to the request (also a note)
+        lines.append(f"  {skipped}")
     if result.f1 == "fails":
         lines.append("F1 fails: " + ("the certificate proves C0-C5, not the funnel guarantee"
                                      if result.certificate.feasible else "gains cannot repair it")

@@ -258,20 +258,38 @@ def choose_rates(
         return RateResult("nothing-to-choose", "no exponential-family performance function with a positive "
                           "rate is used by an ever-active edge", notes=tuple(plan.notes))
     rate_box = _rate_box(rate_bounds)
-    s = _gain_setup(design, fixed, bounds, box)
     import cvxpy as cp
 
-    problem, handles = _build(cp, plan, s, rate_box)
-    try:
-        problem.solve(gp=True, solver=cp.CLARABEL)
-    except (cp.SolverError, cp.error.DGPError) as exc:     # an outcome, never a traceback
-        return RateResult("failed", f"the solver failed: {exc}", notes=tuple(plan.notes),
-                          seconds=time.perf_counter() - started)
-    values = {path: v.value for path, v in handles["g"].items()}
-    if problem.status not in ("optimal", "optimal_inaccurate") or any(v is None for v in values.values()):
+    from ._objective import OBJECTIVE_REGISTRY
+    from ._options import normalise_box
+    from ._synthesis import default_boxes
+
+    # the boxes the gain program tries in turn (balanced: [1/3, 3], then wider while nothing fits)
+    ladder = default_boxes(OBJECTIVE_REGISTRY["balanced"], normalise_box(box))
+    for gain_box in ladder:
+        s = _gain_setup(design, fixed, bounds, gain_box)
+        problem, handles = _build(cp, plan, s, rate_box)
+        try:
+            problem.solve(gp=True, solver=cp.CLARABEL)
+        except (cp.SolverError, cp.error.DGPError) as exc:     # an outcome, never a traceback
+            return RateResult("failed", f"the solver failed: {exc}", notes=tuple(plan.notes),
+                              seconds=time.perf_counter() - started)
+        values = {path: v.value for path, v in handles["g"].items()}
+        if problem.status in ("optimal", "optimal_inaccurate") and all(v is not None for v in values.values()):
+            break
+    else:
+        low, high = (format_exact(q) for q in ladder[-1])
         what = ("the solver found no rates within their bounds that satisfy the sufficient condition for F1 "
+                f"together with C1-C5 (status {problem.status}, also with the free gains in [{low}, {high}]; "
+                "not a proof that none exist)" if len(ladder) > 1 else
+                "the solver found no rates within their bounds that satisfy the sufficient condition for F1 "
                 f"together with C1-C5 (status {problem.status}; not a proof that none exist)")
         return RateResult("failed", what, notes=tuple(plan.notes), seconds=time.perf_counter() - started)
+    if gain_box != ladder[0]:
+        first = "[" + ", ".join(format_exact(q) for q in ladder[0]) + "]"
+        low, high = (format_exact(q) for q in gain_box)
+        plan.notes.append(f"no rates fit with the free gains in the default bounds {first}; the rates were "
+                          f"chosen with the free gains without bounds of their own allowed [{low}, {high}]")
     return _round(design, plan, {k: float(v) for k, v in values.items()}, rate_box,
                   float(handles["r"].value), started)
 
@@ -287,7 +305,7 @@ def _round(design: Design, plan: _Plan, values: dict[str, float], rate_box: dict
         proofs = [sufficient_f1(fy, fz, rates) for fy, fz in plan.groups]
         needed = [fy.spec.parameters() is not None for fy, _ in plan.groups]
         if all(p is not None for p, need in zip(proofs, needed, strict=True) if need):
-            new = with_rates(design, rates)
+            new = _with_valid_claims(design, with_rates(design, rates), plan.notes)
             return RateResult(
                 "chosen", f"slowest rate {float(min(rates.values())):.6g} (solver optimum {slowest:.6g})",
                 design=new, rates=rates, slowest=min(rates.values()), solver_value=slowest,
@@ -296,6 +314,31 @@ def _round(design: Design, plan: _Plan, values: dict[str, float], rate_box: dict
             )
     return RateResult("failed", "rounding the solver's rates never satisfied the sufficient condition exactly",
                       notes=tuple(plan.notes), seconds=time.perf_counter() - started)
+
+
+def _with_valid_claims(old: Design, new: Design, notes: list[str]) -> Design:
+    """``new`` (``old`` with new rates) with every ``alpha_bar`` claim the new rates exceed replaced.
+
+    A claim must be >= the supremum of ᾱ (``check`` fails it otherwise); one that still holds is
+    kept, one that does not becomes the new certified bound (the exact supremum for the family)."""
+    from ..verdict._check import design_alpha_bars
+
+    claims = old.alpha_bar
+    if claims is None or (claims.y is None and claims.z is None):
+        return new
+    bars = design_alpha_bars(new)
+    update: dict[str, Fraction] = {}
+    for which in ("y", "z"):
+        claimed: Fraction | None = getattr(claims, which)
+        bound = bars[which].upper_bound if bars[which].problem is None else None
+        if claimed is None or bound is None or bound <= claimed:
+            continue
+        update[which] = bound
+        notes.append(f"alpha_bar.{which}: the claim {format_exact(claimed)} does not cover the new rates "
+                     f"(alpha_{which} <= {format_exact(bound)}): replaced by {format_exact(bound)}")
+    if not update:
+        return new
+    return new.model_copy(update={"alpha_bar": claims.model_copy(update=update)})
 
 
 def _round_down(value: float, digits: int) -> Fraction:

@@ -52,6 +52,13 @@ class SynthesisObjective:
     def __repr__(self) -> str:
         return f"<objective {self.name}>"
 
+    def inapplicable(self, fixed: Mapping[str, Fraction]) -> str | None:
+        """Why this objective cannot be asked with these fixed gains (None: it can).
+
+        Asked for, such an objective is an invalid input; as a fallback candidate it is skipped
+        (docs/synthesis.md, 'When the validation fails')."""
+        return None
+
     def effective_gains(
         self, given: dict[str, Fraction], fixed: dict[str, Fraction], notes: list[str]
     ) -> tuple[dict[str, Fraction], dict[str, Fraction]]:
@@ -162,13 +169,17 @@ class MinPhi(_Target):
         self, given: dict[str, Fraction], fixed: dict[str, Fraction], notes: list[str]
     ) -> tuple[dict[str, Fraction], dict[str, Fraction]]:
         effective = {**given, **fixed}
-        if "phi" in fixed:
-            raise InputError("min-phi minimises phi: do not fix it", "fixed.phi")
+        reason = self.inapplicable(fixed)
+        if reason is not None:
+            raise InputError(reason, "fixed.phi")
         if "phi" in given:
             effective.pop("phi")
             notes.append(f"the design's phi = {format_exact(given['phi'])} is ignored: "
                          "min-phi chooses phi")
         return effective, {}
+
+    def inapplicable(self, fixed: Mapping[str, Fraction]) -> str | None:
+        return "min-phi minimises phi: do not fix it" if "phi" in fixed else None
 
     def value(self, s: Setup, cand: VerifiedGains) -> Fraction:
         return cand.gains["phi"]

@@ -109,7 +109,8 @@ class Certificate:
         """The ``certificate`` block written into the design file, built from :meth:`to_json`.
 
         The block keeps what a reader of the design needs (see docs/design-format.md): each
-        condition's slack, the names of the fixed gains, at most 50 notes."""
+        condition's slack, the names of the fixed gains, at most 50 notes; no timing, so that the
+        same synthesis writes the same bytes (``to_json`` and the printed result keep the times)."""
         from .._version import __version__
 
         if not self.feasible or self.margin is None or self.objective_value is None:
@@ -119,7 +120,6 @@ class Certificate:
         return CertificateRecord.model_validate({
             **{key: data[key] for key in _RECORDED},
             "method": "solver" if data["method"] == "none" else data["method"],
-            "solve_time_s": round(data["solve_time_s"], 6),
             "conditions": {c["id"]: c["slack"] or "" for c in data["conditions"]},
             "fixed": sorted(data["fixed"], key=GAIN_NAMES.index),
             "notes": data["notes"][:50],

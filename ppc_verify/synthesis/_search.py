@@ -71,6 +71,9 @@ class Synthesis:
     compatibility: CompatibilityReport | None
     rates: RateResult | None = None
     """``--funnel-rates``: the rates chosen (the design returned carries them), or why not."""
+    skipped: tuple[str, ...] = ()
+    """Fallback candidates that cannot apply to the request (min-phi with phi fixed), each with why;
+    also the last notes of the certificate (so in ``--format json`` and the written design)."""
 
     @property
     def f1(self) -> str | None:
@@ -133,7 +136,11 @@ def search(
     rate_bounds: Mapping[str, tuple[Fraction | None, Fraction | None]] | None = None,
     **options: Any,
 ) -> Synthesis:
-    """Synthesize, validate by simulation, and try the next candidate while the validation fails.
+    """``pv.synthesize``, then the validation simulation, trying the next candidate while it fails.
+
+    This is ``pv.synthesize_validated`` and what ``ppc-verify synthesize`` runs: it returns a
+    :class:`Synthesis` (the certificate, the design to write, every attempt, F1 and the funnel
+    rates), where ``pv.synthesize`` returns only the :class:`Certificate` of one candidate.
 
     Parameters
     ----------
@@ -157,6 +164,7 @@ def search(
         objectives answer other questions).
     """
     from ..design._numbers import parse_exact
+    from ._options import normalise_fixed
 
     m = None if margin is None else parse_exact(margin)
     if funnel_rates:
@@ -172,12 +180,17 @@ def search(
     chosen: tuple[Certificate, Design | None, dict[str, Any] | None] | None = None
     seen: list[dict[str, Fraction]] = []
     plan = candidates(objective, box, m) if simulate else [Candidate(objective, box, m)]
-    for cand in plan:
+    skipped: list[str] = []
+    for index, cand in enumerate(plan):
+        reason = objective_named(cand.objective).inapplicable(normalise_fixed(fixed)) if index else None
+        if reason is not None:            # a fallback that cannot apply is skipped (the request raises)
+            skipped.append(f"candidate {_described(cand)} skipped: {reason}")
+            continue
         cert = synthesize(design, fixed=fixed, bounds=bounds, objective=cand.objective, margin=cand.margin,
                           box=cand.box, **options)
         if not cert.feasible or cert.gains in seen:
             if chosen is None:                 # the requested candidate has no certificate
-                return _finish(cert, None, None, [_attempt(cand, cert, None)], compat)
+                return _finish(cert, None, None, [_attempt(cand, cert, None)], compat, skipped)
             attempts.append(_attempt(cand, cert, None))
             continue
         seen.append(dict(cert.gains))
@@ -186,9 +199,19 @@ def search(
         if chosen is None:
             chosen = (cert, out, validation)
         if validation is None or validation.get("status") == "ok":
-            return _finish(cert, out, validation, attempts, compat)
+            return _finish(cert, out, validation, attempts, compat, skipped)
     assert chosen is not None
-    return _finish(*chosen, attempts, compat)
+    return _finish(*chosen, attempts, compat, skipped)
+
+
+def _described(cand: Candidate) -> str:
+    """``min-phi``, ``balanced in [1/2, 2]``, ``repair with margin >= 3/2``."""
+    text = cand.objective
+    if cand.box is not None:
+        text += " in [" + ", ".join(format_exact(q) for q in cand.box) + "]"
+    if cand.margin is not None:
+        text += f" with margin >= {format_exact(cand.margin)}"
+    return text
 
 
 def _with_rates(result: Synthesis, rates: RateResult) -> Synthesis:
@@ -226,11 +249,11 @@ def _f1_note(compat: CompatibilityReport | None) -> str | None:
 
 
 def _finish(cert: Certificate, out: Design | None, validation: dict[str, Any] | None,
-            attempts: list[AttemptRecord], compat: CompatibilityReport | None) -> Synthesis:
+            attempts: list[AttemptRecord], compat: CompatibilityReport | None,
+            skipped: list[str] | None = None) -> Synthesis:
     note = _f1_note(compat)
-    if note is not None:
-        cert = replace(cert, notes=(note, *cert.notes))
-    result = Synthesis(cert, None, validation, tuple(attempts[:20]), compat)
+    cert = replace(cert, notes=(*([] if note is None else [note]), *cert.notes, *(skipped or [])))
+    result = Synthesis(cert, None, validation, tuple(attempts[:20]), compat, skipped=tuple(skipped or ()))
     if out is not None and out.certificate is not None:
         record = out.certificate.model_copy(update={
             "attempts": list(result.attempts) if len(attempts) > 1 else [],

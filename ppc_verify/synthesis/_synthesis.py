@@ -53,7 +53,12 @@ def synthesize(
     alpha: Mapping[str, Bound] | None = None,
     box: Any = None,
 ) -> Certificate:
-    """Gains satisfying Theorem 1 for ``design``, certified exactly (see docs/synthesis.md).
+    """Certified gains only, no simulation (``pv.synthesize_validated`` also validates by simulation).
+
+    Gains satisfying Theorem 1 for ``design``, certified exactly (see docs/synthesis.md); the
+    closed loop is not simulated and no other candidate is tried: for gains that also pass the
+    validation simulation ``check`` runs, and for ``--funnel-rates``, use
+    :func:`ppc_verify.synthesize_validated` (what ``ppc-verify synthesize`` calls).
 
     Parameters
     ----------
@@ -98,7 +103,7 @@ def synthesize(
     check_range({"alpha_bar.y": req.ay, "alpha_bar.z": req.az, **{f"gains.{n}": v for n, v in req.fixed.items()},
                  **{f"bounds.{n}": e for n, (lo, hi) in req.bounds.items() for e in (lo, hi) if e is not None},
                  **{f"gains.{n}": v for n, v in design.gains.given().items()}})
-    return replace(_widening(req, _ladder(obj, normalise_box(box))), objective=obj.name)
+    return replace(_widening(req, default_boxes(obj, normalise_box(box))), objective=obj.name)
 
 
 @dataclass(frozen=True)
@@ -145,7 +150,7 @@ _WIDER_BOUNDS = ((Fraction(1, 10**6), Fraction(10**6)), (Fraction(1, 10**9), Fra
 _BALANCED_LADDER = ((Fraction(1, 10), Fraction(10)), (Fraction(1, 100), Fraction(100)), DEFAULT_BOUNDS)
 
 
-def _ladder(obj: SynthesisObjective, box: tuple[Fraction, Fraction] | None) -> list[tuple[Fraction, Fraction]]:
+def default_boxes(obj: SynthesisObjective, box: tuple[Fraction, Fraction] | None) -> list[tuple[Fraction, Fraction]]:
     """The default boxes tried in turn while nothing satisfies the conditions inside them."""
     if not obj.own_box:
         first = box or DEFAULT_BOUNDS
