@@ -26,8 +26,9 @@ inputs:
     default: ppc-verify.sarif
   html:
     description: >-
-      Write the HTML report to this file (empty to skip; it simulates each design once more to
-      draw its funnels).
+      Write the HTML report of the same `check` run (same paths and args) to this file, ending in
+      .html or .htm (empty to skip): verdicts, conditions with slacks and fixes, assumptions; no
+      funnel plots (`ppc-verify report` draws them in a step of your own).
     default: ""
   upload-sarif:
     description: >-
@@ -63,6 +64,9 @@ outputs:
   sarif:
     description: The SARIF file written (empty if none).
     value: ${{ steps.check.outputs.sarif }}
+  html:
+    description: The HTML report written (empty if none).
+    value: ${{ steps.check.outputs.html }}
 
 runs:
   using: composite
@@ -87,12 +91,14 @@ runs:
         PPC_ARGS: ${{ inputs.args }}
         PPC_JUNIT: ${{ inputs.junit }}
         PPC_SARIF: ${{ inputs.sarif }}
+        PPC_HTML: ${{ inputs.html }}
       run: |
         read -r -d '' -a paths <<< "$PPC_PATHS" || true
         read -r -d '' -a extra <<< "$PPC_ARGS" || true
         writes=()
         if [ -n "$PPC_JUNIT" ]; then writes+=(--write "junit=$PPC_JUNIT"); fi
         if [ -n "$PPC_SARIF" ]; then writes+=(--write "sarif=$PPC_SARIF"); fi
+        if [ -n "$PPC_HTML" ]; then writes+=(--write "html=$PPC_HTML"); fi
         set +e
         "$PPC_PYTHON" -m ppc_verify check --format github "${writes[@]}" "${extra[@]}" "${paths[@]}"
         code=$?
@@ -101,18 +107,8 @@ runs:
           echo "exit-code=$code"
           echo "junit=$([ -f "$PPC_JUNIT" ] && echo "$PPC_JUNIT")"
           echo "sarif=$([ -f "$PPC_SARIF" ] && echo "$PPC_SARIF")"
+          echo "html=$([ -f "$PPC_HTML" ] && echo "$PPC_HTML")"
         } >> "$GITHUB_OUTPUT"
-
-    - name: HTML report
-      if: inputs.html != ''
-      shell: bash
-      env:
-        PPC_PYTHON: ${{ inputs.python }}
-        PPC_PATHS: ${{ inputs.paths }}
-        PPC_HTML: ${{ inputs.html }}
-      run: |
-        read -r -d '' -a paths <<< "$PPC_PATHS" || true
-        "$PPC_PYTHON" -m ppc_verify report -o "$PPC_HTML" "${paths[@]}" || [ $? -le 2 ]
 
     - name: Upload SARIF to code scanning
       if: inputs.upload-sarif == 'true' && inputs.sarif != ''

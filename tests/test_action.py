@@ -4,8 +4,8 @@ Each ``run`` step is executed the way the runner does (``bash --noprofile --norc
 ``${{ ... }}`` filled from the inputs, ``GITHUB_OUTPUT`` read back into step outputs, ``if:``
 evaluated); ``uses`` steps (code-scanning upload, artifact) cannot run outside GitHub, so their
 inputs are checked. ``python`` is a stand-in interpreter that records the ``pip install`` the
-install step asks for (installing for real needs the network) and runs everything else with
-this interpreter and this source tree.
+install step asks for (installing for real needs the network) and every other command line, and
+runs those with this interpreter and this source tree.
 """
 
 from __future__ import annotations
@@ -57,11 +57,13 @@ def substitute(text: str, context: dict[str, Any]) -> str:
 
 
 def fake_python(directory: Path, log: Path) -> Path:
-    """An interpreter that logs pip installs and runs ppc_verify from this source tree."""
+    """An interpreter that logs pip installs, and the other command lines it runs with
+    ppc_verify from this source tree (in ``log`` + ``.runs``)."""
     path = directory / "python"
     path.write_text(
         "#!/usr/bin/env bash\n"
         f'if [ "$1 $2" = "-m pip" ]; then printf "%s\\n" "$*" >> {log}; exit 0; fi\n'
+        f'printf "%s\\n" "$*" >> {log}.runs\n'
         f'PYTHONPATH={ROOT} exec {sys.executable} "$@"\n',
         encoding="utf-8",
     )
@@ -99,8 +101,10 @@ def run_action(repo: Path, given: dict[str, str], tmp_path: Path) -> dict[str, A
         ran.append({"name": step["name"], "code": done.returncode, "stdout": done.stdout, "stderr": done.stderr})
         if done.returncode != 0:
             break
+    runs = Path(f"{log}.runs")
     return {"inputs": inputs, "steps": ran, "outputs": context["steps"],
-            "pip": log.read_text(encoding="utf-8").splitlines() if log.exists() else []}
+            "pip": log.read_text(encoding="utf-8").splitlines() if log.exists() else [],
+            "runs": runs.read_text(encoding="utf-8").splitlines() if runs.exists() else []}
 
 
 @pytest.fixture
@@ -130,8 +134,11 @@ def test_failing_design_annotates_writes_reports_and_fails(repo: Path, tmp_path:
     run = run_action(repo, {"paths": "designs/", "args": "--no-simulate", "upload-sarif": "true",
                             "upload-artifact": "true", "html": "report.html"}, tmp_path)
     names = [s["name"] for s in run["steps"]]
-    assert names == ["Install ppc-verify", "Check the designs", "HTML report", "Upload SARIF to code scanning",
+    assert names == ["Install ppc-verify", "Check the designs", "Upload SARIF to code scanning",
                      "Attach the reports", "Gate on the verdict"]
+    # one check run writes every report, with the action's args (no second validation for the HTML)
+    assert run["runs"] == ["-m ppc_verify check --format github --write junit=ppc-verify-junit.xml "
+                           "--write sarif=ppc-verify.sarif --write html=report.html --no-simulate designs/"]
     # the yaml extra: a YAML design in a checked folder must be read, not refused for want of PyYAML
     assert run["pip"] == [f"-m pip install --disable-pip-version-check --quiet {ROOT}[yaml]"]
     check = run["steps"][1]
@@ -139,15 +146,18 @@ def test_failing_design_annotates_writes_reports_and_fails(repo: Path, tmp_path:
     annotations = [line for line in check["stdout"].splitlines() if line.startswith("::error")]
     assert annotations == [line for line in annotations if "file=designs/bad.ppc.json,title=ppc-verify C2" in line]
     assert len(annotations) == 1
-    assert run["outputs"]["check"] == {"exit-code": "1", "junit": "ppc-verify-junit.xml", "sarif": "ppc-verify.sarif"}
+    assert run["outputs"]["check"] == {"exit-code": "1", "junit": "ppc-verify-junit.xml", "sarif": "ppc-verify.sarif",
+                                       "html": "report.html"}
     suite = ET.parse(repo / "ppc-verify-junit.xml").getroot()
     assert (suite.get("tests"), suite.get("failures")) == ("2", "1")
     log = json.loads((repo / "ppc-verify.sarif").read_text(encoding="utf-8"))
     jsonschema.Draft4Validator(SARIF_SCHEMA).validate(log)
     assert [(r["ruleId"], r["locations"][0]["physicalLocation"]["artifactLocation"]["uri"])
             for r in log["runs"][0]["results"]] == [("C2", "designs/bad.ppc.json")]
-    assert "FAIL" in (repo / "report.html").read_text(encoding="utf-8")
-    upload, artifact = run["steps"][3], run["steps"][4]
+    page = (repo / "report.html").read_text(encoding="utf-8")
+    assert '<p id="summary">2 designs: 1 pass, 1 fail, 0 invalid</p>' in page
+    assert page.count('data-verdict="fail"') == 1 and page.count('data-verdict="pass"') == 1
+    upload, artifact = run["steps"][2], run["steps"][3]
     assert upload["uses"].startswith("github/codeql-action/upload-sarif@")
     assert upload["with"] == {"sarif_file": "ppc-verify.sarif", "category": "ppc-verify"}
     assert artifact["uses"].startswith("actions/upload-artifact@")
@@ -166,7 +176,7 @@ def test_passing_designs_from_the_configuration(repo: Path, tmp_path: Path) -> N
     assert run["outputs"]["check"]["exit-code"] == "2" and run["steps"][-1]["code"] == 2
     (repo / "out").mkdir()
     run = run_action(repo, {"install": "false", "junit": "", "sarif": "out/results.sarif"}, tmp_path)
-    assert run["outputs"]["check"] == {"exit-code": "0", "junit": "", "sarif": "out/results.sarif"}
+    assert run["outputs"]["check"] == {"exit-code": "0", "junit": "", "sarif": "out/results.sarif", "html": ""}
     assert run["steps"][-1]["code"] == 0
     assert json.loads((repo / "out" / "results.sarif").read_text(encoding="utf-8"))["runs"][0]["results"] == []
 
@@ -177,3 +187,29 @@ def test_paths_with_globs_and_newlines(repo: Path, tmp_path: Path) -> None:
     assert run["outputs"]["check"]["exit-code"] == "1"
     out = run["steps"][0]["stdout"]
     assert "2 designs: 1 pass, 1 fail, 0 invalid" in out
+
+
+def _workflow_snippets(text: str) -> list[str]:
+    """The YAML blocks of ``text`` that use this action (``uses: your-org/ppc-verify@``)."""
+    blocks = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    return [b for b in blocks if "uses: your-org/ppc-verify@" in b]
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/ci.md"])
+def test_documented_uses_snippets_set_up_python_first(doc: str) -> None:
+    """ubuntu-24.04's system Python refuses pip installs (PEP 668) and ubuntu-22.04's is 3.10:
+    every documented use of the action sets up a Python 3.11+ before it."""
+    snippets = _workflow_snippets((ROOT / doc).read_text(encoding="utf-8"))
+    assert snippets, f"{doc} shows no use of the action"
+    for snippet in snippets:
+        setup = snippet.find("uses: actions/setup-python@")
+        assert 0 <= setup < snippet.find("uses: your-org/ppc-verify@"), snippet
+        version = re.search(r'python-version: "3\.(\d+)"', snippet[setup:])
+        assert version is not None and int(version.group(1)) >= 11, snippet
+
+
+def test_html_output_and_install_are_documented() -> None:
+    text = (ROOT / "docs" / "ci.md").read_text(encoding="utf-8")
+    assert set(ACTION["outputs"]) == {"exit-code", "junit", "sarif", "html"}
+    for name in ACTION["outputs"]:
+        assert f"`{name}`" in text.split("Outputs:", 1)[1].split("\n\n", 1)[0], name

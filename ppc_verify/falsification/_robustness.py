@@ -66,6 +66,7 @@ class StopReason(StrEnum):
     MAX_SIMS = "max-sims"
     BUDGET = "budget"
     EXHAUSTED = "exhausted"
+    INTERRUPTED = "interrupted"
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluat
 from ._search_space import SearchSpace
 
 __all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "FalsifyResult", "FalsifyStatus", "Found",
-           "Progress", "RunKind", "StopReason", "falsify", "find_region"]
+           "Progress", "RunKind", "SearchInterrupted", "StopReason", "falsify", "find_region", "search_budget"]
 
 MAX_KEPT = 20
 """Violations of each kind kept (and re-simulated alone) in a result; the rest are counted."""
@@ -146,6 +146,24 @@ class FalsifyResult:
         }
 
 
+class SearchInterrupted(KeyboardInterrupt):
+    """Ctrl-C during `falsify`: a `KeyboardInterrupt` (a loop over designs still stops) that
+    carries the search's ``result`` so far (``stopped`` is ``interrupted``; the generation being
+    simulated when it came is left out)."""
+
+    def __init__(self, result: FalsifyResult) -> None:
+        super().__init__("the search was interrupted")
+        self.result = result
+
+
+def search_budget(budget: float | None, max_sims: int | None) -> float:
+    """The seconds a search may take: ``budget`` when given, else unbounded with ``max_sims``
+    (the search runs to the count, on any machine), else `DEFAULT_BUDGET`."""
+    if budget is not None:
+        return budget
+    return math.inf if max_sims is not None else DEFAULT_BUDGET
+
+
 class _Search:
     """The state of one search: counters, best point, violations found."""
 
@@ -158,6 +176,13 @@ class _Search:
         self.min_r = math.inf
         self.worst: tuple[float, np.ndarray] | None = None
         self.found: dict[RunKind, list[Found]] = {RunKind.COUNTEREXAMPLE: [], RunKind.ASSUMPTION3_VIOLATION: []}
+
+    def wall_time(self, least: float) -> float | None:
+        """Seconds a simulation gets: what is left of the budget (at least ``least``), or None
+        (the design's own ``simulation.wall_time`` per run) when the search has no time bound."""
+        if math.isinf(self.deadline):
+            return None
+        return max(self.deadline - time.monotonic(), least)
 
     def remaining(self) -> int | None:
         return None if self.max_sims is None else self.max_sims - self.sims
@@ -179,12 +204,16 @@ class _Search:
         counterexamples first (assumption-3 violations are not, once a counterexample ends the
         search)."""
         evaluations = list(evaluations)
+        new: dict[RunKind, list[Found]] = {kind: [] for kind in self.found}
         for kind in (RunKind.COUNTEREXAMPLE, RunKind.ASSUMPTION3_VIOLATION):
-            if kind is RunKind.ASSUMPTION3_VIOLATION and self.found[RunKind.COUNTEREXAMPLE] and not self.all:
+            if (kind is RunKind.ASSUMPTION3_VIOLATION and not self.all
+                    and (self.found[RunKind.COUNTEREXAMPLE] or new[RunKind.COUNTEREXAMPLE])):
                 break
             for k, ev in enumerate(evaluations):
-                if ev.kind is kind and len(self.found[kind]) < MAX_KEPT:
-                    evaluations[k] = self._confirm(points[k], self.sims + k)
+                if ev.kind is kind and len(self.found[kind]) + len(new[kind]) < MAX_KEPT:
+                    evaluations[k] = self._confirm(points[k], self.sims + k, new)
+        for kind, confirmed in new.items():  # a generation counts whole or not at all (Ctrl-C)
+            self.found[kind].extend(confirmed)
         scores = np.empty(len(points))
         for k, (u, ev) in enumerate(zip(points, evaluations, strict=True)):
             self.sims += 1
@@ -196,15 +225,15 @@ class _Search:
                     self.worst = (ev.robustness, np.array(u, copy=True))
         return scores
 
-    def _confirm(self, u: np.ndarray, index: int) -> Evaluation:
-        """Re-simulate a violation alone; its own verdict is the one kept."""
+    def _confirm(self, u: np.ndarray, index: int, new: dict[RunKind, list[Found]]) -> Evaluation:
+        """Re-simulate a violation alone (into ``new``); its own verdict is the one kept."""
         from ..simulation._simulation import simulate
 
         x, v = self.space.state(u)
-        wall = max(self.deadline - time.monotonic(), CONFIRM_SECONDS)
+        wall = self.wall_time(CONFIRM_SECONDS)
         alone = evaluate(simulate(self.design, initial_state=(x, v), wall_time=wall))
-        if alone.kind in self.found and len(self.found[alone.kind]) < MAX_KEPT:
-            self.found[alone.kind].append(Found(
+        if alone.kind in new and len(self.found[alone.kind]) + len(new[alone.kind]) < MAX_KEPT:
+            new[alone.kind].append(Found(
                 alone.kind, alone.robustness, x.tolist(), v.tolist(), alone.t_event, alone.edge,
                 alone.which, alone.graph, alone.message, index,
             ))
@@ -222,14 +251,14 @@ def _cma(dimension: int, x0: np.ndarray, sigma: float, population: int, seed: in
     try:
         import cma
     except ImportError:
-        raise InputError("falsify needs the cma package: pip install 'ppc-verify[falsify]'") from None
+        raise InputError("falsify needs the cma package (a dependency of ppc-verify): pip install cma") from None
     options = {"seed": seed, "popsize": population, "bounds": [-1.0, 1.0], "verbose": -9,
                "verb_log": 0, "verb_disp": 0, "verb_filenameprefix": "", "tolfun": 1e-6}
     return cma.CMAEvolutionStrategy(np.clip(x0, -0.99, 0.99).tolist(), sigma, options)
 
 
 def _check_options(budget: float, max_sims: int | None, population: int, seed: int, stop_on: str) -> None:
-    if not (math.isfinite(budget) and 0 < budget <= 1e7):
+    if not (math.isinf(budget) or 0 < budget <= 1e7):
         raise InputError(f"--budget must be a positive number of seconds, got {budget!r}")
     if max_sims is not None and max_sims < 1:
         raise InputError("--max-sims must be at least 1")
@@ -242,7 +271,7 @@ def _check_options(budget: float, max_sims: int | None, population: int, seed: i
 
 
 def falsify(
-    design: Design, *, budget: float = DEFAULT_BUDGET, max_sims: int | None = None,
+    design: Design, *, budget: float | None = None, max_sims: int | None = None,
     region: float = DEFAULT_REGION, seed: int = 0, population: int = DEFAULT_POPULATION,
     all_violations: bool = False, stop_on: str = "counterexample", workers: int = 1,
     dask_scheduler: str | None = None, batch: int = DEFAULT_BATCH,
@@ -255,13 +284,17 @@ def falsify(
     design
         The design (its gains complete).
     budget, max_sims
-        Stop after ``budget`` seconds or ``max_sims`` simulations, whichever comes first.
+        Stop after ``budget`` seconds or ``max_sims`` simulations, whichever comes first. With
+        ``max_sims`` and no ``budget`` the search has no time bound: it runs to the count, so its
+        result is the same on every machine (each run is still bounded by the design's
+        ``simulation.wall_time`` and ``max_steps``). With neither, ``budget`` is 10 s.
     region
         Search initial states with ``|ŷ|, |ẑ| ≤ region`` on the first graph at t = 0.
     seed, population, batch
         The search's seed, states per generation, and states integrated together (one work
-        unit). The result is deterministic for given values on any engine and worker count
-        (with ``max_sims``; a time budget cuts the same sequence at a machine-dependent point).
+        unit). The result is deterministic for given values on any engine, worker count and
+        machine with ``max_sims`` and no ``budget`` (a time budget cuts the same sequence at a
+        machine-dependent point).
     all_violations, stop_on
         Stop at the first counterexample (default), go on (``all_violations``), or stop also at
         the first Assumption 3 violation (``stop_on="any"``).
@@ -280,7 +313,12 @@ def falsify(
     ------
     InputError
         On invalid options or a design that cannot be simulated.
+    SearchInterrupted
+        On Ctrl-C (a `KeyboardInterrupt`), with the result of the generations finished.
     """
+    if budget is not None and not math.isfinite(budget):
+        raise InputError(f"--budget must be a positive number of seconds, got {budget!r}")
+    budget = search_budget(budget, max_sims)
     _check_options(budget, max_sims, population, seed, stop_on)
     if not 1 <= batch <= 4096:
         raise InputError("--batch must be between 1 and 4096")
@@ -296,7 +334,7 @@ def falsify(
         def generation(points: np.ndarray, phase: str) -> np.ndarray:
             left = search.remaining()
             points = points if left is None else points[:left]
-            wall = max(search.deadline - time.monotonic(), 0.5)
+            wall = search.wall_time(0.5)
             scores = search.take(points, evaluate_population(
                 executor, payload, space.states(points), batch, wall))
             history.append({"generation": len(history), "phase": phase, "simulations": search.sims,
@@ -307,7 +345,11 @@ def falsify(
                                   time.monotonic() - started))
             return scores
 
-        stopped = _optimize(space.dimension, population, seed, search, generation)
+        try:
+            stopped = _optimize(space.dimension, population, seed, search, generation)
+        except KeyboardInterrupt:
+            raise SearchInterrupted(_result(search, space, StopReason.INTERRUPTED, started, seed, population,
+                                            workers, engine, history)) from None
     return _result(search, space, stopped, started, seed, population, workers, engine, history)
 
 
@@ -377,7 +419,7 @@ class RegionResult:
                 "violation_above": None if self.violation is None else self.violation.to_json()}
 
 
-def find_region(design: Design, *, budget: float = DEFAULT_BUDGET, region: float = DEFAULT_REGION,
+def find_region(design: Design, *, budget: float | None = None, region: float = DEFAULT_REGION,
                 steps: int = 6, **options: Any) -> RegionResult:
     """The empirical safe region: the largest ``c ≤ region`` for which `falsify` finds no violation.
 
@@ -386,7 +428,9 @@ def find_region(design: Design, *, budget: float = DEFAULT_BUDGET, region: float
     design
         The design.
     budget
-        Seconds in all; each of the ``steps + 1`` probes gets ``budget / (steps + 1)``.
+        Seconds in all; each of the ``steps + 1`` probes gets ``budget / (steps + 1)``. None:
+        no time bound when ``max_sims`` is among the options (each probe runs to the count),
+        else 10 s.
     region
         The largest region tried (the first probe).
     steps
@@ -401,7 +445,8 @@ def find_region(design: Design, *, budget: float = DEFAULT_BUDGET, region: float
         violation found just above the safe region.
     """
     started = time.monotonic()
-    share = budget / (steps + 1)
+    total = search_budget(budget, options.get("max_sims"))
+    share = None if math.isinf(total) else total / (steps + 1)
     probes: list[dict[str, Any]] = []
     lo, hi, c = 0.0, region, region
     above: FalsifyResult | None = None
