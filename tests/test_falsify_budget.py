@@ -77,7 +77,7 @@ def test_an_explicit_budget_still_bounds_a_max_sims_search(slow_machine: list[in
 
 def _documented_falsify_commands() -> list[tuple[str, list[str], int]]:
     """Every ``$ ppc-verify falsify ... # exit N`` line of the README and docs/falsify.md."""
-    found = []
+    found: list[tuple[str, list[str], int]] = []
     for doc in ("README.md", "docs/falsify.md", "docs/cli.md"):
         for line in (ROOT / doc).read_text(encoding="utf-8").splitlines():
             match = re.match(r"\s*\$ ppc-verify (falsify [^#]*)#\s*exit (\d)\s*$", line)
@@ -151,7 +151,7 @@ def test_output_over_the_input_design_is_refused(tmp_path: Path, capsys: pytest.
 @pytest.fixture
 def interrupt_second_generation(monkeypatch: pytest.MonkeyPatch) -> None:
     """Ctrl-C arrives while the second generation is being simulated."""
-    real = _search.evaluate_population
+    real = _search.evaluate_population  # type: ignore[attr-defined]
     calls = [0]
 
     def evaluate(*args: object, **kwargs: object) -> object:
@@ -200,3 +200,20 @@ def test_interrupted_after_a_counterexample_still_writes_it(tmp_path: Path, caps
     assert code == 130 and data["stopped"] == "interrupted" and data["status"] == "counterexample"
     assert data["simulations"] == 8 and len(data["counterexamples"]) == data["counts"]["counterexample"]
     assert pv.load_design(out).initial_state is not None
+
+
+def _sigint_handler() -> object:
+    import signal
+
+    return signal.getsignal(signal.SIGINT)
+
+
+def test_pool_workers_leave_ctrl_c_to_the_search() -> None:
+    """Ctrl-C goes to the whole process group: a pool worker ignores it (else each prints a
+    traceback), the search in the main process stops and reports."""
+    import signal
+
+    from ppc_verify.falsification._executors import open_executor
+
+    with open_executor(2) as (pool, _):
+        assert pool.submit(_sigint_handler).result(timeout=120) == signal.SIG_IGN

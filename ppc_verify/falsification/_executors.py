@@ -97,6 +97,14 @@ def evaluate_population(executor: Executor, payload: str,
     return out
 
 
+def _ignore_sigint() -> None:
+    """A pool worker leaves Ctrl-C (sent to the whole process group) to the search, which stops
+    and reports what finished; the worker would only print a traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @contextlib.contextmanager
 def open_executor(workers: int = 1, dask_scheduler: str | None = None) -> Iterator[tuple[Executor, str]]:
     """The executor for ``workers`` and ``dask_scheduler``, and a one-line description of it."""
@@ -118,5 +126,5 @@ def open_executor(workers: int = 1, dask_scheduler: str | None = None) -> Iterat
     elif workers == 1:
         yield SerialExecutor(), "this process"
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) as pool:
             yield pool, f"local process pool of {workers}"
