@@ -217,3 +217,16 @@ def test_pool_workers_leave_ctrl_c_to_the_search() -> None:
 
     with open_executor(2) as (pool, _):
         assert pool.submit(_sigint_handler).result(timeout=120) == signal.SIG_IGN
+
+
+@pytest.mark.usefixtures("interrupt_second_generation")
+def test_interrupted_find_region_prints_the_probes_that_finished(capsys: pytest.CaptureFixture[str]) -> None:
+    """The first probe (c = 0.999, one generation of 8) finds a violation; Ctrl-C comes in the
+    second probe's first generation, before it found anything."""
+    code = main(["falsify", str(EXAMPLE), "--find-region", "--max-sims", "8", "--population", "8",
+                 "--format", "json"])
+    captured = capsys.readouterr()
+    assert code == 130 and captured.err.endswith("ppc-verify falsify: interrupted\n")
+    data = json.loads(captured.out)
+    assert [p["region"] for p in data["probes"]] == [0.999] and data["probes"][0]["status"] != "none-found"
+    assert data["safe_region"] is None and data["violation_above"] is not None and data["simulations"] == 8

@@ -78,7 +78,7 @@ def run(args: argparse.Namespace, write: Any) -> int:
     """Run ``falsify`` for parsed ``args``; ``write`` prints to stdout. Returns the exit code."""
     from .._errors import InputError, PPCVerifyError
     from ..design._model import load_design
-    from ..falsification._search import FalsifyStatus, SearchInterrupted, falsify, find_region
+    from ..falsification._search import FalsifyStatus, RegionInterrupted, SearchInterrupted, falsify, find_region
     from ..report._falsify_text import render_falsify, render_region
     from ._output import _sigint_deferred, output_problem
 
@@ -88,9 +88,15 @@ def run(args: argparse.Namespace, write: Any) -> int:
             raise InputError(f"-o: {problem}")
         design = load_design(args.file)
         if args.find_region:
-            region = find_region(design, budget=args.search_budget, region=args.region, **_options(args))
+            try:
+                region = find_region(design, budget=args.search_budget, region=args.region, **_options(args))
+            except RegionInterrupted as stop:
+                region, interrupted = stop.result, True
             _end_progress()
             write(_json(region.to_json()) if args.format == "json" else render_region(region))
+            if interrupted:
+                sys.stderr.write("ppc-verify falsify: interrupted\n")
+                return EXIT_INTERRUPTED
             return EXIT_PASS
         try:
             result = falsify(design, budget=args.search_budget, region=args.region, all_violations=args.all,

@@ -26,7 +26,8 @@ from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluat
 from ._search_space import SearchSpace
 
 __all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "FalsifyResult", "FalsifyStatus", "Found",
-           "Progress", "RunKind", "SearchInterrupted", "StopReason", "falsify", "find_region", "search_budget"]
+           "Progress", "RegionInterrupted", "RunKind", "SearchInterrupted", "StopReason", "falsify", "find_region",
+           "search_budget"]
 
 MAX_KEPT = 20
 """Violations of each kind kept (and re-simulated alone) in a result; the rest are counted."""
@@ -419,6 +420,15 @@ class RegionResult:
                 "violation_above": None if self.violation is None else self.violation.to_json()}
 
 
+class RegionInterrupted(KeyboardInterrupt):
+    """Ctrl-C during `find_region`: a `KeyboardInterrupt` carrying the probes that finished
+    (and a violation the interrupted probe had found) as ``result``."""
+
+    def __init__(self, result: RegionResult) -> None:
+        super().__init__("the search was interrupted")
+        self.result = result
+
+
 def find_region(design: Design, *, budget: float | None = None, region: float = DEFAULT_REGION,
                 steps: int = 6, **options: Any) -> RegionResult:
     """The empirical safe region: the largest ``c ≤ region`` for which `falsify` finds no violation.
@@ -443,6 +453,11 @@ def find_region(design: Design, *, budget: float | None = None, region: float = 
     RegionResult
         ``safe_region`` (None when a violation was found at every probe), the probes, and the
         violation found just above the safe region.
+
+    Raises
+    ------
+    RegionInterrupted
+        On Ctrl-C (a `KeyboardInterrupt`), with the probes that finished.
     """
     started = time.monotonic()
     total = search_budget(budget, options.get("max_sims"))
@@ -452,7 +467,15 @@ def find_region(design: Design, *, budget: float | None = None, region: float = 
     above: FalsifyResult | None = None
     sims = 0
     for _ in range(steps + 1):
-        outcome = falsify(design, budget=share, region=c, stop_on="any", **options)
+        try:
+            outcome = falsify(design, budget=share, region=c, stop_on="any", **options)
+        except SearchInterrupted as stop:  # a violation it found is one; "none found" so far is not evidence
+            part = stop.result
+            if part.status is not FalsifyStatus.NONE_FOUND:
+                probes.append({"region": c, "status": part.status, "simulations": part.simulations})
+                hi, above = c, part
+            raise RegionInterrupted(RegionResult(lo if lo > 0 else None, probes, sims + part.simulations,
+                                                 time.monotonic() - started, above)) from None
         sims += outcome.simulations
         probes.append({"region": c, "status": outcome.status, "simulations": outcome.simulations})
         if outcome.status is FalsifyStatus.NONE_FOUND:
