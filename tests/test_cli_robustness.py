@@ -8,6 +8,7 @@ making the relevant ``os`` calls raise ``PermissionError`` for the protected fol
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -464,3 +465,29 @@ def test_a_folder_contributes_its_yaml_and_toml_designs_too(
     assert [i.path for i in items] == [str(root / "a.json"), str(root / "c.TOML"), str(root / "sub" / "b.yaml")]
     code, out, _ = run(["check", "--no-config", "--no-simulate", "-q", str(root)], capsys)
     assert code == 2 and "FAIL    " in out and "sub/b.yaml" in out and "INVALID" in out
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_file_reached_also_through_a_linked_folder_is_reported_at_its_real_path(
+    reverse: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ppc_verify.verdict import _inputs
+
+    listing = os.scandir
+
+    @contextlib.contextmanager
+    def ordered(path: str) -> Iterator[list[os.DirEntry[str]]]:
+        with listing(path) as it:    # whatever order the file system lists a folder in
+            yield sorted(it, key=lambda entry: entry.name, reverse=reverse)
+
+    monkeypatch.setattr(_inputs.os, "scandir", ordered)
+    real = tmp_path / "designs" / "z-real"
+    write(real / "d.json", design("d"))
+    (tmp_path / "designs" / "a-link").symlink_to(real, target_is_directory=True)
+    outside = tmp_path / "elsewhere"
+    write(outside / "e.json", design("e"))
+    (tmp_path / "designs" / "b-link").symlink_to(outside, target_is_directory=True)
+    items = expand_inputs([str(tmp_path / "designs")])
+    # the linked copy of z-real is the same file (checked once, under its real path); a folder
+    # reached only through a link keeps the link's path, the only one below the argument
+    assert [item.path for item in items] == [str(tmp_path / "designs" / "b-link" / "e.json"), str(real / "d.json")]

@@ -182,8 +182,7 @@ def test_ctrl_c_with_jobs_and_an_output_file_keeps_the_finished_reports(tmp_path
     report = tmp_path / "report.json"
     code, out, err = _interrupted_run(tmp_path, ["--jobs", "2", "--format", "json", "--output", str(report)])
     assert code == 130 and "Traceback" not in err, err
-    written = json.loads(report.read_text())
-    written = [written] if isinstance(written, dict) else written
+    written = json.loads(report.read_text())[:-1]      # the last element marks the interruption
     assert 1 <= len(written) < 300 and all(r["verdict"] == "pass" for r in written)
     assert [r["name"] for r in written] == [f"d{k:03d}" for k in range(len(written))]
     assert out.count("\n  PASS\n") == len(written)
@@ -255,3 +254,84 @@ def test_ctrl_c_inside_a_time_limit_stays_ctrl_c() -> None:
             except Exception:  # noqa: BLE001 - library code that swallows everything
                 pass
             raise KeyboardInterrupt
+
+
+# ------------------------------------------------- closed standard streams, cut-off machine output
+
+
+def _shell(command: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``command`` under bash (for ``>&-`` and ``2>&-``), with ``ppc-verify`` the module."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=300, check=False,
+                          cwd=cwd, env=env)
+
+
+def test_closed_stdout_is_one_line_exit_2_and_the_files_are_still_written(tmp_path: Path) -> None:
+    report, junit = tmp_path / "report.json", tmp_path / "report.xml"
+    done = _shell(f"{sys.executable} -m ppc_verify check --no-simulate --format json --output {report} "
+                  f"--write junit={junit} {EXAMPLE} >&-", tmp_path)
+    assert done.returncode == 2
+    assert done.stderr == "ppc-verify check: cannot write to standard output: it is closed\n"
+    assert json.loads(report.read_text())["verdict"] == "pass"
+    import xml.etree.ElementTree as ET
+
+    assert ET.parse(junit).getroot().get("tests") == "1"
+
+
+def test_closed_stderr_is_exit_2_with_the_report_printed(tmp_path: Path) -> None:
+    done = _shell(f"{sys.executable} -m ppc_verify check -v --no-simulate {EXAMPLE} 2>&-", tmp_path)
+    assert done.returncode == 2      # the -v lines asked for could not be written
+    assert done.stdout.endswith("  PASS\n") and "Traceback" not in done.stdout
+    done = _shell(f"{sys.executable} -m ppc_verify check --no-simulate {EXAMPLE} 2>&-", tmp_path)
+    assert done.returncode == 0      # nothing was to be written there
+
+
+def test_falsify_with_closed_stderr_is_not_a_counterexample(tmp_path: Path) -> None:
+    compatible = ROOT / "examples" / "hou-cheng-2024-compatible.json"
+    done = _shell(f"{sys.executable} -m ppc_verify falsify --max-sims 8 --format json {compatible} 2>&-", tmp_path)
+    assert done.returncode == 2      # exit 1 would say "counterexample found"
+    assert json.loads(done.stdout)["simulations"] >= 1
+
+
+@pytest.mark.parametrize("fmt", ["json", "junit"])
+def test_machine_output_cut_off_by_its_reader_is_exit_2(fmt: str, tmp_path: Path) -> None:
+    folder = tmp_path / "many"
+    for k in range(80):
+        write(folder / f"d{k:03d}.json", design(f"d{k:03d}"))
+    with subprocess.Popen(
+        [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", "--format", fmt, str(folder)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
+    ) as process:      # `| head -c 100`: read 100 bytes of a 300 kB document, then close
+        assert process.stdout is not None and process.stderr is not None
+        head = process.stdout.read(100)
+        process.stdout.close()
+        err = process.stderr.read().decode()
+        code = process.wait(timeout=300)
+    assert len(head) == 100
+    assert code == 2
+    assert err == "ppc-verify check: cannot write to standard output: it was closed\n"
+
+
+def _marker(reports: Any) -> dict[str, Any]:
+    assert isinstance(reports, list)
+    last: dict[str, Any] = reports[-1]
+    return last
+
+
+@pytest.mark.parametrize("how", ["write", "output"])
+def test_ctrl_c_marks_the_json_report_as_interrupted(how: str, tmp_path: Path) -> None:
+    report = tmp_path / "report.json"
+    extra = ["--write", f"json={report}"] if how == "write" else ["--format", "json", "--output", str(report)]
+    code, out, err = _interrupted_run(tmp_path, extra)
+    assert code == 130 and "Traceback" not in err, err
+    finished = out.count("\n  PASS\n")
+    written = json.loads(report.read_text())
+    assert isinstance(written, list) and len(written) == finished + 1     # always a list when interrupted
+    assert all(r["verdict"] == "pass" for r in written[:-1])
+    message = f"interrupted: {300 - finished} design(s) not checked"
+    mark = _marker(written)
+    assert mark["verdict"] == "error" and mark["name"] == "(interrupted)" and mark["file"] is None
+    assert mark["errors"] == [{"path": "", "message": message}] and mark["failures"] == [message]
+    from ppc_verify.report._check_report import CheckReport
+
+    CheckReport.model_validate(mark)       # the mark is a report of the documented shape

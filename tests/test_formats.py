@@ -260,3 +260,132 @@ def test_model_validate_takes_numpy_integers_in_integer_fields() -> None:
     data["graphs"]["G1"] = np.array([[1.0, 2.0], [3.0, 4.0]])   # float edges stay refused
     with pytest.raises(ValueError, match="G1"):
         pv.Design.model_validate(data)
+
+
+# ------------------------------------------------------------- CSV with a byte-order mark
+
+
+def test_csv_edge_list_with_a_utf8_byte_order_mark(tmp_path: Path) -> None:
+    from ppc_verify.design._model import load_design
+
+    from .test_graph_forms import data, write_design
+
+    (tmp_path / "a.csv").write_bytes(b"\xef\xbb\xbf1,2\n2,3\n3,4\n4,1\n")   # as spreadsheet programs save it
+    design = load_design(write_design(tmp_path, data(4, {"A": {"file": "a.csv"}})))
+    assert design.graph_edges("A").tolist() == [[1, 2], [2, 3], [3, 4], [4, 1]]
+    (tmp_path / "b.csv").write_bytes(b"1,2\n\xef\xbb\xbf2,3\n")     # only at the start
+    with pytest.raises(pv.InputError, match="unexpected character"):
+        load_design(write_design(tmp_path, data(4, {"A": {"file": "b.csv"}})))
+
+
+# ------------------------------------------- workflow commands: user data never starts a command
+
+HOSTILE_NAMES = ["::stop-commands::x", "  ::error file=a.json::forged", "%0A::error::x", "a\r\n::warning::b"]
+
+
+def _commands_in(out: str) -> list[str]:
+    """The lines a GitHub runner reads as workflow commands (it trims leading blanks)."""
+    return [line.strip() for line in out.replace("\r", "\n").split("\n") if line.strip().startswith("::")]
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES)
+@pytest.mark.parametrize("fmt", ["text", "github"])
+def test_a_design_name_cannot_start_a_workflow_command(
+    name: str, fmt: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = example()
+    data["name"], data["gains"]["h5"] = name, 1.0        # fails C5: the github format annotates it
+    path = tmp_path / "d.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    code = main(["check", "--no-config", "--no-simulate", "--format", fmt, str(path)])
+    out = capsys.readouterr().out
+    assert code == 1 and "FAIL" in out
+    commands = _commands_in(out)
+    if fmt == "text":
+        assert commands == []
+    else:
+        assert commands == [f"::error file={path},title=ppc-verify C5::C5 fails: h5 > h4 (slack -1/2)"]
+
+
+def test_annotation_properties_and_messages_are_escaped_as_the_toolkit_does(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = example()
+    data["gains"]["h5"] = 1.0
+    path = tmp_path / "a%0A,b:c.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    assert main(["check", "--no-config", "--no-simulate", "--format", "github", str(path)]) == 1
+    (command,) = _commands_in(capsys.readouterr().out)
+    folder = str(tmp_path).replace("%", "%25").replace(":", "%3A").replace(",", "%2C")
+    assert command.startswith(f"::error file={folder}/a%250A%2Cb%3Ac.json,title=ppc-verify C5::")
+
+
+@pytest.mark.parametrize("command", [
+    ["simulate", "--horizon", "0.05"],
+    ["synthesize", "--no-simulate"],
+    ["check", "-q"],
+])
+def test_no_command_prints_a_name_at_the_start_of_a_line(
+    command: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = example()
+    data["name"] = "::stop-commands::x"
+    path = tmp_path / "::d.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    main([command[0], "--no-config", *command[1:], str(path)])
+    out = capsys.readouterr().out
+    assert out and _commands_in(out) == []
+
+
+def test_quiet_github_format_prints_annotations_and_verdict_lines(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = example()
+    data["gains"]["h5"] = 1.0
+    path = tmp_path / "d.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    assert main(["check", "--no-config", "--no-simulate", "-q", "--format", "github", str(path), str(EXAMPLE)]) == 1
+    out = capsys.readouterr().out
+    assert out == (f"::error file={path},title=ppc-verify C5::C5 fails: h5 > h4 (slack -1/2)\n"
+                   f"FAIL    {path}  (C5)\nPASS    {EXAMPLE}\n2 designs: 1 pass, 1 fail, 0 invalid\n")
+
+
+# ------------------------------------------------------------------- long numbers in text
+
+
+def test_a_300_digit_slack_is_shortened_in_text_and_exact_in_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = example()
+    data["gains"]["h1"], data["gains"]["h4"] = "H1", "H4"
+    h1, h4 = "10." + "0" * 95 + "1", "1." + "0" * 96 + "3"      # 98 digits each, exact decimals
+    text = json.dumps(data).replace('"H1"', h1).replace('"H4"', h4)
+    path = tmp_path / "big.json"
+    path.write_text(text, encoding="utf-8")
+    assert main(["check", "--no-config", "--no-simulate", "--format", "json", str(path)]) == 0
+    slack = json.loads(capsys.readouterr().out)["conditions"][1]["slack"]
+    exact = 4 * Fraction(h1) * Fraction(h4) - 25         # C1: 4 h1 h4 - (h3 - h2)^2
+    assert Fraction(slack) == exact and len(slack) > 300
+    main(["check", "--no-config", "--no-simulate", str(path)])
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if " C1 " in x]
+    assert line.endswith(" slack ≈ 35"), line               # 35 + 1.2e-95, to 10 digits
+    main(["check", "--no-config", "--no-simulate", "--ascii", str(path)])
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if " C1 " in x]
+    assert line.endswith(" slack ~ 35"), line
+    main(["check", "--no-config", "--no-simulate", str(EXAMPLE)])
+    short = capsys.readouterr().out
+    assert "slack 35\n" in short and "slack 233/125\n" in short      # short exact slacks stay exact
+
+
+def test_shortened_numbers_keep_ten_significant_digits() -> None:
+    from ppc_verify.report._reporters import short_exact
+
+    assert short_exact("1/3", ascii_only=False) == "1/3"
+    long = str(Fraction(10**60 + 1, 3 * 10**59))         # 3.333333333666...
+    assert short_exact(long, ascii_only=False) == "≈ 3.333333334"
+    assert short_exact("-" + long, ascii_only=True) == "~ -3.333333334"
+    huge = str(Fraction(7 * 10**400 + 1, 3))
+    assert short_exact(huge, ascii_only=False) == "≈ 2.333333333e+400"
+    tiny = str(Fraction(1, 3 * 10**400))
+    assert short_exact(tiny, ascii_only=False) == "≈ 3.333333333e-401"
+    assert short_exact("x" * 50, ascii_only=False) == "x" * 50       # not a number: as given

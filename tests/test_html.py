@@ -248,3 +248,29 @@ def test_a_design_without_a_name_is_titled_by_its_file(tmp_path: Path) -> None:
     main(["report", "--no-config", "-q", "--no-simulate", "--no-plots", str(path), "-o", str(out)])
     html = out.read_text(encoding="utf-8")
     assert "(unnamed design)" not in html and "<h2>wing-7.json <small" in html
+
+
+def test_compatibility_is_a_table_not_raw_json() -> None:
+    from ppc_verify.report._html import check_report_html
+
+    paper = pv.check(pv.load_design(ROOT / "examples" / "hou-cheng-2024.json"), simulate=False)
+    for html in (check_report_html(paper), paper._repr_html_()):
+        assert "&quot;" not in html and "<pre" not in html
+        dom = parse(html)
+        assert dom.rows["compatibility-0"] and dom.rows["compatibility-edges-0"]
+        assert "counterexample" in html and "-47/20" in html and "[0, 0.535187]" in html
+        assert html.count("\n") < 5
+
+
+def test_control_and_bidi_characters_of_a_name_do_not_reach_the_page(tmp_path: Path) -> None:
+    data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
+    data["name"] = "a\x00b\u202ec\x1bd"
+    path = tmp_path / "n.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    out = tmp_path / "r.html"
+    assert main(["report", "--no-config", "-q", "--no-simulate", "--no-plots", str(path), "-o", str(out)]) == 0
+    html = out.read_text(encoding="utf-8")
+    assert not any(c in html for c in "\x00\u202e\x1b")
+    assert "a\\x00b\\u202ec\\x1bd" in html
+    report = pv.check(pv.load_design(path), simulate=False)
+    assert not any(c in report._repr_html_() for c in "\x00\u202e\x1b")

@@ -141,3 +141,20 @@ def test_an_interrupted_run_is_a_valid_unsuccessful_invocation() -> None:
         "executionSuccessful": False,
         "toolExecutionNotifications": [{"level": "error", "message": {"text": "interrupted: 3 design(s) not checked"}}],
     }]
+
+
+def test_warnings_are_warning_results(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from .test_counterexample import late_design
+
+    path = late_design(tmp_path)
+    code, log = sarif(["--no-config", str(path)], capsys, monkeypatch)
+    assert code == 0     # a warning does not fail the design, and the text report shows it
+    (result,) = log["runs"][0]["results"]
+    assert result["level"] == "warning" and result["ruleId"] == "F1"
+    assert result["message"]["text"].startswith("F1 (funnel compatibility, not part of the paper) fails for t in")
+    rules = log["runs"][0]["tool"]["driver"]["rules"]
+    assert rules[result["ruleIndex"]]["id"] == "F1"
+    code, log = sarif(["--no-config", "--strict", str(path)], capsys, monkeypatch)
+    assert code == 1 and [r["level"] for r in log["runs"][0]["results"]] == ["error"]

@@ -224,3 +224,26 @@ def test_infeasible_synthesis_with_output_writes_nothing(
     code, text, err = run(["synthesize", "examples/hou-cheng-2024-no-gains.json", "--fix", "h5=1", "--fix", "h4=2",
                            "-o", str(out)], capsys)
     assert code == 1 and "infeasible" in text and err == "" and not out.exists()
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["check", "--help"]])
+def test_version_and_help_to_a_full_device_are_exit_2(args: list[str]) -> None:
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "ppc_verify", *args], stdout=full, stderr=subprocess.PIPE,
+                              text=True, timeout=120, check=False, cwd=ROOT)
+    assert done.returncode == 2
+    assert done.stderr == "ppc-verify: cannot write to standard output: No space left on device\n"
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="bash is not installed")
+def test_bash_completion_of_a_choice_argument_offers_the_choices() -> None:
+    assert _bash_complete(["ppc-verify", "schema", ""]) == ["design", "report", "certificate"]
+    assert _bash_complete(["ppc-verify", "schema", "re"]) == ["report"]
+    assert _bash_complete(["ppc-verify", "completion", ""]) == ["bash", "zsh", "fish"]
+    assert _bash_complete(["ppc-verify", "schema", "--no-c"]) == ["--no-config"]
+
+
+def test_fish_completion_of_a_choice_argument_offers_the_choices() -> None:
+    script = completion_script(build_parser(), "fish")
+    assert "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -f -a 'design report certificate'" in script
+    assert "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -F" not in script
