@@ -358,7 +358,7 @@ def test_a_300_digit_slack_is_shortened_in_text_and_exact_in_json(
 ) -> None:
     data = example()
     data["gains"]["h1"], data["gains"]["h4"] = "H1", "H4"
-    h1, h4 = "10." + "0" * 95 + "1", "1." + "0" * 96 + "3"      # 98 digits each, exact decimals
+    h1, h4 = "10." + "0" * 95 + "1", "1.5" + "0" * 95 + "3"      # 98 digits each, exact decimals
     text = json.dumps(data).replace('"H1"', h1).replace('"H4"', h4)
     path = tmp_path / "big.json"
     path.write_text(text, encoding="utf-8")
