@@ -296,12 +296,12 @@ def test_falsify_with_closed_stderr_is_not_a_counterexample(tmp_path: Path) -> N
 @pytest.mark.parametrize("fmt", ["json", "junit"])
 def test_machine_output_cut_off_by_its_reader_is_exit_2(fmt: str, tmp_path: Path) -> None:
     folder = tmp_path / "many"
-    for k in range(80):
-        write(folder / f"d{k:03d}.json", design(f"d{k:03d}"))
+    for k in range(160):     # long file names: the JUnit document is over 64 kB too
+        write(folder / f"d{k:03d}{'x' * 200}.json", design(f"d{k:03d}"))
     with subprocess.Popen(
         [sys.executable, "-m", "ppc_verify", "check", "--no-simulate", "--format", fmt, str(folder)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
-    ) as process:      # `| head -c 100`: read 100 bytes of a 300 kB document, then close
+    ) as process:      # `| head -c 100`: read 100 bytes of a document of 100s of kB, then close
         assert process.stdout is not None and process.stderr is not None
         head = process.stdout.read(100)
         process.stdout.close()

@@ -381,9 +381,9 @@ def test_shortened_numbers_keep_ten_significant_digits() -> None:
     from ppc_verify.report._reporters import short_exact
 
     assert short_exact("1/3", ascii_only=False) == "1/3"
-    long = str(Fraction(10**60 + 1, 3 * 10**59))         # 3.333333333666...
-    assert short_exact(long, ascii_only=False) == "≈ 3.333333334"
-    assert short_exact("-" + long, ascii_only=True) == "~ -3.333333334"
+    long = str(Fraction(2, 3) + Fraction(1, 10**50))      # 0.666…67, rounded to 10 digits
+    assert short_exact(long, ascii_only=False) == "≈ 0.6666666667"
+    assert short_exact("-" + long, ascii_only=True) == "~ -0.6666666667"
     huge = str(Fraction(7 * 10**400 + 1, 3))
     assert short_exact(huge, ascii_only=False) == "≈ 2.333333333e+400"
     tiny = str(Fraction(1, 3 * 10**400))

@@ -7,7 +7,6 @@ import os
 import sys
 from typing import TYPE_CHECKING, Any
 
-from .._atomic import write_text_atomic
 from .._budget import SYMBOLIC_BUDGET_SECONDS
 from ..report._reporters import DEFAULT_FORMAT, FORMATS, REPORTERS, format_help
 from ._options import ReplacingAppend, terminal_of, with_progress
@@ -71,7 +70,7 @@ def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[st
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from ..report._reporters import VerdictReporter, reporter_named
+    from ..report._reporters import VerdictReporter
     from ..verdict._batch import check_inputs
     from ..verdict._inputs import expand_inputs
     from ..verdict._options import CheckOptions
@@ -109,20 +108,19 @@ def cmd_check(args: argparse.Namespace) -> int:
         max_file_bytes=args.max_file_bytes, strict=args.strict, falsify_seconds=args.falsify,
     ))
     ascii_only = args.ascii or not stdout_is_unicode()
-    done, interrupted = emit_reports(
+    done, interrupted, stdout_error = emit_reports(
         with_progress(reports, terminal, len(items)), total=len(items), fmt=args.format, output=args.output,
         ascii_only=ascii_only, text=VerdictReporter(ascii_only=ascii_only) if terminal.quiet else None,
-        decorate=colourize_report if terminal.colour else None,
+        decorate=colourize_report if terminal.colour else None, extra=extra,
     )
-    unchecked = len(items) - len(done) if interrupted else 0
-    for fmt, path in extra:
-        write_text_atomic(path, reporter_named(fmt).render(done, unchecked=unchecked))
     terminal.info(f"done: {len(done)} design(s)")
     if interrupted:
         sys.stderr.write("ppc-verify check: interrupted\n")
         return EXIT_INTERRUPTED
     if args.counterexample and _write_counterexample(done, args.counterexample) is not None:
         return EXIT_INVALID
+    if stdout_error is not None:
+        raise stdout_error       # every file is written: now the one line, exit 2
     return exit_code_of(done)
 
 

@@ -24,6 +24,7 @@ from ._output import (
     EXIT_INTERRUPTED,
     EXIT_INVALID,
     EXIT_PASS,
+    GuardedStderr,
     silence_stdout,
     write_stdout,
 )
@@ -45,6 +46,16 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         self.print_usage(sys.stderr)
         self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
+
+    def _print_message(self, message: str, file: Any = None) -> None:
+        """``--help`` and ``--version`` go through :func:`write_stdout`: standard output that
+        cannot be written is an :class:`OutputError` (argparse itself ignores the failure)."""
+        if not message:
+            return
+        if file is None or file is sys.stdout:
+            write_stdout(message)
+        else:
+            file.write(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -117,8 +128,29 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace | int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
-    args = _parse(argv)
+    """Run the command line; returns the exit code.
+
+    Standard error is guarded (:class:`GuardedStderr`): when it is closed or cannot be written
+    the command still runs, writes its files and prints its result, and exits 2 (a diagnostic
+    was lost), never with a traceback or an exit code that reads as a verdict."""
+    if isinstance(sys.stderr, GuardedStderr):
+        return _main(argv)
+    guard, previous = GuardedStderr(sys.stderr), sys.stderr
+    sys.stderr = guard  # type: ignore[assignment]
+    try:
+        code = _main(argv)
+    finally:
+        sys.stderr = previous
+    return EXIT_INVALID if guard.failed and code != EXIT_INTERRUPTED else code
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    try:
+        args = _parse(argv)
+    except OutputError as exc:   # --help or --version to a closed pipe or a full device
+        silence_stdout()
+        sys.stderr.write(f"ppc-verify: {exc}\n")
+        return EXIT_INVALID
     if isinstance(args, int):
         return args
     problem = _usage_problem(args)

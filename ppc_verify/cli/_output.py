@@ -8,24 +8,28 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 from .._atomic import check_writable, write_text_atomic
 from .._errors import OutputError
 from ..report._check_report import CheckReport
-from ..report._reporters import Reporter, reporter_named, summary_line
+from ..report._reporters import GitHubReporter, Reporter, reporter_named, summary_line
 
 __all__ = [
     "EXIT_FAIL",
     "EXIT_INTERRUPTED",
     "EXIT_INVALID",
     "EXIT_PASS",
+    "GuardedStderr",
     "emit_reports",
     "exit_code_of",
+    "log_safe",
     "output_problem",
     "silence_stdout",
     "stdout_is_unicode",
@@ -37,18 +41,101 @@ EXIT_INTERRUPTED = 130
 """128 + SIGINT, what shells report for a program stopped by Ctrl-C."""
 
 
-def write_stdout(text: str) -> None:
-    """Write and flush; a closed pipe or a full device is an :class:`OutputError`."""
+_COMMAND_LINE = re.compile(r"(?:^|(?<=\r))([ \t]*):(?=:)", re.MULTILINE)
+
+
+def log_safe(text: str) -> str:
+    """``text`` with the first colon of every line that starts with ``::`` (after blanks, which a
+    GitHub runner skips) written ``\\x3a``, so that no output line can be read as a workflow
+    command (``::stop-commands::``, a forged ``::error``)."""
+    return _COMMAND_LINE.sub(lambda m: m[1] + "\\x3a", text)
+
+
+def write_stdout(text: str, *, workflow_commands: bool = False) -> None:
+    """Write and flush; a closed pipe, a full device or a closed standard output is an
+    :class:`OutputError`. Lines that would start a workflow command are neutralized
+    (:func:`log_safe`) unless the text is the ``github`` format's, whose commands are meant.
+
+    The real standard output is written with :func:`os.write` until every byte is taken: a
+    buffered write of a large document can end after one partial write to a pipe whose reader
+    closed, and the cut-off document would pass unnoticed."""
+    if not workflow_commands:
+        text = log_safe(text)
+    stream = sys.stdout
+    if stream is None:
+        raise OutputError("cannot write to standard output: it is closed")
     try:
-        try:
-            sys.stdout.write(text)
-        except UnicodeEncodeError:  # a terminal that is not UTF-8, or a file name that is not
-            encoding = getattr(sys.stdout, "encoding", None) or "ascii"
-            sys.stdout.write(text.encode(encoding, "backslashreplace").decode(encoding))
-        sys.stdout.flush()
+        if not _write_descriptor(stream, text):
+            try:
+                stream.write(text)
+            except UnicodeEncodeError:  # a terminal that is not UTF-8, or a file name that is not
+                encoding = getattr(stream, "encoding", None) or "ascii"
+                stream.write(text.encode(encoding, "backslashreplace").decode(encoding))
+            stream.flush()
     except OSError as exc:
         reason = "it was closed" if isinstance(exc, BrokenPipeError) else (exc.strerror or str(exc))
         raise OutputError(f"cannot write to standard output: {reason}") from None
+
+
+def _write_descriptor(stream: Any, text: str) -> bool:
+    """Write ``text`` to the file descriptor of the process's own standard output; ``False``
+    when ``stream`` is another object (a test's capture, a wrapper)."""
+    if stream is not sys.__stdout__:
+        return False
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return False
+    stream.flush()
+    encoding = getattr(stream, "encoding", None) or "utf-8"
+    if os.linesep != "\n":
+        text = text.replace("\n", os.linesep)
+    try:
+        data = text.encode(encoding)
+    except UnicodeEncodeError:  # a terminal that is not UTF-8, or a file name that is not
+        data = text.encode(encoding, "backslashreplace")
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+    return True
+
+
+class GuardedStderr:
+    """Standard error that never raises: a closed stream (``2>&-``) or a failing one
+    (``2>/dev/full``) records that a diagnostic was lost, so the command can exit 2."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+        self.failed = False
+
+    def write(self, text: str) -> int:
+        if self.stream is None:
+            self.failed = self.failed or bool(text)
+            return len(text)
+        try:
+            self.stream.write(text)
+        except (OSError, ValueError):
+            self.failed = True
+        return len(text)
+
+    def flush(self) -> None:
+        if self.stream is None:
+            return
+        try:
+            self.stream.flush()
+        except (OSError, ValueError):
+            self.failed = True
+
+    def isatty(self) -> bool:
+        try:
+            return self.stream is not None and bool(self.stream.isatty())
+        except (AttributeError, OSError, ValueError):
+            return False
+
+    def __getattr__(self, name: str) -> Any:
+        if self.stream is None:
+            raise AttributeError(name)
+        return getattr(self.stream, name)
 
 
 def silence_stdout() -> None:
@@ -124,30 +211,48 @@ def emit_reports(
     ascii_only: bool = False,
     text: Reporter | None = None,
     decorate: Callable[[str], str] | None = None,
-) -> tuple[list[CheckReport], bool]:
+    extra: Sequence[tuple[str, str]] = (),
+) -> tuple[list[CheckReport], bool, OutputError | None]:
     """Print each report as it arrives and write the whole-run outputs at the end.
 
     A format that streams (text, github) goes to standard output one design at a time. With
     ``output``, the file gets ``fmt`` at the end and the terminal the streamed text report; a
-    whole-list format (json, junit) without ``output`` is printed at the end. Ctrl-C stops the
-    run: what finished is still printed (and written), with the summary of the run. Returns
-    the finished reports and whether the run was interrupted. ``text`` replaces the text
-    reporter (``-q``); ``decorate`` is applied to streamed text (colour on a terminal).
+    whole-list format (json, junit) without ``output`` is printed at the end. ``extra`` are
+    ``(format, file)`` pairs written at the end too (``--write``). Ctrl-C stops the run: what
+    finished is still printed (and written), with the summary of the run. Standard output that
+    cannot be written stops the printing, not the run: the files are still written. Returns the
+    finished reports, whether the run was interrupted, and the standard output's error (to be
+    reported once every file is written). ``text`` replaces the text reporter (``-q``; under
+    the github format, the text between the annotations); ``decorate`` is applied to streamed
+    text (colour on a terminal).
     """
     # ``ascii_only`` is about the terminal; a file written with ``output`` is UTF-8
     machine = reporter_named(fmt, ascii_only=ascii_only and not output)
     if text is not None and fmt == "text" and not output:
         machine = text
+    elif text is not None and isinstance(machine, GitHubReporter) and not output:
+        machine.text = text
     text_reporter = text or reporter_named("text", ascii_only=ascii_only)
     stream = text_reporter if output else (machine if machine.streams else None)
     show = decorate or (lambda chunk: chunk)
+    commands = isinstance(stream, GitHubReporter)
+    failed: list[OutputError] = []
+
+    def emit(chunk: str) -> None:
+        if failed:
+            return
+        try:
+            write_stdout(chunk, workflow_commands=commands)
+        except OutputError as exc:
+            failed.append(exc)
+
     done: list[CheckReport] = []
     interrupted = False
     try:
         for report in reports:
             with _sigint_deferred():   # a result is counted exactly when it was printed
                 if stream is not None:
-                    write_stdout(show(stream.render_item(report, len(done))))
+                    emit(show(stream.render_item(report, len(done))))
                 done.append(report)
     except KeyboardInterrupt:
         interrupted = True
@@ -157,11 +262,13 @@ def emit_reports(
             close()
     unchecked = total - len(done) if interrupted else 0
     if stream is not None:
-        write_stdout(show(stream.render_end(done, unchecked=unchecked)))
+        emit(show(stream.render_end(done, unchecked=unchecked)))
     if output:
         write_text_atomic(output, machine.render(done, unchecked=unchecked))
     elif stream is None:
-        write_stdout(machine.render(done, unchecked=unchecked))
+        emit(machine.render(done, unchecked=unchecked))
         if interrupted:
             sys.stderr.write(summary_line(done, unchecked=unchecked) + "\n")
-    return done, interrupted
+    for extra_fmt, path in extra:
+        write_text_atomic(path, reporter_named(extra_fmt).render(done, unchecked=unchecked))
+    return done, interrupted, (failed[0] if failed else None)

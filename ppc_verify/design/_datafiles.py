@@ -89,8 +89,9 @@ _CSV_ALLOWED = re.compile(rb"[0-9eE+\-., \t\r\n#]*")
 def parse_csv_numbers(raw: bytes, path: str, *, integers: bool) -> tuple[np.ndarray, int]:
     """The numbers of a CSV file (commas or blanks between them, ``#`` comments) as one flat
     float64 or int64 array, and the number of data rows; every data row must have the same
-    number of fields. Decimal text only (no ``nan``, ``inf``, ``_`` or hexadecimal)."""
-    text = re.sub(rb"#[^\n]*", b"", raw)
+    number of fields. Decimal text only (no ``nan``, ``inf``, ``_`` or hexadecimal); a UTF-8
+    byte-order mark at the start (as spreadsheet programs write it) is skipped."""
+    text = re.sub(rb"#[^\n]*", b"", raw.removeprefix(b"\xef\xbb\xbf"))
     if not _CSV_ALLOWED.fullmatch(text):
         bad = next(i for i, b in enumerate(text) if not _CSV_ALLOWED.fullmatch(bytes([b])))
         line = text.count(b"\n", 0, bad) + 1

@@ -12,6 +12,8 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Sequence
+from decimal import Context, Decimal
+from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
@@ -36,7 +38,9 @@ __all__ = [
     "failed_ids",
     "format_help",
     "interrupted_message",
+    "interruption_report",
     "reporter_named",
+    "short_exact",
     "summary_line",
 ]
 
@@ -82,14 +86,25 @@ class Reporter:
         raise NotImplementedError
 
 
-_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+"""Control characters, line and paragraph separators, and the bidirectional controls (which
+reorder what a reader sees, as in a "Trojan source" name)."""
 _NOT_XML = re.compile(r"[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+_COMMAND_START = re.compile(r"^(\s*):(?=:)")
 
 
 def one_line(text: str) -> str:
-    """``text`` with control characters (newlines included) shown as escapes, so data from a
-    design file can never start a new output line (e.g. a forged ``::error::`` command)."""
-    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
+    """``text`` with control and bidirectional characters (newlines included) shown as
+    escapes, so data from a design file can never start a new output line, and with the first
+    colon of a line that starts with ``::`` shown as ``\\x3a``: no line can be read as a GitHub
+    workflow command (``::stop-commands::``, a forged ``::error``; the runner skips leading blanks)."""
+    escaped = _CONTROL.sub(lambda m: _escape_char(m.group()), text)
+    return _COMMAND_START.sub(lambda m: m[1] + "\\x3a", escaped)
+
+
+def _escape_char(char: str) -> str:
+    code = ord(char)
+    return repr(char)[1:-1] if code < 0x100 else f"\\u{code:04x}"
 
 
 def xml_safe(text: str) -> str:
@@ -150,7 +165,7 @@ class TextReporter(Reporter):
                     f"claim a value >= {bar.upper_bound}, or retry with a larger --budget"
                 )
         for c in r.conditions:
-            slack = c.slack if c.slack is not None else "n/a"
+            slack = short_exact(c.slack, ascii_only=a) if c.slack is not None else "n/a"
             lines.append(f"  {_mark(c.holds, a)} {c.id}  {c.text:<44} slack {slack}")
             if c.message:
                 lines.append(f"        {c.message}")
@@ -204,6 +219,38 @@ class TextReporter(Reporter):
         lines += [f"  warning: {w}" for w in r.warnings]
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
         return "\n".join(one_line(line) for line in lines)
+
+
+LONG_NUMBER = 40
+"""An exact number longer than this many characters is shown to 10 significant digits in text
+output (``≈ 35``, as ᾱ's float follows its exact value); JSON keeps it exact."""
+
+
+def short_exact(text: str, *, ascii_only: bool) -> str:
+    """An exact number (``"233/125"``) as written, or ``≈`` (``~`` in ASCII) and its value to 10
+    significant digits (``%.10g``, from the exact value: no float overflow) when it is longer than
+    `LONG_NUMBER` characters; text that is not a rational number is returned as it is."""
+    if len(text) <= LONG_NUMBER:
+        return text
+    try:
+        exact = Fraction(text)
+    except (ValueError, ZeroDivisionError):
+        return text
+    context = Context(prec=10)
+    value = context.divide(Decimal(exact.numerator), Decimal(exact.denominator))
+    return f"{'~' if ascii_only else '≈'} {_g10(value)}"
+
+
+def _g10(value: Decimal) -> str:
+    """``value`` (a Decimal of at most 10 digits) as ``%.10g`` prints a float: ``35``,
+    ``3.333333333``, and beyond a float's range ``2.333333333e+400``."""
+    if value == 0 or Decimal("1e-300") < abs(value) < Decimal("1e300"):
+        return f"{float(value):.10g}"
+    sign, digits, _ = value.as_tuple()
+    shown = "".join(map(str, digits)).rstrip("0") or "0"
+    mantissa = shown[0] + ("." + shown[1:] if len(shown) > 1 else "")
+    exponent = value.adjusted()
+    return f"{'-' if sign else ''}{mantissa}e{'+' if exponent >= 0 else '-'}{abs(exponent):02d}"
 
 
 def _window_text(window: list[tuple[float, float | None]]) -> str:
@@ -284,8 +331,28 @@ class JsonReporter(Reporter):
     help = "one object per design"
 
     def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
+        """An interrupted run is always an array, ending with :func:`interruption_report` (a
+        report of the same shape, verdict ``error``), so a reader of the file alone cannot take
+        a partial run for a complete one (docs/report-format.md, "Interrupted runs")."""
+        if unchecked:
+            reports = [*reports, interruption_report(unchecked)]
         data = [r.model_dump(mode="json") for r in reports]
-        return json.dumps(data[0] if len(data) == 1 else data, indent=2, ensure_ascii=False) + "\n"
+        single = len(data) == 1 and not unchecked
+        return json.dumps(data[0] if single else data, indent=2, ensure_ascii=False) + "\n"
+
+
+INTERRUPTED_NAME = "(interrupted)"
+"""The ``name`` of the report that marks an interrupted run (the JUnit test case's name too)."""
+
+
+def interruption_report(unchecked: int) -> CheckReport:
+    """The last element of an interrupted run's JSON report: no file, verdict ``error``, one
+    error and one failure saying how many designs were not checked."""
+    from ._check_report import ErrorReport
+
+    message = interrupted_message(unchecked)
+    return CheckReport(file=None, name=INTERRUPTED_NAME, verdict="error", failures=[message],
+                       errors=[ErrorReport(path="", message=message)])
 
 
 def failed_ids(report: CheckReport) -> list[str]:
@@ -340,10 +407,17 @@ class JUnitReporter(Reporter):
             if r.warnings:
                 ET.SubElement(case, "system-out").text = xml_safe("\n".join(f"warning: {w}" for w in r.warnings))
         if unchecked:
-            case = ET.SubElement(suite, "testcase", classname="ppc-verify", name="(interrupted)")
+            case = ET.SubElement(suite, "testcase", classname="ppc-verify", name=INTERRUPTED_NAME)
             ET.SubElement(case, "error", message=interrupted_message(unchecked), type="interrupted")
         ET.indent(suite)
-        return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
+        xml = ET.tostring(suite, encoding="unicode")
+        # a line of element text that starts with "::" (a workflow command, when the document
+        # is printed in a CI log) gets its first colon as a character reference: the same text
+        xml = _XML_COMMAND_START.sub(lambda m: m[1] + "&#58;", xml)
+        return '<?xml version="1.0" encoding="UTF-8"?>\n' + xml + "\n"
+
+
+_XML_COMMAND_START = re.compile(r"(?:^|(?<=\r))([ \t]*):(?=:)", re.MULTILINE)
 
 
 def _escape_property(text: str) -> str:
@@ -365,12 +439,16 @@ class GitHubReporter(Reporter):
     help = "GitHub Actions ::error commands plus the text report"
     streams = True
 
+    def __init__(self, *, ascii_only: bool = False) -> None:
+        super().__init__(ascii_only=ascii_only)
+        self.text: Reporter = TextReporter(ascii_only=ascii_only)
+        """The report between the annotations: the text report, or the verdict lines (``-q``)."""
+
     def render_item(self, report: CheckReport, index: int) -> str:
-        text = TextReporter(ascii_only=self.ascii_only).render_item(report, index)
-        return self.annotation(report) + text
+        return self.annotation(report) + self.text.render_item(report, index)
 
     def render_end(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
-        end = TextReporter(ascii_only=self.ascii_only).render_end(reports, unchecked=unchecked)
+        end = self.text.render_end(reports, unchecked=unchecked)
         return end or summary_line(reports) + "\n"
 
     @staticmethod
