@@ -1,4 +1,5 @@
-"""SARIF 2.1.0 output (``check --format sarif``): one result per failed item, for code scanning.
+"""SARIF 2.1.0 output (``check --format sarif``): one result per failed item (level ``error``)
+and one per warning (level ``warning``), for code scanning.
 
 Each failed condition, assumption, ᾱ claim, funnel-compatibility check or validation
 simulation of a design is one ``result`` whose ``ruleId`` is ``C0``–``C5``, ``A2``, ``A3``,
@@ -130,13 +131,15 @@ def _line_of(file: str | None, key: str) -> int:
     return 1
 
 
-def _result(report: CheckReport, rule_id: str, message: str, key: str, index: dict[str, int]) -> dict[str, Any]:
+def _result(
+    report: CheckReport, rule_id: str, message: str, key: str, index: dict[str, int], level: str = "error"
+) -> dict[str, Any]:
     file = report.file or report.name or "design"
     digest = hashlib.sha256(f"{file}\0{rule_id}\0{message}".encode()).hexdigest()[:32]
     return {
         "ruleId": rule_id,
         "ruleIndex": index[rule_id],
-        "level": "error",
+        "level": level,
         "message": {"text": message},
         "locations": [{
             "physicalLocation": {
@@ -150,17 +153,21 @@ def _result(report: CheckReport, rule_id: str, message: str, key: str, index: di
     }
 
 
-def _items(report: CheckReport) -> list[tuple[str, str, str]]:
-    """``(rule, message, top-level key)`` for each result of one report."""
+def _items(report: CheckReport) -> list[tuple[str, str, str, str]]:
+    """``(rule, message, top-level key, level)`` for each result of one report: ``error`` for
+    each failed item, ``warning`` for each warning (F1 failing only after ``t = 0`` or
+    undecided, which the text report shows as ``warning:`` and does not fail the design)."""
     from ..verdict._check import failure_items
 
     if report.verdict == "error":
-        return [("INPUT", f"{e.path}: {e.message}" if e.path else e.message, e.path.split(".")[0].split("[")[0])
-                for e in report.errors] or [("INPUT", "; ".join(report.failures) or "invalid input", "")]
+        return [("INPUT", f"{e.path}: {e.message}" if e.path else e.message, e.path.split(".")[0].split("[")[0],
+                 "error") for e in report.errors] or [
+            ("INPUT", "; ".join(report.failures) or "invalid input", "", "error")]
     out = []
     for item_id, line in failure_items(report):
         rule = rule_of(item_id)
-        out.append((rule, line, "gains" if rule in CONDITION_TEXT else _KEY_OF_RULE.get(rule, "")))
+        out.append((rule, line, "gains" if rule in CONDITION_TEXT else _KEY_OF_RULE.get(rule, ""), "error"))
+    out += [("F1", warning, _KEY_OF_RULE["F1"], "warning") for warning in report.warnings]
     return out
 
 
@@ -173,11 +180,11 @@ def sarif_log(reports: list[CheckReport], *, unchecked: int = 0) -> dict[str, An
     rules = [_rule_json(rule_id) for rule_id in RULES]
     results = []
     for report in reports:
-        for rule_id, message, key in _items(report):
+        for rule_id, message, key, level in _items(report):
             if rule_id not in index:
                 index[rule_id] = len(rules)
                 rules.append(_rule_json(rule_id))
-            results.append(_result(report, rule_id, message, key, index))
+            results.append(_result(report, rule_id, message, key, index, level))
     run: dict[str, Any] = {
         "tool": {"driver": {
             "name": "ppc-verify", "version": __version__, "semanticVersion": __version__, "rules": rules,
