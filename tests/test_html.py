@@ -169,10 +169,15 @@ def test_compatibility_and_its_counterexample_get_their_own_section() -> None:
 
     paper = pv.check(pv.load_design(ROOT / "examples" / "hou-cheng-2024.json"), simulate=False)
     html = check_report_html(paper)
-    assert "<h3>compatibility</h3>" in html and "&quot;counterexample&quot;" in html
-    assert "&quot;holds&quot;: false" in html and "&quot;x&quot;: [\n" in html
+    assert "<h3>funnel compatibility (F1, beyond the paper)</h3>" in html
+    rows = dict((row[0], row[1]) for row in parse(html).rows["compatibility-0"])
+    assert rows["holds"] == "✗" and rows["may fail for t in"] == "[0, 0.535187]"
+    assert rows["min ρ_z + dρ_y/dt"] == "-47/20 at t = 0"
+    assert rows["counterexample"].startswith("edge [1, 2] from ŷ = 1 − 0.01, ẑ = 0: simulation skipped "
+                                             "(proven before t = 0.02626)")
+    assert "initial_state x = [4.95, 0, 0, 0, 0]; v = [0, 0, 0, 0, 0]" in rows["counterexample"]
     passing = pv.check(pv.load_design(EXAMPLE), simulate=False)
-    assert "&quot;holds&quot;: true" in check_report_html(passing)
+    assert dict((row[0], row[1]) for row in parse(check_report_html(passing)).rows["compatibility-0"])["holds"] == "✓"
     assert "<h3>strict</h3>" not in check_report_html(passing)        # a false flag is not a section
 
 
@@ -265,11 +270,13 @@ def test_compatibility_is_a_table_not_raw_json() -> None:
 def test_control_and_bidi_characters_of_a_name_do_not_reach_the_page(tmp_path: Path) -> None:
     data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
     data["name"] = "a\x00b\u202ec\x1bd"
+    data["simulation"]["horizon"] = 0.5
     path = tmp_path / "n.json"
     path.write_text(json.dumps(data), encoding="utf-8")
     out = tmp_path / "r.html"
-    assert main(["report", "--no-config", "-q", "--no-simulate", "--no-plots", str(path), "-o", str(out)]) == 0
+    assert main(["report", "--no-config", "-q", "--no-simulate", str(path), "-o", str(out)]) == 0
     html = out.read_text(encoding="utf-8")
+    assert "<svg" in html                                # the plot's title carries the name too
     assert not any(c in html for c in "\x00\u202e\x1b")
     assert "a\\x00b\\u202ec\\x1bd" in html
     report = pv.check(pv.load_design(path), simulate=False)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from html import escape
 from typing import TYPE_CHECKING, Any
 
-from ._check_report import CheckReport
+from ._check_report import CheckReport, CompatibilityWorst, CounterexampleReport
 
 if TYPE_CHECKING:
     from ..design._certificate import CertificateRecord
@@ -62,8 +62,19 @@ class ReportEntry:
     plot_note: str = ""
 
 
+_INVISIBLE = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+"""Characters a page must not carry from a design file: control characters (NUL, escapes) and
+the bidirectional controls that reorder what a reader sees (U+202E)."""
+
+
+def _visible(text: str) -> str:
+    """``text`` with :data:`_INVISIBLE` characters shown as ``\\x00``/``\\u202e`` escapes."""
+    return _INVISIBLE.sub(lambda m: f"\\x{ord(m.group()):02x}" if ord(m.group()) < 0x100
+                          else f"\\u{ord(m.group()):04x}", text)
+
+
 def _e(value: object) -> str:
-    return escape(str(value), quote=True)
+    return escape(_visible(str(value)), quote=True)
 
 
 def _mark(ok: bool | None) -> str:
@@ -90,7 +101,7 @@ def figure_svg(fig: Any, salt: str) -> str:
     with rc_context({"svg.hashsalt": salt, "svg.fonttype": "path"}):
         fig.savefig(buffer, format="svg", metadata={"Date": None})
     text = buffer.getvalue()
-    text = text[text.index("<svg"):]
+    text = _visible(text[text.index("<svg"):])     # the title's text is in a comment too
     return re.sub(r"\s*<metadata>.*?</metadata>", "", text, count=1, flags=re.DOTALL)  # RDF: names only
 
 
@@ -136,10 +147,57 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
 
 
 _DRAWN_FIELDS = frozenset(
-    {"file", "name", "verdict", "alpha_bar", "conditions", "assumptions", "simulation", "failures", "errors"}
+    {"file", "name", "verdict", "alpha_bar", "conditions", "assumptions", "simulation", "failures", "errors",
+     "compatibility"}
 )
-"""Report fields with their own tables; any other field (funnel compatibility, a
-counterexample …) is shown under its own heading as JSON."""
+"""Report fields with their own tables; any other field (the falsifier's search, warnings …)
+is shown under its own heading as JSON."""
+
+
+def _window(window: Sequence[tuple[float, float | None]]) -> str:
+    shown = [f"[{lo:.6g}, {'∞' if hi is None else f'{hi:.6g}'}]" for lo, hi in window[:4]]
+    return ", ".join(shown) + (" …" if len(window) > 4 else "") if shown else "—"
+
+
+def _worst(worst: CompatibilityWorst | None) -> str:
+    if worst is None:
+        return "—"
+    at = "t → ∞" if worst.t is None else f"t = {worst.t:.6g}"
+    return f'<span class="mono">{_e(worst.margin)}</span> at {_e(at)}'
+
+
+def _counterexample(x: CounterexampleReport) -> str:
+    seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if x.status == "funnel-breach"
+            and x.t_event is not None else f"simulation {x.status}")
+    bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
+    state = "; ".join(f"{name} = {json.dumps(values)}" for name, values in x.initial_state.items())
+    return (f"edge {_e(x.edge)} from ŷ = 1 − {_e(x.delta)}, ẑ = 0: {_e(seen + bound)}"
+            f'<br><small>initial_state <span class="mono">{_e(state)}</span></small>')
+
+
+def _edges(edges: Sequence[Sequence[int]], count: int) -> str:
+    shown = ", ".join(str(list(e)) for e in edges[:3]) + (" …" if count > 3 else "")
+    return f"{_e(shown)} <small>({count} edge{'s' if count != 1 else ''})</small>"
+
+
+def _compatibility_section(report: CheckReport, k: str) -> str:
+    """F1 (funnel compatibility, beyond the paper) as two tables: the verdict with its window,
+    worst margin and counterexample, then one row per pair of performance functions."""
+    c = report.compatibility
+    if c is None:
+        return ""
+    rows = [["holds", _mark(c.holds)], ["may fail for t in", _e(_window(c.window))], ["min ρ_z + dρ_y/dt", _worst(c.worst)]]
+    if c.reason:
+        rows.append(["reason", _e(c.reason)])
+    if c.counterexample is not None:
+        rows.append(["counterexample", _counterexample(c.counterexample)])
+    pairs = [[_edges(e.edges, e.count or len(e.edges)), f'<span class="mono">{_e(e.y)}</span>',
+              f'<span class="mono">{_e(e.z)}</span>', _mark(e.holds), _e(_window(e.window)), _worst(e.worst),
+              _e(e.reason or e.method)] for e in c.edges]
+    return (f"<h3>funnel compatibility (F1, beyond the paper)</h3><p><small>{_e(c.condition)}</small></p>"
+            + _table(["F1", ""], rows, f"compatibility-{k}")
+            + (_table(["edges", "ρ_y", "ρ_z", "holds", "may fail for t in", "worst", "how"], pairs,
+                      f"compatibility-edges-{k}") if pairs else ""))
 
 
 def _extra_sections(report: CheckReport) -> str:
@@ -204,6 +262,7 @@ def check_report_html(
     if report.failures:
         items = "".join(f"<li>{_e(line)}</li>" for line in report.failures)
         parts.append(f'<h3>what failed</h3><ul id="failures-{k}">{items}</ul>')
+    parts.append(_compatibility_section(report, k))
     parts.append(_extra_sections(report))
     if usage_plot:
         parts.append(usage_svg(report))

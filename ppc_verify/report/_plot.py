@@ -141,7 +141,11 @@ def simulation_figure(
         col = columns - 1
         _states(axes[0][col], traj.times, traj.x, "position $x_i$")
         _states(axes[1][col], traj.times, traj.v, "velocity $v_i$")
-    _finish(fig, axes, result, traj, f"{design.name or 'design'} ({design.jacobian} J)")
+    from ._reporters import one_line
+
+    # the name as the text report shows it: a control character has no glyph (and no place in
+    # a page), a bidirectional control would reorder the title
+    _finish(fig, axes, result, traj, f"{one_line(design.name or 'design')} ({design.jacobian} J)")
     return fig
 
 
