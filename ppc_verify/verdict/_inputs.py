@@ -123,7 +123,17 @@ class _Walker:
 
     def json_files(self, directory: str) -> Iterator[str]:
         """Every design file (a suffix of ``DESIGN_SUFFIXES``: a YAML design in a folder is
-        never out of sight) below ``directory`` outside hidden folders."""
+        never out of sight) below ``directory`` outside hidden folders.
+
+        Links to folders are entered after every real folder: a folder reached both directly
+        and through a link is listed under its real path, whatever order the file system
+        lists the entries in (a folder reached only through a link keeps the link's path)."""
+        links: list[str] = []
+        yield from self._json_files(directory, links)
+        while links:
+            yield from self._json_files(links.pop(0), links)
+
+    def _json_files(self, directory: str, links: list[str]) -> Iterator[str]:
         if not self.first_visit(directory, 0):
             return
         for entry in self.entries(directory):
@@ -132,7 +142,10 @@ class _Walker:
             if entry.kind == "unreadable":
                 self.refuse(entry)     # it may be a folder of designs, or a design
             elif entry.kind == "dir":
-                yield from self.json_files(entry.path)
+                if os.path.islink(entry.path):
+                    links.append(entry.path)
+                else:
+                    yield from self._json_files(entry.path, links)
             elif Path(entry.name).suffix.lower() in DESIGN_SUFFIXES:
                 if entry.kind == "special":
                     self.refuse(entry)   # a fifo would block the reader
