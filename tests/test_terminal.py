@@ -19,6 +19,7 @@ import pytest
 from ppc_verify.cli._completion import completion_script
 from ppc_verify.cli._main import build_parser, main
 from ppc_verify.cli._terminal import colour_enabled, progress_enabled
+from ppc_verify.report._reporters import FORMATS
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = "examples/hou-cheng-2024-compatible.json"
@@ -165,7 +166,7 @@ def test_bash_completion() -> None:
     assert _bash_complete(["ppc-verify", "ch"]) == ["check"]
     assert "report" in _bash_complete(["ppc-verify", ""]) and "completion" in _bash_complete(["ppc-verify", ""])
     assert _bash_complete(["ppc-verify", "check", "--fo"]) == ["--format"]
-    assert _bash_complete(["ppc-verify", "check", "--format", ""]) == ["text", "json", "junit", "github", "sarif", "html"]
+    assert _bash_complete(["ppc-verify", "check", "--format", ""]) == list(FORMATS)
     assert _bash_complete(["ppc-verify", "simulate", "--no-c"]) == ["--no-config"]
     assert _bash_complete(["ppc-verify", "check", "examples/hou-cheng-2024.j"]) == ["examples/hou-cheng-2024.json"]
 
@@ -182,7 +183,7 @@ def test_fish_completion(tmp_path: Path) -> None:
 
     assert "check" in complete("ppc-verify ") and "report" in complete("ppc-verify ")
     assert complete("ppc-verify check --form") == ["--format"]
-    assert set(complete("ppc-verify check --format ")) == {"text", "json", "junit", "github", "sarif", "html"}
+    assert set(complete("ppc-verify check --format ")) == set(FORMATS)
 
 
 @pytest.mark.skipif(shutil.which("zsh") is None, reason="zsh is not installed (apt-get install zsh)")

@@ -136,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if isinstance(sys.stderr, GuardedStderr):
         return _main(argv)
     guard, previous = GuardedStderr(sys.stderr), sys.stderr
-    sys.stderr = guard  # type: ignore[assignment]
+    sys.stderr = guard
     try:
         code = _main(argv)
     finally:

@@ -80,7 +80,7 @@ def write_stdout(text: str, *, workflow_commands: bool = False) -> None:
 def _write_descriptor(stream: Any, text: str) -> bool:
     """Write ``text`` to the file descriptor of the process's own standard output; ``False``
     when ``stream`` is another object (a test's capture, a wrapper)."""
-    if stream is not sys.__stdout__:
+    if stream is not sys.__stdout__ or stream is None:
         return False
     try:
         fd = stream.fileno()

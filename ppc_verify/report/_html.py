@@ -186,7 +186,8 @@ def _compatibility_section(report: CheckReport, k: str) -> str:
     c = report.compatibility
     if c is None:
         return ""
-    rows = [["holds", _mark(c.holds)], ["may fail for t in", _e(_window(c.window))], ["min ρ_z + dρ_y/dt", _worst(c.worst)]]
+    rows = [["holds", _mark(c.holds)], ["may fail for t in", _e(_window(c.window))],
+            ["min ρ_z + dρ_y/dt", _worst(c.worst)]]
     if c.reason:
         rows.append(["reason", _e(c.reason)])
     if c.counterexample is not None:
