@@ -102,7 +102,8 @@ def _write_descriptor(stream: Any, text: str) -> bool:
 
 class GuardedStderr:
     """Standard error that never raises: a closed stream (``2>&-``) or a failing one
-    (``2>/dev/full``) records that a diagnostic was lost, so the command can exit 2."""
+    (``2>/dev/full``) records that a diagnostic was lost, so the command can exit 2. What it
+    writes is :func:`log_safe` too (standard error ends up in a CI log as well)."""
 
     def __init__(self, stream: Any) -> None:
         self.stream = stream
@@ -113,7 +114,7 @@ class GuardedStderr:
             self.failed = self.failed or bool(text)
             return len(text)
         try:
-            self.stream.write(text)
+            self.stream.write(log_safe(text))
         except (OSError, ValueError):
             self.failed = True
         return len(text)
