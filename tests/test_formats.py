@@ -321,20 +321,21 @@ def test_annotation_properties_and_messages_are_escaped_as_the_toolkit_does(
 
 
 @pytest.mark.parametrize("command", [
-    ["simulate", "--horizon", "0.05"],
-    ["synthesize", "--no-simulate"],
-    ["check", "-q"],
+    ["simulate", "--no-config", "--horizon", "0.05"],
+    ["synthesize", "--no-config", "--no-simulate"],
+    ["check", "--no-config", "-q"],
+    ["falsify", "--max-sims", "4"],
 ])
 def test_no_command_prints_a_name_at_the_start_of_a_line(
     command: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     data = example()
     data["name"] = "::stop-commands::x"
-    path = tmp_path / "::d.json"
+    path = tmp_path / "d\n::stop-commands::y.json"       # a file name may hold a newline
     path.write_text(json.dumps(data), encoding="utf-8")
-    main([command[0], "--no-config", *command[1:], str(path)])
-    out = capsys.readouterr().out
-    assert out and _commands_in(out) == []
+    main([*command, str(path)])
+    out, err = capsys.readouterr()
+    assert out and _commands_in(out) == [] and _commands_in(err) == []
 
 
 def test_quiet_github_format_prints_annotations_and_verdict_lines(
