@@ -19,6 +19,7 @@ import pytest
 from ppc_verify.cli._completion import completion_script
 from ppc_verify.cli._main import build_parser, main
 from ppc_verify.cli._terminal import colour_enabled, progress_enabled
+from ppc_verify.report._reporters import FORMATS
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = "examples/hou-cheng-2024-compatible.json"
@@ -165,7 +166,7 @@ def test_bash_completion() -> None:
     assert _bash_complete(["ppc-verify", "ch"]) == ["check"]
     assert "report" in _bash_complete(["ppc-verify", ""]) and "completion" in _bash_complete(["ppc-verify", ""])
     assert _bash_complete(["ppc-verify", "check", "--fo"]) == ["--format"]
-    assert _bash_complete(["ppc-verify", "check", "--format", ""]) == ["text", "json", "junit", "github", "sarif"]
+    assert _bash_complete(["ppc-verify", "check", "--format", ""]) == list(FORMATS)
     assert _bash_complete(["ppc-verify", "simulate", "--no-c"]) == ["--no-config"]
     assert _bash_complete(["ppc-verify", "check", "examples/hou-cheng-2024.j"]) == ["examples/hou-cheng-2024.json"]
 
@@ -182,7 +183,7 @@ def test_fish_completion(tmp_path: Path) -> None:
 
     assert "check" in complete("ppc-verify ") and "report" in complete("ppc-verify ")
     assert complete("ppc-verify check --form") == ["--format"]
-    assert set(complete("ppc-verify check --format ")) == {"text", "json", "junit", "github", "sarif"}
+    assert set(complete("ppc-verify check --format ")) == set(FORMATS)
 
 
 @pytest.mark.skipif(shutil.which("zsh") is None, reason="zsh is not installed (apt-get install zsh)")
@@ -224,3 +225,26 @@ def test_infeasible_synthesis_with_output_writes_nothing(
     code, text, err = run(["synthesize", "examples/hou-cheng-2024-no-gains.json", "--fix", "h5=1", "--fix", "h4=2",
                            "-o", str(out)], capsys)
     assert code == 1 and "infeasible" in text and err == "" and not out.exists()
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["check", "--help"]])
+def test_version_and_help_to_a_full_device_are_exit_2(args: list[str]) -> None:
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "ppc_verify", *args], stdout=full, stderr=subprocess.PIPE,
+                              text=True, timeout=120, check=False, cwd=ROOT)
+    assert done.returncode == 2
+    assert done.stderr == "ppc-verify: cannot write to standard output: No space left on device\n"
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="bash is not installed")
+def test_bash_completion_of_a_choice_argument_offers_the_choices() -> None:
+    assert _bash_complete(["ppc-verify", "schema", ""]) == ["design", "report", "certificate"]
+    assert _bash_complete(["ppc-verify", "schema", "re"]) == ["report"]
+    assert _bash_complete(["ppc-verify", "completion", ""]) == ["bash", "zsh", "fish"]
+    assert _bash_complete(["ppc-verify", "schema", "--no-c"]) == ["--no-config"]
+
+
+def test_fish_completion_of_a_choice_argument_offers_the_choices() -> None:
+    script = completion_script(build_parser(), "fish")
+    assert "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -f -a 'design report certificate'" in script
+    assert "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -F" not in script
