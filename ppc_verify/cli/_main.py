@@ -7,29 +7,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from importlib import import_module
 from typing import Any
 
 from .._errors import InputError, OutputError
 from .._version import __version__
-from . import _alpha as alpha_command
-from . import _check as check_command
-from . import _schema as schema_command
-from . import _simulate as simulate_command
-from . import _synthesize as synthesize_command
-from ._alpha import expression_after_dashes
-from ._options import common_options, configure, terminal_of
-from ._output import (
-    EXIT_FAIL,
-    EXIT_INTERRUPTED,
-    EXIT_INVALID,
-    EXIT_PASS,
-    silence_stdout,
-    write_stdout,
-)
-from ._report import add_report_parsers, cmd_completion, cmd_report
 
-__all__ = ["EXIT_FAIL", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_PASS", "build_parser", "main"]
+__all__ = ["EXIT_FAIL", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_PASS", "build_parser", "main"]  # noqa: F822
 
 _DESCRIPTION = """\
 Verify multi-agent consensus designs against Theorem 1 of Hou & Cheng (2024):
@@ -39,36 +24,77 @@ slacks, the switching-topology assumptions, and the closed-loop simulation.
 exit codes: 0 every design passes, 1 a design fails, 2 invalid input, 130 interrupted."""
 
 
+# Each command's module, in the order of the help, and the name of its handler. A command's module
+# (and what it imports: the reporters, the core) is imported only when that command runs, so
+# ``--version`` and each command pay only for what they use (docs/performance.md, "Start-up").
+_COMMANDS: dict[str, tuple[str, str]] = {
+    "check": ("._check", "cmd_check"),
+    "alpha": ("._alpha", "cmd_alpha"),
+    "synthesize": ("._synthesize", "cmd_synthesize"),
+    "simulate": ("._simulate", "cmd_simulate"),
+    "falsify": ("._falsify", "run"),
+    "schema": ("._schema", "cmd_schema"),
+    "report": ("._report", "cmd_report"),
+    "completion": ("._report", "cmd_completion"),
+}
+
+
+def __getattr__(name: str) -> object:
+    # the exit codes, re-exported from ._output (which loads the reporters) on first use
+    if name in {"EXIT_FAIL", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_PASS"}:
+        return getattr(import_module("._output", __package__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that exits with code 2 and a one-line hint (its default is also 2)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        from ._output import EXIT_INVALID
+
         self.print_usage(sys.stderr)
         self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _add_command(commands: Any, common: list[Any], name: str) -> None:
+    """Register the sub-parser(s) of the command ``name`` (``report`` registers ``completion`` too)."""
+    module = import_module(_COMMANDS[name][0], __package__)
+    if name == "falsify":
+        module.add_parser(commands)
+    elif name == "report":
+        module.add_report_parsers(commands, common)
+    elif name != "completion":
+        module.add_parser(commands, common)
+
+
+def build_parser(only: str | None = None, *, commands_too: bool = True) -> argparse.ArgumentParser:
+    """The whole parser; with ``only``, that command's sub-parser in full and the others as bare
+    names (their modules not imported); without ``commands_too``, ``--version`` alone."""
     parser = _Parser(
         prog="ppc-verify", description=_DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"ppc-verify {__version__}")
+    if not commands_too:
+        return parser
+    from ._options import common_options
+
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     common: list[Any] = [common_options()]
-
-    check_command.add_parser(commands, common)
-    alpha_command.add_parser(commands, common)
-    synthesize_command.add_parser(commands, common)
-    simulate_command.add_parser(commands, common)
-
-    from ._falsify import add_parser as add_falsify_parser
-
-    add_falsify_parser(commands)
-
-    schema_command.add_parser(commands, common)
-
-    add_report_parsers(commands, common)
+    wanted = "report" if only == "completion" else only
+    for name in _COMMANDS:
+        if wanted is None or name == wanted:
+            _add_command(commands, common, name)
+        elif name not in commands.choices:
+            commands.add_parser(name)  # never shown: a command was named, so no list is printed
     return parser
+
+
+def _named_command(arguments: list[str]) -> str | None:
+    """The command when the line starts with one (then only its parser is needed), else None."""
+    if arguments and arguments[0] in _COMMANDS:
+        return arguments[0]
+    return None
 
 
 def _usage_problem(args: argparse.Namespace) -> str | None:
@@ -83,17 +109,30 @@ def _usage_problem(args: argparse.Namespace) -> str | None:
     return None
 
 
-def _cmd_falsify(args: argparse.Namespace) -> int:
-    from ._falsify import run
+def _handler(command: str) -> Callable[[argparse.Namespace], int]:
+    module_name, function = _COMMANDS[command]
+    handler: Callable[..., int] = getattr(import_module(module_name, __package__), function)
+    if command != "falsify":
+        return handler
+    from ._output import write_stdout
 
-    return run(args, write_stdout)
+    return lambda args: handler(args, write_stdout)
 
 
 def _parse(argv: Sequence[str] | None) -> argparse.Namespace | int:
     """Parse the command line with the project's ``[tool.ppc-verify]`` defaults under it."""
-    parser = build_parser()
-    arguments = expression_after_dashes(list(sys.argv[1:] if argv is None else argv))
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    if arguments[:1] == ["--version"]:
+        build_parser(commands_too=False).parse_args(arguments)
+    if "alpha" in arguments:
+        from ._alpha import expression_after_dashes
+
+        arguments = expression_after_dashes(arguments)
+    parser = build_parser(_named_command(arguments))
     args = parser.parse_args(arguments)
+    from ._options import configure, terminal_of
+    from ._output import EXIT_INVALID
+
     if args.command is None:
         parser.print_help()
         return EXIT_INVALID
@@ -121,20 +160,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parse(argv)
     if isinstance(args, int):
         return args
+    from ._output import EXIT_INTERRUPTED, EXIT_INVALID, silence_stdout
+
     problem = _usage_problem(args)
     if problem:
         sys.stderr.write(f"ppc-verify {args.command}: {problem}\n")
         return EXIT_INVALID
-    handler = {
-        "check": check_command.cmd_check,
-        "alpha": alpha_command.cmd_alpha,
-        "synthesize": synthesize_command.cmd_synthesize,
-        "simulate": simulate_command.cmd_simulate,
-        "falsify": _cmd_falsify,
-        "schema": schema_command.cmd_schema,
-        "report": cmd_report,
-        "completion": cmd_completion,
-    }[args.command]
+    handler = _handler(args.command)
     try:
         return handler(args)
     except KeyboardInterrupt:
