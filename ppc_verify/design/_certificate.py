@@ -52,7 +52,7 @@ Text = Annotated[str, Field(max_length=2000)]
 
 
 class _Record(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, defer_build=True)
 
 
 class AlphaUsed(_Record):

@@ -9,8 +9,6 @@ from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from .._errors import InputError, Problem, key_path, shown_name
 from ._graphs import EdgeFile, edge_array, edge_problems, pair_key, union_keys
 from ._initial import StateValues, read_state_file, state_from_rows
@@ -21,6 +19,8 @@ from ._state_models import InitialState, StateFile
 from ._switching import SequenceSwitching
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from ._model import Design
 
 __all__ = ["read_initial_state", "resolve_arrays", "semantic_problems"]
@@ -74,6 +74,8 @@ def read_initial_state(design: Design, state: InitialState, base_dir: Path | Non
 
 def semantic_problems(design: Design) -> list[Problem]:
     """Cross-field checks the schema cannot express, each with its JSON path."""
+    import numpy as np
+
     problems: list[Problem] = []
     n = design.agents
     for name, spec in design.graphs.items():
@@ -123,6 +125,8 @@ def _switching_problems(design: Design) -> list[Problem]:
 
 
 def _performance_problems(design: Design, all_keys: np.ndarray) -> list[Problem]:
+    import numpy as np
+
     problems: list[Problem] = []
     seen: dict[frozenset[int], str] = {}
     for key, override in design.performance.edges.items():

@@ -9,11 +9,13 @@ import os
 import re
 import stat
 from pathlib import Path, PurePosixPath
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .._errors import InputError, Problem
 from ._limits import MAX_DATA_FILE_BYTES
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["read_data_file", "parse_csv_numbers", "resolve_data_file"]
 
@@ -73,6 +75,8 @@ def read_data_file(real: Path, path: str, *, max_bytes: int = MAX_DATA_FILE_BYTE
 
 def load_npy(raw: bytes, path: str) -> np.ndarray:
     """An array from ``.npy`` bytes (never pickles)."""
+    import numpy as np
+
     try:
         array = np.load(io.BytesIO(raw), allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
@@ -90,6 +94,8 @@ def parse_csv_numbers(raw: bytes, path: str, *, integers: bool) -> tuple[np.ndar
     """The numbers of a CSV file (commas or blanks between them, ``#`` comments) as one flat
     float64 or int64 array, and the number of data rows; every data row must have the same
     number of fields. Decimal text only (no ``nan``, ``inf``, ``_`` or hexadecimal)."""
+    import numpy as np
+
     text = re.sub(rb"#[^\n]*", b"", raw)
     if not _CSV_ALLOWED.fullmatch(text):
         bad = next(i for i, b in enumerate(text) if not _CSV_ALLOWED.fullmatch(bytes([b])))

@@ -34,4 +34,4 @@ Exact = Annotated[
 class StrictModel(BaseModel):
     """Base of every design model: unknown keys refused, immutable, fields by name or alias."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, defer_build=True)

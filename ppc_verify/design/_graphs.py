@@ -10,9 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Collection
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 from pydantic import Discriminator, Field, StrictInt, Tag
 
 from .._errors import InputError, Problem, key_path
@@ -20,6 +19,9 @@ from ._datafiles import load_npy, parse_csv_numbers, read_data_file, resolve_dat
 from ._fields import Exact, StrictModel
 from ._limits import MAX_AGENTS, MAX_EDGES
 from ._numbers import format_exact
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["GraphSpec", "edge_array", "edge_problems", "first_occurrences", "union_keys"]
 
@@ -53,6 +55,8 @@ class RingGraph(_Form):
         return self.ring
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         k = np.arange(1, self.ring + 1, dtype=np.int64)
         return np.stack([k, k % self.ring + 1], axis=1)
 
@@ -69,6 +73,8 @@ class PathGraph(_Form):
         return self.path - 1
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         k = np.arange(1, self.path, dtype=np.int64)
         return np.stack([k, k + 1], axis=1)
 
@@ -85,12 +91,16 @@ class StarGraph(_Form):
         return self.star - 1
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         k = np.arange(2, self.star + 1, dtype=np.int64)
         return np.stack([np.ones_like(k), k], axis=1)
 
 
 def _pairs_of(index: np.ndarray, n: int) -> np.ndarray:
     """Pair ``[i, j]`` (1 ≤ i < j ≤ n) of each row-major index into the upper triangle."""
+    import numpy as np
+
     index = index.astype(np.int64)
     # row i (0-based) starts at s(i) = i·n − i(i+1)/2; invert with a float root, then correct
     b = 2 * n - 1
@@ -117,6 +127,8 @@ class CompleteGraph(_Form):
         return self.complete * (self.complete - 1) / 2
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         n = self.complete
         return _pairs_of(np.arange(n * (n - 1) // 2, dtype=np.int64), n)
 
@@ -134,6 +146,8 @@ class GridGraph(_Form):
         return r * (c - 1) + c * (r - 1)
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         r, c = self.grid
         node = np.arange(1, r * c + 1, dtype=np.int64).reshape(r, c)
         across = np.stack([node[:, :-1].ravel(), node[:, 1:].ravel()], axis=1)
@@ -155,6 +169,8 @@ class CirculantGraph(_Form):
         return self.circulant * len(self.offsets)
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         n = self.circulant
         bad = [o for o in self.offsets if 2 * o > n]
         if bad or len(set(self.offsets)) != len(self.offsets):
@@ -190,6 +206,8 @@ class ErdosRenyiGraph(_Form):
         return self._p() * n * (n - 1) / 2
 
     def generate(self) -> np.ndarray:
+        import numpy as np
+
         n = self.erdos_renyi
         pairs = n * (n - 1) // 2
         rng = np.random.default_rng(self.seed)
@@ -219,6 +237,7 @@ class RandomGeometricGraph(_Form):
         return min(math.pi * self._radius() ** 2, 1.0) * n * (n - 1) / 2
 
     def generate(self) -> np.ndarray:
+        import numpy as np
         from scipy.spatial import cKDTree
 
         points = np.random.default_rng(self.seed).random((self.random_geometric, 2))
@@ -275,6 +294,8 @@ GRAPH_TAGS = frozenset({"edges", *_FORMS})
 
 
 def _read_edge_file(spec: EdgeFile, base_dir: Path | None, path: str) -> np.ndarray:
+    import numpy as np
+
     where = f"{path}.file"
     real = resolve_data_file(spec.file, base_dir, where)
     raw = read_data_file(real, where)
@@ -294,6 +315,8 @@ def _read_edge_file(spec: EdgeFile, base_dir: Path | None, path: str) -> np.ndar
 
 def edge_array(spec: Any, base_dir: Path | None, path: str) -> np.ndarray:
     """The (M, 2) int64 edges of one graph form (refusing more than MAX_EDGES before building)."""
+    import numpy as np
+
     if isinstance(spec, list):
         try:
             return np.asarray(spec, dtype=np.int64).reshape(-1, 2)
@@ -318,6 +341,8 @@ def edge_array(spec: Any, base_dir: Path | None, path: str) -> np.ndarray:
 
 def union_keys(edges: np.ndarray, n: int) -> np.ndarray:
     """Key ``lo·(n+1) + hi`` of each edge (the same for [i, j] and [j, i])."""
+    import numpy as np
+
     lo = np.minimum(edges[:, 0], edges[:, 1])
     hi = np.maximum(edges[:, 0], edges[:, 1])
     out: np.ndarray = lo * (n + 1) + hi
@@ -336,6 +361,8 @@ def first_occurrences(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     appearance; for every key its distinct key's rank in that order; and for every key the index
     of its first occurrence. Sorts ``key·len + index`` (plain numpy sorts are fast; ``np.unique``
     on 10⁶ keys takes seconds)."""
+    import numpy as np
+
     m = len(keys)
     if m == 0:
         empty = np.zeros(0, dtype=np.int64)
@@ -361,6 +388,8 @@ def edge_problems(name: str, edges: np.ndarray, n: int, listed: bool) -> list[Pr
 
     ``listed``: the graph was written as a JSON list (paths name the entry, ``graphs.G[k]``);
     otherwise rows are counted from 1 in the message."""
+    import numpy as np
+
     out_of_range = np.any((edges < 1) | (edges > n), axis=1)
     loops = ~out_of_range & (edges[:, 0] == edges[:, 1])
     valid = ~(out_of_range | loops)

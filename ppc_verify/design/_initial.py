@@ -9,12 +9,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Literal
-
-import numpy as np
+from typing import TYPE_CHECKING, Literal
 
 from .._errors import InputError, Problem
 from ._datafiles import load_npy, parse_csv_numbers, read_data_file, resolve_data_file
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["StateValues", "read_state_file", "state_from_arrays", "state_from_rows"]
 
@@ -84,6 +85,8 @@ def _to_float(value: Fraction) -> float:
 
 def state_from_rows(rows: list[tuple[Fraction, ...]], d: int) -> tuple[np.ndarray, Callable[[int, int], Fraction]]:
     """Float array (±inf beyond the float range) and exact accessor of exact rows (the JSON form)."""
+    import numpy as np
+
     array = np.array([[_to_float(c) for c in row] for row in rows], dtype=np.float64).reshape(len(rows), d)
     return array, _RowsExact(rows)
 
@@ -94,6 +97,8 @@ def read_state_file(
     """One of ``x``/``v`` from a file: ``.npy`` (shape (N,) or (N, d), integer or float) or
     ``.csv`` (N rows of d decimal numbers). Returns the floats, the exact accessor and whether the
     floats may be rounded."""
+    import numpy as np
+
     real = resolve_data_file(name, base_dir, path)
     raw = read_data_file(real, path)
     if real.suffix.lower() == ".npy":

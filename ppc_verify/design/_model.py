@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Collection, Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-import numpy as np
 from pydantic import (
     Field,
     PrivateAttr,
@@ -37,6 +36,9 @@ from ._settings import AlphaBarClaim, Gains, SimulationSettings
 from ._state_models import InitialState, InitialStateSpec, SampledInitialState
 from ._switching import Switching
 from ._validation_errors import Inconsistent, validation_problems
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["Design", "declared_name", "design_from_data", "load_design"]
 
@@ -113,6 +115,8 @@ class Design(StrictModel):
     def union_edges(self, names: Collection[str] | None = None) -> np.ndarray:
         """Every edge of every graph (of the graphs ``names`` when given), concatenated in graph
         order (duplicates across graphs kept)."""
+        import numpy as np
+
         parts = [self.graph_edges(name) for name in self.graphs if names is None or name in names]
         return np.concatenate(parts) if parts else np.zeros((0, 2), dtype=np.int64)
 

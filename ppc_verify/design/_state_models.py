@@ -5,10 +5,10 @@ See docs/design-format.md, "Initial state"; the values are read by `ppc_verify.d
 
 from __future__ import annotations
 
+import sys
 from fractions import Fraction
 from typing import Annotated, Any
 
-import numpy as np
 from pydantic import Discriminator, Field, PlainSerializer, PlainValidator, StrictInt, Tag, WithJsonSchema
 
 from ._fields import NUMBER_SCHEMA, StrictModel
@@ -64,7 +64,10 @@ class StateFile(StrictModel):
 def _column_tag(value: Any) -> str | None:
     if isinstance(value, dict | StateFile):
         return "file"
-    return "list" if isinstance(value, list | tuple | np.ndarray) else None
+    if isinstance(value, list | tuple):
+        return "list"
+    numpy = sys.modules.get("numpy")  # a numpy array exists only once numpy is imported
+    return "list" if numpy is not None and isinstance(value, numpy.ndarray) else None
 
 
 StateColumn = Annotated[

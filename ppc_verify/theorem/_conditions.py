@@ -52,7 +52,7 @@ class ConditionReport(BaseModel):
     # One condition, as decided here and as the check report carries it (docs/report-format.md):
     # ``holds`` is exact; ``slack`` is the exact left side minus the right side ("35", "37/125",
     # or an exact expression when ᾱ is irrational). No docstring: it would enter the schema.
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
 
     id: str
     text: str
