@@ -26,11 +26,8 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
-from flint import arb
-
 from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
 from .._errors import BudgetExceeded
-from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
 from ..design._model import Design
 from ..design._numbers import finite_float, format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes
@@ -38,6 +35,7 @@ from ..report._check_report import CompatibilityReport, CompatibilityWorst, Edge
 
 if TYPE_CHECKING:
     import sympy
+    from flint import arb
 
     from ._topology import SwitchingSignal
 
@@ -121,6 +119,8 @@ def active_edge_pairs(
 
 
 def arb_ball(lo: Fraction, hi: Fraction) -> arb:
+    from ..bounds import fraction_to_arb
+
     a, b = fraction_to_arb(lo), fraction_to_arb(hi)
     return a if lo == hi else a.union(b)
 
@@ -134,10 +134,14 @@ def _sign(x: arb) -> int | None:
 
 
 def lower_end(x: arb) -> Fraction:
+    from ..bounds import arb_to_fraction
+
     return arb_to_fraction(x.lower())
 
 
 def upper_end(x: arb) -> Fraction:
+    from ..bounds import arb_to_fraction
+
     return arb_to_fraction(x.upper())
 
 
@@ -192,12 +196,16 @@ class _ExpSum:
     terms: tuple[tuple[Fraction, Fraction], ...]
 
     def at(self, t: arb) -> arb:
+        from ..bounds import fraction_to_arb
+
         value = fraction_to_arb(self.c0)
         for c, lam in self.terms:
             value += fraction_to_arb(c) * (-fraction_to_arb(lam) * t).exp()
         return value
 
     def sign_at(self, t: Fraction) -> int | None:
+        from ..bounds import fraction_to_arb, working_precision
+
         for bits in (PREC, 4 * PREC, 16 * PREC):
             with working_precision(bits):
                 s = _sign(self.at(fraction_to_arb(t)))
@@ -313,6 +321,8 @@ def _piece_window(
 
 def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
     """Sign of ``f(t*)``, ``t* = ln r / dl``: arb balls, and sympy's exact test for a zero."""
+    from ..bounds import fraction_to_arb, working_precision
+
     for bits in (PREC, 4 * PREC, 16 * PREC):
         with working_precision(bits):
             s = _sign(f.at(fraction_to_arb(r).log() / fraction_to_arb(dl)))
@@ -340,6 +350,8 @@ def decide_exponential(f: _ExpSum) -> Decision:
     if r is None:
         window = _piece_window(f, Fraction(0), None, s0, s_inf)
     else:
+        from ..bounds import fraction_to_arb, working_precision
+
         (_, l1), (_, l2) = f.terms
         s_star = _critical_sign(f, r, l2 - l1)
         with working_precision(PREC):
