@@ -11,8 +11,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .._errors import shown_name
 from ..design._model import Design
@@ -25,6 +24,9 @@ from ..design._performance import (
 )
 from ..report._check_report import AssumptionA3
 from ._topology import SwitchingSignal, signal_of
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["A3Decision", "assumption3_at_zero", "assumption3_initial"]
 
@@ -53,6 +55,8 @@ def assumption3_at_zero(
 
     Floats decide every entry farther than a rigorous error bound from the boundary; the rest
     are decided from the exact numbers (``rho_at_zero_exceeds``)."""
+    import numpy as np
+
     m = len(edges)
     bounds = [rho_zero_enclosure(f) for f in funcs]
     positive = np.array([_positive(f, b) for f, b in zip(funcs, bounds, strict=True)])
@@ -96,6 +100,8 @@ def _positive(func: PerformanceFunction, bounds: tuple[float, float] | None) -> 
 def assumption3_initial(design: Design, signal: SwitchingSignal | None = None) -> AssumptionA3:
     """Assumption 3 at t = 0: every edge of the first graph starts inside both funnels (decided
     exactly, in O(N + M); see docs/theory.md, 'Assumption 3 at t = 0')."""
+    import numpy as np
+
     state = design.initial_values()
     if state is None:
         return AssumptionA3(

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .._errors import shown_name
 from ..design._model import Design
 from ..design._switching import SequenceSwitching
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "JointConnectivity",
@@ -165,6 +167,8 @@ class _Union:
     quotient graph, O(N + M) per graph)."""
 
     def __init__(self, n: int) -> None:
+        import numpy as np
+
         self.labels = np.arange(n, dtype=np.int64)
         self.components = n
         # small graphs: a plain union-find (scipy's per-call overhead would dominate)
@@ -179,6 +183,8 @@ class _Union:
         return a
 
     def add(self, edges: np.ndarray) -> None:
+        import numpy as np
+
         if len(edges) == 0 or self.components <= 1:
             return
         if self.parent is not None and len(edges) <= _SMALL:
@@ -200,6 +206,7 @@ class _Union:
 def _components(n: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
     """Number of components and the label (0 .. count − 1) of each of nodes 0..n−1 under
     0-based ``pairs``."""
+    import numpy as np
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -218,6 +225,8 @@ def _component_count(n: int, parts: list[np.ndarray]) -> int:
 
 def is_connected(agents: int, edges: set[frozenset[int]] | np.ndarray) -> bool:
     """Whether the graph on nodes 1..agents with these edges is connected."""
+    import numpy as np
+
     if not isinstance(edges, np.ndarray):
         edges = np.array([sorted(e) for e in edges], dtype=np.int64).reshape(-1, 2)
     return _component_count(agents, [edges]) <= 1
