@@ -6,6 +6,8 @@ Each row is the median wall time of a whole process (one untimed warm-up first),
 interleaved run by run so that load changes hit every row alike. The ratio is against
 ``python -c "import sympy"`` in the same run. Target (docs/performance.md, "Start-up"):
 ``check --no-simulate`` of a small design and ``import ppc_verify`` at most 0.5x ``import sympy``.
+The reference rows (a bare interpreter, ``import numpy``, ``import pydantic.main``) show the floor
+each dependency sets.
 The modules each command loads are listed with ``--modules``; ``--check`` exits with status 1
 when a targeted row is above the target ratio (the developers' pre-commit hook,
 ``.pre-commit-config.yaml``).
@@ -48,6 +50,9 @@ def commands(folder: Path) -> dict[str, list[str]]:
     small = str(_small_design(folder))
     return {
         "import sympy": [py, "-c", "import sympy"],
+        "python -c pass (reference)": [py, "-c", "pass"],
+        "import numpy (reference)": [py, "-c", "import numpy"],
+        "import pydantic (reference)": [py, "-c", "import pydantic.main"],
         "import ppc_verify": [py, "-c", "import ppc_verify"],
         "ppc-verify --version": [py, "-m", "ppc_verify", "--version"],
         "check --no-simulate (exponential funnels)": [py, "-m", "ppc_verify", "check", "--no-simulate", small],
