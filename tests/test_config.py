@@ -89,7 +89,7 @@ def test_nearest_pyproject_with_the_table_is_used(project: Path, capsys: pytest.
     [
         ("jobz = 2\n", "tool.ppc-verify.jobz: unknown key"),
         ('jobs = "many"\n', "tool.ppc-verify.jobs: 'many' is not a valid value for --jobs"),
-        ('format = "html"\n', "tool.ppc-verify.format: 'html' is not one of"),
+        ('format = "pdf"\n', "tool.ppc-verify.format: 'pdf' is not one of"),
         ('no-simulate = "yes"\n', "tool.ppc-verify.no-simulate: expected true or false"),
         ("paths = 3\n", "tool.ppc-verify.paths: expected a list of strings"),
         ("[tool.ppc-verify.simulat]\nhorizon = 1\n", "tool.ppc-verify.simulat: unknown table"),
