@@ -55,6 +55,7 @@ def _progress(p: Any) -> None:
     best = "—" if not math.isfinite(p.best_robustness) else f"{p.best_robustness:.4g}"
     line = (f"falsify: {p.simulations} simulations, best robustness {best}, "
             f"{p.rate:.1f} simulations/s ({p.phase})")
+    line = f"falsify: {p.note}" if p.note else line
     if sys.stderr.isatty():
         sys.stderr.write("\r" + line.ljust(78))
     else:

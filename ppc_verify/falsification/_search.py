@@ -33,6 +33,7 @@ MAX_KEPT = 20
 """Violations of each kind kept (and re-simulated alone) in a result; the rest are counted."""
 CONFIRM_SECONDS = 5.0
 """Wall time a violation's re-simulation gets at least, even when the search's budget is spent."""
+COMPILING = "compiling the batch integrator (first run after install, about {estimate:.0f} s) …"
 EVIDENCE = ("no counterexample was found within the budget: this is evidence, not a proof — "
             "the search tried {sims} admissible initial states")
 
@@ -73,6 +74,8 @@ class Progress:
     simulations: int
     best_robustness: float
     seconds: float
+    note: str | None = None
+    """Said before the search starts (``phase`` "compiling": the batch integrator is compiled)."""
 
     @property
     def rate(self) -> float:
@@ -102,6 +105,8 @@ class FalsifyResult:
     assumption3_violations: list[Found] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     history: list[dict[str, Any]] = field(default_factory=list)
+    compile_seconds: float = 0.0
+    """Seconds spent compiling the batch integrator before the search (not in ``seconds``)."""
 
     @property
     def reported(self) -> Found | None:
@@ -133,6 +138,7 @@ class FalsifyResult:
         return {
             "status": self.status, "min_robustness": self.min_robustness,
             "simulations": self.simulations, "seconds": round(self.seconds, 3),
+            **({"compile_seconds": round(self.compile_seconds, 3)} if self.compile_seconds else {}),
             "initial_state": None if found is None else found.initial_state(self.dimension),
             "t_event": None if found is None or found.kind == "ok" else found.t_event,
             "edge": None if found is None or found.kind == "ok" else found.edge,
@@ -287,6 +293,10 @@ def falsify(
         raise InputError("--batch must be between 1 and 4096")
     if design.gains.phi is None:
         raise InputError("gains.phi is required to simulate protocol (u1)", path="gains.phi")
+    from ..simulation._batch import prepare_batch_kernel
+
+    compile_seconds = prepare_batch_kernel(design, None if progress is None else lambda estimate: progress(
+        Progress(0, "compiling", 0, math.inf, 0.0, COMPILING.format(estimate=estimate))))
     started = time.monotonic()
     space = SearchSpace(design, region)
     search = _Search(design, space, all_violations, stop_on, max_sims, started + budget)
@@ -309,7 +319,9 @@ def falsify(
             return scores
 
         stopped = _optimize(space.dimension, population, seed, search, generation)
-    return _result(search, space, stopped, started, seed, population, workers, engine, history)
+    result = _result(search, space, stopped, started, seed, population, workers, engine, history)
+    result.compile_seconds = compile_seconds
+    return result
 
 
 def _optimize(dimension: int, population: int, seed: int, search: _Search,

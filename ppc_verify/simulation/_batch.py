@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -33,7 +33,7 @@ import numpy as np
 from .._errors import InputError
 from ..design._model import Design
 from ..theorem._topology import signal_of
-from ._batch_compiled import kernel_inputs, run_compiled
+from ._batch_compiled import kernel_inputs, prepare, run_compiled
 from ._batch_dynamics import VectorLoop
 from ._events import A3_CANDIDATE, _assumption3, _locate, breach_message, ok_message, segment_limit
 from ._kernels import numba_available
@@ -46,7 +46,7 @@ from ._states import _initial_arrays, _spread
 from ._step_checks import step_peak
 from ._vector_rk import Accepted, VectorRK
 
-__all__ = ["simulate_batch"]
+__all__ = ["prepare_batch_kernel", "simulate_batch"]
 
 """Copies whose entry value is within this of 1 get the exact per-copy Assumption 3 check."""
 
@@ -348,6 +348,20 @@ def _result(b: _Batch, c: int, x0: np.ndarray, v0: np.ndarray, design: Design,
         spread_v=_spread(state[b.nd:].reshape(n, d)), initial_spread_x=_spread(x0),
         initial_spread_v=_spread(v0), stats=stats, **copy.where,
     )
+
+
+def prepare_batch_kernel(design: Design, notify: Callable[[float], None] | None = None) -> float:
+    """Make the compiled batch integrator ready when `simulate_batch` would use it for
+    ``design`` (`ppc_verify.simulation._batch_compiled.prepare`: loaded from numba's cache, or
+    compiled after ``notify(estimated seconds)``). Returns the seconds spent compiling (0.0 when
+    nothing was compiled), which a caller keeps out of its time budget."""
+    settings = resolve_settings(design, horizon=None, rtol=None, atol=None, method=None, max_steps=None,
+                                wall_time=None, breach_margin=DEFAULT_BREACH_MARGIN)
+    if (not numba_available() or settings[3] not in ("auto", "LSODA")
+            or 2 * design.agents * design.dimension > _AUTO_LSODA_MAX_STATES):
+        return 0.0
+    model, _ = _prepare(design, settings[0])
+    return 0.0 if kernel_inputs(model) is None else prepare(notify)
 
 
 def simulate_batch(

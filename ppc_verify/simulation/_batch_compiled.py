@@ -9,6 +9,7 @@ integrator'.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -22,10 +23,56 @@ from ._model import _S_MAX, _Model
 if TYPE_CHECKING:
     from ._batch import _Batch, _Schedule
 
-__all__ = ["CHUNK", "KernelInputs", "kernel_inputs", "run_compiled"]
+__all__ = ["CHUNK", "COMPILE_ESTIMATE", "KernelInputs", "kernel_inputs", "prepare", "run_compiled"]
 
 CHUNK = 20_000
 """Step attempts per kernel call (tens of milliseconds): how often the wall time is checked."""
+
+
+COMPILE_ESTIMATE = 20.0
+"""Seconds the kernel's compilation takes on a loaded 2-core machine (docs/performance.md,
+'Compilation'): the estimate the falsifier's "compiling" message gives."""
+
+
+def _signature() -> tuple[Any, ...]:
+    """The numba types of `ppc_verify.simulation._batch_kernels.run`'s arguments: those of every
+    call (the types depend on no design; one specialization, compiled once and cached)."""
+    import numba
+
+    from . import _batch_kernels as kern
+
+    f1, f2, f3 = np.zeros(1), np.zeros((1, 1)), np.zeros((1, 1, 1))
+    i1, i2 = np.zeros(1, np.int64), np.zeros((1, 1), np.int64)
+    net = (i1,) * 6
+    fun = (np.zeros((1, 3), np.int64), f1, i1, 1)
+    st = (f2, f2, f1, f1, f1, i1, i1, i2, f1, f3, f3, f2, f2, np.zeros((1, 1), bool), i1)
+    work, scr = kern.scratch(2, 1, 1, fun, i1)
+    typeof: Any = numba.typeof
+    return tuple(typeof(a) for a in (1, net, fun, st, (f1, f1, i1), f1, i1, work, scr))
+
+
+def prepare(notify: Callable[[float], None] | None = None) -> float:
+    """Make the kernel ready in this process: already there, loaded from numba's disk cache, or
+    compiled (``notify(COMPILE_ESTIMATE)`` is called first, so a caller can say so at once).
+    Returns the seconds spent compiling: 0.0 when nothing was compiled (or numba is missing).
+    The kernel computes the same numbers however it became ready."""
+    if not numba_available():
+        return 0.0
+    from . import _batch_kernels as kern
+
+    run: Any = kern.run  # the numba dispatcher
+    sig = _signature()
+    if sig in run.overloads:
+        return 0.0
+    try:  # numba's cache lookup (what `compile` does first), to know whether it will compile
+        cached = run._cache.load_overload(sig, run.targetctx) is not None
+    except Exception:  # noqa: BLE001 - an unknown numba internals: then say it may compile
+        cached = False
+    started = time.monotonic()
+    if not cached and notify is not None:
+        notify(COMPILE_ESTIMATE)
+    run.compile(sig)
+    return 0.0 if cached else time.monotonic() - started
 
 
 @dataclass(frozen=True)
@@ -78,6 +125,7 @@ def run_compiled(b: _Batch, sched: _Schedule, exact: list[Any], inputs: KernelIn
     from . import _batch_kernels as kern
     from ._batch import _STIFF_REJECTIONS, _STIFF_STEPS
 
+    b.deadline += prepare()  # a first compilation is not the batch's wall time
     p = b.p
     phase = np.zeros(p, dtype=np.int64)
     segment = sched.segment.astype(np.int64)
@@ -88,12 +136,13 @@ def run_compiled(b: _Batch, sched: _Schedule, exact: list[Any], inputs: KernelIn
     par = np.array([b.rtol, b.atol, b.limit0, b.single.phi, _S_MAX, float(b.single.chain)])
     ipar = np.array([b.single.d, b.max_steps, _STIFF_REJECTIONS, _STIFF_STEPS], dtype=np.int64)
     count = np.zeros(1, dtype=np.int64)
+    work, scr = kern.scratch(b.y.shape[1], b.last_y.shape[1], b.last_y.shape[2], inputs.fun, count)
     try:
         while (phase <= kern.RUNNING).any():
             if time.monotonic() > b.deadline:
                 _out_of_time(b, phase <= kern.RUNNING, st[2])
                 return
-            b.steps += int(kern.run(CHUNK, inputs.net, inputs.fun, st, schedule, par, ipar, count))
+            b.steps += int(kern.run(CHUNK, inputs.net, inputs.fun, st, schedule, par, ipar, work, scr))
             for c in map(int, np.flatnonzero(phase == kern.CANDIDATE)):
                 phase[c] = _entry_check(b, sched, c, int(segment[c]), exact, kern)
     finally:

@@ -20,23 +20,31 @@ __all__ = ["HELPERS_DIGEST", "dense", "errors", "force_slope", "jit", "rhos", "r
 
 F = TypeVar("F", bound=Callable[..., Any])
 jit = cast(Callable[[F], F], numba.njit(cache=True, nogil=True, error_model="numpy"))
-"""Compiled once and cached on disk (numba's cache); numpy's error model (1/0 is inf, not an
-exception), as the numpy path. numba keys a cached function on its own source file only, so the
-compiled functions of `ppc_verify.simulation._batch_kernels` (which embed this module's and
-`ppc_verify.simulation._batch_rosenbrock`'s code) carry a digest of both files: see
-`ppc_verify.simulation._batch_kernels.HELPERS_DIGEST`."""
+"""The kernel's entry point (`ppc_verify.simulation._batch_kernels.run`, the one function called
+from Python by the package): compiled once and cached on disk (numba's cache); numpy's error model
+(1/0 is inf, not an exception), as the numpy path. numba keys a cached function on its own source
+file only, so the entry point carries a digest of the files whose code and constants it embeds:
+see `ppc_verify.simulation._batch_kernels.HELPERS_DIGEST`."""
+helper = cast(Callable[[F], F], numba.njit(cache=False, nogil=True, error_model="numpy"))
+"""A function the entry point calls: compiled when the entry point is (and linked into it), not
+cached on its own — the cached entry point holds its code, and each function numba caches
+writes its whole call tree once more (docs/performance.md, 'Compilation')."""
+inline = cast(Callable[[F], F], numba.njit(inline="always", cache=False, nogil=True, error_model="numpy"))
+"""A function called once, inlined into its caller in numba's IR: one function fewer to optimize
+and link (numba re-optimizes every function's whole call tree). Only for a few large callees
+called from one place: inlining many functions makes numba's inliner slower than the links."""
 
 HELPERS_DIGEST = "f061c2f62a7c1ce847fe3672bef16a4bcd25153f547876d98661021c4e72b43b"
 """SHA-256 of ``ppc_verify/closed_loop/_formulas.py``, whose functions the compiled functions
 here embed (numba keys a cached function on its own file only): after an edit there this digest
 must be updated (tests/test_batch_compiled.py checks it), which invalidates this file's cache."""
 
-_log_force = jit(log_force)
-_log_force_slope = jit(log_force_slope)
-_saturate = jit(saturate)
+_log_force = helper(log_force)
+_log_force_slope = helper(log_force_slope)
+_saturate = helper(saturate)
 
 
-@jit
+@helper
 def _column(code: Any, consts: Any, lo: int, hi: int, t: float, stack: Any) -> float:
     """One performance function at ``t``: the stack program ``code[lo:hi]``."""
     sp = 0
@@ -79,7 +87,7 @@ def _column(code: Any, consts: Any, lo: int, hi: int, t: float, stack: Any) -> f
     return float(stack[0])
 
 
-@jit
+@helper
 def _unary(op: int, x: float) -> float:
     if op == 6:
         return float(np.sqrt(x))
@@ -104,7 +112,7 @@ def _unary(op: int, x: float) -> float:
     return float(np.abs(x))
 
 
-@jit
+@helper
 def rhos(fun: Any, t: float, rho: Any, stack: Any) -> bool:
     """Every funnel column at ``t`` into ``rho``; False when one is not a positive finite number."""
     code, consts, start, _ = fun
@@ -117,21 +125,21 @@ def rhos(fun: Any, t: float, rho: Any, stack: Any) -> bool:
     return good
 
 
-@jit
+@helper
 def _force(s: float, s_max: float) -> float:
     """``F(ŝ)`` (`ppc_verify.closed_loop.log_force`) of ``ŝ`` saturated to ``±s_max``."""
     sc = _saturate(s, s_max)
     return float(_log_force(np.arctanh(sc), sc))
 
 
-@jit
+@helper
 def force_slope(s: float, s_max: float) -> float:
     """``F'(ŝ)`` (`ppc_verify.closed_loop.log_force_slope`) of ``ŝ`` saturated to ``±s_max``."""
     sc = _saturate(s, s_max)
     return float(_log_force_slope(np.arctanh(sc), sc))
 
 
-@jit
+@helper
 def rhs(t: float, y: Any, out: Any, g: int, net: Any, fun: Any, work: Any, par: Any, d: int) -> bool:
     """``out = [v, −B(F(ŷ) + φ F(ẑ))]`` on graph ``g``; False where it is undefined."""
     tail, head, code_y, code_z, gptr, gedge = net
@@ -164,7 +172,7 @@ def rhs(t: float, y: Any, out: Any, g: int, net: Any, fun: Any, work: Any, par: 
     return True
 
 
-@jit
+@helper
 def errors(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, d: int, sy: Any, sz: Any) -> float:
     """Signed ŷ, ẑ of ``g``'s edges (rows in graph order) into ``sy``, ``sz``; returns their
     largest magnitude (inf when one is NaN), or −1 when a funnel is not positive there."""
@@ -190,7 +198,7 @@ def errors(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, d: int, sy: 
     return worst
 
 
-@jit
+@helper
 def dense(y0: Any, h: float, q: Any, tau: float, out: Any) -> None:
     """The step's quartic dense output at the fraction ``tau`` (scipy's ``RkDenseOutput``)."""
     p1 = tau
@@ -201,7 +209,7 @@ def dense(y0: Any, h: float, q: Any, tau: float, out: Any) -> None:
         out[i] = y0[i] + h * (q[i, 0] * p1 + q[i, 1] * p2 + q[i, 2] * p3 + q[i, 3] * p4)
 
 
-@jit
+@helper
 def rms_scaled(a: Any, b: Any, scale: Any) -> float:
     total = 0.0
     for i in range(a.size):

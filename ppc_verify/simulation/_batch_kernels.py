@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ._batch_kernel_core import dense, errors, jit, rhs, rms_scaled
+from ._batch_kernel_core import dense, errors, helper, inline, jit, rhs, rms_scaled
 from ._batch_rosenbrock import EXPONENT as ROSENBROCK_EXPONENT
 from ._batch_rosenbrock import MAX_FACTOR as ROSENBROCK_MAX_FACTOR
 from ._batch_rosenbrock import dense_coefficients as rodas_dense_coefficients
@@ -32,7 +32,7 @@ from ._events import A3_CANDIDATE
 from ._tableaus import RK45
 
 __all__ = ["BREACH", "CANDIDATE", "CHECKED", "DONE", "HANDOVER", "HELPERS_DIGEST", "NEED_ENTRY", "RETIRED", "RUNNING",
-           "run"]
+           "run", "scratch"]
 
 NEED_ENTRY, CHECKED, RUNNING, DONE, BREACH, CANDIDATE, HANDOVER, RETIRED = range(8)
 """A copy's phase: to enter its segment (Assumption 3 first), to enter it (Assumption 3 decided
@@ -45,7 +45,7 @@ _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_order + 1)
-HELPERS_DIGEST = "de5f021b96bd0bd6ad3e82795d4af5b43d4c7ccf0fa68d914865a00e88765bec"
+HELPERS_DIGEST = "ffbdd0647f899524b46e0e14f21ffa5dade8a7aee4689735382822ec1d9d6a26"
 """SHA-256 of ``_batch_kernel_core.py``, ``_batch_rosenbrock.py``, ``_tableaus.py`` and
 ``_events.py`` (in this order). numba keys each cached function on its own file, and the
 functions here embed those modules' compiled code and constants: after an edit there this digest
@@ -57,7 +57,7 @@ _IMPLICIT_REJECTIONS = 200
 _BISECTIONS = 52
 
 
-@jit
+@helper
 def _initial_step(t0: float, y0: Any, f0: Any, t_end: float, g: int, net: Any, fun: Any, work: Any,
                   par: Any, d: int, buf: Any) -> float:
     """scipy's ``select_initial_step`` for one copy (``buf``: (4, n) scratch)."""
@@ -80,7 +80,7 @@ def _initial_step(t0: float, y0: Any, f0: Any, t_end: float, g: int, net: Any, f
     return float(min(min(100 * h0, h1), t_end - t0))
 
 
-@jit
+@helper
 def _attempt(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: Any, fun: Any,
              work: Any, par: Any, d: int, kk: Any, y_new: Any, tmp: Any) -> bool:
     """One Dormand–Prince stage sequence of size ``h`` from ``(t, y0)`` (``f0`` its derivative):
@@ -108,7 +108,7 @@ def _attempt(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: An
     return good
 
 
-@jit
+@helper
 def _judge(y0: Any, y_new: Any, kk: Any, h: float, par: Any) -> tuple[float, float]:
     """The step's error norm (scipy's) and Hairer's stiffness estimate ``|λ|``."""
     rtol, atol = par[0], par[1]
@@ -129,7 +129,14 @@ def _judge(y0: Any, y_new: Any, kk: Any, h: float, par: Any) -> tuple[float, flo
     return float(np.sqrt(total / n)), float(np.sqrt(num / den))
 
 
-@jit
+@helper
+def _copy(src: Any, dst: Any) -> None:
+    """``dst[:] = src`` as a loop (a slice assignment compiles numba's shape-mismatch message)."""
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
+@helper
 def _peak(a: float, b: float, c: float, limit: float) -> float:
     """`ppc_verify.simulation._step_checks.step_peak` of one entry (start, middle, end)."""
     c2 = 2.0 * (c - 2.0 * b + a)
@@ -144,7 +151,7 @@ def _peak(a: float, b: float, c: float, limit: float) -> float:
     return peak
 
 
-@jit
+@helper
 def _record(c: int, g: int, net: Any, st: Any, sy: Any, sz: Any, upto: int, limit: float, d: int) -> None:
     """Raise copy ``c``'s per-edge maxima from the samples ``0..upto`` of one step (``upto`` 8:
     the whole step, with the parabola peak of each quarter step; else only the samples' values)."""
@@ -165,7 +172,7 @@ def _record(c: int, g: int, net: Any, st: Any, sy: Any, sz: Any, upto: int, limi
         max_z[c, e] = max(max_z[c, e], best_z)
 
 
-@jit
+@helper
 def _events(c: int, t0: float, h: float, t_new: float, y0: Any, y_new: Any, g: int, net: Any,
             fun: Any, work: Any, st: Any, scr: Any, d: int) -> int:
     """Check one accepted step of copy ``c``: samples at the eighths of the step, maxima, and a
@@ -211,15 +218,15 @@ def _events(c: int, t0: float, h: float, t_new: float, y0: Any, y_new: Any, g: i
     y, t = st[0], st[2]
     if hi >= 1.0:
         t[c] = t_new
-        y[c, :] = y_new
+        _copy(y_new, y[c])
     else:
         t[c] = t0 + hi * h
         dense(y0, h, q, hi, ys)
-        y[c, :] = ys
+        _copy(ys, y[c])
     return BREACH
 
 
-@jit
+@helper
 def _dense_coefficients(kk: Any, q: Any) -> None:
     for i in range(q.shape[0]):
         for j in range(4):
@@ -229,7 +236,7 @@ def _dense_coefficients(kk: Any, q: Any) -> None:
             q[i, j] = acc
 
 
-@jit
+@inline
 def _try(c: int, tc: float, h: float, t_new: float, g: int, net: Any, fun: Any, work: Any, st: Any,
          scr: Any, par: Any, d: int) -> tuple[bool, float, float, float, float]:
     """One step of copy ``c`` by its current method: (defined, error norm, |λ|, step exponent,
@@ -244,7 +251,7 @@ def _try(c: int, tc: float, h: float, t_new: float, g: int, net: Any, fun: Any, 
     return good, norm, 0.0, ROSENBROCK_EXPONENT, ROSENBROCK_MAX_FACTOR
 
 
-@jit
+@inline
 def _step(c: int, g: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, par: Any, ipar: Any) -> int:
     """One attempt of copy ``c`` (scipy's controller); returns the copy's phase after it."""
     y, f, t, hs, t_end, flags = st[0], st[1], st[2], st[3], st[4], st[7]
@@ -282,12 +289,12 @@ def _step(c: int, g: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, par:
     if phase != RUNNING:
         return phase
     t[c] = t_new
-    y[c, :] = y_new
-    f[c, :] = kk[6]
+    _copy(y_new, y[c])
+    _copy(kk[6], f[c])
     return RUNNING
 
 
-@jit
+@inline
 def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any, par: Any, d: int) -> int:
     """Copy ``c`` at the start of its segment: Assumption 3 candidates go back to the caller;
     else the entry values are recorded, the threshold set and the integration restarted."""
@@ -304,12 +311,18 @@ def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
         return CANDIDATE
     st[14][c] += 1
     gptr, gedge = net[4], net[5]
+    max_y, max_z = st[11], st[12]
     for p in range(gptr[g], gptr[g + 1]):
-        st[13][c, gedge[p]] = True
+        e, r = gedge[p], p - gptr[g]
+        st[13][c, e] = True
+        best_y = best_z = 0.0
         for i in range(d):
-            st[9][c, gedge[p], i] = sy[0, p - gptr[g], i]
-            st[10][c, gedge[p], i] = sz[0, p - gptr[g], i]
-    _record(c, g, net, st, sy, sz, 0, 1.0, d)
+            st[9][c, e, i] = sy[0, r, i]
+            st[10][c, e, i] = sz[0, r, i]
+            best_y = max(best_y, abs(sy[0, r, i]))  # the entry values into the maxima
+            best_z = max(best_z, abs(sz[0, r, i]))
+        max_y[c, e] = max(max_y[c, e], best_y)
+        max_z[c, e] = max(max_z[c, e], best_z)
     st[8][c] = max(par[2], 0.5 * (1.0 + w))
     t_end[c] = ends[k]
     if not rhs(t[c], y[c], f[c], g, net, fun, work, par, d):
@@ -322,7 +335,7 @@ def _enter(c: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
     return RUNNING
 
 
-@jit
+@inline
 def _advance(c: int, budget: int, net: Any, fun: Any, work: Any, st: Any, scr: Any, sched: Any,
              par: Any, ipar: Any) -> int:
     """Copy ``c`` until it finishes, needs the caller, or ``budget`` attempts are spent; returns
@@ -355,26 +368,30 @@ def _advance(c: int, budget: int, net: Any, fun: Any, work: Any, st: Any, scr: A
     return used
 
 
+def scratch(n: int, m: int, d: int, fun: Any, count: Any) -> tuple[Any, Any]:
+    """The kernel's work arrays for states of ``n`` entries, ``m`` union edges in dimension
+    ``d``: ``work = (rho, stack, count)`` and ``scr`` (allocated here, so the compiled code has
+    no allocation and none of its error paths)."""
+    work = (np.empty(max(fun[2].size - 1, 1)), np.empty(fun[0].shape[0] + 1), count)
+    scr = (np.empty((7, n)), np.empty(n), np.empty(n), np.empty((n, 4)), np.empty(n), np.empty((4, n)),
+           np.zeros((9, max(m, 1), d)), np.zeros((9, max(m, 1), d)),
+           (np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty(n)))
+    return work, scr
+
+
 @jit
-def run(budget: int, net: Any, fun: Any, st: Any, sched: Any, par: Any, ipar: Any, count: Any) -> int:
+def run(budget: int, net: Any, fun: Any, st: Any, sched: Any, par: Any, ipar: Any, work: Any, scr: Any) -> int:
     """Advance every pending copy (phase NEED_ENTRY, CHECKED or RUNNING), in order, until each
     finishes or needs the caller, or ``budget`` step attempts are spent; returns the attempts
-(``count[0]`` counts the right-hand sides evaluated).
+    (``work[2][0]`` counts the right-hand sides evaluated; ``work``, ``scr`` from `scratch`).
 
     ``st = (y (P, n), f (P, n), t, h (0: choose the first step), t_end, segment, phase,
     flags (P, 5): rejected, rejections and stiff steps in the segment, accepted steps, method
     (0 Dormand–Prince, 1 RODAS4),
     limit, last_y, last_z (P, M, d), max_y, max_z (P, M), active (P, M), segments)``."""
-    y, phase = st[0], st[6]
-    n = y.shape[1]
-    m, d = st[9].shape[1], st[9].shape[2]
-    code = fun[0]
-    work = (np.empty(max(fun[2].size - 1, 1)), np.empty(code.shape[0] + 1), count)
-    scr = (np.empty((7, n)), np.empty(n), np.empty(n), np.empty((n, 4)), np.empty(n), np.empty((4, n)),
-           np.zeros((9, max(m, 1), d)), np.zeros((9, max(m, 1), d)),
-           (np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty(n)))
+    phase = st[6]
     used = 0
-    for c in range(y.shape[0]):
+    for c in range(phase.size):
         if phase[c] <= RUNNING and used < budget:
             used += _advance(c, budget - used, net, fun, work, st, scr, sched, par, ipar)
     return used

@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 
 from ..closed_loop import SLOPE_SATURATION as _SLOPE_MAX
-from ._batch_kernel_core import force_slope, jit, rhos, rhs
+from ._batch_kernel_core import force_slope, helper, rhos, rhs
 from ._tableaus import RODAS4
 
 __all__ = ["EXPONENT", "HELPERS_DIGEST", "MAX_FACTOR", "dense_coefficients", "jacobian", "rodas4"]
 
-HELPERS_DIGEST = "c43df225c5b8ea64345a37068e80ad0f39cb0952e1c62d4321adc7cf07246076"
+HELPERS_DIGEST = "0383ea6e3fc3e682d0d76b310da854ee83e02b51a55794cb42ed725381c64497"
 """SHA-256 of ``_batch_kernel_core.py`` and ``_tableaus.py`` (in this order), whose code and
 coefficients the compiled functions here embed: see
 `ppc_verify.simulation._batch_kernel_core.HELPERS_DIGEST`."""
@@ -36,18 +36,18 @@ MAX_FACTOR = 5.0
 _DELTA = math.sqrt(np.finfo(float).eps)
 
 
-@jit
+@helper
 def _slope(s: float) -> float:
     """``d/dŝ [J(ŝ) ε(ŝ)]`` saturated at `ppc_verify.closed_loop.SLOPE_SATURATION`."""
     return force_slope(s, _SLOPE_MAX)
 
 
-@jit
+@helper
 def _weight(w: float) -> float:
     return 0.0 if np.isnan(w) else min(w, 1e200)
 
 
-@jit
+@helper
 def jacobian(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, par: Any, d: int, jac: Any) -> bool:
     """``∂f/∂y = [[0, I], [−L_y, −φ L_z]]`` (edge-weighted Laplacians) into ``jac``."""
     tail, head, code_y, code_z, gptr, gedge = net
@@ -56,7 +56,9 @@ def jacobian(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, par: Any, 
         return False
     ky, phi, chain = fun[3], par[3], par[5] != 0.0
     nd = y.size // 2
-    jac[:, :] = 0.0
+    for a in range(2 * nd):
+        for b in range(2 * nd):
+            jac[a, b] = 0.0
     for a in range(nd):
         jac[a, nd + a] = 1.0
     for q in range(gptr[g], gptr[g + 1]):
@@ -76,7 +78,7 @@ def jacobian(t: float, y: Any, g: int, net: Any, fun: Any, work: Any, par: Any, 
     return True
 
 
-@jit
+@helper
 def _lu(a: Any, piv: Any) -> bool:
     """LU factorization with partial pivoting in place; False when singular."""
     n = a.shape[0]
@@ -98,7 +100,7 @@ def _lu(a: Any, piv: Any) -> bool:
     return True
 
 
-@jit
+@helper
 def _solve(a: Any, piv: Any, b: Any) -> None:
     """``b ← A⁻¹ b`` from `_lu`'s factors."""
     n = a.shape[0]
@@ -115,7 +117,7 @@ def _solve(a: Any, piv: Any, b: Any) -> None:
         b[i] /= a[i, i]
 
 
-@jit
+@helper
 def rodas4(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: Any, fun: Any,
            work: Any, par: Any, d: int, kk: Any, y_new: Any, tmp: Any, lin: Any) -> tuple[bool, float]:
     """One RODAS4 step of size ``h`` from ``(t, y0)``: the stages into ``kk[0:5]``, ``∂f/∂t``
@@ -167,7 +169,7 @@ def rodas4(y0: Any, f0: Any, t: float, h: float, t_new: float, g: int, net: Any,
     return True, float(np.sqrt(total / n))
 
 
-@jit
+@helper
 def dense_coefficients(y0: Any, y1: Any, kk: Any, h: float, q: Any) -> None:
     """RODAS4's dense output ``y0 (1 − τ) + τ (y1 + (1 − τ)(c3 + τ c4))`` as
     ``y0 + h Σ_j q[:, j] τ^(j+1)``."""
