@@ -186,3 +186,79 @@ def test_the_compiled_path_checks_the_wall_time_between_chunks(monkeypatch: pyte
     assert results[0].t_final == results[1].t_final == 0.0
     assert results[0].spread_x != results[0].initial_spread_x
     assert results[1].spread_x == results[1].initial_spread_x
+
+
+def test_one_specialization_of_the_kernel_serves_every_design() -> None:
+    # the kernel's argument types depend on no design: compiled (or loaded) once, never again
+    from ppc_verify.simulation import _batch_kernels
+
+    _batch_compiled.prepare()  # compiled or loaded from the cache
+    data = _data()
+    data["dimension"] = 2
+    data["jacobian"] = "chain-rule"
+    data.pop("initial_state")
+    for design in (pv.load_design(EXAMPLE), design_from_data(data)):
+        results = pv.simulate_batch(design, sample_initial_states(design, 3, 5))
+        assert "compiled" in results[0].stats.method
+    assert _batch_kernels.run.signatures == [_batch_compiled._signature()]  # type: ignore[attr-defined]
+    assert _batch_compiled.prepare(lambda estimate: pytest.fail("nothing to compile")) == 0.0
+
+
+class _Dispatcher:
+    """A stand-in for the kernel's numba dispatcher: empty in memory, the disk cache as given."""
+
+    def __init__(self, cached: bool, log: list[str]) -> None:
+        self.overloads: dict[object, object] = {}
+        self.targetctx = None
+        self._cache = SimpleNamespace(load_overload=lambda sig, ctx: object() if cached else None)
+        self.log = log
+
+    def compile(self, sig: object) -> None:
+        self.log.append("compile")
+
+
+@pytest.mark.parametrize("cached", [False, True])
+def test_prepare_says_it_compiles_before_it_does_and_only_then(monkeypatch: pytest.MonkeyPatch,
+                                                               cached: bool) -> None:
+    from ppc_verify.simulation import _batch_kernels
+
+    log: list[str] = []
+    monkeypatch.setattr(_batch_kernels, "run", _Dispatcher(cached, log))
+    monkeypatch.setattr(_batch_compiled, "_signature", lambda: ("sig",))
+    seconds = _batch_compiled.prepare(lambda estimate: log.append(f"notify {estimate}"))
+    if cached:
+        assert log == ["compile"] and seconds == 0.0  # numba's compile loads it from the cache
+    else:
+        assert log == [f"notify {_batch_compiled.COMPILE_ESTIMATE}", "compile"] and seconds >= 0.0
+
+
+def test_falsify_keeps_the_compilation_out_of_its_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ppc_verify.falsification import _search
+
+    def prepare(design: object, notify: object) -> float:
+        assert callable(notify)
+        notify(20.0)
+        return 12.5
+
+    monkeypatch.setattr(_simulation_batch, "prepare_batch_kernel", prepare)
+    events: list[object] = []
+    result = _search.falsify(pv.load_design(EXAMPLE), max_sims=4, population=4, progress=events.append)
+    first = events[0]
+    assert first.phase == "compiling" and first.simulations == 0  # type: ignore[attr-defined]
+    assert first.note == _search.COMPILING.format(estimate=20.0)  # type: ignore[attr-defined]
+    assert "about 20 s" in first.note  # type: ignore[attr-defined]
+    assert all(e.note is None for e in events[1:])  # type: ignore[attr-defined]
+    data = result.to_json()
+    assert data["compile_seconds"] == 12.5 and result.seconds < 12.5
+    assert list(data)[list(data).index("seconds") + 1] == "compile_seconds"
+    monkeypatch.setattr(_simulation_batch, "prepare_batch_kernel", lambda design, notify: 0.0)
+    assert "compile_seconds" not in _search.falsify(pv.load_design(EXAMPLE), max_sims=4, population=4).to_json()
+
+
+def test_the_warm_up_command(capsys: pytest.CaptureFixture[str]) -> None:
+    from ppc_verify.simulation.__main__ import main
+
+    assert main(["warm-up"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(("compiled in", "already compiled: loaded from numba's cache", "compiling the batch"))
+    assert main(["warmup"]) == 2 and "usage" in capsys.readouterr().err
