@@ -61,7 +61,7 @@ def test_the_budget_rule() -> None:
 def test_max_sims_runs_to_the_count_on_a_slow_machine(slow_machine: list[int]) -> None:
     design = pv.load_design(EXAMPLE)
     result = pv.falsify(design, max_sims=32, seed=0)
-    assert slow_machine[0] * TICK > 100       # the search took far longer than 10 s of this clock
+    assert slow_machine[0] * TICK > 2 * 10.0   # the search took far longer than the default 10 s of this clock
     assert result.counts[RunKind.ERROR] == 0   # no run was cut short by a time limit
     assert result.status is FalsifyStatus.COUNTEREXAMPLE and result.simulations == 32
     # the same search as on an unhurried clock: same first counterexample

@@ -95,7 +95,8 @@ def test_version_imports_no_command() -> None:
         "    except SystemExit as exc:\n"
         "        code = exc.code\n"
         "out = {'code': code, 'text': text.getvalue(), 'commands': sorted(m for m in sys.modules if "
-        "m.startswith('ppc_verify.cli.') and m not in ('ppc_verify.cli._main', 'ppc_verify.cli._streams')), 'numpy': 'numpy' in sys.modules}"
+        "m.startswith('ppc_verify.cli.') and m not in ('ppc_verify.cli._main', 'ppc_verify.cli._streams')), "
+        "'numpy': 'numpy' in sys.modules}"
     )
     from ppc_verify import __version__
 

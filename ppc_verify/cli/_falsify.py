@@ -60,7 +60,7 @@ def add_parser(commands: Any) -> None:
 def _progress(p: Any) -> None:
     from ..report._falsify_text import render_progress
 
-    line = render_progress(p)
+    line = f"falsify: {p.note}" if p.note else render_progress(p)
     if sys.stderr.isatty():
         sys.stderr.write("\r" + line.ljust(78))
     else:
