@@ -33,7 +33,7 @@ from ._jsonload import MAX_FILE_BYTES
 from ._limits import MAX_AGENTS, MAX_NAME
 from ._performance_models import PerformanceSpec
 from ._pydata import plain_data
-from ._settings import AlphaBarClaim, Gains, SimulationSettings
+from ._settings import AlphaBarClaim, ControlLimits, Gains, SimulationSettings
 from ._state_models import InitialState, InitialStateSpec, SampledInitialState
 from ._switching import Switching
 from ._validation_errors import Inconsistent, validation_problems
@@ -68,6 +68,7 @@ class Design(StrictModel):
     alpha_bar: AlphaBarClaim | None = None
     initial_state: InitialStateSpec | None = None
     simulation: SimulationSettings = Field(default_factory=SimulationSettings)
+    limits: ControlLimits | None = None
     certificate: CertificateRecord | None = None
     _resolved: _Derived = PrivateAttr(default_factory=lambda: _Derived())
 

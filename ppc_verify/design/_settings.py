@@ -20,7 +20,10 @@ __all__ = [
     "DEFAULT_RTOL",
     "DEFAULT_SAMPLES",
     "DEFAULT_WALL_TIME",
+    "DEFAULT_CONSENSUS_TOLERANCE",
     "AlphaBarClaim",
+    "ConsensusSettings",
+    "ControlLimits",
     "Gains",
     "Method",
     "SimulationSettings",
@@ -67,6 +70,36 @@ Method = Literal["auto", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"]
 """The integration methods: ``auto`` or one of scipy's (docs/design-format.md)."""
 
 
+DEFAULT_CONSENSUS_TOLERANCE = Fraction(1, 1000)
+"""The consensus tolerance when ``simulation.consensus`` gives none (reported, not judged)."""
+
+
+class ConsensusSettings(StrictModel):
+    """``simulation.consensus``: the tolerance of the disagreement over all agents, and whether
+    the design requires consensus within the horizon (docs/design-format.md)."""
+
+    tolerance: Exact = DEFAULT_CONSENSUS_TOLERANCE
+    require: bool = False
+
+    @model_validator(mode="after")
+    def _positive_tolerance(self) -> ConsensusSettings:
+        if self.tolerance <= 0:
+            raise ValueError("simulation.consensus.tolerance must be > 0")
+        return self
+
+
+class ControlLimits(StrictModel):
+    """``limits``: the largest admissible ``|u_i,k(t)|`` of every agent and coordinate."""
+
+    u_max: Exact
+
+    @model_validator(mode="after")
+    def _positive_limit(self) -> ControlLimits:
+        if self.u_max <= 0:
+            raise ValueError("limits.u_max must be > 0")
+        return self
+
+
 class SimulationSettings(StrictModel):
     """Settings of the validation simulation (docs/design-format.md)."""
 
@@ -80,6 +113,8 @@ class SimulationSettings(StrictModel):
     max_steps: Annotated[StrictInt, Field(ge=1, le=10**9)] = DEFAULT_MAX_STEPS
     wall_time: Exact = DEFAULT_WALL_TIME
     """Seconds for the whole validation (all runs)."""
+    consensus: ConsensusSettings | None = None
+    """The consensus tolerance and requirement (None: the default tolerance, not required)."""
 
     @model_validator(mode="after")
     def _positive_settings(self) -> SimulationSettings:

@@ -17,6 +17,8 @@ __all__ = [
     "Failure",
     "CompatibilityReport",
     "CompatibilityWorst",
+    "ConsensusReport",
+    "ControlReport",
     "CounterexampleReport",
     "EdgeCompatibility",
     "ConditionReport",
@@ -76,6 +78,33 @@ class Assumptions(_Out):
     A3_initial: AssumptionA3
 
 
+class ControlReport(_Out):
+    """The simulated control input: the largest |u_i,k(t)| over the runs and its RMS
+    (docs/report-format.md); floats from the integration, evidence rather than a bound."""
+
+    peak: float = Field(description="simulated peak |u_i,k(t)| over the runs, agents, coordinates and steps")
+    agent: int = Field(description="the agent of the peak (1-based, as in the graphs)")
+    coordinate: int = Field(description="the coordinate of the peak (0-based)")
+    t: float = Field(description="the instant of the peak")
+    rms: float = Field(description="the largest RMS of u over the runs: sqrt(integral of mean u^2 dt / t_final)")
+    run: int = Field(1, description="the run of the peak (1-based)")
+    u_max: str | None = Field(None, description="the design's limits.u_max, exact (null: none declared)")
+    within: bool | None = Field(None, description="simulated peak <= u_max (null: no limit declared)")
+
+
+class ConsensusReport(_Out):
+    """The disagreement over all agents (max_i - min_i of every coordinate), docs/theory.md."""
+
+    position: float = Field(description="largest position disagreement at the end of the runs")
+    velocity: float = Field(description="largest velocity disagreement at the end of the runs")
+    time: float | None = Field(description="after this instant both stayed below the tolerance (latest over "
+                               "the runs; null: not reached within the horizon)")
+    rate: float | None = Field(description="estimated decay rate of the disagreement (slowest run)")
+    tolerance: str = Field(description="the tolerance (simulation.consensus.tolerance, default 1/1000)")
+    required: bool = Field(False, description="simulation.consensus.require: not reaching it fails")
+    reached: bool = Field(False, description="every run reached the horizon with consensus from time on")
+
+
 class SimulationReport(_Out):
     status: Literal["ok", "funnel-breach", "assumption3-violated", "skipped", "error"]
     max_abs_yhat: float | None = None
@@ -85,6 +114,8 @@ class SimulationReport(_Out):
     which: Literal["y", "z"] | None = None
     runs: int = 0
     message: str | None = None
+    control: ControlReport | None = Field(None, description="the simulated control input (docs/theory.md)")
+    consensus: ConsensusReport | None = Field(None, description="the disagreement over all agents")
 
 
 F1_TEXT = (

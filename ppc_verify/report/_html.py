@@ -131,8 +131,16 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
         if sim.max_abs_yhat is not None and sim.max_abs_zhat is not None else "") + (
         f" — {sim.message}" if sim.message else "")
     sim_ok = None if sim.status == "skipped" else sim.status == "ok"
-    return [["A2", _mark(a2.holds), _e(a2_text)], ["A3 at t = 0", _mark(a3.holds), _e(a3_text)],
+    rows = [["A2", _mark(a2.holds), _e(a2_text)], ["A3 at t = 0", _mark(a3.holds), _e(a3_text)],
             ["validation simulation", _mark(sim_ok), _e(sim_text)]]
+    from ._simulation_text import consensus_text, control_text
+
+    if sim.control is not None:
+        rows.append(["control input", _mark(sim.control.within), _e(control_text(sim.control))])
+    if sim.consensus is not None:
+        rows.append(["consensus", _mark(sim.consensus.reached if sim.consensus.required else None),
+                     _e(consensus_text(sim.consensus))])
+    return rows
 
 
 _DRAWN_FIELDS = frozenset(
@@ -242,6 +250,12 @@ def simulation_html(result: SimulationResult, design: Design | None = None, *, s
             ["max |ŷ|", f"{result.max_abs_yhat:.6g}"], ["max |ẑ|", f"{result.max_abs_zhat:.6g}"],
             ["horizon", f"{result.horizon:g} s"],
             ["integrator", _e(f"{result.stats.method}, {result.stats.steps} steps")]]
+    from ._simulation_text import consensus_text, control_text
+
+    if result.control is not None:
+        rows.append(["control", _e(control_text(result.control))])
+    if result.consensus is not None:
+        rows.append(["consensus", _e(consensus_text(result.consensus))])
     if result.trajectories is not None:
         try:
             from ._plot import normalized_figure, simulation_figure

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
-from ._check_report import CheckReport
+from ._check_report import CheckReport, SimulationReport
 
 if TYPE_CHECKING:
     from ._html import ReportEntry
@@ -195,6 +195,7 @@ class TextReporter(Reporter):
                 detail += f" - {sim.message}"
             detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
+            lines += _effort_lines(sim, a)
         found = r.falsification
         if found is not None:
             mark = _mark({FalsifyStatus.COUNTEREXAMPLE: False, FalsifyStatus.NONE_FOUND: True}.get(
@@ -204,6 +205,21 @@ class TextReporter(Reporter):
         lines += [f"  warning: {w}" for w in r.warnings]
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
         return "\n".join(one_line(line) for line in lines)
+
+
+def _effort_lines(sim: SimulationReport, a: bool) -> list[str]:
+    """The control-input and consensus lines under the simulation line (their marks: the limit's
+    and the requirement's verdicts; none when nothing is judged)."""
+    from ._simulation_text import consensus_text, control_text
+
+    lines = []
+    if sim.control is not None:
+        judged = None if sim.control.within is None else bool(sim.control.within)
+        lines.append(f"  {_mark(judged, a)} control {control_text(sim.control)}")
+    if sim.consensus is not None:
+        judged = bool(sim.consensus.reached) if sim.consensus.required else None
+        lines.append(f"  {_mark(judged, a)} consensus {consensus_text(sim.consensus)}")
+    return lines
 
 
 def _window_text(window: list[tuple[float, float | None]]) -> str:

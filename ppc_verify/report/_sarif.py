@@ -2,7 +2,8 @@
 
 Each failed condition, assumption, ᾱ claim, funnel-compatibility check or validation
 simulation of a design is one ``result`` whose ``ruleId`` is ``C0``–``C5``, ``A2``, ``A3``,
-``ALPHA``, ``F1`` or ``SIM``; an invalid input is one ``INPUT`` result per problem. Results
+``ALPHA``, ``F1``, ``SIM``, ``UMAX`` (the control input limit) or ``CONS`` (required
+consensus); an invalid input is one ``INPUT`` result per problem. Results
 point at the design file, at the line of the top-level key concerned (``gains`` for C0–C5).
 See docs/ci.md, "SARIF and code scanning".
 """
@@ -59,6 +60,20 @@ RULES: dict[str, tuple[str, str, str]] = {
         "Run `ppc-verify simulate FILE --plot out.png` to see where the funnel is left; fix the "
         "conditions first, then the initial states or the funnels.",
     ),
+    "UMAX": (
+        "Control input limit",
+        "UMAX: the simulated control input stays within the design's limits.u_max in every "
+        "coordinate (evidence from the validation simulation, not a bound)",
+        "Run `ppc-verify simulate FILE --plot out.png` to see when u peaks; lower the gains or "
+        "widen the funnels near the peak, or raise limits.u_max.",
+    ),
+    "CONS": (
+        "Consensus within the horizon",
+        "CONS: the simulated disagreement over all agents falls below simulation.consensus.tolerance "
+        "within the horizon and stays there (the design requires it)",
+        "Lengthen simulation.horizon, raise simulation.consensus.tolerance, or tighten the funnels "
+        "(smaller rho_inf) so that the agents agree sooner.",
+    ),
     "INPUT": (
         "Invalid design file",
         "INPUT: the design file can be read and follows the design schema",
@@ -69,7 +84,7 @@ RULES: dict[str, tuple[str, str, str]] = {
 """Rule id → (name, full description, help)."""
 
 _KEY_OF_RULE = {"A2": "switching", "A3": "initial_state", "SIM": "simulation", "ALPHA": "performance",
-                "F1": "performance"}
+                "F1": "performance", "UMAX": "limits", "CONS": "simulation"}
 
 
 def rule_of(item_id: str) -> str:
@@ -80,6 +95,10 @@ def rule_of(item_id: str) -> str:
         return "ALPHA"
     if item_id == "simulation":
         return "SIM"
+    if item_id == "limits.u_max":
+        return "UMAX"
+    if item_id == "simulation.consensus":
+        return "CONS"
     return item_id
 
 

@@ -13,6 +13,8 @@ import numpy as np
 from ..design._numbers import format_exact
 
 __all__ = [
+    "ConsensusSummary",
+    "ControlSummary",
     "IntegratorStats",
     "SegmentTrace",
     "SimulationResult",
@@ -63,6 +65,44 @@ class IntegratorStats:
 
 
 @dataclass(frozen=True)
+class ControlSummary:
+    """The simulated control input ``u_i(t) = −Σ_l b_il f_l`` (the acceleration half of the
+    right-hand side) over the accepted steps: the largest ``|u_i,k|`` (``peak``, at ``agent``,
+    1-based, ``coordinate``, 0-based, and ``t``) and the RMS
+    ``sqrt(∫ mean_i,k u_i,k² dt / t_final)`` (trapezoidal rule on the steps). Floats from the
+    integration: evidence, not a bound (docs/theory.md, "Control effort")."""
+
+    peak: float
+    agent: int
+    coordinate: int
+    t: float
+    rms: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {"peak": self.peak, "agent": self.agent, "coordinate": self.coordinate, "t": self.t,
+                "rms": self.rms}
+
+
+@dataclass(frozen=True)
+class ConsensusSummary:
+    """The disagreement over all agents (``max_i s_i,k − min_i s_i,k``, largest over the
+    coordinates ``k``): ``position`` and ``velocity`` at the end of the run; ``time``, after which
+    both stayed below ``tolerance`` up to the end (None: not below at the end); ``rate``, the
+    least-squares decay rate of ``log max(position, velocity disagreement)`` over the second half
+    of the run (None: too few positive samples); docs/theory.md, "Consensus"."""
+
+    position: float
+    velocity: float
+    time: float | None
+    rate: float | None
+    tolerance: Fraction
+
+    def to_json(self) -> dict[str, Any]:
+        return {"position": self.position, "velocity": self.velocity, "time": self.time, "rate": self.rate,
+                "tolerance": format_exact(self.tolerance)}
+
+
+@dataclass(frozen=True)
 class SegmentTrace:
     """Normalized errors of the edges active on one dwell segment ``[start, end]``.
 
@@ -92,6 +132,9 @@ class Trajectories:
     v: np.ndarray
     segments: tuple[SegmentTrace, ...]
     switching_instants: tuple[float, ...]
+    u: np.ndarray | None = None
+    """The control input at ``times``, shape of ``x`` (after a switching instant: the incoming
+    graph's)."""
 
     def normalized_errors(self, n_edges: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``ŷ``, ``ẑ`` of shape ``(len(times), n_edges, dimension)`` aligned with ``times`` (0 where
@@ -147,6 +190,8 @@ class SimulationResult:
     initial_spread_v: tuple[float, ...] = ()
     stats: IntegratorStats = field(default_factory=lambda: IntegratorStats("none"))
     trajectories: Trajectories | None = None
+    control: ControlSummary | None = None
+    consensus: ConsensusSummary | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", SimulationStatus(self.status))
@@ -206,6 +251,8 @@ class SimulationResult:
                 "nlu": self.stats.nlu, "steps": self.stats.steps, "segments": self.stats.segments,
                 "wall_time": self.stats.wall_time,
             },
+            "control": None if self.control is None else self.control.to_json(),
+            "consensus": None if self.consensus is None else self.consensus.to_json(),
         }
         if per_edge:
             out["edges"] = self.per_edge()
@@ -229,9 +276,44 @@ class ValidationOutcome:
     runs: int
     message: str
     results: tuple[SimulationResult, ...] = ()
+    u_max: Fraction | None = None
+    require_consensus: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", SimulationStatus(self.status))
+
+    def control_json(self) -> dict[str, Any] | None:
+        """The largest peak ``|u|`` over the runs (with its run, agent, coordinate, instant), the
+        largest RMS, and — when the design declares ``limits.u_max`` — whether the simulated peak
+        is at most ``u_max`` (the float peak compared exactly with the exact limit)."""
+        runs = [(k, r.control) for k, r in enumerate(self.results, start=1) if r.control is not None]
+        if not runs:
+            return None
+        run, worst = max(runs, key=lambda item: item[1].peak)
+        out = {**worst.to_json(), "rms": max(c.rms for _, c in runs), "run": run,
+               "u_max": None if self.u_max is None else format_exact(self.u_max), "within": None}
+        if self.u_max is not None:
+            out["within"] = Fraction(worst.peak) <= self.u_max
+        return out
+
+    def consensus_json(self) -> dict[str, Any] | None:
+        """The largest disagreement at the end and the latest consensus time over the runs (null
+        when a run did not reach consensus), the slowest rate; ``reached``: every run got to the
+        horizon with its disagreement below the tolerance from ``time`` on."""
+        runs = [r for r in self.results if r.consensus is not None]
+        if not runs:
+            return None
+        summaries = [r.consensus for r in runs if r.consensus is not None]
+        reached = len(runs) == len(self.results) and all(
+            c.time is not None and r.t_final >= r.horizon for r, c in zip(runs, summaries, strict=True))
+        rates = [c.rate for c in summaries if c.rate is not None]
+        return {
+            "position": max(c.position for c in summaries), "velocity": max(c.velocity for c in summaries),
+            "time": max(c.time for c in summaries if c.time is not None) if reached else None,
+            "rate": min(rates) if len(rates) == len(summaries) else None,
+            "tolerance": format_exact(summaries[0].tolerance), "required": self.require_consensus,
+            "reached": reached,
+        }
 
     def to_json(self) -> dict[str, Any]:
         """The report's ``simulation`` object; no maxima (``null``) when no run got past t = 0."""
@@ -240,5 +322,5 @@ class ValidationOutcome:
         return {
             "status": self.status, "max_abs_yhat": my, "max_abs_zhat": mz,
             "t_event": self.t_event, "edge": self.edge, "which": self.which, "runs": self.runs,
-            "message": self.message,
+            "message": self.message, "control": self.control_json(), "consensus": self.consensus_json(),
         }

@@ -15,10 +15,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
+from ._control import ControlTrack
 from ._dopri import Stepper
 from ._events import _STALL_NEAR, _locate, breach_message, segment_limit, stall_message
 from ._model import _Abort, _GraphSystem, _Model
@@ -39,8 +41,10 @@ times the steps taken so far (the explicit method crawls: the segment is stiff).
 class _Run:
     """Bookkeeping of one simulation: per-edge maxima, counters, recorded trajectory."""
 
-    def __init__(self, model: _Model, *, keep: bool, output_dt: float) -> None:
+    def __init__(self, model: _Model, *, keep: bool, output_dt: float, tolerance: Fraction) -> None:
         m = len(model.edges)
+        self.track = ControlTrack(model, tolerance)
+        self.controls: list[np.ndarray] = []  # u at the recorded instants
         self.max_y = np.zeros(m)
         self.max_z = np.zeros(m)
         self.active = np.zeros(m, dtype=bool)
@@ -137,6 +141,7 @@ class _DwellSegment:
         self.carried = math.inf  # auto: the step size carried over the switch
         self.limit = opts.limit
         self.last: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))  # ŷ, ẑ at the last step's end
+        self.dense: Any = None  # the dense output of the last accepted step
 
     # -- bookkeeping -------------------------------------------------------------------------
 
@@ -148,6 +153,7 @@ class _DwellSegment:
         if store and run.keep:
             run.times.append(t)
             run.states.append(np.array(s, copy=True))
+            run.controls.append(run.track.control(g, t, s).copy())
             self.trace.append((t, yh * g.sign[:, None], zh * g.sign[:, None]))
 
     def finish(
@@ -220,6 +226,7 @@ class _DwellSegment:
         model, run, g, opts, t0, t1 = self.model, self.run, self.g, self.opts, self.t0, self.t1
         yh0, zh0 = model.normalized(g, t0, state)
         self.record(t0, state, yh0, zh0)
+        run.track.observe(g, t0, state)
         self.last = (yh0, zh0)
         self.limit = segment_limit(opts.limit, _worst(yh0, zh0))
         if len(g.index) == 0:
@@ -271,6 +278,7 @@ class _DwellSegment:
             breach = self._check_step(solver, t_prev, t_new, s_new)
             if breach is not None:
                 return breach
+            run.track.observe(g, t_new, s_new, self.dense, t_prev)
             t_prev, s_prev = t_new, s_new
             run.t_last = t_new
         if current == primary:
@@ -288,6 +296,7 @@ class _DwellSegment:
 
         for t in [*self.run.grid(t0, t1), t1]:
             self.record(t, flight(t), yh0, zh0)
+            self.run.track.observe(self.g, t, flight(t))
         return self.finish("ok", "", t1, flight(t1))
 
     def _out_of_budget(self, t_prev: float, s_prev: np.ndarray) -> _SegmentOutcome | None:
@@ -322,7 +331,7 @@ class _DwellSegment:
         """The funnel checks of the accepted step ``[t_prev, t_new]``: None while inside, else the
         located breach."""
         model, g, run = self.model, self.g, self.run
-        dense = solver.dense_output()
+        dense = self.dense = solver.dense_output()
         probe = _probe(solver, dense, run.keep)
         # raw (unsaturated) normalized errors at the midpoint, the output grid and the step's end
         checkpoints_mid = 0.5 * (t_prev + t_new)

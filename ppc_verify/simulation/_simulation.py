@@ -32,6 +32,7 @@ import numpy as np
 from .._errors import InputError
 from ..design._initial import StateValues
 from ..design._model import Design
+from ..design._settings import DEFAULT_CONSENSUS_TOLERANCE
 from ..theorem._topology import signal_of
 from ._events import _assumption3, ok_message, too_many_segments_message
 from ._model import _Abort, _Model
@@ -113,7 +114,9 @@ def simulate(
         dict(solver_options or {}),
     )
     horizon_f = _float_of(horizon_q, "simulation.horizon")
-    run = _Run(model, keep=keep_trajectories, output_dt=horizon_f / (output_points - 1))
+    consensus = design.simulation.consensus
+    tolerance = DEFAULT_CONSENSUS_TOLERANCE if consensus is None else consensus.tolerance
+    run = _Run(model, keep=keep_trajectories, output_dt=horizon_f / (output_points - 1), tolerance=tolerance)
     signal = signal_of(design)
     estimate = _segment_estimate(signal, horizon_q)
     instants = signal.switching_instants(horizon_q) if estimate <= max_steps else []
@@ -169,7 +172,8 @@ class _ResultOf:
             edges=model.edges, edge_max_abs_yhat=run.max_y, edge_max_abs_zhat=run.max_z,
             edge_active=run.active, spread_x=_spread(xf), spread_v=_spread(vf),
             initial_spread_x=_spread(self.x0), initial_spread_v=_spread(self.v0), stats=stats,
-            trajectories=traj, **where,
+            trajectories=traj, control=run.track.control_summary(float(t_final)) if run.track.times else None,
+            consensus=run.track.consensus_summary() if run.track.times else None, **where,
         )
 
     def _trajectories(self, t_final: float) -> Trajectories | None:
@@ -184,6 +188,7 @@ class _ResultOf:
             times, st[:, :nd].reshape(len(times), model.n, model.d),
             st[:, nd:].reshape(len(times), model.n, model.d), tuple(run.traces),
             tuple(float(s) for s in self.instants if s <= t_final),
+            np.array(run.controls).reshape(len(times), model.n, model.d),
         )
 
 
@@ -270,6 +275,9 @@ def validate(
     my = max((r.max_abs_yhat for r in results), default=0.0)
     mz = max((r.max_abs_zhat for r in results), default=0.0)
     failing = next((r for r in results if not r.ok), None)
+    consensus = settings.consensus
+    judged = (None if design.limits is None else design.limits.u_max,
+              consensus is not None and consensus.require)
     if failing is None:
         what = "the design's initial_state" if design.initial_state is not None else (
             f"{len(results)} sampled initial states (seed {settings.seed if seed is None else seed})"
@@ -278,12 +286,12 @@ def validate(
             "ok", my, mz, None, None, None, len(results),
             f"simulated {what}: every run stayed inside both funnels "
             f"(max |ŷ| = {my:.4g}, max |ẑ| = {mz:.4g})",
-            tuple(results),
+            tuple(results), *judged,
         )
     label = "the design's initial_state" if design.initial_state is not None else (
         f"sampled initial state {len(results)} of {len(starts)}"
     )
     return ValidationOutcome(
         failing.status, my, mz, failing.t_event, failing.edge, failing.which, len(results),
-        f"{label}: {failing.message}", tuple(results),
+        f"{label}: {failing.message}", tuple(results), *judged,
     )

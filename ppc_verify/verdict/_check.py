@@ -364,6 +364,18 @@ def _failures(report: CheckReport) -> list[Failure]:
     if sim.status not in ("ok", "skipped"):
         items.append(Failure("simulation", "SIM",
                              f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
+    control = sim.control
+    if control is not None and control.within is False:
+        items.append(Failure("limits.u_max", "UMAX",
+                             f"limits.u_max: the simulated peak |u| = {control.peak:.9g} (agent {control.agent}, "
+                             f"coordinate {control.coordinate}, t = {control.t:.6g}, run {control.run}) exceeds "
+                             f"u_max = {control.u_max}"))
+    consensus = sim.consensus
+    if consensus is not None and consensus.required and not consensus.reached and sim.status == "ok":
+        items.append(Failure("simulation.consensus", "CONS",
+                             f"simulation.consensus: required, not reached within the horizon (disagreement "
+                             f"at the end: position {consensus.position:.6g}, velocity {consensus.velocity:.6g}; "
+                             f"tolerance {consensus.tolerance})"))
     found = report.falsification
     if found is not None and found.status == "counterexample":
         items.append(Failure("falsify", "falsify", f"falsify: counterexample: edge {found.edge} leaves its "
