@@ -4,7 +4,7 @@ The variables (MATLAB names, double arrays unless stated): ``t`` (T×1), ``x`` a
 (T×N×d), ``yhat`` and ``zhat`` (T×M×d, normalized errors of every edge, 0 where inactive),
 ``active`` (T×M, uint8 0/1), ``edges`` (M×2, agents numbered from 1 as in the design),
 ``switching_instants`` (K×1), ``edge_max_abs_yhat`` and ``edge_max_abs_zhat`` (M×1),
-``horizon``, ``status`` and ``message`` (char). See docs/cli.md, "simulate".
+``horizon``, ``status`` and ``message`` (char), and ``u`` (T×N×d, the control input). See docs/cli.md, "simulate".
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ def mat_variables(result: SimulationResult, traj: Trajectories) -> dict[str, Any
         "horizon": float(result.horizon),
         "status": str(result.status),
         "message": str(result.message),
+        "u": np.zeros_like(traj.x) if traj.u is None else traj.u,
     }
 
 

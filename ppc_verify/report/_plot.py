@@ -97,7 +97,9 @@ def plot_simulation(
     panels
         ``"relative"`` is Fig. 2 (relative positions ``y_l`` with ``±ρ_y``, relative velocities
         ``z_l`` with ``±ρ_z``, each edge while it is active), ``"states"`` is Fig. 3 (positions
-        and velocities of the agents), ``"all"`` both side by side.
+        and velocities of the agents) with the control input ``u_i`` of the agents with the
+        largest peak below, ``"all"`` both side by side and, under them, the control input and
+        the disagreement over all agents (log scale, with the consensus tolerance and time).
     dpi
         Resolution of raster formats.
 
@@ -131,9 +133,10 @@ def simulation_figure(
 
     traj = _trajectories(result)
     columns = {"all": 2, "relative": 1, "states": 1}[panels]
-    fig = Figure(figsize=(6.4 * columns, 6.4), layout="constrained")
+    rows = 2 if panels == "relative" or traj.u is None else 3
+    fig = Figure(figsize=(6.4 * columns, 3.2 * rows), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(2, columns, sharex=True, squeeze=False)
+    axes = fig.subplots(rows, columns, sharex=True, squeeze=False)
     if panels in ("all", "relative"):
         _relative(axes[0][0], result, design, traj, "y")
         _relative(axes[1][0], result, design, traj, "z")
@@ -141,6 +144,10 @@ def simulation_figure(
         col = columns - 1
         _states(axes[0][col], traj.times, traj.x, "position $x_i$")
         _states(axes[1][col], traj.times, traj.v, "velocity $v_i$")
+    if rows == 3 and traj.u is not None:
+        _control(axes[2][0], result, traj.times, traj.u)
+        if columns == 2:
+            _disagreement(axes[2][1], result, design, traj)
     _finish(fig, axes, result, traj, f"{design.name or 'design'} ({design.jacobian} J)")
     return fig
 
@@ -258,6 +265,44 @@ def _states(ax: Axes, times: np.ndarray, values: np.ndarray, label: str) -> None
     ax.set_title(label + suffix, fontsize=10)
 
 
+def _control(ax: Axes, result: SimulationResult, times: np.ndarray, u: np.ndarray) -> None:
+    """The control input ``u_i`` of the agents with the largest peak ``|u|`` (at most
+    `MAX_LINES`), the peak marked, and ``±u_max`` when the design declares it."""
+    n = u.shape[1]
+    peaks = np.abs(u).max(axis=(0, 2)) if len(times) else np.zeros(n)
+    shown = np.argsort(-peaks, kind="stable")[:MAX_LINES]
+    colors = _colors(n)
+    for a in shown:
+        for k in range(u.shape[2]):
+            ax.plot(times, u[:, a, k], color=colors[a], lw=0.9, label=f"agent {a + 1}" if k == 0 else None)
+    control = result.control
+    if control is not None:
+        k = control.coordinate
+        sign = np.sign(np.interp(control.t, times, u[:, control.agent - 1, k])) if len(times) else 1.0
+        ax.plot([control.t], [sign * control.peak], marker="o", mfc="none", color="red", ms=7, zorder=5)
+    if len(shown) <= 10:
+        ax.legend(fontsize=7, loc="upper right")
+    suffix = f" ({len(shown)} largest of {n} agents)" if len(shown) < n else ""
+    peak = f", simulated peak |u| = {control.peak:.4g}" if control is not None else ""
+    ax.set_title(f"control input $u_i${peak}{suffix}", fontsize=10)
+
+
+def _disagreement(ax: Axes, result: SimulationResult, design: Design, traj: Trajectories) -> None:
+    """The disagreement over all agents (``max_i − min_i``, largest coordinate) of positions and
+    velocities, on a log scale, with the consensus tolerance and time."""
+    pos = (traj.x.max(axis=1) - traj.x.min(axis=1)).max(axis=1)
+    vel = (traj.v.max(axis=1) - traj.v.min(axis=1)).max(axis=1)
+    ax.semilogy(traj.times, np.maximum(pos, 1e-300), color="tab:blue", lw=0.9, label="position")
+    ax.semilogy(traj.times, np.maximum(vel, 1e-300), color="tab:orange", lw=0.9, label="velocity")
+    consensus = result.consensus
+    if consensus is not None:
+        ax.axhline(float(consensus.tolerance), color="black", lw=1.0, ls="--", label="tolerance")
+        if consensus.time is not None:
+            ax.axvline(consensus.time, color="green", lw=1.0, ls="--")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title("disagreement over all agents (max - min)", fontsize=10)
+
+
 def _colors(n: int) -> list[Any]:
     from matplotlib import colormaps
 
@@ -269,7 +314,8 @@ def save_simulation(result: SimulationResult, path: str | Path) -> Path:
     """Write the trajectories to ``.npz`` (arrays), ``.csv`` (one row per instant) or ``.mat``
     (MATLAB, see :mod:`ppc_verify.report._matlab`), by suffix.
 
-    Both hold ``t``, ``x``, ``v`` and the normalized errors ``ŷ``, ``ẑ`` of every edge; in the npz
+    Both hold ``t``, ``x``, ``v``, the normalized errors ``ŷ``, ``ẑ`` of every edge and the control
+    input ``u`` of every agent (csv: its columns come last); in the npz
     an ``active`` mask tells where an edge was active (its ŷ, ẑ are 0 elsewhere), in the csv the
     cells of inactive edges are empty."""
     out = Path(path)
@@ -300,8 +346,13 @@ def _save_npz(path: Path, result: SimulationResult, traj: Trajectories, errors: 
         edges=np.array(result.edges, dtype=np.int64).reshape(m, 2),
         switching_instants=np.array(traj.switching_instants),
         edge_max_abs_yhat=result.edge_max_abs_yhat, edge_max_abs_zhat=result.edge_max_abs_zhat,
-        status=np.array(result.status), message=np.array(result.message),
+        status=np.array(result.status), message=np.array(result.message), u=_controls(traj),
     )
+
+
+def _controls(traj: Trajectories) -> np.ndarray:
+    """The control input at the recorded instants (zeros when the trajectory has none)."""
+    return np.zeros_like(traj.x) if traj.u is None else traj.u
 
 
 def _write_csv(handle: TextIO, result: SimulationResult, traj: Trajectories, errors: tuple[np.ndarray, ...]) -> None:
@@ -316,6 +367,8 @@ def _write_csv(handle: TextIO, result: SimulationResult, traj: Trajectories, err
     header += [c for a in range(n) for c in coords("v", str(a + 1))]
     header += [c for i, j in result.edges for c in coords("yhat", f"{i}-{j}")]
     header += [c for i, j in result.edges for c in coords("zhat", f"{i}-{j}")]
+    header += [c for a in range(n) for c in coords("u", str(a + 1))]
+    controls = _controls(traj)
     writer = csv.writer(handle)
     handle.write(f"# ppc-verify simulation: status {result.status}; {result.message}\n")
     writer.writerow(header)
@@ -325,4 +378,5 @@ def _write_csv(handle: TextIO, result: SimulationResult, traj: Trajectories, err
         zs = [repr(float(v)) if on else "" for v, on in zip(zhat[r].ravel(), mask, strict=True)]
         xs = [repr(v) for v in traj.x[r].ravel().tolist()]
         vs = [repr(v) for v in traj.v[r].ravel().tolist()]
-        writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs])
+        us = [repr(v) for v in controls[r].ravel().tolist()]
+        writer.writerow([repr(float(t)), *xs, *vs, *ys, *zs, *us])
