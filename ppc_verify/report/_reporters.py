@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
-from ._check_report import CheckReport, SimulationReport
+from ._check_report import CheckReport
 
 if TYPE_CHECKING:
     from ._html import ReportEntry
@@ -195,7 +195,7 @@ class TextReporter(Reporter):
                 detail += f" - {sim.message}"
             detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
-            lines += _effort_lines(sim, a)
+            lines += _effort_lines(r, a)
         found = r.falsification
         if found is not None:
             mark = _mark({FalsifyStatus.COUNTEREXAMPLE: False, FalsifyStatus.NONE_FOUND: True}.get(
@@ -207,11 +207,13 @@ class TextReporter(Reporter):
         return "\n".join(one_line(line) for line in lines)
 
 
-def _effort_lines(sim: SimulationReport, a: bool) -> list[str]:
+def _effort_lines(r: CheckReport, a: bool) -> list[str]:
     """The control-input and consensus lines under the simulation line (their marks: the limit's
-    and the requirement's verdicts; none when nothing is judged)."""
+    and the requirement's verdicts; none when nothing is judged), and their failure lines."""
+    from ..verdict._check import failure_items
     from ._simulation_text import consensus_text, control_text
 
+    sim = r.simulation
     lines = []
     if sim.control is not None:
         judged = None if sim.control.within is None else bool(sim.control.within)
@@ -219,6 +221,7 @@ def _effort_lines(sim: SimulationReport, a: bool) -> list[str]:
     if sim.consensus is not None:
         judged = bool(sim.consensus.reached) if sim.consensus.required else None
         lines.append(f"  {_mark(judged, a)} consensus {consensus_text(sim.consensus)}")
+    lines += [f"        {line}" for item, line in failure_items(r) if item in ("limits.u_max", "simulation.consensus")]
     return lines
 
 
