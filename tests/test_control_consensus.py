@@ -92,7 +92,7 @@ def independent() -> dict[str, float]:
         n = int(np.argmax(mags))
         best, t_best = mags[n], float(grid[n])
         if 0 < n < len(grid) - 1:  # an interior maximum: refine on the dense output
-            found = minimize_scalar(lambda t: -float(np.abs(control(t, sol.sol(t), graph)).max()),
+            found = minimize_scalar(lambda t, d=sol.sol, g=graph: -float(np.abs(control(t, d(t), g)).max()),
                                     bounds=(grid[n - 1], grid[n + 1]), method="bounded",
                                     options={"xatol": 1e-13})
             best, t_best = max((best, t_best), (-float(found.fun), float(found.x)))

@@ -377,7 +377,8 @@ def test_validate_with_the_design_state(paper: Design) -> None:
     outcome = validate(paper)
     assert outcome.status == "ok" and outcome.runs == 1
     assert set(outcome.to_json()) == {
-        "status", "max_abs_yhat", "max_abs_zhat", "t_event", "edge", "which", "runs", "message"}
+        "status", "max_abs_yhat", "max_abs_zhat", "t_event", "edge", "which", "runs", "message", "control",
+        "consensus"}
     assert outcome.max_abs_zhat == pytest.approx(0.8345, abs=2e-4)
 
 

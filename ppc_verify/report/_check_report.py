@@ -114,8 +114,8 @@ class SimulationReport(_Out):
     which: Literal["y", "z"] | None = None
     runs: int = 0
     message: str | None = None
-    control: ControlReport | None = Field(None, description="the simulated control input (docs/theory.md)")
-    consensus: ConsensusReport | None = Field(None, description="the disagreement over all agents")
+    control: ControlReport | None = Field(default=None, description="the simulated control input (docs/theory.md)")
+    consensus: ConsensusReport | None = Field(default=None, description="the disagreement over all agents")
 
 
 F1_TEXT = (

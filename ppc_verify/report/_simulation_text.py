@@ -35,7 +35,8 @@ def consensus_text(consensus: Any) -> str:
     when = (f"below {tolerance} from t = {consensus.time:.6g}" if consensus.time is not None
             else f"not below {tolerance} by the end")
     rate = f", decay rate {consensus.rate:.4g}/s" if consensus.rate is not None else ""
-    text = f"disagreement at the end: position {consensus.position:.4g}, velocity {consensus.velocity:.4g}; {when}{rate}"
+    text = (f"disagreement at the end: position {consensus.position:.4g}, velocity {consensus.velocity:.4g}; "
+            f"{when}{rate}")
     if getattr(consensus, "required", False):
         text += "; required: " + ("reached" if consensus.reached else "NOT REACHED")
     return text
