@@ -64,10 +64,12 @@ class ControlTrack:
         return out
 
     def observe(self, g: _GraphSystem, t: float, state: np.ndarray, dense: Any = None,
-                t_prev: float | None = None) -> None:
+                t_prev: float | None = None, rhs: np.ndarray | None = None) -> None:
         """Observe the instant ``t`` (a segment's start, ``dense`` None, or the end of the accepted
-        step ``[t_prev, t]`` with its dense output)."""
-        u = self.control(g, t, state).copy()
+        step ``[t_prev, t]`` with its dense output); ``rhs``: the right-hand side at ``(t, state)``
+        when the stepper has it (first same as last), else it is evaluated."""
+        nd = self.n * self.d
+        u = (self.control(g, t, state) if rhs is None else rhs[nd:]).copy()
         self._peak(g, t, u, dense, t_prev)
         ms = float(np.mean(u * u)) if u.size else 0.0
         if self.last is not None and t > self.last[0]:

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ._control import ControlTrack
-from ._dopri import Stepper
+from ._dopri import Stepper, _ExplicitRK
 from ._events import _STALL_NEAR, _locate, breach_message, segment_limit, stall_message
 from ._model import _Abort, _GraphSystem, _Model
 from ._results import SegmentTrace, Status
@@ -278,7 +278,9 @@ class _DwellSegment:
             breach = self._check_step(solver, t_prev, t_new, s_new)
             if breach is not None:
                 return breach
-            run.track.observe(g, t_new, s_new, self.dense, t_prev)
+            # the explicit steppers' last stage is the right-hand side at the step's end (FSAL)
+            run.track.observe(g, t_new, s_new, self.dense, t_prev,
+                              solver.f if isinstance(solver, _ExplicitRK) else None)
             t_prev, s_prev = t_new, s_new
             run.t_last = t_new
         if current == primary:
