@@ -187,6 +187,16 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("compare-parts-any-below", AB,
            "            if 1 in signs:\n                return 1",
            "            if -1 in signs:\n                return -1", (ALPHA, VP)),
+    # --- control effort and consensus (issue 22) --------------------------------------------------
+    Mutant("u-max-equal-exceeds", "ppc_verify/simulation/_results.py",
+           'out["within"] = Fraction(worst.peak) <= self.u_max',
+           'out["within"] = Fraction(worst.peak) < self.u_max', ("tests/test_control_consensus.py",)),
+    Mutant("u-max-failure-not-listed", CK,
+           "if control is not None and control.within is False:",
+           "if control is not None and control.within is None:", ("tests/test_control_consensus.py",)),
+    Mutant("required-consensus-ignored", CK,
+           "if consensus is not None and consensus.required and not consensus.reached",
+           "if consensus is not None and consensus.required and consensus.reached", ("tests/test_control_consensus.py",)),
 )
 
 
