@@ -153,7 +153,10 @@ class _DwellSegment:
         if store and run.keep:
             run.times.append(t)
             run.states.append(np.array(s, copy=True))
-            run.controls.append(run.track.control(g, t, s).copy())
+            try:
+                run.controls.append(run.track.control(g, t, s).copy())
+            except _Abort:  # a breach's state past the boundary: no finite input to record
+                run.controls.append(np.full(self.model.n * self.model.d, np.nan))
             self.trace.append((t, yh * g.sign[:, None], zh * g.sign[:, None]))
 
     def finish(
