@@ -269,7 +269,7 @@ def _control(ax: Axes, result: SimulationResult, times: np.ndarray, u: np.ndarra
     """The control input ``u_i`` of the agents with the largest peak ``|u|`` (at most
     `MAX_LINES`), the peak marked, and ``±u_max`` when the design declares it."""
     n = u.shape[1]
-    peaks = np.abs(u).max(axis=(0, 2)) if len(times) else np.zeros(n)
+    peaks = np.nan_to_num(np.abs(u)).max(axis=(0, 2)) if len(times) else np.zeros(n)
     shown = np.argsort(-peaks, kind="stable")[:MAX_LINES]
     colors = _colors(n)
     for a in shown:
