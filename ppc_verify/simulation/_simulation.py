@@ -12,6 +12,8 @@ How it is integrated, and where each part lives:
 - one fresh integration per dwell segment, started exactly at each switching instant (the
   right-hand side jumps there), stepped by hand so that every accepted step is checked, counted
   and timed: `._segment`, with the step's funnel checks in `._step_checks`;
+- the control input ``u`` (peak, RMS) and the disagreement over all agents (consensus time,
+  decay rate), observed on the same steps: `._control`;
 - Assumption 3 at ``t = 0`` (exactly, from the design's numbers, when an edge is close to its
   boundary) and at every switching instant, and the wording of breaches: `._events`;
 - ``max_steps`` and ``wall_time`` bound the work (status ``error``); the outcome is a
