@@ -58,6 +58,7 @@ BB, SIM = "ppc_verify/bounds/_branch_and_bound.py", "ppc_verify/simulation/_sett
 AE, IV = "ppc_verify/bounds/_arb_eval.py", "ppc_verify/bounds/_ext_interval.py"
 AB = "ppc_verify/bounds/_alpha_result.py"
 BOUNDS = "bounds-engine"
+CONTROL = "tests/test_control_consensus.py"
 
 MUTANTS: tuple[Mutant, ...] = (
     # --- the audit's list ------------------------------------------------------------------------
@@ -190,13 +191,13 @@ MUTANTS: tuple[Mutant, ...] = (
     # --- control effort and consensus (issue 22) --------------------------------------------------
     Mutant("u-max-equal-exceeds", "ppc_verify/simulation/_results.py",
            'out["within"] = Fraction(worst.peak) <= self.u_max',
-           'out["within"] = Fraction(worst.peak) < self.u_max', ("tests/test_control_consensus.py",)),
+           'out["within"] = Fraction(worst.peak) < self.u_max', (CONTROL,)),
     Mutant("u-max-failure-not-listed", CK,
            "if control is not None and control.within is False:",
-           "if control is not None and control.within is None:", ("tests/test_control_consensus.py",)),
+           "if control is not None and control.within is None:", (CONTROL,)),
     Mutant("required-consensus-ignored", CK,
            "if consensus is not None and consensus.required and not consensus.reached",
-           "if consensus is not None and consensus.required and consensus.reached", ("tests/test_control_consensus.py",)),
+           "if consensus is not None and consensus.required and consensus.reached", (CONTROL,)),
 )
 
 
