@@ -190,10 +190,12 @@ def _proven_candidate(
             f"by {num.method}"
         )
     else:
-        # the exact value is sympy's; the certified upper bound is the numeric enclosure's
-        if num.upper > upper:
-            upper = short_above(num.upper)
-        method += "; not proven exact (upper_bound from " + num.method + ")"
+        # an unproven candidate is never used (docs/theory.md, "rigorous numeric"): the result is
+        # the numeric enclosure alone, and the candidate is only named in the method
+        method += f"; sympy's candidate {_sup_string(exact)} not proven exact (bounds from {num.method})"
+        return AlphaBar(
+            None, val, short_above(num.upper), short_below(num.lower), method, True, where, _refine=refine,
+        )
     return AlphaBar(
         _sup_string(exact), val, upper, lower, method, True, where, exact=exact, _refine=refine,
     )

@@ -210,6 +210,7 @@ class TextReporter(Reporter):
                 detail += f" - {sim.message}"
             detail = runs + detail
             lines.append(f"  {_mark(ok, a)} simulation {sim.status}{detail}")
+            lines += _effort_lines(r, a)
         found = r.falsification
         if found is not None:
             mark = _mark({FalsifyStatus.COUNTEREXAMPLE: False, FalsifyStatus.NONE_FOUND: True}.get(
@@ -251,6 +252,23 @@ def _g10(value: Decimal) -> str:
     mantissa = shown[0] + ("." + shown[1:] if len(shown) > 1 else "")
     exponent = value.adjusted()
     return f"{'-' if sign else ''}{mantissa}e{'+' if exponent >= 0 else '-'}{abs(exponent):02d}"
+
+def _effort_lines(r: CheckReport, a: bool) -> list[str]:
+    """The control-input and consensus lines under the simulation line (their marks: the limit's
+    and the requirement's verdicts; none when nothing is judged), and their failure lines."""
+    from ..verdict._check import failure_items
+    from ._simulation_text import consensus_text, control_text
+
+    sim = r.simulation
+    lines = []
+    if sim.control is not None:
+        judged = None if sim.control.within is None else bool(sim.control.within)
+        lines.append(f"  {_mark(judged, a)} control {control_text(sim.control)}")
+    if sim.consensus is not None:
+        judged = bool(sim.consensus.reached) if sim.consensus.required else None
+        lines.append(f"  {_mark(judged, a)} consensus {consensus_text(sim.consensus)}")
+    lines += [f"        {line}" for item, line in failure_items(r) if item in ("limits.u_max", "simulation.consensus")]
+    return lines
 
 
 def _window_text(window: list[tuple[float, float | None]]) -> str:
