@@ -413,7 +413,7 @@ VERDICT_MODULES = [
     "ppc_verify/design/_performance.py",
     "ppc_verify/theorem/_topology.py",
     "ppc_verify/theorem/_assumption3.py",
-    "ppc_verify/design/_numbers.py",
+    "ppc_verify/_numbers.py",
     "ppc_verify/bounds/_expression_nodes.py",
     "ppc_verify/bounds/_arb_eval.py",
     "ppc_verify/bounds/_ext_interval.py",

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
-from ..design._numbers import finite_float, format_exact, log_of
+from .._numbers import finite_float, format_exact, log_of
 
 if TYPE_CHECKING:
     import sympy

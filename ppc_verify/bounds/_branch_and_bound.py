@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import sympy
 from flint import arb
 
-from ..design._numbers import format_exact
+from .._numbers import format_exact
 from ._alpha_result import REL_TOL
 from ._arb_eval import const_arb, interval_ball
 from ._expression_nodes import Undefined

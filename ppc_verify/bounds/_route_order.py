@@ -18,7 +18,7 @@ import sympy
 
 from .._budget import Deadline, time_limit
 from .._errors import BudgetExceeded
-from ..design._numbers import format_exact
+from .._numbers import format_exact
 from ._alpha_result import AlphaBar, invalid_bar, rational_bar, short_above, short_below
 from ._arb_eval import sign_of_constant
 from ._branch_and_bound import Numeric, numeric

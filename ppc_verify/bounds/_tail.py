@@ -23,7 +23,7 @@ import sympy as sp
 from flint import arb
 
 from .._errors import BudgetExceeded
-from ..design._numbers import format_exact
+from .._numbers import format_exact
 from ._arb_eval import const_arb
 from ._expression_nodes import Undefined, UnsupportedExpression
 from ._ext_interval import ExtInterval, eval_ext

@@ -16,7 +16,7 @@ __all__ = ["add_report_parsers", "cmd_completion", "cmd_report"]
 
 
 def add_max_file_bytes(parser: argparse.ArgumentParser) -> None:
-    from ..design._jsonload import MAX_FILE_BYTES
+    from .._limits import MAX_FILE_BYTES
 
     parser.add_argument("--max-file-bytes", type=int, default=MAX_FILE_BYTES, metavar="BYTES",
                         help=f"refuse design files larger than this (default: {MAX_FILE_BYTES})")

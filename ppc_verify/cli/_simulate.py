@@ -51,8 +51,8 @@ def _simulate_outputs_problem(args: argparse.Namespace) -> str | None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .._errors import InputError, PPCVerifyError
+    from .._numbers import parse_exact
     from ..design._model import load_design
-    from ..design._numbers import parse_exact
 
     written: list[tuple[str, str]] = []
     try:

@@ -50,8 +50,8 @@ def add_parser(commands: Any, common: list[Any]) -> None:
 
 def cmd_synthesize(args: argparse.Namespace) -> int:
     from .._errors import InputError
+    from .._numbers import parse_exact
     from ..design._model import load_design
-    from ..design._numbers import parse_exact
     from ..report._synthesis_text import render_synthesis
     from ..synthesis._options import parse_bound, parse_fix
     from ..synthesis._search import search

@@ -11,8 +11,8 @@ from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
+from .._numbers import finite_float, format_exact, parse_exact
 from ._gain_names import GainName
-from ._numbers import finite_float, format_exact, parse_exact
 
 __all__ = ["OBJECTIVES", "AttemptRecord", "CertificateRecord", "Method", "Objective", "Outcome"]
 

@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._errors import InputError, Problem, key_path, shown_name
+from .._limits import MAX_EDGES
+from .._numbers import format_exact
 from ._graphs import EdgeFile, edge_array, edge_problems, pair_key, union_keys
 from ._initial import StateValues, read_state_file, state_from_rows
-from ._limits import MAX_EDGES
-from ._numbers import format_exact
 from ._performance_models import parse_edge_key
 from ._state_models import InitialState, StateFile
 from ._switching import SequenceSwitching

@@ -13,7 +13,7 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 from .._errors import InputError, Problem
-from ._limits import MAX_DATA_FILE_BYTES
+from .._limits import MAX_DATA_FILE_BYTES
 
 __all__ = ["read_data_file", "parse_csv_numbers", "resolve_data_file"]
 

@@ -7,7 +7,7 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, PlainSerializer, PlainValidator, WithJsonSchema
 
-from ._numbers import exact_to_json, parse_exact
+from .._numbers import exact_to_json, parse_exact
 
 __all__ = ["NUMBER_SCHEMA", "Exact", "StrictModel"]
 
@@ -28,7 +28,7 @@ Exact = Annotated[
     PlainSerializer(exact_to_json, when_used="json"),
     WithJsonSchema(NUMBER_SCHEMA),
 ]
-"""A number read exactly (see :func:`ppc_verify.design._numbers.parse_exact`)."""
+"""A number read exactly (see :func:`ppc_verify._numbers.parse_exact`)."""
 
 
 class StrictModel(BaseModel):

@@ -14,8 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from .._errors import InputError
-from ._jsonload import MAX_FILE_BYTES, MAX_NESTING, parse_json_text, read_text_file
-from ._numbers import BadNumber, json_float, json_int
+from .._limits import MAX_FILE_BYTES, MAX_NESTING
+from .._numbers import BadNumber, json_float, json_int
+from ._jsonload import parse_json_text, read_text_file
 
 __all__ = ["DESIGN_SUFFIXES", "parse_toml_text", "parse_yaml_text", "read_design_file"]
 

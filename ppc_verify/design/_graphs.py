@@ -16,10 +16,10 @@ import numpy as np
 from pydantic import Discriminator, Field, StrictInt, Tag
 
 from .._errors import InputError, Problem, key_path
+from .._limits import MAX_AGENTS, MAX_EDGES
+from .._numbers import format_exact
 from ._datafiles import load_npy, parse_csv_numbers, read_data_file, resolve_data_file
 from ._fields import Exact, StrictModel
-from ._limits import MAX_AGENTS, MAX_EDGES
-from ._numbers import format_exact
 
 __all__ = ["GraphSpec", "edge_array", "edge_problems", "first_occurrences", "union_keys"]
 

@@ -63,7 +63,7 @@ class _CsvExact:
     tokens: list[bytes] | None = None
 
     def __call__(self, a: int, k: int) -> Fraction:
-        from ._numbers import parse_decimal
+        from .._numbers import parse_decimal
 
         if self.tokens is None:
             self.tokens = re.sub(rb"#[^\n]*", b"", self.raw).replace(b",", b" ").split()

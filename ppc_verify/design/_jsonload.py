@@ -8,17 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from .._errors import InputError, Problem
-from ._numbers import json_constant, json_float, json_int
-
-MAX_FILE_BYTES = 1_000_000
-"""Largest design file accepted, in bytes (design files are a few kB)."""
-
-MAX_NESTING = 64
-"""Deepest accepted nesting of JSON arrays and objects."""
-
-MAX_EXPRESSION_LENGTH = 2000
-"""Longest performance expression, in characters: the design schema's ``maxLength`` and the
-expression parser's default limit are this one number."""
+from .._limits import MAX_FILE_BYTES, MAX_NESTING
+from .._numbers import json_constant, json_float, json_int
 
 
 def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -53,7 +44,7 @@ def _nesting_depth(text: str) -> int:
 
 def parse_json_text(text: str, *, source: str = "") -> Any:
     """Parse JSON text with exact numbers; NaN/Infinity and oversized numbers are kept as
-    :class:`~ppc_verify.design._numbers.BadNumber` so the schema reports them by path."""
+    :class:`~ppc_verify._numbers.BadNumber` so the schema reports them by path."""
     if _nesting_depth(text) > MAX_NESTING:
         raise InputError(f"JSON nesting deeper than {MAX_NESTING} levels")
     try:

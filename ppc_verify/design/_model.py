@@ -23,14 +23,13 @@ from pydantic import (
 )
 
 from .._errors import InputError
+from .._limits import MAX_AGENTS, MAX_FILE_BYTES, MAX_NAME
 from ._certificate import CertificateRecord
 from ._consistency import read_initial_state, resolve_arrays, semantic_problems
 from ._fields import StrictModel
 from ._formats import read_design_file
 from ._graphs import GraphSpec
 from ._initial import StateValues, state_from_arrays
-from ._jsonload import MAX_FILE_BYTES
-from ._limits import MAX_AGENTS, MAX_NAME
 from ._performance_models import PerformanceSpec
 from ._pydata import plain_data
 from ._settings import AlphaBarClaim, Gains, SimulationSettings

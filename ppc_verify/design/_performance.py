@@ -9,8 +9,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
+from .._numbers import finite_float
 from ._model import Design
-from ._numbers import finite_float
 from ._performance_models import PerformanceFamily, parse_edge_key
 
 if TYPE_CHECKING:

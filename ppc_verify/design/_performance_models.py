@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 from pydantic import Discriminator, Field, Tag
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS
+from .._limits import MAX_EXPRESSION_LENGTH
+from .._numbers import format_exact
 from ._fields import Exact, StrictModel
-from ._jsonload import MAX_EXPRESSION_LENGTH
-from ._numbers import format_exact
 
 if TYPE_CHECKING:
     import sympy

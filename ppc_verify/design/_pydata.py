@@ -2,7 +2,7 @@
 
 Numbers keep their meaning exactly (see docs/api.md, "Numbers from Python and numpy"): numpy
 integers become ``int``; numpy floats stay numpy floats, which
-:func:`~ppc_verify.design._numbers.parse_exact` reads as their shortest round-trip decimal; arrays
+:func:`~ppc_verify._numbers.parse_exact` reads as their shortest round-trip decimal; arrays
 become lists of their elements (rows of a 2-D array become lists).
 """
 

@@ -11,9 +11,9 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import Discriminator, Field, PlainSerializer, PlainValidator, StrictInt, Tag, WithJsonSchema
 
+from .._limits import MAX_AGENTS
+from .._numbers import exact_to_json, parse_exact
 from ._fields import NUMBER_SCHEMA, StrictModel
-from ._limits import MAX_AGENTS
-from ._numbers import exact_to_json, parse_exact
 
 __all__ = [
     "Coordinate",

@@ -9,8 +9,8 @@ from typing import Annotated, Any
 
 from pydantic import Discriminator, Field, StrictBool, Tag
 
+from .._limits import MAX_NAME
 from ._fields import Exact, StrictModel
-from ._limits import MAX_NAME
 
 __all__ = ["ScheduleEntry", "ScheduleSwitching", "SequenceSwitching", "Switching"]
 

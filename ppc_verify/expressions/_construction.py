@@ -13,9 +13,9 @@ from typing import NoReturn
 
 import sympy
 
+from .._limits import ExpressionLimits
 from ._enclosures import ConstantBounds, Refusal, rational_bits, short
 from ._grammar import SYMPY_FUNCTIONS
-from ._limits import ExpressionLimits
 from ._source import ExpressionSource
 
 __all__ = ["Construction"]

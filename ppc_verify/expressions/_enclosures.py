@@ -16,8 +16,8 @@ import sympy
 from mpmath.ctx_iv import MPIntervalContext
 from mpmath.ctx_mp import MPContext
 
+from .._limits import ExpressionLimits
 from ._grammar import T
-from ._limits import ExpressionLimits
 
 __all__ = ["ConstantBounds", "Refusal", "rational_bits", "short"]
 

@@ -72,9 +72,9 @@ import sympy
 from ppc_verify._budget import time_limit
 from ppc_verify._errors import BudgetExceeded, ExpressionError
 
+from .._limits import DEFAULT_LIMITS, ExpressionLimits
 from ._enclosures import short
 from ._grammar import ALLOWED_CONSTANTS, ALLOWED_FUNCTIONS, TIME_NAME, T
-from ._limits import DEFAULT_LIMITS, ExpressionLimits
 from ._source import ExpressionSource
 from ._walker import TreeWalker
 

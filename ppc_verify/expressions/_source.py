@@ -13,7 +13,7 @@ from typing import NoReturn
 
 from ppc_verify._errors import ExpressionError
 
-from ._limits import ExpressionLimits
+from .._limits import ExpressionLimits
 
 __all__ = ["ExpressionSource"]
 

@@ -16,6 +16,7 @@ from typing import NoReturn
 
 import sympy
 
+from .._limits import ExpressionLimits
 from ._construction import Construction
 from ._enclosures import ConstantBounds
 from ._grammar import (
@@ -30,7 +31,6 @@ from ._grammar import (
     T,
     suggest,
 )
-from ._limits import ExpressionLimits
 from ._piecewise import build_piecewise
 from ._source import ExpressionSource
 

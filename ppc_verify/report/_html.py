@@ -216,8 +216,8 @@ _VERDICT_WORDS = {"pass": "PASS", "fail": "FAIL", "error": "INVALID INPUT"}
 
 def certificate_html(cert: Certificate | CertificateRecord, *, index: int = 0) -> str:
     """A certificate (from :func:`synthesize`, or the block of a design file) as tables."""
+    from .._numbers import format_exact
     from ..design._certificate import CertificateRecord
-    from ..design._numbers import format_exact
 
     k = str(index)
     if isinstance(cert, CertificateRecord):

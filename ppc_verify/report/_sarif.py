@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from ..design._jsonload import MAX_FILE_BYTES
+from .._limits import MAX_FILE_BYTES
 from ..theorem._theorem1 import THEOREM_1
 from ._check_report import CheckReport
 from ._reporters import SarifReporter as SarifReporter

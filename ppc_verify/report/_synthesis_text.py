@@ -10,7 +10,7 @@ from __future__ import annotations
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
-from ..design._numbers import format_exact
+from .._numbers import format_exact
 from ..synthesis._objective import objective
 
 if TYPE_CHECKING:

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from .._numbers import format_exact
 from ..design._initial import StateValues
-from ..design._numbers import format_exact
 from ..design._performance import rho_at_zero_exceeds
 from ._model import _GraphSystem, _Model
 from ._results import Which

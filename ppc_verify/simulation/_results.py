@@ -10,7 +10,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..design._numbers import format_exact
+from .._numbers import format_exact
 
 __all__ = [
     "IntegratorStats",

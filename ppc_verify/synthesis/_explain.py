@@ -11,8 +11,8 @@ from collections.abc import Mapping
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
+from .._numbers import format_exact
 from ..design._gain_names import GAIN_NAMES
-from ..design._numbers import format_exact
 from ..theorem._conditions import evaluate_conditions
 from ..theorem._theorem1 import THEOREM_1
 from ._posynomials import CONDITIONS, DIRECT_GAINS

@@ -25,8 +25,8 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
 from .._errors import InputError
+from .._numbers import format_exact, parse_decimal
 from ..design._model import Design
-from ..design._numbers import format_exact, parse_decimal
 from ..design._performance_models import Exponential
 
 if TYPE_CHECKING:

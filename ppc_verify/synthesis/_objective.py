@@ -14,8 +14,8 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, ClassVar
 
 from .._errors import InputError
+from .._numbers import format_exact
 from ..design._certificate import OBJECTIVES, Objective
-from ..design._numbers import format_exact
 
 if TYPE_CHECKING:
     from ..theorem._conditions import Bound

@@ -11,8 +11,8 @@ from fractions import Fraction
 from typing import Any
 
 from .._errors import InputError
+from .._numbers import format_exact, parse_exact
 from ..design._gain_names import GAIN_NAMES, REQUIRED_GAINS, UNCONDITIONED_GAINS
-from ..design._numbers import format_exact, parse_exact
 
 __all__ = [
     "GP_RANGE",

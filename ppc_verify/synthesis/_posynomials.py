@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 
-from ..design._numbers import format_exact, parse_decimal
+from .._numbers import format_exact, parse_decimal
 from ..theorem._conditions import HOLDS, fold
 from ..theorem._theorem1 import THEOREM_1
 

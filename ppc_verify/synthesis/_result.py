@@ -11,10 +11,10 @@ from fractions import Fraction
 from typing import Any, Literal
 
 from .._errors import InputError
+from .._numbers import format_exact
 from ..design._certificate import CertificateRecord, Method, Objective, Outcome
 from ..design._gain_names import GAIN_NAMES
 from ..design._model import Design
-from ..design._numbers import format_exact
 from ..design._settings import Gains
 from ..theorem._conditions import ConditionReport
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
+from .._numbers import parse_decimal
 from ..design._gain_names import REQUIRED_GAINS
 from ..design._model import Design
-from ..design._numbers import parse_decimal
 from ..theorem._conditions import ConditionReport, evaluate_conditions
 from ._posynomials import DIRECT_GAINS, VARIABLES, centre
 from ._posynomials import sides as exact_sides

@@ -16,8 +16,8 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
+from .._numbers import format_exact
 from ..design._certificate import AttemptRecord
-from ..design._numbers import format_exact
 from ._objective import objective as objective_named
 from ._result import Certificate
 from ._synthesis import BALANCED_BOX, synthesize
@@ -156,7 +156,7 @@ def search(
         validation (when the requested one has no certificate, that outcome at once: other
         objectives answer other questions).
     """
-    from ..design._numbers import parse_exact
+    from .._numbers import parse_exact
 
     m = None if margin is None else parse_exact(margin)
     if funnel_rates:

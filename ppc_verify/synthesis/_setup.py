@@ -14,9 +14,9 @@ from fractions import Fraction
 from typing import Literal
 
 from .._errors import InputError
+from .._numbers import format_exact, parse_decimal
 from ..design._gain_names import REQUIRED_GAINS, UNCONDITIONED_GAINS
 from ..design._model import Design
-from ..design._numbers import format_exact, parse_decimal
 from ..theorem._theorem1 import THEOREM_1
 from ._objective import SynthesisObjective
 from ._objective import objective as objective_named

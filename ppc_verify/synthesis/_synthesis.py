@@ -23,9 +23,9 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
+from .._numbers import format_exact
 from ..design._certificate import Outcome
 from ..design._model import Design
-from ..design._numbers import format_exact
 from ._explain import alpha_conflicts, exact_conflicts
 from ._objective import SynthesisObjective
 from ._objective import objective as objective_named

@@ -15,8 +15,8 @@ from fractions import Fraction
 import numpy as np
 
 from .._errors import shown_name
+from .._numbers import finite_float
 from ..design._model import Design
-from ..design._numbers import finite_float
 from ..design._performance import (
     PerformanceFunction,
     edge_function_codes,

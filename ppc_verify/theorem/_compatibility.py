@@ -30,9 +30,9 @@ from flint import arb
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
 from .._errors import BudgetExceeded
+from .._numbers import finite_float, format_exact
 from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
 from ..design._model import Design
-from ..design._numbers import finite_float, format_exact
 from ..design._performance import PerformanceFunction, edge_function_codes
 from ..report._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 

@@ -20,7 +20,7 @@ from typing import Protocol
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..design._numbers import finite_float, format_exact
+from .._numbers import finite_float, format_exact
 
 __all__ = [
     "ALPHA_SYMBOLS", "HOLDS", "Bound", "Condition", "ConditionReport", "ConditionSet", "Term", "condition_text",

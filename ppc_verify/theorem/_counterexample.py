@@ -23,10 +23,10 @@ from flint import arb
 
 from .._budget import time_limit
 from .._errors import BudgetExceeded, InputError
+from .._numbers import exact_to_json, log_of
 from ..bounds import arb_to_fraction, fraction_to_arb
 from ..bounds import working_precision as _precision
 from ..design._model import Design
-from ..design._numbers import exact_to_json, log_of
 from ..design._performance import PerformanceFunction
 from ..design._state_models import InitialState
 from ..report._check_report import CompatibilityReport, CounterexampleReport

@@ -8,11 +8,11 @@ from typing import TYPE_CHECKING
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS
 from .._errors import InputError, Problem
+from .._limits import MAX_FILE_BYTES
+from .._numbers import format_exact
 from ..design._formats import read_design_file
 from ..design._gain_names import REQUIRED_GAINS
-from ..design._jsonload import MAX_FILE_BYTES
 from ..design._model import Design, declared_name, design_from_data
-from ..design._numbers import format_exact
 from ..design._performance import distinct_functions
 from ..report._check_report import (
     AlphaReport,

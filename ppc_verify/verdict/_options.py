@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS
-from ..design._jsonload import MAX_FILE_BYTES
+from .._limits import MAX_FILE_BYTES
 
 __all__ = ["CheckOptions"]
 

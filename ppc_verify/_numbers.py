@@ -12,11 +12,7 @@ import re
 from dataclasses import dataclass
 from fractions import Fraction
 
-MAX_NUMBER_CHARS = 100
-"""Longest accepted numeric literal (digits, sign, point, exponent), in characters."""
-
-MAX_DECIMAL_EXPONENT = 400
-"""Largest accepted |exponent| written in a decimal literal (``1e401`` is refused)."""
+from ._limits import MAX_DECIMAL_EXPONENT, MAX_NUMBER_CHARS
 
 _DECIMAL = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
 _RATIONAL = re.compile(r"\s*([+-]?\d+)\s*/\s*([+-]?\d+)\s*")

@@ -1,12 +1,43 @@
-"""The size limits of one parse (docs/limits.md): every field can be overridden from the API."""
+"""Size limits of every input, in one place (docs/limits.md): design files, designs, numbers,
+data files and the expression parser (whose limits can be overridden from the API)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ppc_verify.design._jsonload import MAX_EXPRESSION_LENGTH
+__all__ = [
+    "DEFAULT_LIMITS",
+    "MAX_AGENTS",
+    "MAX_DATA_FILE_BYTES",
+    "MAX_DECIMAL_EXPONENT",
+    "MAX_EDGES",
+    "MAX_EXPRESSION_LENGTH",
+    "MAX_FILE_BYTES",
+    "MAX_NAME",
+    "MAX_NESTING",
+    "MAX_NUMBER_CHARS",
+    "ExpressionLimits",
+]
 
-__all__ = ["DEFAULT_LIMITS", "ExpressionLimits"]
+MAX_FILE_BYTES = 1_000_000
+"""Largest design file accepted, in bytes (design files are a few kB)."""
+MAX_NESTING = 64
+"""Deepest accepted nesting of JSON arrays and objects."""
+MAX_EXPRESSION_LENGTH = 2000
+"""Longest performance expression, in characters: the design schema's ``maxLength`` and the
+expression parser's default limit are this one number."""
+MAX_NUMBER_CHARS = 100
+"""Longest accepted numeric literal (digits, sign, point, exponent), in characters."""
+MAX_DECIMAL_EXPONENT = 400
+"""Largest accepted |exponent| written in a decimal literal (``1e401`` is refused)."""
+MAX_AGENTS = 1_000_000
+"""Agents in one design."""
+MAX_EDGES = 5_000_000
+"""Edges in all graphs of one design together (generated, listed or read from files)."""
+MAX_NAME = 200
+"""Characters in a graph or design name."""
+MAX_DATA_FILE_BYTES = 200_000_000
+"""Largest edge-list or initial-state file a design may refer to (``{"file": ...}``)."""
 
 
 @dataclass(frozen=True)
