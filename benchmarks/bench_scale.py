@@ -119,7 +119,7 @@ import json, sys, time
 from ppc_verify.design._model import load_design
 from ppc_verify.theorem._topology import joint_connectivity
 from ppc_verify.verdict._check import assumption3_initial
-from ppc_verify.simulation._sampling import sample_initial_states
+from ppc_verify.design._sampling import sample_initial_states
 out = {}
 t = time.perf_counter(); d = load_design(sys.argv[1]); out["load"] = time.perf_counter() - t
 t = time.perf_counter(); assert joint_connectivity(d).holds; out["A2"] = time.perf_counter() - t

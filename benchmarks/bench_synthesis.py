@@ -43,7 +43,7 @@ def in_process(runs: int) -> None:
     design = load_design(EXAMPLE)
     bare = design.model_copy(update={"gains": Gains()})
     broken = design.model_copy(update={"gains": design.gains.model_copy(update={"h5": Fraction(7, 5)})})
-    from ppc_verify.verdict._check import design_alpha_bars
+    from ppc_verify.theorem import design_alpha_bars
 
     alpha = design_alpha_bars(bare)
     print(f"input: {EXAMPLE.name} without gains; alpha from the design; median of {runs} runs after warm-up")

@@ -69,7 +69,7 @@ def batch(directory: Path, count: int) -> Path:
 
 def synthesis_ms(runs: int) -> float:
     import ppc_verify as pv
-    from ppc_verify.verdict._check import design_alpha_bars
+    from ppc_verify.theorem import design_alpha_bars
 
     data = json.loads(EXAMPLE.read_text())
     del data["gains"]

@@ -24,6 +24,7 @@ from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
 from ._version import __version__ as __version__
+from ._display import install_loader as _install_loader
 from .design._model import Design as Design
 from .design._model import load_design as load_design
 
@@ -40,8 +41,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .falsification._search import RegionResult as RegionResult
     from .falsification._search import falsify as falsify
     from .falsification._search import find_region as find_region
-    from .report._check_report import CheckReport as CheckReport
-    from .report._check_report import CompatibilityReport as CompatibilityReport
+    from ._check_report import CheckReport as CheckReport
+    from ._check_report import CompatibilityReport as CompatibilityReport
     from .report._plot import plot_simulation as plot_simulation
     from .simulation._batch import simulate_batch as simulate_batch
     from .simulation._results import SimulationResult as SimulationResult
@@ -55,6 +56,15 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .theorem._compatibility import compatibility as compatibility
     from .verdict._check import check as check
     from .verdict._check import check_file as check_file
+
+
+
+def _load_renderers() -> None:
+    """The notebook renderers of results, registered by report/ (see `ppc_verify._display`)."""
+    from .report import _notebook  # noqa: F401 - importing it registers them
+
+
+_install_loader(_load_renderers)
 
 _LAZY = {
     # loaded on first use, so that `simulate` does not pay for the ᾱ engine and synthesis

@@ -22,7 +22,7 @@ from xml.etree import ElementTree
 import pytest
 
 from ppc_verify.cli._main import main
-from ppc_verify.verdict._check import DESIGN_BUDGET_FACTOR
+from ppc_verify.theorem import DESIGN_BUDGET_FACTOR
 
 from .conftest import COMPATIBLE, ROOT
 

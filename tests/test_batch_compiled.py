@@ -23,7 +23,7 @@ from ppc_verify.simulation import _batch as _simulation_batch
 from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock
 from ppc_verify.simulation._funnel_program import compile_functions
 from ppc_verify.simulation._model import _Model
-from ppc_verify.simulation._sampling import sample_initial_states
+from ppc_verify.design._sampling import sample_initial_states
 
 from .test_simulation_batch import Y_BREACH, Z_BREACH, assert_same
 

@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from ppc_verify._errors import InputError
 from ppc_verify.design._model import Design, load_design
 from ppc_verify.simulation._results import SimulationResult
-from ppc_verify.simulation._sampling import sample_initial_states
+from ppc_verify.design._sampling import sample_initial_states
 from ppc_verify.simulation._simulation import simulate, validate
 
 from .conftest import EXAMPLE

@@ -15,7 +15,7 @@ import pytest
 from ppc_verify.bounds import AlphaBar
 from ppc_verify.design._certificate import OBJECTIVES, Objective
 from ppc_verify.design._model import load_design
-from ppc_verify.report._check_report import CheckReport
+from ppc_verify._check_report import CheckReport
 from ppc_verify.report._sarif import RULES, sarif_log
 from ppc_verify.synthesis._objective import OBJECTIVE_REGISTRY, cli_help, objective
 from ppc_verify.synthesis._posynomials import constants, posynomials, sides

@@ -15,7 +15,7 @@ from ._output import EXIT_INTERRUPTED, EXIT_INVALID, emit_reports, exit_code_of,
 from ._report import add_max_file_bytes
 
 if TYPE_CHECKING:
-    from ..report._check_report import CheckReport
+    from .._check_report import CheckReport
 
 __all__ = ["add_parser", "cmd_check"]
 

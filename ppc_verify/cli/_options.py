@@ -12,7 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from ..report._check_report import CheckReport
+from .._check_report import CheckReport
 from ._project import apply_config, load_config
 from ._terminal import Terminal
 

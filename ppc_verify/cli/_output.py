@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .._atomic import check_writable, write_text_atomic
 from .._errors import OutputError
-from ..report._check_report import CheckReport
+from .._check_report import CheckReport
 from ..report._reporters import Reporter, reporter_named, summary_line
 
 __all__ = [

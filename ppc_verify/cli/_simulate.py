@@ -64,7 +64,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         problem = _simulate_outputs_problem(args)
         if problem:
             raise InputError(problem)
-        from ..simulation._sampling import sample_initial_states
+        from ..design._sampling import sample_initial_states
         from ..simulation._simulation import simulate
 
         initial = None

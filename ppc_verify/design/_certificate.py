@@ -122,6 +122,6 @@ class CertificateRecord(_Record):
 
     def _repr_html_(self) -> str:
         """Jupyter display: objective, margin and the slacks of the certificate block."""
-        from ..report._html import certificate_html
+        from .._display import View, render
 
-        return certificate_html(self)
+        return render(View.CERTIFICATE_HTML, self)

@@ -121,7 +121,7 @@ class Design(StrictModel):
         if self.initial_state is None:
             return None
         if "state" not in self._resolved:
-            from ..simulation._sampling import sample_initial_states
+            from ._sampling import sample_initial_states
 
             assert isinstance(self.initial_state, SampledInitialState)
             (x, v), = sample_initial_states(self, 1, self.initial_state.sample.seed)

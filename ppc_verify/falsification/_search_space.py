@@ -24,7 +24,7 @@ import numpy as np
 from .._errors import InputError
 from ..design._model import Design
 from ..simulation._model import _Model
-from ..simulation._sampling import _Forest as _SpanningTree
+from ..design._sampling import SpanningForest as _SpanningTree
 from ..theorem._topology import signal_of
 from ._defaults import DEFAULT_REGION
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from html import escape
 from typing import TYPE_CHECKING, Any
 
-from ._check_report import CheckReport
+from .._check_report import CheckReport
 
 if TYPE_CHECKING:
     from ..design._certificate import CertificateRecord

@@ -15,7 +15,7 @@ from ..design._model import Design, load_design
 from ..verdict._batch import check_inputs
 from ..verdict._inputs import InputItem
 from ..verdict._options import CheckOptions
-from ._check_report import CheckReport
+from .._check_report import CheckReport
 from ._html import ReportEntry, figure_svg
 
 __all__ = ["report_entries"]
@@ -26,7 +26,7 @@ def _plot(design: Design, report: CheckReport, index: int) -> tuple[str | None, 
     if report.verdict == "error":
         return None, ""
     try:
-        from ..simulation._sampling import sample_initial_states
+        from ..design._sampling import sample_initial_states
         from ..simulation._simulation import simulate
         from ._plot import simulation_figure
 

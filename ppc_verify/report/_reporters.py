@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
-from ._check_report import CheckReport
+from .._check_report import CheckReport
 
 if TYPE_CHECKING:
     from ._html import ReportEntry

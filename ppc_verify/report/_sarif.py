@@ -17,7 +17,7 @@ from urllib.parse import quote
 
 from .._limits import MAX_FILE_BYTES
 from ..theorem._theorem1 import THEOREM_1
-from ._check_report import CheckReport
+from .._check_report import CheckReport
 from ._reporters import SarifReporter as SarifReporter
 from ._reporters import interrupted_message
 

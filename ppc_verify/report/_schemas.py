@@ -34,7 +34,7 @@ def schema_of(which: str) -> dict[str, Any]:
         schema = Design.model_json_schema(by_alias=True, mode="validation")
         schema["title"] = "ppc-verify design file (schema_version 1)"
     elif which == "report":
-        from ._check_report import CheckReport
+        from .._check_report import CheckReport
 
         schema = CheckReport.model_json_schema(mode="serialization")
         schema["title"] = "ppc-verify check report"

@@ -1,5 +1,5 @@
 """Compiled kernels (numba, the optional ``fast`` extra) with numpy fallbacks giving the same
-results (the tree sums bit for bit; the right-hand side the same operations per edge, summed in
+results (the right-hand side the same operations per edge, summed in
 another order; the Runge–Kutta combinations to the last bits, see `compiled_rk`). numba is
 used only from `COMPILE_MIN_SIZE` agents, where compiling (about 1.5 s once per process) pays;
 ``PPC_VERIFY_NUMBA=0`` turns it off."""
@@ -13,80 +13,11 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["COMPILE_MIN_SIZE", "compiled_closed_loop", "compiled_rk", "numba_available", "tree_sums", "use_compiled"]
+from .._compiled import COMPILE_MIN_SIZE as COMPILE_MIN_SIZE
+from .._compiled import numba_available as numba_available
+from .._compiled import use_compiled as use_compiled
 
-COMPILE_MIN_SIZE = 250_000
-"""Smallest problem (agents) for which the numba kernels are compiled and used: where they pay
-for their compilation (measured with ``benchmarks/bench_simulation.py`` on a ring, 5 s: 6.58 s
-compiled against 5.04 s numpy at 10⁵ agents, 19.1 s against 20.5 s at 3·10⁵)."""
-
-
-@cache
-def numba_available() -> bool:
-    """Whether numba can be imported (and is not turned off by ``PPC_VERIFY_NUMBA=0``)."""
-    if os.environ.get("PPC_VERIFY_NUMBA", "1") == "0":
-        return False
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def use_compiled(size: int, compiled: bool | None) -> bool:
-    """``compiled``: True/False forces the choice (True needs numba); None decides by size."""
-    if compiled is None:
-        return size >= COMPILE_MIN_SIZE and numba_available()
-    return compiled and numba_available()
-
-
-@cache
-def _compiled_tree_sums() -> Callable[..., Any]:
-    import numba
-
-    @numba.njit(cache=False, nogil=True)
-    def kernel(order: np.ndarray, parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
-        out = inc.copy()
-        for c in order:
-            p = parent[c]
-            if p >= 0:
-                out[c] += out[p]
-        return out
-
-    return kernel
-
-
-def _jump_sums(parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
-    """Ancestor-or-self sums by pointer jumping (integers, so any order gives the same sums)."""
-    value = inc.copy()
-    anc = parent.copy()
-    live = np.flatnonzero(anc >= 0)
-    while len(live):
-        # synchronous round: after round r, value[c] sums c's 2^r nearest ancestors-or-self
-        a = anc[live]
-        value[live] += value[a]
-        anc[live] = anc[a]
-        live = live[anc[live] >= 0]
-    return value
-
-
-def tree_sums(order: np.ndarray, parent: np.ndarray, inc: np.ndarray, *, compiled: bool | None = None) -> np.ndarray:
-    """``out[c] = out[parent[c]] + inc[c]`` down a forest (``parent`` −1 at roots, ``order`` a BFS
-    order). Accumulated in 64-bit fixed point (increments rounded to a common power-of-two
-    quantum chosen so no sum can overflow), hence exactly reproducible."""
-    n = len(inc)
-    top = float(np.abs(inc).max(initial=0.0))
-    if n == 0 or top == 0.0:
-        return np.zeros(n)
-    exponent = 61 - int(np.ceil(np.log2(top * n))) - 1
-    quanta = np.rint(np.ldexp(inc, exponent)).astype(np.int64)
-    if use_compiled(n, compiled):
-        sums = _compiled_tree_sums()(order, parent, quanta)
-    else:
-        sums = _jump_sums(parent, quanta)
-    out: np.ndarray = np.ldexp(sums.astype(np.float64), -exponent)
-    return out
-
+__all__ = ["COMPILE_MIN_SIZE", "compiled_closed_loop", "compiled_rk", "numba_available", "use_compiled"]
 
 @cache
 def compiled_closed_loop() -> tuple[Callable[..., Any], Callable[..., Any]]:

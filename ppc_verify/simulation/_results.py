@@ -157,9 +157,9 @@ class SimulationResult:
 
     def _repr_html_(self) -> str:
         """Jupyter display: status, maxima and the funnel plot of the normalized errors."""
-        from ..report._html import simulation_html
+        from .._display import View, render
 
-        return simulation_html(self)
+        return render(View.SIMULATION_HTML, self)
 
     def per_edge(self) -> list[dict[str, Any]]:
         """Worst ``|ŷ|``, ``|ẑ|`` of every edge that was active at some time."""
@@ -173,9 +173,9 @@ class SimulationResult:
 
     def summary(self) -> str:
         """The text ``ppc-verify simulate`` prints (`ppc_verify.report._simulation_text.render_simulation`)."""
-        from ..report._simulation_text import render_simulation
+        from .._display import View, render
 
-        return render_simulation(self)
+        return render(View.SIMULATION_TEXT, self)
 
     def to_json(self, *, per_edge: bool | None = None) -> dict[str, Any]:
         """JSON-ready dict (no trajectories; every number finite). ``per_edge`` (default: when

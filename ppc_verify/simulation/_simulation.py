@@ -25,7 +25,7 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,7 +36,7 @@ from ..theorem._topology import signal_of
 from ._events import _assumption3, ok_message, too_many_segments_message
 from ._model import _Abort, _Model
 from ._results import IntegratorStats, SimulationResult, Status, Trajectories, ValidationOutcome
-from ._sampling import sample_initial_states
+from ..design._sampling import sample_initial_states
 from ._segment import _integrate_segment, _Options, _Run
 from ._settings import (
     _OWN_STEPPERS,
@@ -49,7 +49,10 @@ from ._settings import (
 )
 from ._states import _initial_arrays, _spread
 
-__all__ = ["simulate", "validate"]
+if TYPE_CHECKING:
+    from .._check_report import SimulationReport
+
+__all__ = ["simulate", "validate", "validation_report"]
 
 
 def simulate(
@@ -287,3 +290,17 @@ def validate(
         failing.status, my, mz, failing.t_event, failing.edge, failing.which, len(results),
         f"{label}: {failing.message}", tuple(results),
     )
+
+
+def validation_report(design: Design) -> SimulationReport:
+    """Run the validation simulation (docs/design-format.md: the design's ``initial_state``, else seeded random
+    initial states inside the funnels) and summarize it for the report."""
+    from .._check_report import SimulationReport
+
+    try:
+        outcome = validate(design)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
+        return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
+    return SimulationReport(**outcome.to_json())

@@ -68,9 +68,9 @@ class Certificate:
 
     def _repr_html_(self) -> str:
         """Jupyter display: outcome, gains and every condition's exact slack."""
-        from ..report._html import certificate_html
+        from .._display import View, render
 
-        return certificate_html(self)
+        return render(View.CERTIFICATE_HTML, self)
 
     def to_json(self) -> dict[str, Any]:
         """The certificate as JSON-ready data: exact numbers as strings, floats beside them.
@@ -149,7 +149,7 @@ class Certificate:
         candidate = self.design_with_gains(design)
         if not simulate:
             return candidate, None
-        from ..verdict._check import validation_report
+        from ..simulation._simulation import validation_report
 
         outcome = validation_report(candidate).model_dump(mode="json")
         return self.design_with_gains(design, validation=outcome), outcome

@@ -24,7 +24,7 @@ from ._synthesis import BALANCED_BOX, synthesize
 
 if TYPE_CHECKING:
     from ..design._model import Design
-    from ..report._check_report import CompatibilityReport
+    from .._check_report import CompatibilityReport
     from ._funnel_rates import RateResult
 
 __all__ = ["Candidate", "Synthesis", "candidates", "search"]

@@ -216,6 +216,6 @@ def _every_gain_fixed(s: Setup, bars: dict[str, Bound], finish: Finish) -> Certi
 
 
 def _design_bars(design: Design) -> dict[str, Bound]:
-    from ..verdict._check import design_alpha_bars
+    from ..theorem._alpha_bars import design_alpha_bars
 
     return dict(design_alpha_bars(design))

@@ -23,7 +23,7 @@ from ..design._performance import (
     rho_at_zero_exceeds,
     rho_zero_enclosure,
 )
-from ..report._check_report import AssumptionA3
+from .._check_report import AssumptionA3
 from ._topology import SwitchingSignal, signal_of
 
 __all__ = ["A3Decision", "assumption3_at_zero", "assumption3_initial"]

@@ -34,7 +34,7 @@ from .._numbers import finite_float, format_exact
 from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
 from ..design._model import Design
 from ..design._performance import PerformanceFunction, edge_function_codes
-from ..report._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
+from .._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 
 if TYPE_CHECKING:
     import sympy

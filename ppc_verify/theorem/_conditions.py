@@ -18,8 +18,7 @@ from enum import Enum
 from fractions import Fraction
 from typing import Protocol
 
-from pydantic import BaseModel, ConfigDict, Field
-
+from .._check_report import ConditionReport
 from .._numbers import finite_float, format_exact
 
 __all__ = [
@@ -46,22 +45,6 @@ class Bound(Protocol):
     def rational(self) -> Fraction | None: ...
 
     def compare(self, q: Fraction) -> int | None: ...
-
-
-class ConditionReport(BaseModel):
-    # One condition, as decided here and as the check report carries it (docs/report-format.md):
-    # ``holds`` is exact; ``slack`` is the exact left side minus the right side ("35", "37/125",
-    # or an exact expression when ᾱ is irrational). No docstring: it would enter the schema.
-    model_config = ConfigDict(extra="forbid")
-
-    id: str
-    text: str
-    slack: str | None = Field(description="exact slack (left minus right side) as a string")
-    slack_value: float | None = None
-    holds: bool
-    exact: bool = True
-    message: str | None = None
-    suggestion: str | None = None
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from ..bounds import working_precision as _precision
 from ..design._model import Design
 from ..design._performance import PerformanceFunction
 from ..design._state_models import InitialState
-from ..report._check_report import CompatibilityReport, CounterexampleReport
+from .._check_report import CompatibilityReport, CounterexampleReport
 from ._compatibility import active_edge_pairs, exponential_family_sum
 
 if TYPE_CHECKING:
@@ -225,9 +225,10 @@ def _state_json(state: InitialState) -> dict[str, list[Any]]:
 
 
 def counterexample(
-    design: Design, comp: CompatibilityReport, signal: SwitchingSignal, *, simulate: bool = True
-) -> CounterexampleReport | None:
-    """Construct, prove and (with ``simulate``) simulate the counterexample for the report."""
+    design: Design, comp: CompatibilityReport, signal: SwitchingSignal
+) -> tuple[CounterexampleReport, Construction] | None:
+    """Construct and prove the counterexample: its report (``skipped``: not simulated yet) and the
+    construction, whose design the caller simulates (``verdict``, a layer above the simulation)."""
     try:
         with time_limit(CONSTRUCTION_SECONDS, "counterexample"):
             built = construct(design, comp, signal)
@@ -241,21 +242,4 @@ def counterexample(
         status="skipped", t_bound=None if built.t_bound is None else float(built.t_bound),
         edge=built.edge, delta=str(exact_to_json(built.delta)), initial_state=_state_json(state),
     )
-    if not simulate:
-        report.message = "not simulated (--no-simulate)"
-        return report
-    from ..simulation._results import status_name
-    from ..simulation._simulation import simulate as run
-
-    try:
-        result = run(built.design, horizon=built.horizon, wall_time=SIMULATION_SECONDS)
-    except InputError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
-        report.status, report.message = "error", f"simulation failed: {type(exc).__name__}: {exc}"
-        return report
-    report.status, report.t_event, report.which = status_name(result.status), result.t_event, result.which
-    if result.edge is not None:
-        report.edge = result.edge
-    report.message = result.message
-    return report
+    return report, built

@@ -16,7 +16,7 @@ from concurrent.futures.process import BrokenProcessPool
 from functools import partial
 
 from .._errors import InputError
-from ..report._check_report import CheckReport
+from .._check_report import CheckReport
 from ._check import check_path, error_report
 from ._inputs import InputItem
 from ._options import CheckOptions

@@ -14,7 +14,7 @@ from ..design._formats import read_design_file
 from ..design._gain_names import REQUIRED_GAINS
 from ..design._model import Design, declared_name, design_from_data
 from ..design._performance import distinct_functions
-from ..report._check_report import (
+from .._check_report import (
     AlphaReport,
     AssumptionA2,
     Assumptions,
@@ -25,6 +25,8 @@ from ..report._check_report import (
     FalsificationReport,
     SimulationReport,
 )
+from ..simulation._simulation import validation_report
+from ..theorem._alpha_bars import design_alpha_bars
 from ..theorem._assumption3 import assumption3_initial
 from ..theorem._conditions import ConditionSet
 from ..theorem._theorem1 import THEOREM_1
@@ -33,6 +35,7 @@ from ._options import CheckOptions
 
 if TYPE_CHECKING:
     from ..bounds import AlphaBar
+    from ..theorem._counterexample import Construction
 
 __all__ = [
     "check",
@@ -40,7 +43,6 @@ __all__ = [
     "check_files",
     "compatibility_warnings",
     "demonstrated",
-    "design_alpha_bars",
     "failure_items",
     "failure_records",
     "failures_of",
@@ -48,10 +50,6 @@ __all__ = [
 ]
 
 
-DESIGN_BUDGET_FACTOR = 2.0
-"""ᾱ of all of a design's performance functions together gets this many times ``--budget``."""
-MIN_FUNCTION_BUDGET = 0.5
-"""Seconds every performance function gets even when the design's budget is spent."""
 NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
 """Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
 
@@ -60,35 +58,6 @@ def missing_gains(design: Design) -> list[str]:
     """Required gains the design leaves out."""
     given = design.gains.given()
     return [name for name in REQUIRED_GAINS if name not in given]
-
-
-def design_alpha_bars(
-    design: Design, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS, signal: SwitchingSignal | None = None
-) -> dict[str, AlphaBar]:
-    """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of the edges of
-    the graphs its switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
-    import time
-
-    from ..bounds import combine_max
-
-    active = reached_graphs(signal or signal_of(design))
-    # one budget for the whole design (however many performance functions it has), shared in turn
-    ends = time.monotonic() + DESIGN_BUDGET_FACTOR * budget_seconds
-    result: dict[str, AlphaBar] = {}
-    for which in ("y", "z"):
-        bars = []
-        for func in distinct_functions(design, which, active):
-            share = min(budget_seconds, max(ends - time.monotonic(), MIN_FUNCTION_BUDGET))
-            try:
-                bars.append(func.spec.alpha_bar(budget_seconds=share))
-            except InputError as exc:
-                # re-anchor the parser's message at the function's own JSON path
-                raise InputError(
-                    [Problem(p.path if p.path.startswith("performance") else f"{func.path}.expr", p.message)
-                     for p in exc.problems]
-                ) from None
-        result[which] = combine_max(bars) if len(bars) > 1 else bars[0]
-    return result
 
 
 def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> AlphaReport:
@@ -213,7 +182,7 @@ def check_design(
     compat = compatibility_report(
         design, signal, simulate=simulate, budget_seconds=budget_seconds, unusable=unusable
     )
-    simulation = validation_report(design) if simulate else SimulationReport(
+    simulation = _validation(design) if simulate else SimulationReport(
         status="skipped", message="--no-simulate"
     )
     report = CheckReport(
@@ -226,6 +195,12 @@ def check_design(
     report.record_failures(_failures(report))
     report.verdict = "fail" if report.failures else "pass"
     return report
+
+
+def _validation(design: Design) -> SimulationReport:
+    from ..simulation._simulation import validation_report  # numpy and scipy: only when simulating
+
+    return validation_report(design)
 
 
 def compatibility_report(
@@ -243,8 +218,35 @@ def compatibility_report(
     if compat.holds is False:
         from ..theorem._counterexample import counterexample  # only when F1 fails
 
-        compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
+        found = counterexample(design, compat, signal)
+        if found is not None:
+            compat.counterexample = _simulated(*found) if simulate else _not_simulated(found[0])
     return compat
+
+
+def _not_simulated(report: CounterexampleReport) -> CounterexampleReport:
+    report.message = "not simulated (--no-simulate)"
+    return report
+
+
+def _simulated(report: CounterexampleReport, built: Construction) -> CounterexampleReport:
+    """The counterexample's simulation: where the closed loop leaves its funnels (or why not)."""
+    from ..simulation._results import status_name
+    from ..simulation._simulation import simulate as run
+    from ..theorem._counterexample import SIMULATION_SECONDS
+
+    try:
+        result = run(built.design, horizon=built.horizon, wall_time=SIMULATION_SECONDS)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
+        report.status, report.message = "error", f"simulation failed: {type(exc).__name__}: {exc}"
+        return report
+    report.status, report.t_event, report.which = status_name(result.status), result.t_event, result.which
+    if result.edge is not None:
+        report.edge = result.edge
+    report.message = result.message
+    return report
 
 
 def demonstrated(report: CheckReport) -> bool:
@@ -299,20 +301,6 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
         "-d/dt rho_y >= rho_z, so an edge near its position boundary cannot move inward as fast as "
         "the boundary, and a funnel may be left even where the conditions of Theorem 1 hold (--strict fails it)"
     ]
-
-
-def validation_report(design: Design) -> SimulationReport:
-    """Run the validation simulation (docs/design-format.md: the design's ``initial_state``, else seeded random
-    initial states inside the funnels) and summarize it for the report."""
-    from ..simulation._simulation import validate
-
-    try:
-        outcome = validate(design)
-    except InputError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
-        return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
-    return SimulationReport(**outcome.to_json())
 
 
 def falsification_report(design: Design, seconds: float) -> FalsificationReport:

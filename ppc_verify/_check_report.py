@@ -7,7 +7,6 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
-from ..theorem._conditions import ConditionReport
 
 __all__ = [
     "AlphaReport",
@@ -24,6 +23,23 @@ __all__ = [
     "FalsificationReport",
     "SimulationReport",
 ]
+
+
+
+class ConditionReport(BaseModel):
+    # One condition, as decided here and as the check report carries it (docs/report-format.md):
+    # ``holds`` is exact; ``slack`` is the exact left side minus the right side ("35", "37/125",
+    # or an exact expression when ᾱ is irrational). No docstring: it would enter the schema.
+    model_config = ConfigDict(extra="forbid")
+
+    id: str
+    text: str
+    slack: str | None = Field(description="exact slack (left minus right side) as a string")
+    slack_value: float | None = None
+    holds: bool
+    exact: bool = True
+    message: str | None = None
+    suggestion: str | None = None
 
 
 class _Out(BaseModel):
@@ -226,6 +242,6 @@ class CheckReport(_Out):
 
     def _repr_html_(self) -> str:
         """Jupyter display: the report's tables and its funnel usage (see docs/api.md)."""
-        from ._html import check_report_html
+        from ._display import View, render
 
-        return check_report_html(self, heading="h3", usage_plot=True)
+        return render(View.CHECK_REPORT_HTML, self)

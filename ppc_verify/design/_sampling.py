@@ -8,15 +8,20 @@ for bit whether the compiled kernel (numba, the ``fast`` extra) or the numpy fal
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import cache
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._compiled import use_compiled
 from .._errors import InputError
-from ..design._graphs import first_occurrences, union_keys
-from ..design._model import Design
-from ..design._performance import edge_function_codes, rho_at_zero_float
-from ..theorem._topology import signal_of
-from ._kernels import tree_sums
+from ._graphs import first_occurrences, union_keys
+from ._performance import edge_function_codes, rho_at_zero_float
+from ._signal import signal_of
+
+if TYPE_CHECKING:
+    from ._model import Design
 
 __all__ = ["FIRST_GRAPH_BOUND", "LATER_GRAPH_BOUND", "sample_initial_states"]
 
@@ -80,7 +85,7 @@ def sample_initial_states(
     ui, uj = edges[:, 0] - 1, edges[:, 1] - 1
     draw_bound = np.where(in_first, bound, later_bound)
     accept_bound = np.where(in_first, 0.95, later_bound + 0.1)
-    forest = _Forest(n, ui, uj, in_first)
+    forest = SpanningForest(n, ui, uj, in_first)
     off = np.flatnonzero(~forest.tree_edge(m))
     rho = {which: _rho_zero(design, which, edges) if m else np.ones(0) for which in ("y", "z")}
     out: list[tuple[np.ndarray, np.ndarray]] = []
@@ -98,7 +103,7 @@ def sample_initial_states(
 
 
 def _draw(
-    rng: np.random.Generator, forest: _Forest, spread: np.ndarray, scale: float,
+    rng: np.random.Generator, forest: SpanningForest, spread: np.ndarray, scale: float,
     oi: np.ndarray, oj: np.ndarray, limit: np.ndarray,
 ) -> np.ndarray:
     """One coordinate: fresh draws with c = 1, then smaller powers of two until every off-forest
@@ -119,7 +124,55 @@ def _draw(
     return out
 
 
-class _Forest:
+@cache
+def _compiled_tree_sums() -> Callable[..., Any]:
+    import numba
+
+    @numba.njit(cache=False, nogil=True)
+    def kernel(order: np.ndarray, parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
+        out = inc.copy()
+        for c in order:
+            p = parent[c]
+            if p >= 0:
+                out[c] += out[p]
+        return out
+
+    return kernel
+
+
+def _jump_sums(parent: np.ndarray, inc: np.ndarray) -> np.ndarray:
+    """Ancestor-or-self sums by pointer jumping (integers, so any order gives the same sums)."""
+    value = inc.copy()
+    anc = parent.copy()
+    live = np.flatnonzero(anc >= 0)
+    while len(live):
+        # synchronous round: after round r, value[c] sums c's 2^r nearest ancestors-or-self
+        a = anc[live]
+        value[live] += value[a]
+        anc[live] = anc[a]
+        live = live[anc[live] >= 0]
+    return value
+
+
+def tree_sums(order: np.ndarray, parent: np.ndarray, inc: np.ndarray, *, compiled: bool | None = None) -> np.ndarray:
+    """``out[c] = out[parent[c]] + inc[c]`` down a forest (``parent`` −1 at roots, ``order`` a BFS
+    order). Accumulated in 64-bit fixed point (increments rounded to a common power-of-two
+    quantum chosen so no sum can overflow), hence exactly reproducible."""
+    n = len(inc)
+    top = float(np.abs(inc).max(initial=0.0))
+    if n == 0 or top == 0.0:
+        return np.zeros(n)
+    exponent = 61 - int(np.ceil(np.log2(top * n))) - 1
+    quanta = np.rint(np.ldexp(inc, exponent)).astype(np.int64)
+    if use_compiled(n, compiled):
+        sums = _compiled_tree_sums()(order, parent, quanta)
+    else:
+        sums = _jump_sums(parent, quanta)
+    out: np.ndarray = np.ldexp(sums.astype(np.float64), -exponent)
+    return out
+
+
+class SpanningForest:
     """A spanning forest preferring given edges: parent of each node in BFS order, the edge to
     it with its sign (``y = x_i − x_j``), and each node's root."""
 
