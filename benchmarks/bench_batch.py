@@ -117,7 +117,7 @@ def wall(argv: list[str], runs: int, *, expect: int = 0) -> float:
 def in_process_ms(by_kind: dict[str, list[Path]], per_kind: int = 10) -> dict[str, float]:
     """Median in-process time of ``check_file`` (no simulation) per kind, after a warm-up."""
     sys.path.insert(0, str(ROOT))
-    from ppc_verify.verdict._check import check_file
+    from ppc_verify.verdict import check_file
 
     result: dict[str, float] = {}
     for kind, paths in by_kind.items():

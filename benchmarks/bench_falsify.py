@@ -45,10 +45,14 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import ppc_verify as pv  # noqa: E402
-from ppc_verify.falsification._executors import design_payload, evaluate_population, open_executor  # noqa: E402
-from ppc_verify.falsification._search import DEFAULT_BATCH  # noqa: E402
-from ppc_verify.falsification._search_space import SearchSpace  # noqa: E402
-from ppc_verify.design._sampling import sample_initial_states  # noqa: E402
+from ppc_verify.design import sample_initial_states  # noqa: E402
+from ppc_verify.falsification import (  # noqa: E402
+    DEFAULT_BATCH,  # noqa: E402
+    SearchSpace,  # noqa: E402
+    design_payload,
+    evaluate_population,
+    open_executor,
+)
 
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
 TARGET_RATIO, TARGET_RATE = 30.0, 100.0

@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def ring_design(n: int, horizon: float) -> Any:
-    from ppc_verify.design._model import Design
+    from ppc_verify.design import Design
 
     edges = [[i, i % n + 1] for i in range(1, n + 1)] if n > 2 else [[1, 2]]
     return Design.model_validate({
@@ -57,7 +57,7 @@ def child(n: int, horizon: float, method: str) -> dict[str, Any]:
 
     import numpy as np
 
-    from ppc_verify.simulation._simulation import simulate
+    from ppc_verify.simulation import simulate
 
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()

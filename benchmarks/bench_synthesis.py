@@ -21,9 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ppc_verify.design._model import load_design  # noqa: E402
-from ppc_verify.design._settings import Gains  # noqa: E402
-from ppc_verify.synthesis._synthesis import synthesize  # noqa: E402
+from ppc_verify.design import Gains, load_design  # noqa: E402
+from ppc_verify.synthesis import synthesize  # noqa: E402
 
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
 TARGET_MS = 50.0

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from ._display import install_loader as _install_loader
 from ._errors import BudgetExceeded as BudgetExceeded
 from ._errors import ExpressionError as ExpressionError
 from ._errors import InputError as InputError
@@ -24,38 +25,37 @@ from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
 from ._version import __version__ as __version__
-from ._display import install_loader as _install_loader
-from .design._model import Design as Design
-from .design._model import load_design as load_design
+from .design import Design as Design
+from .design import load_design as load_design
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._check_report import CheckReport as CheckReport
+    from ._check_report import CompatibilityReport as CompatibilityReport
     from .bounds import AlphaBar as AlphaBar
     from .bounds import Extremum as Extremum
     from .bounds import alpha_bar as alpha_bar
     from .bounds import extremum as extremum
     from .bounds import f1_infimum as f1_infimum
     from .bounds import nonpositive_set as nonpositive_set
-    from .falsification._search import FalsifyResult as FalsifyResult
-    from .falsification._search import Found as Found
-    from .falsification._search import Progress as Progress
-    from .falsification._search import RegionResult as RegionResult
-    from .falsification._search import falsify as falsify
-    from .falsification._search import find_region as find_region
-    from ._check_report import CheckReport as CheckReport
-    from ._check_report import CompatibilityReport as CompatibilityReport
-    from .report._plot import plot_simulation as plot_simulation
-    from .simulation._batch import simulate_batch as simulate_batch
-    from .simulation._results import SimulationResult as SimulationResult
-    from .simulation._results import ValidationOutcome as ValidationOutcome
-    from .simulation._simulation import simulate as simulate
-    from .simulation._simulation import validate as validate
-    from .synthesis._result import Certificate as Certificate
-    from .synthesis._search import Synthesis as Synthesis
-    from .synthesis._search import search as synthesize_validated
-    from .synthesis._synthesis import synthesize as synthesize
-    from .theorem._compatibility import compatibility as compatibility
-    from .verdict._check import check as check
-    from .verdict._check import check_file as check_file
+    from .falsification import FalsifyResult as FalsifyResult
+    from .falsification import Found as Found
+    from .falsification import Progress as Progress
+    from .falsification import RegionResult as RegionResult
+    from .falsification import falsify as falsify
+    from .falsification import find_region as find_region
+    from .report import plot_simulation as plot_simulation
+    from .simulation import SimulationResult as SimulationResult
+    from .simulation import ValidationOutcome as ValidationOutcome
+    from .simulation import simulate as simulate
+    from .simulation import simulate_batch as simulate_batch
+    from .simulation import validate as validate
+    from .synthesis import Certificate as Certificate
+    from .synthesis import Synthesis as Synthesis
+    from .synthesis import search as synthesize_validated
+    from .synthesis import synthesize as synthesize
+    from .theorem import compatibility as compatibility
+    from .verdict import check as check
+    from .verdict import check_file as check_file
 
 
 
@@ -70,33 +70,33 @@ _LAZY = {
     # loaded on first use, so that `simulate` does not pay for the ᾱ engine and synthesis
     "AlphaBar": (".bounds", "AlphaBar"),
     "alpha_bar": (".bounds", "alpha_bar"),
-    "check": (".verdict._check", "check"),
-    "check_file": (".verdict._check", "check_file"),
-    "compatibility": (".theorem._compatibility", "compatibility"),
-    "CheckReport": (".report._check_report", "CheckReport"),
-    "CompatibilityReport": (".report._check_report", "CompatibilityReport"),
+    "check": (".verdict", "check"),
+    "check_file": (".verdict", "check_file"),
+    "compatibility": (".theorem", "compatibility"),
+    "CheckReport": ("._check_report", "CheckReport"),
+    "CompatibilityReport": ("._check_report", "CompatibilityReport"),
     "Extremum": (".bounds", "Extremum"),
     "extremum": (".bounds", "extremum"),
     "f1_infimum": (".bounds", "f1_infimum"),
     "nonpositive_set": (".bounds", "nonpositive_set"),
     # matplotlib loads only when a plot is drawn
-    "plot_simulation": (".report._plot", "plot_simulation"),
-    "Certificate": (".synthesis._result", "Certificate"),
-    "synthesize": (".synthesis._synthesis", "synthesize"),
-    "Synthesis": (".synthesis._search", "Synthesis"),
-    "synthesize_validated": (".synthesis._search", "search"),
+    "plot_simulation": (".report", "plot_simulation"),
+    "Certificate": (".synthesis", "Certificate"),
+    "synthesize": (".synthesis", "synthesize"),
+    "Synthesis": (".synthesis", "Synthesis"),
+    "synthesize_validated": (".synthesis", "search"),
     # numpy/scipy load only when the simulation is used
-    "simulate": (".simulation._simulation", "simulate"),
-    "validate": (".simulation._simulation", "validate"),
-    "SimulationResult": (".simulation._results", "SimulationResult"),
-    "ValidationOutcome": (".simulation._results", "ValidationOutcome"),
-    "simulate_batch": (".simulation._batch", "simulate_batch"),
-    "falsify": (".falsification._search", "falsify"),
-    "find_region": (".falsification._search", "find_region"),
-    "FalsifyResult": (".falsification._search", "FalsifyResult"),
-    "Found": (".falsification._search", "Found"),
-    "Progress": (".falsification._search", "Progress"),
-    "RegionResult": (".falsification._search", "RegionResult"),
+    "simulate": (".simulation", "simulate"),
+    "validate": (".simulation", "validate"),
+    "SimulationResult": (".simulation", "SimulationResult"),
+    "ValidationOutcome": (".simulation", "ValidationOutcome"),
+    "simulate_batch": (".simulation", "simulate_batch"),
+    "falsify": (".falsification", "falsify"),
+    "find_region": (".falsification", "find_region"),
+    "FalsifyResult": (".falsification", "FalsifyResult"),
+    "Found": (".falsification", "Found"),
+    "Progress": (".falsification", "Progress"),
+    "RegionResult": (".falsification", "RegionResult"),
 }
 
 

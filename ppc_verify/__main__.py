@@ -1,5 +1,5 @@
 """``python -m ppc_verify``."""
 
-from .cli._main import console_main
+from .cli import console_main
 
 console_main()

@@ -7,7 +7,6 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
-
 __all__ = [
     "AlphaReport",
     "AssumptionA2",

@@ -21,7 +21,7 @@ from xml.etree import ElementTree
 
 import pytest
 
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 from ppc_verify.theorem import DESIGN_BUDGET_FACTOR
 
 from .conftest import COMPATIBLE, ROOT

@@ -33,7 +33,7 @@ F = Fraction
 def parse(text: str) -> sympy.Expr:
     """The package parser when present; otherwise sympify with decimals read exactly."""
     try:
-        from ppc_verify.expressions._parser import parse_expression
+        from ppc_verify.expressions import parse_expression
     except ImportError:
         return sympy.sympify(text, locals={"t": t}, rational=True)
     return parse_expression(text)
@@ -458,7 +458,7 @@ def test_claims_1e30_either_side_of_an_irrational_sup(which: str) -> None:
 
 
 def test_c2_c3_thresholds_1e30_either_side_of_sqrt3_over_3() -> None:
-    from ppc_verify.theorem._conditions import evaluate_conditions
+    from ppc_verify.theorem import evaluate_conditions
 
     bar = alpha_bar_expression(ROOT3_3_EXPR, route="symbolic")
     assert bar.exact is not None

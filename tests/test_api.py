@@ -47,7 +47,7 @@ def test_input_errors_carry_paths() -> None:
     bad = copy.deepcopy(data)
     bad["graphs"]["G1"] = [[1, 6]]
     with pytest.raises(pv.InputError) as info:
-        from ppc_verify.design._model import design_from_data
+        from ppc_verify.design import design_from_data
 
         design_from_data(bad)
     assert [str(p) for p in info.value.problems] == ["graphs.G1[0]: node 6 is outside 1..5"]

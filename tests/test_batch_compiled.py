@@ -15,15 +15,12 @@ import pytest
 from scipy.stats import qmc
 
 import ppc_verify as pv
-from ppc_verify.design._model import design_from_data
-from ppc_verify.design._performance_models import ExpressionPerformance
-from ppc_verify.expressions._parser import T, parse_expression
-from ppc_verify.falsification._search_space import SearchSpace
+from ppc_verify.design import ExpressionPerformance, design_from_data, sample_initial_states
+from ppc_verify.expressions import T, parse_expression
+from ppc_verify.falsification import SearchSpace
+from ppc_verify.simulation import Model as _Model
 from ppc_verify.simulation import _batch as _simulation_batch
-from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock
-from ppc_verify.simulation._funnel_program import compile_functions
-from ppc_verify.simulation._model import _Model
-from ppc_verify.design._sampling import sample_initial_states
+from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock, compile_functions
 
 from .test_simulation_batch import Y_BREACH, Z_BREACH, assert_same
 

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 from .conftest import COMPATIBLE, EXAMPLE
 

@@ -26,7 +26,7 @@ from typing import Any
 
 import pytest
 
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from ppc_verify import __version__
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 from .conftest import COMPATIBLE, EXAMPLE
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 from .conftest import CASES
 

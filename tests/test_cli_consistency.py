@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 from ppc_verify._errors import InputError
-from ppc_verify.cli._alpha import ALPHA_VALUE_OPTIONS
-from ppc_verify.cli._main import build_parser, main
+from ppc_verify.cli import ALPHA_VALUE_OPTIONS, build_parser, main
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
@@ -48,8 +47,8 @@ def test_every_command_reading_a_design_bounds_its_size(
 
 
 def test_the_schema_and_the_parser_share_one_expression_length(capsys: pytest.CaptureFixture[str]) -> None:
-    from ppc_verify.expressions._parser import DEFAULT_LIMITS, parse_expression
-    from ppc_verify.report._schemas import schema_of
+    from ppc_verify.expressions import DEFAULT_LIMITS, parse_expression
+    from ppc_verify.report import schema_of
 
     limit = DEFAULT_LIMITS.max_length
     schema = schema_of("design")
@@ -132,8 +131,8 @@ def test_json_errors_do_not_stutter(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 def test_numbers_in_messages_are_plain(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from ppc_verify.design._model import load_design
-    from ppc_verify.simulation._simulation import simulate
+    from ppc_verify.design import load_design
+    from ppc_verify.simulation import simulate
 
     design = load_design(EXAMPLE)
     assert simulate(design, horizon=np.float64(0.5)).ok          # a numpy float is a number

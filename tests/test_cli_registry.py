@@ -13,13 +13,19 @@ from typing import Any
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.cli._main import build_parser, main
-from ppc_verify.design._state_models import InitialState
-from ppc_verify.design._writing import design_with_initial_state, write_counterexample_design
-from ppc_verify.falsification._robustness import KIND_OF_STATUS, FalsifyStatus, RunKind, StopReason, evaluate
-from ppc_verify.falsification._search import FalsifyResult, Found, RegionResult
-from ppc_verify.report._falsify_text import render_falsify, render_region
-from ppc_verify.report._reporters import (
+from ppc_verify.cli import build_parser, main
+from ppc_verify.design import InitialState, design_with_initial_state, write_counterexample_design
+from ppc_verify.falsification import (
+    KIND_OF_STATUS,
+    FalsifyResult,
+    FalsifyStatus,
+    Found,
+    RegionResult,
+    RunKind,
+    StopReason,
+    evaluate,
+)
+from ppc_verify.report import (
     DEFAULT_FORMAT,
     FORMATS,
     REPORTERS,
@@ -27,9 +33,11 @@ from ppc_verify.report._reporters import (
     SarifReporter,
     VerdictReporter,
     format_help,
+    render_falsify,
+    render_region,
     reporter_named,
 )
-from ppc_verify.simulation._results import SimulationResult, SimulationStatus, ValidationOutcome
+from ppc_verify.simulation import SimulationResult, SimulationStatus, ValidationOutcome
 
 from .conftest import COMPATIBLE, EXAMPLE
 

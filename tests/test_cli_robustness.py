@@ -18,8 +18,8 @@ from typing import Any
 import pytest
 
 from ppc_verify import _atomic
-from ppc_verify.cli._main import main
-from ppc_verify.verdict._inputs import expand_inputs
+from ppc_verify.cli import main
+from ppc_verify.verdict import expand_inputs
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"

@@ -15,8 +15,8 @@ from typing import Any
 
 import pytest
 
-from ppc_verify.cli._main import main
-from ppc_verify.verdict._inputs import expand_inputs
+from ppc_verify.cli import main
+from ppc_verify.verdict import expand_inputs
 
 from .test_cli_robustness import EXAMPLE, ROOT, design, run, write
 
@@ -102,9 +102,8 @@ def test_check_prints_each_design_before_checking_the_next(
 
 
 def test_streamed_text_equals_the_whole_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from ppc_verify.report._reporters import reporter_named
-    from ppc_verify.verdict._check import check_files
-    from ppc_verify.verdict._options import CheckOptions
+    from ppc_verify.report import reporter_named
+    from ppc_verify.verdict import CheckOptions, check_files
 
     files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=3))),
              str(tmp_path / "missing.json")]
@@ -119,9 +118,7 @@ def test_jobs_keep_the_input_order_although_the_first_design_finishes_last(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The first design waits (in its worker) until every other one has finished."""
-    from ppc_verify.verdict import _batch
-    from ppc_verify.verdict._batch import check_inputs
-    from ppc_verify.verdict._options import CheckOptions
+    from ppc_verify.verdict import CheckOptions, _batch, check_inputs
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(4)]
     finished = tmp_path / "finished.log"
@@ -220,9 +217,7 @@ def test_a_complete_run_has_no_interruption_marks(tmp_path: Path) -> None:
 
 
 def test_a_worker_that_dies_fails_its_design_closed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from ppc_verify.verdict import _batch
-    from ppc_verify.verdict._batch import check_inputs
-    from ppc_verify.verdict._options import CheckOptions
+    from ppc_verify.verdict import CheckOptions, _batch, check_inputs
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
     real_check = _batch.check_path

@@ -37,9 +37,8 @@ from ppc_verify.closed_loop import (
     log_force_slope,
     saturate,
 )
-from ppc_verify.design._model import design_from_data
-from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock
-from ppc_verify.simulation._batch_dynamics import VectorLoop
+from ppc_verify.design import design_from_data
+from ppc_verify.simulation import VectorLoop, _batch_compiled, _batch_kernel_core, _batch_rosenbrock
 from ppc_verify.simulation._model import _force, _force_inplace, _GraphSystem, _Model
 
 from .conftest import EXAMPLE

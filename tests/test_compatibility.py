@@ -14,14 +14,9 @@ from hypothesis import strategies as st
 
 import ppc_verify as pv
 from ppc_verify._budget import Deadline
-from ppc_verify.expressions._parser import T
-from ppc_verify.theorem._compatibility import (
-    compatibility,
-    decide_by_intervals,
-    decide_exponential,
-    exponential_sum,
-)
-from ppc_verify.theorem._topology import signal_of
+from ppc_verify.design import signal_of
+from ppc_verify.expressions import T
+from ppc_verify.theorem import compatibility, decide_by_intervals, decide_exponential, exponential_sum
 
 from .conftest import COMPATIBLE, EXAMPLE
 

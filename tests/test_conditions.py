@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ppc_verify.bounds import AlphaBar
-from ppc_verify.theorem._conditions import evaluate_conditions
+from ppc_verify.theorem import evaluate_conditions
 
 F = Fraction
 REFERENCE = {

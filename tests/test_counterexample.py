@@ -14,10 +14,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import ppc_verify as pv
-from ppc_verify.cli._main import main
-from ppc_verify.theorem._compatibility import compatibility
-from ppc_verify.theorem._counterexample import construct
-from ppc_verify.theorem._topology import signal_of
+from ppc_verify.cli import main
+from ppc_verify.design import signal_of
+from ppc_verify.theorem import compatibility, construct
 
 from .conftest import COMPATIBLE, EXAMPLE
 

@@ -14,7 +14,7 @@ from pydantic import BaseModel
 
 import ppc_verify as pv
 from ppc_verify._errors import InputError
-from ppc_verify.design._model import Design, design_from_data
+from ppc_verify.design import Design, design_from_data
 from ppc_verify.design._validation_errors import _USER_KEYED
 
 from .conftest import EXAMPLE

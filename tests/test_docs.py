@@ -213,7 +213,7 @@ def test_python_blocks_run(path: Path, scratch: Path) -> None:
 
 def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
     """Run the CLI in-process; ``SystemExit`` (``--version``, usage errors) becomes its code."""
-    from ppc_verify.cli._main import main
+    from ppc_verify.cli import main
 
     capsys.readouterr()
     try:

@@ -10,9 +10,8 @@ from scipy.integrate import DOP853 as ScipyDOP853
 from scipy.integrate import RK45 as ScipyRK45
 from scipy.integrate import solve_ivp
 
-from ppc_verify.design._model import Design
-from ppc_verify.simulation._dopri import DOP853, DormandPrince
-from ppc_verify.simulation._simulation import simulate
+from ppc_verify.design import Design
+from ppc_verify.simulation import DOP853, DormandPrince, simulate
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
 PAIRS = [(DormandPrince, ScipyRK45), (DOP853, ScipyDOP853)]
@@ -205,8 +204,8 @@ def test_what_the_probe_flags_the_dense_output_decides(monkeypatch: pytest.Monke
 
 def test_the_tableaus_are_scipys() -> None:
     # one tableau per method (ppc_verify.simulation._tableaus), bit for bit scipy's public classes'
-    from ppc_verify.simulation._tableaus import DOP853 as D8
-    from ppc_verify.simulation._tableaus import RK45
+    from ppc_verify.simulation import DOP853 as D8
+    from ppc_verify.simulation import RK45
 
     for name in ("A", "B", "C", "E", "P"):
         np.testing.assert_array_equal(getattr(RK45, name), getattr(ScipyRK45, name), err_msg=name)

@@ -23,7 +23,8 @@ import mpmath
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.theorem._conditions import ConditionReport, evaluate_conditions
+from ppc_verify._check_report import ConditionReport
+from ppc_verify.theorem import evaluate_conditions
 
 from .conftest import COMPATIBLE, ROOT
 
@@ -182,7 +183,7 @@ def test_slack_from_decimal_text(cid: str, delta: str, tmp_path: Path) -> None:
 @pytest.mark.parametrize("delta", ["1e-17", "-1e-17", "0"])
 def test_slack_by_cli(delta: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Through the command line, the exit code follows the exact sign of the C2 slack."""
-    from ppc_verify.cli._main import main
+    from ppc_verify.cli import main
 
     d = Fraction(delta)
     path = tmp_path / "d.json"

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import ppc_verify.expressions._parser as expressions
 from ppc_verify._errors import ExpressionError, InputError
-from ppc_verify.expressions._parser import (
+from ppc_verify.expressions import (
     ALLOWED_CONSTANTS,
     ALLOWED_FUNCTIONS,
     DEFAULT_LIMITS,

@@ -16,11 +16,10 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 import ppc_verify as pv
-from ppc_verify.cli._main import main
-from ppc_verify.design._model import design_from_data
-from ppc_verify.falsification._robustness import FalsifyStatus, RunKind, evaluate
-from ppc_verify.falsification._search_space import SearchSpace
-from ppc_verify.simulation._results import SimulationStatus
+from ppc_verify.cli import main
+from ppc_verify.design import design_from_data
+from ppc_verify.falsification import FalsifyStatus, RunKind, SearchSpace, evaluate
+from ppc_verify.simulation import SimulationStatus
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"

@@ -20,9 +20,8 @@ import yaml
 
 import ppc_verify as pv
 from ppc_verify._numbers import BadNumber, parse_exact
-from ppc_verify.cli._main import main
-from ppc_verify.design._formats import parse_toml_text, parse_yaml_text
-from ppc_verify.design._model import design_from_data
+from ppc_verify.cli import main
+from ppc_verify.design import design_from_data, parse_toml_text, parse_yaml_text
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"

@@ -10,11 +10,9 @@ from pathlib import Path
 import pytest
 
 import ppc_verify
-from ppc_verify.design._model import Design, design_from_data, load_design
-from ppc_verify.design._performance import PerformanceFunction
-from ppc_verify.synthesis._funnel_rates import F1_MARGIN, choose_rates, sufficient_f1, with_rates
-from ppc_verify.synthesis._search import Candidate, candidates, search
-from ppc_verify.theorem._compatibility import compatibility
+from ppc_verify.design import Design, PerformanceFunction, design_from_data, load_design
+from ppc_verify.synthesis import F1_MARGIN, Candidate, candidates, choose_rates, search, sufficient_f1, with_rates
+from ppc_verify.theorem import compatibility
 
 F = Fraction
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -33,8 +31,8 @@ def design_with(y: dict[str, object], z: dict[str, object], edges: dict[str, obj
 
 
 def pair(design: Design) -> tuple[PerformanceFunction, PerformanceFunction]:
-    from ppc_verify.theorem._compatibility import active_edge_pairs
-    from ppc_verify.theorem._topology import signal_of
+    from ppc_verify.design import signal_of
+    from ppc_verify.theorem import active_edge_pairs
 
     fy, fz, _ = next(iter(active_edge_pairs(design, signal_of(design)).values()))
     return fy, fz

@@ -37,7 +37,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 from .conftest import EXAMPLE, ROOT
 

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from ppc_verify._errors import InputError
+from ppc_verify.design import Design, design_from_data, load_design
 from ppc_verify.design._graphs import _pairs_of, first_occurrences
-from ppc_verify.design._model import Design, design_from_data, load_design
-from ppc_verify.theorem._topology import joint_connectivity
+from ppc_verify.theorem import joint_connectivity
 
 from .conftest import EXAMPLE
 
@@ -233,7 +233,7 @@ def test_special_files_and_sizes_are_refused(tmp_path: Path) -> None:
     os.mkfifo(tmp_path / "pipe.csv")  # must not block
     for name in ("dir.csv", "pipe.csv"):
         assert "not a regular file" in problems(data(4, {"G": {"file": name}}), tmp_path)[0]
-    from ppc_verify.design._datafiles import read_data_file
+    from ppc_verify.design import read_data_file
 
     (tmp_path / "big.csv").write_text("1,2\n" * 100)
     with pytest.raises(InputError, match="over the limit of 50"):
@@ -276,7 +276,7 @@ def test_sampled_initial_state_is_inside_and_reproducible() -> None:
     assert values is not None and values is d.initial_values()  # drawn once
     again = Design.model_validate(payload).initial_values()
     assert again is not None and (again.x == values.x).all()
-    from ppc_verify.theorem._assumption3 import assumption3_initial
+    from ppc_verify.theorem import assumption3_initial
 
     a3 = assumption3_initial(d)
     assert a3.holds and a3.max_abs_yhat is not None and a3.max_abs_yhat < 0.95
@@ -284,7 +284,7 @@ def test_sampled_initial_state_is_inside_and_reproducible() -> None:
 
 def test_assumption3_decided_exactly_from_decimal_text(tmp_path: Path) -> None:
     # 4.99999999999999999999 rounds to the float 5.0 = rho_y(0): only the exact route says inside
-    from ppc_verify.theorem._assumption3 import assumption3_initial
+    from ppc_verify.theorem import assumption3_initial
 
     payload = copy.deepcopy(BASE)
     payload["performance"]["z"] = payload["performance"]["y"]
@@ -300,9 +300,8 @@ def test_assumption3_decided_exactly_from_decimal_text(tmp_path: Path) -> None:
 
 def test_fast_assumption3_agrees_with_fractions() -> None:
     """The float-with-error-bound route against a plain Fraction evaluation, near the boundary."""
-    from ppc_verify.design._initial import state_from_rows
-    from ppc_verify.design._performance import PerformanceFunction
-    from ppc_verify.theorem._assumption3 import assumption3_at_zero
+    from ppc_verify.design import PerformanceFunction, state_from_rows
+    from ppc_verify.theorem import assumption3_at_zero
 
     rng = np.random.default_rng(7)
     d = Design.model_validate(BASE)
@@ -319,7 +318,7 @@ def test_fast_assumption3_agrees_with_fractions() -> None:
 
 
 def test_a_hundred_thousand_agent_ring_is_prepared_quickly(tmp_path: Path) -> None:
-    from ppc_verify.theorem._assumption3 import assumption3_initial
+    from ppc_verify.theorem import assumption3_initial
 
     n = 100_000
     payload = data(n, {"G": {"ring": n}}, initial_state={"sample": {"seed": 1}})

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
@@ -165,7 +165,7 @@ def test_design_text_is_escaped(tmp_path: Path) -> None:
 
 
 def test_compatibility_and_its_counterexample_get_their_own_section() -> None:
-    from ppc_verify.report._html import check_report_html
+    from ppc_verify.report import check_report_html
 
     paper = pv.check(pv.load_design(ROOT / "examples" / "hou-cheng-2024.json"), simulate=False)
     html = check_report_html(paper)

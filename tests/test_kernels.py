@@ -10,10 +10,8 @@ import numba  # noqa: F401 - the test extra installs it: these tests must run
 import numpy as np
 import pytest
 
-from ppc_verify.design._model import Design
-from ppc_verify.simulation._dopri import DOP853, DormandPrince
-from ppc_verify.simulation._kernels import tree_sums
-from ppc_verify.simulation._simulation import simulate
+from ppc_verify.design import Design, tree_sums
+from ppc_verify.simulation import DOP853, DormandPrince, simulate
 
 from .conftest import EXAMPLE
 

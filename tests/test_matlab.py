@@ -11,8 +11,8 @@ import pytest
 import scipy.io
 
 import ppc_verify as pv
-from ppc_verify.cli._main import main
-from ppc_verify.report._plot import save_simulation
+from ppc_verify.cli import main
+from ppc_verify.report import save_simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"

@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ppc_verify._numbers import BadNumber, format_exact, parse_decimal, parse_exact
-from ppc_verify.design._jsonload import parse_json_text
+from ppc_verify.design import parse_json_text
 
 
 @pytest.mark.parametrize(

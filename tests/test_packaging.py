@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from ppc_verify.cli._main import main
-from ppc_verify.report._schemas import SCHEMA_IDS, shipped_schema_text
+from ppc_verify.cli import main
+from ppc_verify.report import SCHEMA_IDS, shipped_schema_text
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -12,15 +12,15 @@ import pytest
 import sympy
 
 from ppc_verify._errors import ExpressionError
-from ppc_verify.design._performance import PerformanceFunction
-from ppc_verify.design._performance_models import (
+from ppc_verify.design import (
     FAMILY_TAGS,
     ExponentialPerformance,
     ExpressionPerformance,
     PerformanceFamily,
+    PerformanceFunction,
     PerformanceSpec,
 )
-from ppc_verify.expressions._parser import T
+from ppc_verify.expressions import T
 
 F = Fraction
 PAPER = ExponentialPerformance(family="exponential", rho0=F(5), rho_inf=F(1, 10), rate=F(4, 5))

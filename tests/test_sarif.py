@@ -11,8 +11,8 @@ from typing import Any
 import jsonschema
 import pytest
 
-from ppc_verify.cli._main import main
-from ppc_verify.report._sarif import RULES
+from ppc_verify.cli import main
+from ppc_verify.report import RULES
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
@@ -133,7 +133,7 @@ def test_counterexample_onto_another_output_of_the_run_is_refused(
 
 
 def test_an_interrupted_run_is_a_valid_unsuccessful_invocation() -> None:
-    from ppc_verify.report._sarif import sarif_log
+    from ppc_verify.report import sarif_log
 
     log = sarif_log([], unchecked=3)
     jsonschema.Draft4Validator(SCHEMA, format_checker=jsonschema.FormatChecker()).validate(log)

@@ -15,10 +15,8 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from ppc_verify._errors import InputError
-from ppc_verify.design._model import Design, load_design
-from ppc_verify.simulation._results import SimulationResult
-from ppc_verify.design._sampling import sample_initial_states
-from ppc_verify.simulation._simulation import simulate, validate
+from ppc_verify.design import Design, load_design, sample_initial_states
+from ppc_verify.simulation import SimulationResult, simulate, validate
 
 from .conftest import EXAMPLE
 
@@ -406,7 +404,7 @@ def test_simulation_settings_come_from_the_design(paper: Design) -> None:
 
 
 def test_save_npz_and_csv(paper_run: SimulationResult, tmp_path: Path) -> None:
-    from ppc_verify.report._plot import save_simulation
+    from ppc_verify.report import save_simulation
 
     npz = save_simulation(paper_run, tmp_path / "run.npz")
     data = np.load(npz)
@@ -428,7 +426,7 @@ def test_save_npz_and_csv(paper_run: SimulationResult, tmp_path: Path) -> None:
 
 def test_plot_simulation(paper: Design, paper_run: SimulationResult, tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
-    from ppc_verify.report._plot import plot_simulation
+    from ppc_verify.report import plot_simulation
 
     for panels in ("all", "relative", "states"):
         out = plot_simulation(paper_run, paper, tmp_path / f"{panels}.png", panels=panels)  # type: ignore[arg-type]

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.design._model import design_from_data
-from ppc_verify.design._sampling import sample_initial_states
+from ppc_verify.design import design_from_data, sample_initial_states
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ppc_verify.design._model import design_from_data
-from ppc_verify.simulation._simulation import simulate, validate
+from ppc_verify.design import design_from_data
+from ppc_verify.simulation import simulate, validate
 
 PHI, RHO_Z, V0 = 0.1, 100.0, 17.27
 # two agents, one edge, constant funnels ρ_y = 1, ρ_z = 100: y = x1 − x2 rises from 0 with
@@ -62,7 +62,7 @@ def test_a_near_miss_stays_ok() -> None:
 
 
 def test_check_lists_a_breach_and_not_a_near_miss() -> None:
-    from ppc_verify.verdict._check import check, failure_items
+    from ppc_verify.verdict import check, failure_items
 
     near = check(design_from_data(NEAR_MISS))
     assert near.simulation.status == "ok"

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ppc_verify.report._simulation_text import render_simulation
-from ppc_verify.simulation._results import IntegratorStats, SimulationResult
+from ppc_verify.report import render_simulation
+from ppc_verify.simulation import IntegratorStats, SimulationResult
 
 
 def _result(t_final: float) -> SimulationResult:

@@ -13,14 +13,10 @@ from hypothesis import strategies as st
 
 from ppc_verify._errors import InputError
 from ppc_verify.bounds import AlphaBar
-from ppc_verify.design._certificate import CertificateRecord
-from ppc_verify.design._model import Design, design_from_data, load_design
-from ppc_verify.design._settings import Gains
-from ppc_verify.report._synthesis_text import render_certificate
-from ppc_verify.synthesis._options import parse_bound, parse_fix
-from ppc_verify.synthesis._result import Certificate
-from ppc_verify.synthesis._synthesis import synthesize
-from ppc_verify.theorem._conditions import evaluate_conditions
+from ppc_verify.design import CertificateRecord, Design, Gains, design_from_data, load_design
+from ppc_verify.report import render_certificate
+from ppc_verify.synthesis import Certificate, parse_bound, parse_fix, synthesize
+from ppc_verify.theorem import evaluate_conditions
 
 F = Fraction
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024.json"
@@ -721,7 +717,7 @@ def test_infeasibility_is_proven_by_an_exact_farkas_certificate(bare: Design) ->
 
 
 def test_proof_uses_lower_bounds_of_alpha() -> None:
-    from ppc_verify.synthesis._posynomials import prove_infeasible
+    from ppc_verify.synthesis import prove_infeasible
 
     box = {"h5": (F(1), F(2)), "h4": (F(1, 2), F(1)), "h6": (F(10), F(20))}
     const = {"phi": F(1), "d": F(1), "h1": F(100), "a2": F(1, 100), "a4": F(1, 100)}

@@ -16,9 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from ppc_verify.cli._completion import completion_script
-from ppc_verify.cli._main import build_parser, main
-from ppc_verify.cli._terminal import colour_enabled, progress_enabled
+from ppc_verify.cli import build_parser, colour_enabled, completion_script, main, progress_enabled
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = "examples/hou-cheng-2024-compatible.json"

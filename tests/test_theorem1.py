@@ -12,17 +12,13 @@ from typing import Any, get_args
 
 import pytest
 
-from ppc_verify.bounds import AlphaBar
-from ppc_verify.design._certificate import OBJECTIVES, Objective
-from ppc_verify.design._model import load_design
 from ppc_verify._check_report import CheckReport
-from ppc_verify.report._sarif import RULES, sarif_log
-from ppc_verify.synthesis._objective import OBJECTIVE_REGISTRY, cli_help, objective
-from ppc_verify.synthesis._posynomials import constants, posynomials, sides
-from ppc_verify.theorem._conditions import HOLDS, Condition, term
-from ppc_verify.theorem._theorem1 import THEOREM_1
-from ppc_verify.verdict._check import check_design, failure_records, failures_of
-from ppc_verify.verdict._options import CheckOptions
+from ppc_verify.bounds import AlphaBar
+from ppc_verify.design import OBJECTIVES, Objective, load_design
+from ppc_verify.report import RULES, sarif_log
+from ppc_verify.synthesis import OBJECTIVE_REGISTRY, cli_help, constants, objective, posynomials, sides
+from ppc_verify.theorem import HOLDS, THEOREM_1, Condition, term
+from ppc_verify.verdict import CheckOptions, check_design, failure_records, failures_of
 
 F = Fraction
 ROOT = Path(__file__).resolve().parent.parent
@@ -141,7 +137,7 @@ def test_failure_records_are_computed_once_and_survive_pickling_and_json() -> No
 
 
 def test_objective_registry_is_the_design_vocabulary_and_the_cli() -> None:
-    from ppc_verify.cli._main import build_parser
+    from ppc_verify.cli import build_parser
 
     assert tuple(OBJECTIVE_REGISTRY) == OBJECTIVES == get_args(Objective)
     schema = json.loads((ROOT / "ppc_verify" / "schemas" / "design.schema.json").read_text())

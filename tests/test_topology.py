@@ -7,7 +7,7 @@ import json
 from fractions import Fraction
 from typing import Any
 
-from ppc_verify.design._model import Design
+from ppc_verify.design import Design
 from ppc_verify.theorem._topology import (
     _greedy_periodic,
     edge_sets,

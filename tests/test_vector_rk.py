@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import RK45
 
-from ppc_verify.simulation._vector_rk import VectorRK
+from ppc_verify.simulation import VectorRK
 
 RATES = np.array([0.5, 3.0, 20.0])
 """One decay rate per copy: the copies need very different step sizes."""

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ppc_verify._errors import InputError
-from ppc_verify.design._model import Design, design_from_data
+from ppc_verify.design import Design, design_from_data
 from ppc_verify.verdict._check import _alpha_report, check, failures_of
 
 from .conftest import COMPATIBLE, EXAMPLE

@@ -89,7 +89,7 @@ def alpha_bar_expression(
         if bar is not None:
             return bar
     if isinstance(expr, str):
-        from ..expressions._parser import parse_expression
+        from ..expressions import parse_expression
 
         expr = parse_expression(expr)
     from ._pieces import prepare_expr

@@ -15,7 +15,7 @@ from fractions import Fraction
 import sympy
 
 from .._errors import PPCVerifyError
-from ..expressions._grammar import T
+from ..expressions import T
 
 __all__ = ["T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions", "rational_of"]
 

@@ -122,7 +122,7 @@ def extremum(
     from ._pieces import prepare_expr
 
     if isinstance(expr, str):
-        from ..expressions._parser import parse_expression
+        from ..expressions import parse_expression
 
         expr = parse_expression(expr)
     e = prepare_expr(expr)
@@ -160,7 +160,7 @@ def f1_infimum(
     """
     import sympy
 
-    from ..expressions._parser import parse_expression
+    from ..expressions import parse_expression
     from ._expression_nodes import T
     from ._pieces import prepare_expr
 
@@ -248,7 +248,7 @@ def nonpositive_set(
     from ._tail import tail_sign
 
     if isinstance(expr, str):
-        from ..expressions._parser import parse_expression
+        from ..expressions import parse_expression
 
         expr = parse_expression(expr)
     e = prepare_expr(expr)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._atomic import write_text_atomic
 from .._budget import SYMBOLIC_BUDGET_SECONDS
-from ..report._reporters import DEFAULT_FORMAT, FORMATS, REPORTERS, format_help
+from ..report import DEFAULT_FORMAT, FORMATS, REPORTERS, format_help
 from ._options import ReplacingAppend, terminal_of, with_progress
 from ._output import EXIT_INTERRUPTED, EXIT_INVALID, emit_reports, exit_code_of, output_problem, stdout_is_unicode
 from ._report import add_max_file_bytes
@@ -71,10 +71,8 @@ def _extra_outputs(args: argparse.Namespace, inputs: list[str]) -> list[tuple[st
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from ..report._reporters import VerdictReporter, reporter_named
-    from ..verdict._batch import check_inputs
-    from ..verdict._inputs import expand_inputs
-    from ..verdict._options import CheckOptions
+    from ..report import VerdictReporter, reporter_named
+    from ..verdict import CheckOptions, check_inputs, expand_inputs
     from ._terminal import colourize_report
 
     if args.falsify is not None and not 0 < args.falsify < 1e6:
@@ -129,8 +127,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 def _write_counterexample(reports: list[CheckReport], out: str) -> int | None:
     """Write the counterexample design of the one checked design (a note when there is none)."""
     from .._errors import InputError
-    from ..design._model import load_design
-    from ..design._writing import write_counterexample_design
+    from ..design import load_design, write_counterexample_design
 
     if len(reports) != 1:
         sys.stderr.write("ppc-verify check: --counterexample takes exactly one design file\n")

@@ -18,7 +18,7 @@ __all__ = ["add_parser", "run"]
 
 def add_parser(commands: Any) -> None:
     """Register ``falsify`` on the CLI's sub-command parsers."""
-    from ..falsification._defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
+    from ..falsification import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 
     p = commands.add_parser(
         "falsify", help="search admissible initial states for a counterexample",
@@ -51,7 +51,7 @@ def add_parser(commands: Any) -> None:
 
 
 def _progress(p: Any) -> None:
-    from ..report._falsify_text import render_progress
+    from ..report import render_progress
 
     line = render_progress(p)
     if sys.stderr.isatty():
@@ -71,10 +71,9 @@ def run(args: argparse.Namespace, write: Any) -> int:
     """Run ``falsify`` for parsed ``args``; ``write`` prints to stdout. Returns the exit code."""
     from .._atomic import check_writable
     from .._errors import InputError, PPCVerifyError
-    from ..design._model import load_design
-    from ..design._writing import write_counterexample_design
-    from ..falsification._search import FalsifyStatus, falsify, find_region
-    from ..report._falsify_text import render_falsify, render_region
+    from ..design import load_design, write_counterexample_design
+    from ..falsification import FalsifyStatus, falsify, find_region
+    from ..report import render_falsify, render_region
 
     written = None
     try:

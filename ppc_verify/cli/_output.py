@@ -15,9 +15,9 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 from .._atomic import check_writable, write_text_atomic
-from .._errors import OutputError
 from .._check_report import CheckReport
-from ..report._reporters import Reporter, reporter_named, summary_line
+from .._errors import OutputError
+from ..report import Reporter, reporter_named, summary_line
 
 __all__ = [
     "EXIT_FAIL",

@@ -52,10 +52,8 @@ def add_report_parsers(commands: Any, common: list[Any]) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from ..report._htmlreport import report_entries
-    from ..report._reporters import HtmlReporter, summary_line
-    from ..verdict._inputs import expand_inputs
-    from ..verdict._options import CheckOptions
+    from ..report import HtmlReporter, report_entries, summary_line
+    from ..verdict import CheckOptions, expand_inputs
 
     terminal = terminal_of(args)
     items = expand_inputs(args.files, exclude=args.exclude, exclude_root=args.exclude_root)

@@ -21,7 +21,7 @@ def add_parser(commands: Any, common: list[Any]) -> None:
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
-    from ..report._schemas import schema_of
+    from ..report import schema_of
 
     write_stdout(json.dumps(schema_of(args.which), indent=2, ensure_ascii=False) + "\n")
     return EXIT_PASS

@@ -41,7 +41,7 @@ def _simulate_outputs_problem(args: argparse.Namespace) -> str | None:
         if problem:
             return f"--save {problem}"
     if args.plot:
-        from ..report._plot import plot_format_problem
+        from ..report import plot_format_problem
 
         problem = plot_format_problem(args.plot) or output_problem(args.plot, inputs=[args.file])
         if problem:
@@ -52,7 +52,7 @@ def _simulate_outputs_problem(args: argparse.Namespace) -> str | None:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .._errors import InputError, PPCVerifyError
     from .._numbers import parse_exact
-    from ..design._model import load_design
+    from ..design import load_design
 
     written: list[tuple[str, str]] = []
     try:
@@ -64,8 +64,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         problem = _simulate_outputs_problem(args)
         if problem:
             raise InputError(problem)
-        from ..design._sampling import sample_initial_states
-        from ..simulation._simulation import simulate
+        from ..design import sample_initial_states
+        from ..simulation import simulate
 
         initial = None
         if design.initial_state is None:
@@ -76,11 +76,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             )
         if result.trajectories is not None:
             if args.save:
-                from ..report._plot import save_simulation
+                from ..report import save_simulation
 
                 written.append(("trajectories", str(save_simulation(result, args.save))))
             if args.plot:
-                from ..report._plot import plot_simulation
+                from ..report import plot_simulation
 
                 written.append(("plot", str(plot_simulation(result, design, args.plot))))
     except PPCVerifyError as exc:  # invalid input, an output that cannot be written, matplotlib missing
@@ -89,7 +89,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.format == "json":
         write_stdout(json.dumps(result.to_json(), indent=2, ensure_ascii=False) + "\n")
     else:
-        from ..report._simulation_text import render_simulation
+        from ..report import render_simulation
 
         text = render_simulation(result)
         if initial is not None:

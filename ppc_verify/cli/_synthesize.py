@@ -9,8 +9,8 @@ from typing import Any
 
 from .._atomic import write_text_atomic
 from .._errors import OutputError
-from ..synthesis._objective import OBJECTIVE_REGISTRY
-from ..synthesis._objective import cli_help as objective_help
+from ..synthesis import OBJECTIVE_REGISTRY
+from ..synthesis import cli_help as objective_help
 from ._options import ReplacingAppend, terminal_of
 from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS, output_problem, stdout_is_unicode, write_stdout
 from ._report import add_max_file_bytes
@@ -51,10 +51,9 @@ def add_parser(commands: Any, common: list[Any]) -> None:
 def cmd_synthesize(args: argparse.Namespace) -> int:
     from .._errors import InputError
     from .._numbers import parse_exact
-    from ..design._model import load_design
-    from ..report._synthesis_text import render_synthesis
-    from ..synthesis._options import parse_bound, parse_fix
-    from ..synthesis._search import search
+    from ..design import load_design
+    from ..report import render_synthesis
+    from ..synthesis import parse_bound, parse_fix, search
 
     try:
         design = load_design(args.file, max_bytes=args.max_file_bytes)

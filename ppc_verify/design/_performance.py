@@ -99,7 +99,7 @@ def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool 
     from .._budget import time_limit
     from .._errors import BudgetExceeded
     from ..bounds import sign_of_constant
-    from ..expressions._parser import T
+    from ..expressions import T
 
     try:
         with time_limit(2.0, "rho(0)"):

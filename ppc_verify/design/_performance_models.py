@@ -79,7 +79,7 @@ class PerformanceFamily(StrictModel, ABC):
         """ρ as numpy code, vectorized over ``t`` (a float or an array)."""
         import sympy
 
-        from ..expressions._parser import T
+        from ..expressions import T
 
         # the tree comes from the allow-listed parser, so the generated code is plain numpy arithmetic
         fn: Callable[[Any], Any] = sympy.lambdify([T], self.sympy_expr(path), "numpy")
@@ -103,7 +103,7 @@ class ExponentialPerformance(PerformanceFamily):
     def sympy_expr(self, path: str) -> sympy.Expr:
         import sympy
 
-        from ..expressions._parser import T
+        from ..expressions import T
 
         r0, ri, g = (sympy.Rational(v.numerator, v.denominator) for v in (self.rho0, self.rho_inf, self.rate))
         return (r0 - ri) * sympy.exp(-g * T) + ri
@@ -134,7 +134,7 @@ class ExpressionPerformance(PerformanceFamily):
         return self.expr
 
     def sympy_expr(self, path: str) -> sympy.Expr:
-        from ..expressions._parser import parse_expression
+        from ..expressions import parse_expression
 
         return parse_expression(self.expr, path=f"{path}.expr")
 

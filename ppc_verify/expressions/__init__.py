@@ -1,2 +1,41 @@
 """Performance functions written as text: the safe parser and its expression trees
-(docs/design-format.md, "performance")."""
+(docs/design-format.md, "performance").
+
+This is the subpackage's face: the rest of the package and the tests import these names from
+``ppc_verify.expressions``, never from its private modules. Every name loads on first use, so importing
+the face costs nothing until a name is used.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._parser import ALLOWED_CONSTANTS as ALLOWED_CONSTANTS
+    from ._parser import ALLOWED_FUNCTIONS as ALLOWED_FUNCTIONS
+    from ._parser import DEFAULT_LIMITS as DEFAULT_LIMITS
+    from ._parser import ExpressionLimits as ExpressionLimits
+    from ._parser import T as T
+    from ._parser import parse_expression as parse_expression
+
+_LAZY = {
+    "ALLOWED_CONSTANTS": ("._parser", "ALLOWED_CONSTANTS"),
+    "ALLOWED_FUNCTIONS": ("._parser", "ALLOWED_FUNCTIONS"),
+    "DEFAULT_LIMITS": ("._parser", "DEFAULT_LIMITS"),
+    "ExpressionLimits": ("._parser", "ExpressionLimits"),
+    "parse_expression": ("._parser", "parse_expression"),
+    "T": ("._parser", "T"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        from importlib import import_module
+
+        module, attribute = _LAZY[name]
+        value = getattr(import_module(module, __name__), attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._model import Design, design_from_data
+from ..design import Design, design_from_data
 from ._robustness import Evaluation
 
 __all__ = ["SerialExecutor", "design_payload", "evaluate_population", "evaluate_unit", "open_executor"]
@@ -66,7 +66,7 @@ def _design_of(payload: str) -> Design:
 def evaluate_unit(payload: str, states: list[tuple[list[list[float]], list[list[float]]]],
                   wall_time: float) -> list[Evaluation]:
     """One work unit: simulate ``states`` as one batch and judge every run."""
-    from ..simulation._batch import simulate_batch
+    from ..simulation import simulate_batch
     from ._robustness import evaluate
 
     design = _design_of(payload)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
-from ..simulation._results import SimulationResult, SimulationStatus
+from ..simulation import SimulationResult, SimulationStatus
 
 __all__ = ["KIND_OF_STATUS", "Evaluation", "FalsifyStatus", "RunKind", "StopReason", "evaluate"]
 

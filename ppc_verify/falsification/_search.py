@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._model import Design
+from ..design import Design
 from ._defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 from ._executors import design_payload, evaluate_population, open_executor
 from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluate
@@ -198,7 +198,7 @@ class _Search:
 
     def _confirm(self, u: np.ndarray, index: int) -> Evaluation:
         """Re-simulate a violation alone; its own verdict is the one kept."""
-        from ..simulation._simulation import simulate
+        from ..simulation import simulate
 
         x, v = self.space.state(u)
         wall = max(self.deadline - time.monotonic(), CONFIRM_SECONDS)

@@ -22,10 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import InputError
-from ..design._model import Design
-from ..simulation._model import _Model
-from ..design._sampling import SpanningForest as _SpanningTree
-from ..theorem._topology import signal_of
+from ..design import Design, signal_of
+from ..design import SpanningForest as _SpanningTree
+from ..simulation import Model as _Model
 from ._defaults import DEFAULT_REGION
 
 __all__ = ["DEFAULT_REGION", "SearchSpace"]

@@ -12,14 +12,14 @@ import math
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..falsification._search import FalsifyResult, Progress, RegionResult
+    from ..falsification import FalsifyResult, Progress, RegionResult
 
 __all__ = ["render_falsify", "render_progress", "render_region"]
 
 
 def render_falsify(file: str, result: FalsifyResult, *, written: str | None = None) -> str:
     """The lines ``falsify FILE`` prints; ``written``: the counterexample design was written there."""
-    from ..falsification._robustness import FalsifyStatus, RunKind
+    from ..falsification import FalsifyStatus, RunKind
 
     data = result.to_json()
     status = FalsifyStatus(data["status"])

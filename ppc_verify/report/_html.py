@@ -21,10 +21,9 @@ from typing import TYPE_CHECKING, Any
 from .._check_report import CheckReport
 
 if TYPE_CHECKING:
-    from ..design._certificate import CertificateRecord
-    from ..design._model import Design
-    from ..simulation._results import SimulationResult
-    from ..synthesis._result import Certificate
+    from ..design import CertificateRecord, Design
+    from ..simulation import SimulationResult
+    from ..synthesis import Certificate
 
 __all__ = [
     "ReportEntry",
@@ -217,7 +216,7 @@ _VERDICT_WORDS = {"pass": "PASS", "fail": "FAIL", "error": "INVALID INPUT"}
 def certificate_html(cert: Certificate | CertificateRecord, *, index: int = 0) -> str:
     """A certificate (from :func:`synthesize`, or the block of a design file) as tables."""
     from .._numbers import format_exact
-    from ..design._certificate import CertificateRecord
+    from ..design import CertificateRecord
 
     k = str(index)
     if isinstance(cert, CertificateRecord):

@@ -10,12 +10,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from .._errors import PPCVerifyError
-from ..design._model import Design, load_design
-from ..verdict._batch import check_inputs
-from ..verdict._inputs import InputItem
-from ..verdict._options import CheckOptions
 from .._check_report import CheckReport
+from .._errors import PPCVerifyError
+from ..design import Design, load_design
+from ..verdict import CheckOptions, InputItem, check_inputs
 from ._html import ReportEntry, figure_svg
 
 __all__ = ["report_entries"]
@@ -26,8 +24,8 @@ def _plot(design: Design, report: CheckReport, index: int) -> tuple[str | None, 
     if report.verdict == "error":
         return None, ""
     try:
-        from ..design._sampling import sample_initial_states
-        from ..simulation._simulation import simulate
+        from ..design import sample_initial_states
+        from ..simulation import simulate
         from ._plot import simulation_figure
 
         initial = None

@@ -17,7 +17,7 @@ import numpy as np
 from .._atomic import atomic_path
 
 if TYPE_CHECKING:
-    from ..simulation._results import SimulationResult, Trajectories
+    from ..simulation import SimulationResult, Trajectories
 
 __all__ = ["mat_variables", "save_mat"]
 

@@ -15,9 +15,8 @@ import numpy as np
 
 from .._atomic import atomic_path, write_text_atomic
 from .._errors import InputError, PPCVerifyError
-from ..design._model import Design
-from ..simulation._model import funnel_widths
-from ..simulation._results import SimulationResult, Trajectories, Which
+from ..design import Design
+from ..simulation import SimulationResult, Trajectories, Which, funnel_widths
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -179,8 +179,8 @@ class TextReporter(Reporter):
             else:
                 lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
         lines += _compatibility_lines(r, a)
-        from ..falsification._robustness import FalsifyStatus
-        from ..simulation._results import SimulationStatus
+        from ..falsification import FalsifyStatus
+        from ..simulation import SimulationStatus
 
         sim = r.simulation
         if sim.status == SKIPPED:
@@ -229,14 +229,14 @@ def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
         lines = [f"{head}: fails for t in {_window_text(c.window)}{worst}"]
     x = c.counterexample
     if x is not None:
-        from ..simulation._results import SimulationStatus
+        from ..simulation import SimulationStatus
 
         breach = x.status == SimulationStatus.FUNNEL_BREACH.value
         seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if breach
                 and x.t_event is not None else f"simulation {x.status}")
         bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
         lines.append(f"        counterexample: edge {x.edge} from y^ = 1 - {x.delta}, z^ = 0: {seen}{bound}")
-    from ..verdict._check import failure_items
+    from ..verdict import failure_items
 
     lines += [f"        {line}" for item, line in failure_items(r) if item == "F1"]
     return lines
@@ -290,7 +290,7 @@ class JsonReporter(Reporter):
 
 def failed_ids(report: CheckReport) -> list[str]:
     """Short ids of what failed: condition ids, A2, A3, alpha_bar.y, rho_z, simulation."""
-    from ..verdict._check import failure_items
+    from ..verdict import failure_items
 
     return [item_id for item_id, _ in failure_items(report)]
 

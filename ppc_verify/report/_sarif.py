@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from .._limits import MAX_FILE_BYTES
-from ..theorem._theorem1 import THEOREM_1
 from .._check_report import CheckReport
+from .._limits import MAX_FILE_BYTES
+from ..theorem import THEOREM_1
 from ._reporters import SarifReporter as SarifReporter
 from ._reporters import interrupted_message
 
@@ -140,7 +140,7 @@ def _result(report: CheckReport, rule_id: str, message: str, key: str, index: di
 
 def _items(report: CheckReport) -> list[tuple[str, str, str]]:
     """``(rule, message, top-level key)`` for each result of one report."""
-    from ..verdict._check import failure_records
+    from ..verdict import failure_records
 
     if report.verdict == "error":
         return [("INPUT", f"{e.path}: {e.message}" if e.path else e.message, e.path.split(".")[0].split("[")[0])

@@ -29,7 +29,7 @@ def schema_of(which: str) -> dict[str, Any]:
     """The JSON Schema of ``design`` (input), ``report`` (``check --format json`` output) or
     ``certificate`` (the block ``synthesize`` writes)."""
     if which == "design":
-        from ..design._model import Design
+        from ..design import Design
 
         schema = Design.model_json_schema(by_alias=True, mode="validation")
         schema["title"] = "ppc-verify design file (schema_version 1)"
@@ -39,7 +39,7 @@ def schema_of(which: str) -> dict[str, Any]:
         schema = CheckReport.model_json_schema(mode="serialization")
         schema["title"] = "ppc-verify check report"
     elif which == "certificate":
-        from ..design._certificate import CertificateRecord
+        from ..design import CertificateRecord
 
         schema = CertificateRecord.model_json_schema(mode="validation")
         schema["title"] = "ppc-verify certificate block"

@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..simulation._results import SimulationResult
+    from ..simulation import SimulationResult
 
 __all__ = ["render_simulation"]
 

@@ -11,12 +11,11 @@ from fractions import Fraction
 from typing import TYPE_CHECKING
 
 from .._numbers import format_exact
-from ..synthesis._objective import objective
+from ..synthesis import objective
 
 if TYPE_CHECKING:
-    from ..design._certificate import AttemptRecord
-    from ..synthesis._result import Certificate
-    from ..synthesis._search import Synthesis
+    from ..design import AttemptRecord
+    from ..synthesis import Certificate, Synthesis
 
 __all__ = ["render_certificate", "render_search", "render_synthesis"]
 

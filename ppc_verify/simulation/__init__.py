@@ -1,3 +1,73 @@
 """Closed-loop simulation of protocol (u1): one design at a time, large designs with compiled kernels,
 seeded initial states, and many initial states batched in one integration (docs/paper-example.md,
-"How the simulation works (and what it reports)", docs/falsify.md, "Batched simulation")."""
+"How the simulation works (and what it reports)", docs/falsify.md, "Batched simulation").
+
+This is the subpackage's face: the rest of the package and the tests import these names from
+``ppc_verify.simulation``, never from its private modules. Every name loads on first use, so importing
+the face costs nothing until a name is used.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._batch import simulate_batch as simulate_batch
+    from ._batch_dynamics import VectorLoop as VectorLoop
+    from ._dopri import DOP853 as DOP853
+    from ._dopri import DormandPrince as DormandPrince
+    from ._funnel_program import compile_functions as compile_functions
+    from ._model import _Model
+
+    Model = _Model
+    from ._model import funnel_widths as funnel_widths
+    from ._results import IntegratorStats as IntegratorStats
+    from ._results import SimulationResult as SimulationResult
+    from ._results import SimulationStatus as SimulationStatus
+    from ._results import Trajectories as Trajectories
+    from ._results import ValidationOutcome as ValidationOutcome
+    from ._results import Which as Which
+    from ._results import status_name as status_name
+    from ._simulation import simulate as simulate
+    from ._simulation import validate as validate
+    from ._simulation import validation_report as validation_report
+    from ._tableaus import RK45 as RK45
+    from ._vector_rk import VectorRK as VectorRK
+
+_LAZY = {
+    # one design, one initial state
+    "compile_functions": ("._funnel_program", "compile_functions"),
+    "funnel_widths": ("._model", "funnel_widths"),
+    "Model": ("._model", "_Model"),
+    "IntegratorStats": ("._results", "IntegratorStats"),
+    "SimulationResult": ("._results", "SimulationResult"),
+    "SimulationStatus": ("._results", "SimulationStatus"),
+    "status_name": ("._results", "status_name"),
+    "Trajectories": ("._results", "Trajectories"),
+    "ValidationOutcome": ("._results", "ValidationOutcome"),
+    "Which": ("._results", "Which"),
+    "simulate": ("._simulation", "simulate"),
+    "validate": ("._simulation", "validate"),
+    "validation_report": ("._simulation", "validation_report"),
+    # many initial states batched in one integration
+    "simulate_batch": ("._batch", "simulate_batch"),
+    "VectorLoop": ("._batch_dynamics", "VectorLoop"),
+    # steppers and compiled kernels
+    "DOP853": ("._dopri", "DOP853"),
+    "DormandPrince": ("._dopri", "DormandPrince"),
+    "RK45": ("._tableaus", "RK45"),
+    "VectorRK": ("._vector_rk", "VectorRK"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        from importlib import import_module
+
+        module, attribute = _LAZY[name]
+        value = getattr(import_module(module, __name__), attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -31,8 +31,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._model import Design
-from ..theorem._topology import signal_of
+from ..design import Design, signal_of
 from ._batch_compiled import kernel_inputs, run_compiled
 from ._batch_dynamics import VectorLoop
 from ._events import A3_CANDIDATE, _assumption3, _locate, breach_message, ok_message, segment_limit

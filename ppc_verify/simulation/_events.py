@@ -12,8 +12,7 @@ from typing import Any
 import numpy as np
 
 from .._numbers import format_exact
-from ..design._initial import StateValues
-from ..design._performance import rho_at_zero_exceeds
+from ..design import StateValues, rho_at_zero_exceeds
 from ._model import _GraphSystem, _Model
 from ._results import Which
 

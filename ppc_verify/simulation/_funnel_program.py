@@ -17,8 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..design._performance import PerformanceFunction
-from ..design._performance_models import Exponential
+from ..design import Exponential, PerformanceFunction
 
 __all__ = ["FunnelProgram", "OPCODES", "compile_functions"]
 
@@ -78,7 +77,7 @@ class _Emitter:
     def expr(self, node: object) -> None:
         import sympy
 
-        from ..expressions._grammar import T
+        from ..expressions import T
 
         if node == T:
             self.op("t")
@@ -129,7 +128,7 @@ class _Emitter:
         jump to the end; …; e_n (no other condition is interpreted)."""
         import sympy
 
-        from ..expressions._grammar import T
+        from ..expressions import T
 
         ends: list[int] = []
         for pair in pairs:

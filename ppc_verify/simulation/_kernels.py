@@ -6,7 +6,6 @@ used only from `COMPILE_MIN_SIZE` agents, where compiling (about 1.5 s once per 
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from functools import cache
 from typing import Any

@@ -25,9 +25,7 @@ import scipy.sparse as sp
 
 from .._errors import InputError
 from ..closed_loop import NUMPY, SATURATION, SLOPE_SATURATION, edge_force_slope, log_force_inplace
-from ..design._graphs import first_occurrences, union_keys
-from ..design._model import Design
-from ..design._performance import PerformanceFunction, edge_function_codes
+from ..design import Design, PerformanceFunction, edge_function_codes, first_occurrences, union_keys
 from ._kernels import COMPILE_MIN_SIZE, compiled_closed_loop, use_compiled
 from ._results import Which
 from ._settings import _float_of

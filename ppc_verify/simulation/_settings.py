@@ -12,8 +12,7 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, get_args
 
 from .._errors import InputError
-from ..design._model import Design
-from ..design._settings import Method
+from ..design import Design, Method
 from ._dopri import DOP853, DormandPrince
 
 if TYPE_CHECKING:

@@ -30,13 +30,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._initial import StateValues
-from ..design._model import Design
-from ..theorem._topology import signal_of
+from ..design import Design, StateValues, sample_initial_states, signal_of
 from ._events import _assumption3, ok_message, too_many_segments_message
 from ._model import _Abort, _Model
 from ._results import IntegratorStats, SimulationResult, Status, Trajectories, ValidationOutcome
-from ..design._sampling import sample_initial_states
 from ._segment import _integrate_segment, _Options, _Run
 from ._settings import (
     _OWN_STEPPERS,

@@ -10,9 +10,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._initial import StateValues
-from ..design._model import Design
-from ..design._state_models import InitialState
+from ..design import Design, InitialState, StateValues
 from ._settings import _float_of
 
 __all__: list[str] = []

@@ -12,9 +12,8 @@ from fractions import Fraction
 from typing import TYPE_CHECKING
 
 from .._numbers import format_exact
-from ..design._gain_names import GAIN_NAMES
-from ..theorem._conditions import evaluate_conditions
-from ..theorem._theorem1 import THEOREM_1
+from ..design import GAIN_NAMES
+from ..theorem import THEOREM_1, evaluate_conditions
 from ._posynomials import CONDITIONS, DIRECT_GAINS
 from ._posynomials import sides as exact_sides
 from ._program import elastic_problem, gp_data
@@ -23,7 +22,7 @@ from ._setup import CONDITION_VARIABLES, Setup, all_fixed
 from ._solver import Run
 
 if TYPE_CHECKING:
-    from ..theorem._conditions import Bound
+    from ..theorem import Bound
 
 __all__ = ["active_bounds", "alpha_conflicts", "exact_conflicts", "explain", "proof_alpha"]
 

@@ -26,11 +26,10 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from .._errors import InputError
 from .._numbers import format_exact, parse_decimal
-from ..design._model import Design
-from ..design._performance_models import Exponential
+from ..design import Design, Exponential
 
 if TYPE_CHECKING:
-    from ..design._performance import PerformanceFunction
+    from ..design import PerformanceFunction
 
 __all__ = ["DEFAULT_RATE_BOUNDS", "F1_MARGIN", "RATE_NAMES", "RateResult", "choose_rates", "sufficient_f1"]
 
@@ -97,7 +96,7 @@ def sufficient_f1(fy: PerformanceFunction, fz: PerformanceFunction,
     ``rates`` overrides the rate at a JSON path. With ``A = ρ_y0 − ρ_y∞``: ``A <= 0`` means
     ``ρ̇_y >= 0``; otherwise ``g_y A < ρ_z(0)`` and ``ᾱ_z <= g_y`` are both decided exactly.
     """
-    from ..design._performance import rho_at_zero_exceeds
+    from ..design import rho_at_zero_exceeds
 
     rates = rates or {}
     y = fy.spec.parameters()
@@ -135,8 +134,8 @@ class _Plan:
 
 
 def _plan(design: Design) -> _Plan:
-    from ..theorem._compatibility import active_edge_pairs
-    from ..theorem._topology import signal_of
+    from ..design import signal_of
+    from ..theorem import active_edge_pairs
 
     groups = active_edge_pairs(design, signal_of(design))
     variables: dict[str, _Var] = {}
@@ -165,7 +164,7 @@ def _plan(design: Design) -> _Plan:
 def _rho0_lower(func: PerformanceFunction) -> Fraction | None:
     """A rational ``<= ρ(0)``, exact for the family, else from a rigorous ball."""
     from ..bounds import arb_to_fraction
-    from ..design._performance import _rho0_ball
+    from ..design import rho0_ball as _rho0_ball
 
     params = func.spec.parameters()
     if params is not None:

@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, ClassVar
 
 from .._errors import InputError
 from .._numbers import format_exact
-from ..design._certificate import OBJECTIVES, Objective
+from ..design import OBJECTIVES, Objective
 
 if TYPE_CHECKING:
-    from ..theorem._conditions import Bound
+    from ..theorem import Bound
     from ._objectives import Finish
     from ._result import Certificate
     from ._rounding import VerifiedGains

@@ -20,7 +20,7 @@ from ._setup import Setup
 from ._solver import Run, Solve
 
 if TYPE_CHECKING:
-    from ..theorem._conditions import Bound
+    from ..theorem import Bound
 
 __all__ = ["Finish", "run_max_margin", "run_target", "solve_repair"]
 

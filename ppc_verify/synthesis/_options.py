@@ -12,7 +12,7 @@ from typing import Any
 
 from .._errors import InputError
 from .._numbers import format_exact, parse_exact
-from ..design._gain_names import GAIN_NAMES, REQUIRED_GAINS, UNCONDITIONED_GAINS
+from ..design import GAIN_NAMES, REQUIRED_GAINS, UNCONDITIONED_GAINS
 
 __all__ = [
     "GP_RANGE",

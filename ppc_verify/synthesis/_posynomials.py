@@ -21,8 +21,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from .._numbers import format_exact, parse_decimal
-from ..theorem._conditions import HOLDS, fold
-from ..theorem._theorem1 import THEOREM_1
+from ..theorem import HOLDS, THEOREM_1, fold
 
 __all__ = [
     "CONDITIONS", "DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "constants", "posynomials", "prove_infeasible",

@@ -12,8 +12,7 @@ from collections.abc import Callable, Mapping
 from fractions import Fraction
 from typing import Any
 
-from ..theorem._conditions import HOLDS, Term
-from ..theorem._theorem1 import THEOREM_1
+from ..theorem import HOLDS, THEOREM_1, Term
 from ._posynomials import DIRECT_GAINS, constants
 from ._setup import CONDITION_VARIABLES, Setup, all_fixed
 

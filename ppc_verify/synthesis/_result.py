@@ -10,13 +10,10 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Literal
 
+from .._check_report import ConditionReport
 from .._errors import InputError
 from .._numbers import format_exact
-from ..design._certificate import CertificateRecord, Method, Objective, Outcome
-from ..design._gain_names import GAIN_NAMES
-from ..design._model import Design
-from ..design._settings import Gains
-from ..theorem._conditions import ConditionReport
+from ..design import GAIN_NAMES, CertificateRecord, Design, Gains, Method, Objective, Outcome
 
 __all__ = ["Certificate"]
 
@@ -149,7 +146,7 @@ class Certificate:
         candidate = self.design_with_gains(design)
         if not simulate:
             return candidate, None
-        from ..simulation._simulation import validation_report
+        from ..simulation import validation_report
 
         outcome = validation_report(candidate).model_dump(mode="json")
         return self.design_with_gains(design, validation=outcome), outcome

@@ -13,17 +13,17 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
+from .._check_report import ConditionReport
 from .._numbers import parse_decimal
-from ..design._gain_names import REQUIRED_GAINS
-from ..design._model import Design
-from ..theorem._conditions import ConditionReport, evaluate_conditions
+from ..design import REQUIRED_GAINS, Design
+from ..theorem import evaluate_conditions
 from ._posynomials import DIRECT_GAINS, VARIABLES, centre
 from ._posynomials import sides as exact_sides
 from ._program import moving_anchor
 from ._setup import DEFAULT_A3, Setup
 
 if TYPE_CHECKING:
-    from ..theorem._conditions import Bound
+    from ..theorem import Bound
 
 __all__ = [
     "VerifiedGains",

@@ -17,14 +17,14 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
 from .._numbers import format_exact
-from ..design._certificate import AttemptRecord
+from ..design import AttemptRecord
 from ._objective import objective as objective_named
 from ._result import Certificate
 from ._synthesis import BALANCED_BOX, synthesize
 
 if TYPE_CHECKING:
-    from ..design._model import Design
     from .._check_report import CompatibilityReport
+    from ..design import Design
     from ._funnel_rates import RateResult
 
 __all__ = ["Candidate", "Synthesis", "candidates", "search"]
@@ -205,7 +205,7 @@ def _with_rates(result: Synthesis, rates: RateResult) -> Synthesis:
 
 
 def _compatibility(design: Design) -> CompatibilityReport | None:
-    from ..theorem._compatibility import compatibility
+    from ..theorem import compatibility
 
     try:
         return compatibility(design)

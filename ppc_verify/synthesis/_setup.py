@@ -15,9 +15,8 @@ from typing import Literal
 
 from .._errors import InputError
 from .._numbers import format_exact, parse_decimal
-from ..design._gain_names import REQUIRED_GAINS, UNCONDITIONED_GAINS
-from ..design._model import Design
-from ..theorem._theorem1 import THEOREM_1
+from ..design import REQUIRED_GAINS, UNCONDITIONED_GAINS, Design
+from ..theorem import THEOREM_1
 from ._objective import SynthesisObjective
 from ._objective import objective as objective_named
 from ._options import GP_RANGE, check_bound

@@ -24,8 +24,7 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
 from .._numbers import format_exact
-from ..design._certificate import Outcome
-from ..design._model import Design
+from ..design import Design, Outcome
 from ._explain import alpha_conflicts, exact_conflicts
 from ._objective import SynthesisObjective
 from ._objective import objective as objective_named
@@ -37,7 +36,7 @@ from ._setup import DEFAULT_BOUNDS, Setup, setup
 from ._solver import Run
 
 if TYPE_CHECKING:
-    from ..theorem._conditions import Bound
+    from ..theorem import Bound
 
 __all__ = ["BALANCED_BOX", "synthesize"]
 
@@ -216,6 +215,6 @@ def _every_gain_fixed(s: Setup, bars: dict[str, Bound], finish: Finish) -> Certi
 
 
 def _design_bars(design: Design) -> dict[str, Bound]:
-    from ..theorem._alpha_bars import design_alpha_bars
+    from ..theorem import design_alpha_bars
 
     return dict(design_alpha_bars(design))

@@ -8,12 +8,11 @@ from typing import TYPE_CHECKING
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS
 from .._errors import InputError, Problem
-from ..design._performance import distinct_functions
-from ..design._signal import SwitchingSignal, reached_graphs, signal_of
+from ..design import SwitchingSignal, distinct_functions, reached_graphs, signal_of
 
 if TYPE_CHECKING:
     from ..bounds import AlphaBar
-    from ..design._model import Design
+    from ..design import Design
 
 __all__ = ["DESIGN_BUDGET_FACTOR", "MIN_FUNCTION_BUDGET", "design_alpha_bars"]
 

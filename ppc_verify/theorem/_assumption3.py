@@ -14,16 +14,10 @@ from fractions import Fraction
 
 import numpy as np
 
+from .._check_report import AssumptionA3
 from .._errors import shown_name
 from .._numbers import finite_float
-from ..design._model import Design
-from ..design._performance import (
-    PerformanceFunction,
-    edge_function_codes,
-    rho_at_zero_exceeds,
-    rho_zero_enclosure,
-)
-from .._check_report import AssumptionA3
+from ..design import Design, PerformanceFunction, edge_function_codes, rho_at_zero_exceeds, rho_zero_enclosure
 from ._topology import SwitchingSignal, signal_of
 
 __all__ = ["A3Decision", "assumption3_at_zero", "assumption3_initial"]

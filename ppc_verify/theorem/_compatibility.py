@@ -29,12 +29,11 @@ from typing import TYPE_CHECKING
 from flint import arb
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
+from .._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 from .._errors import BudgetExceeded
 from .._numbers import finite_float, format_exact
 from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
-from ..design._model import Design
-from ..design._performance import PerformanceFunction, edge_function_codes
-from .._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
+from ..design import Design, PerformanceFunction, edge_function_codes
 
 if TYPE_CHECKING:
     import sympy
@@ -84,7 +83,7 @@ def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy
     """``ρ_z(t) + ρ̇_y(t)`` as a sympy expression (parsed safely)."""
     import sympy
 
-    from ..expressions._parser import T
+    from ..expressions import T
 
     return fz.sympy_expr() + sympy.diff(fy.sympy_expr(), T)
 
@@ -248,7 +247,7 @@ def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
     """``expr`` as a constant plus at most two rational exponentials in ``t``, else None."""
     import sympy
 
-    from ..expressions._parser import T
+    from ..expressions import T
 
     c0 = Fraction(0)
     terms: dict[Fraction, Fraction] = {}

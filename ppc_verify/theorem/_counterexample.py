@@ -22,14 +22,12 @@ from typing import TYPE_CHECKING, Any
 from flint import arb
 
 from .._budget import time_limit
-from .._errors import BudgetExceeded, InputError
+from .._check_report import CompatibilityReport, CounterexampleReport
+from .._errors import BudgetExceeded
 from .._numbers import exact_to_json, log_of
 from ..bounds import arb_to_fraction, fraction_to_arb
 from ..bounds import working_precision as _precision
-from ..design._model import Design
-from ..design._performance import PerformanceFunction
-from ..design._state_models import InitialState
-from .._check_report import CompatibilityReport, CounterexampleReport
+from ..design import Design, InitialState, PerformanceFunction
 from ._compatibility import active_edge_pairs, exponential_family_sum
 
 if TYPE_CHECKING:

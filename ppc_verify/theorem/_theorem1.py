@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from fractions import Fraction
 
 from .._numbers import finite_float, format_exact
-from ..design._gain_names import REQUIRED_GAINS as POSITIVE_GAINS
+from ..design import REQUIRED_GAINS as POSITIVE_GAINS
 from ._conditions import Bound, Condition, ConditionReport, ConditionSet, term
 
 __all__ = ["C0", "C1", "C2", "C3", "C4", "C5", "OPTIONAL_POSITIVE", "THEOREM_1"]

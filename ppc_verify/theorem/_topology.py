@@ -13,8 +13,7 @@ from fractions import Fraction
 import numpy as np
 
 from .._errors import shown_name
-from ..design._model import Design
-from ..design._signal import Segment, SwitchingSignal, reached_graphs, signal_of
+from ..design import Design, Segment, SwitchingSignal, reached_graphs, signal_of
 
 __all__ = [
     "JointConnectivity",

@@ -1,2 +1,51 @@
 """The verdict on design files: one design's analyses assembled into a `CheckReport`, many files
-checked in input order and in parallel (docs/report-format.md)."""
+checked in input order and in parallel (docs/report-format.md).
+
+This is the subpackage's face: the rest of the package and the tests import these names from
+``ppc_verify.verdict``, never from its private modules. Every name loads on first use, so importing
+the face costs nothing until a name is used.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._batch import check_inputs as check_inputs
+    from ._check import check as check
+    from ._check import check_design as check_design
+    from ._check import check_file as check_file
+    from ._check import check_files as check_files
+    from ._check import failure_items as failure_items
+    from ._check import failure_records as failure_records
+    from ._check import failures_of as failures_of
+    from ._inputs import InputItem as InputItem
+    from ._inputs import expand_inputs as expand_inputs
+    from ._options import CheckOptions as CheckOptions
+
+_LAZY = {
+    "check_inputs": ("._batch", "check_inputs"),
+    "check": ("._check", "check"),
+    "check_design": ("._check", "check_design"),
+    "check_file": ("._check", "check_file"),
+    "check_files": ("._check", "check_files"),
+    "failure_items": ("._check", "failure_items"),
+    "failure_records": ("._check", "failure_records"),
+    "failures_of": ("._check", "failures_of"),
+    "expand_inputs": ("._inputs", "expand_inputs"),
+    "InputItem": ("._inputs", "InputItem"),
+    "CheckOptions": ("._options", "CheckOptions"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        from importlib import import_module
+
+        module, attribute = _LAZY[name]
+        value = getattr(import_module(module, __name__), attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -15,8 +15,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from functools import partial
 
-from .._errors import InputError
 from .._check_report import CheckReport
+from .._errors import InputError
 from ._check import check_path, error_report
 from ._inputs import InputItem
 from ._options import CheckOptions

@@ -7,35 +7,38 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS
-from .._errors import InputError, Problem
-from .._limits import MAX_FILE_BYTES
-from .._numbers import format_exact
-from ..design._formats import read_design_file
-from ..design._gain_names import REQUIRED_GAINS
-from ..design._model import Design, declared_name, design_from_data
-from ..design._performance import distinct_functions
 from .._check_report import (
     AlphaReport,
     AssumptionA2,
     Assumptions,
     CheckReport,
     CompatibilityReport,
+    CounterexampleReport,
     ErrorReport,
     Failure,
     FalsificationReport,
     SimulationReport,
 )
-from ..simulation._simulation import validation_report
-from ..theorem._alpha_bars import design_alpha_bars
-from ..theorem._assumption3 import assumption3_initial
-from ..theorem._conditions import ConditionSet
-from ..theorem._theorem1 import THEOREM_1
-from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
+from .._errors import InputError, Problem
+from .._limits import MAX_FILE_BYTES
+from .._numbers import format_exact
+from ..design import (
+    REQUIRED_GAINS,
+    Design,
+    SwitchingSignal,
+    declared_name,
+    design_from_data,
+    distinct_functions,
+    reached_graphs,
+    read_design_file,
+    signal_of,
+)
+from ..theorem import THEOREM_1, ConditionSet, assumption3_initial, design_alpha_bars, joint_connectivity, unused_graphs
 from ._options import CheckOptions
 
 if TYPE_CHECKING:
     from ..bounds import AlphaBar
-    from ..theorem._counterexample import Construction
+    from ..theorem import Construction
 
 __all__ = [
     "check",
@@ -198,7 +201,7 @@ def check_design(
 
 
 def _validation(design: Design) -> SimulationReport:
-    from ..simulation._simulation import validation_report  # numpy and scipy: only when simulating
+    from ..simulation import validation_report  # numpy and scipy: only when simulating
 
     return validation_report(design)
 
@@ -209,14 +212,14 @@ def compatibility_report(
 ) -> CompatibilityReport:
     """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample.
     ``unusable``: why a performance function cannot be used (then F1 is not checked)."""
-    from ..theorem._compatibility import compatibility
+    from ..theorem import compatibility
 
     if unusable is not None:
         return CompatibilityReport(holds=None, reason=f"{NOT_CHECKED}: {unusable}")
 
     compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
     if compat.holds is False:
-        from ..theorem._counterexample import counterexample  # only when F1 fails
+        from ..theorem import counterexample  # only when F1 fails
 
         found = counterexample(design, compat, signal)
         if found is not None:
@@ -231,9 +234,9 @@ def _not_simulated(report: CounterexampleReport) -> CounterexampleReport:
 
 def _simulated(report: CounterexampleReport, built: Construction) -> CounterexampleReport:
     """The counterexample's simulation: where the closed loop leaves its funnels (or why not)."""
-    from ..simulation._results import status_name
-    from ..simulation._simulation import simulate as run
-    from ..theorem._counterexample import SIMULATION_SECONDS
+    from ..simulation import simulate as run
+    from ..simulation import status_name
+    from ..theorem import SIMULATION_SECONDS
 
     try:
         result = run(built.design, horizon=built.horizon, wall_time=SIMULATION_SECONDS)
@@ -305,7 +308,7 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
 
 def falsification_report(design: Design, seconds: float) -> FalsificationReport:
     """Run the falsifier for ``seconds`` (seeded by ``simulation.seed``) for the report."""
-    from ..falsification._search import falsify
+    from ..falsification import falsify
 
     data = falsify(design, budget=seconds, seed=design.simulation.seed % 2**32).to_json()
     keys = FalsificationReport.model_fields

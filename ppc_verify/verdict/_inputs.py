@@ -19,7 +19,7 @@ from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Literal
 
-from ..design._formats import DESIGN_SUFFIXES
+from ..design import DESIGN_SUFFIXES
 
 __all__ = ["InputItem", "excluded", "expand_inputs"]
 
