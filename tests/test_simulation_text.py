@@ -1,4 +1,4 @@
-"""The text of one simulation (report/_simulation_text.py) on hand-built results."""
+"""The text of one simulation (report/_run_text.py) on hand-built results."""
 
 from __future__ import annotations
 

@@ -11,9 +11,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
-    from ._falsify_text import render_falsify as render_falsify
-    from ._falsify_text import render_progress as render_progress
-    from ._falsify_text import render_region as render_region
     from ._html import check_report_html as check_report_html
     from ._htmlreport import report_entries as report_entries
     from ._plot import plot_format_problem as plot_format_problem
@@ -29,19 +26,22 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._reporters import format_help as format_help
     from ._reporters import reporter_named as reporter_named
     from ._reporters import summary_line as summary_line
+    from ._run_text import render_falsify as render_falsify
+    from ._run_text import render_progress as render_progress
+    from ._run_text import render_region as render_region
+    from ._run_text import render_simulation as render_simulation
     from ._sarif import RULES as RULES
     from ._sarif import sarif_log as sarif_log
     from ._schemas import SCHEMA_IDS as SCHEMA_IDS
     from ._schemas import schema_of as schema_of
     from ._schemas import shipped_schema_text as shipped_schema_text
-    from ._simulation_text import render_simulation as render_simulation
     from ._synthesis_text import render_certificate as render_certificate
     from ._synthesis_text import render_synthesis as render_synthesis
 
 _LAZY = {
-    "render_falsify": ("._falsify_text", "render_falsify"),
-    "render_progress": ("._falsify_text", "render_progress"),
-    "render_region": ("._falsify_text", "render_region"),
+    "render_falsify": ("._run_text", "render_falsify"),
+    "render_progress": ("._run_text", "render_progress"),
+    "render_region": ("._run_text", "render_region"),
     "check_report_html": ("._html", "check_report_html"),
     "report_entries": ("._htmlreport", "report_entries"),
     "plot_format_problem": ("._plot", "plot_format_problem"),
@@ -62,7 +62,7 @@ _LAZY = {
     "SCHEMA_IDS": ("._schemas", "SCHEMA_IDS"),
     "schema_of": ("._schemas", "schema_of"),
     "shipped_schema_text": ("._schemas", "shipped_schema_text"),
-    "render_simulation": ("._simulation_text", "render_simulation"),
+    "render_simulation": ("._run_text", "render_simulation"),
     "render_certificate": ("._synthesis_text", "render_certificate"),
     "render_synthesis": ("._synthesis_text", "render_synthesis"),
 }

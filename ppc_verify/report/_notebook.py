@@ -6,7 +6,7 @@ from typing import Any
 
 from .._display import View, register
 from ._html import certificate_html, check_report_html, simulation_html
-from ._simulation_text import render_simulation
+from ._run_text import render_simulation
 
 
 def _check_report(report: Any) -> str:

@@ -172,7 +172,7 @@ class SimulationResult:
         ]
 
     def summary(self) -> str:
-        """The text ``ppc-verify simulate`` prints (`ppc_verify.report._simulation_text.render_simulation`)."""
+        """The text ``ppc-verify simulate`` prints (`ppc_verify.report._run_text.render_simulation`)."""
         from .._display import View, render
 
         return render(View.SIMULATION_TEXT, self)

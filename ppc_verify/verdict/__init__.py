@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._batch import check_inputs as check_inputs
+    from ._check import CheckOptions as CheckOptions
     from ._check import check as check
     from ._check import check_design as check_design
     from ._check import check_file as check_file
@@ -21,7 +22,6 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._check import failures_of as failures_of
     from ._inputs import InputItem as InputItem
     from ._inputs import expand_inputs as expand_inputs
-    from ._options import CheckOptions as CheckOptions
 
 _LAZY = {
     "check_inputs": ("._batch", "check_inputs"),
@@ -34,7 +34,7 @@ _LAZY = {
     "failures_of": ("._check", "failures_of"),
     "expand_inputs": ("._inputs", "expand_inputs"),
     "InputItem": ("._inputs", "InputItem"),
-    "CheckOptions": ("._options", "CheckOptions"),
+    "CheckOptions": ("._check", "CheckOptions"),
 }
 
 __all__ = sorted(_LAZY)

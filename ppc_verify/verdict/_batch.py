@@ -17,9 +17,8 @@ from functools import partial
 
 from .._check_report import CheckReport
 from .._errors import InputError
-from ._check import check_path, error_report
+from ._check import CheckOptions, check_path, error_report
 from ._inputs import InputItem
-from ._options import CheckOptions
 
 __all__ = ["check_inputs", "invalid_input_report"]
 

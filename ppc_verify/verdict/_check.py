@@ -1,7 +1,9 @@
-"""``check``: the exact verdict of Theorem 1 on one design (docs/theory.md, docs/report-format.md). Never prints."""
+"""``check``: the exact verdict of Theorem 1 on one design (docs/theory.md, docs/report-format.md), and
+the options of a check run (`CheckOptions`, carried from the caller to the worker processes). Never prints."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -34,13 +36,13 @@ from ..design import (
     signal_of,
 )
 from ..theorem import THEOREM_1, ConditionSet, assumption3_initial, design_alpha_bars, joint_connectivity, unused_graphs
-from ._options import CheckOptions
 
 if TYPE_CHECKING:
     from ..bounds import AlphaBar
     from ..theorem import Construction
 
 __all__ = [
+    "CheckOptions",
     "check",
     "check_file",
     "check_files",
@@ -55,6 +57,24 @@ __all__ = [
 
 NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
 """Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
+
+
+@dataclass(frozen=True)
+class CheckOptions:
+    """The settings of a check run; the defaults are those of ``ppc-verify check``."""
+
+    simulate: bool = True
+    """Run the validation simulation (``--no-simulate`` turns it off)."""
+    budget_seconds: float = SYMBOLIC_BUDGET_SECONDS
+    """Time for the bounds of one performance function (``--budget``)."""
+    strict: bool = False
+    """Warnings (F1 failing or undecided) fail the design (``--strict``)."""
+    falsify_seconds: float | None = None
+    """Also search that long for a counterexample (``--falsify``)."""
+    max_file_bytes: int = MAX_FILE_BYTES
+    """Largest design file read (``--max-file-bytes``)."""
+    jobs: int = 1
+    """Designs checked in parallel (``--jobs``)."""
 
 
 def missing_gains(design: Design) -> list[str]:

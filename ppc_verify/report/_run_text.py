@@ -1,9 +1,11 @@
-"""The text of a falsifier search: its verdict, the initial state it reports, the runs it made,
-the empirical safe region of ``--find-region`` and the progress line (what ``ppc-verify
-falsify`` prints; see docs/falsify.md).
+"""The text of a run, what ``ppc-verify simulate`` and ``ppc-verify falsify`` print (docs/cli.md,
+"simulate"; docs/falsify.md): one simulation's status, message, maxima, spreads and the
+integrator's work; a falsifier search's verdict, the initial state it reports, the runs it made,
+the empirical safe region of ``--find-region`` and the progress line.
 
-The falsifier returns data (:class:`~ppc_verify.falsification._search.FalsifyResult`); this
-module renders it for a terminal, from the same numbers its JSON holds.
+The simulation and the falsifier return data (`~ppc_verify.simulation.SimulationResult`,
+`~ppc_verify.falsification.FalsifyResult`); this module renders it for a terminal, from the same
+numbers their JSON holds.
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..falsification import FalsifyResult, Progress, RegionResult
+    from ..simulation import SimulationResult
 
-__all__ = ["render_falsify", "render_progress", "render_region"]
+__all__ = ["render_falsify", "render_progress", "render_region", "render_simulation"]
 
 
 def render_falsify(file: str, result: FalsifyResult, *, written: str | None = None) -> str:
@@ -62,3 +65,26 @@ def render_progress(p: Progress) -> str:
     best = "—" if not math.isfinite(p.best_robustness) else f"{p.best_robustness:.4g}"
     return (f"falsify: {p.simulations} simulations, best robustness {best}, "
             f"{p.rate:.1f} simulations/s ({p.phase})")
+
+
+def render_simulation(result: SimulationResult) -> str:
+    """A few lines of text for a terminal (the CLI's text format)."""
+    s = result.stats
+    lines = [
+        f"simulation: {result.status} ({result.jacobian} J, horizon {result.horizon:g} s)",
+        f"  {result.message}",
+        f"  max |ŷ| = {result.max_abs_yhat:.6g}, max |ẑ| = {result.max_abs_zhat:.6g}"
+        if result.t_final > 0 else "  max |ŷ|, max |ẑ|: none (the run did not start)",
+        _spread_line(result, "x", result.initial_spread_x, result.spread_x),
+        _spread_line(result, "v", result.initial_spread_v, result.spread_v),
+        f"  integrator: {s.method}, {s.steps} steps, {s.nfev} evaluations, {s.segments} segments, "
+        f"{s.wall_time:.3g} s",
+    ]
+    return "\n".join(lines)
+
+
+def _spread_line(result: SimulationResult, which: str, start: tuple[float, ...], end: tuple[float, ...]) -> str:
+    """The spread of ``x`` or ``v`` at the start and the end of the run."""
+    if result.t_final <= 0:  # the run stopped before its first step: no "3 → 3"
+        return f"  spread {which}: " + ", ".join(f"{a:.3g}" for a in start) + " (at t = 0; the run did not start)"
+    return f"  spread {which}: " + ", ".join(f"{a:.3g} → {b:.3g}" for a, b in zip(start, end, strict=True))

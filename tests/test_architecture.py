@@ -1,0 +1,114 @@
+"""The layers of the package: the import-linter contract in pyproject.toml holds (counting imports
+inside functions and under TYPE_CHECKING), it catches an upward import, and docs/architecture.md
+states the same layer order, in its picture and in its copy of the contract."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+import grimp
+import pytest
+from importlinter.application import use_cases
+
+ROOT = Path(__file__).resolve().parent.parent
+PYPROJECT = ROOT / "pyproject.toml"
+ARCHITECTURE = ROOT / "docs" / "architecture.md"
+
+
+def _contract() -> dict[str, object]:
+    config = tomllib.loads(PYPROJECT.read_text(encoding="utf-8"))["tool"]["importlinter"]
+    assert config["exclude_type_checking_imports"] is False
+    (contract,) = [c for c in config["contracts"] if c["id"] == "layers"]
+    return dict(contract)
+
+
+def _layers() -> list[str]:
+    layers = _contract()["layers"]
+    assert isinstance(layers, list)
+    return [" ".join(str(layer).split()) for layer in layers]
+
+
+def _names(layer: str) -> list[str]:
+    return [name.strip() for name in re.split(r"[|:]", layer)]
+
+
+def test_the_layers_contract_holds(capsys: pytest.CaptureFixture[str]) -> None:
+    kept = use_cases.lint_imports(config_filename=str(PYPROJECT), no_logo=True, cache_dir=None)
+    out = capsys.readouterr().out
+    assert kept, out
+    assert "ppc_verify layers KEPT" in out
+
+
+def test_every_module_of_the_package_is_in_a_layer() -> None:
+    """The contract is exhaustive; this says the same without import-linter's wording: every
+    top-level module and subpackage of ppc_verify is named in exactly one layer."""
+    package = ROOT / "ppc_verify"
+    children = {p.stem for p in package.glob("*.py") if p.stem != "__init__"}
+    children |= {p.name for p in package.iterdir() if (p / "__init__.py").exists()}
+    named = [name for layer in _layers() for name in _names(layer)]
+    assert sorted(named) == sorted(children)
+    assert _contract()["exhaustive"] is True
+
+
+def test_deferred_imports_count() -> None:
+    """The graph the contract checks contains an import made inside a function body (verdict's
+    deferred import of the falsifier) and one made only under TYPE_CHECKING (verdict's
+    `Construction`): a deferred upward import would break the contract."""
+    graph = grimp.build_graph("ppc_verify", cache_dir=None)
+    deferred = graph.get_import_details(importer="ppc_verify.verdict._check", imported="ppc_verify.falsification")
+    assert deferred, "the deferred import of the falsifier is not in the graph"
+    typing_only = graph.get_import_details(importer="ppc_verify.verdict._check", imported="ppc_verify.theorem")
+    assert any("Construction" in d["line_contents"] for d in typing_only)
+
+
+def test_an_upward_import_breaks_the_contract(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The contract as written catches an upward import: a copy of the package in which a
+    design module imports the simulation inside a function fails it."""
+    import shutil
+
+    copy = tmp_path / "ppc_verify"
+    shutil.copytree(ROOT / "ppc_verify", copy, ignore=shutil.ignore_patterns("__pycache__", "schemas"))
+    with (copy / "design" / "_signal.py").open("a", encoding="utf-8") as f:
+        f.write("\n\ndef _upward() -> None:\n    from ..simulation import simulate  # noqa: F401\n")
+    config = tmp_path / "pyproject.toml"
+    config.write_text(PYPROJECT.read_text(encoding="utf-8"), encoding="utf-8")
+    import sys
+
+    sys.path.insert(0, str(tmp_path))
+    saved = {name: module for name, module in sys.modules.items() if name.split(".")[0] == "ppc_verify"}
+    for name in saved:
+        del sys.modules[name]
+    try:
+        kept = use_cases.lint_imports(config_filename=str(config), no_logo=True, cache_dir=None)
+    finally:
+        sys.path.remove(str(tmp_path))
+        for name in [n for n in sys.modules if n.split(".")[0] == "ppc_verify"]:
+            del sys.modules[name]
+        sys.modules.update(saved)
+    out = capsys.readouterr().out
+    assert not kept
+    assert "ppc_verify.design is not allowed to import ppc_verify.simulation" in out
+
+
+def _picture_layers(text: str) -> list[str]:
+    """The layers of the picture in docs/architecture.md, "Layers": one box row each, the
+    name first (``│ falsification | synthesis   │ what it holds``)."""
+    section = text.split("## Layers", 1)[1].split("\n## ", 1)[0]
+    picture = section.split("```text", 1)[1].split("```", 1)[0]
+    rows = re.findall(r"^\s*│ ([^│]+?)\s*│", picture, flags=re.M)
+    return [" ".join(row.split()) for row in rows]
+
+
+def _documented_contract(text: str) -> list[str]:
+    section = text.split("## Layers", 1)[1].split("\n## ", 1)[0]
+    block = section.split("```toml", 1)[1].split("```", 1)[0]
+    layers = tomllib.loads(block)["tool"]["importlinter"]["contracts"][0]["layers"]
+    return [" ".join(str(layer).split()) for layer in layers]
+
+
+def test_docs_state_the_contract() -> None:
+    text = ARCHITECTURE.read_text(encoding="utf-8")
+    assert _picture_layers(text) == _layers()
+    assert _documented_contract(text) == _layers()
