@@ -1,4 +1,7 @@
-"""ᾱ = sup α(t): closed form, symbolic and numeric routes against hand-derived answers."""
+"""ᾱ = sup α(t): closed form, symbolic and numeric routes against hand-derived answers.
+
+White-box test: one test forces a route through `bounds._route_order`.
+"""
 
 from __future__ import annotations
 

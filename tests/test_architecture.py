@@ -1,6 +1,9 @@
 """The layers of the package: the import-linter contract in pyproject.toml holds (counting imports
 inside functions and under TYPE_CHECKING), it catches an upward import, and docs/architecture.md
-states the same layer order, in its picture and in its copy of the contract."""
+states the same layer order, in its picture and in its copy of the contract.
+
+White-box test: it names modules of the import graph.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +13,7 @@ from pathlib import Path
 
 import grimp
 import pytest
-from importlinter.application import use_cases
+from importlinter import cli as importlinter_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = ROOT / "pyproject.toml"
@@ -35,9 +38,9 @@ def _names(layer: str) -> list[str]:
 
 
 def test_the_layers_contract_holds(capsys: pytest.CaptureFixture[str]) -> None:
-    kept = use_cases.lint_imports(config_filename=str(PYPROJECT), no_logo=True, cache_dir=None)
+    status = importlinter_cli.lint_imports(config_filename=str(PYPROJECT), no_cache=True)
     out = capsys.readouterr().out
-    assert kept, out
+    assert status == importlinter_cli.EXIT_STATUS_SUCCESS, out
     assert "ppc_verify layers KEPT" in out
 
 
@@ -63,33 +66,32 @@ def test_deferred_imports_count() -> None:
     assert any("Construction" in d["line_contents"] for d in typing_only)
 
 
-def test_an_upward_import_breaks_the_contract(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """The contract as written catches an upward import: a copy of the package in which a
-    design module imports the simulation inside a function fails it."""
+def test_an_upward_import_breaks_the_contract(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The contract as written catches an upward import made inside a function: a copy of the
+    package in which a design module imports the simulation in a function body fails it."""
     import shutil
-
-    copy = tmp_path / "ppc_verify"
-    shutil.copytree(ROOT / "ppc_verify", copy, ignore=shutil.ignore_patterns("__pycache__", "schemas"))
-    with (copy / "design" / "_signal.py").open("a", encoding="utf-8") as f:
-        f.write("\n\ndef _upward() -> None:\n    from ..simulation import simulate  # noqa: F401\n")
-    config = tmp_path / "pyproject.toml"
-    config.write_text(PYPROJECT.read_text(encoding="utf-8"), encoding="utf-8")
     import sys
 
-    sys.path.insert(0, str(tmp_path))
+    shutil.copytree(ROOT / "ppc_verify", tmp_path / "ppc_verify", ignore=shutil.ignore_patterns("__pycache__"))
+    with (tmp_path / "ppc_verify" / "design" / "_signal.py").open("a", encoding="utf-8") as f:
+        f.write("\n\ndef _upward() -> None:\n    from ..simulation import simulate  # noqa: F401\n")
+    shutil.copy(PYPROJECT, tmp_path / "pyproject.toml")
+    monkeypatch.chdir(tmp_path)  # import-linter puts the working directory first on sys.path
+    monkeypatch.setattr(sys, "path", list(sys.path))
     saved = {name: module for name, module in sys.modules.items() if name.split(".")[0] == "ppc_verify"}
     for name in saved:
-        del sys.modules[name]
+        monkeypatch.delitem(sys.modules, name)
     try:
-        kept = use_cases.lint_imports(config_filename=str(config), no_logo=True, cache_dir=None)
+        status = importlinter_cli.lint_imports(config_filename=str(tmp_path / "pyproject.toml"), no_cache=True)
     finally:
-        sys.path.remove(str(tmp_path))
-        for name in [n for n in sys.modules if n.split(".")[0] == "ppc_verify"]:
+        for name in [n for n in sys.modules if n.split(".")[0] == "ppc_verify" and n not in saved]:
             del sys.modules[name]
-        sys.modules.update(saved)
     out = capsys.readouterr().out
-    assert not kept
+    assert status == importlinter_cli.EXIT_STATUS_ERROR, out
     assert "ppc_verify.design is not allowed to import ppc_verify.simulation" in out
+    assert "ppc_verify.design._signal -> ppc_verify.simulation" in out
 
 
 def _picture_layers(text: str) -> list[str]:

@@ -1,6 +1,10 @@
 """The compiled batch integrator: its results equal `simulate` one by one (as the numpy path's
 do), stiff copies stay in the kernel, the funnel programs equal sympy's numpy code, the kernel's
-Jacobian equals the model's."""
+Jacobian equals the model's.
+
+White-box test: it pins the compiled batch kernels (`simulation._batch_compiled`,
+`_batch_kernel_core`, `_batch_rosenbrock`) and switches numba off in them.
+"""
 
 from __future__ import annotations
 

@@ -336,12 +336,12 @@ def test_output_naming_an_input_design_is_refused_before_any_work(
 @pytest.fixture
 def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     """The long work must not start when an output is unusable."""
-    from ppc_verify.simulation import _simulation
+    import ppc_verify.simulation as simulation
 
     def refuse(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("the simulation ran although its output cannot be written")
 
-    monkeypatch.setattr(_simulation, "simulate", refuse)
+    monkeypatch.setattr(simulation, "simulate", refuse)  # the face the CLI imports it from
 
 
 @pytest.mark.parametrize(("option", "value", "message"), [
@@ -391,12 +391,12 @@ def test_simulate_that_never_starts_says_so_and_writes_nothing(
 def test_synthesize_output_is_checked_before_the_solve(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from ppc_verify.synthesis import _search
+    import ppc_verify.synthesis as synthesis
 
     def refuse(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("synthesis ran although its output cannot be written")
 
-    monkeypatch.setattr(_search, "synthesize", refuse)  # what the CLI's search calls
+    monkeypatch.setattr(synthesis, "search", refuse)  # what the CLI calls, from the face
     target = tmp_path / "missing" / "out.json"
     code, out, err = run(["synthesize", str(NO_GAINS), "--fix", "phi=1", "-o", str(target)], capsys)
     assert code == 2 and not out

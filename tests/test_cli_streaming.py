@@ -1,6 +1,9 @@
 """The CLI's standard output and its streaming: a closed or full stdout is one line and exit 2,
 ``check`` prints each design as it finishes (input order kept with ``--jobs``), and Ctrl-C keeps
-what finished (exit 130) — tested with a real SIGINT."""
+what finished (exit 130) — tested with a real SIGINT.
+
+White-box test: it replaces `verdict._batch.check_path` to watch the order of the workers.
+"""
 
 from __future__ import annotations
 

@@ -10,6 +10,8 @@ States are random, with normalized errors near the funnel's edge (``|ŝ| → 1``
 saturation and outside the funnel. Where a copy performs the definition's operations in its
 order the floats agree bit for bit; where it sums in another order (the dimension-1 bincounts, a
 dense product, the sparse Jacobian's slots) to a few units in the last place of the largest term.
+
+White-box test: it pins every private copy of the closed loop to its definition.
 """
 
 from __future__ import annotations

@@ -1,5 +1,9 @@
 """The constructive counterexample when F1 fails at t = 0: construction, proven breach bound,
-simulation, an independent integration from the paper's equations, and the CLI around it."""
+simulation, an independent integration from the paper's equations, and the CLI around it.
+
+White-box test: it shrinks the box budget of `theorem._compatibility` and turns off a route
+of `theorem._counterexample`.
+"""
 
 from __future__ import annotations
 
@@ -255,7 +259,7 @@ def test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_scipy() -> None:
 
     code = (
         "import sys\n"
-        "from ppc_verify.cli._main import main\n"
+        "from ppc_verify.cli import main\n"
         f"exit_code = main(['check', '--no-simulate', {str(EXAMPLE)!r}])\n"
         "loaded = [m for m in ('sympy', 'scipy') if m in sys.modules]\n"
         "assert exit_code == 1 and not loaded, (exit_code, loaded)\n"

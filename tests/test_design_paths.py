@@ -1,5 +1,8 @@
 """JSON paths of design problems (docs/design-format.md): user-chosen keys stay in the path as
-written, whatever they are called, and problems travel as objects, never as parsed messages."""
+written, whatever they are called, and problems travel as objects, never as parsed messages.
+
+White-box test: it checks the private table `design._validation_errors._USER_KEYED` against the model.
+"""
 
 from __future__ import annotations
 

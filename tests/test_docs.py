@@ -5,7 +5,7 @@ Conventions (stated for writers in docs/cli.md, "How the examples are tested"):
 - Every ```python block runs, in order, one namespace per Markdown file. A block directly
   preceded by a ``<!-- no-test -->`` line is skipped.
 - In ```sh, ```shell and ```console blocks, every line ``$ ppc-verify ARGS`` runs through the real
-  CLI in-process (``ppc_verify.cli._main.main``). A trailing ``# exit N`` comment gives the expected exit
+  CLI in-process (``ppc_verify.cli.main``). A trailing ``# exit N`` comment gives the expected exit
   code; without one the command must exit 0. ``> FILE`` redirects standard output to a file; other
   shell syntax (pipes, ``&&``, ``;``) is refused. Other lines (``$ pip …``, prose) are not run.
 - In ```console blocks the lines after a command, up to the next ``$`` line, are its expected

@@ -1,4 +1,4 @@
-"""The own Dormand–Prince steppers (ppc_verify.simulation._dopri) and the large-design method built on them."""
+"""The own Dormand–Prince steppers (simulation/_dopri.py) and the large-design method built on them."""
 
 from __future__ import annotations
 
@@ -203,7 +203,7 @@ def test_what_the_probe_flags_the_dense_output_decides(monkeypatch: pytest.Monke
 
 
 def test_the_tableaus_are_scipys() -> None:
-    # one tableau per method (ppc_verify.simulation._tableaus), bit for bit scipy's public classes'
+    # one tableau per method (simulation/_tableaus.py), bit for bit scipy's public classes'
     from ppc_verify.simulation import DOP853 as D8
     from ppc_verify.simulation import RK45
 

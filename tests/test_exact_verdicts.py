@@ -119,7 +119,7 @@ def exact_slack(cid: str, g: dict[str, Fraction]) -> Fraction:
 
 @dataclass(frozen=True)
 class RationalBound:
-    """A ᾱ known exactly as a rational (the :class:`~ppc_verify.theorem._conditions.Bound` protocol)."""
+    """A ᾱ known exactly as a rational (the :class:`~ppc_verify.theorem.Bound` protocol)."""
 
     q: Fraction
 

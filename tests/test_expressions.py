@@ -1,4 +1,7 @@
-"""The safe expression parser (docs/design-format.md): exact values, the allow-list, and hostile input."""
+"""The safe expression parser (docs/design-format.md): exact values, the allow-list, and hostile input.
+
+White-box test: one test slows down the private parser class to reach its time limit.
+"""
 
 from __future__ import annotations
 

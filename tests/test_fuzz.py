@@ -14,6 +14,8 @@ syntax trees as performance expressions, through ``alpha`` and through ``perform
 Example counts are CI-sized. A long run: ``PPC_FUZZ_EXAMPLES=2500 pytest tests/test_fuzz.py`` (that
 many examples for every test without simulation; ``PPC_FUZZ_SIM_EXAMPLES`` for the simulated ones,
 ``PPC_FUZZ_SECONDS`` for the per-input wall-time limit, default 5 s).
+
+White-box test: one test replaces `cli._alpha.cmd_alpha` to check the harness itself.
 """
 
 from __future__ import annotations

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from ppc_verify._errors import InputError
-from ppc_verify.design import Design, design_from_data, load_design
-from ppc_verify.design._graphs import _pairs_of, first_occurrences
+from ppc_verify.design import Design, design_from_data, first_occurrences, load_design
 from ppc_verify.theorem import joint_connectivity
 
 from .conftest import EXAMPLE
@@ -58,8 +57,9 @@ def test_generators_by_hand() -> None:
 
 @pytest.mark.parametrize("n", [2, 3, 7, 50, 301])
 def test_pair_index_matches_triu(n: int) -> None:
+    """The complete graph, generated from the pair index, is numpy's upper triangle in order."""
     i, j = np.triu_indices(n, k=1)
-    got = _pairs_of(np.arange(n * (n - 1) // 2), n)
+    got = np.array(edges_of({"complete": n}, agents=n))
     assert (got[:, 0] == i + 1).all() and (got[:, 1] == j + 1).all()
 
 

@@ -1,4 +1,7 @@
-"""Gain synthesis: hand-derived optima, exact certificates, explained infeasibility, every solver path."""
+"""Gain synthesis: hand-derived optima, exact certificates, explained infeasibility, every solver path.
+
+White-box test: one test replaces the exact check inside `synthesis._rounding`.
+"""
 
 from __future__ import annotations
 
@@ -630,8 +633,8 @@ def test_importing_synthesis_does_not_import_cvxpy() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, ppc_verify.synthesis._synthesis, ppc_verify.design._certificate, ppc_verify.design._model; "
-            "print('cvxpy' in sys.modules)")
+    code = ("import sys; from ppc_verify.synthesis import Certificate, synthesize; "
+            "from ppc_verify.design import CertificateRecord, Design; print('cvxpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parent.parent)
     assert out.stdout.strip() == "False"

@@ -107,7 +107,7 @@ def test_verbose_prints_routes_and_timings(at_root: None, capsys: pytest.Capture
 def _on_a_pty(args: list[str], env: dict[str, str]) -> tuple[int, str]:
     """Run the CLI with stderr on a pseudo-terminal; returns the exit code and what it drew."""
     master, slave = pty.openpty()
-    code = "import sys; from ppc_verify.cli._main import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from ppc_verify.cli import main; sys.exit(main(sys.argv[1:]))"
     process = subprocess.Popen([sys.executable, "-c", code, *args], cwd=ROOT, stdout=subprocess.DEVNULL,
                                stderr=slave, env=env)
     os.close(slave)

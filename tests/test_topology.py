@@ -1,4 +1,7 @@
-"""Switching signals, dwell time and Assumption 2 on hand-worked cases."""
+"""Switching signals, dwell time and Assumption 2 on hand-worked cases.
+
+White-box test: it calls the private greedy searches of `theorem._topology`.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
 """Verdict paths of ``check`` that a plausible bug would change: each design here has a
-hand-derived answer that a mutant of the verdict code gets wrong (see benchmarks/mutation.py)."""
+hand-derived answer that a mutant of the verdict code gets wrong (see benchmarks/mutation.py).
+
+White-box test: it calls `verdict._check._alpha_report` for the claim's three outcomes.
+"""
 
 from __future__ import annotations
 
