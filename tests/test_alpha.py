@@ -18,8 +18,8 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ppc_verify import BudgetExceeded
 from ppc_verify._budget import Deadline, time_limit
-from ppc_verify._errors import BudgetExceeded
 from ppc_verify.bounds import (
     AlphaBar,
     alpha_bar,

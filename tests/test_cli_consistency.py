@@ -13,7 +13,7 @@ import jsonschema
 import numpy as np
 import pytest
 
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.cli import ALPHA_VALUE_OPTIONS, build_parser, main
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -16,7 +16,7 @@ import pytest
 from pydantic import BaseModel
 
 import ppc_verify as pv
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.design import Design, design_from_data
 from ppc_verify.design._validation_errors import _USER_KEYED
 

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ppc_verify.expressions._parser as expressions
-from ppc_verify._errors import ExpressionError, InputError
+from ppc_verify import ExpressionError, InputError
 from ppc_verify.expressions import (
     ALLOWED_CONSTANTS,
     ALLOWED_FUNCTIONS,

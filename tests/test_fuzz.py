@@ -997,8 +997,8 @@ def test_budget_alarm_in_a_finalizer_is_not_printed() -> None:
     ``sys.unraisablehook`` (which prints a traceback on stderr) and the budget only fired on re-arm.
     Sympy builds and drops many generators and caches, so any finalizer can be hit in a real run.
     """
+    from ppc_verify import BudgetExceeded
     from ppc_verify._budget import time_limit
-    from ppc_verify._errors import BudgetExceeded
 
     class SlowToDie:
         def __del__(self) -> None:

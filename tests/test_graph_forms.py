@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.design import Design, design_from_data, first_occurrences, load_design
 from ppc_verify.theorem import joint_connectivity
 

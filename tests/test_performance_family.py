@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import sympy
 
-from ppc_verify._errors import ExpressionError
+from ppc_verify import ExpressionError
 from ppc_verify.design import (
     FAMILY_TAGS,
     ExponentialPerformance,

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.design import Design, load_design, sample_initial_states
 from ppc_verify.simulation import SimulationResult, simulate, validate
 

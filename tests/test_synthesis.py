@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.bounds import AlphaBar
 from ppc_verify.design import CertificateRecord, Design, Gains, design_from_data, load_design
 from ppc_verify.report import render_certificate

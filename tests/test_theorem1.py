@@ -12,7 +12,7 @@ from typing import Any, get_args
 
 import pytest
 
-from ppc_verify._check_report import CheckReport
+from ppc_verify import CheckReport
 from ppc_verify.bounds import AlphaBar
 from ppc_verify.design import OBJECTIVES, Objective, load_design
 from ppc_verify.report import RULES, sarif_log
@@ -155,7 +155,7 @@ def test_objective_registry_is_the_design_vocabulary_and_the_cli() -> None:
 
 
 def test_an_unknown_objective_names_the_choices() -> None:
-    from ppc_verify._errors import InputError
+    from ppc_verify import InputError
 
     with pytest.raises(InputError, match="expected one of balanced, max-margin, min-phi, repair"):
         objective("fastest")

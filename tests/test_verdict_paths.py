@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.design import Design, design_from_data
 from ppc_verify.verdict._check import _alpha_report, check, failures_of
 

@@ -16,12 +16,12 @@ from ._output import EXIT_FAIL, EXIT_INVALID, EXIT_PASS
 __all__ = ["add_parser", "run"]
 
 
-def add_parser(commands: Any) -> None:
-    """Register ``falsify`` on the CLI's sub-command parsers."""
+def add_parser(commands: Any, common: list[Any]) -> None:
+    """Register ``falsify`` on the CLI's sub-command parsers (``common``: ``-q``, ``-v``, ``--no-config``)."""
     from ..falsification import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 
     p = commands.add_parser(
-        "falsify", help="search admissible initial states for a counterexample",
+        "falsify", parents=common, help="search admissible initial states for a counterexample",
         description="Search initial states inside the funnels (on the first graph at t = 0) for one "
         "from which the closed loop leaves a funnel: a space-filling start, then CMA-ES on the "
         "robustness, populations simulated in batches. Exit 1 when a counterexample is found, "
@@ -64,7 +64,7 @@ def _progress(p: Any) -> None:
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     return {"max_sims": args.max_sims, "seed": args.seed, "population": args.population,
             "batch": args.batch, "workers": args.workers, "dask_scheduler": args.dask_scheduler,
-            "progress": _progress}
+            "progress": None if getattr(args, "quiet", False) else _progress}
 
 
 def run(args: argparse.Namespace, write: Any) -> int:
@@ -74,6 +74,7 @@ def run(args: argparse.Namespace, write: Any) -> int:
     from ..design import load_design, write_counterexample_design
     from ..falsification import FalsifyStatus, falsify, find_region
     from ..report import render_falsify, render_region
+    from ._synthesize import quiet
 
     written = None
     try:
@@ -83,7 +84,7 @@ def run(args: argparse.Namespace, write: Any) -> int:
         if args.find_region:
             region = find_region(design, budget=args.budget, region=args.region, **_options(args))
             _end_progress()
-            write(_json(region.to_json()) if args.format == "json" else render_region(region))
+            write(_json(region.to_json()) if args.format == "json" else quiet(args, render_region(region)))
             return EXIT_PASS
         result = falsify(design, budget=args.budget, region=args.region, all_violations=args.all,
                          **_options(args))
@@ -99,7 +100,8 @@ def run(args: argparse.Namespace, write: Any) -> int:
         _end_progress()
         sys.stderr.write(f"ppc-verify falsify: {exc}\n")
         return EXIT_INVALID
-    write(_json(result.to_json()) if args.format == "json" else render_falsify(args.file, result, written=written))
+    write(_json(result.to_json()) if args.format == "json"
+          else quiet(args, render_falsify(args.file, result, written=written)))
     return EXIT_FAIL if result.status is FalsifyStatus.COUNTEREXAMPLE else EXIT_PASS
 
 

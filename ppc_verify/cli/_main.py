@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from ._falsify import add_parser as add_falsify_parser
 
-    add_falsify_parser(commands)
+    add_falsify_parser(commands, common)
 
     schema_command.add_parser(commands, common)
 
