@@ -7,6 +7,7 @@ White-box test: it names modules of the import graph.
 
 from __future__ import annotations
 
+import ast
 import re
 import tomllib
 from pathlib import Path
@@ -114,3 +115,31 @@ def test_docs_state_the_contract() -> None:
     text = ARCHITECTURE.read_text(encoding="utf-8")
     assert _picture_layers(text) == _layers()
     assert _documented_contract(text) == _layers()
+
+
+HEAVY = {"numpy", "scipy", "sympy", "cvxpy", "pydantic", "flint", "matplotlib", "numba"}
+"""The third-party packages whose import costs time (python-flint is imported as ``flint``)."""
+
+
+def _documented_import_cost() -> tuple[set[str], set[str]]:
+    """What docs/api.md says ``import ppc_verify`` loads, and what it says it does not."""
+    text = " ".join((ROOT / "docs" / "api.md").read_text(encoding="utf-8").split())
+    found = re.search(r"`import ppc_verify` loads (.+?) \([^)]*\) and none of (.+?); ", text)
+    assert found, "docs/api.md no longer says what `import ppc_verify` loads"
+
+    def names(words: str) -> set[str]:
+        listed = re.split(r",\s*|\s+or\s+|\s+and\s+", words)
+        return {"flint" if w.strip() == "python-flint" else w.strip() for w in listed if w.strip()}
+
+    return names(found.group(1)), names(found.group(2))
+
+
+def test_import_cost_is_what_the_api_page_says() -> None:
+    import subprocess
+    import sys
+
+    loads, not_loaded = _documented_import_cost()
+    assert loads | not_loaded == HEAVY and not loads & not_loaded
+    code = f"import sys, ppc_verify; print(sorted(m for m in {sorted(HEAVY)!r} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert set(ast.literal_eval(out.stdout)) == loads
