@@ -143,3 +143,18 @@ def test_import_cost_is_what_the_api_page_says() -> None:
     code = f"import sys, ppc_verify; print(sorted(m for m in {sorted(HEAVY)!r} if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert set(ast.literal_eval(out.stdout)) == loads
+
+
+def test_readme_lists_every_module_of_every_layer() -> None:
+    """README's "What is where": one row per subpackage (and one for the bottom modules), naming
+    exactly the modules that exist, in the contract's order from top to bottom."""
+    rows = {}
+    for line in (ROOT / "README.md").read_text(encoding="utf-8").splitlines():
+        if found := re.match(r"\| (?:`(\w+)/`|(bottom)) \|", line):
+            rows[found.group(1) or found.group(2)] = set(re.findall(r"`(_[a-z0-9_]+)`", line.split("|")[3]))
+    package = ROOT / "ppc_verify"
+    subpackages = [n for layer in _layers() for n in _names(layer) if (package / n / "__init__.py").exists()]
+    assert [name for name in rows if name != "bottom"] == subpackages
+    for name in subpackages:
+        assert rows[name] == {p.stem for p in (package / name).glob("_*.py") if p.stem != "__init__"}, name
+    assert rows["bottom"] == {p.stem for p in package.glob("_*.py") if p.stem not in ("__init__", "__main__")}
