@@ -51,6 +51,7 @@ CASES = "tests/test_cli_cases.py"
 INTERVAL = "tests/test_interval.py"
 ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/theorem/_conditions.py", "ppc_verify/verdict/_check.py", "ppc_verify/theorem/_topology.py"
+DA, SG = "ppc_verify/theorem/_alpha_bars.py", "ppc_verify/design/_signal.py"
 T1 = "ppc_verify/theorem/_theorem1.py"
 PF = "ppc_verify/design/_performance.py"
 A3 = "ppc_verify/theorem/_assumption3.py"
@@ -63,10 +64,10 @@ MUTANTS: tuple[Mutant, ...] = (
     # --- the audit's list ------------------------------------------------------------------------
     Mutant("alpha-default-function-only", PF,
            "codes[hit] = np.asarray(positions, dtype=np.intp)[order][at[hit]]", "codes[hit] = 0", (VP, CASES)),
-    Mutant("alpha-first-function-only", CK,
+    Mutant("alpha-first-function-only", DA,
            "result[which] = combine_max(bars) if len(bars) > 1 else bars[0]", "result[which] = bars[0]",
            (VP, CASES)),
-    Mutant("alpha-over-unused-graphs", CK,
+    Mutant("alpha-over-unused-graphs", DA,
            "for func in distinct_functions(design, which, active):",
            "for func in distinct_functions(design, which):", (VP,)),
     Mutant("sign-ball-containing-0-is-0", AE,
@@ -168,14 +169,14 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("tail-run-drops-the-prefix", TP,
            "lengths.append(piece if leftover is None else tail.start - leftover + piece)",
            "lengths.append(piece)", (TOPO,)),
-    Mutant("dwell-wraparound-not-joined", TP,
+    Mutant("dwell-wraparound-not-joined", SG,
            "lengths = [first + last, *lengths[1:-1]]", "lengths = [first, *lengths[1:-1]]", (TOPO,)),
-    Mutant("segments-not-merged", TP,
+    Mutant("segments-not-merged", SG,
            "return SwitchingSignal(_merge(raw), sw.repeat)", "return SwitchingSignal(tuple(raw), sw.repeat)",
            (TOPO,)),
-    Mutant("graph-at-not-periodic", TP,
+    Mutant("graph-at-not-periodic", SG,
            "            t = t - period * (t // period)\n", "", (TOPO,)),
-    Mutant("instant-at-every-period-start", TP,
+    Mutant("instant-at-every-period-start", SG,
            "                if previous != seg.graph:\n                    instants.append(t)",
            "                instants.append(t)", (TOPO,)),
     # --- ᾱ ---------------------------------------------------------------------------------------
