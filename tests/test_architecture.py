@@ -158,3 +158,17 @@ def test_readme_lists_every_module_of_every_layer() -> None:
     for name in subpackages:
         assert rows[name] == {p.stem for p in (package / name).glob("_*.py") if p.stem != "__init__"}, name
     assert rows["bottom"] == {p.stem for p in package.glob("_*.py") if p.stem not in ("__init__", "__main__")}
+
+
+def test_callers_outside_a_subpackage_import_its_face() -> None:
+    """An import from one subpackage into another names the other's face (``ppc_verify.design``),
+    never one of its private modules; the root package registers the notebook renderers."""
+    graph = grimp.build_graph("ppc_verify", cache_dir=None)
+    allowed = {("ppc_verify", "ppc_verify.report._notebook")}
+    crossing = []
+    for importer in graph.modules:
+        for imported in graph.find_modules_directly_imported_by(importer):
+            a, b = importer.split("."), imported.split(".")
+            if len(b) > 2 and (len(a) < 2 or a[1] != b[1]) and (importer, imported) not in allowed:
+                crossing.append(f"{importer} -> {imported}")
+    assert crossing == []
