@@ -172,3 +172,23 @@ def test_callers_outside_a_subpackage_import_its_face() -> None:
             if len(b) > 2 and (len(a) < 2 or a[1] != b[1]) and (importer, imported) not in allowed:
                 crossing.append(f"{importer} -> {imported}")
     assert crossing == []
+
+
+def test_importing_every_face_loads_nothing_heavy() -> None:
+    """The faces are lazy: importing all of them loads no more third-party packages than
+    ``import ppc_verify`` does; every name a face lists then loads."""
+    import subprocess
+    import sys
+
+    faces = [p.parent.name for p in sorted((ROOT / "ppc_verify").glob("*/__init__.py"))]
+    code = (
+        "import importlib, sys, ppc_verify\n"
+        f"before = {{m for m in {sorted(HEAVY)!r} if m in sys.modules}}\n"
+        f"faces = [importlib.import_module('ppc_verify.' + f) for f in {faces!r}]\n"
+        f"after = {{m for m in {sorted(HEAVY)!r} if m in sys.modules}}\n"
+        "assert after == before, sorted(after - before)\n"
+        "for face in faces:\n"
+        "    for name in face.__all__:\n"
+        "        getattr(face, name)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)

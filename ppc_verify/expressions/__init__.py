@@ -11,20 +11,20 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
-    from ._parser import ALLOWED_CONSTANTS as ALLOWED_CONSTANTS
-    from ._parser import ALLOWED_FUNCTIONS as ALLOWED_FUNCTIONS
-    from ._parser import DEFAULT_LIMITS as DEFAULT_LIMITS
-    from ._parser import ExpressionLimits as ExpressionLimits
-    from ._parser import T as T
+    from .._limits import DEFAULT_LIMITS as DEFAULT_LIMITS
+    from .._limits import ExpressionLimits as ExpressionLimits
+    from ._grammar import ALLOWED_CONSTANTS as ALLOWED_CONSTANTS
+    from ._grammar import ALLOWED_FUNCTIONS as ALLOWED_FUNCTIONS
+    from ._grammar import T as T
     from ._parser import parse_expression as parse_expression
 
 _LAZY = {
-    "ALLOWED_CONSTANTS": ("._parser", "ALLOWED_CONSTANTS"),
-    "ALLOWED_FUNCTIONS": ("._parser", "ALLOWED_FUNCTIONS"),
-    "DEFAULT_LIMITS": ("._parser", "DEFAULT_LIMITS"),
-    "ExpressionLimits": ("._parser", "ExpressionLimits"),
+    "ALLOWED_CONSTANTS": ("._grammar", "ALLOWED_CONSTANTS"),
+    "ALLOWED_FUNCTIONS": ("._grammar", "ALLOWED_FUNCTIONS"),
+    "DEFAULT_LIMITS": (".._limits", "DEFAULT_LIMITS"),
+    "ExpressionLimits": (".._limits", "ExpressionLimits"),
     "parse_expression": ("._parser", "parse_expression"),
-    "T": ("._parser", "T"),
+    "T": ("._grammar", "T"),
 }
 
 __all__ = sorted(_LAZY)

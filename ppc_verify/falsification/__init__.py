@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._robustness import RunKind as RunKind
     from ._robustness import StopReason as StopReason
     from ._robustness import evaluate as evaluate
-    from ._search import DEFAULT_BATCH as DEFAULT_BATCH
+    from ._defaults import DEFAULT_BATCH as DEFAULT_BATCH
     from ._search import FalsifyResult as FalsifyResult
     from ._search import Found as Found
     from ._search import Progress as Progress
@@ -43,7 +43,7 @@ _LAZY = {
     "KIND_OF_STATUS": ("._robustness", "KIND_OF_STATUS"),
     "RunKind": ("._robustness", "RunKind"),
     "StopReason": ("._robustness", "StopReason"),
-    "DEFAULT_BATCH": ("._search", "DEFAULT_BATCH"),
+    "DEFAULT_BATCH": ("._defaults", "DEFAULT_BATCH"),
     "falsify": ("._search", "falsify"),
     "FalsifyResult": ("._search", "FalsifyResult"),
     "find_region": ("._search", "find_region"),
