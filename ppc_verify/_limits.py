@@ -8,21 +8,27 @@ from dataclasses import dataclass
 __all__ = [
     "DEFAULT_LIMITS",
     "MAX_AGENTS",
+    "MAX_CONFIG_BYTES",
     "MAX_DATA_FILE_BYTES",
     "MAX_DECIMAL_EXPONENT",
+    "MAX_DIMENSION",
     "MAX_EDGES",
     "MAX_EXPRESSION_LENGTH",
     "MAX_FILE_BYTES",
     "MAX_NAME",
     "MAX_NESTING",
     "MAX_NUMBER_CHARS",
+    "MAX_PLOT_LINES",
+    "MAX_PROBLEMS",
+    "MAX_SAMPLES",
+    "MAX_SCHEDULE",
     "ExpressionLimits",
 ]
 
 MAX_FILE_BYTES = 1_000_000
 """Largest design file accepted, in bytes (design files are a few kB)."""
 MAX_NESTING = 64
-"""Deepest accepted nesting of JSON arrays and objects."""
+"""Deepest accepted nesting of JSON arrays and objects (and of YAML, TOML and Python data)."""
 MAX_EXPRESSION_LENGTH = 2000
 """Longest performance expression, in characters: the design schema's ``maxLength`` and the
 expression parser's default limit are this one number."""
@@ -38,6 +44,18 @@ MAX_NAME = 200
 """Characters in a graph or design name."""
 MAX_DATA_FILE_BYTES = 200_000_000
 """Largest edge-list or initial-state file a design may refer to (``{"file": ...}``)."""
+MAX_DIMENSION = 64
+"""Largest ``dimension`` of an agent's state."""
+MAX_SCHEDULE = 100_000
+"""Entries of a ``schedule`` switching signal."""
+MAX_SAMPLES = 1000
+"""Largest ``simulation.samples`` (validation runs from seeded initial states)."""
+MAX_PROBLEMS = 20
+"""Invalid edges listed per graph (the rest are counted)."""
+MAX_CONFIG_BYTES = 1_000_000
+"""Largest ``pyproject.toml`` read for ``[tool.ppc-verify]``."""
+MAX_PLOT_LINES = 60
+"""At most this many edges (the worst ones) and agents (evenly spread) are drawn per panel."""
 
 
 @dataclass(frozen=True)

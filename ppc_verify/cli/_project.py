@@ -18,11 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from .._errors import InputError
+from .._limits import MAX_CONFIG_BYTES
 
 __all__ = ["Config", "apply_config", "find_config", "load_config"]
 
 CONFIG_FILE = "pyproject.toml"
-MAX_CONFIG_BYTES = 1_000_000
 SPECIAL_KEYS = ("paths", "exclude")
 
 

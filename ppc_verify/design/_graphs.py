@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import Discriminator, Field, StrictInt, Tag
 
 from .._errors import InputError, Problem, key_path
-from .._limits import MAX_AGENTS, MAX_EDGES
+from .._limits import MAX_AGENTS, MAX_EDGES, MAX_PROBLEMS
 from .._numbers import format_exact
 from ._datafiles import load_npy, parse_csv_numbers, read_data_file, resolve_data_file
 from ._fields import Exact, StrictModel
@@ -25,7 +25,6 @@ __all__ = ["GraphSpec", "edge_array", "edge_problems", "first_occurrences", "uni
 
 Nodes = Annotated[StrictInt, Field(ge=1, le=MAX_AGENTS)]
 Edge = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
-MAX_PROBLEMS = 20
 """Problems listed per graph (the rest are counted)."""
 
 

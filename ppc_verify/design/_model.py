@@ -23,7 +23,7 @@ from pydantic import (
 )
 
 from .._errors import InputError
-from .._limits import MAX_AGENTS, MAX_FILE_BYTES, MAX_NAME
+from .._limits import MAX_AGENTS, MAX_DIMENSION, MAX_FILE_BYTES, MAX_NAME
 from ._certificate import CertificateRecord
 from ._consistency import read_initial_state, resolve_arrays, semantic_problems
 from ._fields import StrictModel
@@ -58,7 +58,7 @@ class Design(StrictModel):
     name: Annotated[str, Field(max_length=MAX_NAME)] = ""
     description: Annotated[str, Field(max_length=10_000)] = ""
     agents: Annotated[StrictInt, Field(ge=1, le=MAX_AGENTS)]
-    dimension: Annotated[StrictInt, Field(ge=1, le=64)] = 1
+    dimension: Annotated[StrictInt, Field(ge=1, le=MAX_DIMENSION)] = 1
     graphs: dict[Annotated[str, Field(max_length=MAX_NAME)], GraphSpec]
     switching: Switching
     performance: PerformanceSpec

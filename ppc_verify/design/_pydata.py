@@ -12,11 +12,10 @@ import sys
 from typing import Any
 
 from .._errors import InputError
+from .._limits import MAX_NESTING
 
 __all__ = ["plain_data"]
 
-MAX_DEPTH = 64
-"""Deepest accepted nesting of dicts, lists and arrays in a design given as Python data."""
 
 
 def plain_data(data: Any) -> Any:
@@ -30,8 +29,8 @@ def plain_data(data: Any) -> Any:
 
 
 def _plain(value: Any, np: Any, depth: int) -> Any:
-    if depth > MAX_DEPTH:
-        raise InputError(f"design data nested deeper than {MAX_DEPTH} levels")
+    if depth > MAX_NESTING:
+        raise InputError(f"design data nested deeper than {MAX_NESTING} levels")
     if isinstance(value, dict):
         return {key: _plain(item, np, depth + 1) for key, item in value.items()}
     if isinstance(value, list | tuple):

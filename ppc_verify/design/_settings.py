@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, StrictInt, model_validator
 
+from .._limits import MAX_SAMPLES
 from ._fields import Exact, StrictModel
 from ._gain_names import GAIN_NAMES
 
@@ -71,7 +72,7 @@ class SimulationSettings(StrictModel):
     """Settings of the validation simulation (docs/design-format.md)."""
 
     horizon: Exact = DEFAULT_HORIZON
-    samples: Annotated[StrictInt, Field(ge=1, le=1000)] = DEFAULT_SAMPLES
+    samples: Annotated[StrictInt, Field(ge=1, le=MAX_SAMPLES)] = DEFAULT_SAMPLES
     seed: Annotated[StrictInt, Field(ge=0, le=2**63 - 1)] = 0
     # integrator settings (ppc_verify.simulation._settings): tolerances, scipy method, work budget
     rtol: Exact = DEFAULT_RTOL

@@ -11,7 +11,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import Discriminator, Field, PlainSerializer, PlainValidator, StrictInt, Tag, WithJsonSchema
 
-from .._limits import MAX_AGENTS
+from .._limits import MAX_AGENTS, MAX_DIMENSION
 from .._numbers import exact_to_json, parse_exact
 from ._fields import NUMBER_SCHEMA, StrictModel
 
@@ -31,7 +31,7 @@ def _coordinate(value: Any) -> Fraction | tuple[Fraction, ...]:
     if getattr(value, "ndim", None) == 1:
         value = list(value)
     if isinstance(value, list | tuple):
-        if len(value) > 64:
+        if len(value) > MAX_DIMENSION:
             raise ValueError(f"a list of {len(value)} coordinates is longer than any dimension")
         out = []
         for k, item in enumerate(value):

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 from pydantic import Discriminator, Field, StrictBool, Tag
 
-from .._limits import MAX_NAME
+from .._limits import MAX_NAME, MAX_SCHEDULE
 from ._fields import Exact, StrictModel
 
 __all__ = ["ScheduleEntry", "ScheduleSwitching", "SequenceSwitching", "Switching"]
@@ -31,7 +31,7 @@ class ScheduleEntry(StrictModel):
 class ScheduleSwitching(StrictModel):
     """Graphs switched in at given instants; with ``period`` the schedule repeats."""
 
-    schedule: Annotated[list[ScheduleEntry], Field(min_length=1, max_length=100_000)]
+    schedule: Annotated[list[ScheduleEntry], Field(min_length=1, max_length=MAX_SCHEDULE)]
     period: Exact | None = None
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ._defaults import DEFAULT_BATCH as DEFAULT_BATCH
     from ._defaults import DEFAULT_BUDGET as DEFAULT_BUDGET
     from ._defaults import DEFAULT_POPULATION as DEFAULT_POPULATION
     from ._defaults import DEFAULT_REGION as DEFAULT_REGION
@@ -22,7 +23,6 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._robustness import RunKind as RunKind
     from ._robustness import StopReason as StopReason
     from ._robustness import evaluate as evaluate
-    from ._defaults import DEFAULT_BATCH as DEFAULT_BATCH
     from ._search import FalsifyResult as FalsifyResult
     from ._search import Found as Found
     from ._search import Progress as Progress

@@ -15,6 +15,7 @@ import numpy as np
 
 from .._atomic import atomic_path, write_text_atomic
 from .._errors import InputError, PPCVerifyError
+from .._limits import MAX_PLOT_LINES
 from ..design import Design
 from ..simulation import SimulationResult, Trajectories, Which, funnel_widths
 
@@ -26,8 +27,6 @@ __all__ = [
     "save_simulation", "simulation_figure",
 ]
 
-MAX_LINES = 60
-"""At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
 
 
 class PlotDependencyError(PPCVerifyError, ImportError):
@@ -157,7 +156,7 @@ def normalized_figure(result: SimulationResult) -> Any:
     for ax, which in ((axes[0][0], "y"), (axes[1][0], "z")):
         for seg in traj.segments:
             values = seg.yhat if which == "y" else seg.zhat
-            for col, union in enumerate(seg.edge_index[:MAX_LINES]):
+            for col, union in enumerate(seg.edge_index[:MAX_PLOT_LINES]):
                 for k in range(values.shape[2]):
                     ax.plot(seg.times, values[:, col, k], color=colors[int(union)], lw=0.9)
         for bound in (1.0, -1.0):
@@ -191,7 +190,7 @@ def _finish(fig: Any, axes: Any, result: SimulationResult, traj: Trajectories, n
 
 def _relative(ax: Axes, result: SimulationResult, design: Design, traj: Trajectories, which: Which) -> None:
     worst = result.edge_max_abs_yhat if which == "y" else result.edge_max_abs_zhat
-    shown = np.argsort(-np.where(result.edge_active, worst, -1.0), kind="stable")[:MAX_LINES]
+    shown = np.argsort(-np.where(result.edge_active, worst, -1.0), kind="stable")[:MAX_PLOT_LINES]
     shown = shown[result.edge_active[shown]]
     colors = _colors(len(result.edges))
     codes, table = funnel_widths(design, which, traj.times)
@@ -245,7 +244,7 @@ def _mark_event(ax: Axes, result: SimulationResult, design: Design, which: Which
 
 def _states(ax: Axes, times: np.ndarray, values: np.ndarray, label: str) -> None:
     n = values.shape[1]
-    agents = np.unique(np.linspace(0, n - 1, min(n, MAX_LINES)).round().astype(int))
+    agents = np.unique(np.linspace(0, n - 1, min(n, MAX_PLOT_LINES)).round().astype(int))
     colors = _colors(n)
     for a in agents:
         for k in range(values.shape[2]):
