@@ -204,7 +204,7 @@ def test_what_the_probe_flags_the_dense_output_decides(monkeypatch: pytest.Monke
 
 def test_the_tableaus_are_scipys() -> None:
     # one tableau per method (simulation/_tableaus.py), bit for bit scipy's public classes'
-    from ppc_verify.simulation import DOP853 as D8
+    from ppc_verify.simulation import DOP853_TABLEAU as D8
     from ppc_verify.simulation import RK45
 
     for name in ("A", "B", "C", "E", "P"):

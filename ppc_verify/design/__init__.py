@@ -14,6 +14,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._certificate import OBJECTIVES as OBJECTIVES
     from ._certificate import AttemptRecord as AttemptRecord
     from ._certificate import CertificateRecord as CertificateRecord
+    from ._certificate import Method as _CertificateMethod
     from ._certificate import Objective as Objective
     from ._certificate import Outcome as Outcome
     from ._datafiles import read_data_file as read_data_file
@@ -35,8 +36,6 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._model import load_design as load_design
     from ._performance import PerformanceFunction as PerformanceFunction
     from ._performance import _rho0_ball
-
-    rho0_ball = _rho0_ball
     from ._performance import distinct_functions as distinct_functions
     from ._performance import edge_function_codes as edge_function_codes
     from ._performance import rho_at_zero_exceeds as rho_at_zero_exceeds
@@ -51,7 +50,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._sampling import sample_initial_states as sample_initial_states
     from ._sampling import tree_sums as tree_sums
     from ._settings import Gains as Gains
-    from ._settings import Method as Method
+    from ._settings import Method as _SimulationMethod
     from ._signal import Segment as Segment
     from ._signal import SwitchingSignal as SwitchingSignal
     from ._signal import reached_graphs as reached_graphs
@@ -59,6 +58,10 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._state_models import InitialState as InitialState
     from ._writing import design_with_initial_state as design_with_initial_state
     from ._writing import write_counterexample_design as write_counterexample_design
+
+    rho0_ball = _rho0_ball
+    CertificateMethod = _CertificateMethod
+    SimulationMethod = _SimulationMethod
 
 _LAZY = {
     "tree_sums": ("._sampling", "tree_sums"),
@@ -99,7 +102,8 @@ _LAZY = {
     "sample_initial_states": ("._sampling", "sample_initial_states"),
     "SpanningForest": ("._sampling", "SpanningForest"),
     "Gains": ("._settings", "Gains"),
-    "Method": ("._settings", "Method"),
+    "CertificateMethod": ("._certificate", "Method"),
+    "SimulationMethod": ("._settings", "Method"),
     "reached_graphs": ("._signal", "reached_graphs"),
     "Segment": ("._signal", "Segment"),
     "signal_of": ("._signal", "signal_of"),

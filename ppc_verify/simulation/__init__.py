@@ -18,8 +18,6 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._dopri import DormandPrince as DormandPrince
     from ._funnel_program import compile_functions as compile_functions
     from ._model import _Model
-
-    Model = _Model
     from ._model import funnel_widths as funnel_widths
     from ._results import IntegratorStats as IntegratorStats
     from ._results import SimulationResult as SimulationResult
@@ -31,8 +29,12 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._simulation import simulate as simulate
     from ._simulation import validate as validate
     from ._simulation import validation_report as validation_report
+    from ._tableaus import DOP853 as _DOP853_TABLEAU
     from ._tableaus import RK45 as RK45
     from ._vector_rk import VectorRK as VectorRK
+
+    Model = _Model
+    DOP853_TABLEAU = _DOP853_TABLEAU
 
 _LAZY = {
     # one design, one initial state
@@ -55,6 +57,7 @@ _LAZY = {
     # steppers and compiled kernels
     "DOP853": ("._dopri", "DOP853"),
     "DormandPrince": ("._dopri", "DormandPrince"),
+    "DOP853_TABLEAU": ("._tableaus", "DOP853"),
     "RK45": ("._tableaus", "RK45"),
     "VectorRK": ("._vector_rk", "VectorRK"),
 }

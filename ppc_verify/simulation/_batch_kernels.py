@@ -45,7 +45,7 @@ _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_order + 1)
-HELPERS_DIGEST = "de5f021b96bd0bd6ad3e82795d4af5b43d4c7ccf0fa68d914865a00e88765bec"
+HELPERS_DIGEST = "6732f6598929c7b44d8b4d6cc77f32fd7475bb3df59d278fe7b7fff94537af82"
 """SHA-256 of ``_batch_kernel_core.py``, ``_batch_rosenbrock.py``, ``_tableaus.py`` and
 ``_events.py`` (in this order). numba keys each cached function on its own file, and the
 functions here embed those modules' compiled code and constants: after an edit there this digest

@@ -12,7 +12,8 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, get_args
 
 from .._errors import InputError
-from ..design import Design, Method
+from ..design import Design
+from ..design import SimulationMethod as Method
 from ._dopri import DOP853, DormandPrince
 
 if TYPE_CHECKING:

@@ -13,7 +13,8 @@ from typing import Any, Literal
 from .._check_report import ConditionReport
 from .._errors import InputError
 from .._numbers import format_exact
-from ..design import GAIN_NAMES, CertificateRecord, Design, Gains, Method, Objective, Outcome
+from ..design import GAIN_NAMES, CertificateRecord, Design, Gains, Objective, Outcome
+from ..design import CertificateMethod as Method
 
 __all__ = ["Certificate"]
 
