@@ -21,9 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ppc_verify.design._model import load_design  # noqa: E402
-from ppc_verify.design._settings import Gains  # noqa: E402
-from ppc_verify.synthesis._synthesis import synthesize  # noqa: E402
+from ppc_verify.design import Gains, load_design  # noqa: E402
+from ppc_verify.synthesis import synthesize  # noqa: E402
 
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
 TARGET_MS = 50.0
@@ -43,7 +42,7 @@ def in_process(runs: int) -> None:
     design = load_design(EXAMPLE)
     bare = design.model_copy(update={"gains": Gains()})
     broken = design.model_copy(update={"gains": design.gains.model_copy(update={"h5": Fraction(7, 5)})})
-    from ppc_verify.verdict._check import design_alpha_bars
+    from ppc_verify.theorem import design_alpha_bars
 
     alpha = design_alpha_bars(bare)
     print(f"input: {EXAMPLE.name} without gains; alpha from the design; median of {runs} runs after warm-up")

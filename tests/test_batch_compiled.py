@@ -1,6 +1,10 @@
 """The compiled batch integrator: its results equal `simulate` one by one (as the numpy path's
 do), stiff copies stay in the kernel, the funnel programs equal sympy's numpy code, the kernel's
-Jacobian equals the model's."""
+Jacobian equals the model's.
+
+White-box test: it pins the compiled batch kernels (`simulation._batch_compiled`,
+`_batch_kernel_core`, `_batch_rosenbrock`) and switches numba off in them.
+"""
 
 from __future__ import annotations
 
@@ -15,15 +19,12 @@ import pytest
 from scipy.stats import qmc
 
 import ppc_verify as pv
-from ppc_verify.design._model import design_from_data
-from ppc_verify.design._performance_models import ExpressionPerformance
-from ppc_verify.expressions._parser import T, parse_expression
-from ppc_verify.falsification._search_space import SearchSpace
+from ppc_verify.design import ExpressionPerformance, design_from_data, sample_initial_states
+from ppc_verify.expressions import T, parse_expression
+from ppc_verify.falsification import SearchSpace
+from ppc_verify.simulation import Model as _Model
 from ppc_verify.simulation import _batch as _simulation_batch
-from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock
-from ppc_verify.simulation._funnel_program import compile_functions
-from ppc_verify.simulation._model import _Model
-from ppc_verify.simulation._sampling import sample_initial_states
+from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock, compile_functions
 
 from .test_simulation_batch import Y_BREACH, Z_BREACH, assert_same
 
@@ -240,7 +241,9 @@ def test_falsify_keeps_the_compilation_out_of_its_budget(monkeypatch: pytest.Mon
         notify(20.0)
         return 12.5
 
-    monkeypatch.setattr(_simulation_batch, "prepare_batch_kernel", prepare)
+    import ppc_verify.simulation as simulation_face
+
+    monkeypatch.setattr(simulation_face, "prepare_batch_kernel", prepare)  # what the falsifier calls
     events: list[object] = []
     result = _search.falsify(pv.load_design(EXAMPLE), max_sims=4, population=4, progress=events.append)
     first = events[0]
@@ -251,7 +254,7 @@ def test_falsify_keeps_the_compilation_out_of_its_budget(monkeypatch: pytest.Mon
     data = result.to_json()
     assert data["compile_seconds"] == 12.5 and result.seconds < 12.5
     assert list(data)[list(data).index("seconds") + 1] == "compile_seconds"
-    monkeypatch.setattr(_simulation_batch, "prepare_batch_kernel", lambda design, notify: 0.0)
+    monkeypatch.setattr(simulation_face, "prepare_batch_kernel", lambda design, notify: 0.0)
     assert "compile_seconds" not in _search.falsify(pv.load_design(EXAMPLE), max_sims=4, population=4).to_json()
 
 

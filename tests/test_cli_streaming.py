@@ -1,6 +1,9 @@
 """The CLI's standard output and its streaming: a closed or full stdout is one line and exit 2,
 ``check`` prints each design as it finishes (input order kept with ``--jobs``), and Ctrl-C keeps
-what finished (exit 130) — tested with a real SIGINT."""
+what finished (exit 130) — tested with a real SIGINT.
+
+White-box test: it replaces `verdict._batch.check_path` to watch the order of the workers.
+"""
 
 from __future__ import annotations
 
@@ -15,8 +18,8 @@ from typing import Any
 
 import pytest
 
-from ppc_verify.cli._main import main
-from ppc_verify.verdict._inputs import expand_inputs
+from ppc_verify.cli import main
+from ppc_verify.verdict import expand_inputs
 
 from .test_cli_robustness import EXAMPLE, ROOT, design, run, write
 
@@ -102,9 +105,8 @@ def test_check_prints_each_design_before_checking_the_next(
 
 
 def test_streamed_text_equals_the_whole_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from ppc_verify.report._reporters import reporter_named
-    from ppc_verify.verdict._check import check_files
-    from ppc_verify.verdict._options import CheckOptions
+    from ppc_verify.report import reporter_named
+    from ppc_verify.verdict import CheckOptions, check_files
 
     files = [str(write(tmp_path / "a.json", design("a"))), str(write(tmp_path / "b.json", design("b", h3=3))),
              str(tmp_path / "missing.json")]
@@ -119,9 +121,7 @@ def test_jobs_keep_the_input_order_although_the_first_design_finishes_last(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The first design waits (in its worker) until every other one has finished."""
-    from ppc_verify.verdict import _batch
-    from ppc_verify.verdict._batch import check_inputs
-    from ppc_verify.verdict._options import CheckOptions
+    from ppc_verify.verdict import CheckOptions, _batch, check_inputs
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(4)]
     finished = tmp_path / "finished.log"
@@ -219,9 +219,7 @@ def test_a_complete_run_has_no_interruption_marks(tmp_path: Path) -> None:
 
 
 def test_a_worker_that_dies_fails_its_design_closed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from ppc_verify.verdict import _batch
-    from ppc_verify.verdict._batch import check_inputs
-    from ppc_verify.verdict._options import CheckOptions
+    from ppc_verify.verdict import CheckOptions, _batch, check_inputs
 
     files = [str(write(tmp_path / f"d{k}.json", design(f"d{k}"))) for k in range(3)]
     real_check = _batch.check_path
@@ -332,6 +330,6 @@ def test_ctrl_c_marks_the_json_report_as_interrupted(how: str, tmp_path: Path) -
     mark = _marker(written)
     assert mark["verdict"] == "error" and mark["name"] == "(interrupted)" and mark["file"] is None
     assert mark["errors"] == [{"path": "", "message": message}] and mark["failures"] == [message]
-    from ppc_verify.report._check_report import CheckReport
+    from ppc_verify import CheckReport
 
     CheckReport.model_validate(mark)       # the mark is a report of the documented shape

@@ -10,6 +10,8 @@ States are random, with normalized errors near the funnel's edge (``|ŝ| → 1``
 saturation and outside the funnel. Where a copy performs the definition's operations in its
 order the floats agree bit for bit; where it sums in another order (the dimension-1 bincounts, a
 dense product, the sparse Jacobian's slots) to a few units in the last place of the largest term.
+
+White-box test: it pins every private copy of the closed loop to its definition.
 """
 
 from __future__ import annotations
@@ -37,9 +39,8 @@ from ppc_verify.closed_loop import (
     log_force_slope,
     saturate,
 )
-from ppc_verify.design._model import design_from_data
-from ppc_verify.simulation import _batch_compiled, _batch_kernel_core, _batch_rosenbrock
-from ppc_verify.simulation._batch_dynamics import VectorLoop
+from ppc_verify.design import design_from_data
+from ppc_verify.simulation import VectorLoop, _batch_compiled, _batch_kernel_core, _batch_rosenbrock
 from ppc_verify.simulation._model import _force, _force_inplace, _GraphSystem, _Model
 
 from .conftest import EXAMPLE

@@ -17,8 +17,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
+from ppc_verify import CheckReport
 from ppc_verify.design._model import design_from_data
-from ppc_verify.report._check_report import CheckReport
 from ppc_verify.report._reporters import REPORTERS
 from ppc_verify.simulation._results import ControlSummary, SimulationResult, ValidationOutcome
 from ppc_verify.simulation._simulation import simulate

@@ -1,5 +1,8 @@
 """JSON paths of design problems (docs/design-format.md): user-chosen keys stay in the path as
-written, whatever they are called, and problems travel as objects, never as parsed messages."""
+written, whatever they are called, and problems travel as objects, never as parsed messages.
+
+White-box test: it checks the private table `design._validation_errors._USER_KEYED` against the model.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +16,8 @@ import pytest
 from pydantic import BaseModel
 
 import ppc_verify as pv
-from ppc_verify._errors import InputError
-from ppc_verify.design._model import Design, design_from_data
+from ppc_verify import InputError
+from ppc_verify.design import Design, design_from_data
 from ppc_verify.design._validation_errors import _USER_KEYED
 
 from .conftest import EXAMPLE

@@ -1,4 +1,7 @@
-"""The safe expression parser (docs/design-format.md): exact values, the allow-list, and hostile input."""
+"""The safe expression parser (docs/design-format.md): exact values, the allow-list, and hostile input.
+
+White-box test: one test slows down the private parser class to reach its time limit.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ppc_verify.expressions._parser as expressions
-from ppc_verify._errors import ExpressionError, InputError
-from ppc_verify.expressions._parser import (
+from ppc_verify import ExpressionError, InputError
+from ppc_verify.expressions import (
     ALLOWED_CONSTANTS,
     ALLOWED_FUNCTIONS,
     DEFAULT_LIMITS,

@@ -14,6 +14,8 @@ syntax trees as performance expressions, through ``alpha`` and through ``perform
 Example counts are CI-sized. A long run: ``PPC_FUZZ_EXAMPLES=2500 pytest tests/test_fuzz.py`` (that
 many examples for every test without simulation; ``PPC_FUZZ_SIM_EXAMPLES`` for the simulated ones,
 ``PPC_FUZZ_SECONDS`` for the per-input wall-time limit, default 5 s).
+
+White-box test: one test replaces `cli._alpha.cmd_alpha` to check the harness itself.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ppc_verify.cli._main import main
+from ppc_verify.cli import main
 
 from .conftest import EXAMPLE, ROOT
 
@@ -995,8 +997,8 @@ def test_budget_alarm_in_a_finalizer_is_not_printed() -> None:
     ``sys.unraisablehook`` (which prints a traceback on stderr) and the budget only fired on re-arm.
     Sympy builds and drops many generators and caches, so any finalizer can be hit in a real run.
     """
+    from ppc_verify import BudgetExceeded
     from ppc_verify._budget import time_limit
-    from ppc_verify._errors import BudgetExceeded
 
     class SlowToDie:
         def __del__(self) -> None:

@@ -1,9 +1,9 @@
-"""The text of one simulation (report/_simulation_text.py) on hand-built results."""
+"""The text of one simulation (report/_run_text.py) on hand-built results."""
 
 from __future__ import annotations
 
-from ppc_verify.report._simulation_text import render_simulation
-from ppc_verify.simulation._results import IntegratorStats, SimulationResult
+from ppc_verify.report import render_simulation
+from ppc_verify.simulation import IntegratorStats, SimulationResult
 
 
 def _result(t_final: float) -> SimulationResult:

@@ -1,4 +1,7 @@
-"""Gain synthesis: hand-derived optima, exact certificates, explained infeasibility, every solver path."""
+"""Gain synthesis: hand-derived optima, exact certificates, explained infeasibility, every solver path.
+
+White-box test: one test replaces the exact check inside `synthesis._rounding`.
+"""
 
 from __future__ import annotations
 
@@ -11,16 +14,12 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._errors import InputError
+from ppc_verify import InputError
 from ppc_verify.bounds import AlphaBar
-from ppc_verify.design._certificate import CertificateRecord
-from ppc_verify.design._model import Design, design_from_data, load_design
-from ppc_verify.design._settings import Gains
-from ppc_verify.report._synthesis_text import render_certificate
-from ppc_verify.synthesis._options import parse_bound, parse_fix
-from ppc_verify.synthesis._result import Certificate
-from ppc_verify.synthesis._synthesis import synthesize
-from ppc_verify.theorem._conditions import evaluate_conditions
+from ppc_verify.design import CertificateRecord, Design, Gains, design_from_data, load_design
+from ppc_verify.report import render_certificate
+from ppc_verify.synthesis import Certificate, parse_bound, parse_fix, synthesize
+from ppc_verify.theorem import evaluate_conditions
 
 F = Fraction
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024.json"
@@ -634,8 +633,8 @@ def test_importing_synthesis_does_not_import_cvxpy() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, ppc_verify.synthesis._synthesis, ppc_verify.design._certificate, ppc_verify.design._model; "
-            "print('cvxpy' in sys.modules)")
+    code = ("import sys; from ppc_verify.synthesis import Certificate, synthesize; "
+            "from ppc_verify.design import CertificateRecord, Design; print('cvxpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parent.parent)
     assert out.stdout.strip() == "False"
@@ -721,7 +720,7 @@ def test_infeasibility_is_proven_by_an_exact_farkas_certificate(bare: Design) ->
 
 
 def test_proof_uses_lower_bounds_of_alpha() -> None:
-    from ppc_verify.synthesis._posynomials import prove_infeasible
+    from ppc_verify.synthesis import prove_infeasible
 
     box = {"h5": (F(1), F(2)), "h4": (F(1, 2), F(1)), "h6": (F(10), F(20))}
     const = {"phi": F(1), "d": F(1), "h1": F(100), "a2": F(1, 100), "a4": F(1, 100)}

@@ -1,4 +1,7 @@
-"""Switching signals, dwell time and Assumption 2 on hand-worked cases."""
+"""Switching signals, dwell time and Assumption 2 on hand-worked cases.
+
+White-box test: it calls the private greedy searches of `theorem._topology`.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ import json
 from fractions import Fraction
 from typing import Any
 
-from ppc_verify.design._model import Design
+from ppc_verify.design import Design
 from ppc_verify.theorem._topology import (
     _greedy_periodic,
     edge_sets,

@@ -1,5 +1,8 @@
 """Verdict paths of ``check`` that a plausible bug would change: each design here has a
-hand-derived answer that a mutant of the verdict code gets wrong (see benchmarks/mutation.py)."""
+hand-derived answer that a mutant of the verdict code gets wrong (see benchmarks/mutation.py).
+
+White-box test: it calls `verdict._check._alpha_report` for the claim's three outcomes.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +16,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ppc_verify._errors import InputError
-from ppc_verify.design._model import Design, design_from_data
+from ppc_verify import InputError
+from ppc_verify.design import Design, design_from_data
 from ppc_verify.verdict._check import _alpha_report, check, failures_of
 
 from .conftest import COMPATIBLE, EXAMPLE

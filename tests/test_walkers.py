@@ -24,6 +24,7 @@ from ppc_verify.bounds._arb_eval import _ARB_NODES
 from ppc_verify.bounds._closed_forms import _RATIO, _READ, read_exp_poly, read_rational
 from ppc_verify.bounds._expression_nodes import EVALUATOR_NODES
 from ppc_verify.bounds._ext_interval import _EXT_NODES
+from ppc_verify.expressions import DEFAULT_LIMITS
 from ppc_verify.expressions._dispatch import NodeDispatch
 from ppc_verify.expressions._enclosures import _SCAN, ConstantBounds
 from ppc_verify.expressions._grammar import (
@@ -34,7 +35,6 @@ from ppc_verify.expressions._grammar import (
     TREE_NODES,
     T,
 )
-from ppc_verify.expressions._limits import DEFAULT_LIMITS
 from ppc_verify.expressions._parser import parse_expression
 from ppc_verify.expressions._walker import _SYNTAX
 

@@ -17,7 +17,7 @@ from fractions import Fraction
 import sympy
 from flint import arb, ctx, fmpq
 
-from ..expressions._dispatch import NodeDispatch
+from ..expressions import NodeDispatch
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
 from ._flint_exact import fraction_to_arb, working_precision
 

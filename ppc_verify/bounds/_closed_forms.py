@@ -21,7 +21,7 @@ from collections.abc import Callable
 from fractions import Fraction
 from typing import NoReturn
 
-from ..expressions._dispatch import NodeDispatch
+from ..expressions import NodeDispatch
 
 __all__ = ["ExpPoly", "read_exp_poly", "read_rational", "recognized_exponential", "value_at_zero"]
 

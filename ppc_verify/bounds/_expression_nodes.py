@@ -15,7 +15,7 @@ from fractions import Fraction
 import sympy
 
 from .._errors import PPCVerifyError
-from ..expressions._grammar import TREE_NODES, T
+from ..expressions import TREE_NODES, T
 
 __all__ = ["EVALUATOR_NODES", "T", "Undefined", "UnsupportedExpression", "as_expr", "piecewise_regions", "rational_of"]
 

@@ -17,7 +17,7 @@ from fractions import Fraction
 import sympy
 from flint import arb, ctx
 
-from ..expressions._dispatch import NodeDispatch
+from ..expressions import NodeDispatch
 from ._arb_eval import arb_atan, arb_log, arb_real_power, const_arb, finite_ball, interval_ball
 from ._expression_nodes import T, Undefined, UnsupportedExpression, as_expr, piecewise_regions, rational_of
 from ._flint_exact import arb_to_fraction, fraction_to_arb

@@ -17,12 +17,12 @@ from ._output import EXIT_FAIL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_PASS
 __all__ = ["add_parser", "run"]
 
 
-def add_parser(commands: Any) -> None:
-    """Register ``falsify`` on the CLI's sub-command parsers."""
-    from ..falsification._defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
+def add_parser(commands: Any, common: list[Any]) -> None:
+    """Register ``falsify`` on the CLI's sub-command parsers (``common``: ``-q``, ``-v``, ``--no-config``)."""
+    from ..falsification import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 
     p = commands.add_parser(
-        "falsify", help="search admissible initial states for a counterexample",
+        "falsify", parents=common, help="search admissible initial states for a counterexample",
         description="Search initial states inside the funnels (on the first graph at t = 0) for one "
         "from which the closed loop leaves a funnel: a space-filling start, then CMA-ES on the "
         "robustness, populations simulated in batches. Exit 1 when a counterexample is found, "
@@ -58,7 +58,7 @@ def add_parser(commands: Any) -> None:
 
 
 def _progress(p: Any) -> None:
-    from ..report._falsify_text import render_progress
+    from ..report import render_progress
 
     line = f"falsify: {p.note}" if p.note else render_progress(p)
     if sys.stderr.isatty():
@@ -71,16 +71,17 @@ def _progress(p: Any) -> None:
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     return {"max_sims": args.max_sims, "seed": args.seed, "population": args.population,
             "batch": args.batch, "workers": args.workers, "dask_scheduler": args.dask_scheduler,
-            "progress": _progress}
+            "progress": None if getattr(args, "quiet", False) else _progress}
 
 
 def run(args: argparse.Namespace, write: Any) -> int:
     """Run ``falsify`` for parsed ``args``; ``write`` prints to stdout. Returns the exit code."""
     from .._errors import InputError, PPCVerifyError
-    from ..design._model import load_design
-    from ..falsification._search import FalsifyStatus, RegionInterrupted, SearchInterrupted, falsify, find_region
-    from ..report._falsify_text import render_falsify, render_region
+    from ..design import load_design
+    from ..falsification import FalsifyStatus, RegionInterrupted, SearchInterrupted, falsify, find_region
+    from ..report import render_falsify, render_region
     from ._output import _sigint_deferred, output_problem
+    from ._synthesize import quiet
 
     interrupted = False
     try:
@@ -93,7 +94,7 @@ def run(args: argparse.Namespace, write: Any) -> int:
             except RegionInterrupted as stop:
                 region, interrupted = stop.result, True
             _end_progress()
-            write(_json(region.to_json()) if args.format == "json" else render_region(region))
+            write(_json(region.to_json()) if args.format == "json" else quiet(args, render_region(region)))
             if interrupted:
                 sys.stderr.write("ppc-verify falsify: interrupted\n")
                 return EXIT_INTERRUPTED
@@ -110,7 +111,8 @@ def run(args: argparse.Namespace, write: Any) -> int:
         _end_progress()
         sys.stderr.write(f"ppc-verify falsify: {exc}\n")
         return EXIT_INVALID
-    write(_json(result.to_json()) if args.format == "json" else render_falsify(args.file, result, written=written))
+    write(_json(result.to_json()) if args.format == "json"
+          else quiet(args, render_falsify(args.file, result, written=written)))
     if written is None and args.output:
         sys.stderr.write(f"ppc-verify falsify: no counterexample, {args.output} not written"
                          + (" (the file of an earlier run was removed)" if _removed_stale(args.output) else "")
@@ -125,7 +127,7 @@ def _write_output(output: str | None, design: Any, result: Any) -> str | None:
     """``-o``: write the design with the first counterexample as its initial state; the path
     written, or None when there is no counterexample (or no ``-o``)."""
     from .._errors import InputError
-    from ..design._writing import write_counterexample_design
+    from ..design import write_counterexample_design
 
     if not output or not result.counterexamples:
         return None

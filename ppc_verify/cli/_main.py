@@ -68,9 +68,7 @@ class _Parser(argparse.ArgumentParser):
 def _add_command(commands: Any, common: list[Any], name: str) -> None:
     """Register the sub-parser(s) of the command ``name`` (``report`` registers ``completion`` too)."""
     module = import_module(_COMMANDS[name][0], __package__)
-    if name == "falsify":
-        module.add_parser(commands)
-    elif name == "report":
+    if name == "report":
         module.add_report_parsers(commands, common)
     elif name != "completion":
         module.add_parser(commands, common)

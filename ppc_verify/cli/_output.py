@@ -15,9 +15,9 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 
 from .._atomic import check_writable, write_text_atomic
+from .._check_report import CheckReport
 from .._errors import OutputError
-from ..report._check_report import CheckReport
-from ..report._reporters import GitHubReporter, Reporter, reporter_named, summary_line
+from ..report import GitHubReporter, Reporter, reporter_named, summary_line
 
 __all__ = [
     "EXIT_FAIL",

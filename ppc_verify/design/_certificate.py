@@ -11,8 +11,8 @@ from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
+from .._numbers import finite_float, format_exact, parse_exact
 from ._gain_names import GainName
-from ._numbers import finite_float, format_exact, parse_exact
 
 __all__ = ["OBJECTIVES", "AttemptRecord", "CertificateRecord", "Method", "Objective", "Outcome"]
 
@@ -125,6 +125,6 @@ class CertificateRecord(_Record):
 
     def _repr_html_(self) -> str:
         """Jupyter display: objective, margin and the slacks of the certificate block."""
-        from ..report._html import certificate_html
+        from .._display import View, render
 
-        return certificate_html(self)
+        return render(View.CERTIFICATE_HTML, self)

@@ -12,7 +12,7 @@ from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING
 
 from .._errors import InputError, Problem
-from ._limits import MAX_DATA_FILE_BYTES
+from .._limits import MAX_DATA_FILE_BYTES
 
 if TYPE_CHECKING:
     import numpy as np

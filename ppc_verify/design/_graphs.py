@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, Annotated, Any
 from pydantic import Discriminator, Field, StrictInt, Tag
 
 from .._errors import InputError, Problem, key_path
+from .._limits import MAX_AGENTS, MAX_EDGES, MAX_PROBLEMS
+from .._numbers import format_exact
 from ._datafiles import load_npy, parse_csv_numbers, read_data_file, resolve_data_file
 from ._fields import Exact, StrictModel
-from ._limits import MAX_AGENTS, MAX_EDGES
-from ._numbers import format_exact
 
 if TYPE_CHECKING:
     import numpy as np
@@ -27,7 +27,6 @@ __all__ = ["GraphSpec", "edge_array", "edge_problems", "first_occurrences", "uni
 
 Nodes = Annotated[StrictInt, Field(ge=1, le=MAX_AGENTS)]
 Edge = Annotated[list[StrictInt], Field(min_length=2, max_length=2)]
-MAX_PROBLEMS = 20
 """Problems listed per graph (the rest are counted)."""
 
 

@@ -22,14 +22,13 @@ from pydantic import (
 )
 
 from .._errors import InputError
+from .._limits import MAX_AGENTS, MAX_DIMENSION, MAX_FILE_BYTES, MAX_NAME
 from ._certificate import CertificateRecord
 from ._consistency import read_initial_state, resolve_arrays, semantic_problems
 from ._fields import StrictModel
 from ._formats import read_design_file
 from ._graphs import GraphSpec
 from ._initial import StateValues, state_from_arrays
-from ._jsonload import MAX_FILE_BYTES
-from ._limits import MAX_AGENTS, MAX_NAME
 from ._performance_models import PerformanceSpec
 from ._pydata import plain_data
 from ._settings import AlphaBarClaim, ControlLimits, Gains, SimulationSettings
@@ -61,7 +60,7 @@ class Design(StrictModel):
     name: Annotated[str, Field(max_length=MAX_NAME)] = ""
     description: Annotated[str, Field(max_length=10_000)] = ""
     agents: Annotated[StrictInt, Field(ge=1, le=MAX_AGENTS)]
-    dimension: Annotated[StrictInt, Field(ge=1, le=64)] = 1
+    dimension: Annotated[StrictInt, Field(ge=1, le=MAX_DIMENSION)] = 1
     graphs: dict[Annotated[str, Field(max_length=MAX_NAME)], GraphSpec]
     switching: Switching
     performance: PerformanceSpec
@@ -127,7 +126,7 @@ class Design(StrictModel):
         if self.initial_state is None:
             return None
         if "state" not in self._resolved:
-            from ..simulation._sampling import sample_initial_states
+            from ._sampling import sample_initial_states
 
             assert isinstance(self.initial_state, SampledInitialState)
             (x, v), = sample_initial_states(self, 1, self.initial_state.sample.seed)

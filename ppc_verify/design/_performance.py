@@ -9,8 +9,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal
 
+from .._numbers import finite_float
 from ._model import Design
-from ._numbers import finite_float
 from ._performance_models import PerformanceFamily, parse_edge_key
 
 if TYPE_CHECKING:
@@ -99,7 +99,7 @@ def rho_at_zero_exceeds(func: PerformanceFunction, magnitude: Fraction) -> bool 
     from .._budget import time_limit
     from .._errors import BudgetExceeded
     from ..bounds import sign_of_constant
-    from ..expressions._parser import T
+    from ..expressions import T
 
     try:
         with time_limit(2.0, "rho(0)"):

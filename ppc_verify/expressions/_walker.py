@@ -17,6 +17,7 @@ from typing import NoReturn
 
 import sympy
 
+from .._limits import ExpressionLimits
 from ._construction import Construction
 from ._dispatch import NodeDispatch
 from ._enclosures import ConstantBounds
@@ -33,7 +34,6 @@ from ._grammar import (
     T,
     suggest,
 )
-from ._limits import ExpressionLimits
 from ._piecewise import build_piecewise
 from ._source import ExpressionSource
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._model import Design, design_from_data
+from ..design import Design, design_from_data
 from ._robustness import Evaluation
 
 __all__ = ["SerialExecutor", "design_payload", "evaluate_population", "evaluate_unit", "open_executor"]
@@ -68,7 +68,7 @@ def evaluate_unit(payload: str, states: list[tuple[list[list[float]], list[list[
     """One work unit: simulate ``states`` as one batch and judge every run. ``wall_time`` is
     the batch's; None (a search without a time bound) gives it the design's
     ``simulation.wall_time`` for each of its runs."""
-    from ..simulation._batch import simulate_batch
+    from ..simulation import simulate_batch
     from ._robustness import evaluate
 
     design = _design_of(payload)

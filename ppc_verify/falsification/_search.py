@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from ..design._model import Design
+from ..design import Design
 from ._defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 from ._executors import design_payload, evaluate_population, open_executor
 from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluate
@@ -234,7 +234,7 @@ class _Search:
 
     def _confirm(self, u: np.ndarray, index: int, new: dict[RunKind, list[Found]]) -> Evaluation:
         """Re-simulate a violation alone (into ``new``); its own verdict is the one kept."""
-        from ..simulation._simulation import simulate
+        from ..simulation import simulate
 
         x, v = self.space.state(u)
         wall = self.wall_time(CONFIRM_SECONDS)
@@ -331,7 +331,7 @@ def falsify(
         raise InputError("--batch must be between 1 and 4096")
     if design.gains.phi is None:
         raise InputError("gains.phi is required to simulate protocol (u1)", path="gains.phi")
-    from ..simulation._batch import prepare_batch_kernel
+    from ..simulation import prepare_batch_kernel
 
     compile_seconds = prepare_batch_kernel(design, None if progress is None else lambda estimate: progress(
         Progress(0, "compiling", 0, math.inf, 0.0, COMPILING.format(estimate=estimate))))

@@ -18,13 +18,12 @@ from dataclasses import dataclass
 from html import escape
 from typing import TYPE_CHECKING, Any
 
-from ._check_report import CheckReport, CompatibilityWorst, CounterexampleReport
+from .._check_report import CheckReport, CompatibilityWorst, CounterexampleReport
 
 if TYPE_CHECKING:
-    from ..design._certificate import CertificateRecord
-    from ..design._model import Design
-    from ..simulation._results import SimulationResult
-    from ..synthesis._result import Certificate
+    from ..design import CertificateRecord, Design
+    from ..simulation import SimulationResult
+    from ..synthesis import Certificate
 
 __all__ = [
     "ReportEntry",
@@ -144,7 +143,7 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
     sim_ok = None if sim.status == "skipped" else sim.status == "ok"
     rows = [["A2", _mark(a2.holds), _e(a2_text)], ["A3 at t = 0", _mark(a3.holds), _e(a3_text)],
             ["validation simulation", _mark(sim_ok), _e(sim_text)]]
-    from ._simulation_text import consensus_text, control_text
+    from ._run_text import consensus_text, control_text
 
     if sim.control is not None:
         rows.append(["control input", _mark(sim.control.within), _e(control_text(sim.control))])
@@ -284,8 +283,8 @@ _VERDICT_WORDS = {"pass": "PASS", "fail": "FAIL", "error": "INVALID INPUT"}
 
 def certificate_html(cert: Certificate | CertificateRecord, *, index: int = 0) -> str:
     """A certificate (from :func:`synthesize`, or the block of a design file) as tables."""
-    from ..design._certificate import CertificateRecord
-    from ..design._numbers import format_exact
+    from .._numbers import format_exact
+    from ..design import CertificateRecord
 
     k = str(index)
     if isinstance(cert, CertificateRecord):
@@ -310,7 +309,7 @@ def simulation_html(result: SimulationResult, design: Design | None = None, *, s
             ["max |ŷ|", f"{result.max_abs_yhat:.6g}"], ["max |ẑ|", f"{result.max_abs_zhat:.6g}"],
             ["horizon", f"{result.horizon:g} s"],
             ["integrator", _e(f"{result.stats.method}, {result.stats.steps} steps")]]
-    from ._simulation_text import consensus_text, control_text
+    from ._run_text import consensus_text, control_text
 
     if result.control is not None:
         rows.append(["control", _e(control_text(result.control))])

@@ -15,9 +15,9 @@ import numpy as np
 
 from .._atomic import atomic_path, write_text_atomic
 from .._errors import InputError, PPCVerifyError
-from ..design._model import Design
-from ..simulation._model import funnel_widths
-from ..simulation._results import SimulationResult, Trajectories, Which
+from .._limits import MAX_PLOT_LINES
+from ..design import Design
+from ..simulation import SimulationResult, Trajectories, Which, funnel_widths
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -27,8 +27,6 @@ __all__ = [
     "save_simulation", "simulation_figure",
 ]
 
-MAX_LINES = 60
-"""At most this many edges (the worst ones) and agents (evenly spread) are drawn."""
 
 
 class PlotDependencyError(PPCVerifyError, ImportError):
@@ -169,7 +167,7 @@ def normalized_figure(result: SimulationResult) -> Any:
     for ax, which in ((axes[0][0], "y"), (axes[1][0], "z")):
         for seg in traj.segments:
             values = seg.yhat if which == "y" else seg.zhat
-            for col, union in enumerate(seg.edge_index[:MAX_LINES]):
+            for col, union in enumerate(seg.edge_index[:MAX_PLOT_LINES]):
                 for k in range(values.shape[2]):
                     ax.plot(seg.times, values[:, col, k], color=colors[int(union)], lw=0.9)
         for bound in (1.0, -1.0):
@@ -203,7 +201,7 @@ def _finish(fig: Any, axes: Any, result: SimulationResult, traj: Trajectories, n
 
 def _relative(ax: Axes, result: SimulationResult, design: Design, traj: Trajectories, which: Which) -> None:
     worst = result.edge_max_abs_yhat if which == "y" else result.edge_max_abs_zhat
-    shown = np.argsort(-np.where(result.edge_active, worst, -1.0), kind="stable")[:MAX_LINES]
+    shown = np.argsort(-np.where(result.edge_active, worst, -1.0), kind="stable")[:MAX_PLOT_LINES]
     shown = shown[result.edge_active[shown]]
     colors = _colors(len(result.edges))
     codes, table = funnel_widths(design, which, traj.times)
@@ -257,7 +255,7 @@ def _mark_event(ax: Axes, result: SimulationResult, design: Design, which: Which
 
 def _states(ax: Axes, times: np.ndarray, values: np.ndarray, label: str) -> None:
     n = values.shape[1]
-    agents = np.unique(np.linspace(0, n - 1, min(n, MAX_LINES)).round().astype(int))
+    agents = np.unique(np.linspace(0, n - 1, min(n, MAX_PLOT_LINES)).round().astype(int))
     colors = _colors(n)
     for a in agents:
         for k in range(values.shape[2]):
@@ -271,10 +269,10 @@ def _states(ax: Axes, times: np.ndarray, values: np.ndarray, label: str) -> None
 
 def _control(ax: Axes, result: SimulationResult, times: np.ndarray, u: np.ndarray) -> None:
     """The control input ``u_i`` of the agents with the largest peak ``|u|`` (at most
-    `MAX_LINES`), the peak marked, and ``±u_max`` when the design declares it."""
+    `MAX_PLOT_LINES`), the peak marked, and ``±u_max`` when the design declares it."""
     n = u.shape[1]
     peaks = np.nan_to_num(np.abs(u)).max(axis=(0, 2)) if len(times) else np.zeros(n)
-    shown = np.argsort(-peaks, kind="stable")[:MAX_LINES]
+    shown = np.argsort(-peaks, kind="stable")[:MAX_PLOT_LINES]
     colors = _colors(n)
     for a in shown:
         for k in range(u.shape[2]):

@@ -17,7 +17,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar
 
-from ._check_report import CheckReport
+from .._check_report import CheckReport
 
 if TYPE_CHECKING:
     from ._html import ReportEntry
@@ -194,8 +194,8 @@ class TextReporter(Reporter):
             else:
                 lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
         lines += _compatibility_lines(r, a)
-        from ..falsification._robustness import FalsifyStatus
-        from ..simulation._results import SimulationStatus
+        from ..falsification import FalsifyStatus
+        from ..simulation import SimulationStatus
 
         sim = r.simulation
         if sim.status == SKIPPED:
@@ -256,8 +256,8 @@ def _g10(value: Decimal) -> str:
 def _effort_lines(r: CheckReport, a: bool) -> list[str]:
     """The control-input and consensus lines under the simulation line (their marks: the limit's
     and the requirement's verdicts; none when nothing is judged), and their failure lines."""
-    from ..verdict._check import failure_items
-    from ._simulation_text import consensus_text, control_text
+    from ..verdict import failure_items
+    from ._run_text import consensus_text, control_text
 
     sim = r.simulation
     lines = []
@@ -294,14 +294,14 @@ def _compatibility_lines(r: CheckReport, a: bool) -> list[str]:
         lines = [f"{head}: fails for t in {_window_text(c.window)}{worst}"]
     x = c.counterexample
     if x is not None:
-        from ..simulation._results import SimulationStatus
+        from ..simulation import SimulationStatus
 
         breach = x.status == SimulationStatus.FUNNEL_BREACH.value
         seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if breach
                 and x.t_event is not None else f"simulation {x.status}")
         bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
         lines.append(f"        counterexample: edge {x.edge} from y^ = 1 - {x.delta}, z^ = 0: {seen}{bound}")
-    from ..verdict._check import failure_items
+    from ..verdict import failure_items
 
     lines += [f"        {line}" for item, line in failure_items(r) if item == "F1"]
     return lines
@@ -366,7 +366,7 @@ INTERRUPTED_NAME = "(interrupted)"
 def interruption_report(unchecked: int) -> CheckReport:
     """The last element of an interrupted run's JSON report: no file, verdict ``error``, one
     error and one failure saying how many designs were not checked."""
-    from ._check_report import ErrorReport
+    from .._check_report import ErrorReport
 
     message = interrupted_message(unchecked)
     return CheckReport(file=None, name=INTERRUPTED_NAME, verdict="error", failures=[message],
@@ -375,7 +375,7 @@ def interruption_report(unchecked: int) -> CheckReport:
 
 def failed_ids(report: CheckReport) -> list[str]:
     """Short ids of what failed: condition ids, A2, A3, alpha_bar.y, rho_z, simulation."""
-    from ..verdict._check import failure_items
+    from ..verdict import failure_items
 
     return [item_id for item_id, _ in failure_items(report)]
 

@@ -17,9 +17,9 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from ..design._jsonload import MAX_FILE_BYTES
-from ..theorem._theorem1 import THEOREM_1
-from ._check_report import CheckReport
+from .._check_report import CheckReport
+from .._limits import MAX_FILE_BYTES
+from ..theorem import THEOREM_1
 from ._reporters import SarifReporter as SarifReporter
 from ._reporters import interrupted_message
 
@@ -164,7 +164,7 @@ def _items(report: CheckReport) -> list[tuple[str, str, str, str]]:
     """``(rule, message, top-level key, level)`` for each result of one report: ``error`` for
     each failed item, ``warning`` for each warning (F1 failing only after ``t = 0`` or
     undecided, which the text report shows as ``warning:`` and does not fail the design)."""
-    from ..verdict._check import failure_records
+    from ..verdict import failure_records
 
     if report.verdict == "error":
         return [("INPUT", f"{e.path}: {e.message}" if e.path else e.message, e.path.split(".")[0].split("[")[0],

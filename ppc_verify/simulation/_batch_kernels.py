@@ -45,7 +45,7 @@ _C = np.ascontiguousarray(RK45.C, dtype=np.float64)
 _E = np.ascontiguousarray(RK45.E, dtype=np.float64)
 _P = np.ascontiguousarray(RK45.P, dtype=np.float64)
 _EXPONENT = -1.0 / (RK45.error_order + 1)
-HELPERS_DIGEST = "ffbdd0647f899524b46e0e14f21ffa5dade8a7aee4689735382822ec1d9d6a26"
+HELPERS_DIGEST = "af88364f2f9093fab3877a1b5c7e599b2b8e53efe242e2dda37e39911edccb3c"
 """SHA-256 of ``_batch_kernel_core.py``, ``_batch_rosenbrock.py``, ``_tableaus.py`` and
 ``_events.py`` (in this order). numba keys each cached function on its own file, and the
 functions here embed those modules' compiled code and constants: after an edit there this digest

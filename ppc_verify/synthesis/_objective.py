@@ -14,11 +14,11 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, ClassVar
 
 from .._errors import InputError
-from ..design._certificate import OBJECTIVES, Objective
-from ..design._numbers import format_exact
+from .._numbers import format_exact
+from ..design import OBJECTIVES, Objective
 
 if TYPE_CHECKING:
-    from ..theorem._conditions import Bound
+    from ..theorem import Bound
     from ._objectives import Finish
     from ._result import Certificate
     from ._rounding import VerifiedGains

@@ -10,13 +10,11 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Literal
 
+from .._check_report import ConditionReport
 from .._errors import InputError
-from ..design._certificate import CertificateRecord, Method, Objective, Outcome
-from ..design._gain_names import GAIN_NAMES
-from ..design._model import Design
-from ..design._numbers import format_exact
-from ..design._settings import Gains
-from ..theorem._conditions import ConditionReport
+from .._numbers import format_exact
+from ..design import GAIN_NAMES, CertificateRecord, Design, Gains, Objective, Outcome
+from ..design import CertificateMethod as Method
 
 __all__ = ["Certificate"]
 
@@ -68,9 +66,9 @@ class Certificate:
 
     def _repr_html_(self) -> str:
         """Jupyter display: outcome, gains and every condition's exact slack."""
-        from ..report._html import certificate_html
+        from .._display import View, render
 
-        return certificate_html(self)
+        return render(View.CERTIFICATE_HTML, self)
 
     def to_json(self) -> dict[str, Any]:
         """The certificate as JSON-ready data: exact numbers as strings, floats beside them.
@@ -149,7 +147,7 @@ class Certificate:
         candidate = self.design_with_gains(design)
         if not simulate:
             return candidate, None
-        from ..verdict._check import validation_report
+        from ..simulation import validation_report
 
         outcome = validation_report(candidate).model_dump(mode="json")
         return self.design_with_gains(design, validation=outcome), outcome

@@ -16,15 +16,15 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
-from ..design._certificate import AttemptRecord
-from ..design._numbers import format_exact
+from .._numbers import format_exact
+from ..design import AttemptRecord
 from ._objective import objective as objective_named
 from ._result import Certificate
 from ._synthesis import BALANCED_BOX, synthesize
 
 if TYPE_CHECKING:
-    from ..design._model import Design
-    from ..report._check_report import CompatibilityReport
+    from .._check_report import CompatibilityReport
+    from ..design import Design
     from ._funnel_rates import RateResult
 
 __all__ = ["Candidate", "Synthesis", "candidates", "search"]
@@ -163,7 +163,7 @@ def search(
         validation (when the requested one has no certificate, that outcome at once: other
         objectives answer other questions).
     """
-    from ..design._numbers import parse_exact
+    from .._numbers import parse_exact
     from ._options import normalise_fixed
 
     m = None if margin is None else parse_exact(margin)
@@ -228,7 +228,7 @@ def _with_rates(result: Synthesis, rates: RateResult) -> Synthesis:
 
 
 def _compatibility(design: Design) -> CompatibilityReport | None:
-    from ..theorem._compatibility import compatibility
+    from ..theorem import compatibility
 
     try:
         return compatibility(design)

@@ -13,16 +13,10 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
+from .._check_report import AssumptionA3
 from .._errors import shown_name
-from ..design._model import Design
-from ..design._numbers import finite_float
-from ..design._performance import (
-    PerformanceFunction,
-    edge_function_codes,
-    rho_at_zero_exceeds,
-    rho_zero_enclosure,
-)
-from ..report._check_report import AssumptionA3
+from .._numbers import finite_float
+from ..design import Design, PerformanceFunction, edge_function_codes, rho_at_zero_exceeds, rho_zero_enclosure
 from ._topology import SwitchingSignal, signal_of
 
 if TYPE_CHECKING:

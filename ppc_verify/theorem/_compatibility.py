@@ -27,11 +27,11 @@ from fractions import Fraction
 from typing import TYPE_CHECKING
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
+from .._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 from .._errors import BudgetExceeded
-from ..design._model import Design
-from ..design._numbers import finite_float, format_exact
-from ..design._performance import PerformanceFunction, edge_function_codes
-from ..report._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
+from .._numbers import finite_float, format_exact
+from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
+from ..design import Design, PerformanceFunction, edge_function_codes
 
 if TYPE_CHECKING:
     import sympy
@@ -82,7 +82,7 @@ def margin_expression(fy: PerformanceFunction, fz: PerformanceFunction) -> sympy
     """``ρ_z(t) + ρ̇_y(t)`` as a sympy expression (parsed safely)."""
     import sympy
 
-    from ..expressions._parser import T
+    from ..expressions import T
 
     return fz.sympy_expr() + sympy.diff(fy.sympy_expr(), T)
 
@@ -119,7 +119,6 @@ def active_edge_pairs(
 
 
 def arb_ball(lo: Fraction, hi: Fraction) -> arb:
-    from ..bounds import fraction_to_arb
 
     a, b = fraction_to_arb(lo), fraction_to_arb(hi)
     return a if lo == hi else a.union(b)
@@ -134,13 +133,11 @@ def _sign(x: arb) -> int | None:
 
 
 def lower_end(x: arb) -> Fraction:
-    from ..bounds import arb_to_fraction
 
     return arb_to_fraction(x.lower())
 
 
 def upper_end(x: arb) -> Fraction:
-    from ..bounds import arb_to_fraction
 
     return arb_to_fraction(x.upper())
 
@@ -196,7 +193,6 @@ class _ExpSum:
     terms: tuple[tuple[Fraction, Fraction], ...]
 
     def at(self, t: arb) -> arb:
-        from ..bounds import fraction_to_arb
 
         value = fraction_to_arb(self.c0)
         for c, lam in self.terms:
@@ -204,7 +200,6 @@ class _ExpSum:
         return value
 
     def sign_at(self, t: Fraction) -> int | None:
-        from ..bounds import fraction_to_arb, working_precision
 
         for bits in (PREC, 4 * PREC, 16 * PREC):
             with working_precision(bits):
@@ -256,7 +251,7 @@ def exponential_sum(expr: sympy.Expr) -> _ExpSum | None:
     """``expr`` as a constant plus at most two rational exponentials in ``t``, else None."""
     import sympy
 
-    from ..expressions._parser import T
+    from ..expressions import T
 
     c0 = Fraction(0)
     terms: dict[Fraction, Fraction] = {}
@@ -321,7 +316,6 @@ def _piece_window(
 
 def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
     """Sign of ``f(t*)``, ``t* = ln r / dl``: arb balls, and sympy's exact test for a zero."""
-    from ..bounds import fraction_to_arb, working_precision
 
     for bits in (PREC, 4 * PREC, 16 * PREC):
         with working_precision(bits):

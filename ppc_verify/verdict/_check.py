@@ -1,46 +1,53 @@
-"""``check``: the exact verdict of Theorem 1 on one design (docs/theory.md, docs/report-format.md). Never prints."""
+"""``check``: the exact verdict of Theorem 1 on one design (docs/theory.md, docs/report-format.md), and
+the options of a check run (`CheckOptions`, carried from the caller to the worker processes). Never prints."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .._budget import SYMBOLIC_BUDGET_SECONDS
-from .._errors import InputError, Problem
-from ..design._formats import read_design_file
-from ..design._gain_names import REQUIRED_GAINS
-from ..design._jsonload import MAX_FILE_BYTES
-from ..design._model import Design, declared_name, design_from_data
-from ..design._numbers import format_exact
-from ..design._performance import distinct_functions
-from ..report._check_report import (
+from .._check_report import (
     AlphaReport,
     AssumptionA2,
     Assumptions,
     CheckReport,
     CompatibilityReport,
+    CounterexampleReport,
     ErrorReport,
     Failure,
     FalsificationReport,
     SimulationReport,
 )
-from ..theorem._assumption3 import assumption3_initial
-from ..theorem._conditions import ConditionSet
-from ..theorem._theorem1 import THEOREM_1
-from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
-from ._options import CheckOptions
+from .._errors import InputError, Problem
+from .._limits import MAX_FILE_BYTES
+from .._numbers import format_exact
+from ..design import (
+    REQUIRED_GAINS,
+    Design,
+    SwitchingSignal,
+    declared_name,
+    design_from_data,
+    distinct_functions,
+    reached_graphs,
+    read_design_file,
+    signal_of,
+)
+from ..theorem import THEOREM_1, ConditionSet, assumption3_initial, design_alpha_bars, joint_connectivity, unused_graphs
 
 if TYPE_CHECKING:
     from ..bounds import AlphaBar
+    from ..theorem import Construction
 
 __all__ = [
+    "CheckOptions",
     "check",
     "check_file",
     "check_files",
     "compatibility_warnings",
     "demonstrated",
-    "design_alpha_bars",
     "failure_items",
     "failure_records",
     "failures_of",
@@ -48,47 +55,32 @@ __all__ = [
 ]
 
 
-DESIGN_BUDGET_FACTOR = 2.0
-"""ᾱ of all of a design's performance functions together gets this many times ``--budget``."""
-MIN_FUNCTION_BUDGET = 0.5
-"""Seconds every performance function gets even when the design's budget is spent."""
 NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
 """Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
+
+
+@dataclass(frozen=True)
+class CheckOptions:
+    """The settings of a check run; the defaults are those of ``ppc-verify check``."""
+
+    simulate: bool = True
+    """Run the validation simulation (``--no-simulate`` turns it off)."""
+    budget_seconds: float = SYMBOLIC_BUDGET_SECONDS
+    """Time for the bounds of one performance function (``--budget``)."""
+    strict: bool = False
+    """Warnings (F1 failing or undecided) fail the design (``--strict``)."""
+    falsify_seconds: float | None = None
+    """Also search that long for a counterexample (``--falsify``)."""
+    max_file_bytes: int = MAX_FILE_BYTES
+    """Largest design file read (``--max-file-bytes``)."""
+    jobs: int = 1
+    """Designs checked in parallel (``--jobs``)."""
 
 
 def missing_gains(design: Design) -> list[str]:
     """Required gains the design leaves out."""
     given = design.gains.given()
     return [name for name in REQUIRED_GAINS if name not in given]
-
-
-def design_alpha_bars(
-    design: Design, *, budget_seconds: float = SYMBOLIC_BUDGET_SECONDS, signal: SwitchingSignal | None = None
-) -> dict[str, AlphaBar]:
-    """ᾱ_y and ᾱ_z of a design: the max over the distinct performance functions of the edges of
-    the graphs its switching signal reaches (docs/theory.md, 'ᾱ: the rate bound')."""
-    import time
-
-    from ..bounds import combine_max
-
-    active = reached_graphs(signal or signal_of(design))
-    # one budget for the whole design (however many performance functions it has), shared in turn
-    ends = time.monotonic() + DESIGN_BUDGET_FACTOR * budget_seconds
-    result: dict[str, AlphaBar] = {}
-    for which in ("y", "z"):
-        bars = []
-        for func in distinct_functions(design, which, active):
-            share = min(budget_seconds, max(ends - time.monotonic(), MIN_FUNCTION_BUDGET))
-            try:
-                bars.append(func.spec.alpha_bar(budget_seconds=share))
-            except InputError as exc:
-                # re-anchor the parser's message at the function's own JSON path
-                raise InputError(
-                    [Problem(p.path if p.path.startswith("performance") else f"{func.path}.expr", p.message)
-                     for p in exc.problems]
-                ) from None
-        result[which] = combine_max(bars) if len(bars) > 1 else bars[0]
-    return result
 
 
 def _alpha_report(bar: AlphaBar, claimed: Fraction | None, functions: int) -> AlphaReport:
@@ -213,7 +205,7 @@ def check_design(
     compat = compatibility_report(
         design, signal, simulate=simulate, budget_seconds=budget_seconds, unusable=unusable
     )
-    simulation = validation_report(design) if simulate else SimulationReport(
+    simulation = _validation(design) if simulate else SimulationReport(
         status="skipped", message="--no-simulate"
     )
     report = CheckReport(
@@ -228,23 +220,56 @@ def check_design(
     return report
 
 
+def _validation(design: Design) -> SimulationReport:
+    from ..simulation import validation_report  # numpy and scipy: only when simulating
+
+    return validation_report(design)
+
+
 def compatibility_report(
     design: Design, signal: SwitchingSignal, *, simulate: bool, budget_seconds: float,
     unusable: str | None = None,
 ) -> CompatibilityReport:
     """F1 and, when it fails at t = 0 on an edge of the first graph, the counterexample.
     ``unusable``: why a performance function cannot be used (then F1 is not checked)."""
-    from ..theorem._compatibility import compatibility
+    from ..theorem import compatibility
 
     if unusable is not None:
         return CompatibilityReport(holds=None, reason=f"{NOT_CHECKED}: {unusable}")
 
     compat = compatibility(design, signal=signal, budget_seconds=budget_seconds)
     if compat.holds is False:
-        from ..theorem._counterexample import counterexample  # only when F1 fails
+        from ..theorem import counterexample  # only when F1 fails
 
-        compat.counterexample = counterexample(design, compat, signal, simulate=simulate)
+        found = counterexample(design, compat, signal)
+        if found is not None:
+            compat.counterexample = _simulated(*found) if simulate else _not_simulated(found[0])
     return compat
+
+
+def _not_simulated(report: CounterexampleReport) -> CounterexampleReport:
+    report.message = "not simulated (--no-simulate)"
+    return report
+
+
+def _simulated(report: CounterexampleReport, built: Construction) -> CounterexampleReport:
+    """The counterexample's simulation: where the closed loop leaves its funnels (or why not)."""
+    from ..simulation import simulate as run
+    from ..simulation import status_name
+    from ..theorem import SIMULATION_SECONDS
+
+    try:
+        result = run(built.design, horizon=built.horizon, wall_time=SIMULATION_SECONDS)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
+        report.status, report.message = "error", f"simulation failed: {type(exc).__name__}: {exc}"
+        return report
+    report.status, report.t_event, report.which = status_name(result.status), result.t_event, result.which
+    if result.edge is not None:
+        report.edge = result.edge
+    report.message = result.message
+    return report
 
 
 def demonstrated(report: CheckReport) -> bool:
@@ -301,23 +326,9 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
     ]
 
 
-def validation_report(design: Design) -> SimulationReport:
-    """Run the validation simulation (docs/design-format.md: the design's ``initial_state``, else seeded random
-    initial states inside the funnels) and summarize it for the report."""
-    from ..simulation._simulation import validate
-
-    try:
-        outcome = validate(design)
-    except InputError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
-        return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
-    return SimulationReport(**outcome.to_json())
-
-
 def falsification_report(design: Design, seconds: float) -> FalsificationReport:
     """Run the falsifier for ``seconds`` (seeded by ``simulation.seed``) for the report."""
-    from ..falsification._search import falsify
+    from ..falsification import falsify
 
     data = falsify(design, budget=seconds, seed=design.simulation.seed % 2**32).to_json()
     keys = FalsificationReport.model_fields
