@@ -336,7 +336,7 @@ class _DwellSegment:
             breach_at, t_lo = self._sampled_check((probe, dense), checkpoints, checkpoints_mid, t_prev, t_new, s_new)
         if breach_at is None:
             return None
-        t_ev, s_ev = _root(model, g, dense, t_lo, breach_at, self.limit)
+        t_ev, s_ev = _root(model, g, dense, t_lo, breach_at, self.limit, s_new if breach_at == t_new else None)
         yh, zh = model.normalized(g, t_ev, s_ev)
         self.record(t_ev, s_ev, yh, zh)
         where = _locate(model, g, yh, zh)

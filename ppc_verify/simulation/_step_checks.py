@@ -65,9 +65,12 @@ def _probe(solver: Stepper, dense: Any, keep: bool) -> Any:
 
 
 def _root(
-    model: _Model, g: _GraphSystem, dense: Any, t_lo: float, t_hi: float, limit: float
+    model: _Model, g: _GraphSystem, dense: Any, t_lo: float, t_hi: float, limit: float,
+    s_hi: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray]:
-    """First instant in (t_lo, t_hi] where max |ŝ| reaches ``limit`` (bisection on the dense output)."""
+    """First instant in (t_lo, t_hi] where max |ŝ| reaches ``limit`` (bisection on the dense output).
+    The returned state is at or past ``limit``: ``s_hi``, the state that flagged ``t_hi`` (the
+    step's end), when the dense output disagrees there."""
     from scipy.optimize import brentq
 
     def h(t: float) -> float:
@@ -78,12 +81,17 @@ def _root(
     if h(t_lo) <= 0:
         t_ev = t_lo
     elif h(t_hi) > 0:  # the breach was seen at the step's end state, the interpolant disagrees
-        t_ev = t_hi
+        return float(t_hi), np.asarray(dense(t_hi) if s_hi is None else s_hi)
     else:
         eps = float(np.finfo(float).eps)
         t_ev = brentq(h, t_lo, t_hi, xtol=4 * eps * max(1.0, abs(t_hi)), rtol=4 * eps)
-        # take the bracket side at or past the boundary so that the reported value is ≥ limit
+        # take the bracket side at or past the boundary so that the reported value is ≥ limit:
+        # bisect (h(lo) > 0 ≥ h(hi)) down to adjacent floats; one ulp of t may not be enough
         if h(t_ev) > 0:
-            t_ev = np.nextafter(t_ev, t_hi)
-            t_ev = min(t_ev, t_hi)
+            lo, hi = float(t_ev), float(t_hi)
+            mid = 0.5 * (lo + hi)
+            while lo < mid < hi:
+                lo, hi = (mid, hi) if h(mid) > 0 else (lo, mid)
+                mid = 0.5 * (lo + hi)
+            t_ev = hi
     return float(t_ev), np.asarray(dense(t_ev))

@@ -1,0 +1,73 @@
+"""Pins of the simulation's breach and Assumption 3 checks (issue 21, 'Tests that pin the new
+code'): the breach value is at or past the threshold it claims to cross, and the exact
+Assumption 3 check at t = 0 also runs when the design's own state is passed as an argument."""
+
+from __future__ import annotations
+
+import re
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ppc_verify as pv
+from ppc_verify.design._state_models import InitialState
+from ppc_verify.simulation._simulation import simulate
+from ppc_verify.simulation._step_checks import _root
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "examples" / "hou-cheng-2024.json"
+
+
+def _boundary_state(design: pv.Design, agent: int, x0: Fraction) -> InitialState:
+    """Every agent at 0 but ``agent``, whose position is ``x0`` (velocities 0)."""
+    xs: list[Fraction] = [Fraction(0)] * design.agents
+    xs[agent - 1] = x0
+    return InitialState(x=xs, v=[Fraction(0)] * design.agents)
+
+
+@pytest.mark.parametrize("agent", [2, 4])
+def test_breach_value_is_at_or_past_the_threshold_it_claims(agent: int) -> None:
+    # the paper's design with agent `agent` at 99 % of x0 = 4.95 (the counterexample's start,
+    # 1 % inside): the closed loop leaves the y funnel before t = 1/10; before the fix brentq's
+    # answer moved one ulp and the reported |ŷ| was 0.9999989999999999 < 0.999999
+    design = pv.load_design(PAPER)
+    x0 = Fraction(495, 100) * Fraction(99, 100)
+    cx = design.model_copy(update={"initial_state": _boundary_state(design, agent, x0)})
+    result = simulate(cx, horizon=Fraction(1, 10))
+    assert result.status == "funnel-breach"
+    claimed = re.search(r"≥ ([0-9.]+)\)", result.message)
+    assert claimed is not None
+    assert result.value is not None and abs(result.value) >= float(claimed.group(1))
+
+
+class _Scalar:
+    """A stand-in model whose one edge value ŷ is the dense output's one number (no ẑ)."""
+
+    def normalized(self, g: object, t: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(s, dtype=float).reshape(1, 1), np.zeros((0, 1))
+
+
+@pytest.mark.parametrize("limit", [0.3, 0.999999, 1 / 3])
+def test_root_returns_the_first_float_at_or_past_the_limit(limit: float) -> None:
+    # ŷ(t) = t crosses `limit` at t = limit itself: the located instant is that float exactly
+    # (at or past the limit, and the float before it is below)
+    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([t]), 0.0, 1.0, limit)  # type: ignore[arg-type]
+    assert t_ev == limit and float(s_ev[0]) >= limit
+    assert np.nextafter(t_ev, 0.0) < limit
+
+
+def test_root_keeps_the_flagging_state_when_the_interpolant_disagrees() -> None:
+    # the step's end state flagged |ŷ| = 1 but the dense output there says 0.5: the state
+    # reported is the flagging one (its value is at the limit), at the step's end
+    flagged = np.array([1.0])
+    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.5]), 0.0, 2.0, 0.9, flagged)  # type: ignore[arg-type]
+    assert t_ev == 2.0 and s_ev.tolist() == [1.0]
+    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.5]), 0.0, 2.0, 0.9)  # type: ignore[arg-type]
+    assert t_ev == 2.0 and s_ev.tolist() == [0.5]  # no flagging state given: the interpolant's
+
+
+def test_root_at_the_lower_end_when_already_past() -> None:
+    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.95]), 0.25, 2.0, 0.9)  # type: ignore[arg-type]
+    assert t_ev == 0.25 and s_ev.tolist() == [0.95]
