@@ -71,3 +71,36 @@ def test_root_keeps_the_flagging_state_when_the_interpolant_disagrees() -> None:
 def test_root_at_the_lower_end_when_already_past() -> None:
     t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.95]), 0.25, 2.0, 0.9)  # type: ignore[arg-type]
     assert t_ev == 0.25 and s_ev.tolist() == [0.95]
+
+
+_GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5,
+          "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
+_EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
+
+
+def _two_agents(x1: str) -> pv.Design:
+    return pv.Design.model_validate({
+        "schema_version": 1, "agents": 2, "graphs": {"G": [[1, 2]]},
+        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
+        "performance": {"y": _EXP, "z": _EXP}, "gains": _GAINS,
+        "initial_state": {"x": [x1, 0], "v": [0, 0]},
+    })
+
+
+@pytest.mark.parametrize("how", ["none", "same object", "equal copy"])
+def test_exact_assumption3_at_zero_also_for_the_designs_own_state_passed_in(how: str) -> None:
+    # x1 = 5 − 10⁻²⁰ is 5.0 as a float (|ŷ| = 1: outside by floats) but strictly inside the open
+    # funnel ρ_y(0) = 5 exactly: the design's state passes Assumption 3 at t = 0 however it is given
+    design = _two_agents("4.99999999999999999999")
+    assert float(Fraction("4.99999999999999999999")) == 5.0
+    state = {"none": None, "same object": design.initial_state,
+             "equal copy": InitialState.model_validate({"x": ["4.99999999999999999999", 0], "v": [0, 0]})}[how]
+    result = simulate(design, initial_state=state, horizon=Fraction(1, 100))
+    assert result.status != "assumption3-violated", result.message
+
+
+def test_a_float_state_on_the_boundary_is_outside() -> None:
+    # the same numbers as floats (x1 = 5.0 = ρ_y(0)) are on the boundary: violated, |ŷ| = 1
+    design = _two_agents("4.99999999999999999999")
+    result = simulate(design, initial_state=([5.0, 0.0], [0.0, 0.0]), horizon=Fraction(1, 100))
+    assert result.status == "assumption3-violated" and result.value == 1.0 and result.t_event == 0.0

@@ -55,7 +55,8 @@ def _array_rows(values: np.ndarray, n: int, d: int, label: str) -> np.ndarray:
 def _initial_arrays(design: Design, initial_state: Any) -> tuple[np.ndarray, np.ndarray, StateValues | None]:
     """Float arrays (N, d) and, for the design's own initial state, its exact values for t = 0."""
     n, d = design.agents, design.dimension
-    if initial_state is None:
+    own = isinstance(initial_state, InitialState) and initial_state == design.initial_state
+    if initial_state is None or own:  # the design's own state (also passed in): its exact values
         values = design.initial_values()
         if values is None:
             raise InputError(
