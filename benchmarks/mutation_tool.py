@@ -50,10 +50,12 @@ TARGETS: dict[str, Target] = {
     "theorem": Target(
         ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py"),
         ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py")),
-    "compatibility": Target(("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
-                            ("tests/test_pins_theorem.py", "tests/test_compatibility.py", "tests/test_counterexample.py")),
+    "compatibility": Target(
+        ("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
+        ("tests/test_pins_theorem.py", "tests/test_compatibility.py", "tests/test_counterexample.py")),
     "verdict": Target(("ppc_verify/verdict/*.py",), ("tests/test_verdict_paths.py", "tests/test_cli_cases.py")),
-    "falsification": Target(("ppc_verify/falsification/*.py",), ("tests/test_pins_falsify.py", "tests/test_falsify.py")),
+    "falsification": Target(("ppc_verify/falsification/*.py",),
+                            ("tests/test_pins_falsify.py", "tests/test_falsify.py")),
 }
 
 

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import pytest
 
-from ppc_verify import _atomic
 from ppc_verify._atomic import atomic_path, check_writable, write_bytes_atomic, write_text_atomic
 from ppc_verify._errors import OutputError
 
@@ -48,7 +47,7 @@ def test_the_temporary_is_fsynced_beside_the_target_before_it_replaces_it(
             seen.append((name, handle.read(), out.read_text()))
         real_fsync(fd)
 
-    monkeypatch.setattr(_atomic.os, "fsync", fsync)
+    monkeypatch.setattr(os, "fsync", fsync)
     write_text_atomic(out, "new")
     assert len(seen) == 1
     name, content, target_then = seen[0]
@@ -98,7 +97,7 @@ def test_a_link_keeps_pointing_at_the_replaced_file(tmp_path: Path) -> None:
 
 def test_a_device_is_written_in_place(monkeypatch: pytest.MonkeyPatch) -> None:
     replaced: list[object] = []
-    monkeypatch.setattr(_atomic.os, "replace", lambda *a: replaced.append(a))
+    monkeypatch.setattr(os, "replace", lambda *a: replaced.append(a))
     write_text_atomic("/dev/null", "discarded")
     assert replaced == [] and stat.S_ISCHR(os.stat("/dev/null").st_mode)
     assert check_writable("/dev/null") is None
@@ -158,7 +157,7 @@ def test_check_writable_reasons(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
         modes.add(mode)
         return Path(str(p)) != real
 
-    monkeypatch.setattr(_atomic.os, "access", access)
+    monkeypatch.setattr(os, "access", access)
     # a link is judged by its target's directory
     assert check_writable(link) == f"{link}: directory {real} is not writable"
     assert check_writable(tmp_path / "ok") is None
@@ -166,7 +165,7 @@ def test_check_writable_reasons(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
 
 
 def test_check_writable_of_an_unwritable_device(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(_atomic.os, "access", lambda p, mode: False)
+    monkeypatch.setattr(os, "access", lambda p, mode: False)
     assert check_writable("/dev/null") == "/dev/null: not writable"
 
 

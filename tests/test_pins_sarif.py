@@ -75,7 +75,7 @@ def test_levels_rule_ids_and_indices(tmp_path: Path) -> None:
 
 def test_a_fingerprint_is_file_rule_and_message() -> None:
     (result,) = _results(sarif_log([_report("a/b.json", [Failure("C1", "C1", "C1 fails")])]))
-    expected = hashlib.sha256("a/b.json\0C1\0C1 fails".encode()).hexdigest()[:32]
+    expected = hashlib.sha256(b"a/b.json\0C1\0C1 fails").hexdigest()[:32]
     assert result["partialFingerprints"] == {"ppcVerifyResult/v1": expected}
     assert result["properties"] == {"design": "d"} and result["message"] == {"text": "C1 fails"}
 

@@ -22,9 +22,9 @@ PAPER = ROOT / "examples" / "hou-cheng-2024.json"
 
 def _boundary_state(design: pv.Design, agent: int, x0: Fraction) -> InitialState:
     """Every agent at 0 but ``agent``, whose position is ``x0`` (velocities 0)."""
-    xs: list[Fraction] = [Fraction(0)] * design.agents
+    xs: list[Fraction | tuple[Fraction, ...]] = [Fraction(0)] * design.agents
     xs[agent - 1] = x0
-    return InitialState(x=xs, v=[Fraction(0)] * design.agents)
+    return InitialState(x=xs, v=[Fraction(0) for _ in range(design.agents)])
 
 
 @pytest.mark.parametrize("agent", [2, 4])
