@@ -15,6 +15,7 @@ from ppc_verify.design._numbers import (
     MAX_NUMBER_CHARS,
     BadNumber,
     _decimal_text,
+    _numpy_scalar,
     exact_to_json,
     finite_float,
     format_exact,
@@ -114,7 +115,7 @@ def test_format_exact(value: Fraction | int, text: str) -> None:
 @pytest.mark.parametrize(("value", "text"), [
     (Fraction(1, 8), "0.125"), (Fraction(-1, 8), "-0.125"), (Fraction(5), "5"), (Fraction(1, 3), None),
     (Fraction(1, 20), "0.05"), (Fraction(1234, 100), "12.34"), (Fraction(-1, 1000), "-0.001"),
-    (Fraction(3, 2), "1.5"), (Fraction(1, 6), None),
+    (Fraction(3, 2), "1.5"), (Fraction(1, 6), None), (Fraction(0), "0"), (Fraction(-5, 2), "-2.5"),
 ])
 def test_decimal_text(value: Fraction, text: str | None) -> None:
     assert _decimal_text(value) == text
@@ -126,6 +127,8 @@ def test_decimal_text(value: Fraction, text: str | None) -> None:
     (Fraction(123456789012345, 10**15), 0.123456789012345),  # 15 significant digits: a number
     (Fraction(1234567890123456, 10**16), "19290123283179/156250000000000"),  # 16: the string (2⁶ cancels)
     (Fraction(10**16), "10000000000000000"),
+    (Fraction(1, 10**7), 1e-07),  # its repr is not its decimal text "0.0000001": still a number
+    (Fraction(-25, 10**9), -2.5e-08),
 ])
 def test_exact_to_json_reads_back_exactly(value: Fraction, out: object) -> None:
     got = exact_to_json(value)
@@ -148,3 +151,18 @@ def test_log_of_huge_and_tiny() -> None:
     for bad in (Fraction(0), Fraction(-1)):
         with pytest.raises(ValueError, match="^log of a non-positive number$"):
             log_of(bad)
+
+
+def test_decimal_text_of_huge_denominators() -> None:
+    # 2⁻¹¹⁰⁰ and 5⁻⁵⁰⁰ have terminating expansions with 1100 and 500 places (no float on the way)
+    tiny = _decimal_text(Fraction(1, 2**1100))
+    assert tiny is not None and tiny.startswith("0." + "0" * 330) and Fraction(tiny) == Fraction(1, 2**1100)
+    fifth = _decimal_text(Fraction(3, 5**500))
+    assert fifth is not None and Fraction(fifth) == Fraction(3, 5**500) and len(fifth) == 502
+    assert _decimal_text(Fraction(1, 3 * 2**1100)) is None
+
+
+def test_a_numpy_boolean_is_refused_by_the_numpy_reader() -> None:
+    with pytest.raises(ValueError) as info:
+        _numpy_scalar(np.bool_(True))
+    assert str(info.value) == "expected a number, got a boolean"
