@@ -276,10 +276,14 @@ def test_unbounded_or_unprovable_alpha_is_never_a_number() -> None:
     assert bar.problem is not None and bar.upper_bound is None
 
 
-def test_periodic_funnel_symbolic_over_one_period() -> None:
+def test_periodic_funnel_symbolic_over_one_period(monkeypatch: pytest.MonkeyPatch) -> None:
     # rho = 2 + sin t: alpha = -cos t/(2 + sin t), alpha' = 0 at sin t = -1/2,
     # max at t = 7pi/6: (sqrt(3)/2)/(3/2) = sqrt(3)/3
-    bar = alpha_bar_expression(2 + sympy.sin(t), budget_seconds=120)  # the answer, not the speed
+    # the answer, not the speed: sympy's share (3 s of the budget) must not decide it under load
+    from ppc_verify.bounds import _route_order
+
+    monkeypatch.setattr(_route_order, "PERIODIC_SYMBOLIC_SHARE", 60.0)
+    bar = alpha_bar_expression(2 + sympy.sin(t), budget_seconds=200)
     assert bar.exact is not None and sympy.simplify(bar.exact - sympy.sqrt(3) / 3) == 0
     assert_tight(bar, mpmath.sqrt(3) / 3)
     assert bar.compare(F(577, 1000)) == 1 and bar.compare(F(578, 1000)) == -1

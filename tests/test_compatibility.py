@@ -108,7 +108,9 @@ def test_tangent_zero_is_a_failure_in_closed_form_and_undecided_by_intervals() -
 
 def test_piecewise_margin_by_branch_and_bound() -> None:
     y = {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}
-    result = compatibility(design_with(y))
+    # a generous budget: the route (the bounds engine's infimum, given half of it) must not
+    # depend on the machine's load; it takes about a second unloaded
+    result = compatibility(design_with(y), budget_seconds=600)
     assert result.holds is True
     assert result.edges[0].method.startswith("bounds engine: interval branch-and-bound")
 

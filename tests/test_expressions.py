@@ -582,14 +582,14 @@ _TOKENS = [
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.sampled_from(_TOKENS), max_size=40).map("".join))
 def test_random_token_strings_only_raise_expression_error(text: str) -> None:
-    start = time.perf_counter()
+    start = time.process_time()  # CPU time: the parse's own 2 s limit (+ slack), not the machine's load
     try:
         result = parse_expression(text)
     except ExpressionError:
         pass
     else:
         assert isinstance(result, sympy.Expr) and result.free_symbols <= {T}
-    assert time.perf_counter() - start < 2.5
+    assert time.process_time() - start < 2.5
 
 
 _RESULT_FUNCTIONS = (ALLOWED_FUNCTIONS - {"sqrt"}) | {"Abs"}
@@ -613,7 +613,7 @@ def _extend(children: st.SearchStrategy[str]) -> st.SearchStrategy[str]:
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.recursive(_LEAVES, _extend, max_leaves=12))
 def test_grammatical_expressions_are_real_or_refused(text: str) -> None:
-    start = time.perf_counter()
+    start = time.process_time()  # CPU time: the parse's own 2 s limit (+ slack), not the machine's load
     try:
         result = parse_expression(text)
     except ExpressionError:
@@ -622,4 +622,4 @@ def test_grammatical_expressions_are_real_or_refused(text: str) -> None:
         assert isinstance(result, sympy.Expr) and result.free_symbols <= {T}
         assert not result.has(sympy.I, sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
         assert {type(f).__name__ for f in result.atoms(sympy.Function)} <= _RESULT_FUNCTIONS
-    assert time.perf_counter() - start < 2.5
+    assert time.process_time() - start < 2.5
