@@ -232,3 +232,23 @@ def test_assumption3_initial_checks_z_after_y() -> None:
 def test_assumption3_initial_without_a_state() -> None:
     a3 = assumption3_initial(design())
     assert a3.holds is None and a3.edge is None and a3.reason is not None and "no initial_state" in a3.reason
+
+
+@pytest.mark.parametrize(("edge", "agent"), [([2, 1], 2), ([1, 2], 1)])
+def test_the_counterexample_moves_the_first_agent_of_the_edge_as_written(edge: list[int], agent: int) -> None:
+    # F1 fails at t = 0 (m(0) = −2.35); the construction puts the edge's first agent (as written)
+    # at (1 − δ) ρ_y(0) and every other value at 0, which starts inside both funnels
+    from ppc_verify.theorem._counterexample import construct
+
+    d = design(graphs={"G": [edge]})
+    signal = signal_of(d)
+    built = construct(d, compatibility(d, signal=signal), signal)
+    assert built is not None and built.edge == edge
+    from ppc_verify.design._state_models import InitialState
+
+    state = built.design.initial_state
+    assert isinstance(state, InitialState) and isinstance(state.x, list) and isinstance(state.v, list)
+    xs = [Fraction(v) for v in state.x]  # type: ignore[arg-type]
+    assert [k + 1 for k, v in enumerate(xs) if v != 0] == [agent]
+    assert xs[agent - 1] == (1 - built.delta) * 5 and 0 < built.delta < 1
+    assert all(v == 0 for v in state.v)
