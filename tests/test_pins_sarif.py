@@ -69,6 +69,8 @@ def test_levels_rule_ids_and_indices(tmp_path: Path) -> None:
     assert lines == [4, 3, 5, 1, 4]  # performance, gains, switching, none (line 1), performance
     keys = [r["locations"][0]["logicalLocations"][0]["fullyQualifiedName"] for r in results]
     assert keys == ["performance", "gains", "switching", "design", "performance"]
+    assert {r["locations"][0]["logicalLocations"][0]["kind"] for r in results} == {"member"}
+    assert log["runs"][0]["tool"]["driver"]["name"] == "ppc-verify"
     assert "invocations" not in log["runs"][0]
     assert log["version"] == "2.1.0" and log["runs"][0]["columnKind"] == "unicodeCodePoints"
 
@@ -128,7 +130,9 @@ def test_an_invalid_design_is_one_input_result_per_problem(tmp_path: Path) -> No
         ("INPUT", "error", "unreadable")]
     assert [r["locations"][0]["physicalLocation"]["region"]["startLine"] for r in results] == [2, 4, 1]
     bare = CheckReport(file=None, name="", verdict="error", failures=["a", "b"])
-    assert [r["message"]["text"] for r in _results(sarif_log([bare]))] == ["a; b"]
+    (result,) = _results(sarif_log([bare]))
+    assert (result["ruleId"], result["level"], result["message"]["text"]) == ("INPUT", "error", "a; b")
+    assert result["locations"][0]["logicalLocations"][0]["fullyQualifiedName"] == "design"
     empty = CheckReport(file=None, name="", verdict="error")
     assert [r["message"]["text"] for r in _results(sarif_log([empty]))] == ["invalid input"]
 
@@ -140,3 +144,19 @@ def test_an_interrupted_run_is_an_unsuccessful_invocation() -> None:
     (note,) = invocation["toolExecutionNotifications"]
     assert note["level"] == "error" and "3" in note["message"]["text"]
     assert _results(log) == []
+
+
+def test_line_of_a_file_that_is_not_utf8(tmp_path: Path) -> None:
+    path = tmp_path / "d.yaml"
+    path.write_bytes(b"name: \xff\xfe caf\xe9\nagents: 2\ngains:\n  h1: 1\n")
+    assert _line_of(str(path), "gains") == 3  # undecodable bytes are replaced, not an error
+
+
+def test_line_of_reads_at_most_the_file_size_limit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ppc_verify.report import _sarif
+
+    path = tmp_path / "d.json"
+    path.write_text('{\n  "schema_version": 1,\n  "gains": {}\n}\n')  # "gains" starts at byte 27
+    assert _line_of(str(path), "gains") == 3
+    monkeypatch.setattr(_sarif, "MAX_FILE_BYTES", 20)
+    assert _line_of(str(path), "gains") == 1  # beyond what is read: line 1
