@@ -196,7 +196,8 @@ PYTHON_FILES = _files_with("python")
 SHELL_FILES = _files_with("shell")
 
 
-@pytest.mark.parametrize("path", PYTHON_FILES, ids=_ids(PYTHON_FILES))
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.name == "api.md" else p
+                                  for p in PYTHON_FILES], ids=_ids(PYTHON_FILES))  # api.md: minutes
 def test_python_blocks_run(path: Path, scratch: Path) -> None:
     namespace: dict[str, object] = {"__name__": f"docs_{path.stem.replace('-', '_')}"}
     for block in fenced_blocks(path):

@@ -121,6 +121,7 @@ def assert_reproduced(design: pv.Design, loop: Loop, result: pv.FalsifyResult) -
 # Search space and robustness
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-1, 1), min_size=8, max_size=8), st.floats(0.05, 0.999))
 def test_every_point_is_admissible(u: list[float], c: float) -> None:
@@ -175,6 +176,7 @@ def test_robustness_of_each_kind() -> None:
 # The search
 
 
+@pytest.mark.slow
 def test_finds_a_reproducible_counterexample_on_the_paper_design() -> None:
     design = pv.load_design(EXAMPLE)
     result = pv.falsify(design, budget=60, seed=0)
@@ -182,6 +184,7 @@ def test_finds_a_reproducible_counterexample_on_the_paper_design() -> None:
     assert_reproduced(design, PAPER, result)
 
 
+@pytest.mark.slow
 def test_counterexamples_on_another_design_are_reproduced() -> None:
     """A ring of four agents whose y funnel shrinks faster than the protocol can follow."""
     loop = Loop(4, [[(1, 2), (3, 4)], [(2, 3), (4, 1)]], 0.2, (3, 0.2, 3.0), (4, 0.3, 1.0))
@@ -195,6 +198,7 @@ def test_counterexamples_on_another_design_are_reproduced() -> None:
     assert_reproduced(design, loop, result)
 
 
+@pytest.mark.slow
 def test_compatible_design_has_no_counterexample() -> None:
     result = pv.falsify(compatible_design(), budget=120, max_sims=32, seed=3)
     assert result.status in (FalsifyStatus.NONE_FOUND, FalsifyStatus.ASSUMPTION3_VIOLATION)

@@ -381,6 +381,7 @@ def test_validate_with_the_design_state(paper: Design) -> None:
     assert outcome.max_abs_zhat == pytest.approx(0.8345, abs=2e-4)
 
 
+@pytest.mark.slow
 def test_validate_samples_and_reports_the_first_failure(paper: Design) -> None:
     data = paper.model_dump(mode="json", by_alias=True, exclude_none=True)
     del data["initial_state"]
@@ -426,6 +427,7 @@ def test_save_npz_and_csv(paper_run: SimulationResult, tmp_path: Path) -> None:
         save_simulation(simulate(make(initial_state={"x": [0, 1], "v": [0, 0]}), horizon=0.1), npz)
 
 
+@pytest.mark.slow
 def test_plot_simulation(paper: Design, paper_run: SimulationResult, tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     from ppc_verify.report._plot import plot_simulation
