@@ -8,7 +8,7 @@ working tree (tracked and untracked files, no ``.git`` or caches) into a scratch
 appends a ``[tool.mutmut]`` section naming the files to mutate and the test selection to that
 copy's ``pyproject.toml``, and runs ``mutmut run`` there; the working tree is never touched.
 It prints, per target, the mutants killed, survived, timed out and not covered, and the kill
-rate (killed + timeout) / (all but skipped); ``mutmut show NAME`` in the kept scratch directory
+rate (killed + timeout) / (all but skipped and not checked); ``mutmut show NAME`` in the kept scratch directory
 (``--keep``) gives a survivor's diff. Survivors judged equivalent or not worth a test are listed
 with a reason in benchmarks/mutation-survivors.md. Needs ``pip install mutmut==3.10.0``.
 See benchmarks/README.md ('The mutation tool run').
@@ -44,7 +44,7 @@ TARGETS: dict[str, Target] = {
     "numbers": Target(("ppc_verify/design/_numbers.py",), ("tests/test_pins_numbers.py", "tests/test_numbers.py")),
     "sarif": Target(("ppc_verify/report/_sarif.py",), ("tests/test_pins_sarif.py", "tests/test_sarif.py")),
     "assumption3": Target(("ppc_verify/theorem/_assumption3.py",),
-                          ("tests/test_pins_theorem.py", "tests/test_exact_verdicts.py")),
+                          ("tests/test_pins_theorem.py", "tests/test_pins_simulation.py")),
     "breach": Target(("ppc_verify/simulation/_step_checks.py", "ppc_verify/simulation/_events.py"),
                      ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py")),
     "theorem": Target(
@@ -141,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.targets or list(TARGETS):
         counts = run_target(name, TARGETS[name], args.max_children, args.keep)
         killed = counts.get("killed", 0) + counts.get("timeout", 0)
-        counted = sum(v for k, v in counts.items() if k != "skipped")
+        # "not checked": the run did not reach the mutant (e.g. the clean test run failed): no score
+        counted = sum(v for k, v in counts.items() if k not in ("skipped", "not checked"))
         total["killed"] += killed
         total["counted"] += counted
         rate = f"{100 * killed / counted:.0f} %" if counted else "-"
