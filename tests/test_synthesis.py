@@ -369,6 +369,7 @@ def test_infeasible_status_from_the_solver_is_explained(
     assert any(n.startswith("tried: rounding") for n in cert.notes)
 
 
+@pytest.mark.slow
 def test_unverifiable_candidates_are_never_certified(bare: Design, monkeypatch: pytest.MonkeyPatch) -> None:
     # if the exact check rejected every candidate (and the witness), nothing may come out certified
     import ppc_verify.synthesis._rounding as rounding
@@ -543,6 +544,7 @@ def satisfiable(draw: st.DrawFn) -> tuple[Fraction, Fraction, dict[str, Fraction
 SLOW_OK = [HealthCheck.too_slow, HealthCheck.filter_too_much]
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None, suppress_health_check=SLOW_OK)
 @given(case=satisfiable(), names=st.sets(st.sampled_from(GP_GAINS)), min_phi=st.booleans())
 def test_certificates_pass_the_exact_check_and_keep_fixed_values(
@@ -568,6 +570,7 @@ def test_certificates_pass_the_exact_check_and_keep_fixed_values(
 @given(case=satisfiable(), broken=st.sampled_from(("h1", "h4", "h5", "h6", "a2", "a4", "phi")),
        factor=st.sampled_from((F(1, 4), F(1, 2), F(2), F(4))),
        names=st.sets(st.sampled_from(GP_GAINS), max_size=2))
+@pytest.mark.slow
 def test_repair_certifies_and_changes_only_free_gains(
     bare: Design, case: tuple[Fraction, Fraction, dict[str, Fraction]], broken: str, factor: Fraction,
     names: set[str],
