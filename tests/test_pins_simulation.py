@@ -104,3 +104,22 @@ def test_a_float_state_on_the_boundary_is_outside() -> None:
     design = _two_agents("4.99999999999999999999")
     result = simulate(design, initial_state=([5.0, 0.0], [0.0, 0.0]), horizon=Fraction(1, 100))
     assert result.status == "assumption3-violated" and result.value == 1.0 and result.t_event == 0.0
+
+
+def test_the_sampler_accepts_a_closed_cycle_strictly_inside_its_bounds() -> None:
+    # a triangle in the first graph: the forest draws two edges in [−0.9, 0.9]·ρ(0); the third
+    # closes the cycle (the sum of the two, up to 1.8) and is accepted only strictly below 0.95;
+    # the later graph's edges [3, 4], [4, 2]: one is a tree edge (drawn within 0.5), the other
+    # closes a cycle and is accepted strictly below 0.5 + 0.1
+    from ppc_verify.simulation._sampling import sample_initial_states
+
+    design = pv.Design.model_validate({
+        "schema_version": 1, "agents": 4, "graphs": {"G": [[1, 2], [2, 3], [1, 3]], "H": [[3, 4], [4, 2]]},
+        "switching": {"sequence": ["G", "H"], "dwell_time": 1, "repeat": True},
+        "performance": {"y": _EXP, "z": _EXP}, "gains": _GAINS,
+    })
+    states = sample_initial_states(design, 300, 7)
+    first = np.array([[abs(x[i - 1, 0] - x[j - 1, 0]) / 5 for i, j in ((1, 2), (2, 3), (1, 3))] for x, _ in states])
+    later = np.array([[abs(x[i - 1, 0] - x[j - 1, 0]) / 5 for i, j in ((3, 4), (4, 2))] for x, _ in states])
+    assert first.max() < 0.95 and first.max() > 0.9  # the acceptance bound, not the draw's, is the limit
+    assert 0.5 < later.max() < 0.6 and min(later[:, 0].max(), later[:, 1].max()) <= 0.5
