@@ -252,3 +252,21 @@ def test_the_counterexample_moves_the_first_agent_of_the_edge_as_written(edge: l
     assert [k + 1 for k, v in enumerate(xs) if v != 0] == [agent]
     assert xs[agent - 1] == (1 - built.delta) * 5 and 0 < built.delta < 1
     assert all(v == 0 for v in state.v)
+
+
+@pytest.mark.parametrize(("z_rate", "proven"), [("2", True), ("201/100", False), ("199/100", True)])
+def test_the_rate_proof_accepts_alpha_z_equal_to_g_y(z_rate: str, proven: bool) -> None:
+    # ρ_y = e^{−t} + 1: g_y = 1, g_y (ρ_y0 − ρ_y∞) = 1 < ρ_z(0) = 4; ρ_z = 2e^{−λt} + 2 has
+    # ᾱ_z = λ · 2/4 = λ/2 (its sup, at t = 0): λ = 2 gives ᾱ_z = 1 = g_y exactly — F1 is still
+    # proven (ρ_z + ρ̇_y = 2 + 2e^{−2t} − e^{−t} > 0); λ = 2.01 gives ᾱ_z > g_y: no proof
+    from ppc_verify.synthesis._funnel_rates import sufficient_f1
+
+    d = design(performance={"y": {"family": "exponential", "rho0": 2, "rho_inf": 1, "rate": 1},
+                            "z": {"family": "exponential", "rho0": 4, "rho_inf": 2, "rate": z_rate}})
+    edges = d.graph_edges("G")
+    (fy,), _ = edge_function_codes(d, "y", edges)
+    (fz,), _ = edge_function_codes(d, "z", edges)
+    proof = sufficient_f1(fy, fz)
+    assert (proof is not None) is proven
+    if z_rate == "2":
+        assert proof is not None and "alpha_z = 1 <= g_y = 1" in proof and "= 1 < 4" in proof
