@@ -10,7 +10,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from ppc_verify.design._numbers import (
+from ppc_verify._numbers import (
     MAX_DECIMAL_EXPONENT,
     MAX_NUMBER_CHARS,
     BadNumber,

@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from ppc_verify.report._check_report import CheckReport, ErrorReport, Failure
+from ppc_verify._check_report import CheckReport, ErrorReport, Failure
 from ppc_verify.report._sarif import RULES, _line_of, _rule_json, _uri, rule_of, sarif_log
 
 
@@ -35,7 +35,8 @@ def test_rule_of(item: str, rule: str) -> None:
 
 
 def test_the_rules_are_in_a_fixed_order() -> None:
-    assert list(RULES) == ["C0", "C1", "C2", "C3", "C4", "C5", "A2", "A3", "ALPHA", "F1", "SIM", "INPUT"]
+    assert list(RULES) == ["C0", "C1", "C2", "C3", "C4", "C5", "A2", "A3", "ALPHA", "F1", "SIM", "UMAX", "CONS",
+                           "INPUT"]
 
 
 def test_a_rule_json() -> None:
@@ -62,8 +63,8 @@ def test_levels_rule_ids_and_indices(tmp_path: Path) -> None:
     assert [(r["ruleId"], r["level"]) for r in results] == [
         ("ALPHA", "error"), ("C2", "error"), ("A2", "error"), ("falsify", "error"), ("F1", "warning")]
     rules = log["runs"][0]["tool"]["driver"]["rules"]
-    assert [r["ruleIndex"] for r in results] == [8, 2, 6, 12, 9]  # falsify: appended after the 12 rules
-    assert [r["id"] for r in rules][12:] == ["falsify"] and all(
+    assert [r["ruleIndex"] for r in results] == [8, 2, 6, len(RULES), 9]  # falsify: appended after the known rules
+    assert [r["id"] for r in rules][len(RULES):] == ["falsify"] and all(
         rules[r["ruleIndex"]]["id"] == r["ruleId"] for r in results)
     lines = [r["locations"][0]["physicalLocation"]["region"]["startLine"] for r in results]
     assert lines == [4, 3, 5, 1, 4]  # performance, gains, switching, none (line 1), performance

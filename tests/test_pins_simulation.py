@@ -111,7 +111,7 @@ def test_the_sampler_accepts_a_closed_cycle_strictly_inside_its_bounds() -> None
     # closes the cycle (the sum of the two, up to 1.8) and is accepted only strictly below 0.95;
     # the later graph's edges [3, 4], [4, 2]: one is a tree edge (drawn within 0.5), the other
     # closes a cycle and is accepted strictly below 0.5 + 0.1
-    from ppc_verify.simulation._sampling import sample_initial_states
+    from ppc_verify.design import sample_initial_states
 
     design = pv.Design.model_validate({
         "schema_version": 1, "agents": 4, "graphs": {"G": [[1, 2], [2, 3], [1, 3]], "H": [[3, 4], [4, 2]]},

@@ -10,8 +10,8 @@ from typing import Any
 
 import pytest
 
+import ppc_verify.falsification as falsification_face  # what the verdict calls
 from ppc_verify.design._model import Design
-from ppc_verify.falsification import _search
 from ppc_verify.verdict._check import check
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
@@ -45,7 +45,7 @@ class _Found:
 def test_check_falsify_with_only_assumption3_violations_does_not_fail(
     status: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(_search, "falsify", lambda design, **kw: _Found(status))
+    monkeypatch.setattr(falsification_face, "falsify", lambda design, **kw: _Found(status))
     report = check(Design.model_validate(_data()), simulate=False, falsify_seconds=1.0)
     assert report.falsification is not None and report.falsification.status == status
     assert report.falsification.simulations == 7
@@ -54,7 +54,7 @@ def test_check_falsify_with_only_assumption3_violations_does_not_fail(
 
 
 def test_check_falsify_with_a_counterexample_fails(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(_search, "falsify", lambda design, **kw: _Found("counterexample"))
+    monkeypatch.setattr(falsification_face, "falsify", lambda design, **kw: _Found("counterexample"))
     report = check(Design.model_validate(_data()), simulate=False, falsify_seconds=1.0)
     assert report.verdict == "fail"
     assert report.failures == ["falsify: counterexample: edge [1, 2] leaves its y funnel at t = 0 from "
