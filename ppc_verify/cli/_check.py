@@ -46,6 +46,12 @@ def add_parser(commands: Any, common: list[Any]) -> None:
     add_max_file_bytes(check)
     check.add_argument("--strict", action="store_true",
                        help="warnings fail the design (F1, funnel compatibility, failing or undecided)")
+    check.add_argument("--allow-f1-warning", action="store_true",
+                       help="F1 failing after t = 0, or undecided, is a warning and the design can pass "
+                       "(default: it fails, unless --prove covers F1's window)")
+    check.add_argument("--prove", action="store_true",
+                       help="prove the initial state's closed loop over F1's window and report the proof; "
+                       "a design without a proof fails (no prover in this version: it fails closed)")
     check.add_argument("--counterexample", metavar="OUT.json",
                        help="write the design with the counterexample's initial_state (one design only)")
     check.add_argument("--falsify", type=float, metavar="SECONDS",
@@ -107,6 +113,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     reports = check_inputs(items, CheckOptions(
         simulate=not args.no_simulate, budget_seconds=args.budget, jobs=args.jobs,
         max_file_bytes=args.max_file_bytes, strict=args.strict, falsify_seconds=args.falsify,
+        allow_f1_warning=args.allow_f1_warning, prove=args.prove,
     ))
     ascii_only = args.ascii or not stdout_is_unicode()
     done, interrupted = emit_reports(

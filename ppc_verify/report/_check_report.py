@@ -13,6 +13,7 @@ __all__ = [
     "AlphaReport",
     "AssumptionA2",
     "AssumptionA3",
+    "Assurance",
     "CheckReport",
     "Failure",
     "CompatibilityReport",
@@ -168,6 +169,10 @@ class FalsificationReport(_Out):
     message: str
 
 
+Assurance = Literal["proven", "conditions-and-simulation"]
+"""The level of a PASS: proven on [0, T] for the initial state, or conditions, F1 and simulations."""
+
+
 class ErrorReport(_Out):
     path: str
     message: str
@@ -198,6 +203,16 @@ class CheckReport(_Out):
     warnings: list[str] = Field(default_factory=list, description="one line per warning (verdict unaffected)")
     strict: bool = Field(default=False, description="checked with --strict: warnings fail the design")
     falsification: FalsificationReport | None = Field(default=None, description="with check --falsify SECONDS")
+    allow_f1_warning: bool = Field(
+        default=False, description="checked with --allow-f1-warning: F1 failing after t = 0 or undecided "
+        "is a warning, not a failure (the default fails closed unless a proof covers F1's window)")
+    proof: dict[str, Any] | None = Field(
+        default=None, description="with check --prove: the prover's block (status, horizon, margins, ...), "
+        "or status 'unavailable' with the reason")
+    assurance: Assurance | None = Field(
+        default=None, description="the level of a PASS (null unless verdict is pass): 'proven' on "
+        "[0, proof.horizon] for the initial state, or 'conditions-and-simulation' (C0-C5, A2, A3 at "
+        "t = 0, F1 and the validation simulation; no proof)")
     failures: list[str] = Field(default_factory=list, description="one line per failed item")
     errors: list[ErrorReport] = Field(default_factory=list)
     _failure_records: tuple[Failure, ...] = PrivateAttr(default=())

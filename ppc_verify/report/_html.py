@@ -136,7 +136,8 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
 
 
 _DRAWN_FIELDS = frozenset(
-    {"file", "name", "verdict", "alpha_bar", "conditions", "assumptions", "simulation", "failures", "errors"}
+    {"file", "name", "verdict", "assurance", "alpha_bar", "conditions", "assumptions", "simulation", "failures",
+     "errors"}
 )
 """Report fields with their own tables; any other field (funnel compatibility, a
 counterexample …) is shown under its own heading as JSON."""
@@ -193,6 +194,12 @@ def check_report_html(
         f'<p>verdict: <span id="verdict-{k}" class="verdict {_e(report.verdict)}" '
         f'data-verdict="{_e(report.verdict)}">{_e(_VERDICT_WORDS[report.verdict])}</span></p>',
     ]
+    from ._assurance import assurance_text
+
+    level = assurance_text(report)
+    if level is not None:
+        parts.append(f'<p>level: <span id="assurance-{k}" data-assurance="{_e(report.assurance or "")}">'
+                     f'{_e(level)}</span></p>')
     if report.verdict == "error":
         parts.append(_table(["JSON path", "problem"], (
             [f'<span class="mono">{_e(e.path)}</span>', _e(e.message)] for e in report.errors), f"errors-{k}"))

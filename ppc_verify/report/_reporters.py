@@ -201,9 +201,30 @@ class TextReporter(Reporter):
                 FalsifyStatus(found.status)), a)
             lines.append(f"  {mark} falsify {found.status} ({found.simulations} simulations, "
                          f"{found.seconds:.3g} s): {found.message}")
+        lines += _proof_lines(r, a)
         lines += [f"  warning: {w}" for w in r.warnings]
+        from ._assurance import assurance_text
+
+        level = assurance_text(r)
+        if level is not None:
+            lines.append(f"  level: {level}")
         lines.append("  PASS" if r.verdict == "pass" else "  FAIL")
         return "\n".join(one_line(line) for line in lines)
+
+
+def _proof_lines(r: CheckReport, a: bool) -> list[str]:
+    """``check --prove``: the proof's status, horizon and margins, and its failure line."""
+    proof = r.proof
+    if proof is None:
+        return []
+    status = proof.get("status")
+    margins = proof.get("margins")
+    shown = f" on [0, {proof['horizon']}]" if proof.get("horizon") is not None else ""
+    shown += f", margins {margins}" if margins else ""
+    from ..verdict._check import failure_items
+
+    lines = [f"  {_mark(True if status == 'proven' else False, a)} proof {status}{shown}"]
+    return lines + [f"        {line}" for item, line in failure_items(r) if item == "proof"]
 
 
 def _window_text(window: list[tuple[float, float | None]]) -> str:
@@ -321,10 +342,15 @@ class JUnitReporter(Reporter):
             )
             if r.file:
                 case.set("file", xml_safe(r.file))
-            if r.warnings:
+            from ._assurance import assurance_text
+
+            level = assurance_text(r)
+            if r.warnings or level is not None:
                 props = ET.SubElement(case, "properties")
                 for w in r.warnings:
                     ET.SubElement(props, "property", name="warning", value=xml_safe(w))
+                if level is not None:
+                    ET.SubElement(props, "property", name="assurance", value=xml_safe(level))
             if r.verdict == "fail":
                 ids = failed_ids(r)
                 failure = ET.SubElement(

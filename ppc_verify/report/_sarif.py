@@ -52,6 +52,20 @@ RULES: dict[str, tuple[str, str, str]] = {
         "F1: the funnels of y and z are compatible along the switching signal",
         "Follow the counterexample in the report: widen rho_y relative to rho_z or slow them down.",
     ),
+    "F1-UNPROVEN": (
+        "Funnel compatibility without a proof",
+        "F1-UNPROVEN: F1 fails after t = 0 or is undecided, and no proof of the initial state covers "
+        "its window (check fails closed)",
+        "Run `ppc-verify check --prove` to prove the initial state over F1's window, or change the "
+        "funnels so that F1 holds; `--allow-f1-warning` (Action input `allow-f1-warning`) makes it a warning.",
+    ),
+    "PROOF": (
+        "Proof of the initial state",
+        "PROOF: with check --prove, the closed loop is proven to stay inside both funnels from the "
+        "initial state",
+        "Read the report's proof block: a refuted proof gives the breach; an undecided or unavailable "
+        "one says why (a larger --budget, or a prover).",
+    ),
     "SIM": (
         "Validation simulation",
         "SIM: the closed loop stays inside both funnels in the validation simulation, with "
@@ -69,7 +83,7 @@ RULES: dict[str, tuple[str, str, str]] = {
 """Rule id → (name, full description, help)."""
 
 _KEY_OF_RULE = {"A2": "switching", "A3": "initial_state", "SIM": "simulation", "ALPHA": "performance",
-                "F1": "performance"}
+                "F1": "performance", "F1-UNPROVEN": "performance", "PROOF": "initial_state"}
 
 
 def rule_of(item_id: str) -> str:
@@ -173,6 +187,12 @@ def sarif_log(reports: list[CheckReport], *, unchecked: int = 0) -> dict[str, An
         "results": results,
         "columnKind": "unicodeCodePoints",
     }
+    from ._assurance import assurance_text
+
+    levels = [{"file": r.file, "design": r.name, "assurance": r.assurance, "level": assurance_text(r)}
+              for r in reports if r.verdict == "pass"]
+    if levels:
+        run["properties"] = {"ppcVerifyPasses": levels}  # a PASS has no result: its level is said here
     if unchecked:
         run["invocations"] = [{
             "executionSuccessful": False,

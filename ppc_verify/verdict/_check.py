@@ -16,6 +16,7 @@ from ..design._numbers import format_exact
 from ..design._performance import distinct_functions
 from ..report._check_report import (
     AlphaReport,
+    Assurance,
     AssumptionA2,
     Assumptions,
     CheckReport,
@@ -30,9 +31,11 @@ from ..theorem._conditions import ConditionSet
 from ..theorem._theorem1 import THEOREM_1
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
 from ._options import CheckOptions
+from ._proof import PROVEN, default_prover, proof_covers, proof_horizon, run_prover
 
 if TYPE_CHECKING:
     from ..bounds import AlphaBar
+    from ._proof import Prover
 
 __all__ = [
     "check",
@@ -54,6 +57,12 @@ MIN_FUNCTION_BUDGET = 0.5
 """Seconds every performance function gets even when the design's budget is spent."""
 NOT_CHECKED = "not checked: a performance function Theorem 1 cannot use"
 """Reason of F1 when ᾱ found a performance function unusable (the design fails on that)."""
+F1_UNPROVEN_RULE = "F1-UNPROVEN"
+"""The rule of F1 failing after t = 0 or undecided with no proof covering its window (fail closed)."""
+PROOF_RULE = "PROOF"
+"""The rule of ``check --prove`` without a proof: refuted, undecided or no prover."""
+ASSURANCE_PROVEN: Assurance = "proven"
+ASSURANCE_CONDITIONS: Assurance = "conditions-and-simulation"
 
 
 def missing_gains(design: Design) -> list[str]:
@@ -134,6 +143,9 @@ def check(
     budget_seconds: float = SYMBOLIC_BUDGET_SECONDS,
     strict: bool = False,
     falsify_seconds: float | None = None,
+    allow_f1_warning: bool = False,
+    prove: bool = False,
+    prover: Prover | None = None,
 ) -> CheckReport:
     """The exact verdict of Theorem 1 on a design.
 
@@ -151,6 +163,15 @@ def check(
         F1 failing or undecided fails the design (otherwise it is a warning).
     falsify_seconds
         Also search that long for a counterexample (docs/falsify.md); one found fails the check.
+    allow_f1_warning
+        F1 failing after t = 0, or undecided, is a warning (by default it fails the design unless
+        a proof covers F1's window: fail closed).
+    prove
+        Ask ``prover`` for a proof of the initial state over F1's window; the report carries its
+        block (``proof``), and a design without a proof fails.
+    prover
+        The prover (:class:`ppc_verify.verdict._proof.Prover`); ``None``: ``ppc_verify.proof``'s
+        when it exists, else none (``prove`` then fails closed).
 
     Returns
     -------
@@ -165,7 +186,8 @@ def check(
         property is a result in the report instead.
     """
     options = CheckOptions(simulate=simulate, budget_seconds=budget_seconds, strict=strict,
-                           falsify_seconds=falsify_seconds)
+                           falsify_seconds=falsify_seconds, allow_f1_warning=allow_f1_warning,
+                           prove=prove, prover=prover)
     return check_design(design, options, file=file)
 
 
@@ -220,12 +242,39 @@ def check_design(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
         simulation=simulation, compatibility=compat, strict=strict,
+        allow_f1_warning=options.allow_f1_warning,
         falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
     )
-    report.warnings = [] if strict else compatibility_warnings(report)
+    if options.prove:
+        report.proof = proof_block(design, compat, options)
+    report.warnings = compatibility_warnings(report) if _f1_is_a_warning(report) else []
     report.record_failures(_failures(report))
     report.verdict = "fail" if report.failures else "pass"
+    report.assurance = assurance_of(report)
     return report
+
+
+def proof_block(design: Design, compat: CompatibilityReport, options: CheckOptions) -> dict[str, object]:
+    """``check --prove``: the prover's block for the design's initial state over F1's window
+    (at least the simulation's horizon), or why there is none (docs/theory.md, "Levels of a PASS")."""
+    prover = options.prover if options.prover is not None else default_prover()
+    return run_prover(prover, design, horizon=proof_horizon(design, compat.window),
+                      budget_seconds=options.budget_seconds)
+
+
+def _f1_is_a_warning(report: CheckReport) -> bool:
+    """F1 failing after t = 0 or undecided is a warning (not a failure): opted out of the
+    fail-closed default, or a proof covers F1's window; never under ``strict``."""
+    return not report.strict and (report.allow_f1_warning or proof_covers(report))
+
+
+def assurance_of(report: CheckReport) -> Assurance | None:
+    """The level of a PASS: ``proven`` (a proof block that says proven on [0, T] for the initial
+    state) or ``conditions-and-simulation``; ``None`` unless the report passes."""
+    if report.verdict != "pass":
+        return None
+    proven = report.proof is not None and report.proof.get("status") == PROVEN
+    return ASSURANCE_PROVEN if proven else ASSURANCE_CONDITIONS
 
 
 def compatibility_report(
@@ -293,12 +342,48 @@ def compatibility_warnings(report: CheckReport) -> list[str]:
         return []  # F1 was not checked: the design fails on its performance functions already
     if compat.holds is None:
         return [f"F1 (funnel compatibility, not part of the paper) could not be decided: {compat.reason}"]
-    where = ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
     return [
-        f"F1 (funnel compatibility, not part of the paper) fails for t in {where}: there "
+        f"F1 (funnel compatibility, not part of the paper) fails for t in {_f1_where(compat)}: there "
         "-d/dt rho_y >= rho_z, so an edge near its position boundary cannot move inward as fast as "
         "the boundary, and a funnel may be left even where the conditions of Theorem 1 hold (--strict fails it)"
     ]
+
+
+def _f1_where(compat: CompatibilityReport) -> str:
+    return ", ".join(f"[{a:.6g}, {'inf' if b is None else f'{b:.6g}'}]" for a, b in compat.window[:4])
+
+
+def _unproven_lines(report: CheckReport) -> list[str]:
+    """F1 failing after t = 0, or undecided, with no proof covering its window: the fail-closed
+    failure (empty when :func:`compatibility_warnings` has nothing to say)."""
+    if not compatibility_warnings(report):
+        return []
+    compat = report.compatibility
+    assert compat is not None
+    proof = report.proof
+    if proof is None:
+        why = "no proof covers it"
+    elif proof.get("status") == PROVEN:
+        why = f"the proof covers only [0, {proof.get('horizon')}]"
+    else:
+        why = f"there is no proof (check --prove: {proof.get('status')})"
+    what = (f"could not be decided ({compat.reason})" if compat.holds is None
+            else f"fails for t in {_f1_where(compat)}")
+    return [
+        f"F1 (funnel compatibility, not part of the paper) {what}, and {why}: a funnel may be left "
+        "there even where the conditions of Theorem 1 hold, so check fails closed (check --prove "
+        "passes it with a proof of the initial state over that window; --allow-f1-warning makes it a warning)"
+    ]
+
+
+def _proof_line(proof: dict[str, object]) -> str:
+    """The failure of ``check --prove`` without a proof: refuted, undecided, unavailable."""
+    status = proof.get("status")
+    detail = proof.get("reason") or proof.get("message") or proof.get("breach")
+    head = f"proof: {status}" + (f" ({detail})" if detail else "")
+    if status == "refuted":
+        return f"{head}: the closed loop provably leaves a funnel from the initial state"
+    return f"{head}: check --prove passes only with a proof (fails closed)"
 
 
 def validation_report(design: Design) -> SimulationReport:
@@ -360,6 +445,10 @@ def _failures(report: CheckReport) -> list[Failure]:
         items.append(Failure("F1", "F1", _counterexample_line(report)))
     elif report.strict:
         items += [Failure("F1", "F1", line) for line in compatibility_warnings(report)]
+    elif not _f1_is_a_warning(report):
+        items += [Failure("F1", F1_UNPROVEN_RULE, line) for line in _unproven_lines(report)]
+    if report.proof is not None and report.proof.get("status") != PROVEN:
+        items.append(Failure("proof", PROOF_RULE, _proof_line(report.proof)))
     sim = report.simulation
     if sim.status not in ("ok", "skipped"):
         items.append(Failure("simulation", "SIM",
@@ -394,6 +483,9 @@ def check_file(
     max_file_bytes: int = MAX_FILE_BYTES,
     strict: bool = False,
     falsify_seconds: float | None = None,
+    allow_f1_warning: bool = False,
+    prove: bool = False,
+    prover: Prover | None = None,
 ) -> CheckReport:
     """Load and check one design file.
 
@@ -406,7 +498,7 @@ def check_file(
     """
     return check_path(path, CheckOptions(
         simulate=simulate, budget_seconds=budget_seconds, max_file_bytes=max_file_bytes, strict=strict,
-        falsify_seconds=falsify_seconds,
+        falsify_seconds=falsify_seconds, allow_f1_warning=allow_f1_warning, prove=prove, prover=prover,
     ))
 
 
