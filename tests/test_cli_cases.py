@@ -24,7 +24,8 @@ def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
 def test_case(case: Path, capsys: pytest.CaptureFixture[str]) -> None:
     expect = json.loads((case / "expect.json").read_text())
     design = str(case / "design.json")
-    code, out, _ = run_cli(["check", "--no-simulate", "--format", "json", design], capsys)
+    args = expect.get("args", [])  # e.g. --allow-f1-warning
+    code, out, _ = run_cli(["check", "--no-simulate", *args, "--format", "json", design], capsys)
     assert code == expect["exit"], out
     report = json.loads(out)
     assert report["verdict"] == {0: "pass", 1: "fail", 2: "error"}[expect["exit"]]
@@ -42,7 +43,11 @@ def test_case(case: Path, capsys: pytest.CaptureFixture[str]) -> None:
         assert cid in holding
     if expect["exit"] == 0:
         assert not failing and not report["failures"]
+        assert report["assurance"] in ("proven", "conditions-and-simulation")  # a PASS states its level
+    else:
+        assert report["assurance"] is None
     # the text report of the same design agrees on the verdict
-    code_text, text, _ = run_cli(["check", "--no-simulate", design], capsys)
+    code_text, text, _ = run_cli(["check", "--no-simulate", *args, design], capsys)
     assert code_text == code
     assert ("PASS" in text) == (code == 0)
+    assert ("\n  level: " in text) == (code == 0)

@@ -945,8 +945,9 @@ def generate() -> None:
         "family-huge-negative-rate",
         0,
         family("f4", "y", "5", "-1", "-1e400"),
+        args=[*NO_SIM, "--allow-f1-warning"],
         note="rho = 6 e^{1e400 t} - 1 >= 5 grows, alpha < 0 increases to -1e400: sup -1e400 (used as "
-        "is), C2 holds -> 0",
+        "is), C2 holds -> 0 (F1 is undecided there, which fails closed without --allow-f1-warning)",
     )
     check_raw(
         "family-huge-rate",

@@ -9,7 +9,7 @@ for entry in os.listdir(ROOT):
     if os.path.isdir(os.path.join(ROOT, entry)):
         shutil.rmtree(os.path.join(ROOT, entry))
 
-def case(name, exit_code, mutate=None, *, raw=None, contains=(), failed=(), passed=(), note=""):
+def case(name, exit_code, mutate=None, *, raw=None, contains=(), failed=(), passed=(), note="", args=()):
     d = os.path.join(ROOT, name)
     os.makedirs(d)
     if raw is not None:
@@ -28,6 +28,7 @@ def case(name, exit_code, mutate=None, *, raw=None, contains=(), failed=(), pass
             f.write(text)
     exp = {"exit": exit_code, "contains": list(contains), "failed": list(failed), "passed": list(passed)}
     if note: exp["note"] = note
+    if args: exp["args"] = list(args)
     with open(os.path.join(d, 'expect.json'), 'w') as f:
         json.dump(exp, f, indent=1)
 
@@ -106,8 +107,16 @@ case('fail-family-rho-inf-zero', 1, setp(['performance','y','rho_inf'], 0), fail
 # F1, funnel compatibility (beyond the paper)
 case('fail-f1-paper-counterexample', 1, lambda d: dict(PAPER, name='fail-f1-paper-counterexample'), passed=['C0','C1','C2','C3','C4','C5'],
      contains=['the conditions of Theorem 1 hold, its conclusion does not', '"F1 fails', '"counterexample": {'])
-case('pass-f1-fails-later-warning', 0, setp(['performance','y'], {"family": "exponential", "rho0": 9.9, "rho_inf": 0.1, "rate": 0.5}),
-     contains=['F1 (funnel compatibility, not part of the paper) fails for t in', '"holds": false'])
+# F1 failing after t = 0 fails closed (issue 20); the folder keeps its name, the opt-out restores the warning
+LATE_Y = setp(['performance','y'], {"family": "exponential", "rho0": 9.9, "rho_inf": 0.1, "rate": 0.5})
+case('pass-f1-fails-later-warning', 1, LATE_Y, passed=['C0','C1','C2','C3','C4','C5'],
+     contains=['F1 (funnel compatibility, not part of the paper) fails for t in [0.0712505, 7.56546], and no proof covers it',
+               'check fails closed', '"holds": false', '"assurance": null'],
+     note="F1 fails on [0.071, 7.57] with no counterexample at t = 0 and no proof: fails closed by default")
+case('pass-f1-fails-later-allow-warning', 0, LATE_Y, args=['--allow-f1-warning'],
+     contains=['F1 (funnel compatibility, not part of the paper) fails for t in', '"holds": false',
+               '"allow_f1_warning": true', '"assurance": "conditions-and-simulation"'],
+     note="the same design with --allow-f1-warning: a warning, PASS at the level of conditions and simulations")
 case('pass-f1-piecewise-holds', 0, setp(['performance','y'], {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}))
 # ---- invalid (exit 2)
 case('invalid-unknown-top-key', 2, setp(['gainz'], {}), contains=['gainz'])
