@@ -148,24 +148,25 @@ def late_design(tmp_path: Path) -> Path:
 
 
 def test_late_window_is_a_warning_in_every_format(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """With --allow-f1-warning (the default fails closed: tests/test_fail_closed.py)."""
     path = late_design(tmp_path)
-    code, out, _ = run(["check", "--no-simulate", "--format", "json", str(path)], capsys)
+    code, out, _ = run(["check", "--no-simulate", "--allow-f1-warning", "--format", "json", str(path)], capsys)
     report = json.loads(out)
     assert code == 0 and report["verdict"] == "pass" and report["failures"] == []
     assert report["compatibility"]["holds"] is False and report["compatibility"]["counterexample"] is None
     (warning,) = report["warnings"]
     assert "F1" in warning and "[0.0712505, 7.56546]" in warning
-    code, out, _ = run(["check", "--no-simulate", str(path)], capsys)
+    code, out, _ = run(["check", "--no-simulate", "--allow-f1-warning", str(path)], capsys)
     assert code == 0 and "warning: F1" in out and "PASS" in out
-    code, out, _ = run(["check", "--no-simulate", "--format", "github", str(path)], capsys)
+    code, out, _ = run(["check", "--no-simulate", "--allow-f1-warning", "--format", "github", str(path)], capsys)
     assert code == 0 and out.startswith("::warning file=") and "::error" not in out
-    code, out, _ = run(["check", "--no-simulate", "--format", "junit", str(path)], capsys)
+    code, out, _ = run(["check", "--no-simulate", "--allow-f1-warning", "--format", "junit", str(path)], capsys)
     import xml.etree.ElementTree as ET
 
     case = ET.fromstring(out).find("testcase")
     assert case is not None and case.find("failure") is None
     props = case.find("properties")
-    assert props is not None and [p.get("name") for p in props] == ["warning"]
+    assert props is not None and [p.get("name") for p in props] == ["warning", "assurance"]
     assert "F1" in (case.findtext("system-out") or "")
 
 
@@ -192,7 +193,7 @@ def test_counterexample_in_two_dimensions_moves_the_first_coordinate() -> None:
     assert report.verdict == "fail"
 
 
-def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_undecided_f1_fails_closed_or_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPatch) -> None:
     # a Piecewise rho_y goes to the branch-and-bound; allowed a single box it cannot decide
     import ppc_verify.theorem._compatibility as bounds
 
@@ -201,7 +202,11 @@ def test_undecided_f1_is_a_warning_with_its_reason(monkeypatch: pytest.MonkeyPat
     data = json.loads(COMPATIBLE.read_text())
     data["performance"]["y"] = {"expr": "Piecewise((2 - 0.5*t**2, t < 1), (0.1 + 1.4*exp(-5*(t - 1)/7), True))"}
     design = pv.Design.model_validate(data)
-    report = pv.check(design, simulate=False)
+    closed = pv.check(design, simulate=False)  # by default an undecided F1 fails closed
+    assert closed.verdict == "fail" and [(f.id, f.rule) for f in closed.failure_records] == [("F1", "F1-UNPROVEN")]
+    assert closed.failures[0].startswith("F1 (funnel compatibility, not part of the paper) could not be decided (")
+    assert closed.warnings == []
+    report = pv.check(design, simulate=False, allow_f1_warning=True)
     assert report.compatibility is not None and report.compatibility.holds is None
     assert report.compatibility.reason and "could not be shown positive" in report.compatibility.reason
     (warning,) = report.warnings
