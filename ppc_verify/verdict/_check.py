@@ -16,9 +16,9 @@ from ..design._numbers import format_exact
 from ..design._performance import distinct_functions
 from ..report._check_report import (
     AlphaReport,
-    Assurance,
     AssumptionA2,
     Assumptions,
+    Assurance,
     CheckReport,
     CompatibilityReport,
     ErrorReport,
