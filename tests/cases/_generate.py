@@ -110,7 +110,8 @@ case('fail-f1-paper-counterexample', 1, lambda d: dict(PAPER, name='fail-f1-pape
 # F1 failing after t = 0 fails closed (issue 20); the folder keeps its name, the opt-out restores the warning
 LATE_Y = setp(['performance','y'], {"family": "exponential", "rho0": 9.9, "rho_inf": 0.1, "rate": 0.5})
 case('pass-f1-fails-later-warning', 1, LATE_Y, passed=['C0','C1','C2','C3','C4','C5'],
-     contains=['F1 (funnel compatibility, not part of the paper) fails for t in [0.0712505, 7.56546], and no proof covers it',
+     contains=['F1 (funnel compatibility, not part of the paper) fails for t in [0.0712505, 7.56546], '
+               'and no proof covers it',
                'check fails closed', '"holds": false', '"assurance": null'],
      note="F1 fails on [0.071, 7.57] with no counterexample at t = 0 and no proof: fails closed by default")
 case('pass-f1-fails-later-allow-warning', 0, LATE_Y, args=['--allow-f1-warning'],
