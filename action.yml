@@ -18,6 +18,12 @@ inputs:
   args:
     description: Extra options for `ppc-verify check`, for example `--jobs 4 --budget 20`.
     default: ""
+  allow-f1-warning:
+    description: >-
+      "true" to opt out of the fail-closed default: F1 (funnel compatibility) failing after t = 0,
+      or undecided, is a warning and the design can pass (`check --allow-f1-warning`). Default: such
+      a design fails unless a proof covers F1's window.
+    default: "false"
   junit:
     description: Write JUnit XML to this file (empty to skip).
     default: ppc-verify-junit.xml
@@ -92,9 +98,11 @@ runs:
         PPC_JUNIT: ${{ inputs.junit }}
         PPC_SARIF: ${{ inputs.sarif }}
         PPC_HTML: ${{ inputs.html }}
+        PPC_ALLOW_F1_WARNING: ${{ inputs.allow-f1-warning }}
       run: |
         read -r -d '' -a paths <<< "$PPC_PATHS" || true
         read -r -d '' -a extra <<< "$PPC_ARGS" || true
+        if [ "$PPC_ALLOW_F1_WARNING" = "true" ]; then extra+=(--allow-f1-warning); fi
         writes=()
         if [ -n "$PPC_JUNIT" ]; then writes+=(--write "junit=$PPC_JUNIT"); fi
         if [ -n "$PPC_SARIF" ]; then writes+=(--write "sarif=$PPC_SARIF"); fi

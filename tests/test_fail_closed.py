@@ -273,3 +273,25 @@ def test_config_and_help_name_the_opt_out(tmp_path: Path, capsys: pytest.Capture
     assert code == 0 and "warning: F1" in out
     code, out, _ = run(["check", "--no-config", "--no-simulate", str(LATE)], capsys)
     assert code == 1
+
+
+def test_the_action_fails_closed_and_its_input_opts_out(tmp_path: Path) -> None:
+    import shutil
+    import subprocess
+
+    from .test_action import run_action
+
+    repo = tmp_path / "repo"
+    (repo / "designs").mkdir(parents=True)
+    shutil.copy(LATE, repo / "designs" / "late.json")
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    given = {"paths": "designs/", "args": "--no-simulate", "junit": "", "sarif": ""}
+    for name in ("default", "opt-out"):
+        (tmp_path / name).mkdir()
+    closed = run_action(repo, given, tmp_path / "default")
+    assert closed["outputs"]["check"]["exit-code"] == "1" and closed["steps"][-1]["code"] == 1
+    assert "title=ppc-verify F1::" in closed["steps"][1]["stdout"]
+    opened = run_action(repo, {**given, "allow-f1-warning": "true"}, tmp_path / "opt-out")
+    assert opened["runs"][-1].endswith("--no-simulate --allow-f1-warning designs/")
+    assert opened["outputs"]["check"]["exit-code"] == "0" and opened["steps"][-1]["code"] == 0
+    assert "::warning file=designs/late.json" in opened["steps"][1]["stdout"]
