@@ -48,6 +48,7 @@ VP = "tests/test_verdict_paths.py"
 TOPO = "tests/test_topology.py"
 COND = "tests/test_conditions.py"
 CASES = "tests/test_cli_cases.py"
+FAIL_CLOSED = "tests/test_fail_closed.py"
 INTERVAL = "tests/test_interval.py"
 ALPHA = "tests/test_alpha.py"
 C, CK, TP = "ppc_verify/theorem/_conditions.py", "ppc_verify/verdict/_check.py", "ppc_verify/theorem/_topology.py"
@@ -187,6 +188,16 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("compare-parts-any-below", AB,
            "            if 1 in signs:\n                return 1",
            "            if -1 in signs:\n                return -1", (ALPHA, VP)),
+    # --- fail-closed verdicts (issue 20) ---------------------------------------------------------
+    Mutant("f1-late-passes-without-proof", CK,
+           "    elif not _f1_is_a_warning(report):", "    elif False:", (FAIL_CLOSED, CASES)),
+    Mutant("short-proof-covers-the-window", "ppc_verify/verdict/_proof.py",
+           "    for _, end in window:\n        if end is None or", "    for end, _ in window:\n        if end is None or",
+           (FAIL_CLOSED,)),
+    Mutant("undecided-proof-passes", CK,
+           'if report.proof is not None and report.proof.get("status") != PROVEN:',
+           'if report.proof is not None and report.proof.get("status") not in (PROVEN, "undecided"):',
+           (FAIL_CLOSED,)),
 )
 
 

@@ -52,6 +52,19 @@ RULES: dict[str, tuple[str, str, str]] = {
         "F1: the funnels of y and z are compatible along the switching signal",
         "Follow the counterexample in the report: widen rho_y relative to rho_z or slow them down.",
     ),
+    "SIM": (
+        "Validation simulation",
+        "SIM: the closed loop stays inside both funnels in the validation simulation, with "
+        "Assumption 3 at every switching instant",
+        "Run `ppc-verify simulate FILE --plot out.png` to see where the funnel is left; fix the "
+        "conditions first, then the initial states or the funnels.",
+    ),
+    "INPUT": (
+        "Invalid design file",
+        "INPUT: the design file can be read and follows the design schema",
+        "Fix the file at the JSON path named in the message (`ppc-verify schema design` prints "
+        "the schema).",
+    ),
     "F1-UNPROVEN": (
         "Funnel compatibility without a proof",
         "F1-UNPROVEN: F1 fails after t = 0 or is undecided, and no proof of the initial state covers "
@@ -65,19 +78,6 @@ RULES: dict[str, tuple[str, str, str]] = {
         "initial state",
         "Read the report's proof block: a refuted proof gives the breach; an undecided or unavailable "
         "one says why (a larger --budget, or a prover).",
-    ),
-    "SIM": (
-        "Validation simulation",
-        "SIM: the closed loop stays inside both funnels in the validation simulation, with "
-        "Assumption 3 at every switching instant",
-        "Run `ppc-verify simulate FILE --plot out.png` to see where the funnel is left; fix the "
-        "conditions first, then the initial states or the funnels.",
-    ),
-    "INPUT": (
-        "Invalid design file",
-        "INPUT: the design file can be read and follows the design schema",
-        "Fix the file at the JSON path named in the message (`ppc-verify schema design` prints "
-        "the schema).",
     ),
 }
 """Rule id → (name, full description, help)."""

@@ -39,7 +39,7 @@ PROVEN = "proven"
 PROOF_UNAVAILABLE = "unavailable"
 """The ``status`` of the block ``check --prove`` reports when no proof could be obtained (no prover,
 or the prover raised)."""
-NO_PROVER = "no prover is available (ppc_verify.proof is not installed in this version)"
+NO_PROVER = "no prover is available: ppc_verify.proof is not installed in this version"
 
 
 class Prover(Protocol):
