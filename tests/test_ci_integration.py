@@ -207,10 +207,10 @@ def test_one_invocation_over_every_case_agrees_with_each_expectation(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     """All of tests/cases in one run: JUnit and GitHub output say what each case's expect.json says."""
-    expected = {
-        str(path): json.loads((path.parent / "expect.json").read_text(encoding="utf-8"))["exit"]
-        for path in sorted(CASES.glob("*/design.json"))
-    }
+    expects = {str(path): json.loads((path.parent / "expect.json").read_text(encoding="utf-8"))
+               for path in sorted(CASES.glob("*/design.json"))}
+    # a case run with its own "args" (--allow-f1-warning) gives "exit_without_args" here
+    expected = {path: e.get("exit_without_args", e["exit"]) for path, e in expects.items()}
     pattern = str(CASES / "*" / "design.json")
     code, out, _ = run(["check", "--no-simulate", "--format", "junit", pattern], capsys)
     assert code == max(expected.values())

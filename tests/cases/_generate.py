@@ -9,7 +9,8 @@ for entry in os.listdir(ROOT):
     if os.path.isdir(os.path.join(ROOT, entry)):
         shutil.rmtree(os.path.join(ROOT, entry))
 
-def case(name, exit_code, mutate=None, *, raw=None, contains=(), failed=(), passed=(), note="", args=()):
+def case(name, exit_code, mutate=None, *, raw=None, contains=(), failed=(), passed=(), note="", args=(),
+         exit_without_args=None):
     d = os.path.join(ROOT, name)
     os.makedirs(d)
     if raw is not None:
@@ -29,6 +30,7 @@ def case(name, exit_code, mutate=None, *, raw=None, contains=(), failed=(), pass
     exp = {"exit": exit_code, "contains": list(contains), "failed": list(failed), "passed": list(passed)}
     if note: exp["note"] = note
     if args: exp["args"] = list(args)
+    if exit_without_args is not None: exp["exit_without_args"] = exit_without_args
     with open(os.path.join(d, 'expect.json'), 'w') as f:
         json.dump(exp, f, indent=1)
 
@@ -114,7 +116,7 @@ case('pass-f1-fails-later-warning', 1, LATE_Y, passed=['C0','C1','C2','C3','C4',
                'and no proof covers it',
                'check fails closed', '"holds": false', '"assurance": null'],
      note="F1 fails on [0.071, 7.57] with no counterexample at t = 0 and no proof: fails closed by default")
-case('pass-f1-fails-later-allow-warning', 0, LATE_Y, args=['--allow-f1-warning'],
+case('pass-f1-fails-later-allow-warning', 0, LATE_Y, args=['--allow-f1-warning'], exit_without_args=1,
      contains=['F1 (funnel compatibility, not part of the paper) fails for t in', '"holds": false',
                '"allow_f1_warning": true', '"assurance": "conditions-and-simulation"'],
      note="the same design with --allow-f1-warning: a warning, PASS at the level of conditions and simulations")
