@@ -36,7 +36,7 @@ def test_rule_of(item: str, rule: str) -> None:
 
 def test_the_rules_are_in_a_fixed_order() -> None:
     assert list(RULES) == ["C0", "C1", "C2", "C3", "C4", "C5", "A2", "A3", "ALPHA", "F1", "SIM", "UMAX", "CONS",
-                           "INPUT"]
+                           "INPUT", "F1-UNPROVEN", "PROOF"]
 
 
 def test_a_rule_json() -> None:

@@ -149,8 +149,8 @@ def test_warnings_are_warning_results(
     from .test_counterexample import late_design
 
     path = late_design(tmp_path)
-    code, log = sarif(["--no-config", str(path)], capsys, monkeypatch)
-    assert code == 0     # a warning does not fail the design, and the text report shows it
+    code, log = sarif(["--no-config", "--allow-f1-warning", str(path)], capsys, monkeypatch)
+    assert code == 0     # with the opt-out a warning does not fail the design, and the text report shows it
     (result,) = log["runs"][0]["results"]
     assert result["level"] == "warning" and result["ruleId"] == "F1"
     assert result["message"]["text"].startswith("F1 (funnel compatibility, not part of the paper) fails for t in")
