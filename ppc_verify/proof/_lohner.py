@@ -1,0 +1,385 @@
+"""One validated step of the closed loop: a Lohner-type C¹ method on a doubleton set.
+
+The set of states at ``t₀`` is ``S = {c + C r₀ + Q r}`` (`Doubleton`): ``c`` exact points, ``C``
+and ``Q`` matrices, ``r₀`` and ``r`` boxes containing 0. One `step` over ``[t₀, t₀ + h]``
+(docs/proof.md, "One step" gives the argument for each part):
+
+1. a priori enclosure ``X``: if ``P(X̃) = [S] + [0, h] f([t₀, t₀ + h], X̃) ⊆ X̃`` then every
+   solution from ``S`` stays in ``X̃`` on the step, hence in ``X = P(X̃)``;
+2. the Taylor polynomial of order p of the solution through ``(t₀, c)`` (series Picard iteration
+   in `SERIES`: after k iterations the first k + 1 coefficients are exact) and the Lagrange
+   remainder from the coefficient p + 1 of the series through ``([t₀, t₀ + h], X)``;
+3. the variational equation ``V' = A(t) V`` with ``A`` enclosed by `ClosedLoop.jacobian` over
+   ``X``: ``‖V(τ) − I‖∞ ≤ e^{τ‖A‖∞} − 1 = δ`` (Grönwall) and ``V(h) ∈ I + h A (I + [±δ])``;
+4. the mean-value form ``x(h; x₀) ∈ x(h; c) + V̄ (C r₀ + Q r)`` and the new doubleton with
+   ``C' = mid(V C)``, ``Q'`` the orthogonal factor of a float QR of ``mid(V Q)`` (columns
+   sorted by size) and ``r' = (Q'⁻¹ V Q) r + Q'⁻¹ (V C − C') r₀ + Q'⁻¹ (y − c')`` with a
+   rigorous inverse (arb) of the float matrix ``Q'``.
+
+The normalized errors of the active edges come out of the same computation as Taylor
+polynomials in τ with a remainder, plus the spread of the set (`Entry`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from flint import arb, arb_mat, arb_series
+
+from ..closed_loop import ARB
+from ._funnels import FunnelUndefined
+from ._series import SERIES, series_length
+from ._system import GraphLoop, ProofSystem
+
+__all__ = ["Doubleton", "Entry", "StepFailure", "StepResult", "initial_doubleton", "step"]
+
+
+class StepFailure(Exception):
+    """A step that could not be validated (the a priori enclosure, a non-finite ball, ρ), or
+    whose remainders are too large for the requested accuracy (a shorter step will do)."""
+
+
+def _ball(lo: arb, hi: arb) -> arb:
+    return lo if lo == hi else lo.union(hi)
+
+
+def _column(values: list[arb]) -> arb_mat:
+    m = arb_mat(len(values), 1)
+    for i, v in enumerate(values):
+        m[i, 0] = v
+    return m
+
+
+def _entries(m: arb_mat) -> list[arb]:
+    return [m[i, 0] for i in range(m.nrows())]
+
+
+def _identity(n: int) -> arb_mat:
+    m = arb_mat(n, n)
+    for i in range(n):
+        m[i, i] = 1
+    return m
+
+
+def _from_numpy(a: np.ndarray) -> arb_mat:
+    return arb_mat([[float(v) for v in row] for row in a])
+
+
+def _mid_numpy(m: arb_mat) -> np.ndarray:
+    return np.array([[float(m[i, j].mid()) for j in range(m.ncols())] for i in range(m.nrows())])
+
+
+@dataclass
+class Doubleton:
+    """``{c + C r₀ + Q r}``: ``c`` exact, ``r₀`` and ``r`` boxes containing 0 (columns)."""
+
+    c: list[arb]
+    C: arb_mat | None  # None: no r₀ part (a point start)
+    r0: arb_mat | None
+    Q: arb_mat
+    r: arb_mat
+
+    def deviation(self) -> arb_mat:
+        """``C r₀ + Q r`` (a box)."""
+        dev = self.Q * self.r
+        if self.C is not None and self.r0 is not None:
+            dev = dev + self.C * self.r0
+        return dev
+
+    def hull(self) -> list[arb]:
+        """A box containing the set."""
+        return [ci + di for ci, di in zip(self.c, _entries(self.deviation()), strict=True)]
+
+    def linear(self, rows: arb_mat) -> list[arb]:
+        """``rows · x`` over the set, without wrapping: ``rows c + (rows C) r₀ + (rows Q) r``."""
+        out = rows * _column(self.c) + (rows * self.Q) * self.r
+        if self.C is not None and self.r0 is not None:
+            out = out + (rows * self.C) * self.r0
+        return _entries(out)
+
+    def width(self) -> float:
+        """The largest width of the hull (an upper bound, as a float)."""
+        return max((2 * float(d.rad()) + 0.0 for d in self.hull()), default=0.0)
+
+
+def initial_doubleton(lower: list[Fraction], upper: list[Fraction]) -> Doubleton:
+    """The box ``[lower, upper]`` as a doubleton (``c`` the float midpoints; their rounding in ``r``)."""
+    from ._bounds_adapter import fraction_to_arb
+
+    n = len(lower)
+    c: list[arb] = []
+    r0: list[arb] = []
+    r: list[arb] = []
+    for lo, hi in zip(lower, upper, strict=True):
+        mid = arb(float((lo + hi) / 2))
+        c.append(mid)
+        lo_b, hi_b = fraction_to_arb(lo) - mid, fraction_to_arb(hi) - mid
+        half = _ball(lo_b.lower(), hi_b.upper())
+        if lo == hi:
+            r.append(half.union(arb(0)))
+            r0.append(arb(0))
+        else:
+            r0.append(half.union(arb(0)))
+            r.append(arb(0))
+    boxed = any(lo != hi for lo, hi in zip(lower, upper, strict=True))
+    return Doubleton(c, _identity(n) if boxed else None, _column(r0) if boxed else None, _identity(n), _column(r))
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One normalized error of an active edge over the step: ``ŝ(t₀ + τ) ∈ q(τ) ± spread`` with
+    the polynomial ``q`` (ball coefficients, the last one the Lagrange remainder's), and the
+    a priori bound ``|ŝ| ≤ bound`` on the whole step."""
+
+    which: str  # "y" or "z"
+    edge: int  # row in the graph
+    coordinate: int
+    coefficients: tuple[arb, ...]
+    spread: arb  # an upper bound ≥ 0
+    bound: arb  # upper bound of |ŝ| over the a priori box
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """The set at ``t₀ + h`` and the active edges' normalized errors over the step."""
+
+    h: Fraction
+    state: Doubleton
+    entries: tuple[Entry, ...]
+
+
+def _picard(
+    system: ProofSystem, g: GraphLoop, t: arb, x0: list[arb], terms: int, normalized: bool = True,
+) -> tuple[list[Any], Any, Any]:
+    """The Taylor series (``terms`` coefficients, enclosed for every time in ``t`` and start in
+    ``x0``) of the solution, and of its normalized errors on ``g``."""
+    ry, rz = system.rho_series(g, t, terms)
+    xs: list[Any] = [arb_series([x]) for x in x0]
+    for k in range(1, terms):
+        with series_length(k + 1):
+            f = g.loop_series.vector_field(SERIES, xs, ry, rz)
+            xs = [x + fi.integral() for x, fi in zip(x0, f, strict=True)]
+    if not normalized:
+        return xs, None, None
+    with series_length(terms):
+        ys, zs = g.loop_series.normalized(xs, ry, rz)
+    return xs, ys, zs
+
+
+def _pattern(system: ProofSystem, g: GraphLoop) -> list[list[int]]:
+    """The columns of the Jacobian's structurally nonzero entries, row by row."""
+    d, nd = system.dimension, system.agents * system.dimension
+    cols: list[set[int]] = [set() for _ in range(system.size)]
+    for p in range(nd):
+        cols[p].add(nd + p)
+    for i, j in zip(g.loop_arb.tail, g.loop_arb.head, strict=True):
+        for k in range(d):
+            p, q = i * d + k, j * d + k
+            for row in (nd + p, nd + q):
+                cols[row].update((p, q, nd + p, nd + q))
+    return [sorted(c) for c in cols]
+
+
+def _variational(system: ProofSystem, g: GraphLoop, t: arb, xs: list[Any], terms: int) -> list[arb_mat]:
+    """Taylor coefficients (``terms`` of them) of the fundamental matrix ``V`` (``V' = A V``,
+    ``V(0) = I``) along the series ``xs``: ``A = ClosedLoop.jacobian`` in series arithmetic, then
+    the recurrence ``(k + 1) V_{k+1} = Σ_{i ≤ k} A_i V_{k−i}`` on ball matrices."""
+    n = system.size
+    ry, rz = system.rho_series(g, t, terms - 1)
+    with series_length(terms - 1):
+        jac = g.loop_series.jacobian(SERIES, xs, ry, rz)
+    pattern = _pattern(system, g)
+    a_coeffs = [arb_mat(n, n) for _ in range(terms - 1)]
+    for i in range(n):
+        for j in pattern[i]:
+            for k, c in enumerate(list(jac[i][j].coeffs())[: terms - 1]):
+                a_coeffs[k][i, j] = c
+    v = [_identity(n)]
+    for k in range(terms - 1):
+        acc = a_coeffs[0] * v[k]
+        for i in range(1, k + 1):
+            acc = acc + a_coeffs[i] * v[k - i]
+        v.append(acc / (k + 1))
+    return v
+
+
+def _matrix_horner(coeffs: list[arb_mat], x: arb) -> arb_mat:
+    acc = coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        acc = acc * x + c
+    return acc
+
+
+def _coeffs(s: Any, terms: int) -> list[arb]:
+    c = list(s.coeffs())[:terms]
+    return c + [arb(0)] * (terms - len(c))
+
+
+def _finite(values: list[arb], what: str) -> None:
+    for v in values:
+        if not v.is_finite():
+            raise StepFailure(f"no finite enclosure of {what}")
+
+
+def center_series(system: ProofSystem, g: GraphLoop, t0: Fraction, c: list[arb], order: int) -> tuple[list[list[arb]], list[list[arb]], list[list[arb]]]:
+    """Taylor coefficients 0..order of the solution through ``(t₀, c)`` and of its ŷ, ẑ."""
+    from ._bounds_adapter import fraction_to_arb
+
+    try:
+        xs, ys, zs = _picard(system, g, fraction_to_arb(t0), c, order + 1)
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    out = [_coeffs(x, order + 1) for x in xs]
+    yc = [_coeffs(y, order + 1) for y in ys]
+    zc = [_coeffs(z, order + 1) for z in zs]
+    for group in (out, yc, zc):
+        for row in group:
+            _finite(row, "the Taylor coefficients")
+    return out, yc, zc
+
+
+def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
+    """``h`` with ``|x_k| h^k ≈ tol`` for the two highest orders (a heuristic: soundness never
+    depends on it)."""
+    h = math.inf
+    for k in (order - 1, order):
+        size = max((float(row[k].abs_upper()) for row in coeffs), default=0.0)
+        if size > 0:
+            h = min(h, (tol / size) ** (1.0 / k))
+    return 0.8 * h
+
+
+def step(
+    system: ProofSystem, g: GraphLoop, t0: Fraction, h: Fraction, s: Doubleton, order: int,
+    center: tuple[list[list[arb]], list[list[arb]], list[list[arb]]], accuracy: float = math.inf,
+) -> StepResult:
+    """One validated step from ``t₀`` of length ``h`` (raises `StepFailure`; halve ``h`` then)."""
+    from ._bounds_adapter import fraction_to_arb
+
+    n = system.size
+    t0b, t1b = fraction_to_arb(t0), fraction_to_arb(t0 + h)
+    tb = _ball(t0b.lower(), t1b.upper())
+    hb = fraction_to_arb(h)
+    span = _ball(arb(0), hb.upper())
+    hull = s.hull()
+    try:
+        ry, rz = system.rho_balls(g, tb)
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    loop = g.loop_arb
+    # 1. a priori enclosure
+    f = loop.vector_field(ARB, hull, ry, rz)
+    _finite(f, "the vector field on the set")
+    x_tilde = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+    x_box: list[arb] | None = None
+    for _ in range(8):
+        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-300) + arb(0, 1e-15 * float(x.mid().abs_upper())) for x in x_tilde]
+        f = loop.vector_field(ARB, x_tilde, ry, rz)
+        if not all(v.is_finite() for v in f):
+            raise StepFailure("the a priori enclosure reaches the funnel boundary")
+        image = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+        if all(big.contains(small) for big, small in zip(x_tilde, image, strict=True)):
+            x_box = image
+            break
+        x_tilde = [a.union(b) for a, b in zip(x_tilde, image, strict=True)]
+    if x_box is None:
+        raise StepFailure("no a priori enclosure")
+    # 2. remainder from the series through ([t0, t0 + h], X)
+    try:
+        xs_r, ys_r, zs_r = _picard(system, g, tb, x_box, order + 2)
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    rem = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
+    _finite(rem, "the Lagrange remainder")
+    coeffs, yc, zc = center
+    hpow = hb ** (order + 1)
+    if max(float((e * hpow).abs_upper()) for e in rem) > accuracy:
+        raise StepFailure("the Lagrange remainder exceeds the accuracy")
+    y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]
+    _finite(y_end, "the solution at the step's end")
+    # 3. variational equation: Taylor series through (t0, [S]), remainder through ([t0, t0 + h], X)
+    jac = arb_mat(loop.jacobian(ARB, x_box, ry, rz))
+    norm = arb(0)
+    for i in range(n):
+        row_sum = arb(0)
+        for j in range(n):
+            row_sum = row_sum + abs(jac[i, j])
+        norm = norm.union(row_sum)
+    delta = ((hb * norm.upper()).exp() - 1).upper()
+    if not delta.is_finite():
+        raise StepFailure("no finite bound of the variational equation")
+    pm_delta = _ball(-delta, delta)
+    w = _identity(n)
+    for i in range(n):
+        for j in range(n):
+            w[i, j] = w[i, j] + pm_delta
+    try:
+        xs_h, _, _ = _picard(system, g, t0b, hull, order + 1, normalized=False)
+        v_coeffs = _variational(system, g, t0b, xs_h, order + 1)
+        m_rem = _variational(system, g, tb, xs_r, order + 2)[order + 1]
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    v_rem = m_rem * w
+    if accuracy < math.inf and max(float((v_rem[i, j] * hpow).abs_upper()) for i in range(n) for j in range(n)) > 1e-9:
+        raise StepFailure("the variational remainder exceeds the accuracy")
+    v_end = _matrix_horner(v_coeffs + [v_rem], hb)
+    v_range = _matrix_horner(v_coeffs + [v_rem], span)
+    _finite([v_end[i, j] for i in range(n) for j in range(n)], "the variational equation")
+    # 4. the new doubleton
+    c_new = [arb(float(y.mid())) for y in y_end]
+    dy = [y - c for y, c in zip(y_end, c_new, strict=True)]
+    vq = v_end * s.Q
+    p_mid = _mid_numpy(vq)
+    sizes = np.linalg.norm(p_mid, axis=0) * np.array([float(s.r[j, 0].rad()) + 1e-300 for j in range(n)])
+    order_cols = np.argsort(-sizes, kind="stable")
+    q_float, _ = np.linalg.qr(p_mid[:, order_cols])
+    q_new = _from_numpy(q_float)
+    try:
+        q_inv = q_new.inv()
+    except ZeroDivisionError:
+        q_new, q_inv = _identity(n), _identity(n)
+    r_new = (q_inv * vq) * s.r + q_inv * _column(dy)
+    c_mat = r0 = None
+    if s.C is not None and s.r0 is not None:
+        vc = v_end * s.C
+        c_mat = arb_mat([[vc[i, j].mid() for j in range(n)] for i in range(n)])
+        r_new = r_new + (q_inv * (vc - c_mat)) * s.r0
+        r0 = s.r0
+    _finite(_entries(r_new), "the new set")
+    new = Doubleton(c_new, c_mat, r0, q_new, r_new)
+    # the active edges' normalized errors over the step
+    spread_y = [v.abs_upper() for v in _deviation_rows(s, g.rows_y * v_range)]
+    spread_z = [v.abs_upper() for v in _deviation_rows(s, g.rows_z * v_range)]
+    ys_x, zs_x = loop.normalized(x_box, ry, rz)
+    d = system.dimension
+    entries: list[Entry] = []
+    for which, cen, remser, spreads, rho, bounds in (
+        ("y", yc, ys_r, spread_y, ry, ys_x), ("z", zc, zs_r, spread_z, rz, zs_x),
+    ):
+        for pos, row in enumerate(cen):
+            e = _coeffs(remser[pos], order + 2)[order + 1]
+            rho_lo = rho[pos // d].lower()
+            spread = (spreads[pos] / rho_lo).abs_upper()
+            entries.append(Entry(which, pos // d, pos % d, tuple(row + [e]), spread, bounds[pos].abs_upper()))
+    for en in entries:
+        _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
+    return StepResult(h, new, tuple(entries))
+
+
+def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:
+    """``rows (C r₀ + Q r)`` without wrapping."""
+    out = (rows * s.Q) * s.r
+    if s.C is not None and s.r0 is not None:
+        out = out + (rows * s.C) * s.r0
+    return _entries(out)
+
+
+def _horner(coeffs: list[arb], x: arb) -> arb:
+    acc = coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        acc = acc * x + c
+    return acc
