@@ -40,6 +40,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .falsification._search import RegionResult as RegionResult
     from .falsification._search import falsify as falsify
     from .falsification._search import find_region as find_region
+    from .proof._prove import prove as prove
+    from .proof._result import ProofResult as ProofResult
     from .report._check_report import CheckReport as CheckReport
     from .report._check_report import CompatibilityReport as CompatibilityReport
     from .report._plot import plot_simulation as plot_simulation
@@ -87,6 +89,9 @@ _LAZY = {
     "Found": (".falsification._search", "Found"),
     "Progress": (".falsification._search", "Progress"),
     "RegionResult": (".falsification._search", "RegionResult"),
+    # the prover (python-flint's arb) loads only when a proof is asked for
+    "prove": (".proof._prove", "prove"),
+    "ProofResult": (".proof._result", "ProofResult"),
 }
 
 
@@ -116,6 +121,7 @@ __all__ = [
     "PPCVerifyError",
     "Problem",
     "Progress",
+    "ProofResult",
     "RegionResult",
     "SimulationResult",
     "Synthesis",
@@ -131,6 +137,7 @@ __all__ = [
     "load_design",
     "nonpositive_set",
     "plot_simulation",
+    "prove",
     "simulate",
     "simulate_batch",
     "synthesize",

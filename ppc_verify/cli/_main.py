@@ -14,6 +14,7 @@ from .._errors import InputError, OutputError
 from .._version import __version__
 from . import _alpha as alpha_command
 from . import _check as check_command
+from . import _prove as prove_command
 from . import _schema as schema_command
 from . import _simulate as simulate_command
 from . import _synthesize as synthesize_command
@@ -60,6 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     alpha_command.add_parser(commands, common)
     synthesize_command.add_parser(commands, common)
     simulate_command.add_parser(commands, common)
+    prove_command.add_parser(commands, common)
 
     from ._falsify import add_parser as add_falsify_parser
 
@@ -130,6 +132,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "alpha": alpha_command.cmd_alpha,
         "synthesize": synthesize_command.cmd_synthesize,
         "simulate": simulate_command.cmd_simulate,
+        "prove": prove_command.cmd_prove,
         "falsify": _cmd_falsify,
         "schema": schema_command.cmd_schema,
         "report": cmd_report,

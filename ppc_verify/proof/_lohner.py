@@ -324,8 +324,12 @@ def step(
     except FunnelUndefined as exc:
         raise StepFailure(str(exc)) from None
     v_rem = m_rem * w
-    if accuracy < math.inf and max(float((v_rem[i, j] * hpow).abs_upper()) for i in range(n) for j in range(n)) > 1e-9:
-        raise StepFailure("the variational remainder exceeds the accuracy")
+    if accuracy < math.inf:
+        # the remainder's width reaches the set through V (C r0 + Q r): bound that, and keep V sane
+        size = max(float((v_rem[i, j] * hpow).abs_upper()) for i in range(n) for j in range(n))
+        spread = max((float(dv.abs_upper()) for dv in _entries(s.deviation())), default=0.0)
+        if size > 1e-3 or n * size * spread > accuracy:
+            raise StepFailure("the variational remainder exceeds the accuracy")
     v_end = _matrix_horner(v_coeffs + [v_rem], hb)
     v_range = _matrix_horner(v_coeffs + [v_rem], span)
     _finite([v_end[i, j] for i in range(n) for j in range(n)], "the variational equation")

@@ -153,9 +153,15 @@ def _walk(
     track = _Tracker()
     threshold = fraction_to_arb(BREACH_THRESHOLD)
     order = settings.order
+    last_h = math.inf
+    escape: _Escape | None = None
+    escape_steps = 0
     for k in range(len(bounds) - 1):
         t0q, t1q = bounds[k], bounds[k + 1]
         g = system.graph_at(t0q)
+        if escape is not None:  # a certificate holds only inside its own dwell segment
+            _refuted_by_escape(out, track, s, float(t0q), escape)
+            return
         verdict, info = _decide_a3(system, g, t0q, s)
         if verdict != "holds":
             assert info is not None
@@ -184,7 +190,8 @@ def _walk(
                 _undecided(out, track, s, t, str(exc))
                 return
             scale = 1.0 + max(float(c.abs_upper()) for c in s.c)
-            h_float = min(suggested_step(center[0], order, settings.tolerance * scale), settings.max_step)
+            h_float = min(suggested_step(center[0], order, settings.tolerance * scale), settings.max_step,
+                          2 * last_h)
             result = None
             why = ""
             while result is None:
@@ -196,14 +203,28 @@ def _walk(
                 except StepFailure as exc:
                     why = str(exc)
                     h_float = float(h) / 2
-                    if h_float < settings.min_step:
+                    if h_float < settings.min_step or (escape is not None and h_float < 1e-6 * _TIGHT * escape.t2):
+                        if escape is not None:
+                            _refuted_by_escape(out, track, s, float(t), escape)
+                            return
                         _undecided(out, track, s, t, f"the step size fell below {settings.min_step:g} ({why})")
                         return
+            if h < t1q - t:
+                last_h = float(h)
             if _check_step(system, g, t, result, track, threshold, settings, out):
                 return
             s = result.state
             t += result.h
             out.steps += 1
+            found = _escape(system, g, t, t1q, s, track)
+            if found is not None and (escape is None or found.t2 < escape.t2):
+                escape = found
+            if escape is not None:
+                escape_steps += 1
+            if escape is not None and (escape.t2 - float(t) < _TIGHT * escape.t2 or escape_steps > _ESCAPE_STEPS
+                                       or time.time() > deadline):
+                _refuted_by_escape(out, track, s, float(t), escape)
+                return
     out.status = "proven"
     _finish(out, track, s, float(horizon))
     out.reason = (f"every active edge stays inside both funnels on [0, {horizon}] for every initial state "
@@ -243,6 +264,69 @@ def _check_step(
             _finish(out, track, result.state, t_hi)
             return True
     return False
+
+
+_TIGHT = 0.02
+"""Once an escape certificate exists, integration goes on (to tighten its time) until it is this
+share of the certified time away from it, or for `_ESCAPE_STEPS` steps at most."""
+_ESCAPE_STEPS = 300
+
+_ESCAPE_FROM = 0.9
+"""An escape certificate is looked for on edges whose certified ``|ŷ|`` bound reached this."""
+
+
+@dataclass(frozen=True)
+class _Escape:
+    """``ρ_y(t₂) − |y(t₁)| + ∫_{t₁}^{t₂} ρ_z < 0`` for every state of the set: some funnel of the
+    edge is left by ``t₂`` (docs/proof.md, "Refuted")."""
+
+    t1: float
+    t2: float
+    edge: tuple[int, int]
+    graph: str
+    coordinate: int
+
+
+def _escape(
+    system: ProofSystem, g: GraphLoop, t1: Fraction, t_end: Fraction, s: Doubleton, track: _Tracker,
+    parts: int = 128,
+) -> _Escape | None:
+    """An escape certificate on ``[t₁, t_end]`` for an active edge close to its y funnel, if one
+    is found: while both funnels hold, ``|y(t)| ≥ |y(t₁)| − ∫ |z| > |y(t₁)| − ∫ ρ_z``."""
+    if not track.upper["y"] >= _ESCAPE_FROM or t_end <= t1:
+        return None
+    d = system.dimension
+    try:
+        ry1, _ = system.rho_balls(g, fraction_to_arb(t1))
+        grid = [fraction_to_arb(t1 + (t_end - t1) * k / parts) for k in range(parts + 1)]
+        values_y = [system.rho_balls(g, t)[0] for t in grid]
+        chunks = [system.rho_balls(g, grid[k].union(grid[k + 1]))[1] for k in range(parts)]
+    except FunnelUndefined:
+        return None
+    for pos, y in enumerate(s.linear(g.rows_y)):
+        edge = pos // d
+        gap = abs(y).lower() / ry1[edge]
+        if not gap.upper() >= _ESCAPE_FROM:
+            continue
+        integral = arb(0)
+        for k in range(parts):
+            integral = integral + (grid[k + 1] - grid[k]) * chunks[k][edge]
+            if values_y[k + 1][edge].upper() - abs(y).lower() + integral.upper() < 0:
+                t2 = _up(grid[k + 1])
+                return _Escape(float(t1), t2, g.written[edge], g.name, pos % d)
+    return None
+
+
+def _refuted_by_escape(out: PieceOutcome, track: _Tracker, s: Doubleton, t: float, esc: _Escape) -> None:
+    t_lo = track.possible if track.possible is not None else t
+    out.status, out.refutation = "refuted", "breach"
+    out.breach = {"kind": "funnel-exit", "t": [t_lo, esc.t2], "edge": list(esc.edge), "graph": esc.graph,
+                  "which": "y", "coordinate": esc.coordinate, "threshold": float(BREACH_THRESHOLD),
+                  "certificate": {"t1": esc.t1, "t2": esc.t2}}
+    out.reason = (f"edge {list(esc.edge)} of graph {esc.graph!r} leaves its y or z funnel for every initial state "
+                  f"of the set, at some t in [{t_lo:.9g}, {esc.t2:.9g}] (the enclosure at t = {esc.t1:.9g} and "
+                  "ρ_y(t₂) − |y(t₁)| + ∫ρ_z < 0)")
+    _finish(out, track, s, t)
 
 
 def _undecided(out: PieceOutcome, track: _Tracker, s: Doubleton, t: Fraction, why: str) -> None:

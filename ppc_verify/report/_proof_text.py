@@ -1,0 +1,69 @@
+"""The text and HTML of one proof (what ``ppc-verify prove`` prints; see docs/proof.md, "CLI").
+
+The prover returns data (`ppc_verify.proof.ProofResult`); this module renders it.
+"""
+
+from __future__ import annotations
+
+from html import escape
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..proof._result import ProofResult
+
+__all__ = ["proof_html", "render_proof"]
+
+
+def _where(closest: dict[str, Any] | None) -> str:
+    if closest is None:
+        return "—"
+    t0, t1 = closest["t"]
+    return f"edge {closest['edge']} of {closest['graph']!r} at t ∈ [{t0:.9g}, {t1:.9g}]"
+
+
+def _set_text(initial: dict[str, Any]) -> str:
+    kind = initial.get("kind")
+    if kind == "radius":
+        return f"the initial state ± {initial['radius']} in every coordinate"
+    if kind == "box":
+        return "a box of initial states"
+    return "the design's initial state"
+
+
+def render_proof(result: ProofResult) -> str:
+    """A few lines of text for a terminal (the CLI's text format)."""
+    lines = [f"prove {result.design or 'design'}: {result.status} on [0, {result.horizon_exact}] for "
+             f"{_set_text(result.initial_set)}", f"  {result.reason}"]
+    if result.status == "proven":
+        for w, symbol in (("y", "ŷ"), ("z", "ẑ")):
+            m = result.margins[w]
+            lines.append(f"  margin {w}: {m:.9g} (|{symbol}| ≤ {1 - m:.9g}), closest at {_where(result.closest[w])}"
+                         if m is not None else f"  margin {w}: none (no active edge)")
+    if result.breach is not None:
+        b = result.breach
+        lines.append(f"  {b['kind']}: edge {b['edge']} of {b['graph']!r}, {b['which']}, "
+                     f"t ∈ [{b['t'][0]:.9g}, {b['t'][1]:.9g}]")
+    shares = result.shares
+    if len(result.pieces) > 1:
+        lines.append(f"  pieces: {len(result.pieces)} (proven {shares['proven']:.3%}, refuted {shares['refuted']:.3%}, "
+                     f"undecided {shares['undecided']:.3%} of the volume)")
+    steps = sum(p.steps for p in result.pieces)
+    lines.append(f"  enclosure: {steps} validated steps, width {result.width:.3g} at the end, "
+                 f"{result.wall_time:.3g} s ({result.engine})")
+    return "\n".join(lines) + "\n"
+
+
+def proof_html(result: ProofResult) -> str:
+    """An HTML fragment (notebooks: `ProofResult._repr_html_`); every string is escaped."""
+    rows = "".join(
+        f"<tr><td>{k}</td><td>{escape(str(p.status))}</td><td>{p.share:.4g}</td><td>{p.t_reached:.6g}</td>"
+        f"<td>{escape(p.reason)}</td></tr>"
+        for k, p in enumerate(result.pieces)
+    )
+    margins = ", ".join(f"m_{w} = {m:.9g}" for w, m in result.margins.items() if m is not None) or "—"
+    return (
+        f"<div class='ppc-proof'><h3>prove: {escape(result.status)} on [0, {escape(result.horizon_exact)}]</h3>"
+        f"<p>{escape(result.reason)}</p><p>margins: {escape(margins)}</p>"
+        "<table><tr><th>piece</th><th>status</th><th>share</th><th>reached t</th><th>why</th></tr>"
+        f"{rows}</table></div>"
+    )
