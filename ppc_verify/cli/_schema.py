@@ -17,7 +17,7 @@ def add_parser(commands: Any, common: list[Any]) -> None:
         "schema", parents=common, help="print a JSON Schema",
         description="Print the JSON Schema of the design file or of the check report.",
     )
-    schema.add_argument("which", nargs="?", choices=["design", "report", "certificate"], default="design")
+    schema.add_argument("which", nargs="?", choices=["design", "report", "certificate", "proof"], default="design")
 
 
 def cmd_schema(args: argparse.Namespace) -> int:

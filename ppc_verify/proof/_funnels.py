@@ -23,6 +23,7 @@ from flint import arb, arb_series
 
 from ..design._performance import PerformanceFunction
 from ._bounds_adapter import ArbFunction, Undefined, UnsupportedExpression, fraction_to_arb
+from ._series import EXACT, series_length
 
 __all__ = ["FunnelEnclosure", "FunnelUndefined", "funnel_enclosure"]
 
@@ -48,9 +49,11 @@ class FunnelEnclosure:
         """The Taylor coefficients ``ρ⁽ᵏ⁾(s)/k!``, k < ``terms``, enclosed for every ``s ∈ t``."""
         if self.exponential is not None:
             r0, ri, rate = (fraction_to_arb(q) for q in self.exponential)
-            series = arb_series([-rate * t, -rate]).exp() * (r0 - ri) + ri
-            coeffs = series.coeffs()[:terms]
-            coeffs += [arb(0)] * (terms - len(coeffs))
+            with series_length(terms):
+                series = arb_series([-rate * t, -rate], prec=EXACT).exp() * (r0 - ri) + ri
+                coeffs = list(series.coeffs())[:terms]
+            if len(coeffs) < terms:
+                raise FunnelUndefined(f"the series of ρ given at {self.path} was truncated")
         else:
             coeffs = [self._derivative(k)(t) for k in range(terms)]
         for c in coeffs:
@@ -58,7 +61,8 @@ class FunnelEnclosure:
                 raise FunnelUndefined(f"ρ given at {self.path} has no finite enclosure near t = {t.mid()}")
         if not coeffs[0] > 0:
             raise FunnelUndefined(f"ρ given at {self.path} may not be positive near t = {t.mid()}")
-        return arb_series(coeffs)
+        with series_length(terms):
+            return arb_series(coeffs, prec=terms)
 
     def value(self, t: arb) -> arb:
         """A ball containing ρ(s) for every s in ``t`` (positive, else `FunnelUndefined`)."""

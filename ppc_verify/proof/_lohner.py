@@ -32,7 +32,7 @@ from flint import arb, arb_mat, arb_series
 
 from ..closed_loop import ARB
 from ._funnels import FunnelUndefined
-from ._series import SERIES, series_length
+from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
 
 __all__ = ["Doubleton", "Entry", "StepFailure", "StepResult", "initial_doubleton", "step"]
@@ -158,11 +158,13 @@ def _picard(
     """The Taylor series (``terms`` coefficients, enclosed for every time in ``t`` and start in
     ``x0``) of the solution, and of its normalized errors on ``g``."""
     ry, rz = system.rho_series(g, t, terms)
-    xs: list[Any] = [arb_series([x]) for x in x0]
+    xs: list[Any] = [arb_series([x], prec=EXACT) for x in x0]
     for k in range(1, terms):
         with series_length(k + 1):
             f = g.loop_series.vector_field(SERIES, xs, ry, rz)
             xs = [x + fi.integral() for x, fi in zip(x0, f, strict=True)]
+    if any(x.prec < terms for x in xs):
+        raise StepFailure("a Taylor series came out shorter than its order")
     if not normalized:
         return xs, None, None
     with series_length(terms):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -20,7 +21,7 @@ from flint import arb
 from ._bounds_adapter import fraction_to_arb
 from ._decide import first_crossing, sup_abs
 from ._funnels import FunnelUndefined
-from ._lohner import Doubleton, StepFailure, center_series, initial_doubleton, step, suggested_step
+from ._lohner import Doubleton, StepFailure, StepResult, center_series, initial_doubleton, step, suggested_step
 from ._system import GraphLoop, ProofSystem
 
 __all__ = ["BREACH_THRESHOLD", "PieceOutcome", "ProverSettings", "prove_piece"]
@@ -134,12 +135,16 @@ def _decide_a3(system: ProofSystem, g: GraphLoop, tq: Fraction, s: Doubleton) ->
 def prove_piece(
     system: ProofSystem, lower: list[Fraction], upper: list[Fraction], horizon: Fraction,
     deadline: float, settings: ProverSettings = ProverSettings(), depth: int = 0,
+    observer: Callable[[Fraction, GraphLoop, StepResult], None] | None = None,
 ) -> PieceOutcome:
-    """Prove, refute or leave undecided the box ``[lower, upper]`` of initial states on [0, horizon]."""
+    """Prove, refute or leave undecided the box ``[lower, upper]`` of initial states on [0, horizon].
+
+    ``observer(t₀, graph, step)`` sees every validated step (its set at the end and the active
+    edges' polynomial enclosures), e.g. for plots and tests."""
     started = time.monotonic()
     out = PieceOutcome(list(lower), list(upper), depth=depth)
     try:
-        _walk(system, initial_doubleton(lower, upper), horizon, deadline, settings, out)
+        _walk(system, initial_doubleton(lower, upper), horizon, deadline, settings, out, observer)
     finally:
         out.wall_time = time.monotonic() - started
     return out
@@ -147,7 +152,7 @@ def prove_piece(
 
 def _walk(
     system: ProofSystem, s: Doubleton, horizon: Fraction, deadline: float, settings: ProverSettings,
-    out: PieceOutcome,
+    out: PieceOutcome, observer: Callable[[Fraction, GraphLoop, StepResult], None] | None,
 ) -> None:
     bounds = [Fraction(0), *system.instants(horizon), horizon]
     track = _Tracker()
@@ -211,6 +216,8 @@ def _walk(
                         return
             if h < t1q - t:
                 last_h = float(h)
+            if observer is not None:
+                observer(t, g, result)
             if _check_step(system, g, t, result, track, threshold, settings, out):
                 return
             s = result.state

@@ -18,14 +18,18 @@ from flint import arb_series, ctx
 
 from ._bounds_adapter import fraction_to_arb
 
-__all__ = ["SERIES", "series_length"]
+__all__ = ["EXACT", "SERIES", "series_length"]
+
+EXACT = 1 << 20
+"""The series precision of an exact polynomial (python-flint tracks ``O(τ^prec)`` per series and
+keeps the smallest of the operands': a constant built without it would truncate everything)."""
 
 
 class _Series:
     name = "arb-series"
 
     def constant(self, value: Fraction | int) -> Any:
-        return arb_series([fraction_to_arb(Fraction(value))])
+        return arb_series([fraction_to_arb(Fraction(value))], prec=EXACT)
 
     def atanh(self, x: Any) -> Any:
         return (arb_series.log(1 + x) - arb_series.log(1 - x)) / 2

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from flint import arb, arb_mat, arb_series
+from flint import arb, arb_mat
 
 from ..closed_loop import ClosedLoop
 from ..design._model import Design
@@ -73,7 +73,7 @@ class ProofSystem:
             self.graphs[name] = GraphLoop(
                 name, tuple(int(e) for e in g.index), tuple((int(a), int(b)) for a, b in g.written),
                 ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain),
-                ClosedLoop(self.agents, d, tail, head, arb_series([phi_arb]), self.chain),
+                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain),
                 rows_y, rows_z,
             )
 

@@ -13,6 +13,7 @@ SCHEMA_IDS = {
     "design": "urn:ppc-verify:schema:design:1",
     "report": "urn:ppc-verify:schema:report:1",
     "certificate": "urn:ppc-verify:schema:certificate:1",
+    "proof": "urn:ppc-verify:schema:proof:1",
 }
 """Stable ``$id`` of each schema: it changes only with an incompatible schema version."""
 
@@ -43,6 +44,10 @@ def schema_of(which: str) -> dict[str, Any]:
 
         schema = CertificateRecord.model_json_schema(mode="validation")
         schema["title"] = "ppc-verify certificate block"
+    elif which == "proof":
+        from ..proof._schema import PROOF_SCHEMA
+
+        schema = dict(PROOF_SCHEMA)
     else:
         raise ValueError(f"unknown schema {which!r}")
     return {"$schema": SCHEMA_DIALECT, "$id": SCHEMA_IDS[which], **schema}

@@ -1,0 +1,74 @@
+"""The JSON Schema of `ProofResult.to_json()` (``ppc-verify schema proof``; the shipped file
+ppc_verify/schemas/proof.schema.json is its output)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["PROOF_SCHEMA"]
+
+_NUM_OR_NULL: dict[str, Any] = {"type": ["number", "null"]}
+_CLOSEST: dict[str, Any] = {
+    "type": ["object", "null"],
+    "description": "Where the certified bound of |ŝ| is largest: the bound, a time interval, the edge as written.",
+    "properties": {
+        "bound": {"type": "number"}, "t": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+        "edge": {"type": "array", "items": {"type": "integer"}}, "graph": {"type": "string"},
+        "coordinate": {"type": "integer"},
+    },
+    "required": ["bound", "t", "edge", "graph", "coordinate"],
+}
+_BREACH: dict[str, Any] = {
+    "type": ["object", "null"],
+    "description": "The refutation's certificate: a breach of 1 − 1e-6 (kind breach), a funnel left by the "
+                   "escape certificate (funnel-exit), or Assumption 3 failing at a switch (assumption3); "
+                   "t encloses when.",
+    "properties": {
+        "kind": {"enum": ["breach", "funnel-exit", "assumption3"]},
+        "t": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+        "edge": {"type": "array", "items": {"type": "integer"}}, "graph": {"type": "string"},
+        "which": {"enum": ["y", "z"]}, "coordinate": {"type": "integer"},
+    },
+    "required": ["kind", "t", "edge", "graph", "which"],
+}
+_MARGINS: dict[str, Any] = {
+    "type": "object", "properties": {"y": _NUM_OR_NULL, "z": _NUM_OR_NULL}, "required": ["y", "z"],
+    "description": "Certified lower bounds of 1 − max |ŷ| and 1 − max |ẑ| over [0, T] (null unless proven).",
+}
+_STATUS: dict[str, Any] = {"enum": ["proven", "refuted", "undecided"]}
+_PIECE: dict[str, Any] = {
+    "type": "object",
+    "properties": {
+        "status": _STATUS, "refutation": {"enum": ["breach", "assumption3", None]}, "reason": {"type": "string"},
+        "lower": {"type": "array", "items": {"type": "string"}}, "upper": {"type": "array", "items": {"type": "string"}},
+        "share": {"type": "number"}, "depth": {"type": "integer"}, "margins": _MARGINS,
+        "closest": {"type": "object", "properties": {"y": _CLOSEST, "z": _CLOSEST}},
+        "breach": _BREACH, "where": {"type": ["object", "null"]}, "t_reached": {"type": "number"},
+        "steps": {"type": "integer"}, "width": {"type": "number"}, "wall_time": {"type": "number"},
+    },
+    "required": ["status", "reason", "lower", "upper", "share", "margins", "breach", "t_reached"],
+}
+PROOF_SCHEMA: dict[str, Any] = {
+    "title": "ppc-verify proof result",
+    "type": "object",
+    "properties": {
+        "schema_version": {"const": 1},
+        "status": _STATUS,
+        "refutation": {"enum": ["breach", "assumption3", None]},
+        "reason": {"type": "string"},
+        "design": {"type": "string"},
+        "horizon": {"type": "number"},
+        "horizon_exact": {"type": "string"},
+        "initial_set": {"type": "object"},
+        "margins": _MARGINS,
+        "closest": {"type": "object", "properties": {"y": _CLOSEST, "z": _CLOSEST}},
+        "breach": _BREACH,
+        "shares": {"type": "object", "properties": {k: {"type": "number"} for k in ("proven", "refuted", "undecided")}},
+        "width": {"type": "number"},
+        "steps": {"type": "integer"},
+        "wall_time": {"type": "number"},
+        "engine": {"type": "string"},
+        "pieces": {"type": "array", "items": _PIECE},
+    },
+    "required": ["schema_version", "status", "horizon", "margins", "closest", "breach", "pieces"],
+}
