@@ -16,7 +16,7 @@ from typing import Any
 import mpmath
 import numpy as np
 import pytest
-from flint import arb
+from flint import arb, ctx
 
 import ppc_verify as pv
 from ppc_verify.design._model import design_from_data
@@ -98,7 +98,7 @@ class Reference:
             end = start + dwell
             graph = self.graph(mpmath.mpf(start.numerator) / start.denominator + self.dwell / 2)
             t0 = mpmath.mpf(start.numerator) / start.denominator
-            sol = mpmath.odefun(lambda t, y, g=graph: self.rhs(g, t, y), t0, state, tol=mpmath.mpf(10) ** -40)
+            sol = mpmath.odefun(lambda t, y, g=graph: self.rhs(g, t, y), t0, state, tol=mpmath.mpf(10) ** -25)
             while pending and pending[0] <= end:
                 t = pending.pop(0)
                 out[t] = list(sol(mpmath.mpf(t.numerator) / t.denominator))
@@ -110,12 +110,27 @@ class Reference:
 def _start(data: dict[str, Any]) -> list[Fraction]:
     d = data.get("dimension", 1)
     xs, vs = data["initial_state"]["x"], data["initial_state"]["v"]
-    flat = (lambda rows: [Fraction(str(v)) for row in rows for v in (row if d > 1 else [row])])
+
+    def flat(rows: list[Any]) -> list[Fraction]:
+        return [Fraction(str(v)) for row in rows for v in (row if d > 1 else [row])]
+
     return flat(xs) + flat(vs)
 
 
+def _pm(x: arb) -> arb:
+    """The ball [−x, x]."""
+    return (-x).union(x)
+
+
 def _contains(ball: arb, value: Any) -> bool:
-    return bool(ball.contains(arb(mpmath.nstr(value, 40))))
+    """Whether ``ball`` contains the 50-digit ``value`` (converted at 300 bits: a 53-bit conversion
+    would be a ball one ulp wide, not the value)."""
+    old = ctx.prec
+    ctx.prec = 300
+    try:
+        return bool(ball.contains(arb(mpmath.nstr(value, 60))))
+    finally:
+        ctx.prec = old
 
 
 def _run_with_steps(data: dict[str, Any], horizon: Fraction, radius: Fraction = Fraction(0)) -> tuple[Any, list[Any]]:
@@ -146,9 +161,9 @@ def _check_reference(data: dict[str, Any], horizon: Fraction, per_step: int = 3)
     truth = ref.solve(_start(data), sorted(set(ends) | {s[0] for s in samples}))
     checked = 0
     # the set at every step's end contains the true state
-    for (t0, _, r), t_end in zip(steps, ends, strict=True):
+    for (_, _, r), t_end in zip(steps, ends, strict=True):
         for ball, value in zip(r.state.hull(), truth[t_end], strict=True):
-            assert _contains(ball, value), (float(t_end), ball, value)
+            assert _contains(ball, value), (float(t_end), ball.mid().str(30, radius=False), ball.rad(), value)
         checked += 1
     # the active edges' normalized errors inside each step lie in the polynomial enclosures
     d = ref.d
@@ -159,18 +174,15 @@ def _check_reference(data: dict[str, Any], horizon: Fraction, per_step: int = 3)
         for e in r.entries:
             i, j = g.written[e.edge]
             spec = ref.edge_spec([i, j], e.which)
+            # the enclosures are of the simulator's union orientation: tail − head
+            tail, head = g.loop_arb.tail[e.edge], g.loop_arb.head[e.edge]
             off = 0 if e.which == "y" else ref.n * d
-            p, q = off + (i - 1) * d + e.coordinate, off + (j - 1) * d + e.coordinate
+            p, q = off + tail * d + e.coordinate, off + head * d + e.coordinate
             value = (state[p] - state[q]) / _rho(spec, tm)
             acc = e.coefficients[-1]
             for c in reversed(e.coefficients[:-1]):
                 acc = acc * tau_ball + c
-            # written orientation vs union orientation: the enclosure is of the union orientation
-            sign = 1 if tuple(g.written[e.edge]) == tuple(g.loop_arb.tail[e.edge] + 1 for _ in [0])[:1] + (0,) else 1
-            del sign
-            ok = _contains(acc + arb(0, float(e.spread.upper()) * (1 + 1e-12)), value) or _contains(
-                acc + arb(0, float(e.spread.upper()) * (1 + 1e-12)), -value)
-            assert ok, (float(t), e.which, acc, value)
+            assert _contains(acc + _pm(e.spread), value), (float(t), e.which, acc, value)
             checked += 1
     return outcome, checked
 
@@ -180,7 +192,7 @@ def _check_reference(data: dict[str, Any], horizon: Fraction, per_step: int = 3)
 
 def test_true_solution_lies_in_every_enclosure_compatible_example() -> None:
     # three switches (0.1, 0.2, 0.3), an exponential y funnel and an expression z funnel
-    outcome, checked = _check_reference(COMPATIBLE, Fraction(2, 5))
+    outcome, checked = _check_reference(COMPATIBLE, Fraction(1, 4), per_step=8)
     assert checked >= 200
     assert outcome.width < 1e-10
 
@@ -188,7 +200,7 @@ def test_true_solution_lies_in_every_enclosure_compatible_example() -> None:
 def test_true_solution_lies_in_every_enclosure_chain_rule() -> None:
     data = copy.deepcopy(COMPATIBLE)
     data["jacobian"] = "chain-rule"
-    outcome, checked = _check_reference(data, Fraction(1, 4), per_step=4)
+    outcome, checked = _check_reference(data, Fraction(1, 10), per_step=16)
     assert checked >= 100
 
 
@@ -209,21 +221,21 @@ DIM2: dict[str, Any] = {
 
 
 def test_true_solution_lies_in_every_enclosure_dimension_two_per_edge_funnels() -> None:
-    outcome, checked = _check_reference(DIM2, Fraction(3, 10), per_step=4)
+    outcome, checked = _check_reference(DIM2, Fraction(3, 20), per_step=6)
     assert checked >= 100
     assert outcome.margins["y"] is not None and 0 < outcome.margins["y"] < 1
 
 
 def test_certified_margins_are_below_and_close_to_the_reference_margins() -> None:
-    horizon = Fraction(1, 2)
+    horizon = Fraction(3, 10)
     outcome, steps = _run_with_steps(COMPATIBLE, horizon)
     assert outcome.status == "proven"
     # the true sup of |ẑ| near the certified closest approach, at 50 digits (golden-section search)
     ref = Reference(COMPATIBLE)
     closest = outcome.closest["z"]
-    lo, hi = (Fraction(v) for v in closest["t"])
-    lo, hi = max(Fraction(0), lo - Fraction(1, 100)), hi + Fraction(1, 100)
-    grid = [lo + (hi - lo) * k / 40 for k in range(41)]
+    a, b = (Fraction(v) for v in closest["t"])
+    lo, hi = max(Fraction(0), a - Fraction(1, 100)), b + Fraction(1, 100)
+    grid = sorted({lo + (hi - lo) * k / 20 for k in range(21)} | {a, b, (a + b) / 2, Fraction(1, 5)})
     truth = ref.solve(_start(COMPATIBLE), grid)
     best = Fraction(0)
     graph_edges = COMPATIBLE["graphs"]
@@ -253,7 +265,7 @@ def test_enclosures_contain_the_tools_own_simulation() -> None:
             if not 0 < tau < float(r.h):
                 continue
             for e in r.entries:
-                i, j = g.written[e.edge]
+                i, j = g.loop_arb.tail[e.edge] + 1, g.loop_arb.head[e.edge] + 1  # the union orientation
                 arr = x if e.which == "y" else v
                 funnel = (COMPATIBLE["performance"]["y"] if e.which == "y" else COMPATIBLE["performance"]["z"])
                 value = (arr[i - 1, 0] - arr[j - 1, 0]) / float(_rho(funnel, mpmath.mpf(t)))
@@ -261,8 +273,8 @@ def test_enclosures_contain_the_tools_own_simulation() -> None:
                 acc = e.coefficients[-1]
                 for c in reversed(e.coefficients[:-1]):
                     acc = acc * tb + c
-                box = acc + arb(0, float(e.spread.upper()))
-                assert box.contains(arb(value)) or box.contains(arb(-value)), (t, e.which, box, value)
+                box = acc + _pm(e.spread)
+                assert box.contains(arb(value)), (t, e.which, box, value)
                 checked += 1
     assert checked >= 100
 

@@ -15,6 +15,7 @@ simulator's funnel table does; every other function is an expression.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -69,7 +70,7 @@ class FunnelEnclosure:
         c: arb = self.coefficients(t, 1).coeffs()[0]
         return c
 
-    def _derivative(self, k: int) -> ArbFunction:
+    def _derivative(self, k: int) -> Callable[[arb], arb]:
         import sympy
 
         from ..expressions._parser import T
@@ -82,10 +83,11 @@ class FunnelEnclosure:
         return _guarded(fn, self.path)
 
 
-def _guarded(fn: ArbFunction, path: str) -> Any:
+def _guarded(fn: ArbFunction, path: str) -> Callable[[arb], arb]:
     def call(t: arb) -> arb:
         try:
-            return fn(t)
+            value: arb = fn(t)
+            return value
         except (Undefined, UnsupportedExpression, ZeroDivisionError, ValueError) as exc:
             raise FunnelUndefined(f"ρ given at {path} cannot be enclosed: {exc}") from None
     return call

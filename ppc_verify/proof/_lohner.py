@@ -227,7 +227,11 @@ def _finite(values: list[arb], what: str) -> None:
             raise StepFailure(f"no finite enclosure of {what}")
 
 
-def center_series(system: ProofSystem, g: GraphLoop, t0: Fraction, c: list[arb], order: int) -> tuple[list[list[arb]], list[list[arb]], list[list[arb]]]:
+Coefficients = tuple[list[list[arb]], list[list[arb]], list[list[arb]]]
+"""Taylor coefficients of the state, of ŷ and of ẑ (one row per component)."""
+
+
+def center_series(system: ProofSystem, g: GraphLoop, t0: Fraction, c: list[arb], order: int) -> Coefficients:
     """Taylor coefficients 0..order of the solution through ``(t₀, c)`` and of its ŷ, ẑ."""
     from ._bounds_adapter import fraction_to_arb
 
@@ -257,7 +261,7 @@ def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
 
 def step(
     system: ProofSystem, g: GraphLoop, t0: Fraction, h: Fraction, s: Doubleton, order: int,
-    center: tuple[list[list[arb]], list[list[arb]], list[list[arb]]], accuracy: float = math.inf,
+    center: Coefficients, accuracy: float = math.inf,
 ) -> StepResult:
     """One validated step from ``t₀`` of length ``h`` (raises `StepFailure`; halve ``h`` then)."""
     from ._bounds_adapter import fraction_to_arb
@@ -279,7 +283,7 @@ def step(
     x_tilde = [x + span * fi for x, fi in zip(hull, f, strict=True)]
     x_box: list[arb] | None = None
     for _ in range(8):
-        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-300) + arb(0, 1e-15 * float(x.mid().abs_upper())) for x in x_tilde]
+        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-15 * float(x.mid().abs_upper()) + 1e-300) for x in x_tilde]
         f = loop.vector_field(ARB, x_tilde, ry, rz)
         if not all(v.is_finite() for v in f):
             raise StepFailure("the a priori enclosure reaches the funnel boundary")
@@ -369,8 +373,8 @@ def step(
         for pos, row in enumerate(cen):
             e = _coeffs(remser[pos], order + 2)[order + 1]
             rho_lo = rho[pos // d].lower()
-            spread = (spreads[pos] / rho_lo).abs_upper()
-            entries.append(Entry(which, pos // d, pos % d, tuple(row + [e]), spread, bounds[pos].abs_upper()))
+            bound = (spreads[pos] / rho_lo).abs_upper()
+            entries.append(Entry(which, pos // d, pos % d, tuple(row + [e]), bound, bounds[pos].abs_upper()))
     for en in entries:
         _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
     return StepResult(h, new, tuple(entries))

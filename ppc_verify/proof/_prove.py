@@ -73,7 +73,8 @@ def initial_box(
             lower = _flatten(design, data["lower"]["x"], "lower.x") + _flatten(design, data["lower"]["v"], "lower.v")
             upper = _flatten(design, data["upper"]["x"], "upper.x") + _flatten(design, data["upper"]["v"], "upper.v")
         except (KeyError, TypeError):
-            raise InputError('a box is {"lower": {"x": [...], "v": [...]}, "upper": {"x": [...], "v": [...]}}') from None
+            raise InputError('a box is {"lower": {"x": [...], "v": [...]}, '
+                             '"upper": {"x": [...], "v": [...]}}') from None
         if any(lo > hi for lo, hi in zip(lower, upper, strict=True)):
             raise InputError("a box needs lower ≤ upper in every coordinate")
         return lower, upper, {"kind": "box", "lower": [str(q) for q in lower], "upper": [str(q) for q in upper]}
@@ -183,8 +184,8 @@ def prove(
                 else:
                     final.append(piece)
             if progress is not None:
-                shares = {s: sum(p.share for p in final if p.status == s) for s in ("proven", "refuted", "undecided")}
-                progress(ProofProgress(len(final), len(queue), shares["proven"], shares["refuted"], shares["undecided"]))
+                share = {s: sum(p.share for p in final if p.status == s) for s in ("proven", "refuted", "undecided")}
+                progress(ProofProgress(len(final), len(queue), share["proven"], share["refuted"], share["undecided"]))
     final.sort(key=lambda p: (p.lower, p.upper))
     return _assemble(design, horizon_q, described, final, time.monotonic() - started, engine)
 

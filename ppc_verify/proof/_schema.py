@@ -40,7 +40,8 @@ _PIECE: dict[str, Any] = {
     "type": "object",
     "properties": {
         "status": _STATUS, "refutation": {"enum": ["breach", "assumption3", None]}, "reason": {"type": "string"},
-        "lower": {"type": "array", "items": {"type": "string"}}, "upper": {"type": "array", "items": {"type": "string"}},
+        "lower": {"type": "array", "items": {"type": "string"}},
+        "upper": {"type": "array", "items": {"type": "string"}},
         "share": {"type": "number"}, "depth": {"type": "integer"}, "margins": _MARGINS,
         "closest": {"type": "object", "properties": {"y": _CLOSEST, "z": _CLOSEST}},
         "breach": _BREACH, "where": {"type": ["object", "null"]}, "t_reached": {"type": "number"},
