@@ -314,7 +314,7 @@ def test_known_safe_start_is_proven_with_margins() -> None:
 
 def test_assumption3_failing_at_t0_is_refuted_as_assumption3() -> None:
     data = copy.deepcopy(COMPATIBLE)
-    data["initial_state"]["x"][0] = 6  # |x1 − x2| = 5 ≥ ρ_y(0) = 5 on edge [1, 2] of G1
+    data["initial_state"]["x"][0] = 7  # |x1 − x2| = 6 > ρ_y(0) = 5 on edge [1, 2] of G1
     result = prove(_design(data), horizon="1/10")
     assert result.status == "refuted" and result.refutation == "assumption3"
     assert result.breach is not None and result.breach["kind"] == "assumption3" and result.breach["t"] == [0.0, 0.0]

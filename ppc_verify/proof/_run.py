@@ -39,6 +39,7 @@ class ProverSettings:
     max_step: float = 0.25
     min_step: float = 1e-12
     bisection_tolerance: float = 1e-10
+    remainder: float = 10.0  # a step's remainders may reach this many tolerances (else it is shortened)
 
 
 def _down(x: arb) -> float:
@@ -204,7 +205,7 @@ def _walk(
                 if t + h > t1q or t1q - (t + h) < h / 8:
                     h = t1q - t
                 try:
-                    result = step(system, g, t, h, s, order, center, 1e3 * settings.tolerance * scale)
+                    result = step(system, g, t, h, s, order, center, settings.remainder * settings.tolerance * scale)
                 except StepFailure as exc:
                     why = str(exc)
                     h_float = float(h) / 2
