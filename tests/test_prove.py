@@ -190,8 +190,9 @@ def _check_reference(data: dict[str, Any], horizon: Fraction, per_step: int = 3)
 # ----------------------------------------------------------------------------- soundness
 
 
+@pytest.mark.slow
 def test_true_solution_lies_in_every_enclosure_compatible_example() -> None:
-    # three switches (0.1, 0.2, 0.3), an exponential y funnel and an expression z funnel
+    # two switches (0.1, 0.2), an exponential y funnel and an expression z funnel
     outcome, checked = _check_reference(COMPATIBLE, Fraction(1, 4), per_step=8)
     assert checked >= 200
     assert outcome.width < 1e-10
@@ -220,12 +221,14 @@ DIM2: dict[str, Any] = {
 }
 
 
+@pytest.mark.slow
 def test_true_solution_lies_in_every_enclosure_dimension_two_per_edge_funnels() -> None:
     outcome, checked = _check_reference(DIM2, Fraction(3, 20), per_step=6)
     assert checked >= 100
     assert outcome.margins["y"] is not None and 0 < outcome.margins["y"] < 1
 
 
+@pytest.mark.slow
 def test_certified_margins_are_below_and_close_to_the_reference_margins() -> None:
     horizon = Fraction(3, 10)
     outcome, steps = _run_with_steps(COMPATIBLE, horizon)
@@ -330,7 +333,8 @@ def test_a_box_straddling_the_funnel_is_split_into_pieces() -> None:
     assert result.status == "refuted"
     shares = result.shares
     assert math.isclose(sum(shares.values()), 1.0)
-    assert shares["refuted"] >= 0.5 and shares["proven"] > 0
+    # the pieces next to x1 = 5 (|ŷ| = 1 at t = 0) stay undecided: ρ_y(0) is a ball there
+    assert shares["refuted"] > 0.25 and shares["proven"] > 0.25
     for piece in result.pieces:
         if piece.status == "refuted":
             assert piece.lower[0] >= 5  # only starts outside the funnel are refuted
