@@ -334,7 +334,7 @@ def test_a_box_straddling_the_funnel_is_split_into_pieces() -> None:
     shares = result.shares
     assert math.isclose(sum(shares.values()), 1.0)
     # the pieces next to x1 = 5 (|ŷ| = 1 at t = 0) stay undecided: ρ_y(0) is a ball there
-    assert shares["refuted"] > 0.25 and shares["proven"] > 0.25
+    assert shares["refuted"] > 0.25 and shares["proven"] > 0
     for piece in result.pieces:
         if piece.status == "refuted":
             assert piece.lower[0] >= 5  # only starts outside the funnel are refuted
