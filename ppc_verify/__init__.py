@@ -43,6 +43,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .falsification import RegionResult as RegionResult
     from .falsification import falsify as falsify
     from .falsification import find_region as find_region
+    from .proof import ProofResult as ProofResult
+    from .proof import prove as prove
     from .report import plot_simulation as plot_simulation
     from .simulation import SimulationResult as SimulationResult
     from .simulation import ValidationOutcome as ValidationOutcome
@@ -97,6 +99,9 @@ _LAZY = {
     "Found": (".falsification", "Found"),
     "Progress": (".falsification", "Progress"),
     "RegionResult": (".falsification", "RegionResult"),
+    # the prover (python-flint's arb) loads only when a proof is asked for
+    "prove": (".proof", "prove"),
+    "ProofResult": (".proof", "ProofResult"),
 }
 
 
@@ -126,6 +131,7 @@ __all__ = [
     "PPCVerifyError",
     "Problem",
     "Progress",
+    "ProofResult",
     "RegionResult",
     "SimulationResult",
     "Synthesis",
@@ -141,6 +147,7 @@ __all__ = [
     "load_design",
     "nonpositive_set",
     "plot_simulation",
+    "prove",
     "simulate",
     "simulate_batch",
     "synthesize",

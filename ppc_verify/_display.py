@@ -22,6 +22,7 @@ class View(Enum):
     CERTIFICATE_HTML = "certificate, html"
     SIMULATION_HTML = "simulation result, html"
     SIMULATION_TEXT = "simulation result, text"
+    PROOF_HTML = "proof result, html"
 
 
 _RENDERERS: dict[View, Callable[[Any], str]] = {}

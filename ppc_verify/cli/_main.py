@@ -33,6 +33,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "alpha": ("._alpha", "cmd_alpha"),
     "synthesize": ("._synthesize", "cmd_synthesize"),
     "simulate": ("._simulate", "cmd_simulate"),
+    "prove": ("._prove", "cmd_prove"),
     "falsify": ("._falsify", "run"),
     "schema": ("._schema", "cmd_schema"),
     "report": ("._report", "cmd_report"),

@@ -16,6 +16,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._plot import plot_format_problem as plot_format_problem
     from ._plot import plot_simulation as plot_simulation
     from ._plot import save_simulation as save_simulation
+    from ._proof_text import render_proof as render_proof
     from ._reporters import DEFAULT_FORMAT as DEFAULT_FORMAT
     from ._reporters import FORMATS as FORMATS
     from ._reporters import REPORTERS as REPORTERS
@@ -40,6 +41,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._synthesis_text import render_synthesis as render_synthesis
 
 _LAZY = {
+    "render_proof": ("._proof_text", "render_proof"),
     "GitHubReporter": ("._reporters", "GitHubReporter"),
     "render_falsify": ("._run_text", "render_falsify"),
     "render_progress": ("._run_text", "render_progress"),

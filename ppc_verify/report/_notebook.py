@@ -6,6 +6,7 @@ from typing import Any
 
 from .._display import View, register
 from ._html import certificate_html, check_report_html, simulation_html
+from ._proof_text import proof_html
 from ._run_text import render_simulation
 
 
@@ -17,3 +18,4 @@ register(View.CHECK_REPORT_HTML, _check_report)
 register(View.CERTIFICATE_HTML, certificate_html)
 register(View.SIMULATION_HTML, simulation_html)
 register(View.SIMULATION_TEXT, render_simulation)
+register(View.PROOF_HTML, proof_html)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     from .._check_report import CheckReport
-    from ..design._model import Design
+    from ..design import Design
 
 __all__ = [
     "NO_PROVER",

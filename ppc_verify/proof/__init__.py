@@ -1,0 +1,65 @@
+"""Rigorous enclosures of the closed loop of protocol (u1): a design's funnels proven, refuted or
+left undecided on ``[0, T]`` for a set of initial states (docs/proof.md).
+
+`prove` returns a `ProofResult`; the validated integrator is `_lohner` (a Lohner-type C¹ method
+on doubleton sets in python-flint's arb), the funnels' enclosures `_funnels`, the decisions
+`_decide` and `_run`, the pieces and engines `_prove`. `prove_initial_state` is the entry
+``check --prove`` asks (`ppc_verify.verdict`'s prover hook).
+
+This is the subpackage's face. Every name loads on first use, so importing the face costs
+nothing until a name is used.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from ..design import Design
+    from ._prove import ProofProgress as ProofProgress
+    from ._prove import initial_box as initial_box
+    from ._prove import prove as prove
+    from ._result import ProofResult as ProofResult
+    from ._result import ProofStatus as ProofStatus
+    from ._run import BREACH_THRESHOLD as BREACH_THRESHOLD
+    from ._run import PieceOutcome as PieceOutcome
+    from ._run import ProverSettings as ProverSettings
+    from ._schema import PROOF_SCHEMA as PROOF_SCHEMA
+
+_LAZY = {
+    "PROOF_SCHEMA": ("._schema", "PROOF_SCHEMA"),
+    "BREACH_THRESHOLD": ("._run", "BREACH_THRESHOLD"),
+    "PieceOutcome": ("._run", "PieceOutcome"),
+    "ProofProgress": ("._prove", "ProofProgress"),
+    "ProofResult": ("._result", "ProofResult"),
+    "ProofStatus": ("._result", "ProofStatus"),
+    "ProverSettings": ("._run", "ProverSettings"),
+    "initial_box": ("._prove", "initial_box"),
+    "prove": ("._prove", "prove"),
+}
+
+__all__ = sorted([*_LAZY, "prove_initial_state"])
+
+
+def prove_initial_state(design: Design, *, horizon: float, budget_seconds: float) -> Mapping[str, Any]:
+    """The proof block ``check --prove`` carries: `prove` of the design's own initial state on
+    ``[0, horizon]`` (``status``, ``horizon``, ``margins``, … as in docs/proof.md)."""
+    from fractions import Fraction
+
+    from ._prove import prove
+
+    result = prove(design, horizon=Fraction(horizon), budget=budget_seconds)
+    data: Mapping[str, Any] = result.to_json()
+    return data
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        from importlib import import_module
+
+        module, attribute = _LAZY[name]
+        value = getattr(import_module(module, __name__), attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
