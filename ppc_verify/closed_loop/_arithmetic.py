@@ -8,6 +8,7 @@ balls): a ball it returns contains the exact value for every point of its argume
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any, Protocol
 
@@ -23,6 +24,16 @@ class Arithmetic(Protocol):
     def atanh(self, x: Any) -> Any:
         """``artanh x = ½ ln((1 + x)/(1 − x))``."""
 
+    def tan(self, x: Any) -> Any:
+        """``tan x``."""
+
+    def pi(self) -> Any:
+        """``π`` (or an enclosure of it)."""
+
+    def function(self, expr: Any, symbol: Any) -> Callable[[Any], Any]:
+        """A sympy expression in ``symbol`` as a function of this arithmetic's values (generated
+        from the expression tree; never from text)."""
+
 
 class _Float:
     name = "float"
@@ -32,6 +43,17 @@ class _Float:
 
     def atanh(self, x: Any) -> float:
         return math.atanh(x)
+
+    def tan(self, x: Any) -> float:
+        return math.tan(x)
+
+    def pi(self) -> float:
+        return math.pi
+
+    def function(self, expr: Any, symbol: Any) -> Callable[[Any], Any]:
+        import sympy
+
+        return sympy.lambdify([symbol], expr, modules="math")  # type: ignore[no-any-return]
 
 
 class _Numpy:
@@ -45,6 +67,19 @@ class _Numpy:
 
         return np.arctanh(x)
 
+    def tan(self, x: Any) -> Any:
+        import numpy as np
+
+        return np.tan(x)
+
+    def pi(self) -> float:
+        return math.pi
+
+    def function(self, expr: Any, symbol: Any) -> Callable[[Any], Any]:
+        import sympy
+
+        return sympy.lambdify([symbol], expr, modules="numpy")  # type: ignore[no-any-return]
+
 
 class _Arb:
     name = "arb"
@@ -57,6 +92,19 @@ class _Arb:
 
     def atanh(self, x: Any) -> Any:
         return x.atanh()
+
+    def tan(self, x: Any) -> Any:
+        return x.tan()
+
+    def pi(self) -> Any:
+        from flint import arb
+
+        return arb.pi()
+
+    def function(self, expr: Any, symbol: Any) -> Callable[[Any], Any]:
+        from ..bounds import ArbFunction
+
+        return ArbFunction(expr, symbol)
 
 
 FLOAT: Arithmetic = _Float()

@@ -18,10 +18,12 @@ from mpmath.ctx_iv import MPIntervalContext
 from mpmath.ctx_mp import MPContext
 
 from ._dispatch import NodeDispatch
-from ._grammar import T
+from ._grammar import VARIABLES
 from ._limits import ExpressionLimits
 
 __all__ = ["ConstantBounds", "Refusal", "rational_bits", "short"]
+
+_VARIABLES = frozenset(VARIABLES.values())
 
 # Interval arithmetic in private contexts (never touch mpmath's global precision).
 _IV = MPIntervalContext()
@@ -106,7 +108,7 @@ class ConstantBounds:
         raise Refusal(_SPECIAL[type(e)])
 
     def _symbol(self, e: sympy.Symbol) -> Any:
-        if e == T:  # equal, not identical: sympy may rebuild the symbol after a cache clear
+        if e in _VARIABLES:  # equal, not identical: sympy may rebuild the symbol after a cache clear
             return None
         raise Refusal(f"unexpected symbol '{e}'")
 

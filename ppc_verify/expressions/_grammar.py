@@ -25,7 +25,9 @@ __all__ = [
     "SYMPY_FUNCTIONS",
     "SYNTAX_NODES",
     "TIME_NAME",
+    "S",
     "T",
+    "VARIABLES",
     "TREE_NODES",
     "suggest",
 ]
@@ -35,6 +37,14 @@ T: sympy.Symbol = sympy.Symbol("t", real=True, nonnegative=True)
 
 TIME_NAME = "t"
 """The name of the time variable in expression strings."""
+
+S: sympy.Symbol = sympy.Symbol("s", real=True)
+"""The normalized error ``ŝ ∈ (−1, 1)`` of a transformation ε(s) (no sign assumption: sympy
+must not simplify ``sqrt(s**2)`` to ``s``)."""
+
+VARIABLES: dict[str, sympy.Symbol] = {TIME_NAME: T, "s": S}
+"""The variable an expression may be written in, by its name: ``t`` (performance functions,
+the default) or ``s`` (transformations)."""
 
 ALLOWED_FUNCTIONS: frozenset[str] = frozenset(
     {"exp", "log", "sqrt", "sin", "cos", "tan", "sinh", "cosh", "tanh", "atan", "Piecewise"}

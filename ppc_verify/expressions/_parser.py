@@ -73,7 +73,7 @@ from ppc_verify._budget import time_limit
 from ppc_verify._errors import BudgetExceeded, ExpressionError
 
 from ._enclosures import short
-from ._grammar import ALLOWED_CONSTANTS, ALLOWED_FUNCTIONS, TIME_NAME, T
+from ._grammar import ALLOWED_CONSTANTS, ALLOWED_FUNCTIONS, TIME_NAME, VARIABLES, T
 from ._limits import DEFAULT_LIMITS, ExpressionLimits
 from ._source import ExpressionSource
 from ._walker import TreeWalker
@@ -92,8 +92,8 @@ __all__ = [
 class _Parser(TreeWalker):
     """One parse: the pre-check, :func:`ast.parse`, the tree limits and the timed walk."""
 
-    def __init__(self, text: str, path: str, limits: ExpressionLimits) -> None:
-        super().__init__(ExpressionSource(text, path, limits), limits)
+    def __init__(self, text: str, path: str, limits: ExpressionLimits, variable: str = TIME_NAME) -> None:
+        super().__init__(ExpressionSource(text, path, limits), limits, variable)
 
     def parse(self) -> sympy.Expr:
         self.source.precheck()
@@ -126,14 +126,14 @@ class _Parser(TreeWalker):
         except Exception as exc:  # sympy/mpmath may raise anything on hostile input
             self.source.fail(f"expression could not be built ({type(exc).__name__}: {short(exc, 80)})")
         if not isinstance(result, sympy.Expr):
-            self.source.fail("expression is not a number-valued function of t")
-        if not result.free_symbols <= {T}:
-            self.source.fail(f"expression contains symbols other than t: {short(result)}")
+            self.source.fail(f"expression is not a number-valued function of {self.variable}")
+        if not result.free_symbols <= {self.symbol}:
+            self.source.fail(f"expression contains symbols other than {self.variable}: {short(result)}")
         return result
 
 
 def parse_expression(
-    text: str, *, path: str = "expr", limits: ExpressionLimits = DEFAULT_LIMITS
+    text: str, *, path: str = "expr", limits: ExpressionLimits = DEFAULT_LIMITS, variable: str = TIME_NAME
 ) -> sympy.Expr:
     """Parse an untrusted performance-function string into a sympy expression in :data:`T`.
 
@@ -145,6 +145,9 @@ def parse_expression(
         JSON path of the expression in the design file, used as the error's path.
     limits:
         Size limits (see :class:`ExpressionLimits`).
+    variable:
+        The one variable's name: ``"t"`` (the default; the result is in :data:`T`) or ``"s"``
+        (a transformation ε(s); the result is in ``_grammar.S``, and ``Piecewise`` is refused).
 
     Raises
     ------
@@ -160,4 +163,6 @@ def parse_expression(
             f"expression is too long ({len(text)} characters; at most {limits.max_length})",
             path=path,
         )
-    return _Parser(text, path, limits).parse()
+    if variable not in VARIABLES:
+        raise ValueError(f"variable must be one of {sorted(VARIABLES)}, not {variable!r}")
+    return _Parser(text, path, limits, variable).parse()

@@ -30,7 +30,7 @@ from ._grammar import (
     OPERATOR_TOKENS,
     PIECEWISE_SYNTAX,
     TIME_NAME,
-    T,
+    VARIABLES,
     suggest,
 )
 from ._limits import ExpressionLimits
@@ -46,9 +46,12 @@ _LOG2_10 = math.log2(10)
 class TreeWalker:
     """Builds the sympy expression of one syntax tree; the counters of the tree limits."""
 
-    def __init__(self, source: ExpressionSource, limits: ExpressionLimits) -> None:
+    def __init__(self, source: ExpressionSource, limits: ExpressionLimits, variable: str = TIME_NAME) -> None:
         self.source = source
         self.limits = limits
+        self.variable = variable
+        """The name of the expression's one variable (`VARIABLES`)."""
+        self.symbol = VARIABLES[variable]
         self.nodes = 0
         self.bounds = ConstantBounds(limits)
         self.construct = Construction(source, self.bounds, limits)
@@ -138,8 +141,8 @@ class TreeWalker:
 
     def name(self, node: ast.Name, depth: int = 0, in_piecewise: bool = False) -> sympy.Expr:
         ident = node.id
-        if ident == TIME_NAME:
-            return T
+        if ident == self.variable:
+            return self.symbol
         if ident == "pi":
             return sympy.pi
         if ident == "E":
@@ -147,7 +150,7 @@ class TreeWalker:
         if ident in ALLOWED_FUNCTIONS:
             self.source.fail(f"function '{ident}' must be called{self.source.at(node)}, e.g. {ident}(t)")
         self.source.fail(f"name '{ident}' is not allowed{self.source.at(node)}{suggest(ident)}; "
-                         f"allowed: {ALLOWED_LIST}")
+                         f"allowed: {ALLOWED_LIST.replace(TIME_NAME, self.variable, 1)}")
 
     def binop(self, node: ast.BinOp, depth: int, in_piecewise: bool) -> sympy.Expr:
         op = type(node.op)
@@ -210,6 +213,9 @@ class TreeWalker:
             if isinstance(arg, ast.Starred):
                 self.source.fail(f"'*' argument unpacking is not allowed{self.source.at(arg)}")
         if fname == "Piecewise":
+            if self.variable != TIME_NAME:
+                self.source.fail(f"Piecewise is not allowed in an expression in {self.variable}"
+                                 f"{self.source.at(node)}")
             if in_piecewise:
                 self.source.fail(f"nested Piecewise is not allowed{self.source.at(node)}")
             return build_piecewise(self, node, depth)
