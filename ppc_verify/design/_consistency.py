@@ -19,6 +19,7 @@ from ._numbers import format_exact
 from ._performance_models import parse_edge_key
 from ._state_models import InitialState, StateFile
 from ._switching import SequenceSwitching
+from ._transformations import transformation_problems
 
 if TYPE_CHECKING:
     from ._model import Design
@@ -89,6 +90,7 @@ def semantic_problems(design: Design) -> list[Problem]:
         problems += _performance_problems(design, np.sort(union_keys(design.union_edges(), n)))
     if design.simulation.horizon <= 0:
         problems.append(Problem("simulation.horizon", "must be > 0"))
+    problems += transformation_problems(design.transformation)
     return problems
 
 

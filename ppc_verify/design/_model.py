@@ -36,6 +36,7 @@ from ._pydata import plain_data
 from ._settings import AlphaBarClaim, Gains, SimulationSettings
 from ._state_models import InitialState, InitialStateSpec, SampledInitialState
 from ._switching import Switching
+from ._transformations import TransformationSpec
 from ._validation_errors import Inconsistent, validation_problems
 
 __all__ = ["Design", "declared_name", "design_from_data", "load_design"]
@@ -64,6 +65,7 @@ class Design(StrictModel):
     switching: Switching
     performance: PerformanceSpec
     jacobian: Literal["paper", "chain-rule"] = "paper"
+    transformation: TransformationSpec = Field(default_factory=TransformationSpec)
     gains: Gains = Field(default_factory=Gains)
     alpha_bar: AlphaBarClaim | None = None
     initial_state: InitialStateSpec | None = None

@@ -9,6 +9,7 @@ from pydantic import ValidationError
 from .._errors import Problem, key_path
 from ._graphs import GRAPH_TAGS
 from ._performance_models import FAMILY_TAGS
+from ._transformations import TRANSFORMATION_TAGS
 
 __all__ = ["Inconsistent", "validation_problems"]
 
@@ -25,7 +26,7 @@ class Inconsistent(ValueError):
 
 _UNION_TAGS = frozenset(
     {*FAMILY_TAGS, "sequence-switching", "schedule-switching",
-     "list", "file", "given", "sampled", *GRAPH_TAGS}
+     "list", "file", "given", "sampled", *GRAPH_TAGS, *TRANSFORMATION_TAGS}
 )
 _VALIDATOR_PARTS = re.compile(r"(function-\w+|list|tuple|union|nullable|lax-or-strict)\[.*\]|int|str|float|bool")
 
