@@ -20,6 +20,7 @@ tree). Whether a transformation is one the paper admits is decided in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -43,16 +44,16 @@ class Transformation:
     """A transformation ε: (−1, 1) → ℝ by name; `LOG` is the paper's.
 
     ``zeta`` holds the hand-derived best constants ``(ζ1, ζ2)`` of the paper's inequalities
-    ``ŝ J ε ≥ ζ1 ε²`` and ``ŝ J ε ≥ ζ2 ŝ²`` as exact expressions (text in the expression
-    language), None when they must be computed (an expression transformation).
+    ``ŝ J ε ≥ ζ1 ε²`` and ``ŝ J ε ≥ ζ2 ŝ²`` (with the normalized Jacobian ``J = dε/dŝ``), each
+    as its exact text and its float, None when they must be computed (an expression).
     """
 
     name: str
 
     @property
-    def zeta(self) -> tuple[str, str] | None:
-        """``(ζ1, ζ2)`` exactly (derived in docs/theory.md), or None."""
-        return ("1", "4")
+    def zeta(self) -> tuple[tuple[str, float], tuple[str, float]] | None:
+        """``(ζ1, ζ2)``, each ``(exact text, float)``, derived in docs/theory.md; or None."""
+        return (("1", 1.0), ("4", 4.0))
 
     @property
     def text(self) -> str:
@@ -95,8 +96,8 @@ class RationalTransformation(Transformation):
     """``ε(ŝ) = ŝ/(1 − ŝ²)``, ``J = (1 + ŝ²)/(1 − ŝ²)²``."""
 
     @property
-    def zeta(self) -> tuple[str, str] | None:
-        return ("1", "1")
+    def zeta(self) -> tuple[tuple[str, float], tuple[str, float]] | None:
+        return (("1", 1.0), ("1", 1.0))
 
     @property
     def text(self) -> str:
@@ -126,8 +127,8 @@ class TanTransformation(Transformation):
     """``ε(ŝ) = tan(πŝ/2)``, ``J = (π/2)(1 + tan²(πŝ/2))``."""
 
     @property
-    def zeta(self) -> tuple[str, str] | None:
-        return ("1", "pi**2/4")
+    def zeta(self) -> tuple[tuple[str, float], tuple[str, float]] | None:
+        return (("1", 1.0), ("pi**2/4", math.pi**2 / 4))
 
     @property
     def text(self) -> str:
@@ -169,7 +170,7 @@ class ExpressionTransformation(Transformation):
     path: str = "transformation"
 
     @property
-    def zeta(self) -> tuple[str, str] | None:
+    def zeta(self) -> tuple[tuple[str, float], tuple[str, float]] | None:
         return None
 
     @property

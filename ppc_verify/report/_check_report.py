@@ -23,6 +23,7 @@ __all__ = [
     "ErrorReport",
     "FalsificationReport",
     "SimulationReport",
+    "TransformationReport",
 ]
 
 
@@ -46,6 +47,19 @@ class AlphaReport(_Out):
         False, description="the claim could not be compared with the supremum (claim_ok is false)"
     )
     functions: int = Field(1, description="number of distinct performance functions (edges)")
+
+
+class TransformationReport(_Out):
+    """The transformation ε of y or z and the best constants of the paper's inequalities
+    ``ŝ J ε ≥ ζ1 ε²`` and ``ŝ J ε ≥ ζ2 ŝ²`` (docs/theory.md, "The transformation ε")."""
+
+    name: str = Field(description="'log' (the paper's), 'rational', 'tan', or 'expr' (written in the design)")
+    epsilon: str = Field(description="ε as an expression in s")
+    zeta1: str = Field(description="ζ1: exact ('1'), or a certified rational lower bound of the best ζ1")
+    zeta1_value: float
+    zeta2: str = Field(description="ζ2: exact ('pi**2/4'), or a certified rational lower bound of the best ζ2")
+    zeta2_value: float
+    method: str = Field(description="'hand-derived' (a named transformation) or the bounds engine's route")
 
 
 class AssumptionA2(_Out):
@@ -191,6 +205,8 @@ class CheckReport(_Out):
     name: str = ""
     verdict: Literal["pass", "fail", "error"]
     alpha_bar: dict[Literal["y", "z"], AlphaReport] | None = None
+    transformation: dict[Literal["y", "z"], TransformationReport] | None = Field(
+        None, description="ε of y and z, admissible, with ζ1 and ζ2 (an inadmissible ε is refused)")
     conditions: list[ConditionReport] = Field(default_factory=list)
     assumptions: Assumptions | None = None
     simulation: SimulationReport = Field(default_factory=lambda: SimulationReport(status="skipped"))
