@@ -22,11 +22,12 @@ Values = Sequence[Any]
 
 def edge_force(
     a: Arithmetic, y_hat: Any, z_hat: Any, rho_y: Any, rho_z: Any, phi: Any, chain: bool,
-    transformation: Transformation = LOG,
+    transformation: Transformation = LOG, transformation_z: Transformation | None = None,
 ) -> Any:
-    """``f = F(ŷ)/c_y + φ F(ẑ)/c_z`` of one edge and coordinate (``c = ρ`` when ``chain``)."""
+    """``f = F(ŷ)/c_y + φ F(ẑ)/c_z`` of one edge and coordinate (``c = ρ`` when ``chain``);
+    ``F`` of ``transformation`` (of ``transformation_z`` for ẑ when given)."""
     fy = transformation.force(a, y_hat)
-    fz = transformation.force(a, z_hat)
+    fz = (transformation if transformation_z is None else transformation_z).force(a, z_hat)
     if chain:
         fy = fy / rho_y
         fz = fz / rho_z
@@ -35,12 +36,12 @@ def edge_force(
 
 def edge_force_slope(
     a: Arithmetic, y_hat: Any, z_hat: Any, rho_y: Any, rho_z: Any, phi: Any, chain: bool,
-    transformation: Transformation = LOG,
+    transformation: Transformation = LOG, transformation_z: Transformation | None = None,
 ) -> tuple[Any, Any]:
     """``(∂f/∂y, ∂f/∂z)`` of one edge and coordinate: ``F'(ŷ)/(ρ_y c_y)`` and
-    ``φ F'(ẑ)/(ρ_z c_z)`` (both positive)."""
+    ``φ F'(ẑ)/(ρ_z c_z)`` (both positive; ``transformation_z`` as in `edge_force`)."""
     wy = transformation.force_slope(a, y_hat) / rho_y
-    wz = phi * transformation.force_slope(a, z_hat) / rho_z
+    wz = phi * (transformation if transformation_z is None else transformation_z).force_slope(a, z_hat) / rho_z
     if chain:
         wy = wy / rho_y
         wz = wz / rho_z
@@ -52,7 +53,8 @@ class ClosedLoop:
     """Protocol (u1) on one graph of ``agents`` agents in ``dimension`` coordinates.
 
     ``tail[l]``, ``head[l]`` are the 0-based agents of edge ``l``; the funnels are given per call
-    as ``ρ_y``, ``ρ_z`` of every edge, in the arithmetic's values.
+    as ``ρ_y``, ``ρ_z`` of every edge, in the arithmetic's values. ``transformation`` is ε of
+    both errors, unless ``transformation_z`` gives ε_z.
     """
 
     agents: int
@@ -62,6 +64,7 @@ class ClosedLoop:
     phi: Any
     chain: bool = False
     transformation: Transformation = LOG
+    transformation_z: Transformation | None = None
 
     def normalized(self, state: Values, rho_y: Values, rho_z: Values) -> tuple[list[Any], list[Any]]:
         """``ŷ``, ``ẑ`` of every edge and coordinate, edge-major (``[l·d + k]``)."""
@@ -82,7 +85,7 @@ class ClosedLoop:
         for edge, (i, j) in enumerate(zip(self.tail, self.head, strict=True)):
             for k in range(d):
                 f = edge_force(a, ys[edge * d + k], zs[edge * d + k], rho_y[edge], rho_z[edge], self.phi, self.chain,
-                               self.transformation)
+                               self.transformation, self.transformation_z)
                 out[nd + i * d + k] = out[nd + i * d + k] - f
                 out[nd + j * d + k] = out[nd + j * d + k] + f
         return out
@@ -98,7 +101,7 @@ class ClosedLoop:
         for edge, (i, j) in enumerate(zip(self.tail, self.head, strict=True)):
             for k in range(d):
                 wy, wz = edge_force_slope(a, ys[edge * d + k], zs[edge * d + k], rho_y[edge], rho_z[edge], self.phi,
-                                          self.chain, self.transformation)
+                                          self.chain, self.transformation, self.transformation_z)
                 p, q = i * d + k, j * d + k
                 for row, sign in ((nd + p, -1), (nd + q, 1)):
                     jac[row][p] = jac[row][p] + sign * wy

@@ -400,7 +400,8 @@ def simulate_batch(
     model, plan = _prepare(design, settings[0])
     b = _Batch(model, states, settings, breach_margin)
     sched = _Schedule(plan, b.p)
-    inputs = None if compiled is False else kernel_inputs(b.single)
+    # the compiled kernels hard-code the paper's ε: another transformation integrates in numpy
+    inputs = None if compiled is False or not model.log_only else kernel_inputs(b.single)
     try:
         with np.errstate(all="ignore"):
             if inputs is None:

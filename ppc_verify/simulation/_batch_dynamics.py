@@ -77,7 +77,7 @@ class VectorLoop:
         m = self.model
         k = len(states)
         s, rho = self.scaled(t, states)
-        f = _force(s)
+        f = _force(s) if m.log_only else np.stack(m.generic_forces(s[:, 0], s[:, 1]), axis=1)
         if m.chain:
             f /= rho
         f = (f[:, 0] + m.phi * f[:, 1]) * self.weight[rows][:, :, None]

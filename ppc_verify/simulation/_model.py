@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import InputError
-from ..closed_loop import NUMPY, SATURATION, SLOPE_SATURATION, edge_force_slope, log_force_inplace
+from ..closed_loop import LOG, NUMPY, SATURATION, SLOPE_SATURATION, edge_force_slope, log_force_inplace
 from ..design._graphs import first_occurrences, union_keys
 from ..design._model import Design
 from ..design._performance import PerformanceFunction, edge_function_codes
@@ -178,6 +178,11 @@ class _Model:
         self.design = design
         self.phi = float(gains.phi)
         self.chain = design.jacobian == "chain-rule"
+        self.eps_y = design.transformation.of("y")
+        self.eps_z = design.transformation.of("z")
+        self.log_only = self.eps_y is LOG and self.eps_z is LOG
+        """The paper's ε on both errors: the fused paths (compiled kernels, in place); any other
+        transformation takes the generic numpy path (`generic_forces`)."""
         self.n, self.d = design.agents, design.dimension
         n = self.n
         # union of all graphs' edges as int64 keys lo·(n+1) + hi, in order of first appearance
@@ -274,7 +279,7 @@ class _Model:
 
     def rhs_into(self, g: _GraphSystem, t: float, state: np.ndarray, out: np.ndarray) -> np.ndarray:
         """`rhs` written into ``out`` (shape of ``state``, contiguous), which is returned."""
-        if self.uses_kernel(g):
+        if self.log_only and self.uses_kernel(g):
             ry, rz = self._rhos(g, t)
             kernel, _ = compiled_closed_loop()
             code = kernel(state, g.tail, g.head, ry, rz, self.phi, self.chain, self.d, _S_MAX, out)
@@ -284,13 +289,16 @@ class _Model:
         if not np.isfinite(state).all():
             self._not_finite(t, state)
         nd = self.n * self.d
-        if self.d == 1:
+        if self.d == 1 and self.log_only:
             acc = self._acceleration_d1(g, t, state)
         else:
             fy, fz, ry, rz = self._errors(g, t, state)
             with np.errstate(all="ignore"):
-                _force_inplace(fy)
-                _force_inplace(fz)
+                if self.log_only:
+                    _force_inplace(fy)
+                    _force_inplace(fz)
+                else:
+                    fy, fz = self.generic_forces(fy, fz)
                 if self.chain:
                     fy /= ry
                     fz /= rz
@@ -302,6 +310,14 @@ class _Model:
         out[:nd] = state[nd:]
         out[nd:] = acc.ravel()
         return out
+
+    def generic_forces(self, y_hat: np.ndarray, z_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``F_y(ŷ)``, ``F_z(ẑ)`` of ŷ, ẑ saturated to ``±_S_MAX``, by the closed loop's
+        `Transformation.force` in numpy (new arrays)."""
+        with np.errstate(all="ignore"):
+            fy = np.asarray(self.eps_y.force(NUMPY, np.clip(y_hat, -_S_MAX, _S_MAX)), dtype=float)
+            fz = np.asarray(self.eps_z.force(NUMPY, np.clip(z_hat, -_S_MAX, _S_MAX)), dtype=float)
+        return fy, fz
 
     def _acceleration_d1(self, g: _GraphSystem, t: float, state: np.ndarray) -> np.ndarray:
         """Dimension 1: ``−B (F_y + φ F_z)`` with ŷ and ẑ in one array (the same operations,
@@ -349,7 +365,7 @@ class _Model:
         yhat, zhat, ry, rz = self._errors(g, t, state)
         with np.errstate(all="ignore"):  # the edges' slopes (ppc_verify.closed_loop.edge_force_slope)
             wy, wz = edge_force_slope(NUMPY, _slope_saturated(yhat), _slope_saturated(zhat), ry, rz, self.phi,
-                                      self.chain)
+                                      self.chain, self.eps_y, self.eps_z)
         wy = np.nan_to_num(wy, nan=0.0, posinf=1e200)
         wz = np.nan_to_num(wz, nan=0.0, posinf=1e200)
         slot, indices, indptr, nslots = self._jac_structure(g)

@@ -142,7 +142,7 @@ def _proven(t: Transformation, eps: sympy.Expr, budget: float) -> Transformation
         return Inadmissible(f"ε is not increasing: ε'(0) = {j0} < 0")
     if slope0 == 0:
         return Inadmissible("ε'(0) = 0, so s J ε ≥ ζ2 s² holds for no ζ2 > 0 (ζ2 ≤ ε'(0)²)")
-    share = budget / 6
+    share = budget / 2  # each of the six extrema (a rational ε takes well under a second each)
     for side, half in ((1, "(0, 1)"), (-1, "(-1, 0)")):
         limit = "+oo as s -> 1" if side > 0 else "-oo as s -> -1"
         sup = extremum(side * _half(eps, S, side), kind="sup", budget_seconds=share)

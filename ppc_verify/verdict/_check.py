@@ -29,6 +29,7 @@ from ..theorem._assumption3 import assumption3_initial
 from ..theorem._conditions import ConditionSet
 from ..theorem._theorem1 import THEOREM_1
 from ..theorem._topology import SwitchingSignal, joint_connectivity, reached_graphs, signal_of, unused_graphs
+from ..theorem._transformation import transformation_reports
 from ._options import CheckOptions
 
 if TYPE_CHECKING:
@@ -184,6 +185,7 @@ def check_design(
                 for name in missing
             ]
         )
+    epsilons = transformation_reports(design, budget_seconds=budget_seconds)  # refuses an inadmissible ε
     signal = signal_of(design)
     active = reached_graphs(signal)
     bars = design_alpha_bars(design, budget_seconds=budget_seconds, signal=signal)
@@ -218,6 +220,7 @@ def check_design(
     )
     report = CheckReport(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
+        transformation=epsilons,
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
         simulation=simulation, compatibility=compat, strict=strict,
         falsification=None if falsify_seconds is None else falsification_report(design, falsify_seconds),
