@@ -249,3 +249,63 @@ def test_the_scalar_and_in_place_forms_are_the_transformations() -> None:
     # the plain functions are the definition's (Transformation calls them with a.atanh)
     assert log_force(np.arctanh(0.25), 0.25) == LOG.force(FLOAT, 0.25)
     assert log_force_slope(np.arctanh(-0.75), -0.75) == LOG.force_slope(FLOAT, -0.75)
+
+
+@dataclass(frozen=True)
+class _SaturatedOf(Transformation):
+    """``base`` at ``ŝ`` clipped to ``±bound`` (`_Saturated` for any transformation)."""
+
+    base: Transformation = LOG
+    bound: float = SATURATION
+
+    def force(self, a: Arithmetic, s: Any) -> Any:
+        return self.base.force(a, saturate(s, self.bound))
+
+    def force_slope(self, a: Arithmetic, s: Any) -> Any:
+        return self.base.force_slope(a, saturate(s, self.bound))
+
+
+NON_LOG = [("rational", "tan"), ("tan", {"expr": "s/(1 - s**2) + s**3"}), ({"expr": "tan(pi*s/2)"}, "log")]
+
+
+def _non_log_design(dimension: int, jacobian: str, per_edge: bool, spec: tuple[Any, Any]) -> Any:
+    data = _design(dimension, jacobian, per_edge).model_dump(mode="json", by_alias=True, exclude_unset=True)
+    data["transformation"] = {"y": spec[0], "z": spec[1]}
+    return design_from_data(data)
+
+
+def _non_log_loop(model: _Model, g: _GraphSystem, bound: float) -> ClosedLoop:
+    return ClosedLoop(model.n, model.d, [int(i) for i in g.tail], [int(j) for j in g.head], model.phi,
+                      model.chain, _SaturatedOf("y", model.eps_y, bound), _SaturatedOf("z", model.eps_z, bound))
+
+
+@pytest.mark.parametrize("spec", NON_LOG, ids=str)
+@pytest.mark.parametrize(("dimension", "jacobian", "per_edge"), [CASES[0], CASES[1], CASES[3]])
+def test_the_generic_paths_of_other_transformations_are_the_definition(
+        dimension: int, jacobian: str, per_edge: bool, spec: tuple[Any, Any]) -> None:
+    # the model's numpy right-hand side (never the compiled kernel: it hard-codes log), its
+    # Jacobian, and the numpy batch's right-hand side
+    model = _Model(_non_log_design(dimension, jacobian, per_edge, spec), compiled=True)
+    assert not model.log_only
+    graphs = list(model.graphs.values())
+    for k, g in enumerate(graphs):
+        ry, rz = _rhos(model, g)
+        rhs_loop, jac_loop = _non_log_loop(model, g, SATURATION), _non_log_loop(model, g, SLOPE_SATURATION)
+        for state in _states(model, g, ry, rz, 6, seed=400 + k):
+            _close(model.rhs(g, T, state), np.array(rhs_loop.vector_field(FLOAT, list(state), ry, rz)), exact=False)
+            _close(model.jacobian(g, T, state).toarray(), np.array(jac_loop.jacobian(FLOAT, list(state), ry, rz)),
+                   exact=False)
+    states = [s for g in graphs for s in _states(model, g, *_rhos(model, g), 4, seed=500)]
+    batch = VectorLoop(model, len(states))
+    rows = np.arange(len(states))
+    times, stacked = np.full(len(states), T), np.array(states)
+    with np.errstate(all="ignore"):
+        _, rho = batch.scaled(times, stacked)
+    for g in graphs:
+        batch.switch(rows, g)
+        with np.errstate(all="ignore"):
+            got = batch.rhs(rows, times, stacked)
+        loop = _non_log_loop(model, g, SATURATION)
+        ry, rz = [float(r) for r in rho[0, 0, g.index, 0]], [float(r) for r in rho[0, 1, g.index, 0]]
+        for state, row in zip(states, got, strict=True):
+            _close(row, np.array(loop.vector_field(FLOAT, list(state), ry, rz)), exact=False)
