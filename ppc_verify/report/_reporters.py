@@ -149,6 +149,7 @@ class TextReporter(Reporter):
                     "        the claim is too close to the supremum to be compared (treated as failing): "
                     f"claim a value >= {bar.upper_bound}, or retry with a larger --budget"
                 )
+        lines += _transformation_lines(r, a)
         for c in r.conditions:
             slack = c.slack if c.slack is not None else "n/a"
             lines.append(f"  {_mark(c.holds, a)} {c.id}  {c.text:<44} slack {slack}")
@@ -451,3 +452,15 @@ def format_help() -> tuple[str, str]:
 def reporter_named(name: str, **options: object) -> Reporter:
     """The reporter for ``--format NAME`` (``KeyError`` for a name not in `REPORTERS`)."""
     return REPORTERS[name](**options)  # type: ignore[arg-type]
+
+
+def _transformation_lines(r: CheckReport, ascii_only: bool) -> list[str]:
+    """ε and its ζ1, ζ2 for each error whose transformation is not the paper's (the paper's
+    ``log`` adds no line: its text output is as before; the JSON report has ζ for every ε)."""
+    from ..closed_loop import LOG
+
+    eps, zeta = ("eps", "zeta") if ascii_only else ("ε", "ζ")
+    return [
+        f"    {eps}_{which} = {t.epsilon}  ({t.name}): {zeta}1 = {t.zeta1}, {zeta}2 = {t.zeta2}  ({t.method})"
+        for which, t in (r.transformation or {}).items() if t.name != LOG.name
+    ]
