@@ -206,7 +206,7 @@ class CheckReport(_Out):
     verdict: Literal["pass", "fail", "error"]
     alpha_bar: dict[Literal["y", "z"], AlphaReport] | None = None
     transformation: dict[Literal["y", "z"], TransformationReport] | None = Field(
-        None, description="ε of y and z, admissible, with ζ1 and ζ2 (an inadmissible ε is refused)")
+        default=None, description="ε of y and z, admissible, with ζ1 and ζ2 (an inadmissible ε is refused)")
     conditions: list[ConditionReport] = Field(default_factory=list)
     assumptions: Assumptions | None = None
     simulation: SimulationReport = Field(default_factory=lambda: SimulationReport(status="skipped"))
