@@ -187,6 +187,11 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("compare-parts-any-below", AB,
            "            if 1 in signs:\n                return 1",
            "            if -1 in signs:\n                return -1", (ALPHA, VP)),
+    Mutant("transformation-decreasing-accepted", "ppc_verify/theorem/_transformation.py",
+           "    if slope0 < 0:", "    if slope0 < -1:", ("tests/test_transformations.py",)),
+    Mutant("transformation-zeta-from-one-half", "ppc_verify/theorem/_transformation.py",
+           "                                for side in (1, -1)]", "                                for side in (1,)]",
+           ("tests/test_transformations.py",)),
 )
 
 

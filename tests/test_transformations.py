@@ -97,6 +97,20 @@ def test_the_engine_proves_the_rational_zeta_of_an_expression() -> None:
     assert not isinstance(same, Inadmissible) and (same.zeta1, same.zeta2) == ("1", "1")
 
 
+def test_an_asymmetric_expression_gets_the_smaller_zeta_of_the_two_halves() -> None:
+    # ε = s(2 + s)/(2(1 − s²)): onto, ε'(0) = 1; both infima are attained on the negative half
+    t = transformation_of({"expr": "s*(2 + s)/(2*(1 - s**2))"})
+    report = qualify(t)
+    assert not isinstance(report, Inadmissible)
+    s = np.concatenate([-np.linspace(1e-4, 0.9999, 200001), np.linspace(1e-4, 0.9999, 200001)])
+    eps, jac = t.epsilon(NUMPY, s), t.jacobian(NUMPY, s)
+    q1, q2 = s * jac / eps, jac * eps / s
+    assert q1[s > 0].min() > 1 and q2[s > 0].min() > 1  # the positive half alone would give ≥ 1
+    # certified lower bounds, and tight: the grid's minima are within 1e-9 above them
+    assert report.zeta1_value <= q1.min() <= report.zeta1_value + 1e-9
+    assert report.zeta2_value <= q2.min() <= report.zeta2_value + 1e-9
+
+
 def test_an_expression_equal_to_a_named_one_gets_its_zeta() -> None:
     report = qualify(transformation_of({"expr": "tan(pi*s/2)"}))
     assert not isinstance(report, Inadmissible) and report.zeta2 == "pi**2/4"
@@ -233,3 +247,14 @@ def test_the_example_with_a_non_log_transformation_passes_check() -> None:
     assert report.verdict == "pass", report.failures
     assert report.transformation is not None
     assert report.transformation["y"].name == "rational" and report.transformation["z"].zeta2 == "pi**2/4"
+
+
+def test_the_counterexample_holds_whatever_the_transformation() -> None:
+    # the paper's example fails F1 at t = 0; the breach bound does not involve ε, and the
+    # demonstration simulates the design's own ε
+    data = json.loads((ROOT / "examples" / "hou-cheng-2024.json").read_text())
+    data["transformation"] = {"y": "rational", "z": "tan"}
+    report = check(design_from_data(data))
+    assert report.compatibility is not None and report.compatibility.counterexample is not None
+    assert report.compatibility.counterexample.status == "funnel-breach"
+    assert any(line.startswith("F1") for line in report.failures)
