@@ -117,11 +117,11 @@ def test_an_expression_equal_to_a_named_one_gets_its_zeta() -> None:
 
 
 @pytest.mark.parametrize(("expr", "reason"), [
-    ("s", "not onto ℝ"),
-    ("s/(1 + s**2)", "not onto ℝ"),
+    ("s", "not onto R"),
+    ("s/(1 + s**2)", "not onto R"),
     ("-s/(1 - s**2)", "not increasing"),
-    ("s/(1 - s**2) + 1", "ε(0) = 1, not 0"),
-    ("s**3/(1 - s**2)", "ε'(0) = 0"),
+    ("s/(1 - s**2) + 1", "eps(0) = 1, not 0"),
+    ("s**3/(1 - s**2)", "eps'(0) = 0"),
     ("sqrt(s**2)*s/(1 - s**2)", "not smooth"),
 ])
 def test_inadmissible_transformations_are_refused_with_the_reason(expr: str, reason: str) -> None:

@@ -126,34 +126,35 @@ def _proven(t: Transformation, eps: sympy.Expr, budget: float) -> Transformation
     from ..expressions._grammar import S
 
     if eps.has(sympy.Abs):
-        return Inadmissible("ε is not smooth (it contains |s|)")
+        return Inadmissible("eps is not smooth (it contains |s|)")
     at0 = eps.subs(S, 0)
     sign0 = _sign(at0)
     if sign0 is None:
-        return Inadmissible(f"could not prove ε(0) = 0 (ε(0) = {at0})")
+        return Inadmissible(f"could not prove eps(0) = 0 (eps(0) = {at0})")
     if sign0 != 0:
-        return Inadmissible(f"ε(0) = {at0}, not 0")
+        return Inadmissible(f"eps(0) = {at0}, not 0")
     jac = sympy.diff(eps, S)
     j0 = jac.subs(S, 0)
     slope0 = _sign(j0)
     if slope0 is None:
-        return Inadmissible(f"could not prove ε'(0) > 0 (ε'(0) = {j0})")
+        return Inadmissible(f"could not prove eps'(0) > 0 (eps'(0) = {j0})")
     if slope0 < 0:
-        return Inadmissible(f"ε is not increasing: ε'(0) = {j0} < 0")
+        return Inadmissible(f"eps is not increasing: eps'(0) = {j0} < 0")
     if slope0 == 0:
-        return Inadmissible("ε'(0) = 0, so s J ε ≥ ζ2 s² holds for no ζ2 > 0 (ζ2 ≤ ε'(0)²)")
+        return Inadmissible("eps'(0) = 0, so s J eps >= zeta2 s^2 holds for no zeta2 > 0 (zeta2 <= eps'(0)^2)")
     share = budget / 2  # each of the six extrema (a rational ε takes well under a second each)
     for side, half in ((1, "(0, 1)"), (-1, "(-1, 0)")):
         limit = "+oo as s -> 1" if side > 0 else "-oo as s -> -1"
         sup = extremum(side * _half(eps, S, side), kind="sup", budget_seconds=share)
         if not sup.valid:
-            return Inadmissible(f"could not prove ε -> {limit} ({sup.problem})")
+            return Inadmissible(f"could not prove eps -> {limit} ({sup.problem})")
         assert sup.upper is not None
         if sup.upper != float("inf"):
             bound = float(side * sup.upper)
-            return Inadmissible(f"ε is not onto ℝ: it stays {'below' if side > 0 else 'above'} {bound:.6g} on {half}")
+            return Inadmissible(f"eps is not onto R: it stays {'below' if side > 0 else 'above'} {bound:.6g} on {half}")
     zetas: list[tuple[Fraction, str]] = []
-    for label, quotient, inequality in (("ζ1", S * jac / eps, "s J ε ≥ ζ1 ε²"), ("ζ2", jac * eps / S, "s J ε ≥ ζ2 s²")):
+    quotients = (("zeta1", S * jac / eps, "s J eps >= zeta1 eps^2"), ("zeta2", jac * eps / S, "s J eps >= zeta2 s^2"))
+    for label, quotient, inequality in quotients:
         lows: list[Extremum] = [extremum(_half(quotient, S, side), kind="inf", budget_seconds=share)
                                 for side in (1, -1)]
         for low in lows:
