@@ -210,6 +210,11 @@ MUTANTS: tuple[Mutant, ...] = (
            'if report.proof is not None and report.proof.get("status") != PROVEN:',
            'if report.proof is not None and report.proof.get("status") not in (PROVEN, "undecided"):',
            (FAIL_CLOSED,)),
+    Mutant("transformation-decreasing-accepted", "ppc_verify/theorem/_transformation.py",
+           "    if slope0 < 0:", "    if slope0 < -1:", ("tests/test_transformations.py",)),
+    Mutant("transformation-zeta-from-one-half", "ppc_verify/theorem/_transformation.py",
+           "                                for side in (1, -1)]", "                                for side in (1,)]",
+           ("tests/test_transformations.py",)),
 )
 
 

@@ -26,11 +26,14 @@ from ._protocol import edge_force_slope as edge_force_slope
 from ._transformation import LOG as LOG
 from ._transformation import TRANSFORMATIONS as TRANSFORMATIONS
 from ._transformation import Transformation as Transformation
+from ._transformation import transformation_of as transformation_of
 
 if TYPE_CHECKING:
     from ._inplace import log_force_inplace as log_force_inplace
 
 __all__ = [
+    "transformation_of",
+    "transformation_of",
     "ARB",
     "FLOAT",
     "LOG",

@@ -17,6 +17,7 @@ from ._initial import StateValues, read_state_file, state_from_rows
 from ._performance_models import parse_edge_key
 from ._state_models import InitialState, StateFile
 from ._switching import SequenceSwitching
+from ._transformations import transformation_problems
 
 if TYPE_CHECKING:
     import numpy as np
@@ -91,6 +92,7 @@ def semantic_problems(design: Design) -> list[Problem]:
         problems += _performance_problems(design, np.sort(union_keys(design.union_edges(), n)))
     if design.simulation.horizon <= 0:
         problems.append(Problem("simulation.horizon", "must be > 0"))
+    problems += transformation_problems(design.transformation)
     return problems
 
 

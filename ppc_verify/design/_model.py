@@ -34,6 +34,7 @@ from ._pydata import plain_data
 from ._settings import AlphaBarClaim, ControlLimits, Gains, SimulationSettings
 from ._state_models import InitialState, InitialStateSpec, SampledInitialState
 from ._switching import Switching
+from ._transformations import TransformationSpec
 from ._validation_errors import Inconsistent, validation_problems
 
 if TYPE_CHECKING:
@@ -65,6 +66,7 @@ class Design(StrictModel):
     switching: Switching
     performance: PerformanceSpec
     jacobian: Literal["paper", "chain-rule"] = "paper"
+    transformation: TransformationSpec = Field(default_factory=TransformationSpec)
     gains: Gains = Field(default_factory=Gains)
     alpha_bar: AlphaBarClaim | None = None
     initial_state: InitialStateSpec | None = None

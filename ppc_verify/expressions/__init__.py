@@ -17,10 +17,12 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._grammar import ALLOWED_CONSTANTS as ALLOWED_CONSTANTS
     from ._grammar import ALLOWED_FUNCTIONS as ALLOWED_FUNCTIONS
     from ._grammar import TREE_NODES as TREE_NODES
+    from ._grammar import S as S
     from ._grammar import T as T
     from ._parser import parse_expression as parse_expression
 
 _LAZY = {
+    "S": ("._grammar", "S"),
     "TREE_NODES": ("._grammar", "TREE_NODES"),
     "NodeDispatch": ("._dispatch", "NodeDispatch"),
     "ALLOWED_CONSTANTS": ("._grammar", "ALLOWED_CONSTANTS"),

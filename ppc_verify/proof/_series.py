@@ -10,7 +10,7 @@ sets the truncation for a block.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from fractions import Fraction
 from typing import Any
 
@@ -33,6 +33,19 @@ class _Series:
 
     def atanh(self, x: Any) -> Any:
         return (arb_series.log(1 + x) - arb_series.log(1 - x)) / 2
+
+    def tan(self, x: Any) -> Any:
+        return arb_series.tan(x)
+
+    def pi(self) -> Any:
+        from flint import arb
+
+        return arb_series([arb.pi()], prec=EXACT)
+
+    def function(self, expr: Any, symbol: Any) -> Callable[[Any], Any]:
+        # a transformation written as an expression: not in series arithmetic (the prover refuses
+        # such designs before integrating, see `ProofSystem`)
+        raise NotImplementedError("a transformation given as an expression has no series form")
 
 
 SERIES = _Series()

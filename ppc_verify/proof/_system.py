@@ -16,7 +16,8 @@ from typing import Any
 
 from flint import arb, arb_mat
 
-from ..closed_loop import ClosedLoop
+from .._errors import InputError
+from ..closed_loop import LOG, ClosedLoop
 from ..design import Design, SwitchingSignal, signal_of
 from ..simulation import Model as _Model
 from ._bounds_adapter import fraction_to_arb
@@ -44,6 +45,10 @@ class ProofSystem:
 
     def __init__(self, design: Design) -> None:
         model = _Model(design, compiled=False)
+        if model.eps_y is not LOG or model.eps_z is not LOG:
+            # fail closed: the validated integrator's Taylor series are written for the paper's ε only
+            raise InputError("the prover supports the paper's logarithmic transformation only "
+                             f"(this design uses {model.eps_y.name} / {model.eps_z.name})", path="transformation")
         self.design = design
         self.agents, self.dimension = model.n, model.d
         self.size = 2 * model.n * model.d
@@ -71,8 +76,8 @@ class ProofSystem:
                     rows_z[row * d + k, nd + j * d + k] = -1
             self.graphs[name] = GraphLoop(
                 name, tuple(int(e) for e in g.index), tuple((int(a), int(b)) for a, b in g.written),
-                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain),
-                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain),
+                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, model.eps_y, model.eps_z),
+                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, model.eps_y, model.eps_z),
                 rows_y, rows_z,
             )
 

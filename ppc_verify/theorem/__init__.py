@@ -37,8 +37,10 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._topology import is_connected as is_connected
     from ._topology import joint_connectivity as joint_connectivity
     from ._topology import unused_graphs as unused_graphs
+    from ._transformation import transformation_reports as transformation_reports
 
 _LAZY = {
+    "transformation_reports": ("._transformation", "transformation_reports"),
     "DESIGN_BUDGET_FACTOR": ("._alpha_bars", "DESIGN_BUDGET_FACTOR"),
     "design_alpha_bars": ("._alpha_bars", "design_alpha_bars"),
     "assumption3_at_zero": ("._assumption3", "assumption3_at_zero"),

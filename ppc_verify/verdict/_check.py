@@ -36,7 +36,15 @@ from ..design import (
     read_design_file,
     signal_of,
 )
-from ..theorem import THEOREM_1, ConditionSet, assumption3_initial, design_alpha_bars, joint_connectivity, unused_graphs
+from ..theorem import (
+    THEOREM_1,
+    ConditionSet,
+    assumption3_initial,
+    design_alpha_bars,
+    joint_connectivity,
+    transformation_reports,
+    unused_graphs,
+)
 from ._proof import PROVEN, default_prover, proof_covers, proof_horizon, run_prover
 
 if TYPE_CHECKING:
@@ -207,6 +215,7 @@ def check_design(
                 for name in missing
             ]
         )
+    epsilons = transformation_reports(design, budget_seconds=budget_seconds)  # refuses an inadmissible ε
     signal = signal_of(design)
     active = reached_graphs(signal)
     bars = design_alpha_bars(design, budget_seconds=budget_seconds, signal=signal)
@@ -241,6 +250,7 @@ def check_design(
     )
     report = CheckReport(
         file=file, name=design.name, verdict="pass", alpha_bar=alpha_reports,  # type: ignore[arg-type]
+        transformation=epsilons,
         conditions=conditions, assumptions=Assumptions(A2=a2_report, A3_initial=a3),
         simulation=simulation, compatibility=compat, strict=strict,
         allow_f1_warning=options.allow_f1_warning,
