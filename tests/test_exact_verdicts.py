@@ -80,7 +80,9 @@ def design_text(gains: dict[str, Fraction], base: dict[str, Any] | None = None, 
 def check_text(tmp_path: Path, text: str, name: str = "design.json") -> pv.CheckReport:
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")
-    return pv.check(pv.load_design(path), simulate=False)
+    # these designs test ᾱ and the conditions; F1 failing later (fail-closed by default) is a
+    # warning here, so that the verdict is the conditions' verdict
+    return pv.check(pv.load_design(path), simulate=False, allow_f1_warning=True)
 
 
 def by_id(results: list[ConditionReport] | list[Any]) -> dict[str, Any]:

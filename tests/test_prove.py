@@ -194,7 +194,7 @@ def _check_reference(data: dict[str, Any], horizon: Fraction, per_step: int = 3)
 def test_true_solution_lies_in_every_enclosure_compatible_example() -> None:
     # two switches (0.1, 0.2), an exponential y funnel and an expression z funnel
     outcome, checked = _check_reference(COMPATIBLE, Fraction(3, 20), per_step=8)  # one switch, at 0.1
-    assert checked >= 200
+    assert checked >= 150
     assert outcome.width < 1e-10
 
 

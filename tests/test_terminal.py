@@ -236,7 +236,7 @@ def test_version_and_help_to_a_full_device_are_exit_2(args: list[str]) -> None:
 
 @pytest.mark.skipif(shutil.which("bash") is None, reason="bash is not installed")
 def test_bash_completion_of_a_choice_argument_offers_the_choices() -> None:
-    assert _bash_complete(["ppc-verify", "schema", ""]) == ["design", "report", "certificate"]
+    assert _bash_complete(["ppc-verify", "schema", ""]) == ["design", "report", "certificate", "proof"]
     assert _bash_complete(["ppc-verify", "schema", "re"]) == ["report"]
     assert _bash_complete(["ppc-verify", "completion", ""]) == ["bash", "zsh", "fish"]
     assert _bash_complete(["ppc-verify", "schema", "--no-c"]) == ["--no-config"]
@@ -244,5 +244,6 @@ def test_bash_completion_of_a_choice_argument_offers_the_choices() -> None:
 
 def test_fish_completion_of_a_choice_argument_offers_the_choices() -> None:
     script = completion_script(build_parser(), "fish")
-    assert "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -f -a 'design report certificate'" in script
+    expected = "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -f -a 'design report certificate proof'"
+    assert expected in script
     assert "complete -c ppc-verify -n '__fish_seen_subcommand_from schema' -F" not in script

@@ -155,7 +155,7 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
 
 _DRAWN_FIELDS = frozenset(
     {"file", "name", "verdict", "assurance", "alpha_bar", "conditions", "assumptions", "simulation", "failures",
-     "errors", "compatibility"}
+     "errors", "compatibility", "transformation", "allow_f1_warning"}
 )
 """Report fields with their own tables; any other field (the falsifier's search, warnings …)
 is shown under its own heading as JSON."""
