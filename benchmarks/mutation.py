@@ -190,7 +190,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("compare-parts-any-below", AB,
            "            if 1 in signs:\n                return 1",
            "            if -1 in signs:\n                return -1", (ALPHA, VP)),
-    # --- control effort and consensus (issue 22) --------------------------------------------------
+    # --- control effort and consensus --------------------------------------------------------
     Mutant("u-max-equal-exceeds", "ppc_verify/simulation/_results.py",
            'out["within"] = Fraction(worst.peak) <= self.u_max',
            'out["within"] = Fraction(worst.peak) < self.u_max', (CONTROL,)),
@@ -200,7 +200,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("required-consensus-ignored", CK,
            "if consensus is not None and consensus.required and not consensus.reached",
            "if consensus is not None and consensus.required and consensus.reached", (CONTROL,)),
-    # --- fail-closed verdicts (issue 20) ---------------------------------------------------------
+    # --- fail-closed verdicts ---------------------------------------------------------------
     Mutant("f1-late-passes-without-proof", CK,
            "    elif not _f1_is_a_warning(report):", "    elif False:", (FAIL_CLOSED, CASES)),
     Mutant("short-proof-covers-the-window", "ppc_verify/verdict/_proof.py",

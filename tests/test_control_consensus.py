@@ -1,4 +1,4 @@
-"""Control effort and consensus (issue 22): the simulated peak |u| and the consensus time of the
+"""Control effort and consensus: the simulated peak |u| and the consensus time of the
 paper's compatible example agree with an independent integration written here from the paper's
 equations (not the package's simulator); ``limits.u_max`` and ``simulation.consensus.require``
 are judged by ``check``, with their own failure lines and rules in every format.

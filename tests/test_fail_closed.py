@@ -1,4 +1,4 @@
-"""Fail-closed verdicts (issue 20, part 5): F1 failing after t = 0 or undecided fails ``check``
+"""Fail-closed verdicts: F1 failing after t = 0 or undecided fails ``check``
 unless a proof of the initial state covers F1's window; ``--allow-f1-warning`` restores the
 warning; ``--prove`` asks a prover through the hook of ``verdict._proof``; every format states the
 level of a PASS. The provers here are fakes injected through the interface."""

@@ -1,4 +1,4 @@
-"""`falsify` on a slow machine, interrupted, and its ``-o`` file (issue 21, defects 1 and 13).
+"""`falsify` on a slow machine, interrupted, and its ``-o`` file.
 
 A slow machine is a clock that runs fast: every ``time.monotonic()`` call advances it by a fixed
 tick, so how much "time" a search takes depends only on the work it does (the numpy integrator,

@@ -181,7 +181,7 @@ def test_a_rejected_certificate_is_followed_by_the_next_candidate() -> None:
     assert [a.validation for a in result.design.certificate.attempts] == [a.validation for a in result.attempts]
 
 
-# --------------------------------------------------------------------------- issue 21: defects 9, 10, 11
+# --------------------------------------------------------------------------- claims, fallbacks, the rate box
 
 
 def _faster_design() -> Design:

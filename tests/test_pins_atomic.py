@@ -1,4 +1,4 @@
-"""Pins of atomic writes (`ppc_verify._atomic`, issue 21): the temporary file is fsynced before
+"""Pins of atomic writes (`ppc_verify._atomic`): the temporary file is fsynced before
 it replaces the target, the file mode is kept (or the umask's default), devices are written in
 place, links keep pointing where they did, and failures leave the target untouched."""
 

@@ -1,4 +1,4 @@
-"""Pins of the falsifier (`ppc_verify.falsification`, issue 21): the score's ordering of runs,
+"""Pins of the falsifier (`ppc_verify.falsification`): the score's ordering of runs,
 the status and the reported run when both kinds of violation were found, what a generation
 confirms, and the first *active* graph of the search space."""
 

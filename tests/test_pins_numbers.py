@@ -1,4 +1,4 @@
-"""Pins of exact numbers (`ppc_verify.design._numbers`, issue 21): negative decimal exponents,
+"""Pins of exact numbers (`ppc_verify._numbers`): negative decimal exponents,
 the size limits at their boundary, rationals, numpy scalars and the exact spellings."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Pins of the SARIF log (`ppc_verify.report._sarif`, issue 21): levels, rule ids (also of an
+"""Pins of the SARIF log (`ppc_verify.report._sarif`): levels, rule ids (also of an
 unusable ρ), rule indices, line numbers in JSON, YAML and TOML designs, URIs, fingerprints and
 the interrupted invocation — on hand-built reports, so each expected value is read off them."""
 

@@ -1,6 +1,6 @@
-"""Pins of the simulation's breach and Assumption 3 checks (issue 21, 'Tests that pin the new
-code'): the breach value is at or past the threshold it claims to cross, and the exact
-Assumption 3 check at t = 0 also runs when the design's own state is passed as an argument."""
+"""Pins of the simulation's breach and Assumption 3 checks: the breach value is at or past the
+threshold it claims to cross, and the exact Assumption 3 check at t = 0 also runs when the
+design's own state is passed as an argument."""
 
 from __future__ import annotations
 

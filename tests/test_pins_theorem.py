@@ -1,4 +1,4 @@
-"""Pins of F1 and Assumption 3 at t = 0 (`ppc_verify.theorem`, issue 21), each on a margin or a
+"""Pins of F1 and Assumption 3 at t = 0 (`ppc_verify.theorem`), each on a margin or a
 state whose answer is derived by hand in the comment beside it."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Pins of the verdict (`ppc_verify.verdict`, issue 21): ``check --falsify`` on a search that
+"""Pins of the verdict (`ppc_verify.verdict`): ``check --falsify`` on a search that
 found only Assumption 3 violations, a counterexample found by it, and the exit code of a run in
 which one design fails and another is invalid (in either order)."""
 

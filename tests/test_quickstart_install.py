@@ -1,4 +1,4 @@
-"""What the README's first install gives a new user (issue 21, defect 3): the compiled kernels
+"""What the README's first install gives a new user: the compiled kernels
 (numba) and everything the Quickstart runs, with every extra the docs name defined."""
 
 from __future__ import annotations

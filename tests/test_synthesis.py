@@ -757,7 +757,7 @@ def test_balanced_widens_its_box_for_a_large_alpha(bare: Design) -> None:
     assert "within the default bounds [1/3, 3]" in cert.notes[0]
 
 
-# --------------------------------------------------------------------------- issue 21: defect 13
+# --------------------------------------------------------------------------- written designs are reproducible
 
 
 def test_a_written_design_is_byte_identical_across_runs(tmp_path: Path) -> None:

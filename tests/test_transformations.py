@@ -1,4 +1,4 @@
-"""Transformations ε other than the paper's logarithm (issue 22, part 3): the registry, the design
+"""Transformations ε other than the paper's logarithm: the registry, the design
 key, the rigorous qualification with ζ1, ζ2 (hand-derived values), the closed loop in every
 arithmetic, and the simulation against an independent integrator written from the paper."""
 

@@ -109,7 +109,7 @@ case('fail-family-rho-inf-zero', 1, setp(['performance','y','rho_inf'], 0), fail
 # F1, funnel compatibility (beyond the paper)
 case('fail-f1-paper-counterexample', 1, lambda d: dict(PAPER, name='fail-f1-paper-counterexample'), passed=['C0','C1','C2','C3','C4','C5'],
      contains=['the conditions of Theorem 1 hold, its conclusion does not', '"F1 fails', '"counterexample": {'])
-# F1 failing after t = 0 fails closed (issue 20); the folder keeps its name, the opt-out restores the warning
+# F1 failing after t = 0 fails closed; the folder keeps its name, the opt-out restores the warning
 LATE_Y = setp(['performance','y'], {"family": "exponential", "rho0": 9.9, "rho_inf": 0.1, "rate": 0.5})
 case('pass-f1-fails-later-warning', 1, LATE_Y, passed=['C0','C1','C2','C3','C4','C5'],
      contains=['F1 (funnel compatibility, not part of the paper) fails for t in [0.0712505, 7.56546], '
