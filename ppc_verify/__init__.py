@@ -24,6 +24,7 @@ from ._errors import InputError as InputError
 from ._errors import OutputError as OutputError
 from ._errors import PPCVerifyError as PPCVerifyError
 from ._errors import Problem as Problem
+from ._lazy import lazy_getattr
 from ._version import __version__ as __version__
 from .design import Design as Design
 from .design import load_design as load_design
@@ -105,15 +106,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        from importlib import import_module
-
-        module, attribute = _LAZY[name]
-        value = getattr(import_module(module, __name__), attribute)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'ppc_verify' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())
 
 __all__ = [
     "AlphaBar",

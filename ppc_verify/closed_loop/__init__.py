@@ -9,8 +9,9 @@ compiled kernels call `log_force` and `log_force_slope` (plain functions numba c
 this definition. `log_force_inplace` is loaded on first use (it imports numpy).
 """
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from .._lazy import lazy_getattr
 from ._arithmetic import ARB as ARB
 from ._arithmetic import FLOAT as FLOAT
 from ._arithmetic import NUMPY as NUMPY
@@ -33,7 +34,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "transformation_of",
-    "transformation_of",
     "ARB",
     "FLOAT",
     "LOG",
@@ -53,10 +53,6 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    """`log_force_inplace` on first use (numpy is imported then, not with the package)."""
-    if name == "log_force_inplace":
-        from ._inplace import log_force_inplace
-
-        return log_force_inplace
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# numpy is imported with `log_force_inplace`, not with the package
+_LAZY = {"log_force_inplace": "._inplace"}
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())

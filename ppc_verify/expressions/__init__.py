@@ -2,13 +2,14 @@
 (docs/design-format.md, "performance").
 
 This is the subpackage's face: the rest of the package and the tests import these names from
-``ppc_verify.expressions``, never from its private modules. Every name loads on first use, so importing
-the face costs nothing until a name is used.
+``ppc_verify.expressions``, never from its private modules; each loads on first use (`ppc_verify._lazy`).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
+
+from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from .._limits import DEFAULT_LIMITS as DEFAULT_LIMITS
@@ -36,12 +37,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        from importlib import import_module
-
-        module, attribute = _LAZY[name]
-        value = getattr(import_module(module, __name__), attribute)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())

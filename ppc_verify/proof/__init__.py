@@ -6,14 +6,15 @@ on doubleton sets in python-flint's arb), the funnels' enclosures `_funnels`, th
 `_decide` and `_run`, the pieces and engines `_prove`. `prove_initial_state` is the entry
 ``check --prove`` asks (`ppc_verify.verdict`'s prover hook).
 
-This is the subpackage's face. Every name loads on first use, so importing the face costs
-nothing until a name is used.
+This is the subpackage's face; each name loads on first use (`ppc_verify._lazy`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
+
+from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ..design import Design
@@ -54,12 +55,4 @@ def prove_initial_state(design: Design, *, horizon: float, budget_seconds: float
     return data
 
 
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        from importlib import import_module
-
-        module, attribute = _LAZY[name]
-        value = getattr(import_module(module, __name__), attribute)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())

@@ -2,13 +2,14 @@
 (text, JSON, JUnit, GitHub, SARIF, HTML), plots, MATLAB files and JSON Schemas (docs/report-format.md).
 
 This is the subpackage's face: the rest of the package and the tests import these names from
-``ppc_verify.report``, never from its private modules. Every name loads on first use, so importing
-the face costs nothing until a name is used.
+``ppc_verify.report``, never from its private modules; each loads on first use (`ppc_verify._lazy`).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
+
+from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._html import check_report_html as check_report_html
@@ -74,12 +75,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        from importlib import import_module
-
-        module, attribute = _LAZY[name]
-        value = getattr(import_module(module, __name__), attribute)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())
