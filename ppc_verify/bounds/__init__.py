@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from .._budget import Deadline as Deadline
+    from .._budget import time_limit as time_limit
     from ._alpha_result import AlphaBar as AlphaBar
     from ._alpha_result import alpha_bar_exponential as alpha_bar_exponential
     from ._alpha_result import combine_max as combine_max
@@ -69,6 +71,8 @@ _LAZY = {
     "Failure": "._outcomes",
     "Outcome": "._outcomes",
     "failure": "._outcomes",
+    "Deadline": (".._budget", "Deadline"),
+    "time_limit": (".._budget", "time_limit"),
 }
 
 __all__ = sorted(_LAZY)

@@ -14,11 +14,14 @@ from .._lazy import lazy_getattr
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._alpha import ALPHA_VALUE_OPTIONS as ALPHA_VALUE_OPTIONS
     from ._completion import completion_script as completion_script
+    from ._main import _COMMANDS
     from ._main import build_parser as build_parser
     from ._main import console_main as console_main
     from ._main import main as main
     from ._terminal import colour_enabled as colour_enabled
     from ._terminal import progress_enabled as progress_enabled
+
+    COMMANDS = _COMMANDS
 
 _LAZY = {
     "ALPHA_VALUE_OPTIONS": ("._alpha", "ALPHA_VALUE_OPTIONS"),
@@ -28,6 +31,7 @@ _LAZY = {
     "main": ("._main", "main"),
     "colour_enabled": ("._terminal", "colour_enabled"),
     "progress_enabled": ("._terminal", "progress_enabled"),
+    "COMMANDS": ("._main", "_COMMANDS"),
 }
 
 __all__ = sorted(_LAZY)

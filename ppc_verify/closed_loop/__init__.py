@@ -25,7 +25,10 @@ from ._protocol import ClosedLoop as ClosedLoop
 from ._protocol import edge_force as edge_force
 from ._protocol import edge_force_slope as edge_force_slope
 from ._transformation import LOG as LOG
+from ._transformation import RATIONAL as RATIONAL
+from ._transformation import TAN as TAN
 from ._transformation import TRANSFORMATIONS as TRANSFORMATIONS
+from ._transformation import ExpressionTransformation as ExpressionTransformation
 from ._transformation import Transformation as Transformation
 from ._transformation import transformation_of as transformation_of
 
@@ -38,11 +41,14 @@ __all__ = [
     "FLOAT",
     "LOG",
     "NUMPY",
+    "RATIONAL",
     "SATURATION",
     "SLOPE_SATURATION",
+    "TAN",
     "TRANSFORMATIONS",
     "Arithmetic",
     "ClosedLoop",
+    "ExpressionTransformation",
     "Transformation",
     "edge_force",
     "edge_force_slope",

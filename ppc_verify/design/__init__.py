@@ -12,6 +12,10 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from .._numbers import BadNumber as BadNumber
+    from .._numbers import format_exact as format_exact
+    from .._numbers import parse_decimal as parse_decimal
+    from .._numbers import parse_exact as parse_exact
     from ._certificate import OBJECTIVES as OBJECTIVES
     from ._certificate import AttemptRecord as AttemptRecord
     from ._certificate import CertificateRecord as CertificateRecord
@@ -58,6 +62,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._signal import reached_graphs as reached_graphs
     from ._signal import signal_of as signal_of
     from ._state_models import InitialState as InitialState
+    from ._transformations import TransformationName as TransformationName
     from ._writing import design_with_initial_state as design_with_initial_state
     from ._writing import write_counterexample_design as write_counterexample_design
 
@@ -114,6 +119,11 @@ _LAZY = {
     "InitialState": ("._state_models", "InitialState"),
     "design_with_initial_state": ("._writing", "design_with_initial_state"),
     "write_counterexample_design": ("._writing", "write_counterexample_design"),
+    "BadNumber": (".._numbers", "BadNumber"),
+    "format_exact": (".._numbers", "format_exact"),
+    "parse_decimal": (".._numbers", "parse_decimal"),
+    "parse_exact": (".._numbers", "parse_exact"),
+    "TransformationName": ("._transformations", "TransformationName"),
 }
 
 __all__ = sorted(_LAZY)

@@ -26,7 +26,9 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._run import BREACH_THRESHOLD as BREACH_THRESHOLD
     from ._run import PieceOutcome as PieceOutcome
     from ._run import ProverSettings as ProverSettings
+    from ._run import prove_piece as prove_piece
     from ._schema import PROOF_SCHEMA as PROOF_SCHEMA
+    from ._system import ProofSystem as ProofSystem
 
 _LAZY = {
     "PROOF_SCHEMA": ("._schema", "PROOF_SCHEMA"),
@@ -38,6 +40,8 @@ _LAZY = {
     "ProverSettings": ("._run", "ProverSettings"),
     "initial_box": ("._prove", "initial_box"),
     "prove": ("._prove", "prove"),
+    "prove_piece": ("._run", "prove_piece"),
+    "ProofSystem": ("._system", "ProofSystem"),
 }
 
 __all__ = sorted([*_LAZY, "prove_initial_state"])

@@ -12,6 +12,10 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from .._atomic import atomic_path as atomic_path
+    from .._atomic import check_writable as check_writable
+    from .._atomic import write_bytes_atomic as write_bytes_atomic
+    from .._atomic import write_text_atomic as write_text_atomic
     from ._html import check_report_html as check_report_html
     from ._htmlreport import report_entries as report_entries
     from ._plot import plot_format_problem as plot_format_problem
@@ -25,9 +29,11 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._reporters import HtmlReporter as HtmlReporter
     from ._reporters import Reporter as Reporter
     from ._reporters import SarifReporter as SarifReporter
+    from ._reporters import TextReporter as TextReporter
     from ._reporters import VerdictReporter as VerdictReporter
     from ._reporters import format_help as format_help
     from ._reporters import reporter_named as reporter_named
+    from ._reporters import short_exact as short_exact
     from ._reporters import summary_line as summary_line
     from ._run_text import render_falsify as render_falsify
     from ._run_text import render_progress as render_progress
@@ -70,6 +76,12 @@ _LAZY = {
     "render_simulation": ("._run_text", "render_simulation"),
     "render_certificate": ("._synthesis_text", "render_certificate"),
     "render_synthesis": ("._synthesis_text", "render_synthesis"),
+    "short_exact": ("._reporters", "short_exact"),
+    "TextReporter": ("._reporters", "TextReporter"),
+    "atomic_path": (".._atomic", "atomic_path"),
+    "check_writable": (".._atomic", "check_writable"),
+    "write_bytes_atomic": (".._atomic", "write_bytes_atomic"),
+    "write_text_atomic": (".._atomic", "write_text_atomic"),
 }
 
 __all__ = sorted(_LAZY)

@@ -21,6 +21,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._funnel_program import compile_functions as compile_functions
     from ._model import _Model
     from ._model import funnel_widths as funnel_widths
+    from ._results import ControlSummary as ControlSummary
     from ._results import IntegratorStats as IntegratorStats
     from ._results import SimulationResult as SimulationResult
     from ._results import SimulationStatus as SimulationStatus
@@ -31,12 +32,14 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._simulation import simulate as simulate
     from ._simulation import validate as validate
     from ._simulation import validation_report as validation_report
+    from ._step_checks import _root
     from ._tableaus import DOP853 as _DOP853_TABLEAU
     from ._tableaus import RK45 as RK45
     from ._vector_rk import VectorRK as VectorRK
 
     Model = _Model
     DOP853_TABLEAU = _DOP853_TABLEAU
+    event_root = _root
 
 _LAZY = {
     "prepare_batch_kernel": ("._batch", "prepare_batch_kernel"),
@@ -63,6 +66,8 @@ _LAZY = {
     "DOP853_TABLEAU": ("._tableaus", "DOP853"),
     "RK45": ("._tableaus", "RK45"),
     "VectorRK": ("._vector_rk", "VectorRK"),
+    "ControlSummary": ("._results", "ControlSummary"),
+    "event_root": ("._step_checks", "_root"),
 }
 
 __all__ = sorted(_LAZY)

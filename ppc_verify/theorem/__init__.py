@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_getattr
 
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
+    from .._check_report import ConditionReport as ConditionReport
     from ._alpha_bars import DESIGN_BUDGET_FACTOR as DESIGN_BUDGET_FACTOR
     from ._alpha_bars import design_alpha_bars as design_alpha_bars
     from ._assumption3 import assumption3_at_zero as assumption3_at_zero
@@ -34,11 +35,19 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._counterexample import construct as construct
     from ._counterexample import counterexample as counterexample
     from ._theorem1 import THEOREM_1 as THEOREM_1
+    from ._topology import _greedy_periodic
+    from ._topology import edge_arrays as edge_arrays
     from ._topology import edge_sets as edge_sets
     from ._topology import is_connected as is_connected
     from ._topology import joint_connectivity as joint_connectivity
     from ._topology import unused_graphs as unused_graphs
+    from ._transformation import Inadmissible as Inadmissible
+    from ._transformation import _proven
+    from ._transformation import qualify as qualify
     from ._transformation import transformation_reports as transformation_reports
+
+    greedy_periodic = _greedy_periodic
+    prove_zetas = _proven
 
 _LAZY = {
     "transformation_reports": ("._transformation", "transformation_reports"),
@@ -68,6 +77,12 @@ _LAZY = {
     "is_connected": ("._topology", "is_connected"),
     "joint_connectivity": ("._topology", "joint_connectivity"),
     "unused_graphs": ("._topology", "unused_graphs"),
+    "ConditionReport": (".._check_report", "ConditionReport"),
+    "Inadmissible": ("._transformation", "Inadmissible"),
+    "qualify": ("._transformation", "qualify"),
+    "prove_zetas": ("._transformation", "_proven"),
+    "greedy_periodic": ("._topology", "_greedy_periodic"),
+    "edge_arrays": ("._topology", "edge_arrays"),
 }
 
 __all__ = sorted(_LAZY)

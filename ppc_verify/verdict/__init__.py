@@ -14,6 +14,7 @@ from .._lazy import lazy_getattr
 if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._batch import check_inputs as check_inputs
     from ._check import CheckOptions as CheckOptions
+    from ._check import _alpha_report
     from ._check import check as check
     from ._check import check_design as check_design
     from ._check import check_file as check_file
@@ -23,6 +24,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._check import failures_of as failures_of
     from ._inputs import InputItem as InputItem
     from ._inputs import expand_inputs as expand_inputs
+
+    alpha_report = _alpha_report
 
 _LAZY = {
     "check_inputs": ("._batch", "check_inputs"),
@@ -36,6 +39,7 @@ _LAZY = {
     "expand_inputs": ("._inputs", "expand_inputs"),
     "InputItem": ("._inputs", "InputItem"),
     "CheckOptions": ("._check", "CheckOptions"),
+    "alpha_report": ("._check", "_alpha_report"),
 }
 
 __all__ = sorted(_LAZY)
