@@ -19,13 +19,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ppc_verify import BudgetExceeded
-from ppc_verify._budget import Deadline, time_limit
 from ppc_verify.bounds import (
     AlphaBar,
+    Deadline,
     alpha_bar,
     alpha_bar_exponential,
     alpha_bar_expression,
     combine_max,
+    time_limit,
 )
 
 t = sympy.Symbol("t", real=True, nonnegative=True)

@@ -192,3 +192,72 @@ def test_importing_every_face_loads_nothing_heavy() -> None:
         "        getattr(face, name)\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+PRIVATE_TEST_SHARE = 0.25
+"""At most this share of the test modules may import a private module of ppc_verify (the rest go
+through the faces, so a private module can be reorganized without touching them)."""
+
+
+def _is_private_module(dotted: str) -> bool:
+    """A module path with a component ``_x`` other than ``__main__``."""
+    return any(part.startswith("_") and part != "__main__" for part in dotted.split("."))
+
+
+def _is_private_name(name: str) -> bool:
+    """A name ``_x`` (a dunder such as ``__version__`` is public)."""
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def private_imports(source: str) -> list[str]:
+    """The private ``ppc_verify`` modules and names a test module's source imports, anywhere in it
+    (at the top, inside functions, under ``if``): ``import ppc_verify.x._y``, ``from ppc_verify.x._y
+    import z`` and ``from ppc_verify.x import _y`` (a private name, or module, of a face)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] == "ppc_verify" and _is_private_module(a.name)]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            if node.module.split(".")[0] != "ppc_verify":
+                continue
+            if _is_private_module(node.module):
+                found.append(node.module)
+            else:
+                found += [f"{node.module}.{a.name}" for a in node.names if _is_private_name(a.name)]
+    return found
+
+
+def test_private_imports_are_found() -> None:
+    """The counter on hand-written sources: every spelling of a private import, and none of a face's."""
+    assert private_imports("import ppc_verify.design._model as m\n") == ["ppc_verify.design._model"]
+    assert private_imports("from ppc_verify._numbers import parse_exact\n") == ["ppc_verify._numbers"]
+    assert private_imports("from ppc_verify.simulation import simulate, _batch\n") == ["ppc_verify.simulation._batch"]
+    assert private_imports("def f():\n    if True:\n        from ppc_verify.cli._main import main\n") == [
+        "ppc_verify.cli._main"]
+    faces = (
+        "import ppc_verify\nimport ppc_verify as pv\nfrom ppc_verify import __version__, check\n"
+        "from ppc_verify.design import Design\nfrom ppc_verify.__main__ import main\nfrom . import _helpers\n"
+        "from _pytest import monkeypatch\n"
+    )
+    assert private_imports(faces) == []
+
+
+def test_most_test_modules_import_only_faces() -> None:
+    """At most a quarter of the test modules (tests/**/test_*.py) import a private module of the
+    package; the rest use the faces. A white-box test says so in its docstring."""
+    modules = sorted((ROOT / "tests").rglob("test_*.py"))
+    offenders = {}
+    for path in modules:
+        found = private_imports(path.read_text(encoding="utf-8"))
+        if found:
+            offenders[str(path.relative_to(ROOT))] = sorted(set(found))
+    listing = "\n".join(f"  {name}: {', '.join(found)}" for name, found in sorted(offenders.items()))
+    assert len(offenders) <= PRIVATE_TEST_SHARE * len(modules), (
+        f"{len(offenders)} of {len(modules)} test modules import private ppc_verify modules "
+        f"(at most {PRIVATE_TEST_SHARE:.0%}):\n{listing}"
+    )
+    undeclared = [
+        name for name in offenders
+        if "white-box" not in (ast.get_docstring(ast.parse((ROOT / name).read_text(encoding="utf-8"))) or "").lower()
+    ]
+    assert undeclared == [], f"test modules importing private modules without saying they are white-box: {undeclared}"

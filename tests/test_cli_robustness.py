@@ -4,6 +4,9 @@ test_cli_streaming.py).
 
 Permission tests run as any user: as root (who bypasses permissions) the refusal is simulated by
 making the relevant ``os`` calls raise ``PermissionError`` for the protected folder.
+
+White-box test: a full disk is simulated by replacing ``open`` inside `ppc_verify._atomic`, and
+the order of a directory listing by replacing ``os.scandir`` as `verdict._inputs` calls it.
 """
 
 from __future__ import annotations

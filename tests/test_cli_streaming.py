@@ -241,7 +241,7 @@ def test_ctrl_c_inside_a_time_limit_stays_ctrl_c() -> None:
     Ctrl-C into a budget verdict: the run stops instead of reporting the design."""
     import time
 
-    from ppc_verify._budget import time_limit
+    from ppc_verify.bounds import time_limit
 
     with pytest.raises(KeyboardInterrupt):
         with time_limit(0.02):

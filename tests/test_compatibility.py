@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ppc_verify as pv
-from ppc_verify._budget import Deadline
+from ppc_verify.bounds import Deadline
 from ppc_verify.design import signal_of
 from ppc_verify.expressions import T
 from ppc_verify.theorem import compatibility, decide_by_intervals, decide_exponential, exponential_sum

@@ -18,11 +18,10 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
 from ppc_verify import CheckReport
-from ppc_verify.design._model import design_from_data
-from ppc_verify.report._reporters import REPORTERS
-from ppc_verify.simulation._results import ControlSummary, SimulationResult, ValidationOutcome
-from ppc_verify.simulation._simulation import simulate
-from ppc_verify.verdict._check import check
+from ppc_verify.design import design_from_data
+from ppc_verify.report import REPORTERS
+from ppc_verify.simulation import ControlSummary, SimulationResult, ValidationOutcome, simulate
+from ppc_verify.verdict import check
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
@@ -205,7 +204,7 @@ def test_every_format_carries_the_limit_failure(reports: dict[str, CheckReport],
 
 
 def test_report_round_trips_with_the_new_blocks(reports: dict[str, CheckReport]) -> None:
-    from ppc_verify.verdict._check import failure_records
+    from ppc_verify.verdict import failure_records
 
     data = reports["below"].model_dump(mode="json")
     assert set(data["simulation"]["control"]) == {"peak", "agent", "coordinate", "t", "rms", "run", "u_max", "within"}

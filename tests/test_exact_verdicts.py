@@ -23,8 +23,7 @@ import mpmath
 import pytest
 
 import ppc_verify as pv
-from ppc_verify._check_report import ConditionReport
-from ppc_verify.theorem import evaluate_conditions
+from ppc_verify.theorem import ConditionReport, evaluate_conditions
 
 from .conftest import COMPATIBLE, ROOT
 

@@ -1,7 +1,11 @@
 """Fail-closed verdicts: F1 failing after t = 0 or undecided fails ``check``
 unless a proof of the initial state covers F1's window; ``--allow-f1-warning`` restores the
 warning; ``--prove`` asks a prover through the hook of ``verdict._proof``; every format states the
-level of a PASS. The provers here are fakes injected through the interface."""
+level of a PASS. The provers here are fakes injected through the interface.
+
+White-box test: it calls the prover hook of `verdict._proof` (`default_prover`, `run_prover`,
+`proof_covers`) and replaces `default_prover` where `verdict._check` looks it up.
+"""
 
 from __future__ import annotations
 
@@ -18,9 +22,8 @@ import pytest
 
 import ppc_verify as pv
 from ppc_verify import CheckReport
-from ppc_verify.cli._main import main
-from ppc_verify.verdict import _proof
-from ppc_verify.verdict._check import failure_records
+from ppc_verify.cli import main
+from ppc_verify.verdict import _proof, failure_records
 from ppc_verify.verdict._proof import NO_PROVER, proof_covers, proof_horizon
 
 from .conftest import CASES, COMPATIBLE
@@ -251,8 +254,7 @@ def test_every_format_states_the_level_of_a_pass(capsys: pytest.CaptureFixture[s
 
 
 def test_text_and_html_state_a_proven_pass(late: pv.Design) -> None:
-    from ppc_verify.report._html import check_report_html
-    from ppc_verify.report._reporters import TextReporter
+    from ppc_verify.report import TextReporter, check_report_html
 
     report = pv.check(late, simulate=False, prove=True, prover=FakeProver("proven", 8.0))
     text = TextReporter().render_one(report)

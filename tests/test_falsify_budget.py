@@ -3,6 +3,9 @@
 A slow machine is a clock that runs fast: every ``time.monotonic()`` call advances it by a fixed
 tick, so how much "time" a search takes depends only on the work it does (the numpy integrator,
 ``PPC_VERIFY_NUMBA=0``, whose calls are deterministic), never on the machine running the test.
+
+White-box test: it replaces `falsification._search.evaluate_population` (the search looks it up
+in its own module) to interrupt a generation, and calls `_search.search_budget`.
 """
 
 from __future__ import annotations
@@ -15,10 +18,9 @@ from pathlib import Path
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.cli._main import main
-from ppc_verify.falsification import _search
-from ppc_verify.falsification._robustness import FalsifyStatus, RunKind, StopReason
-from ppc_verify.falsification._search import SearchInterrupted, search_budget
+from ppc_verify.cli import main
+from ppc_verify.falsification import FalsifyStatus, RunKind, SearchInterrupted, StopReason, _search
+from ppc_verify.falsification._search import search_budget
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024.json"
@@ -213,7 +215,7 @@ def test_pool_workers_leave_ctrl_c_to_the_search() -> None:
     traceback), the search in the main process stops and reports."""
     import signal
 
-    from ppc_verify.falsification._executors import open_executor
+    from ppc_verify.falsification import open_executor
 
     with open_executor(2) as (pool, _):
         assert pool.submit(_sigint_handler).result(timeout=120) == signal.SIG_IGN

@@ -19,9 +19,8 @@ import pytest
 import yaml
 
 import ppc_verify as pv
-from ppc_verify._numbers import BadNumber, parse_exact
 from ppc_verify.cli import main
-from ppc_verify.design import design_from_data, parse_toml_text, parse_yaml_text
+from ppc_verify.design import BadNumber, design_from_data, parse_exact, parse_toml_text, parse_yaml_text
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
@@ -265,7 +264,7 @@ def test_model_validate_takes_numpy_integers_in_integer_fields() -> None:
 
 
 def test_csv_edge_list_with_a_utf8_byte_order_mark(tmp_path: Path) -> None:
-    from ppc_verify.design._model import load_design
+    from ppc_verify.design import load_design
 
     from .test_graph_forms import data, write_design
 
@@ -378,7 +377,7 @@ def test_a_300_digit_slack_is_shortened_in_text_and_exact_in_json(
 
 
 def test_shortened_numbers_keep_ten_significant_digits() -> None:
-    from ppc_verify.report._reporters import short_exact
+    from ppc_verify.report import short_exact
 
     assert short_exact("1/3", ascii_only=False) == "1/3"
     long = str(Fraction(2, 3) + Fraction(1, 10**50))      # 0.666…67, rounded to 10 digits

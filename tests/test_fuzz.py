@@ -979,12 +979,12 @@ def test_random_bytes(files: DesignFiles, content: bytes, fmt: str) -> None:
 
 def test_harness_catches_escaping_exceptions(monkeypatch: pytest.MonkeyPatch) -> None:
     """``run_cli`` turns an exception escaping ``main`` into a test failure (not a pass)."""
-    import ppc_verify.cli._alpha as alpha_command
+    import ppc_verify.bounds as bounds_face  # `alpha` looks alpha_bar up on the face when it runs
 
-    def boom(args: Any) -> int:
+    def boom(*args: Any, **kwargs: Any) -> Any:
         raise ZeroDivisionError("boom")
 
-    monkeypatch.setattr(alpha_command, "cmd_alpha", boom)
+    monkeypatch.setattr(bounds_face, "alpha_bar", boom)
     with pytest.raises(AssertionError, match="escaped main"):
         _run_cli(["alpha", "t"], SECONDS)
 
@@ -998,7 +998,7 @@ def test_budget_alarm_in_a_finalizer_is_not_printed() -> None:
     Sympy builds and drops many generators and caches, so any finalizer can be hit in a real run.
     """
     from ppc_verify import BudgetExceeded
-    from ppc_verify._budget import time_limit
+    from ppc_verify.bounds import time_limit
 
     class SlowToDie:
         def __del__(self) -> None:

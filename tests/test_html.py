@@ -256,7 +256,7 @@ def test_a_design_without_a_name_is_titled_by_its_file(tmp_path: Path) -> None:
 
 
 def test_compatibility_is_a_table_not_raw_json() -> None:
-    from ppc_verify.report._html import check_report_html
+    from ppc_verify.report import check_report_html
 
     paper = pv.check(pv.load_design(ROOT / "examples" / "hou-cheng-2024.json"), simulate=False)
     for html in (check_report_html(paper), paper._repr_html_()):

@@ -8,8 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ppc_verify._numbers import BadNumber, format_exact, parse_decimal, parse_exact
-from ppc_verify.design import parse_json_text
+from ppc_verify.design import BadNumber, format_exact, parse_decimal, parse_exact, parse_json_text
 
 
 @pytest.mark.parametrize(

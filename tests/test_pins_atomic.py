@@ -1,6 +1,7 @@
-"""Pins of atomic writes (`ppc_verify._atomic`): the temporary file is fsynced before
-it replaces the target, the file mode is kept (or the umask's default), devices are written in
-place, links keep pointing where they did, and failures leave the target untouched."""
+"""Pins of atomic writes (`ppc_verify._atomic`, through the face `ppc_verify.report`): the
+temporary file is fsynced before it replaces the target, the file mode is kept (or the umask's
+default), devices are written in place, links keep pointing where they did, and failures leave
+the target untouched."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from ppc_verify._atomic import atomic_path, check_writable, write_bytes_atomic, write_text_atomic
-from ppc_verify._errors import OutputError
+from ppc_verify import OutputError
+from ppc_verify.report import atomic_path, check_writable, write_bytes_atomic, write_text_atomic
 
 
 def _mode(path: Path) -> int:

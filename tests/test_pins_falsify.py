@@ -1,6 +1,10 @@
 """Pins of the falsifier (`ppc_verify.falsification`): the score's ordering of runs,
 the status and the reported run when both kinds of violation were found, what a generation
-confirms, and the first *active* graph of the search space."""
+confirms, and the first *active* graph of the search space.
+
+White-box test: it builds the private search state `falsification._search._Search` and its result,
+and replaces `_Search._confirm`.
+"""
 
 from __future__ import annotations
 
@@ -11,11 +15,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ppc_verify.design._model import Design
-from ppc_verify.falsification import _search
-from ppc_verify.falsification._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluate
-from ppc_verify.falsification._search import MAX_KEPT, Found, _result, _Search
-from ppc_verify.falsification._search_space import SearchSpace
+from ppc_verify.design import Design
+from ppc_verify.falsification import FalsifyStatus, Found, RunKind, SearchSpace, StopReason, _search, evaluate
+from ppc_verify.falsification._robustness import Evaluation
+from ppc_verify.falsification._search import MAX_KEPT, _result, _Search
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
 EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}

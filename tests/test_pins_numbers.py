@@ -1,5 +1,9 @@
 """Pins of exact numbers (`ppc_verify._numbers`): negative decimal exponents,
-the size limits at their boundary, rationals, numpy scalars and the exact spellings."""
+the size limits at their boundary, rationals, numpy scalars and the exact spellings.
+
+White-box test: it calls the private helpers `_decimal_text` and `_numpy_scalar` of
+`ppc_verify._numbers`.
+"""
 
 from __future__ import annotations
 

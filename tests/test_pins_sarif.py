@@ -1,6 +1,9 @@
 """Pins of the SARIF log (`ppc_verify.report._sarif`): levels, rule ids (also of an
 unusable ρ), rule indices, line numbers in JSON, YAML and TOML designs, URIs, fingerprints and
-the interrupted invocation — on hand-built reports, so each expected value is read off them."""
+the interrupted invocation — on hand-built reports, so each expected value is read off them.
+
+White-box test: it calls the private helpers of `report._sarif` (`_rule_json`, `_uri`, `_line_of`).
+"""
 
 from __future__ import annotations
 

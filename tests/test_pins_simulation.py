@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 
 import ppc_verify as pv
-from ppc_verify.design._state_models import InitialState
-from ppc_verify.simulation._simulation import simulate
-from ppc_verify.simulation._step_checks import _root
+from ppc_verify.design import InitialState
+from ppc_verify.simulation import event_root, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "examples" / "hou-cheng-2024.json"
@@ -53,7 +52,7 @@ class _Scalar:
 def test_root_returns_the_first_float_at_or_past_the_limit(limit: float) -> None:
     # ŷ(t) = t crosses `limit` at t = limit itself: the located instant is that float exactly
     # (at or past the limit, and the float before it is below)
-    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([t]), 0.0, 1.0, limit)  # type: ignore[arg-type]
+    t_ev, s_ev = event_root(_Scalar(), None, lambda t: np.array([t]), 0.0, 1.0, limit)  # type: ignore[arg-type]
     assert t_ev == limit and float(s_ev[0]) >= limit
     assert np.nextafter(t_ev, 0.0) < limit
 
@@ -62,14 +61,14 @@ def test_root_keeps_the_flagging_state_when_the_interpolant_disagrees() -> None:
     # the step's end state flagged |ŷ| = 1 but the dense output there says 0.5: the state
     # reported is the flagging one (its value is at the limit), at the step's end
     flagged = np.array([1.0])
-    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.5]), 0.0, 2.0, 0.9, flagged)  # type: ignore[arg-type]
+    t_ev, s_ev = event_root(_Scalar(), None, lambda t: np.array([0.5]), 0.0, 2.0, 0.9, flagged)  # type: ignore[arg-type]
     assert t_ev == 2.0 and s_ev.tolist() == [1.0]
-    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.5]), 0.0, 2.0, 0.9)  # type: ignore[arg-type]
+    t_ev, s_ev = event_root(_Scalar(), None, lambda t: np.array([0.5]), 0.0, 2.0, 0.9)  # type: ignore[arg-type]
     assert t_ev == 2.0 and s_ev.tolist() == [0.5]  # no flagging state given: the interpolant's
 
 
 def test_root_at_the_lower_end_when_already_past() -> None:
-    t_ev, s_ev = _root(_Scalar(), None, lambda t: np.array([0.95]), 0.25, 2.0, 0.9)  # type: ignore[arg-type]
+    t_ev, s_ev = event_root(_Scalar(), None, lambda t: np.array([0.95]), 0.25, 2.0, 0.9)  # type: ignore[arg-type]
     assert t_ev == 0.25 and s_ev.tolist() == [0.95]
 
 

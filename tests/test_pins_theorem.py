@@ -1,5 +1,9 @@
 """Pins of F1 and Assumption 3 at t = 0 (`ppc_verify.theorem`), each on a margin or a
-state whose answer is derived by hand in the comment beside it."""
+state whose answer is derived by hand in the comment beside it.
+
+White-box test: it calls the private exponential sums and piece windows of
+`theorem._compatibility` and replaces its `_decide`.
+"""
 
 from __future__ import annotations
 
@@ -10,20 +14,16 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ppc_verify.design._model import Design
-from ppc_verify.design._performance import edge_function_codes
-from ppc_verify.theorem import _compatibility
-from ppc_verify.theorem._assumption3 import assumption3_at_zero, assumption3_initial
-from ppc_verify.theorem._compatibility import (
-    Decision,
-    _ExpSum,
-    _piece_window,
+from ppc_verify.design import Design, edge_function_codes, signal_of
+from ppc_verify.theorem import (
+    _compatibility,
     active_edge_pairs,
+    assumption3_at_zero,
+    assumption3_initial,
     compatibility,
     decide_exponential,
-    merge_intervals,
 )
-from ppc_verify.theorem._topology import signal_of
+from ppc_verify.theorem._compatibility import Decision, _ExpSum, _piece_window, merge_intervals
 
 Q = Fraction
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
@@ -238,13 +238,13 @@ def test_assumption3_initial_without_a_state() -> None:
 def test_the_counterexample_moves_the_first_agent_of_the_edge_as_written(edge: list[int], agent: int) -> None:
     # F1 fails at t = 0 (m(0) = −2.35); the construction puts the edge's first agent (as written)
     # at (1 − δ) ρ_y(0) and every other value at 0, which starts inside both funnels
-    from ppc_verify.theorem._counterexample import construct
+    from ppc_verify.theorem import construct
 
     d = design(graphs={"G": [edge]})
     signal = signal_of(d)
     built = construct(d, compatibility(d, signal=signal), signal)
     assert built is not None and built.edge == edge
-    from ppc_verify.design._state_models import InitialState
+    from ppc_verify.design import InitialState
 
     state = built.design.initial_state
     assert isinstance(state, InitialState) and isinstance(state.x, list) and isinstance(state.v, list)
@@ -259,7 +259,7 @@ def test_the_rate_proof_accepts_alpha_z_equal_to_g_y(z_rate: str, proven: bool) 
     # ρ_y = e^{−t} + 1: g_y = 1, g_y (ρ_y0 − ρ_y∞) = 1 < ρ_z(0) = 4; ρ_z = 2e^{−λt} + 2 has
     # ᾱ_z = λ · 2/4 = λ/2 (its sup, at t = 0): λ = 2 gives ᾱ_z = 1 = g_y exactly — F1 is still
     # proven (ρ_z + ρ̇_y = 2 + 2e^{−2t} − e^{−t} > 0); λ = 2.01 gives ᾱ_z > g_y: no proof
-    from ppc_verify.synthesis._funnel_rates import sufficient_f1
+    from ppc_verify.synthesis import sufficient_f1
 
     d = design(performance={"y": {"family": "exponential", "rho0": 2, "rho_inf": 1, "rate": 1},
                             "z": {"family": "exponential", "rho0": 4, "rho_inf": 2, "rate": z_rate}})

@@ -11,8 +11,8 @@ from typing import Any
 import pytest
 
 import ppc_verify.falsification as falsification_face  # what the verdict calls
-from ppc_verify.design._model import Design
-from ppc_verify.verdict._check import check
+from ppc_verify.design import Design
+from ppc_verify.verdict import check
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
 # a compatible pair (ρ_z ≡ 5 + ρ̇_y ≥ 5 − 0.5: F1 holds), so only the falsifier's answer matters
@@ -62,7 +62,7 @@ def test_check_falsify_with_a_counterexample_fails(monkeypatch: pytest.MonkeyPat
 
 
 def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> int:
-    from ppc_verify.cli._main import main
+    from ppc_verify.cli import main
 
     try:
         code = main(argv)

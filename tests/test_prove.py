@@ -19,10 +19,8 @@ import pytest
 from flint import arb, ctx
 
 import ppc_verify as pv
-from ppc_verify.design._model import design_from_data
-from ppc_verify.proof import prove
-from ppc_verify.proof._run import ProverSettings, prove_piece
-from ppc_verify.proof._system import ProofSystem
+from ppc_verify.design import design_from_data
+from ppc_verify.proof import ProofSystem, ProverSettings, prove, prove_piece
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPATIBLE = json.loads((ROOT / "examples" / "hou-cheng-2024-compatible.json").read_text())

@@ -9,8 +9,8 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from ppc_verify.cli._main import main
-from ppc_verify.report._schemas import schema_of, shipped_schema_text
+from ppc_verify.cli import main
+from ppc_verify.report import schema_of, shipped_schema_text
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPATIBLE = json.loads((ROOT / "examples" / "hou-cheng-2024-compatible.json").read_text())

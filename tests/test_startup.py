@@ -108,15 +108,15 @@ def test_the_parser_of_one_command_is_the_parser_of_the_whole_line() -> None:
     # (read by the configuration), are those of the full parser
     import argparse
 
-    from ppc_verify.cli._main import _COMMANDS, build_parser
+    from ppc_verify.cli import COMMANDS, build_parser
 
     def subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
         action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
         return dict(action.choices)
 
     full = subparsers(build_parser())
-    assert list(full) == list(_COMMANDS)
-    for name in _COMMANDS:
+    assert list(full) == list(COMMANDS)
+    for name in COMMANDS:
         lazy = subparsers(build_parser(name))
         assert list(lazy) == list(full)
         assert lazy[name].format_help() == full[name].format_help(), name

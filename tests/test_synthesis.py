@@ -762,7 +762,7 @@ def test_balanced_widens_its_box_for_a_large_alpha(bare: Design) -> None:
 
 def test_a_written_design_is_byte_identical_across_runs(tmp_path: Path) -> None:
     # timing is not reproducible: it stays in the printed and JSON result, never in the file
-    from ppc_verify.cli._main import main
+    from ppc_verify.cli import main
 
     bare = Path(__file__).resolve().parent.parent / "examples" / "hou-cheng-2024-no-gains.json"
     texts = []

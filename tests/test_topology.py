@@ -1,6 +1,5 @@
-"""Switching signals, dwell time and Assumption 2 on hand-worked cases.
-
-White-box test: it calls the private greedy searches of `theorem._topology`.
+"""Switching signals, dwell time and Assumption 2 on hand-worked cases. The greedy search of
+joint connectivity is called through `ppc_verify.theorem.greedy_periodic`.
 """
 
 from __future__ import annotations
@@ -10,14 +9,13 @@ import json
 from fractions import Fraction
 from typing import Any
 
-from ppc_verify.design import Design
-from ppc_verify.theorem._topology import (
-    _greedy_periodic,
+from ppc_verify.design import Design, reached_graphs, signal_of
+from ppc_verify.theorem import (
+    edge_arrays,
     edge_sets,
+    greedy_periodic,
     is_connected,
     joint_connectivity,
-    reached_graphs,
-    signal_of,
     unused_graphs,
 )
 
@@ -129,19 +127,17 @@ def test_assumption2_uses_only_the_graphs_the_signal_reaches() -> None:
 
 def _edges(d: Design) -> Any:
     """The graphs' edges in the form joint_connectivity hands to the greedy runs."""
-    import ppc_verify.theorem._topology as topology
-
-    return getattr(topology, "edge_arrays", edge_sets)(d)
+    return edge_arrays(d)
 
 
 def test_greedy_runs_are_bounded_by_one_period() -> None:
     # the input on which an unbounded greedy loop never ended: a period that is not connected
     d = design(**UNUSED)
-    assert _greedy_periodic(5, _edges(d), signal_of(d)) is None
+    assert greedy_periodic(5, _edges(d), signal_of(d)) is None
     # connected period A, B, C (1 s each): runs [A B C] from every start, at most one period
     d = design(graphs={"A": [[1, 2]], "B": [[3, 4]], "C": [[2, 3], [4, 5]]},
                switching={"sequence": ["A", "B", "C"], "dwell_time": 1})
-    assert _greedy_periodic(5, _edges(d), signal_of(d)) == 3
+    assert greedy_periodic(5, _edges(d), signal_of(d)) == 3
 
 
 def test_schedule_reaches_each_scheduled_graph_in_order() -> None:

@@ -14,21 +14,24 @@ import pytest
 from flint import arb
 from scipy.integrate import solve_ivp
 
-from ppc_verify._errors import InputError
-from ppc_verify.closed_loop import ARB, FLOAT, LOG, NUMPY, TRANSFORMATIONS, ClosedLoop
-from ppc_verify.closed_loop._transformation import (
+from ppc_verify import InputError
+from ppc_verify.closed_loop import (
+    ARB,
+    FLOAT,
+    LOG,
+    NUMPY,
     RATIONAL,
     TAN,
+    TRANSFORMATIONS,
+    ClosedLoop,
     ExpressionTransformation,
     Transformation,
     transformation_of,
 )
-from ppc_verify.design._model import Design, design_from_data, load_design
-from ppc_verify.design._transformations import TransformationName
-from ppc_verify.simulation._batch import simulate_batch
-from ppc_verify.simulation._simulation import simulate
-from ppc_verify.theorem._transformation import Inadmissible, _proven, qualify
-from ppc_verify.verdict._check import check
+from ppc_verify.design import Design, TransformationName, design_from_data, load_design
+from ppc_verify.simulation import simulate, simulate_batch
+from ppc_verify.theorem import Inadmissible, prove_zetas, qualify
+from ppc_verify.verdict import check
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPATIBLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
@@ -93,7 +96,7 @@ def test_the_engine_proves_the_rational_zeta_of_an_expression() -> None:
     report = qualify(t)
     assert not isinstance(report, Inadmissible)
     assert (report.zeta1, report.zeta2) == ("1", "1") and "exact" in report.method
-    same = _proven(RATIONAL, RATIONAL.sympy_epsilon(), 10.0)
+    same = prove_zetas(RATIONAL, RATIONAL.sympy_epsilon(), 10.0)
     assert not isinstance(same, Inadmissible) and (same.zeta1, same.zeta2) == ("1", "1")
 
 

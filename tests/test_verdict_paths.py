@@ -1,7 +1,6 @@
 """Verdict paths of ``check`` that a plausible bug would change: each design here has a
 hand-derived answer that a mutant of the verdict code gets wrong (see benchmarks/mutation.py).
-
-White-box test: it calls `verdict._check._alpha_report` for the claim's three outcomes.
+The claim's three outcomes are checked on the AlphaReport of `ppc_verify.verdict.alpha_report`.
 """
 
 from __future__ import annotations
@@ -18,7 +17,7 @@ from hypothesis import strategies as st
 
 from ppc_verify import InputError
 from ppc_verify.design import Design, design_from_data
-from ppc_verify.verdict._check import _alpha_report, check, failures_of
+from ppc_verify.verdict import alpha_report, check, failures_of
 
 from .conftest import COMPATIBLE, EXAMPLE
 
@@ -114,8 +113,8 @@ def test_an_undecidable_claim_fails_and_says_why() -> None:
 
     exact = alpha_bar("3 - atan(t)")
     assert exact.upper_bound is not None and exact.upper_bound >= sup
-    assert _alpha_report(exact, exact.upper_bound, 1).claim_ok is True
-    below = _alpha_report(exact, sup - F(1, 10**6), 1)
+    assert alpha_report(exact, exact.upper_bound, 1).claim_ok is True
+    below = alpha_report(exact, sup - F(1, 10**6), 1)
     assert below.claim_ok is False and below.claim_undecided is False
 
 
