@@ -99,4 +99,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         for label, path in written:
             text += f"\n  wrote {label} to {path}"
         write_stdout(quiet(args, text))
-    return EXIT_PASS if result.status == "ok" else EXIT_FAIL
+    from ..simulation import SimulationStatus
+
+    return EXIT_PASS if result.status is SimulationStatus.OK else EXIT_FAIL

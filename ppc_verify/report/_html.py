@@ -125,6 +125,9 @@ def _condition_rows(report: CheckReport) -> list[list[str]]:
 
 
 def _assumption_rows(report: CheckReport) -> list[list[str]]:
+    from ..simulation import SimulationStatus
+    from ._reporters import SKIPPED
+
     if report.assumptions is None:
         return []
     a2, a3 = report.assumptions.A2, report.assumptions.A3_initial
@@ -140,7 +143,7 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
         f": max |ŷ| = {sim.max_abs_yhat:.4g}, max |ẑ| = {sim.max_abs_zhat:.4g}"
         if sim.max_abs_yhat is not None and sim.max_abs_zhat is not None else "") + (
         f" — {sim.message}" if sim.message else "")
-    sim_ok = None if sim.status == "skipped" else sim.status == "ok"
+    sim_ok = None if sim.status == SKIPPED else sim.status == SimulationStatus.OK.value
     rows = [["A2", _mark(a2.holds), _e(a2_text)], ["A3 at t = 0", _mark(a3.holds), _e(a3_text)],
             ["validation simulation", _mark(sim_ok), _e(sim_text)]]
     from ._run_text import consensus_text, control_text
@@ -174,7 +177,10 @@ def _worst(worst: CompatibilityWorst | None) -> str:
 
 
 def _counterexample(x: CounterexampleReport) -> str:
-    seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if x.status == "funnel-breach"
+    from ..simulation import SimulationStatus
+
+    breach = x.status == SimulationStatus.FUNNEL_BREACH.value
+    seen = (f"leaves its {x.which} funnel at t = {x.t_event:.4g}" if breach
             and x.t_event is not None else f"simulation {x.status}")
     bound = f" (proven before t = {x.t_bound:.4g})" if x.t_bound is not None else ""
     state = "; ".join(f"{name} = {json.dumps(values)}" for name, values in x.initial_state.items())

@@ -22,12 +22,14 @@ __all__ = ["render_certificate", "render_search", "render_synthesis"]
 
 def render_synthesis(result: Synthesis, *, ascii_only: bool = False) -> str:
     """Everything ``synthesize`` prints: the certificate, the validation simulation, the attempts, F1."""
+    from ..simulation import SimulationStatus
+
     text = render_certificate(result.certificate, ascii_only=ascii_only)
     validation = result.validation
     if validation is not None:
         status = validation["status"]
         text += f"\nvalidation simulation: {status}" + (
-            "" if status == "ok" else f" - the conditions hold but the closed loop does not: "
+            "" if status == SimulationStatus.OK else f" - the conditions hold but the closed loop does not: "
             f"{validation.get('message') or ''}"
         )
     for line in render_search(result):
@@ -87,6 +89,8 @@ def render_certificate(cert: Certificate, *, ascii_only: bool = False) -> str:
 
 def render_search(result: Synthesis) -> list[str]:
     """Text lines for the attempts and F1 (printed after the certificate)."""
+    from ..simulation import SimulationStatus
+
     lines = []
     if len(result.attempts) > 1:
         lines.append("attempts (the validation simulation rejected the earlier ones):")
@@ -95,7 +99,7 @@ def render_search(result: Synthesis) -> list[str]:
             margin = "" if a.achieved_margin is None else f", margin {float(Fraction(a.achieved_margin)):.6g}"
             status = a.validation or "not validated"
             lines.append(f"  {i}. {what}: {a.outcome}{margin}, validation {status}"
-                         + ("" if a.validation in (None, "ok") else f" - {a.message[:200]}"))
+                         + ("" if a.validation in (None, SimulationStatus.OK) else f" - {a.message[:200]}"))
     for skipped in result.skipped:      # a fallback that cannot apply to the request (also a note)
         lines.append(f"  {skipped}")
     if result.f1 == "fails":

@@ -35,7 +35,15 @@ from .._errors import InputError
 from ..design import DEFAULT_CONSENSUS_TOLERANCE, Design, StateValues, sample_initial_states, signal_of
 from ._events import _assumption3, ok_message, too_many_segments_message
 from ._model import _Abort, _Model
-from ._results import IntegratorStats, SimulationResult, Status, Trajectories, ValidationOutcome
+from ._results import (
+    IntegratorStats,
+    SimulationResult,
+    SimulationStatus,
+    Status,
+    Trajectories,
+    ValidationOutcome,
+    status_name,
+)
 from ._segment import _integrate_segment, _Options, _Run
 from ._settings import (
     _OWN_STEPPERS,
@@ -124,19 +132,19 @@ def simulate(
     result = _ResultOf(design, model, run, method, started, x0, v0, tuple(instants), horizon_f)
     state = np.concatenate([x0.ravel(), v0.ravel()])
     if estimate > max_steps:
-        return result("error", too_many_segments_message(estimate, horizon_f, max_steps), 0.0, state)
+        return result(SimulationStatus.ERROR, too_many_segments_message(estimate, horizon_f, max_steps), 0.0, state)
     bounds = [Fraction(0), *instants, horizon_q]
     try:
         with _single_threaded_blas():
             outcome_or_result = _run_segments(model, run, signal, bounds, state, exact, opts)
     except _Abort as exc:
-        return result("error", str(exc), run.t_last, state if run.state is None else run.state)
+        return result(SimulationStatus.ERROR, str(exc), run.t_last, state if run.state is None else run.state)
     if isinstance(outcome_or_result, tuple):
         status, message, t_end, state, where = outcome_or_result
         return result(status, message, t_end, state, **where)
     state = outcome_or_result
     # the maxima are fields of the result (and a line of its summary), not part of the message
-    return result("ok", ok_message(horizon_f), horizon_f, state)
+    return result(SimulationStatus.OK, ok_message(horizon_f), horizon_f, state)
 
 
 @dataclass(frozen=True)
@@ -214,10 +222,10 @@ def _run_segments(
         violation = _assumption3(model, g, t0q, state, exact if k == 0 else None)
         if violation is not None:
             message = violation.pop("message")
-            return "assumption3-violated", message, float(t0q), state, violation
+            return SimulationStatus.ASSUMPTION3_VIOLATED, message, float(t0q), state, violation
         outcome = _integrate_segment(model, run, g, float(t0q), float(t1q), state, opts)
         state = run.state = outcome.state
-        if outcome.status != "ok":
+        if outcome.status != SimulationStatus.OK:
             return outcome.status, outcome.message, outcome.t, state, outcome.where
     return state
 
@@ -284,7 +292,7 @@ def validate(
             f"{len(results)} sampled initial states (seed {settings.seed if seed is None else seed})"
         )
         return ValidationOutcome(
-            "ok", my, mz, None, None, None, len(results),
+            SimulationStatus.OK, my, mz, None, None, None, len(results),
             f"simulated {what}: every run stayed inside both funnels "
             f"(max |ŷ| = {my:.4g}, max |ẑ| = {mz:.4g})",
             tuple(results), *judged,
@@ -308,5 +316,6 @@ def validation_report(design: Design) -> SimulationReport:
     except InputError:
         raise
     except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
-        return SimulationReport(status="error", message=f"simulation failed: {type(exc).__name__}: {exc}")
+        failed = f"simulation failed: {type(exc).__name__}: {exc}"
+        return SimulationReport(status=status_name(SimulationStatus.ERROR), message=failed)
     return SimulationReport(**outcome.to_json())

@@ -322,8 +322,8 @@ def _not_simulated(report: CounterexampleReport) -> CounterexampleReport:
 
 def _simulated(report: CounterexampleReport, built: Construction) -> CounterexampleReport:
     """The counterexample's simulation: where the closed loop leaves its funnels (or why not)."""
+    from ..simulation import SimulationStatus, status_name
     from ..simulation import simulate as run
-    from ..simulation import status_name
     from ..theorem import SIMULATION_SECONDS
 
     try:
@@ -331,7 +331,8 @@ def _simulated(report: CounterexampleReport, built: Construction) -> Counterexam
     except InputError:
         raise
     except Exception as exc:  # noqa: BLE001 - an integrator failure is an outcome, never a traceback
-        report.status, report.message = "error", f"simulation failed: {type(exc).__name__}: {exc}"
+        report.status = status_name(SimulationStatus.ERROR)
+        report.message = f"simulation failed: {type(exc).__name__}: {exc}"
         return report
     report.status, report.t_event, report.which = status_name(result.status), result.t_event, result.which
     if result.edge is not None:
@@ -342,8 +343,10 @@ def _simulated(report: CounterexampleReport, built: Construction) -> Counterexam
 
 def demonstrated(report: CheckReport) -> bool:
     """Whether the report carries a counterexample that is proven or simulated to breach."""
+    from ..simulation import SimulationStatus
+
     found = report.compatibility.counterexample if report.compatibility else None
-    return found is not None and (found.status == "funnel-breach" or found.t_bound is not None)
+    return found is not None and (found.status == SimulationStatus.FUNNEL_BREACH.value or found.t_bound is not None)
 
 
 def _theorem_premises_hold(report: CheckReport) -> bool:
@@ -354,6 +357,8 @@ def _theorem_premises_hold(report: CheckReport) -> bool:
 
 
 def _counterexample_line(report: CheckReport) -> str:
+    from ..simulation import SimulationStatus
+
     compat = report.compatibility
     assert compat is not None and compat.counterexample is not None
     found = compat.counterexample
@@ -362,7 +367,7 @@ def _counterexample_line(report: CheckReport) -> str:
         if _theorem_premises_hold(report) else "the design's conclusion fails as well"
     )
     when = f"leaves its {found.which} funnel at t = {found.t_event:.4g}" if (
-        found.status == "funnel-breach" and found.t_event is not None and found.which
+        found.status == SimulationStatus.FUNNEL_BREACH.value and found.t_event is not None and found.which
     ) else "must leave a funnel"
     bound = f", provably before t = {found.t_bound:.4g} whatever the control" if found.t_bound else ""
     worst = ""
@@ -454,6 +459,9 @@ def failure_records(report: CheckReport) -> tuple[Failure, ...]:
 def _failures(report: CheckReport) -> list[Failure]:
     """Each failed item of a report as a :class:`Failure`, in a fixed order (computed once, by
     :func:`check_design`)."""
+    from ..falsification import FalsifyStatus
+    from ..simulation import SimulationStatus
+
     items: list[Failure] = []
     for which, bar in (report.alpha_bar or {}).items():
         if bar.problem:
@@ -478,7 +486,7 @@ def _failures(report: CheckReport) -> list[Failure]:
     if report.proof is not None and report.proof.get("status") != PROVEN:
         items.append(Failure("proof", PROOF_RULE, _proof_line(report.proof)))
     sim = report.simulation
-    if sim.status not in ("ok", "skipped"):
+    if sim.status not in (SimulationStatus.OK.value, "skipped"):
         items.append(Failure("simulation", "SIM",
                              f"simulation: {sim.status}" + (f" ({sim.message})" if sim.message else "")))
     control = sim.control
@@ -488,13 +496,14 @@ def _failures(report: CheckReport) -> list[Failure]:
                              f"coordinate {control.coordinate}, t = {control.t:.6g}, run {control.run}) exceeds "
                              f"u_max = {control.u_max}"))
     consensus = sim.consensus
-    if consensus is not None and consensus.required and not consensus.reached and sim.status == "ok":
+    completed = sim.status == SimulationStatus.OK.value
+    if consensus is not None and consensus.required and not consensus.reached and completed:
         items.append(Failure("simulation.consensus", "CONS",
                              f"simulation.consensus: required, not reached within the horizon (disagreement "
                              f"at the end: position {consensus.position:.6g}, velocity {consensus.velocity:.6g}; "
                              f"tolerance {consensus.tolerance})"))
     found = report.falsification
-    if found is not None and found.status == "counterexample":
+    if found is not None and found.status == FalsifyStatus.COUNTEREXAMPLE.value:
         items.append(Failure("falsify", "falsify", f"falsify: counterexample: edge {found.edge} leaves its "
                              f"{found.which} funnel at t = {found.t_event:.6g} from initial_state "
                              f"{found.initial_state}"))
