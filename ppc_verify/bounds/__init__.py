@@ -71,8 +71,8 @@ _LAZY = {
     "Failure": "._outcomes",
     "Outcome": "._outcomes",
     "failure": "._outcomes",
-    "Deadline": (".._budget", "Deadline"),
-    "time_limit": (".._budget", "time_limit"),
+    "Deadline": ".._budget",
+    "time_limit": ".._budget",
 }
 
 __all__ = sorted(_LAZY)
