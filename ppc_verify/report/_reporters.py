@@ -195,13 +195,12 @@ class TextReporter(Reporter):
             else:
                 lines.append(f"  {_mark(False, a)} A3  {a3.reason}")
         lines += _compatibility_lines(r, a)
-        from ..falsification import FalsifyStatus
-        from ..simulation import SimulationStatus
-
         sim = r.simulation
         if sim.status == SKIPPED:
             lines.append(f"  {_mark(None, a)} simulation skipped" + (f" ({sim.message})" if sim.message else ""))
         else:
+            from ..simulation import SimulationStatus  # loaded only when a simulation ran
+
             ok = sim.status == SimulationStatus.OK.value
             runs = f" ({sim.runs} run{'s' if sim.runs != 1 else ''})" if sim.runs else ""
             detail = ""
@@ -214,6 +213,8 @@ class TextReporter(Reporter):
             lines += _effort_lines(r, a)
         found = r.falsification
         if found is not None:
+            from ..falsification import FalsifyStatus  # loaded only when the falsifier ran
+
             mark = _mark({FalsifyStatus.COUNTEREXAMPLE: False, FalsifyStatus.NONE_FOUND: True}.get(
                 FalsifyStatus(found.status)), a)
             lines.append(f"  {mark} falsify {found.status} ({found.simulations} simulations, "

@@ -30,7 +30,6 @@ from .._budget import SYMBOLIC_BUDGET_SECONDS, Deadline, time_limit
 from .._check_report import CompatibilityReport, CompatibilityWorst, EdgeCompatibility
 from .._errors import BudgetExceeded
 from .._numbers import finite_float, format_exact
-from ..bounds import arb_to_fraction, fraction_to_arb, working_precision
 from ..design import Design, PerformanceFunction, edge_function_codes
 
 if TYPE_CHECKING:
@@ -39,7 +38,9 @@ if TYPE_CHECKING:
 
     from ._topology import SwitchingSignal
 
-# sympy and the interval evaluators load only for performance functions given as expressions
+# sympy and the interval evaluators load only for performance functions given as expressions;
+# python-flint (the arb balls of the bounds engine) only when a margin is evaluated away from
+# its exact ends (`_peak_is_exact`: a closed form whose critical point is a maximum needs none)
 
 __all__ = [
     "Interval",
@@ -119,6 +120,7 @@ def active_edge_pairs(
 
 
 def arb_ball(lo: Fraction, hi: Fraction) -> arb:
+    from ..bounds import fraction_to_arb
 
     a, b = fraction_to_arb(lo), fraction_to_arb(hi)
     return a if lo == hi else a.union(b)
@@ -133,11 +135,13 @@ def _sign(x: arb) -> int | None:
 
 
 def lower_end(x: arb) -> Fraction:
+    from ..bounds import arb_to_fraction
 
     return arb_to_fraction(x.lower())
 
 
 def upper_end(x: arb) -> Fraction:
+    from ..bounds import arb_to_fraction
 
     return arb_to_fraction(x.upper())
 
@@ -193,6 +197,7 @@ class _ExpSum:
     terms: tuple[tuple[Fraction, Fraction], ...]
 
     def at(self, t: arb) -> arb:
+        from ..bounds import fraction_to_arb
 
         value = fraction_to_arb(self.c0)
         for c, lam in self.terms:
@@ -200,6 +205,7 @@ class _ExpSum:
         return value
 
     def sign_at(self, t: Fraction) -> int | None:
+        from ..bounds import fraction_to_arb, working_precision
 
         for bits in (PREC, 4 * PREC, 16 * PREC):
             with working_precision(bits):
@@ -316,6 +322,7 @@ def _piece_window(
 
 def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
     """Sign of ``f(t*)``, ``t* = ln r / dl``: arb balls, and sympy's exact test for a zero."""
+    from ..bounds import fraction_to_arb, working_precision
 
     for bits in (PREC, 4 * PREC, 16 * PREC):
         with working_precision(bits):
@@ -334,8 +341,39 @@ def _critical_sign(f: _ExpSum, r: Fraction, dl: Fraction) -> int | None:
     return sign_of_constant(value)
 
 
-def decide_exponential(f: _ExpSum) -> Decision:
-    """The closed form: at most one interior critical point, so at most two monotone pieces."""
+PEAK_MARGIN = Fraction(1, 2**100)
+"""`_peak_is_exact` asks the ends to exceed the arb route's error scale by this factor (its
+128-bit balls are at most ~2**-124 of that scale wide: the route decides as the exact argument)."""
+
+
+def _peak_is_exact(f: _ExpSum, r: Fraction, v0: Fraction) -> bool:
+    """Whether the one critical point ``t*`` of ``f`` is a strict maximum with both ends
+    positive, decided exactly: then ``f >= min(f(0), c0) > 0`` on ``[0, inf)`` (increasing up
+    to ``t*``, decreasing after), F1 holds and the smallest margin is at an end, with no arb ball.
+
+    ``f''(t*) = c1 λ1 e^{-λ1 t*} (λ1 - λ2)`` (from ``f'(t*) = 0``): its sign is that of
+    ``c1 (λ1 - λ2)``. True only where the ends exceed the arb route's error scale
+    ``S (1 + λ (T + 1))`` (``S`` the sum of |coefficients|, ``T >= t*`` as ``|ln r| < max(r, 1/r)``)
+    by `PEAK_MARGIN`, the values are in the float range and ``f(t*)``'s float cannot rank below
+    the ends' (so the arb route proves the same signs and reports the same smallest margin);
+    otherwise False, and the caller takes that route.
+    """
+    (c1, l1), (c2, l2) = f.terms
+    if f.c0 <= 0 or v0 <= 0 or c1 * (l1 - l2) >= 0:
+        return False
+    scale = abs(f.c0) + abs(c1) + abs(c2)
+    if scale >= 2**1000:
+        return False
+    t_bound = max(r, 1 / r) / abs(l2 - l1)
+    error = scale * (1 + max(l1, l2) * (t_bound + 1)) * PEAK_MARGIN
+    # f(t*) > max(v0, c0): its float is at least that of max(v0, c0) - error, never below v0's
+    return min(v0, f.c0) > error and _key(max(v0, f.c0) - error) >= _key(v0)
+
+
+def decide_exponential(f: _ExpSum, *, exact_peak: bool = True) -> Decision:
+    """The closed form: at most one interior critical point, so at most two monotone pieces.
+    ``exact_peak=False`` decides a maximum with arb balls too, never by `_peak_is_exact` (the
+    tests compare the two)."""
     v0 = f.c0 + sum((c for c, _ in f.terms), Fraction(0))
     s0 = (v0 > 0) - (v0 < 0)
     s_inf = f.tail_sign()
@@ -343,6 +381,8 @@ def decide_exponential(f: _ExpSum) -> Decision:
     candidates: list[tuple[float, Fraction | None, str]] = [(_key(v0), Fraction(0), format_exact(v0))]
     if r is None:
         window = _piece_window(f, Fraction(0), None, s0, s_inf)
+    elif exact_peak and _peak_is_exact(f, r, v0):
+        window = []  # f >= min(f(0), c0) > 0 on [0, inf), and f(t*) is never the smallest
     else:
         from ..bounds import fraction_to_arb, working_precision
 

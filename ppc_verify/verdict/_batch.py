@@ -11,14 +11,18 @@ from __future__ import annotations
 import contextlib
 import signal
 from collections.abc import Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from functools import partial
+from typing import TYPE_CHECKING
 
 from .._check_report import CheckReport
 from .._errors import InputError
 from ._check import CheckOptions, check_path, error_report
 from ._inputs import InputItem
+
+if TYPE_CHECKING:
+    from concurrent.futures import Future, ProcessPoolExecutor
+
+# concurrent.futures (and multiprocessing) load only when designs run in worker processes
 
 __all__ = ["check_inputs", "invalid_input_report"]
 
@@ -53,6 +57,8 @@ def check_inputs(items: Sequence[InputItem], options: CheckOptions | None = None
         for item in items:
             yield work(item.path) if item.ok else invalid_input_report(item)
         return
+    from concurrent.futures import ProcessPoolExecutor
+
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(files)), initializer=_ignore_sigint)
     finished = False
     try:
@@ -68,6 +74,8 @@ def check_inputs(items: Sequence[InputItem], options: CheckOptions | None = None
 
 
 def _result(future: Future[CheckReport], path: str) -> CheckReport:
+    from concurrent.futures.process import BrokenProcessPool
+
     try:
         return future.result()
     except BrokenProcessPool:
