@@ -16,8 +16,10 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "hou-cheng-2024-compatible.json"
 
-# packages that no start-up path below may load (each is loaded where it is used)
-NEVER_AT_START = ("sympy", "scipy", "cvxpy", "matplotlib", "numba")
+# packages that no start-up path below may load (each is loaded where it is used): python-flint
+# (and mpmath) neither, as F1's closed form of these designs is decided exactly, without arb
+# (tests/test_f1_exact_peak.py); multiprocessing only for check --jobs over several files
+NEVER_AT_START = ("sympy", "scipy", "cvxpy", "matplotlib", "numba", "flint", "mpmath", "multiprocessing")
 
 
 def _loaded_after(code: str) -> dict[str, object]:
