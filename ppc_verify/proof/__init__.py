@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ..design import Design
     from ._prove import ProofProgress as ProofProgress
     from ._prove import initial_box as initial_box
+    from ._region import Region as Region
     from ._prove import prove as prove
     from ._result import ProofResult as ProofResult
     from ._result import ProofStatus as ProofStatus
@@ -36,21 +37,36 @@ _LAZY = {
     "ProofResult": ("._result", "ProofResult"),
     "ProofStatus": ("._result", "ProofStatus"),
     "ProverSettings": ("._run", "ProverSettings"),
+    "Region": ("._region", "Region"),
     "initial_box": ("._prove", "initial_box"),
     "prove": ("._prove", "prove"),
 }
 
-__all__ = sorted([*_LAZY, "prove_initial_state"])
+__all__ = sorted([*_LAZY, "admissible_region", "prove_initial_state"])
+
+
+def admissible_region(design: Design, scale: Any) -> Region:
+    """The falsifier's admissible region scaled by ``c = scale`` as the prover covers it: its
+    interval hull (`Region.hull`) and exact tests for boxes (`Region.meets`, `Region.misses`)."""
+    from fractions import Fraction
+
+    from ._prove import _scale
+    from ._region import region_of
+    from ._system import ProofSystem
+
+    c: Fraction = _scale(scale)
+    return region_of(ProofSystem(design), c)
 
 
 def prove_initial_state(design: Design, *, horizon: float, budget_seconds: float) -> Mapping[str, Any]:
     """The proof block ``check --prove`` carries: `prove` of the design's own initial state on
-    ``[0, horizon]`` (``status``, ``horizon``, ``margins``, … as in docs/proof.md)."""
+    ``[0, horizon]`` (``status``, ``horizon``, ``margins``, … as in docs/proof.md), with its
+    enclosure bands (drawn on the HTML page)."""
     from fractions import Fraction
 
     from ._prove import prove
 
-    result = prove(design, horizon=Fraction(horizon), budget=budget_seconds)
+    result = prove(design, horizon=Fraction(horizon), budget=budget_seconds, bands=True)
     data: Mapping[str, Any] = result.to_json()
     return data
 

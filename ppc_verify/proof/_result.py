@@ -34,6 +34,14 @@ class ProofResult:
     margins: dict[str, float | None] = field(default_factory=lambda: {"y": None, "z": None})
     closest: dict[str, Any] = field(default_factory=lambda: {"y": None, "z": None})
     breach: dict[str, Any] | None = None
+    region: dict[str, Any] | None = None
+    """``{"scale": c, …}`` when the initial set is the falsifier's admissible region scaled by c."""
+    find_region: dict[str, Any] | None = None
+    """``{"tried": [{"scale", "status", …}], "largest_proven": c | None, …}`` of ``find_region``."""
+    bands: tuple[dict[str, Any], ...] | None = None
+    """The enclosure bands of ``ŷ``, ``ẑ`` per step (``prove(..., bands=True)``): per piece, the
+    worst series of each kind, ``{"piece", "which", "edge", "coordinate", "t": [[t0, t1], …],
+    "lo": […], "hi": […]}`` with ``lo ≤ ŝ(t) ≤ hi`` on ``[t0, t1]`` for every state of the piece."""
 
     @property
     def proven(self) -> bool:
@@ -62,6 +70,8 @@ class ProofResult:
             "breach": self.breach, "shares": self.shares, "width": self.width,
             "steps": sum(p.steps for p in self.pieces), "wall_time": self.wall_time, "engine": self.engine,
             "pieces": [p.to_json() for p in self.pieces],
+            "region": self.region, "find_region": self.find_region,
+            "bands": list(self.bands) if self.bands is not None else None,
         }
 
     def to_json_text(self) -> str:

@@ -49,6 +49,42 @@ _PIECE: dict[str, Any] = {
     },
     "required": ["status", "reason", "lower", "upper", "share", "margins", "breach", "t_reached"],
 }
+_REGION: dict[str, Any] = {
+    "type": ["object", "null"],
+    "description": "The falsifier's admissible region scaled by c (|ŷ|, |ẑ| ≤ c on the first graph at t = 0, "
+                   "docs/proof.md, 'The admissible region'); null for a box.",
+    "properties": {"scale": {"type": "string"}, "scale_float": {"type": "number"}},
+    "required": ["scale"],
+}
+_TRIED: dict[str, Any] = {
+    "type": "object",
+    "properties": {"scale": {"type": "string"}, "scale_float": {"type": "number"}, "status": _STATUS,
+                   "wall_time": {"type": "number"}},
+    "required": ["scale", "status"],
+}
+_FIND_REGION: dict[str, Any] = {
+    "type": ["object", "null"],
+    "description": "--find-region: every c tried (in order) with its outcome, and the largest c proven "
+                   "(always one that was proven; null when none was).",
+    "properties": {
+        "tried": {"type": "array", "items": _TRIED, "minItems": 1},
+        "largest_proven": {"type": ["string", "null"]}, "largest_proven_float": _NUM_OR_NULL,
+        "top": {"type": "string"}, "steps": {"type": "integer"},
+    },
+    "required": ["tried", "largest_proven"],
+}
+_FLOATS: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
+_BAND: dict[str, Any] = {
+    "type": "object",
+    "description": "One edge's normalized error on one piece: lo ≤ ŝ(t) ≤ hi on [t0, t1] for every state of the piece.",
+    "properties": {
+        "piece": {"type": "integer"}, "which": {"enum": ["y", "z"]},
+        "edge": {"type": "array", "items": {"type": "integer"}}, "coordinate": {"type": "integer"},
+        "t": {"type": "array", "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}},
+        "lo": _FLOATS, "hi": _FLOATS,
+    },
+    "required": ["piece", "which", "edge", "coordinate", "t", "lo", "hi"],
+}
 PROOF_SCHEMA: dict[str, Any] = {
     "title": "ppc-verify proof result",
     "type": "object",
@@ -70,6 +106,10 @@ PROOF_SCHEMA: dict[str, Any] = {
         "wall_time": {"type": "number"},
         "engine": {"type": "string"},
         "pieces": {"type": "array", "items": _PIECE},
+        "region": _REGION,
+        "find_region": _FIND_REGION,
+        "bands": {"type": ["array", "null"], "items": _BAND,
+                  "description": "The enclosure bands (--plot, check --prove); null when not recorded."},
     },
     "required": ["schema_version", "status", "horizon", "margins", "closest", "breach", "pieces"],
 }

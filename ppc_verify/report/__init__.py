@@ -16,6 +16,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._htmlreport import report_entries as report_entries
     from ._plot import plot_format_problem as plot_format_problem
     from ._plot import plot_simulation as plot_simulation
+    from ._proof_plot import plot_proof as plot_proof
+    from ._proof_plot import proof_bands_figure as proof_bands_figure
     from ._plot import save_simulation as save_simulation
     from ._proof_text import render_proof as render_proof
     from ._reporters import DEFAULT_FORMAT as DEFAULT_FORMAT
@@ -51,6 +53,8 @@ _LAZY = {
     "report_entries": ("._htmlreport", "report_entries"),
     "plot_format_problem": ("._plot", "plot_format_problem"),
     "plot_simulation": ("._plot", "plot_simulation"),
+    "plot_proof": ("._proof_plot", "plot_proof"),
+    "proof_bands_figure": ("._proof_plot", "proof_bands_figure"),
     "save_simulation": ("._plot", "save_simulation"),
     "DEFAULT_FORMAT": ("._reporters", "DEFAULT_FORMAT"),
     "format_help": ("._reporters", "format_help"),

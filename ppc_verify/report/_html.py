@@ -155,7 +155,7 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
 
 _DRAWN_FIELDS = frozenset(
     {"file", "name", "verdict", "assurance", "alpha_bar", "conditions", "assumptions", "simulation", "failures",
-     "errors", "compatibility", "transformation", "allow_f1_warning"}
+     "errors", "compatibility", "transformation", "allow_f1_warning", "proof"}
 )
 """Report fields with their own tables; any other field (the falsifier's search, warnings …)
 is shown under its own heading as JSON."""
@@ -277,6 +277,9 @@ def check_report_html(
         items = "".join(f"<li>{_e(line)}</li>" for line in report.failures)
         parts.append(f'<h3>what failed</h3><ul id="failures-{k}">{items}</ul>')
     parts.append(_compatibility_section(report, k))
+    from ._proof_html import proof_section_html
+
+    parts.append(proof_section_html(report.proof, k))
     parts.append(_extra_sections(report))
     if usage_plot:
         parts.append(usage_svg(report))

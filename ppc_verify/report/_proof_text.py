@@ -27,6 +27,8 @@ def _set_text(initial: dict[str, Any]) -> str:
         return f"the initial state ± {initial['radius']} in every coordinate"
     if kind == "box":
         return "a box of initial states"
+    if kind == "region":
+        return f"the admissible region |ŷ|, |ẑ| ≤ {initial['scale']} on the first graph at t = 0"
     return "the design's initial state"
 
 
@@ -47,6 +49,12 @@ def render_proof(result: ProofResult) -> str:
     if len(result.pieces) > 1:
         lines.append(f"  pieces: {len(result.pieces)} (proven {shares['proven']:.3%}, refuted {shares['refuted']:.3%}, "
                      f"undecided {shares['undecided']:.3%} of the volume)")
+    if result.find_region is not None:
+        tried = ", ".join(f"{t['scale']} {t['status']}" for t in result.find_region["tried"])
+        best = result.find_region["largest_proven"]
+        lines.append(f"  find-region: tried {tried}; largest proven c: {best if best is not None else 'none'}")
+    if result.initial_set.get("pieces_outside"):
+        lines.append(f"  {result.initial_set['pieces_outside']} pieces of the region's hull miss the region (dropped)")
     steps = sum(p.steps for p in result.pieces)
     lines.append(f"  enclosure: {steps} validated steps, width {result.width:.3g} at the end, "
                  f"{result.wall_time:.3g} s ({result.engine})")
