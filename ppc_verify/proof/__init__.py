@@ -20,8 +20,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ..design import Design
     from ._prove import ProofProgress as ProofProgress
     from ._prove import initial_box as initial_box
-    from ._region import Region as Region
     from ._prove import prove as prove
+    from ._region import Region as Region
     from ._result import ProofResult as ProofResult
     from ._result import ProofStatus as ProofStatus
     from ._run import BREACH_THRESHOLD as BREACH_THRESHOLD

@@ -81,7 +81,7 @@ class BandRecorder:
 
 
 def _peak(s: dict[str, Any]) -> float:
-    return max(max(abs(v) for v in s["lo"]), max(abs(v) for v in s["hi"]))
+    return max([0.0, *(abs(float(v)) for v in s["lo"]), *(abs(float(v)) for v in s["hi"])])
 
 
 def worst_series(series: list[dict[str, Any]], keep: int = MAX_SERIES) -> list[dict[str, Any]]:

@@ -1,5 +1,6 @@
-"""`prove`: the initial set (a box, or the falsifier's admissible region scaled by ``c``) split into pieces, each proven, refuted or undecided, on a process pool
-or a Dask cluster (the falsifier's executors), with the same pieces on every engine.
+"""`prove`: the initial set (a box, or the falsifier's admissible region scaled by ``c``) split
+into pieces, each proven, refuted or undecided, on a process pool or a Dask cluster (the
+falsifier's executors), with the same pieces on every engine; `find_region` bisects ``c``.
 
 A piece that is undecided for a reason other than the budget is halved along its widest
 coordinate, generation by generation, until it is decided or ``max_pieces`` is reached
@@ -19,8 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 from .._errors import InputError
 from ..design import Design
-from ._result import ProofResult, ProofStatus
 from ._bands import BandRecorder
+from ._result import ProofResult, ProofStatus
 from ._run import PieceOutcome, ProverSettings, prove_piece
 
 if TYPE_CHECKING:
@@ -310,9 +311,9 @@ def _find_region(job: _Job, top: Fraction, steps: int, budget: float, started: f
         tried.append({"scale": str(c), "scale_float": float(c), "status": outcome.status,
                       "wall_time": outcome.wall_time})
         if job.progress is not None:
-            job.progress(ProofProgress(len(outcome.pieces), 0, *(outcome.shares[s] for s in
-                                                                  ("proven", "refuted", "undecided")),
-                                       scale=str(c), outcome=outcome.status))
+            shares = outcome.shares
+            job.progress(ProofProgress(len(outcome.pieces), 0, shares["proven"], shares["refuted"],
+                                       shares["undecided"], scale=str(c), outcome=outcome.status))
         last = outcome
         if outcome.status == "proven":
             lo, best = c, outcome

@@ -16,9 +16,9 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._htmlreport import report_entries as report_entries
     from ._plot import plot_format_problem as plot_format_problem
     from ._plot import plot_simulation as plot_simulation
+    from ._plot import save_simulation as save_simulation
     from ._proof_plot import plot_proof as plot_proof
     from ._proof_plot import proof_bands_figure as proof_bands_figure
-    from ._plot import save_simulation as save_simulation
     from ._proof_text import render_proof as render_proof
     from ._reporters import DEFAULT_FORMAT as DEFAULT_FORMAT
     from ._reporters import FORMATS as FORMATS
