@@ -159,7 +159,7 @@ def prove(
         ``c`` tried (default the falsifier's 0.999).
     find_region
         Bisect ``c`` over full proofs (``region_steps`` halvings after the first), each with an
-        equal share of ``budget``; the result is the proof of the largest ``c`` proven (or of the
+        equal share of what is left of ``budget``; the result is the proof of the largest ``c`` proven (or of the
         last one tried) with every ``c`` tried and its outcome in ``find_region``.
     budget
         Seconds for the whole proof; what is not decided then is undecided.
@@ -190,16 +190,14 @@ def prove(
     settings = settings or ProverSettings()
     job = _Job(design, horizon_q, workers, dask_scheduler, max_pieces, progress, settings, bands)
     if find_region:
-        return _find_region(job, _scale(DEFAULT_REGION_TEXT if region is None else region), region_steps,
+        from ..falsification import DEFAULT_REGION
+
+        return _find_region(job, _scale(str(DEFAULT_REGION) if region is None else region), region_steps,
                             float(budget), started)
     if region is not None:
         return job.run_region(_scale(region), time.time() + float(budget), started)
     lower, upper, described = initial_box(design, radius, box)
     return job.run(lower, upper, described, None, time.time() + float(budget), started)
-
-
-DEFAULT_REGION_TEXT = "0.999"
-"""The largest ``c`` `find_region` tries by default: the falsifier's ``DEFAULT_REGION``."""
 
 
 def _scale(value: Any) -> Fraction:
