@@ -266,10 +266,30 @@ def numeric(an: Analysis, rel_tol: float = REL_TOL, prec: int = PREC) -> Numeric
             lo_f = arb_to_fraction(lower)
         except ValueError:
             return failure(Outcome.non_finite_bound)
-        if up_f < lo_f:
+        if up_f < lo_f or (tail is not None and _exceeded_beyond(an, tail.t0, up_f)):
             # a certified value of alpha above the "upper bound": never report it
             return failure(Outcome.inconsistent_enclosure)
         return Numeric(up_f, lo_f, argmax, exact, method)
+
+
+TAIL_PROBES = 40
+"""Points ``2^k · max(1, T)`` (k = 1 … 40) beyond the tail's start where `numeric` checks that
+no certified value of the objective exceeds its upper bound (a guard: the tail's proof is the
+proof; a tail argument that is wrong for the objective is caught here and fails closed)."""
+
+
+def _exceeded_beyond(an: Analysis, t0: Fraction, upper: Fraction) -> bool:
+    """Whether some certified value of the objective on the tail is above ``upper``."""
+    last = an.pieces[-1]
+    base = max(Fraction(1), t0)
+    for k in range(1, TAIL_PROBES + 1):
+        try:
+            value = last.alpha(fraction_to_arb(base * 2**k))
+        except ArithmeticError:  # Undefined, or a ball arithmetic error: no value there
+            continue
+        if value.lower() > fraction_to_arb(upper):
+            return True
+    return False
 
 
 def _search_regions(an: Analysis, tail: Tail | None) -> list[tuple[int, arb, arb]]:

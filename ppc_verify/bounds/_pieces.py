@@ -8,7 +8,8 @@ on ``[T, ∞)``), ``_branch_and_bound`` (the interval maximization on ``[0, T]``
 (sympy's exact candidate and its proof); ``_route_order`` runs them in order.
 
 The objective is α = −ρ'/ρ; a subclass may maximize another function of the pieces by overriding
-``piece_class``, `Analysis.alpha_expr` and `Analysis.slope_numerator` (see ``_extremum``).
+``piece_class``, `Analysis.alpha_expr`, `Analysis.slope_numerator` and
+`Analysis.nonpositive_witness` (see ``_extremum``).
 """
 
 from __future__ import annotations
@@ -126,6 +127,14 @@ class Analysis:
     def slope_numerator(self, p: Piece) -> sympy.Expr:
         """N = ρ'² − ρρ'': α' = N/ρ², same sign where ρ > 0."""
         return p.d1**2 - p.rho * p.d2
+
+    def nonpositive_witness(self, p: Piece) -> tuple[str, sympy.Expr, int]:
+        """``(key, g, sign)``: ``g`` of this sign on a tail proves the objective ``<= 0`` there.
+
+        For α = −ρ'/ρ (with ρ > 0 proven): ``ρ' >= 0``. A subclass with another objective must
+        override it (an argument about α is no proof about its own objective).
+        """
+        return "rho'", p.d1, 1
 
     # -- small utilities ----------------------------------------------------------------
 
@@ -278,6 +287,10 @@ class ObjectiveAnalysis(Analysis):
     def slope_numerator(self, p: Piece) -> sympy.Expr:
         """f' (its sign is the slope's)."""
         return p.d1
+
+    def nonpositive_witness(self, p: Piece) -> tuple[str, sympy.Expr, int]:
+        """``f <= 0`` itself (``f' >= 0`` says f increases, not that it is bounded)."""
+        return "f", p.rho, -1
 
 
 def prepare_expr(expr: Any) -> sympy.Expr:

@@ -280,8 +280,9 @@ def find_tail(an: Analysis, sampled_lb: Callable[[Fraction], arb | None]) -> Tai
                 if consistent:
                     return Tail(t0, TailKind.increasing, limit)
         _lo, hi = tail_range(an, "alpha", alpha, t0)
-        if hi > 0 and tail_sign(an, "rho'", last.d1, t0) == 1:
-            hi = Fraction(0)  # rho' >= 0 there and rho > 0 (proven): alpha <= 0
+        key, witness, sign = an.nonpositive_witness(last)
+        if hi > 0 and tail_sign(an, key, witness, t0) == sign:
+            hi = Fraction(0)  # the objective <= 0 there (for alpha: rho' >= 0 and rho > 0, proven)
         if hi != math.inf:
             with working_precision(PREC):
                 lb = sampled_lb(t0)
