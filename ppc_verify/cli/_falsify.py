@@ -19,7 +19,7 @@ __all__ = ["add_parser", "run"]
 
 def add_parser(commands: Any, common: list[Any]) -> None:
     """Register ``falsify`` on the CLI's sub-command parsers (``common``: ``-q``, ``-v``, ``--no-config``)."""
-    from ..falsification import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
+    from ..falsification import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION, OBJECTIVES
 
     p = commands.add_parser(
         "falsify", parents=common, help="search admissible initial states for a counterexample",
@@ -53,6 +53,9 @@ def add_parser(commands: Any, common: list[Any]) -> None:
                    help="simulate work units in N local processes (default: 1, this process)")
     p.add_argument("--dask-scheduler", metavar="ADDRESS",
                    help="send work units to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--objective", choices=list(OBJECTIVES), default=next(iter(OBJECTIVES)),
+                   help="what the search looks for: funnels (robustness 1 - max(|yhat|, |zhat|), the default) "
+                        "or control (robustness u_max - peak |u|; needs limits.u_max)")
     p.add_argument("--find-region", action="store_true",
                    help="bisect the largest region c without a violation (the empirical safe region)")
 
@@ -70,6 +73,7 @@ def _progress(p: Any) -> None:
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     return {"max_sims": args.max_sims, "seed": args.seed, "population": args.population,
+            "objective": args.objective,
             "batch": args.batch, "workers": args.workers, "dask_scheduler": args.dask_scheduler,
             "progress": None if getattr(args, "quiet", False) else _progress}
 

@@ -19,6 +19,8 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._executors import design_payload as design_payload
     from ._executors import evaluate_population as evaluate_population
     from ._executors import open_executor as open_executor
+    from ._objectives import OBJECTIVES as OBJECTIVES
+    from ._objectives import Objective as Objective
     from ._robustness import KIND_OF_STATUS as KIND_OF_STATUS
     from ._robustness import FalsifyStatus as FalsifyStatus
     from ._robustness import RunKind as RunKind
@@ -44,6 +46,8 @@ _LAZY = {
     "evaluate_population": ("._executors", "evaluate_population"),
     "open_executor": ("._executors", "open_executor"),
     "evaluate": ("._robustness", "evaluate"),
+    "OBJECTIVES": ("._objectives", "OBJECTIVES"),
+    "Objective": ("._objectives", "Objective"),
     "FalsifyStatus": ("._robustness", "FalsifyStatus"),
     "KIND_OF_STATUS": ("._robustness", "KIND_OF_STATUS"),
     "RunKind": ("._robustness", "RunKind"),

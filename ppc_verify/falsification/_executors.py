@@ -64,18 +64,18 @@ def _design_of(payload: str) -> Design:
 
 
 def evaluate_unit(payload: str, states: list[tuple[list[list[float]], list[list[float]]]],
-                  wall_time: float | None) -> list[Evaluation]:
-    """One work unit: simulate ``states`` as one batch and judge every run. ``wall_time`` is
-    the batch's; None (a search without a time bound) gives it the design's
-    ``simulation.wall_time`` for each of its runs."""
-    from ..simulation import simulate_batch
-    from ._robustness import evaluate
+                  wall_time: float | None, objective: str = "funnels") -> list[Evaluation]:
+    """One work unit: simulate ``states`` (one batch for the funnels) and judge every run by
+    ``objective`` (a name of `OBJECTIVES`). ``wall_time`` is the unit's; None (a search without
+    a time bound) gives it the design's ``simulation.wall_time`` for each of its runs."""
+    from ._objectives import OBJECTIVES
 
+    judge = OBJECTIVES[objective]
     design = _design_of(payload)
     starts = [(np.asarray(x, dtype=float), np.asarray(v, dtype=float)) for x, v in states]
     if wall_time is None:
         wall_time = float(design.simulation.wall_time) * max(len(starts), 1)
-    return [evaluate(r) for r in simulate_batch(design, starts, wall_time=wall_time)]
+    return [judge.judge(design, r) for r in judge.simulate(design, starts, wall_time)]
 
 
 def work_units(count: int, batch: int) -> list[range]:
@@ -85,11 +85,11 @@ def work_units(count: int, batch: int) -> list[range]:
 
 def evaluate_population(executor: Executor, payload: str,
                         states: Sequence[tuple[np.ndarray, np.ndarray]], batch: int,
-                        wall_time: float | None) -> list[Evaluation]:
-    """Judge every state; the work units (``batch`` states each, ``wall_time`` seconds each, see
-    `evaluate_unit`) are submitted and gathered in order."""
+                        wall_time: float | None, objective: str = "funnels") -> list[Evaluation]:
+    """Judge every state by ``objective``; the work units (``batch`` states each, ``wall_time``
+    seconds each, see `evaluate_unit`) are submitted and gathered in order."""
     plain = [(np.asarray(x).tolist(), np.asarray(v).tolist()) for x, v in states]
-    futures = [executor.submit(evaluate_unit, payload, [plain[i] for i in unit], wall_time)
+    futures = [executor.submit(evaluate_unit, payload, [plain[i] for i in unit], wall_time, objective)
                for unit in work_units(len(plain), batch)]
     out: list[Evaluation] = []
     for future in futures:

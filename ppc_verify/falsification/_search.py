@@ -22,7 +22,8 @@ from .._errors import InputError
 from ..design import Design
 from ._defaults import DEFAULT_BATCH, DEFAULT_BUDGET, DEFAULT_POPULATION, DEFAULT_REGION
 from ._executors import design_payload, evaluate_population, open_executor
-from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason, evaluate
+from ._objectives import FUNNELS, OBJECTIVES, Objective
+from ._robustness import Evaluation, FalsifyStatus, RunKind, StopReason
 from ._search_space import SearchSpace
 
 __all__ = ["DEFAULT_BATCH", "DEFAULT_BUDGET", "DEFAULT_POPULATION", "FalsifyResult", "FalsifyStatus", "Found",
@@ -107,6 +108,8 @@ class FalsifyResult:
     history: list[dict[str, Any]] = field(default_factory=list)
     compile_seconds: float = 0.0
     """Seconds spent compiling the batch integrator before the search (not in ``seconds``)."""
+    objective: str = FUNNELS.name
+    """The name of the `Objective` searched (`OBJECTIVES`)."""
 
     @property
     def reported(self) -> Found | None:
@@ -123,9 +126,8 @@ class FalsifyResult:
 
     def _verdict(self) -> str:
         if self.status is FalsifyStatus.COUNTEREXAMPLE:
-            return ("counterexample: from an admissible initial state the closed loop leaves a funnel "
-                    "inside a dwell segment with Assumption 3 holding at every switch before: "
-                    "Theorem 1's conclusion fails for this design")
+            first = self.counterexamples[0].message if self.counterexamples else ""
+            return OBJECTIVES[self.objective].verdict.format(message=first)
         if self.status is FalsifyStatus.ASSUMPTION3_VIOLATION:
             return ("no counterexample; assumption-3 violations only: from some admissible initial "
                     "states an edge switches in outside its funnel, so the theorem's hypothesis "
@@ -139,6 +141,7 @@ class FalsifyResult:
             "status": self.status, "min_robustness": self.min_robustness,
             "simulations": self.simulations, "seconds": round(self.seconds, 3),
             **({"compile_seconds": round(self.compile_seconds, 3)} if self.compile_seconds else {}),
+            **({} if OBJECTIVES[self.objective] is FUNNELS else {"objective": self.objective}),
             "initial_state": None if found is None else found.initial_state(self.dimension),
             "t_event": None if found is None or found.kind is RunKind.OK else found.t_event,
             "edge": None if found is None or found.kind is RunKind.OK else found.edge,
@@ -175,8 +178,8 @@ class _Search:
     """The state of one search: counters, best point, violations found."""
 
     def __init__(self, design: Design, space: SearchSpace, all_violations: bool, stop_on: str,
-                 max_sims: int | None, deadline: float) -> None:
-        self.design, self.space = design, space
+                 max_sims: int | None, deadline: float, objective: Objective = FUNNELS) -> None:
+        self.design, self.space, self.objective = design, space, objective
         self.all, self.stop_on, self.max_sims, self.deadline = all_violations, stop_on, max_sims, deadline
         self.sims = 0
         self.counts = {kind: 0 for kind in RunKind}
@@ -238,7 +241,7 @@ class _Search:
 
         x, v = self.space.state(u)
         wall = self.wall_time(CONFIRM_SECONDS)
-        alone = evaluate(simulate(self.design, initial_state=(x, v), wall_time=wall))
+        alone = self.objective.judge(self.design, simulate(self.design, initial_state=(x, v), wall_time=wall))
         if alone.kind in new and len(self.found[alone.kind]) + len(new[alone.kind]) < MAX_KEPT:
             new[alone.kind].append(Found(
                 alone.kind, alone.robustness, x.tolist(), v.tolist(), alone.t_event, alone.edge,
@@ -282,7 +285,7 @@ def falsify(
     region: float = DEFAULT_REGION, seed: int = 0, population: int = DEFAULT_POPULATION,
     all_violations: bool = False, stop_on: str = "counterexample", workers: int = 1,
     dask_scheduler: str | None = None, batch: int = DEFAULT_BATCH,
-    progress: Callable[[Progress], None] | None = None,
+    progress: Callable[[Progress], None] | None = None, objective: str = FUNNELS.name,
 ) -> FalsifyResult:
     """Search admissible initial states of a design for a counterexample (docs/falsify.md).
 
@@ -309,6 +312,10 @@ def falsify(
         A local process pool of ``workers``, or the Dask scheduler at that address.
     progress
         Called with a ``Progress`` after every generation.
+    objective
+        What is searched for, a name of `OBJECTIVES`: ``funnels`` (robustness
+        ``1 − max(|ŷ|, |ẑ|)``, the default) or ``control`` (robustness ``u_max − peak |u|``; the
+        design must declare ``limits.u_max``). See docs/falsify.md, "Objectives".
 
     Returns
     -------
@@ -329,15 +336,20 @@ def falsify(
     _check_options(budget, max_sims, population, seed, stop_on)
     if not 1 <= batch <= 4096:
         raise InputError("--batch must be between 1 and 4096")
+    chosen = OBJECTIVES.get(objective)
+    if chosen is None:
+        raise InputError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     if design.gains.phi is None:
         raise InputError("gains.phi is required to simulate protocol (u1)", path="gains.phi")
+    chosen.refuse(design)
     from ..simulation import prepare_batch_kernel
 
-    compile_seconds = prepare_batch_kernel(design, None if progress is None else lambda estimate: progress(
-        Progress(0, "compiling", 0, math.inf, 0.0, COMPILING.format(estimate=estimate))))
+    compile_seconds = 0.0 if not chosen.batched else prepare_batch_kernel(
+        design, None if progress is None else lambda estimate: progress(
+            Progress(0, "compiling", 0, math.inf, 0.0, COMPILING.format(estimate=estimate))))
     started = time.monotonic()
     space = SearchSpace(design, region)
-    search = _Search(design, space, all_violations, stop_on, max_sims, started + budget)
+    search = _Search(design, space, all_violations, stop_on, max_sims, started + budget, chosen)
     history: list[dict[str, Any]] = []
     with open_executor(workers, dask_scheduler) as (executor, engine):
         payload = design_payload(design)
@@ -347,7 +359,7 @@ def falsify(
             points = points if left is None else points[:left]
             wall = search.wall_time(0.5)
             scores = search.take(points, evaluate_population(
-                executor, payload, space.states(points), batch, wall))
+                executor, payload, space.states(points), batch, wall, chosen.name))
             history.append({"generation": len(history), "phase": phase, "simulations": search.sims,
                             "best_robustness": _finite(search.min_r),
                             "seconds": round(time.monotonic() - started, 3)})
@@ -361,10 +373,10 @@ def falsify(
         except KeyboardInterrupt:
             partial = _result(search, space, StopReason.INTERRUPTED, started, seed, population, workers, engine,
                               history)
-            partial.compile_seconds = compile_seconds
+            partial.compile_seconds, partial.objective = compile_seconds, chosen.name
             raise SearchInterrupted(partial) from None
     result = _result(search, space, stopped, started, seed, population, workers, engine, history)
-    result.compile_seconds = compile_seconds
+    result.compile_seconds, result.objective = compile_seconds, chosen.name
     return result
 
 
