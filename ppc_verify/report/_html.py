@@ -155,7 +155,7 @@ def _assumption_rows(report: CheckReport) -> list[list[str]]:
 
 _DRAWN_FIELDS = frozenset(
     {"file", "name", "verdict", "assurance", "alpha_bar", "conditions", "assumptions", "simulation", "failures",
-     "errors", "compatibility", "transformation", "allow_f1_warning"}
+     "errors", "compatibility", "transformation", "allow_f1_warning", "proof"}
 )
 """Report fields with their own tables; any other field (the falsifier's search, warnings …)
 is shown under its own heading as JSON."""
@@ -206,6 +206,39 @@ def _compatibility_section(report: CheckReport, k: str) -> str:
             + _table(["F1", ""], rows, f"compatibility-{k}")
             + (_table(["edges", "ρ_y", "ρ_z", "holds", "may fail for t in", "worst", "how"], pairs,
                       f"compatibility-edges-{k}") if pairs else ""))
+
+
+def _transformation_section(report: CheckReport, k: str) -> str:
+    """ε of y and z with ζ1, ζ2 and how they were obtained (the report's ``transformation``),
+    when one of them is not the paper's ``log`` (as in the text report: the paper's adds nothing)."""
+    from ..closed_loop import LOG
+
+    blocks = report.transformation or {}
+    if all(t.name == LOG.name for t in blocks.values()):
+        return ""
+    rows = [[f"ε<sub>{_e(which)}</sub>", f'<span class="mono">{_e(t.epsilon)}</span>', _e(t.name),
+             f'<span class="mono">{_e(t.zeta1)}</span>', f'<span class="mono">{_e(t.zeta2)}</span>', _e(t.method)]
+            for which, t in blocks.items()]
+    return ("<h3>transformation ε</h3>"
+            + _table(["error", "ε(s)", "name", "ζ1", "ζ2", "how"], rows, f"transformation-{k}"))
+
+
+def _proof_section(report: CheckReport, k: str) -> str:
+    """``check --prove``: the proof block's status, horizon and margins (and its reason)."""
+    proof = report.proof
+    if proof is None:
+        return ""
+    status, horizon, margins = proof.get("status"), proof.get("horizon"), proof.get("margins")
+    rows = [["status", f'<span data-status="{_e(status)}">{_e(status)}</span>'],
+            ["horizon", f'<span class="mono">{_e("—" if horizon is None else horizon)}</span>']]
+    if isinstance(margins, dict):
+        rows += [[f"margin {_e(w)}", f'<span class="mono">{_e("none" if m is None else m)}</span>']
+                 for w, m in margins.items()]
+    elif margins is not None:
+        rows.append(["margins", f'<span class="mono">{_e(margins)}</span>'])
+    if proof.get("reason"):
+        rows.append(["reason", _e(proof["reason"])])
+    return "<h3>proof</h3>" + _table(["proof", ""], rows, f"proof-{k}")
 
 
 def _extra_sections(report: CheckReport) -> str:
@@ -277,6 +310,8 @@ def check_report_html(
         items = "".join(f"<li>{_e(line)}</li>" for line in report.failures)
         parts.append(f'<h3>what failed</h3><ul id="failures-{k}">{items}</ul>')
     parts.append(_compatibility_section(report, k))
+    parts.append(_transformation_section(report, k))
+    parts.append(_proof_section(report, k))
     parts.append(_extra_sections(report))
     if usage_plot:
         parts.append(usage_svg(report))
