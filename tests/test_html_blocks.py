@@ -9,6 +9,8 @@ from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 import ppc_verify as pv
 from ppc_verify.report import reporter_named
 
@@ -128,3 +130,15 @@ def test_an_unavailable_proof_shows_its_reason_and_no_margins() -> None:
     assert rows["status"] == data["proof"]["status"] == "undecided"
     assert rows["reason"] == data["proof"]["reason"]
     assert not any(k.startswith("margin") for k in rows)
+
+
+@pytest.mark.slow
+def test_a_real_prove_run_renders_its_block() -> None:
+    """``check --prove`` with the package's prover (about 30 s): whatever it concludes, the
+    table says what its JSON says (margins null: "none")."""
+    report = pv.check(pv.load_design(PAPER), simulate=False, prove=True, budget_seconds=4)
+    page, data = page_and_json(report)
+    proof, rows = data["proof"], proof_rows(page)
+    assert rows["status"] == proof["status"] and rows["horizon"] == str(proof["horizon"])
+    for w, m in (proof["margins"] or {}).items():
+        assert rows[f"margin {w}"] == ("none" if m is None else str(m))
