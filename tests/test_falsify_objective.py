@@ -71,3 +71,12 @@ def test_the_default_objective_leaves_the_result_as_it_was() -> None:
     """No ``objective`` key for the funnels (the default's JSON is byte-identical)."""
     result = pv.falsify(pv.load_design(LIMITED), max_sims=2, population=2)
     assert result.objective == "funnels" and "objective" not in result.to_json()
+
+
+def test_the_cli_refuses_control_without_u_max(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    data = json.loads(LIMITED.read_text())
+    del data["limits"]
+    path = tmp_path / "no-limit.json"
+    path.write_text(json.dumps(data))
+    assert main(["falsify", str(path), "--objective", "control", "--max-sims", "2", "-q"]) == 2
+    assert "limits.u_max" in capsys.readouterr().err
