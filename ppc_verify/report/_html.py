@@ -214,6 +214,41 @@ def _compatibility_section(report: CheckReport, k: str) -> str:
                       f"compatibility-edges-{k}") if pairs else ""))
 
 
+def _transformation_section(report: CheckReport, k: str) -> str:
+    """ε of y and z with ζ1, ζ2 and how they were obtained (the report's ``transformation``),
+    when one of them is not the paper's ``log`` (as in the text report: the paper's adds nothing)."""
+    from ..closed_loop import LOG
+
+    blocks = report.transformation or {}
+    if all(t.name == LOG.name for t in blocks.values()):
+        return ""
+    rows = [[f"ε<sub>{_e(which)}</sub>", f'<span class="mono">{_e(t.epsilon)}</span>', _e(t.name),
+             f'<span class="mono">{_e(t.zeta1)}</span>', f'<span class="mono">{_e(t.zeta2)}</span>', _e(t.method)]
+            for which, t in blocks.items()]
+    return ("<h3>transformation ε</h3>"
+            + _table(["error", "ε(s)", "name", "ζ1", "ζ2", "how"], rows, f"transformation-{k}"))
+
+
+def _proof_section(report: CheckReport, k: str) -> str:
+    """``check --prove``: the proof block's status, horizon and margins (and its reason)."""
+    proof = report.proof
+    if proof is None:
+        return ""
+    status, horizon, margins = proof.get("status"), proof.get("horizon"), proof.get("margins")
+    rows = [["status", f'<span data-status="{_e(status)}">{_e(status)}</span>'],
+            ["horizon", f'<span class="mono">{_e("—" if horizon is None else horizon)}</span>']]
+    if isinstance(margins, dict):
+        rows += [[f"margin {_e(w)}", f'<span class="mono">{_e("none" if m is None else m)}</span>']
+                 for w, m in margins.items()]
+    elif margins is not None:
+        rows.append(["margins", f'<span class="mono">{_e(margins)}</span>'])
+    if proof.get("reason"):
+        rows.append(["reason", _e(proof["reason"])])
+    from ._proof_html import proof_bands_html
+
+    return "<h3>proof</h3>" + _table(["proof", ""], rows, f"proof-{k}") + proof_bands_html(proof, k)
+
+
 def _extra_sections(report: CheckReport) -> str:
     """Report fields beyond the ones drawn above (funnel compatibility, counterexamples …)."""
     data = report.model_dump(mode="json")
@@ -283,9 +318,8 @@ def check_report_html(
         items = "".join(f"<li>{_e(line)}</li>" for line in report.failures)
         parts.append(f'<h3>what failed</h3><ul id="failures-{k}">{items}</ul>')
     parts.append(_compatibility_section(report, k))
-    from ._proof_html import proof_section_html
-
-    parts.append(proof_section_html(report.proof, k))
+    parts.append(_transformation_section(report, k))
+    parts.append(_proof_section(report, k))
     parts.append(_extra_sections(report))
     if usage_plot:
         parts.append(usage_svg(report))
