@@ -80,3 +80,12 @@ def test_the_cli_refuses_control_without_u_max(tmp_path: Path, capsys: pytest.Ca
     path.write_text(json.dumps(data))
     assert main(["falsify", str(path), "--objective", "control", "--max-sims", "2", "-q"]) == 2
     assert "limits.u_max" in capsys.readouterr().err
+
+
+def test_the_text_of_a_control_counterexample_names_no_edge(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A control counterexample has no edge and no funnel: the text says the peak, not 'edge None'."""
+    code = main(["falsify", str(tight_design(tmp_path)), "--objective", "control", "--max-sims", "2",
+                 "--population", "2"])
+    text = capsys.readouterr().out
+    assert code == 1 and "peak |u|" in text
+    assert "None" not in text

@@ -34,7 +34,7 @@ def render_falsify(file: str, result: FalsifyResult, *, written: str | None = No
     if state is not None:
         label = "least robust initial state" if status is FalsifyStatus.NONE_FOUND else "initial state"
         lines.append(f"  {label}: x = {state['x']}, v = {state['v']}")
-    if data["t_event"] is not None:
+    if data["t_event"] is not None and data["edge"] is not None:  # a control counterexample has no edge
         kind = "leaves" if status is FalsifyStatus.COUNTEREXAMPLE else "switches in outside"
         lines.append(f"  edge {data['edge']} {kind} its {data['which']} funnel at t = {data['t_event']:.9g}")
     if data["min_robustness"] is not None:
