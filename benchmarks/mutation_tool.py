@@ -46,16 +46,24 @@ TARGETS: dict[str, Target] = {
     "assumption3": Target(("ppc_verify/theorem/_assumption3.py",),
                           ("tests/test_pins_theorem.py", "tests/test_pins_simulation.py")),
     "breach": Target(("ppc_verify/simulation/_step_checks.py", "ppc_verify/simulation/_events.py"),
-                     ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py")),
+                     ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py",
+                      "tests/test_pins_breach.py")),
     "theorem": Target(
         ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py"),
         ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py")),
     "compatibility": Target(
         ("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
         ("tests/test_pins_theorem.py", "tests/test_compatibility.py", "tests/test_counterexample.py")),
-    "verdict": Target(("ppc_verify/verdict/*.py",), ("tests/test_verdict_paths.py", "tests/test_cli_cases.py")),
+    # the CLI case suite and the falsifier's search runs take minutes per mutant on a loaded machine:
+    # these selections are the pins and the fast unit tests
+    "verdict": Target(("ppc_verify/verdict/*.py",),
+                      ("tests/test_pins_verdict.py", "tests/test_verdict_paths.py", "tests/test_pins_verdict_check.py")),
     "falsification": Target(("ppc_verify/falsification/*.py",),
-                            ("tests/test_pins_falsify.py", "tests/test_falsify.py")),
+                            ("tests/test_pins_falsify.py", "tests/test_pins_falsify_search.py",
+                             "tests/test_falsify.py::test_tree_coordinates_are_the_normalized_errors",
+                             "tests/test_falsify.py::test_a_cycle_in_the_first_graph_is_scaled_inside",
+                             "tests/test_falsify.py::test_robustness_of_each_kind",
+                             "tests/test_falsify.py::test_bad_options_are_input_errors")),
 }
 
 

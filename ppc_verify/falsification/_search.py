@@ -382,14 +382,15 @@ def _optimize(dimension: int, population: int, seed: int, search: _Search,
     while (why := search.done()) is None:
         if dimension == 0:
             return StopReason.EXHAUSTED  # one admissible state up to translation: nothing else to try
-        es = _cma(cube, best, 0.5, population, seed + 1 + restart)
+        # CMA-ES's seed must lie in [1, 2³² − 1] (0 means the clock): seed + 1 + restart, wrapped
+        es = _cma(cube, best, 0.5, population, 1 + (seed + restart) % (2**32 - 1))
         while (why := search.done()) is None and not es.stop():
             asked = np.asarray(es.ask())
             scores = generation(asked[:, :dimension], f"cma-{restart}")
             if len(scores) < len(asked):
                 break
             es.tell(list(asked), scores.tolist())
-        if why is not None:
+        if why is not None or (why := search.done()) is not None:  # also after a generation cut to the count
             return why
         restart += 1
         fresh = 2.0 * halton.random(population) - 1.0
