@@ -73,8 +73,9 @@ def test_executors_and_their_descriptions() -> None:
             pass
     with open_executor(1) as (executor, engine):
         assert engine == "this process"
-        assert executor.submit(lambda a, b=0: a - b, 5, b=2).result() == 3
-        failed = executor.submit(lambda: 1 // 0)  # delivered through the future, not raised
+        assert executor.submit(divmod, 7, 2).result() == (3, 1)
+        assert executor.submit(int, "ff", base=16).result() == 255  # keyword arguments too
+        failed = executor.submit(divmod, 1, 0)  # delivered through the future, not raised
         assert isinstance(failed.exception(), ZeroDivisionError)
 
 

@@ -131,7 +131,8 @@ def test_the_falsifier_gets_the_seed_modulo_2_to_the_32(monkeypatch: pytest.Monk
 
 class _Prover:
     def __init__(self, block: Mapping[str, Any] | None = None, raises: bool = False) -> None:
-        self.block, self.raises, self.asked = block, raises, []  # type: list[tuple[float, float]]
+        self.block, self.raises = block, raises
+        self.asked: list[tuple[float, float]] = []
 
     def __call__(self, design: pv.Design, *, horizon: float, budget_seconds: float) -> Mapping[str, Any]:
         self.asked.append((horizon, budget_seconds))
