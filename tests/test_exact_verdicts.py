@@ -307,9 +307,11 @@ IRRATIONAL = {
 
 
 def test_independent_sups_match_the_tool() -> None:
-    """The tool's ᾱ encloses the 50-digit sup computed here."""
+    """The tool's ᾱ encloses the 50-digit sup computed here (a generous budget: about a second of
+    CPU each, which a loaded machine can stretch past the default 10 s of wall time)."""
     for expr, true_sup in IRRATIONAL.items():
-        bar = pv.alpha_bar(expr)
+        bar = pv.alpha_bar(expr, budget_seconds=600)
+        assert bar.problem is None, bar.problem
         sup = fraction_of(true_sup())
         assert bar.upper_bound is not None and bar.upper_bound >= sup * (1 - Fraction(1, 10**40))
         assert bar.upper_bound <= sup * (1 + Fraction(1, 10**9))
