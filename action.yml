@@ -34,7 +34,7 @@ inputs:
     description: >-
       Write the HTML report of the same `check` run (same paths and args) to this file, ending in
       .html or .htm (empty to skip): verdicts, conditions with slacks and fixes, assumptions; no
-      funnel plots (`ppc-verify report` draws them in a step of your own).
+      funnel plots, and the page says so (`ppc-verify report` draws them in a step of your own).
     default: ""
   upload-sarif:
     description: >-

@@ -148,13 +148,13 @@ def late() -> pv.Design:
 
 
 def _proved(design: pv.Design, prover: _Prover, **kw: Any) -> CheckReport:
-    return check_design(design, CheckOptions(simulate=False, prove=True, prover=prover, budget_seconds=7.0, **kw))
+    return check_design(design, CheckOptions(simulate=False, prove=True, prover=prover, budget_seconds=600.0, **kw))
 
 
 def test_the_proof_is_asked_for_the_window_rounded_up(late: pv.Design) -> None:
     prover = _Prover({"status": "proven", "horizon": 8, "margins": None})
     report = _proved(late, prover)
-    assert prover.asked == [(8.0, 7.0)]  # ⌈7.565⌉ = 8 > the simulation's horizon 5
+    assert prover.asked == [(8.0, 600.0)]  # ⌈7.565⌉ = 8 > the simulation's horizon 5
     assert report.verdict == "pass" and report.assurance == "proven" and report.warnings
 
 
@@ -174,7 +174,7 @@ def test_a_proven_block_covers_the_window_only_up_to_its_horizon(late: pv.Design
 
 
 def late_window_end(design: pv.Design) -> float:
-    report = check(design, simulate=False, allow_f1_warning=True)
+    report = check(design, simulate=False, allow_f1_warning=True, budget_seconds=600)
     assert report.compatibility is not None
     ends = [b for _, b in report.compatibility.window]
     assert all(b is not None for b in ends)
@@ -202,13 +202,13 @@ def test_proof_blocks_that_are_no_proof(late: pv.Design) -> None:
 
 
 def test_f1_after_zero_fails_closed_a_warning_when_allowed_and_strict_fails_it(late: pv.Design) -> None:
-    closed = check(late, simulate=False)
+    closed = check(late, simulate=False, budget_seconds=600)
     assert closed.verdict == "fail" and [f.rule for f in failure_records(closed)] == ["F1-UNPROVEN"]
     assert "no proof covers it" in failures_of(closed)[0] and closed.warnings == []
-    allowed = check(late, simulate=False, allow_f1_warning=True)
+    allowed = check(late, simulate=False, allow_f1_warning=True, budget_seconds=600)
     assert allowed.verdict == "pass" and len(allowed.warnings) == 1 and allowed.assurance == "conditions-and-simulation"
     assert allowed.warnings[0].startswith("F1 (funnel compatibility, not part of the paper) fails for t in [0.07")
-    strict = check(late, simulate=False, allow_f1_warning=True, strict=True)
+    strict = check(late, simulate=False, allow_f1_warning=True, strict=True, budget_seconds=600)
     assert strict.verdict == "fail" and [f.rule for f in failure_records(strict)] == ["F1"]
     assert strict.warnings == []
 

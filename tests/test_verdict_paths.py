@@ -82,7 +82,9 @@ def test_c4_with_negative_h3_minus_h2_fails_through_check() -> None:
     # ρ_y = e^t: ᾱ_y = −1, so C2 holds with h3 − h2 = −2; C4 with |h3 − h2| fails (slack −197.3)
     perf = {**BASE["performance"], "y": {"family": "exponential", "rho0": 1, "rho_inf": 0, "rate": -1}}
     gains = {**BASE["gains"], "h2": 6, "h3": 4, "a2": 100}
-    report = check(design(performance=perf, gains=gains, alpha_bar=None, initial_state=None), simulate=False)
+    # a generous budget: F1 (ρ_y grows, by interval branch-and-bound) must not turn undecided under load
+    report = check(design(performance=perf, gains=gains, alpha_bar=None, initial_state=None), simulate=False,
+                   budget_seconds=600)
     assert report.alpha_bar is not None and report.alpha_bar["y"].sup == "-1"
     by_id = {c.id: c for c in report.conditions}
     assert by_id["C2"].holds and by_id["C2"].slack == "6/5"

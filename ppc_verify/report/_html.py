@@ -334,13 +334,24 @@ def simulation_html(result: SimulationResult, design: Design | None = None, *, s
     return f'<div class="simulation">{_table(["simulation", ""], rows)}{plot}</div>'
 
 
-def html_page(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report") -> str:
-    """The whole report page: a summary, then one section per design."""
+NO_PLOTS = ("this page was written by ppc-verify check (--format html, --write html=…, the GitHub "
+            "Action's html input), which draws none; ppc-verify report draws them (it needs matplotlib: "
+            "pip install 'ppc-verify[plot]')")
+"""What a page without funnel plots says about them (`HtmlReporter.render`)."""
+
+
+def html_page(
+    entries: Sequence[ReportEntry], *, title: str = "ppc-verify report", no_plots: str | None = None
+) -> str:
+    """The whole report page: a summary, then one section per design. ``no_plots``: why the page
+    has no funnel plots, said under the summary; an entry without a plot shows its note."""
     from .._version import __version__
 
     counts = {v: sum(e.report.verdict == v for e in entries) for v in ("pass", "fail", "error")}
     summary = (f'<p id="summary">{len(entries)} design{"s" if len(entries) != 1 else ""}: '
                f'{counts["pass"]} pass, {counts["fail"]} fail, {counts["error"]} invalid</p>')
+    if no_plots:
+        summary += f'<p id="no-plots"><strong>No funnel plots</strong>: {_e(no_plots)}</p>'
     sections = []
     for k, entry in enumerate(entries):
         section = check_report_html(entry.report, index=k)
@@ -348,6 +359,8 @@ def html_page(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report
         if entry.plot_svg:
             extra += (f'<h3>funnels</h3><div class="plot" id="plot-{k}">{entry.plot_svg}</div>'
                       f"<p><small>{_e(entry.plot_note)}</small></p>")
+        elif entry.plot_note:  # a plot that could not be drawn (no matplotlib): said, not left out silently
+            extra += f'<h3>funnels</h3><p class="no-plot" id="plot-{k}">{_e(entry.plot_note)}</p>'
         if entry.design is not None and entry.design.certificate is not None:
             extra += "<h3>certificate</h3>" + certificate_html(entry.design.certificate, index=k)
         sections.append(section.replace("</section>", extra + "</section>") if extra else section)

@@ -528,7 +528,7 @@ class SarifReporter(Reporter):
 
 class HtmlReporter(Reporter):
     """``--format html``: one self-contained HTML page (the page of ``ppc-verify report``,
-    without the funnel plots and certificates, which need the designs)."""
+    without the funnel plots and certificates, which need the designs; the page says so)."""
 
     name = "html"
     help = "one self-contained HTML page"
@@ -539,9 +539,9 @@ class HtmlReporter(Reporter):
         self.title = title
 
     def render(self, reports: list[CheckReport], *, unchecked: int = 0) -> str:
-        from ._html import ReportEntry
+        from ._html import NO_PLOTS, ReportEntry, html_page
 
-        return self.render_entries([ReportEntry(r) for r in reports])
+        return html_page([ReportEntry(r) for r in reports], title=self.title, no_plots=NO_PLOTS)
 
     def render_entries(self, entries: Sequence[ReportEntry]) -> str:
         """The page of ``entries`` (check reports with their designs and plots: ``report``)."""
