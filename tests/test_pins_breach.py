@@ -125,3 +125,20 @@ def test_the_message_of_a_clean_run_and_of_a_refused_one() -> None:
     assert refused.message == ("the switching signal has about 100001 dwell segments before the horizon 100, "
                                "more than max_steps = 1000 (each segment needs at least one step); "
                                "shorten the horizon or raise max_steps")
+
+
+@pytest.mark.parametrize(("x1", "x2", "outside"), [
+    ("5.99999999999999999999", 1, False),  # x1 − x2 = 5 − 10⁻²⁰ < ρ_y(0) = 5: inside (floats: 6.0 − 1 = 5.0)
+    ("5.00000000000000000001", 0, True),   # x1 − x2 = 5 + 10⁻²⁰ > 5: outside (floats: exactly 5.0 too)
+    ("-4.99999999999999999999", 0, False),  # |x1 − x2| = 5 − 10⁻²⁰ on the other side: inside
+])
+def test_the_exact_check_at_zero_uses_the_written_difference(x1: str, x2: int, outside: bool) -> None:
+    design = pv.Design.model_validate({
+        "schema_version": 1, "agents": 2, "graphs": {"G": [[1, 2]]},
+        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
+        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/100"},
+        "initial_state": {"x": [x1, x2], "v": [0, 0]},
+    })
+    assert abs(float(Fraction(x1)) - x2) == 5.0  # the floats alone sit on the boundary
+    result = simulate(design)
+    assert (result.status is SimulationStatus.ASSUMPTION3_VIOLATED) is outside, result.message

@@ -192,3 +192,48 @@ def test_region_bounds_of_the_search_space() -> None:
     # up to sign): |ŷ| = c on both edges, exactly at the region's bound
     assert abs(x[0, 0] - x[1, 0]) / 5 == pytest.approx(0.999) and abs(x[1, 0] - x[2, 0]) / 5 == pytest.approx(0.999)
     assert np.abs(space.state(np.full(4, 7.0))[0]).max() == pytest.approx(np.abs(space.state(np.ones(4))[0]).max())
+
+
+def test_the_json_of_a_result_and_of_a_violation_key_by_key() -> None:
+    # the keys of docs/falsify.md, 'The JSON output', each with the value it carries
+    a3 = _found(RunKind.ASSUMPTION3_VIOLATION)
+    history = [{"generation": 0, "phase": "start", "simulations": 9, "best_robustness": -0.5, "seconds": 1.2}]
+    result = _result(status=FalsifyStatus.ASSUMPTION3_VIOLATION, min_robustness=-0.5, assumption3_violations=[a3],
+                     counts={RunKind.OK: 8, RunKind.ASSUMPTION3_VIOLATION: 1}, history=history, coordinates=4,
+                     compile_seconds=0.5004)
+    found = {"kind": "assumption3-violation", "robustness": -0.5,
+             "initial_state": {"x": [[1.0, 2.0], [3.0, 4.0]], "v": [[0.0, 0.0], [0.0, 0.0]]}, "t_event": 0.25,
+             "edge": [1, 2], "which": "z", "graph": "G", "simulation": 7, "message": "m"}
+    assert a3.to_json(2) == found
+    assert result.to_json() == {
+        "status": "assumption3-violation", "min_robustness": -0.5, "simulations": 9, "seconds": 1.235,
+        "compile_seconds": 0.5, "initial_state": found["initial_state"], "t_event": 0.25, "edge": [1, 2],
+        "which": "z", "message": result.message(), "stopped": "budget",
+        "counts": {"ok": 8, "assumption3-violation": 1}, "counterexamples": [], "assumption3_violations": [found],
+        "search": {"coordinates": 4, "region": 0.9, "seed": 1, "population": 4, "workers": 1,
+                   "engine": "this process", "space": "s"},
+        "history": history,
+    }
+
+
+def _switching_design() -> pv.Design:
+    # agent 3 is a free component on G (shifted by u · 5); H brings in edge [2, 3] at t = 1, where
+    # that edge's funnel has shrunk to ρ(1) = 0.001 + 5 e^{−20} ≈ 0.001: almost every state
+    # switches it in outside (an assumption-3 violation), none breaches on G first
+    narrow = {"family": "exponential", "rho0": 5, "rho_inf": "0.001", "rate": 20}
+    return design_from_data(_data(
+        graphs={"G": [[1, 2]], "H": [[2, 3]]}, switching={"sequence": ["G", "H"], "dwell_time": 1, "repeat": False},
+        performance={"y": EXP, "z": EXP, "edges": {"2-3": {"y": narrow, "z": narrow}}},
+        simulation={"horizon": "3/2"}))
+
+
+def test_assumption3_violations_alone_do_not_stop_the_default_search_and_stop_on_any_does() -> None:
+    design = _switching_design()
+    default = falsify(design, max_sims=4, population=2, region=0.5)
+    assert default.status is FalsifyStatus.ASSUMPTION3_VIOLATION and default.stopped is StopReason.MAX_SIMS
+    assert default.simulations == 4 and default.counterexamples == []
+    assert default.assumption3_violations and all(f.t_event == 1.0 and f.edge == [2, 3]
+                                                  for f in default.assumption3_violations)
+    any_kind = falsify(design, max_sims=4, population=2, region=0.5, stop_on="any")
+    assert any_kind.stopped is StopReason.ASSUMPTION3_VIOLATION and any_kind.simulations == 2
+    assert any_kind.status is FalsifyStatus.ASSUMPTION3_VIOLATION
