@@ -237,3 +237,18 @@ def test_assumption3_violations_alone_do_not_stop_the_default_search_and_stop_on
     any_kind = falsify(design, max_sims=4, population=2, region=0.5, stop_on="any")
     assert any_kind.stopped is StopReason.ASSUMPTION3_VIOLATION and any_kind.simulations == 2
     assert any_kind.status is FalsifyStatus.ASSUMPTION3_VIOLATION
+
+
+def test_the_verdict_lines_of_each_status() -> None:
+    # docs/falsify.md: a counterexample refutes Theorem 1's conclusion; assumption-3 violations
+    # only break its hypothesis; nothing found is evidence, not a proof — with the count tried
+    ce = _result(status=FalsifyStatus.COUNTEREXAMPLE, counterexamples=[_found(RunKind.COUNTEREXAMPLE)])
+    assert ce.message() == ("counterexample: from an admissible initial state the closed loop leaves a funnel "
+                            "inside a dwell segment with Assumption 3 holding at every switch before: "
+                            "Theorem 1's conclusion fails for this design")
+    a3 = _result(status=FalsifyStatus.ASSUMPTION3_VIOLATION, simulations=12)
+    assert a3.message() == ("no counterexample; assumption-3 violations only: from some admissible initial "
+                            "states an edge switches in outside its funnel, so the theorem's hypothesis "
+                            "fails there (this does not refute the theorem). no counterexample was found "
+                            "within the budget: this is evidence, not a proof — the search tried 12 "
+                            "admissible initial states")
