@@ -77,18 +77,24 @@ class ClosedLoop:
                 zs.append((state[nd + i * d + k] - state[nd + j * d + k]) / rho_z[edge])
         return ys, zs
 
-    def vector_field(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
-        """``[v, u]``: the right-hand side at ``state`` with the funnels' values ``ρ_y``, ``ρ_z``."""
+    def control(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
+        """``u``: every agent's input ``u_i = −Σ_l b_il f_l`` at ``state`` (``[i·d + k]``), with the
+        funnels' values ``ρ_y``, ``ρ_z``; the tail of edge ``l`` loses ``f_l``, the head gains it."""
         d, nd = self.dimension, self.agents * self.dimension
         ys, zs = self.normalized(state, rho_y, rho_z)
-        out: list[Any] = list(state[nd:]) + [a.constant(0)] * nd
+        u: list[Any] = [a.constant(0)] * nd
         for edge, (i, j) in enumerate(zip(self.tail, self.head, strict=True)):
             for k in range(d):
                 f = edge_force(a, ys[edge * d + k], zs[edge * d + k], rho_y[edge], rho_z[edge], self.phi, self.chain,
                                self.transformation, self.transformation_z)
-                out[nd + i * d + k] = out[nd + i * d + k] - f
-                out[nd + j * d + k] = out[nd + j * d + k] + f
-        return out
+                u[i * d + k] = u[i * d + k] - f
+                u[j * d + k] = u[j * d + k] + f
+        return u
+
+    def vector_field(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
+        """``[v, u]``: the right-hand side at ``state`` with the funnels' values ``ρ_y``, ``ρ_z``."""
+        nd = self.agents * self.dimension
+        return list(state[nd:]) + self.control(a, state, rho_y, rho_z)
 
     def jacobian(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[list[Any]]:
         """``∂(ẋ, v̇)/∂(x, v)``, dense: ``[[0, I], [−L_y, −L_z]]`` with the edges' slopes as weights."""

@@ -150,6 +150,7 @@ class StepResult:
     h: Fraction
     state: Doubleton
     entries: tuple[Entry, ...]
+    box: tuple[arb, ...] = ()  # the a priori enclosure X of every solution on the whole step
 
 
 def _picard(
@@ -377,7 +378,7 @@ def step(
             entries.append(Entry(which, pos // d, pos % d, tuple(row + [e]), bound, bounds[pos].abs_upper()))
     for en in entries:
         _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
-    return StepResult(h, new, tuple(entries))
+    return StepResult(h, new, tuple(entries), tuple(x_box))
 
 
 def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:

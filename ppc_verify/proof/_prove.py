@@ -19,6 +19,7 @@ from typing import Any
 
 from .._errors import InputError
 from ..design import Design
+from ._control import control_summary
 from ._result import ProofResult, ProofStatus
 from ._run import PieceOutcome, ProverSettings, prove_piece
 
@@ -214,4 +215,5 @@ def _assemble(design: Design, horizon: Fraction, described: dict[str, Any], piec
         reason = pieces[0].reason if len(pieces) == 1 else (
             f"all {len(pieces)} pieces of the initial set are proven: " + pieces[0].reason)
     return ProofResult(status, design.name or "", float(horizon), str(horizon), described, tuple(pieces),
-                       wall_time, engine, refutation, reason, margins, closest, breach)
+                       wall_time, engine, refutation, reason, margins, closest, breach,
+                       control_summary(design, horizon, pieces))

@@ -34,6 +34,7 @@ class ProofResult:
     margins: dict[str, float | None] = field(default_factory=lambda: {"y": None, "z": None})
     closest: dict[str, Any] = field(default_factory=lambda: {"y": None, "z": None})
     breach: dict[str, Any] | None = None
+    control: dict[str, Any] | None = None  # the certified peak |u| over [0, T] (proof/_control.py)
 
     @property
     def proven(self) -> bool:
@@ -61,7 +62,7 @@ class ProofResult:
             "initial_set": self.initial_set, "margins": dict(self.margins), "closest": dict(self.closest),
             "breach": self.breach, "shares": self.shares, "width": self.width,
             "steps": sum(p.steps for p in self.pieces), "wall_time": self.wall_time, "engine": self.engine,
-            "pieces": [p.to_json() for p in self.pieces],
+            "pieces": [p.to_json() for p in self.pieces], "control": self.control,
         }
 
     def to_json_text(self) -> str:

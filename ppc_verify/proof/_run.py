@@ -19,6 +19,7 @@ from typing import Any
 from flint import arb
 
 from ._bounds_adapter import fraction_to_arb
+from ._control import ControlBound
 from ._decide import first_crossing, sup_abs
 from ._funnels import FunnelUndefined
 from ._lohner import Doubleton, StepFailure, StepResult, center_series, initial_doubleton, step, suggested_step
@@ -83,6 +84,7 @@ class PieceOutcome:
     width: float = 0.0
     wall_time: float = 0.0
     depth: int = 0
+    control: dict[str, Any] | None = None  # the certified peak |u| (proof/_control.py)
 
     @property
     def share(self) -> float:
@@ -95,7 +97,7 @@ class PieceOutcome:
             "share": self.share, "depth": self.depth, "margins": dict(self.margins),
             "closest": dict(self.closest), "breach": self.breach, "where": self.where,
             "t_reached": self.t_reached, "steps": self.steps, "width": self.width,
-            "wall_time": self.wall_time,
+            "wall_time": self.wall_time, "control": self.control,
         }
 
 
@@ -144,10 +146,12 @@ def prove_piece(
     edges' polynomial enclosures), e.g. for plots and tests."""
     started = time.monotonic()
     out = PieceOutcome(list(lower), list(upper), depth=depth)
+    peak = ControlBound(system)
     try:
-        _walk(system, initial_doubleton(lower, upper), horizon, deadline, settings, out, observer)
+        _walk(system, initial_doubleton(lower, upper), horizon, deadline, settings, out, peak.chained(observer))
     finally:
         out.wall_time = time.monotonic() - started
+        out.control = peak.to_json()
     return out
 
 

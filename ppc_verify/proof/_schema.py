@@ -36,6 +36,20 @@ _MARGINS: dict[str, Any] = {
     "description": "Certified lower bounds of 1 − max |ŷ| and 1 − max |ẑ| over [0, T] (null unless proven).",
 }
 _STATUS: dict[str, Any] = {"enum": ["proven", "refuted", "undecided"]}
+_CONTROL: dict[str, Any] = {
+    "type": ["object", "null"],
+    "description": "The certified upper bound of the peak |u_i,k(t)| (every agent and coordinate) over [0, T] for "
+                   "the whole initial set, where it is attained (agent 1-based, t a step), and whether it "
+                   "certifies limits.u_max (null: no limit declared); null unless the steps cover [0, T]. In a "
+                   "piece: the bound over [0, until].",
+    "properties": {
+        "peak_upper": {"type": "number"}, "agent": {"type": "integer"}, "coordinate": {"type": "integer"},
+        "t": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+        "u_max": {"type": ["string", "null"]}, "u_max_certified": {"type": ["boolean", "null"]},
+        "until": {"type": "number"}, "until_exact": {"type": "string"},
+    },
+    "required": ["peak_upper", "agent", "coordinate", "t"],
+}
 _PIECE: dict[str, Any] = {
     "type": "object",
     "properties": {
@@ -46,6 +60,7 @@ _PIECE: dict[str, Any] = {
         "closest": {"type": "object", "properties": {"y": _CLOSEST, "z": _CLOSEST}},
         "breach": _BREACH, "where": {"type": ["object", "null"]}, "t_reached": {"type": "number"},
         "steps": {"type": "integer"}, "width": {"type": "number"}, "wall_time": {"type": "number"},
+        "control": _CONTROL,
     },
     "required": ["status", "reason", "lower", "upper", "share", "margins", "breach", "t_reached"],
 }
@@ -70,6 +85,7 @@ PROOF_SCHEMA: dict[str, Any] = {
         "wall_time": {"type": "number"},
         "engine": {"type": "string"},
         "pieces": {"type": "array", "items": _PIECE},
+        "control": _CONTROL,
     },
     "required": ["schema_version", "status", "horizon", "margins", "closest", "breach", "pieces"],
 }

@@ -6,6 +6,12 @@ The edges, their orientation and their funnel codes come from the simulator's ow
 (`ppc_verify.simulation._model._Model`), the switching signal from
 `ppc_verify.theorem._topology.signal_of`: the prover integrates the system the simulator
 integrates.
+
+Every transformation ε of `ppc_verify.closed_loop.TRANSFORMATIONS` and every expression ε(s) is
+evaluated in both arithmetics from its one definition (an expression from its tree and sympy's
+derivatives of it: `ppc_verify.proof._series.SeriesFunction` over series, the bounds engine's
+`ArbFunction` over balls); a tree with a node that has no rigorous series form is refused here
+(an `InputError` at ``transformation.y`` / ``.z``), before anything is integrated.
 """
 
 from __future__ import annotations
@@ -17,11 +23,12 @@ from typing import Any
 from flint import arb, arb_mat
 
 from .._errors import InputError
-from ..closed_loop import LOG, ClosedLoop
+from ..closed_loop import ARB, LOG, Arithmetic, ClosedLoop, Transformation
 from ..design import Design, SwitchingSignal, signal_of
 from ..simulation import Model as _Model
-from ._bounds_adapter import fraction_to_arb
+from ._bounds_adapter import Undefined, UnsupportedExpression, fraction_to_arb
 from ._funnels import FunnelEnclosure, funnel_enclosure
+from ._series import SERIES
 
 __all__ = ["GraphLoop", "ProofSystem"]
 
@@ -40,15 +47,56 @@ class GraphLoop:
     rows_z: arb_mat
 
 
+def _require_series_form(eps: Transformation, path: str) -> None:
+    """Fail closed: build ε's functions in series and ball arithmetic (at ŝ = 0); a node without a
+    rigorous evaluation refuses the design with the reason."""
+    try:
+        for a, zero in ((SERIES, SERIES.constant(0)), (ARB, arb(0))):
+            try:
+                eps.force(a, zero)
+                eps.force_slope(a, zero)
+            except Undefined:
+                pass  # built; undefined at 0 is the admissibility check's concern, never a wrong ball here
+    except UnsupportedExpression as exc:
+        raise InputError(f"the prover cannot evaluate the transformation {eps.text!r} rigorously: {exc}",
+                         path=path) from None
+
+
+@dataclass(frozen=True)
+class _BallGuard(Transformation):
+    """ε in ball arithmetic for the prover: where the bounds engine's evaluator of an expression
+    raises `Undefined` (a ball reaching outside ε's domain) the value is a NaN ball, as the named
+    transformations give there, so that the step fails (a non-finite ball) instead of the proof."""
+
+    inner: Transformation = LOG
+
+    def _guard(self, fn: Any, a: Arithmetic, s: Any) -> Any:
+        try:
+            return fn(a, s)
+        except Undefined:
+            return arb("nan")
+
+    def epsilon(self, a: Arithmetic, s: Any) -> Any:
+        return self._guard(self.inner.epsilon, a, s)
+
+    def jacobian(self, a: Arithmetic, s: Any) -> Any:
+        return self._guard(self.inner.jacobian, a, s)
+
+    def force(self, a: Arithmetic, s: Any) -> Any:
+        return self._guard(self.inner.force, a, s)
+
+    def force_slope(self, a: Arithmetic, s: Any) -> Any:
+        return self._guard(self.inner.force_slope, a, s)
+
+
 class ProofSystem:
     """A design's closed loop, funnels and switching signal for the prover."""
 
     def __init__(self, design: Design) -> None:
         model = _Model(design, compiled=False)
-        if model.eps_y is not LOG or model.eps_z is not LOG:
-            # fail closed: the validated integrator's Taylor series are written for the paper's ε only
-            raise InputError("the prover supports the paper's logarithmic transformation only "
-                             f"(this design uses {model.eps_y.name} / {model.eps_z.name})", path="transformation")
+        for which, eps in (("y", model.eps_y), ("z", model.eps_z)):
+            _require_series_form(eps, f"transformation.{which}")
+        eps_y, eps_z = _BallGuard(model.eps_y.name, model.eps_y), _BallGuard(model.eps_z.name, model.eps_z)
         self.design = design
         self.agents, self.dimension = model.n, model.d
         self.size = 2 * model.n * model.d
@@ -76,7 +124,7 @@ class ProofSystem:
                     rows_z[row * d + k, nd + j * d + k] = -1
             self.graphs[name] = GraphLoop(
                 name, tuple(int(e) for e in g.index), tuple((int(a), int(b)) for a, b in g.written),
-                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, model.eps_y, model.eps_z),
+                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, eps_y, eps_z),
                 ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, model.eps_y, model.eps_z),
                 rows_y, rows_z,
             )

@@ -30,6 +30,19 @@ def _set_text(initial: dict[str, Any]) -> str:
     return "the design's initial state"
 
 
+def _control_lines(control: dict[str, Any] | None) -> list[str]:
+    """The certified peak |u| and, when a limit is declared, whether it certifies u_max."""
+    if control is None:
+        return []
+    t0, t1 = control["t"]
+    line = (f"  control: |u| ≤ {control['peak_upper']:.9g} (certified), largest at agent {control['agent']}"
+            f"{'' if control['coordinate'] == 0 else ', coordinate ' + str(control['coordinate'])} "
+            f"at t ∈ [{t0:.9g}, {t1:.9g}]")
+    if control.get("u_max") is not None:
+        line += f"; u_max = {control['u_max']}: " + ("certified" if control["u_max_certified"] else "not certified")
+    return [line]
+
+
 def render_proof(result: ProofResult) -> str:
     """A few lines of text for a terminal (the CLI's text format)."""
     lines = [f"prove {result.design or 'design'}: {result.status} on [0, {result.horizon_exact}] for "
@@ -43,6 +56,7 @@ def render_proof(result: ProofResult) -> str:
         b = result.breach
         lines.append(f"  {b['kind']}: edge {b['edge']} of {b['graph']!r}, {b['which']}, "
                      f"t ∈ [{b['t'][0]:.9g}, {b['t'][1]:.9g}]")
+    lines += _control_lines(result.control)
     shares = result.shares
     if len(result.pieces) > 1:
         lines.append(f"  pieces: {len(result.pieces)} (proven {shares['proven']:.3%}, refuted {shares['refuted']:.3%}, "
