@@ -16,12 +16,13 @@ from typing import Any
 import mpmath
 import numpy as np
 import pytest
-from flint import arb, ctx
+from flint import arb, arb_series, ctx
 
 import ppc_verify as pv
 from ppc_verify.design._model import design_from_data
 from ppc_verify.proof import prove
 from ppc_verify.proof._run import ProverSettings, prove_piece
+from ppc_verify.proof._series import EXACT, SERIES, SeriesFunction, series_length
 from ppc_verify.proof._system import ProofSystem
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,6 +50,22 @@ def _force(s: Any) -> Any:
     return 2 / (1 - s**2) * mpmath.log((1 + s) / (1 - s))
 
 
+# the other transformations' F = J ε, J = dε/ds derived by hand: rational ε = s/(1 − s²),
+# J = (1 + s²)/(1 − s²)²; tan ε = tan(πs/2), J = (π/2)/cos²(πs/2)
+REFERENCE_FORCES: dict[str, Any] = {
+    "log": _force,
+    "rational": lambda s: (1 + s**2) / (1 - s**2) ** 2 * (s / (1 - s**2)),
+    "tan": lambda s: mpmath.pi / 2 / mpmath.cos(mpmath.pi * s / 2) ** 2 * mpmath.tan(mpmath.pi * s / 2),
+}
+REFERENCE_EXPRESSIONS = {"s/(1 - s**2)": "rational", "tan(pi*s/2)": "tan"}
+
+
+def _reference_force(spec: Any) -> Any:
+    """The reference F of a design's ``transformation.y`` / ``.z`` (a name or ``{"expr": ...}``)."""
+    name = REFERENCE_EXPRESSIONS[spec["expr"]] if isinstance(spec, dict) else spec
+    return REFERENCE_FORCES[name]
+
+
 class Reference:
     """The closed loop of ``data`` at 50 digits, integrated by mpmath's Taylor method segment by segment."""
 
@@ -59,6 +76,8 @@ class Reference:
         self.chain = data.get("jacobian") == "chain-rule"
         self.dwell = mpmath.mpf(str(data["switching"]["dwell_time"]))
         self.sequence = data["switching"]["sequence"]
+        eps = data.get("transformation", {})
+        self.force_y, self.force_z = (_reference_force(eps.get(w, "log")) for w in ("y", "z"))
 
     def edge_spec(self, edge: list[int], which: str) -> dict[str, Any]:
         over = self.data["performance"].get("edges", {})
@@ -72,6 +91,11 @@ class Reference:
         return self.sequence[int(mpmath.floor(t / self.dwell)) % len(self.sequence)]  # type: ignore[no-any-return]
 
     def rhs(self, graph: str, t: Any, state: list[Any]) -> list[Any]:
+        nd = self.n * self.d
+        return list(state[nd:]) + self.control(graph, t, state)
+
+    def control(self, graph: str, t: Any, state: list[Any]) -> list[Any]:
+        """``u`` of every agent and coordinate."""
         n, d = self.n, self.d
         nd = n * d
         acc = [mpmath.mpf(0)] * nd
@@ -79,12 +103,12 @@ class Reference:
             ry, rz = _rho(self.edge_spec([i, j], "y"), t), _rho(self.edge_spec([i, j], "z"), t)
             for k in range(d):
                 p, q = (i - 1) * d + k, (j - 1) * d + k
-                fy = _force((state[p] - state[q]) / ry)
-                fz = _force((state[nd + p] - state[nd + q]) / rz)
+                fy = self.force_y((state[p] - state[q]) / ry)
+                fz = self.force_z((state[nd + p] - state[nd + q]) / rz)
                 f = (fy / ry + self.phi * fz / rz) if self.chain else (fy + self.phi * fz)
                 acc[p] -= f
                 acc[q] += f
-        return list(state[nd:]) + acc
+        return acc
 
     def solve(self, x0: list[Fraction], times: list[Fraction]) -> dict[Fraction, list[Any]]:
         """The state at each of ``times`` (sorted), at 50 digits."""
@@ -226,6 +250,122 @@ def test_true_solution_lies_in_every_enclosure_dimension_two_per_edge_funnels() 
     outcome, checked = _check_reference(DIM2, Fraction(3, 25), per_step=6)  # one switch, at 0.1
     assert checked >= 100
     assert outcome.margins["y"] is not None and 0 < outcome.margins["y"] < 1
+
+
+# ----------------------------------------------------------------------------- every transformation ε
+
+THREE: dict[str, Any] = {
+    "schema_version": 1, "name": "three", "agents": 3, "dimension": 1,
+    "graphs": {"A": [[1, 2], [2, 3]], "B": [[1, 3]]},
+    "switching": {"sequence": ["A", "B"], "dwell_time": 0.1, "repeat": True},
+    "performance": {
+        "y": {"family": "exponential", "rho0": 3, "rho_inf": "1/5", "rate": 1},
+        "z": {"family": "exponential", "rho0": 4, "rho_inf": "1/2", "rate": "1/2"},
+    },
+    "jacobian": "paper",
+    "gains": {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1,
+              "phi": 1},
+    "initial_state": {"x": [1, 0, -1], "v": [0.5, -1, 1]},
+}
+
+
+def _with_eps(data: dict[str, Any], y: Any, z: Any = None) -> dict[str, Any]:
+    out = copy.deepcopy(data)
+    out["transformation"] = {"y": y, "z": y if z is None else z}
+    return out
+
+
+@pytest.mark.parametrize("eps", [("rational", None), ("tan", None), ({"expr": "s/(1 - s**2)"}, None),
+                                 ({"expr": "tan(pi*s/2)"}, "rational")])
+def test_true_solution_lies_in_every_enclosure_for_other_transformations(eps: tuple[Any, Any]) -> None:
+    # a switch at 0.1; the reference's F = J ε is hand-derived per transformation (REFERENCE_FORCES)
+    outcome, checked = _check_reference(_with_eps(THREE, *eps), Fraction(3, 20), per_step=4)
+    assert checked >= 100
+    assert outcome.margins["y"] is not None and 0 < outcome.margins["y"] < 1
+
+
+def test_true_peak_control_lies_below_the_certified_bound() -> None:
+    data = _with_eps(THREE, "tan", "rational")
+    outcome, steps = _run_with_steps(data, Fraction(3, 10))
+    assert outcome.status == "proven" and outcome.control is not None
+    ref = Reference(data)
+    times = sorted({t for t, _, _, _ in _sample_times(steps, 4)} | {t0 for t0, _, _ in steps})
+    truth = ref.solve(_start(data), times)
+    peak = max(abs(u) for t in times
+               for u in ref.control(ref.graph(mpmath.mpf(t.numerator) / t.denominator), mpmath.mpf(t.numerator)
+                                    / t.denominator, truth[t]))
+    bound = outcome.control["peak_upper"]
+    assert peak <= bound < 1.2 * peak, (peak, bound)
+
+
+def test_an_expression_equal_to_rational_gives_the_same_enclosures() -> None:
+    named = ProofSystem(_design(_with_eps(THREE, "rational")))
+    written = ProofSystem(_design(_with_eps(THREE, {"expr": "s/(1 - s**2)"})))
+    # the closed loop in series arithmetic (its Taylor coefficients) and in balls, on the same arguments
+    gn, gw = named.graph_at(Fraction(0)), written.graph_at(Fraction(0))
+    state = [arb_series([arb(v, 1e-9), arb(v) / 3, arb(1) / 7], prec=EXACT) for v in (0.5, -0.25, 0.75, 1, -1, 0.5)]
+    rho = [arb_series([arb(2), arb(-1), arb(1) / 2], prec=EXACT)] * len(gn.index)
+    with series_length(3):
+        fn, fw = (g.loop_series.vector_field(SERIES, state, rho, rho) for g in (gn, gw))
+        jn, jw = (g.loop_series.jacobian(SERIES, state, rho, rho) for g in (gn, gw))
+    for a, b in [*zip(fn, fw, strict=True), *zip((x for r in jn for x in r), (x for r in jw for x in r),
+                                                  strict=True)]:
+        for p, q in zip(a.coeffs(), b.coeffs(), strict=True):
+            assert p.overlaps(q) and float(abs(p - q).upper()) < 1e-6 * (1 + float(abs(p).upper()))
+    # the whole proof: the same outcome, margins and final set (within the balls' rounding)
+    horizon = Fraction(3, 20)
+    x0 = _start(THREE)
+    a = prove_piece(named, x0, x0, horizon, time.time() + 120)
+    b = prove_piece(written, x0, x0, horizon, time.time() + 120)
+    assert a.status == b.status == "proven"
+    for w in ("y", "z"):
+        assert a.margins[w] is not None and b.margins[w] is not None
+        assert abs(a.margins[w] - b.margins[w]) < 1e-9
+
+
+def test_series_function_matches_mpmath_taylor_coefficients() -> None:
+    import sympy
+
+    from ppc_verify.expressions import S, parse_expression
+
+    text = ("atan(s) + sinh(s)*cosh(s) + tanh(s) + exp(s)*sqrt(2 + s) + log(3 + s) + sin(s)*cos(s) + tan(s)"
+            " + (2 + s)**(1/3) + (1 + s**2)**-2 + (2 + s)**s + 1/sqrt(3 - s)")
+    expr = parse_expression(text, variable="s")
+    f = SeriesFunction(expr, S)
+    ref = sympy.lambdify([S], expr, modules="mpmath")
+    mpmath.mp.dps = 50
+    for x0 in ("0.3", "-0.6"):
+        with series_length(6):
+            got = list(f(arb_series([arb(x0), 1], prec=EXACT)).coeffs())
+        want = mpmath.taylor(ref, mpmath.mpf(x0), 5)
+        assert len(got) == 6
+        for g, w in zip(got, want, strict=True):
+            assert _contains(g, w) and float(g.rad()) < 1e-12, (x0, g, w)
+    # outside the domain the coefficients are NaN (never a finite wrong ball): the step then fails
+    with series_length(4):
+        out = SeriesFunction(parse_expression("log(s)", variable="s"), S)(arb_series([arb(0, 0.1), 1], prec=EXACT))
+    assert not any(c.is_finite() for c in out.coeffs())
+
+
+def test_a_transformation_without_a_series_form_is_refused_before_integrating() -> None:
+    # sympy writes sqrt(s**2) as Abs(s): no rigorous Taylor series at 0, so the prover refuses (fails closed)
+    data = _with_eps(THREE, "log", {"expr": "s/(1 - s**2) + s*sqrt(s**2)"})
+    with pytest.raises(pv.InputError) as err:
+        prove(_design(data), horizon="1/10")
+    assert "Abs" in str(err.value) and "transformation.z" in str(err.value)
+
+
+@pytest.mark.parametrize("eps", ["rational", "tan", {"expr": "tan(pi*s/2)"}])
+def test_known_breach_is_never_proven_for_other_transformations(eps: Any) -> None:
+    # the F1 counterexample leaves its funnel whatever ε: ρ_y shrinks faster than ∫ρ_z can follow
+    data = _with_eps(_counterexample(), eps)
+    result = prove(_design(data), horizon="1/20", budget=120)
+    assert result.status == "refuted" and result.breach is not None, result.reason
+    sim = pv.simulate(_design(data), horizon=0.05)
+    assert not sim.ok and sim.t_event is not None
+    lo, hi = result.breach["t"]
+    assert lo <= sim.t_event <= hi
+    assert result.control is None  # a refuted proof certifies no peak |u| over [0, T]
 
 
 @pytest.mark.slow

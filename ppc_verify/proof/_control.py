@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 from flint import arb
 
-from ..closed_loop import ARB
 from .._numbers import format_exact
+from ..closed_loop import ARB
 from ._bounds_adapter import fraction_to_arb
 from ._funnels import FunnelUndefined
 
