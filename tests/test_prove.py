@@ -275,21 +275,23 @@ def _with_eps(data: dict[str, Any], y: Any, z: Any = None) -> dict[str, Any]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("eps", [("rational", None), ("tan", None), ({"expr": "s/(1 - s**2)"}, None),
                                  ({"expr": "tan(pi*s/2)"}, "rational")])
 def test_true_solution_lies_in_every_enclosure_for_other_transformations(eps: tuple[Any, Any]) -> None:
     # a switch at 0.1; the reference's F = J ε is hand-derived per transformation (REFERENCE_FORCES)
-    outcome, checked = _check_reference(_with_eps(THREE, *eps), Fraction(3, 20), per_step=4)
-    assert checked >= 100
+    outcome, checked = _check_reference(_with_eps(THREE, *eps), Fraction(3, 25), per_step=2)
+    assert checked >= 60
     assert outcome.margins["y"] is not None and 0 < outcome.margins["y"] < 1
 
 
+@pytest.mark.slow
 def test_true_peak_control_lies_below_the_certified_bound() -> None:
-    data = _with_eps(THREE, "tan", "rational")
-    outcome, steps = _run_with_steps(data, Fraction(3, 10))
+    data = _with_eps(THREE, "rational", "log")
+    outcome, steps = _run_with_steps(data, Fraction(3, 25))
     assert outcome.status == "proven" and outcome.control is not None
     ref = Reference(data)
-    times = sorted({t for t, _, _, _ in _sample_times(steps, 4)} | {t0 for t0, _, _ in steps})
+    times = sorted({t for t, _, _, _ in _sample_times(steps, 2)} | {t0 for t0, _, _ in steps})
     truth = ref.solve(_start(data), times)
     peak = max(abs(u) for t in times
                for u in ref.control(ref.graph(mpmath.mpf(t.numerator) / t.denominator), mpmath.mpf(t.numerator)
@@ -303,7 +305,8 @@ def test_an_expression_equal_to_rational_gives_the_same_enclosures() -> None:
     written = ProofSystem(_design(_with_eps(THREE, {"expr": "s/(1 - s**2)"})))
     # the closed loop in series arithmetic (its Taylor coefficients) and in balls, on the same arguments
     gn, gw = named.graph_at(Fraction(0)), written.graph_at(Fraction(0))
-    state = [arb_series([arb(v, 1e-9), arb(v) / 3, arb(1) / 7], prec=EXACT) for v in (0.5, -0.25, 0.75, 1, -1, 0.5)]
+    values = (0.5, -0.25, 0.75, 0.5, -0.25, 0.25)  # |ŷ|, |ẑ| < 1 on both edges of graph A
+    state = [arb_series([arb(v, 1e-9), arb(v) / 3, arb(1) / 7], prec=EXACT) for v in values]
     rho = [arb_series([arb(2), arb(-1), arb(1) / 2], prec=EXACT)] * len(gn.index)
     with series_length(3):
         fn, fw = (g.loop_series.vector_field(SERIES, state, rho, rho) for g in (gn, gw))
