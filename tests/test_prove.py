@@ -358,7 +358,8 @@ def test_a_transformation_without_a_series_form_is_refused_before_integrating() 
     assert "Abs" in str(err.value) and "transformation.z" in str(err.value)
 
 
-@pytest.mark.parametrize("eps", ["rational", "tan", {"expr": "tan(pi*s/2)"}])
+@pytest.mark.parametrize("eps", [pytest.param("rational", marks=pytest.mark.slow), "tan",
+                                 pytest.param({"expr": "tan(pi*s/2)"}, marks=pytest.mark.slow)])
 def test_known_breach_is_never_proven_for_other_transformations(eps: Any) -> None:
     # the F1 counterexample leaves its funnel whatever ε: ρ_y shrinks faster than ∫ρ_z can follow
     data = _with_eps(_counterexample(), eps)
