@@ -29,9 +29,13 @@ if TYPE_CHECKING:  # the lazily loaded names below, for type checkers
     from ._run import ProverSettings as ProverSettings
     from ._run import prove_piece as prove_piece
     from ._schema import PROOF_SCHEMA as PROOF_SCHEMA
+    from ._series import EXACT as EXACT
+    from ._series import SERIES as SERIES
+    from ._series import SeriesFunction as SeriesFunction
+    from ._series import series_length as series_length
     from ._system import ProofSystem as ProofSystem
 
-_LAZY = {
+_LAZY: dict[str, tuple[str, str] | str] = {
     "PROOF_SCHEMA": ("._schema", "PROOF_SCHEMA"),
     "BREACH_THRESHOLD": ("._run", "BREACH_THRESHOLD"),
     "PieceOutcome": ("._run", "PieceOutcome"),
@@ -44,6 +48,11 @@ _LAZY = {
     "prove": ("._prove", "prove"),
     "prove_piece": ("._run", "prove_piece"),
     "ProofSystem": ("._system", "ProofSystem"),
+    # the Taylor-series arithmetic over arb (white-box checks of its coefficients)
+    "EXACT": "._series",
+    "SERIES": "._series",
+    "SeriesFunction": "._series",
+    "series_length": "._series",
 }
 
 __all__ = sorted([*_LAZY, "admissible_region", "prove_initial_state"])

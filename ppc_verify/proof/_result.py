@@ -42,6 +42,7 @@ class ProofResult:
     """The enclosure bands of ``ŷ``, ``ẑ`` per step (``prove(..., bands=True)``): per piece, the
     worst series of each kind, ``{"piece", "which", "edge", "coordinate", "t": [[t0, t1], …],
     "lo": […], "hi": […]}`` with ``lo ≤ ŝ(t) ≤ hi`` on ``[t0, t1]`` for every state of the piece."""
+    control: dict[str, Any] | None = None  # the certified peak |u| over [0, T] (proof/_control.py)
 
     @property
     def proven(self) -> bool:
@@ -72,6 +73,7 @@ class ProofResult:
             "pieces": [p.to_json() for p in self.pieces],
             "region": self.region, "find_region": self.find_region,
             "bands": list(self.bands) if self.bands is not None else None,
+            "control": self.control,
         }
 
     def to_json_text(self) -> str:
