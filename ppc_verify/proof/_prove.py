@@ -353,4 +353,4 @@ def _assemble(design: Design, horizon: Fraction, described: dict[str, Any], piec
             f"all {len(pieces)} pieces of the initial set are proven: " + pieces[0].reason)
     return ProofResult(status, design.name or "", float(horizon), str(horizon), described, tuple(pieces),
                        wall_time, engine, refutation, reason, margins, closest, breach,
-                       control_summary(design, horizon, pieces))
+                       control=control_summary(design, horizon, pieces))
