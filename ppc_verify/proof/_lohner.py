@@ -35,7 +35,7 @@ from ._funnels import FunnelUndefined
 from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
 
-__all__ = ["Doubleton", "Entry", "StepFailure", "StepResult", "initial_doubleton", "step"]
+__all__ = ["Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult", "initial_doubleton", "start_series", "step"]
 
 
 class StepFailure(Exception):
@@ -248,6 +248,52 @@ def center_series(system: ProofSystem, g: GraphLoop, t0: Fraction, c: list[arb],
     return out, yc, zc
 
 
+@dataclass(frozen=True)
+class StartSeries:
+    """What a step needs from its start ``(t₀, S)`` whatever its length: the Taylor coefficients
+    0..p of the solutions through ``(t₀, [S])`` (every start in the hull) and of their
+    fundamental matrix."""
+
+    hull_coefficients: list[list[arb]]
+    v_coefficients: list[arb_mat]
+
+
+def start_series(system: ProofSystem, g: GraphLoop, t0: Fraction, s: Doubleton, order: int) -> StartSeries:
+    """`StartSeries` of the set ``s`` at ``t₀`` (raises `StepFailure`)."""
+    from ._bounds_adapter import fraction_to_arb
+
+    t0b = fraction_to_arb(t0)
+    try:
+        xs_h, _, _ = _picard(system, g, t0b, s.hull(), order + 1, normalized=False)
+        v_coeffs = _variational(system, g, t0b, xs_h, order + 1)
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    except (ValueError, ZeroDivisionError):  # a series divided by one whose leading ball contains 0
+        raise StepFailure("the set reaches the funnel boundary") from None
+    rows = [_coeffs(x, order + 1) for x in xs_h]
+    for row in rows:
+        _finite(row, "the Taylor coefficients of the set")
+    return StartSeries(rows, v_coeffs)
+
+
+_APRIORI_TRIES = 3
+"""Tries of the high-order a priori enclosure before the step is shortened."""
+
+
+def _pm(x: arb) -> arb:
+    """The ball ``[−x, x]``."""
+    return (-x).union(x)
+
+
+def _inside_funnels(loop: Any, box: list[arb], ry: list[arb], rz: list[arb]) -> None:
+    """``|ŝ| < 1`` for every active edge on ``box`` (else `StepFailure`): the box lies in the
+    closed loop's domain."""
+    ys, zs = loop.normalized(box, ry, rz)
+    for v in (*ys, *zs):
+        if not abs(v) < 1:
+            raise StepFailure("the a priori enclosure reaches the funnel boundary")
+
+
 def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
     """``h`` with ``|x_k| h^k ≈ tol`` for the two highest orders (a heuristic: soundness never
     depends on it)."""
@@ -261,9 +307,10 @@ def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
 
 def step(
     system: ProofSystem, g: GraphLoop, t0: Fraction, h: Fraction, s: Doubleton, order: int,
-    center: Coefficients, accuracy: float = math.inf,
+    center: Coefficients, accuracy: float = math.inf, start: StartSeries | None = None,
 ) -> StepResult:
-    """One validated step from ``t₀`` of length ``h`` (raises `StepFailure`; halve ``h`` then)."""
+    """One validated step from ``t₀`` of length ``h`` (raises `StepFailure`; halve ``h`` then).
+    ``start``: `start_series` of ``(t₀, s)`` (computed here when not given; it does not depend on ``h``)."""
     from ._bounds_adapter import fraction_to_arb
 
     n = system.size
@@ -271,38 +318,48 @@ def step(
     tb = _ball(t0b.lower(), t1b.upper())
     hb = fraction_to_arb(h)
     span = _ball(arb(0), hb.upper())
-    hull = s.hull()
     try:
         ry, rz = system.rho_balls(g, tb)
     except FunnelUndefined as exc:
         raise StepFailure(str(exc)) from None
     loop = g.loop_arb
-    # 1. a priori enclosure
-    f = loop.vector_field(ARB, hull, ry, rz)
-    _finite(f, "the vector field on the set")
-    x_tilde = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+    if start is None:
+        start = start_series(system, g, t0, s, order)
+    # 1. a priori enclosure (high order): X_new = Σ_{k≤p} [S]_k [0, h]^k + R_{p+1}(T, X_old) [0, h]^{p+1}
+    #    strictly inside X_old (docs/proof.md, "One step", 1)
+    hull_poly = start.hull_coefficients
+    guess = [_horner(row, span) for row in hull_poly]
+    hpow_p = hb ** order
+    last = [(row[order] * hpow_p).abs_upper() for row in hull_poly]
+    x_old = [x + _pm(arb(0.25 * float(x.rad()) + 4.0 * float(e) + 1e-15 * float(x.mid().abs_upper()) + 1e-300))
+             for x, e in zip(guess, last, strict=True)]
     x_box: list[arb] | None = None
-    for _ in range(8):
-        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-15 * float(x.mid().abs_upper()) + 1e-300) for x in x_tilde]
-        f = loop.vector_field(ARB, x_tilde, ry, rz)
-        if not all(v.is_finite() for v in f):
-            raise StepFailure("the a priori enclosure reaches the funnel boundary")
-        image = [x + span * fi for x, fi in zip(hull, f, strict=True)]
-        if all(big.contains(small) for big, small in zip(x_tilde, image, strict=True)):
-            x_box = image
+    xs_r: list[Any] = []
+    ys_r: Any = None
+    zs_r: Any = None
+    rem_old: list[arb] = []
+    hpow = hb ** (order + 1)
+    span_pow = span ** (order + 1)
+    for _ in range(_APRIORI_TRIES):
+        _inside_funnels(loop, x_old, ry, rz)
+        try:
+            xs_r, ys_r, zs_r = _picard(system, g, tb, x_old, order + 2)
+        except FunnelUndefined as exc:
+            raise StepFailure(str(exc)) from None
+        rem_old = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
+        _finite(rem_old, "the Lagrange remainder")
+        x_new = [gs + r * span_pow for gs, r in zip(guess, rem_old, strict=True)]
+        if all(big.lower() < small.lower() and small.upper() < big.upper()
+               for big, small in zip(x_old, x_new, strict=True)):
+            x_box = x_new
             break
-        x_tilde = [a.union(b) for a, b in zip(x_tilde, image, strict=True)]
+        x_old = [a.union(b) for a, b in zip(x_old, x_new, strict=True)]
+        x_old = [x + _pm(arb(0.5 * float(x.rad()) + 1e-300)) for x in x_old]
     if x_box is None:
         raise StepFailure("no a priori enclosure")
-    # 2. remainder from the series through ([t0, t0 + h], X)
-    try:
-        xs_r, ys_r, zs_r = _picard(system, g, tb, x_box, order + 2)
-    except FunnelUndefined as exc:
-        raise StepFailure(str(exc)) from None
-    rem = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
-    _finite(rem, "the Lagrange remainder")
+    # 2. the Lagrange remainder from the series through ([t0, t0 + h], X_old) ⊇ ([t0, t0 + h], X)
+    rem = rem_old
     coeffs, yc, zc = center
-    hpow = hb ** (order + 1)
     if max(float((e * hpow).abs_upper()) for e in rem) > accuracy:
         raise StepFailure("the Lagrange remainder exceeds the accuracy")
     y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]
@@ -323,9 +380,8 @@ def step(
     for i in range(n):
         for j in range(n):
             w[i, j] = w[i, j] + pm_delta
+    v_coeffs = start.v_coefficients
     try:
-        xs_h, _, _ = _picard(system, g, t0b, hull, order + 1, normalized=False)
-        v_coeffs = _variational(system, g, t0b, xs_h, order + 1)
         m_rem = _variational(system, g, tb, xs_r, order + 2)[order + 1]
     except FunnelUndefined as exc:
         raise StepFailure(str(exc)) from None

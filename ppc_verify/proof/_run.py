@@ -21,7 +21,9 @@ from flint import arb
 from ._bounds_adapter import fraction_to_arb
 from ._decide import first_crossing, sup_abs
 from ._funnels import FunnelUndefined
-from ._lohner import Doubleton, StepFailure, StepResult, center_series, initial_doubleton, step, suggested_step
+from ._lohner import (
+    Doubleton, StepFailure, StepResult, center_series, initial_doubleton, start_series, step, suggested_step,
+)
 from ._system import GraphLoop, ProofSystem
 
 __all__ = ["BREACH_THRESHOLD", "PieceOutcome", "ProverSettings", "prove_piece"]
@@ -192,6 +194,7 @@ def _walk(
                 return
             try:
                 center = center_series(system, g, t, s.c, order)
+                start = start_series(system, g, t, s, order)
             except StepFailure as exc:
                 _undecided(out, track, s, t, str(exc))
                 return
@@ -205,7 +208,8 @@ def _walk(
                 if t + h > t1q or t1q - (t + h) < h / 8:
                     h = t1q - t
                 try:
-                    result = step(system, g, t, h, s, order, center, settings.remainder * settings.tolerance * scale)
+                    result = step(system, g, t, h, s, order, center, settings.remainder * settings.tolerance * scale,
+                                  start)
                 except StepFailure as exc:
                     why = str(exc)
                     h_float = float(h) / 2
