@@ -40,7 +40,12 @@ __all__ = ["Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult", "in
 
 class StepFailure(Exception):
     """A step that could not be validated (the a priori enclosure, a non-finite ball, ρ), or
-    whose remainders are too large for the requested accuracy (a shorter step will do)."""
+    whose remainders are too large for the requested accuracy (a shorter step will do).
+    ``ratio``: a suggested factor for the step size (a heuristic), 1/2 unless estimated."""
+
+    def __init__(self, message: str, ratio: float = 0.5) -> None:
+        super().__init__(message)
+        self.ratio = ratio
 
 
 def _ball(lo: arb, hi: arb) -> arb:
@@ -360,8 +365,10 @@ def step(
     # 2. the Lagrange remainder from the series through ([t0, t0 + h], X_old) ⊇ ([t0, t0 + h], X)
     rem = rem_old
     coeffs, yc, zc = center
-    if max(float((e * hpow).abs_upper()) for e in rem) > accuracy:
-        raise StepFailure("the Lagrange remainder exceeds the accuracy")
+    size = max(float((e * hpow).abs_upper()) for e in rem)
+    if size > accuracy:
+        ratio = 0.9 * (accuracy / size) ** (1.0 / (order + 1)) if math.isfinite(size) else 0.5
+        raise StepFailure("the Lagrange remainder exceeds the accuracy", min(max(ratio, 0.25), 0.9))
     y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]
     _finite(y_end, "the solution at the step's end")
     # 3. variational equation: Taylor series through (t0, [S]), remainder through ([t0, t0 + h], X)
@@ -385,6 +392,8 @@ def step(
         m_rem = _variational(system, g, tb, xs_r, order + 2)[order + 1]
     except FunnelUndefined as exc:
         raise StepFailure(str(exc)) from None
+    except (ValueError, ZeroDivisionError):  # a series divided by one whose leading ball contains 0
+        raise StepFailure("the a priori enclosure reaches the funnel boundary") from None
     v_rem = m_rem * w
     if accuracy < math.inf:
         # the remainder's width reaches the set through V (C r0 + Q r): bound that, and keep V sane

@@ -162,6 +162,7 @@ def _walk(
     threshold = fraction_to_arb(BREACH_THRESHOLD)
     order = settings.order
     last_h = math.inf
+    factor = 1.0  # the remainders' own step-size estimate against the center's (a heuristic)
     escape: _Escape | None = None
     escape_steps = 0
     for k in range(len(bounds) - 1):
@@ -199,26 +200,32 @@ def _walk(
                 _undecided(out, track, s, t, str(exc))
                 return
             scale = 1.0 + max(float(c.abs_upper()) for c in s.c)
-            h_float = min(suggested_step(center[0], order, settings.tolerance * scale), settings.max_step,
-                          2 * last_h)
+            h_float = min(factor * suggested_step(center[0], order, settings.tolerance * scale),
+                          settings.max_step, 2 * last_h)
+            first = True
             result = None
             why = ""
             while result is None:
                 h = Fraction(h_float) if h_float < float(t1q - t) else t1q - t
-                if t + h > t1q or t1q - (t + h) < h / 8:
+                if t + h > t1q or t1q - (t + h) < h / 16:  # a retry (ratio ≤ 0.9) is never snapped back
                     h = t1q - t
                 try:
                     result = step(system, g, t, h, s, order, center, settings.remainder * settings.tolerance * scale,
                                   start)
                 except StepFailure as exc:
                     why = str(exc)
-                    h_float = float(h) / 2
+                    h_float = float(h) * exc.ratio
+                    if first:
+                        factor = max(factor * exc.ratio, 1e-3)
+                    first = False
                     if h_float < settings.min_step or (escape is not None and h_float < 1e-6 * _TIGHT * escape.t2):
                         if escape is not None:
                             _refuted_by_escape(out, track, s, float(t), escape)
                             return
                         _undecided(out, track, s, t, f"the step size fell below {settings.min_step:g} ({why})")
                         return
+            if first:
+                factor = min(1.0, factor * 1.25)
             if h < t1q - t:
                 last_h = float(h)
             if observer is not None:
