@@ -200,11 +200,13 @@ def _variational(system: ProofSystem, g: GraphLoop, t: arb, xs: list[Any], terms
     with series_length(terms - 1):
         jac = g.loop_series.jacobian(SERIES, xs, ry, rz)
     pattern = _pattern(system, g)
-    a_coeffs = [arb_mat(n, n) for _ in range(terms - 1)]
+    zero = arb(0)
+    rows: list[list[list[arb]]] = [[[zero] * n for _ in range(n)] for _ in range(terms - 1)]
     for i in range(n):
         for j in pattern[i]:
-            for k, c in enumerate(list(jac[i][j].coeffs())[: terms - 1]):
-                a_coeffs[k][i, j] = c
+            for k, c in enumerate(jac[i][j].coeffs()[: terms - 1]):
+                rows[k][i][j] = c
+    a_coeffs = [arb_mat(m) for m in rows]
     v = [_identity(n)]
     for k in range(terms - 1):
         acc = a_coeffs[0] * v[k]
