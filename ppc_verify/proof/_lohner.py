@@ -35,7 +35,9 @@ from ._funnels import FunnelUndefined
 from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
 
-__all__ = ["Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult", "initial_doubleton", "start_series", "step"]
+__all__ = [
+    "Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult", "initial_doubleton", "start_series", "step",
+]
 
 
 class StepFailure(Exception):

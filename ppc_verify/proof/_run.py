@@ -22,7 +22,14 @@ from ._bounds_adapter import fraction_to_arb
 from ._decide import first_crossing, sup_abs
 from ._funnels import FunnelUndefined
 from ._lohner import (
-    Doubleton, StepFailure, StepResult, center_series, initial_doubleton, start_series, step, suggested_step,
+    Doubleton,
+    StepFailure,
+    StepResult,
+    center_series,
+    initial_doubleton,
+    start_series,
+    step,
+    suggested_step,
 )
 from ._system import GraphLoop, ProofSystem
 
