@@ -40,7 +40,7 @@ def _line(label: str, result: Any, wall: float, cpu: float, sim_wall: float | No
             f"prove {wall:.2f} s wall / {cpu:.2f} s CPU{ratio}")
 
 
-def compatible(horizon: str) -> None:
+def compatible(horizon: str, max_pieces: int) -> None:
     design = pv.load_design(ROOT / "examples" / "hou-cheng-2024-compatible.json")
     pv.simulate(design, horizon=0.1)  # imports and caches outside the clock
     pv.prove(design, horizon="1/10")
@@ -49,8 +49,11 @@ def compatible(horizon: str) -> None:
           f"max|ẑ|={sim.max_abs_zhat:.9f} {sim_wall:.2f} s wall / {sim_cpu:.2f} s CPU")
     result, wall, cpu = _timed(lambda: pv.prove(design, horizon=horizon, budget=3600))
     print(_line(f"compatible T={horizon}", result, wall, cpu, sim_wall, sim_cpu))
-    boxed, wall, cpu = _timed(lambda: pv.prove(design, horizon=horizon, radius="1/1000", budget=3600))
-    print(_line(f"compatible T={horizon} radius 1e-3", boxed, wall, cpu, sim_wall, sim_cpu))
+    boxed, wall, cpu = _timed(lambda: pv.prove(design, horizon=horizon, radius="1/1000", budget=3600,
+                                               max_pieces=max_pieces))
+    reached = min(p.t_reached for p in boxed.pieces)
+    print(_line(f"compatible T={horizon} radius 1e-3", boxed, wall, cpu, sim_wall, sim_cpu)
+          + f" pieces={len(boxed.pieces)} reached t={reached:.4g}")
 
 
 def counterexample() -> None:
@@ -90,9 +93,10 @@ def main() -> None:
     parser.add_argument("--horizon", default="5")
     parser.add_argument("--ring", nargs="+", type=int, default=[5, 10, 20, 40])
     parser.add_argument("--ring-horizon", default="1")
+    parser.add_argument("--max-pieces", type=int, default=1, help="pieces of the radius-1e-3 box (default: whole)")
     args = parser.parse_args()
     if "compatible" in args.only:
-        compatible(args.horizon)
+        compatible(args.horizon, args.max_pieces)
     if "counterexample" in args.only:
         counterexample()
     if "ring" in args.only:

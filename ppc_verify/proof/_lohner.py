@@ -4,8 +4,10 @@ The set of states at ``t₀`` is ``S = {c + C r₀ + Q r}`` (`Doubleton`): ``c``
 and ``Q`` matrices, ``r₀`` and ``r`` boxes containing 0. One `step` over ``[t₀, t₀ + h]``
 (docs/proof.md, "One step" gives the argument for each part):
 
-1. a priori enclosure ``X``: if ``P(X̃) = [S] + [0, h] f([t₀, t₀ + h], X̃) ⊆ X̃`` then every
-   solution from ``S`` stays in ``X̃`` on the step, hence in ``X = P(X̃)``;
+1. a priori enclosure ``X`` (high order): with ``[S]_k`` the Taylor coefficients of the solutions
+   through ``(t₀, [S])`` (`start_series`) and ``R`` the coefficient p + 1 over ``([t₀, t₀ + h], X̃)``,
+   if ``X = Σ_{k≤p} [S]_k [0, h]^k + R [0, h]^{p+1}`` lies in the interior of ``X̃`` (on which
+   ``|ŝ| < 1``), every solution from ``S`` stays in ``X`` on the step;
 2. the Taylor polynomial of order p of the solution through ``(t₀, c)`` (series Picard iteration
    in `SERIES`: after k iterations the first k + 1 coefficients are exact) and the Lagrange
    remainder from the coefficient p + 1 of the series through ``([t₀, t₀ + h], X)``;
