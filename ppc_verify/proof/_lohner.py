@@ -45,9 +45,9 @@ __all__ = [
 class StepFailure(Exception):
     """A step that could not be validated (the a priori enclosure, a non-finite ball, ρ), or
     whose remainders are too large for the requested accuracy (a shorter step will do).
-    ``ratio``: a suggested factor for the step size (a heuristic), 1/2 unless estimated."""
+    ``ratio``: the remainder's estimate of a factor for the step size (a heuristic), or None."""
 
-    def __init__(self, message: str, ratio: float = 0.5) -> None:
+    def __init__(self, message: str, ratio: float | None = None) -> None:
         super().__init__(message)
         self.ratio = ratio
 
@@ -305,6 +305,24 @@ def _inside_funnels(loop: Any, box: list[arb], ry: list[arb], rz: list[arb]) -> 
             raise StepFailure("the a priori enclosure reaches the funnel boundary")
 
 
+def _first_order_box(loop: Any, hull: list[arb], span: arb, ry: list[arb], rz: list[arb]) -> list[arb]:
+    """``X = P(X̃)`` with ``P(X̃) = [S] + [0, h] f(T, X̃) ⊆ X̃`` (Picard iteration with inflation, at
+    most 8 tries; raises `StepFailure`)."""
+    f = loop.vector_field(ARB, hull, ry, rz)
+    _finite(f, "the vector field on the set")
+    x_tilde = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+    for _ in range(8):
+        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-15 * float(x.mid().abs_upper()) + 1e-300) for x in x_tilde]
+        f = loop.vector_field(ARB, x_tilde, ry, rz)
+        if not all(v.is_finite() for v in f):
+            raise StepFailure("the a priori enclosure reaches the funnel boundary")
+        image = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+        if all(big.contains(small) for big, small in zip(x_tilde, image, strict=True)):
+            return image
+        x_tilde = [a.union(b) for a, b in zip(x_tilde, image, strict=True)]
+    raise StepFailure("no a priori enclosure")
+
+
 def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
     """``h`` with ``|x_k| h^k ≈ tol`` for the two highest orders (a heuristic: soundness never
     depends on it)."""
@@ -367,7 +385,15 @@ def step(
         x_old = [a.union(b) for a, b in zip(x_old, x_new, strict=True)]
         x_old = [x + _pm(arb(0.5 * float(x.rad()) + 1e-300)) for x in x_old]
     if x_box is None:
-        raise StepFailure("no a priori enclosure")
+        # the first-order enclosure (docs/proof.md, "One step", 1): for wide sets, whose series blow up
+        x_box = _first_order_box(loop, s.hull(), span, ry, rz)
+        _inside_funnels(loop, x_box, ry, rz)
+        try:
+            xs_r, ys_r, zs_r = _picard(system, g, tb, x_box, order + 2)
+        except FunnelUndefined as exc:
+            raise StepFailure(str(exc)) from None
+        rem_old = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
+        _finite(rem_old, "the Lagrange remainder")
     # 2. the Lagrange remainder from the series through ([t0, t0 + h], X_old) ⊇ ([t0, t0 + h], X)
     rem = rem_old
     coeffs, yc, zc = center

@@ -221,8 +221,8 @@ def _walk(
                                   start)
                 except StepFailure as exc:
                     why = str(exc)
-                    h_float = float(h) * exc.ratio
-                    if first:
+                    h_float = float(h) * (exc.ratio if exc.ratio is not None else 0.5)
+                    if first and exc.ratio is not None:  # learn from the remainder's estimates only
                         factor = max(factor * exc.ratio, 1e-3)
                     first = False
                     if h_float < settings.min_step or (escape is not None and h_float < 1e-6 * _TIGHT * escape.t2):
