@@ -102,6 +102,8 @@ class Reference:
             while pending and pending[0] <= end:
                 t = pending.pop(0)
                 out[t] = list(sol(mpmath.mpf(t.numerator) / t.denominator))
+            if not pending:
+                break  # the rest of the segment is not needed (its tail costs as much as the rest)
             state = list(sol(mpmath.mpf(end.numerator) / end.denominator))
             start = end
         return out
