@@ -52,7 +52,14 @@ TARGETS: dict[str, Target] = {
         ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py")),
     "compatibility": Target(
         ("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
-        ("tests/test_pins_theorem.py", "tests/test_compatibility.py", "tests/test_counterexample.py")),
+        ("tests/test_pins_theorem.py", "tests/test_pins_theorem_f1.py", "tests/test_compatibility.py",
+         "tests/test_counterexample.py",
+         # the slow ones (simulations, a long branch-and-bound) are left out: seconds per mutant
+         "--deselect=tests/test_compatibility.py::test_closed_form_agrees_with_branch_and_bound",
+         "--deselect=tests/test_counterexample.py::test_paper_counterexample_breaches_and_an_independent_integrator_agrees",
+         "--deselect=tests/test_counterexample.py::test_counterexample_file_round_trip",
+         "--deselect=tests/test_counterexample.py::test_undecided_f1_fails_closed_or_is_a_warning_with_its_reason",
+         "--deselect=tests/test_counterexample.py::test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_scipy")),
     "verdict": Target(("ppc_verify/verdict/*.py",), ("tests/test_verdict_paths.py", "tests/test_cli_cases.py")),
     "falsification": Target(("ppc_verify/falsification/*.py",),
                             ("tests/test_pins_falsify.py", "tests/test_falsify.py")),

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from .._numbers import format_exact, parse_decimal
-from ..theorem import HOLDS, THEOREM_1, fold
+from ..theorem import HOLDS, THEOREM_1, Term, fold
 
 __all__ = [
-    "CONDITIONS", "DIRECT_GAINS", "VARIABLES", "Monomial", "centre", "constants", "posynomials", "prove_infeasible",
+    "CONDITIONS", "DIRECT_GAINS", "VARIABLES", "centre", "constants", "posynomials", "prove_infeasible",
     "sides",
 ]
 
@@ -36,24 +36,8 @@ CONDITIONS = tuple(c.id for c in THEOREM_1.posynomial)
 """The conditions written as posynomials (C1–C5; C0 is the positivity of the variables)."""
 
 
-@dataclass(frozen=True)
-class Monomial:
-    """``coef · Π var^exp`` with a rational ``coef > 0`` and integer exponents."""
-
-    coef: Fraction
-    exps: tuple[tuple[str, int], ...]
-
-    def at(self, point: Mapping[str, Fraction]) -> Fraction:
-        value = self.coef
-        for name, e in self.exps:
-            value *= point[name] ** e
-        return value
-
-    def exponent(self, name: str) -> int:
-        return dict(self.exps).get(name, 0)
-
-
-Posynomials = dict[str, list[Monomial]]
+Posynomials = dict[str, list[Term]]
+"""The left sides by condition: monomials ``coef · Π var^exp`` (theorem's `Term`, ``coef > 0``)."""
 
 
 def posynomials(const: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> Posynomials | None:
@@ -71,7 +55,7 @@ def posynomials(const: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> Po
         if terms is None:
             return None
         if terms is not HOLDS:
-            out[cond.id] = [Monomial(*fold(t, values)) for t in terms]
+            out[cond.id] = [Term(*fold(t, values)) for t in terms]
     return out
 
 
@@ -95,7 +79,7 @@ def sides(point: Mapping[str, Fraction], ay: Fraction, az: Fraction) -> dict[str
 
 
 def _exact_margin(posy: Posynomials, point: Mapping[str, Fraction]) -> Fraction:
-    values = [sum((t.at(point) for t in terms), Fraction(0)) for terms in posy.values()]
+    values = [sum((t.value(point) for t in terms), Fraction(0)) for terms in posy.values()]
     return min((1 / v for v in values if v > 0), default=Fraction(10**30))
 
 
@@ -108,8 +92,8 @@ def _best_along(name: str, point: Mapping[str, Fraction], posy: Posynomials,
     for terms in posy.values():
         own = [t for t in terms if t.exponent(name) != 0]
         if own:
-            rest = sum((t.at(point) for t in terms if t.exponent(name) == 0), Fraction(0))
-            parts.append((float(own[0].at({**point, name: Fraction(1)})), own[0].exponent(name), float(rest)))
+            rest = sum((t.value(point) for t in terms if t.exponent(name) == 0), Fraction(0))
+            parts.append((float(own[0].value({**point, name: Fraction(1)})), own[0].exponent(name), float(rest)))
     if not parts:
         return None
 
@@ -168,7 +152,7 @@ def centre(point: Mapping[str, Fraction], const: Mapping[str, Fraction], ay: Fra
 # --------------------------------------------------------------------------- proofs of infeasibility
 
 
-def _box_infimum(terms: list[Monomial], box: Mapping[str, tuple[Fraction, Fraction]]) -> Fraction:
+def _box_infimum(terms: list[Term], box: Mapping[str, tuple[Fraction, Fraction]]) -> Fraction:
     """A lower bound of the posynomial over the box (exact: each monomial at its best corner)."""
     total = Fraction(0)
     for t in terms:

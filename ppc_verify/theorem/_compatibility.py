@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import decimal
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING
@@ -63,6 +64,9 @@ MAX_BOXES = 40_000
 """The box budget of the bounds engine's `sign_search` for one margin function."""
 NONPOSITIVE_UPTO = 64
 """The set where the margin is <= 0 is enclosed by bisection on [0, 64] (beyond: tail proof)."""
+WINDOW_WIDTH = Fraction(1, 2**46)
+"""The smallest step (relative to max(1, t)) by which the ends of a window from the bounds engine's infimum
+are refined: the ends land within about 2⁻⁴² of the crossing (docs/theory.md)."""
 
 
 @dataclass
@@ -445,8 +449,49 @@ def decide_by_extremum(m: sympy.Expr, deadline: Deadline) -> Decision | None:
     decision = Decision(holds=sign > 0, worst_t=at, margin=margin, margin_value=value,
                         method="bounds engine: " + res.method)
     if sign < 0:
-        decision.window = merge_intervals(nonpositive_set(m, upto=NONPOSITIVE_UPTO))
+        decision.window = refine_window(m, merge_intervals(nonpositive_set(m, upto=NONPOSITIVE_UPTO)))
     return decision
+
+
+def refine_window(m: sympy.Expr, window: list[Interval]) -> list[Interval]:
+    """``window`` (an outer enclosure of ``{t : m(t) <= 0}``) with each finite interval's ends moved
+    inward over pieces where ``m > 0`` is proven by arb, down to `WINDOW_WIDTH` (relative): still an
+    outer enclosure (only proven-positive pieces are removed, and no interval is emptied)."""
+    from ..bounds import ArbFunction
+
+    f = ArbFunction(m)
+
+    def positive(lo: Fraction, hi: Fraction) -> bool:
+        try:
+            with working_precision(PREC):
+                return bool(f(arb_ball(lo, hi)) > 0)
+        except (ArithmeticError, ValueError):  # Undefined, UnsupportedExpression: no proof
+            return False
+
+    out: list[Interval] = []
+    for lo, hi in window:
+        if hi is not None:
+            lo = _shrink_end(positive, lo, hi, left=True)
+            hi = _shrink_end(positive, lo, hi, left=False)
+        out.append((lo, hi))
+    return out
+
+
+def _shrink_end(positive: Callable[[Fraction, Fraction], bool], lo: Fraction, hi: Fraction, *,
+                left: bool) -> Fraction:
+    """The left (``left``) or right end of ``[lo, hi]`` moved inward by steps on which ``m > 0`` is
+    proven, the step halved on each failure until it is below `WINDOW_WIDTH` (relative)."""
+    end, other = (lo, hi) if left else (hi, lo)
+    step = (hi - lo) / 2
+    for _ in range(256):  # a few successes per step length at most
+        if step <= WINDOW_WIDTH * max(Fraction(1), abs(end)):
+            break
+        inner = end + step if left else end - step
+        if (inner < other if left else inner > other) and positive(*((end, inner) if left else (inner, end))):
+            end = inner
+        else:
+            step /= 2
+    return end
 
 
 # --------------------------------------------------------------------------- entry point

@@ -49,18 +49,25 @@ class Bound(Protocol):
 
 @dataclass(frozen=True)
 class Term:
-    """``coef · Π symbol^exp`` (rational ``coef``, integer exponents, symbols in written order)."""
+    """``coef · Π symbol^exp`` (rational ``coef``, integer exponents, symbols in written order): a
+    term of a condition, and (with ``coef > 0``, variables only) a monomial of synthesis' posynomials."""
 
     coef: Fraction
     exps: tuple[tuple[str, int], ...]
 
     def value(self, values: Mapping[str, Fraction]) -> Fraction:
+        """The term at exact values of all its symbols."""
         out = self.coef
         for name, e in self.exps:
             out *= values[name] ** e
         return out
 
+    def exponent(self, symbol: str) -> int:
+        """The exponent of ``symbol`` (0 when absent)."""
+        return dict(self.exps).get(symbol, 0)
+
     def without(self, symbol: str) -> Term:
+        """The term with ``symbol`` left out."""
         return Term(self.coef, tuple((n, e) for n, e in self.exps if n != symbol))
 
 
@@ -139,6 +146,7 @@ class Condition:
         constant, coefficient = Fraction(0), Fraction(0)
         for sign, t in self.terms:
             if alpha is not None and any(n == alpha for n, _ in t.exps):
+                assert t.exponent(alpha) == 1, f"{self.id}: alpha enters linearly (exponent 1)"
                 coefficient -= sign * t.without(alpha).value(values)
             else:
                 constant += sign * t.value(values)
