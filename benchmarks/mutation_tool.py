@@ -44,12 +44,14 @@ TARGETS: dict[str, Target] = {
     "numbers": Target(("ppc_verify/design/_numbers.py",), ("tests/test_pins_numbers.py", "tests/test_numbers.py")),
     "sarif": Target(("ppc_verify/report/_sarif.py",), ("tests/test_pins_sarif.py", "tests/test_sarif.py")),
     "assumption3": Target(("ppc_verify/theorem/_assumption3.py",),
-                          ("tests/test_pins_theorem.py", "tests/test_pins_simulation.py")),
+                          ("tests/test_pins_theorem.py", "tests/test_pins_theorem_a3.py",
+                           "tests/test_pins_simulation.py")),
     "breach": Target(("ppc_verify/simulation/_step_checks.py", "ppc_verify/simulation/_events.py"),
                      ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py")),
     "theorem": Target(
         ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py"),
-        ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py")),
+        ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py",
+         "tests/test_pins_theorem_conditions.py")),
     "compatibility": Target(
         ("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
         ("tests/test_pins_theorem.py", "tests/test_pins_theorem_f1.py", "tests/test_compatibility.py",
