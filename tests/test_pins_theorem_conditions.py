@@ -127,3 +127,68 @@ def test_nu_of_a_schedule() -> None:
     d = _design(PATHS, {"schedule": [{"at": 0, "graph": "C"}]})
     a2 = joint_connectivity(d)
     assert a2.holds is True and a2.nu == 1 and a2.dwell_time is None
+
+
+# --- evaluation with an irrational ᾱ ----------------------------------------------------------
+
+
+class Sqrt2:
+    """ᾱ = √2, irrational: known by its exact form, a certified upper bound 2 and exact comparisons."""
+
+    def __init__(self, sup: str | None = "sqrt(2)") -> None:
+        self._sup = sup
+
+    @property
+    def upper_bound(self) -> Fraction | None:
+        return Q(2)
+
+    @property
+    def problem(self) -> str | None:
+        return None
+
+    @property
+    def sup(self) -> str | None:
+        return self._sup
+
+    @property
+    def rational(self) -> Fraction | None:
+        return None
+
+    def compare(self, q: Fraction) -> int | None:
+        # sign(√2 − q), exactly
+        return 1 if q < 0 or q * q < 2 else -1
+
+
+def test_an_irrational_alpha_is_reported_by_its_form_and_a_lower_bound_on_the_slack() -> None:
+    seen: list[object] = []
+
+    def suggest(g: Any, alpha: Any) -> str:
+        seen.append(alpha)
+        return "fix"
+
+    cond = Condition("X", "h1 - h2 alpha_y > 0", "", positive=term(1, "h1"), negative=(term(1, "alpha_y", "h2"),),
+                     suggest=suggest)
+    bar = Sqrt2()
+    # 3 − √2 > 0: holds; the slack is shown from ᾱ's form, its value the lower bound 3 − 1·2 = 1
+    r = cond.evaluate({"h1": Q(3), "h2": Q(1), "h3": Q(2)}, {"y": bar})
+    assert r.holds is True and r.slack == "3 - 1*(sqrt(2))" and r.slack_value == 1.0 and r.exact is False
+    assert r.suggestion is None and seen == [bar]
+    # 1 − √2 < 0: fails, with the suggestion; lower bound 1 − 2 = −1
+    r = cond.evaluate({"h1": Q(1), "h2": Q(1), "h3": Q(2)}, {"y": bar})
+    assert r.holds is False and r.slack_value == -1.0 and r.suggestion == "fix"
+    # without an exact form: the lower bound as text
+    r = cond.evaluate({"h1": Q(3), "h2": Q(1), "h3": Q(2)}, {"y": Sqrt2(sup=None)})
+    assert r.holds is True and r.slack == ">= 1" and r.slack_value == 1.0
+    # without a suggestion function a failure suggests nothing
+    bare = Condition("Y", "h1 - h2 alpha_y > 0", "", positive=term(1, "h1"), negative=(term(1, "alpha_y", "h2"),))
+    assert bare.evaluate({"h1": Q(1), "h2": Q(1), "h3": Q(2)}, {"y": bar}).suggestion == ""
+
+
+def test_a_condition_without_alpha_reports_its_exact_slack_and_suggestion() -> None:
+    cond = Condition("X", "h1 - h2 > 0", "", positive=term(1, "h1"), negative=(term(1, "h2"),),
+                     suggest=lambda g, a: "raise h1")
+    failing = cond.evaluate({"h1": Q(1), "h2": Q(3, 2), "h3": Q(2)}, {})
+    assert failing.holds is False and failing.slack == "-1/2" and failing.slack_value == -0.5
+    assert failing.suggestion == "raise h1" and failing.exact is True
+    holding = cond.evaluate({"h1": Q(2), "h2": Q(1), "h3": Q(2)}, {})
+    assert holding.holds is True and holding.slack_value == 1.0 and holding.suggestion is None
