@@ -42,3 +42,34 @@ def test_a_window_from_the_infimum_has_ends_within_2_to_the_minus_42() -> None:
     assert worst is not None and worst.t == 0.5
     a, b = (Q(x) for x in re.findall(r"-?[0-9.]+(?:e-?[0-9]+)?", worst.margin))
     assert a <= Q(-5, 108) <= b
+
+
+def _closed(text: str) -> Any:
+    from ppc_verify.expressions import parse_expression
+    from ppc_verify.theorem import decide_exponential, exponential_sum
+
+    f = exponential_sum(parse_expression(text))
+    assert f is not None
+    return decide_exponential(f)
+
+
+def test_no_constant_the_slowest_exponential_decides_the_tail() -> None:
+    # m = 2e^{−t} − e^{−2t}: m(0) = 1, m' = 2e^{−2t}(1 − e^t) < 0 for t > 0, and m → 0⁺ (the slow
+    # term 2e^{−t} dominates): positive for every t, infimum 0 as t → ∞
+    d = _closed("2*exp(-t) - exp(-2*t)")
+    assert d.holds is True and d.window == [] and d.worst_t is None and d.margin == "0"
+    # m = −2e^{−t} + e^{−2t}: m(0) = −1 and negative for ever: [0, ∞)
+    d = _closed("-2*exp(-t) + exp(-2*t)")
+    assert d.holds is False and d.window == [(Q(0), None)]
+
+
+def test_a_margin_that_turns_negative_for_good() -> None:
+    # m = −1 + 2e^{−t}: m(0) = 1, 0 at t = ln 2, then negative with limit −1: the window is
+    # [≤ ln 2, ∞), its left end within 2⁻⁵⁶ (relative) of ln 2
+    import math
+
+    d = _closed("-1 + 2*exp(-t)")
+    ((lo, hi),) = d.window
+    assert d.holds is False and hi is None
+    assert lo <= Q(math.log(2)) + Q(1, 2**52) and Q(math.log(2)) - lo < Q(1, 2**50)
+    assert d.worst_t is None and d.margin == "-1"
