@@ -85,9 +85,9 @@ def test_linear_is_the_slack_as_an_affine_function_of_alpha(cid: str) -> None:
 # --- Assumption 2 for a signal that stops switching -------------------------------------------
 
 
-def _design(graphs: dict[str, Any], switching: dict[str, Any]) -> Design:
+def _design(graphs: dict[str, Any], switching: dict[str, Any], agents: int = 3) -> Design:
     return Design.model_validate({
-        "schema_version": 1, "agents": 3, "graphs": graphs, "switching": switching,
+        "schema_version": 1, "agents": agents, "graphs": graphs, "switching": switching,
         "performance": {"y": {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5},
                         "z": {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 0.8}},
         "gains": GAINS,
@@ -192,3 +192,26 @@ def test_a_condition_without_alpha_reports_its_exact_slack_and_suggestion() -> N
     assert failing.suggestion == "raise h1" and failing.exact is True
     holding = cond.evaluate({"h1": Q(2), "h2": Q(1), "h3": Q(2)}, {})
     assert holding.holds is True and holding.slack_value == 1.0 and holding.suggestion is None
+
+
+def test_connectivity_of_graphs_with_more_edges_than_the_small_path() -> None:
+    # 100 agents; L: every edge among agents 2..100 (99·98/2 = 4851 > 2000 edges, the compiled
+    # path), agent 1 isolated; S: the one edge [1, 2]. L alone is not connected, L ∪ S is.
+    import numpy as np
+
+    from ppc_verify.theorem import is_connected
+
+    big = [[i, j] for i in range(2, 101) for j in range(i + 1, 101)]
+    assert len(big) == 4851
+    assert is_connected(100, np.array(big, dtype=np.int64)) is False
+    assert is_connected(100, np.array([[1, 2], *big], dtype=np.int64)) is True
+    # a small graph first, then the large one (the union-find hands over to the labels): the
+    # union of one period [S, L] (τ = 1) is connected, and the greedy run from 0 needs both: ν = 2
+    def periodic(sequence: list[str]) -> Design:
+        return _design({"S": [[1, 2]], "L": big}, {"sequence": sequence, "dwell_time": 1, "repeat": True},
+                       agents=100)
+
+    a2 = joint_connectivity(periodic(["S", "L"]))
+    assert a2.holds is True and a2.nu == 2 and a2.nu_shortest == 2
+    # without S in the period the union is L alone: not connected
+    assert joint_connectivity(periodic(["L"])).holds is False
