@@ -67,3 +67,11 @@ def test_the_signal_passed_is_the_one_checked() -> None:
     assert assumption3_initial(d, signal_of(d)) == default
     from_h = assumption3_initial(d, signal_of(other))
     assert from_h.holds is True and from_h.max_abs_yhat == pytest.approx(0.2)
+
+
+def test_an_empty_first_graph_starts_inside_trivially() -> None:
+    # no edge at t = 0: nothing to check, whatever the state (|x1 − x2| = 100 ≫ ρ_y(0) = 5)
+    d = design(EXP, EXP, [0, 100], [0, 0], graphs={"G": [], "H": [[1, 2]]},
+               switching={"sequence": ["G", "H"], "dwell_time": 1, "repeat": True})
+    a3 = assumption3_initial(d)
+    assert a3.holds is True and a3.edge is None and a3.max_abs_yhat == 0.0 and a3.max_abs_zhat == 0.0
