@@ -44,16 +44,25 @@ TARGETS: dict[str, Target] = {
     "numbers": Target(("ppc_verify/design/_numbers.py",), ("tests/test_pins_numbers.py", "tests/test_numbers.py")),
     "sarif": Target(("ppc_verify/report/_sarif.py",), ("tests/test_pins_sarif.py", "tests/test_sarif.py")),
     "assumption3": Target(("ppc_verify/theorem/_assumption3.py",),
-                          ("tests/test_pins_theorem.py", "tests/test_pins_simulation.py")),
+                          ("tests/test_pins_theorem.py", "tests/test_pins_theorem_a3.py",
+                           "tests/test_pins_simulation.py")),
     "breach": Target(("ppc_verify/simulation/_step_checks.py", "ppc_verify/simulation/_events.py"),
                      ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py",
                       "tests/test_pins_breach.py")),
     "theorem": Target(
         ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py"),
-        ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py")),
+        ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py",
+         "tests/test_pins_theorem_conditions.py")),
     "compatibility": Target(
         ("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
-        ("tests/test_pins_theorem.py", "tests/test_compatibility.py", "tests/test_counterexample.py")),
+        ("tests/test_pins_theorem.py", "tests/test_pins_theorem_f1.py", "tests/test_compatibility.py",
+         "tests/test_counterexample.py",
+         # the slow ones (simulations, a long branch-and-bound) are left out: seconds per mutant
+         "--deselect=tests/test_compatibility.py::test_closed_form_agrees_with_branch_and_bound",
+         "--deselect=tests/test_counterexample.py::test_paper_counterexample_breaches_and_an_independent_integrator_agrees",
+         "--deselect=tests/test_counterexample.py::test_counterexample_file_round_trip",
+         "--deselect=tests/test_counterexample.py::test_undecided_f1_fails_closed_or_is_a_warning_with_its_reason",
+         "--deselect=tests/test_counterexample.py::test_check_no_simulate_on_the_paper_loads_neither_sympy_nor_scipy")),
     # the CLI case suite and the falsifier's search runs take minutes per mutant on a loaded machine:
     # these selections are the pins and the fast unit tests
     "verdict": Target(("ppc_verify/verdict/*.py",),
