@@ -497,7 +497,7 @@ def refine_window(m: sympy.Expr, window: list[Interval]) -> list[Interval]:
     """``window`` (an outer enclosure of ``{t : m(t) <= 0}``) with each finite interval's ends moved
     inward over pieces where ``m > 0`` is proven by arb, down to `WINDOW_WIDTH` (relative): still an
     outer enclosure (only proven-positive pieces are removed, and no interval is emptied)."""
-    from ..bounds import ArbFunction
+    from ..bounds import ArbFunction, working_precision
 
     f = ArbFunction(m)
 
