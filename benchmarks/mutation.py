@@ -61,6 +61,15 @@ AE, IV = "ppc_verify/bounds/_arb_eval.py", "ppc_verify/bounds/_ext_interval.py"
 AB = "ppc_verify/bounds/_alpha_result.py"
 BOUNDS = "bounds-engine"
 CONTROL = "tests/test_control_consensus.py"
+LH, FN, DC = "ppc_verify/proof/_lohner.py", "ppc_verify/proof/_funnels.py", "ppc_verify/proof/_decide.py"
+RN, PC = "ppc_verify/proof/_run.py", "ppc_verify/proof/_control.py"
+PIN_POINT = "tests/test_prove_pins.py::test_point_enclosures_contain_the_independent_solution"
+PIN_BOX = "tests/test_prove_pins.py::test_box_enclosures_contain_the_solutions_from_its_corners"
+PIN_A3 = "tests/test_prove_pins.py::test_assumption3_is_decided_at_the_switching_instant"
+SAFE = "tests/test_prove.py::test_known_safe_start_is_proven_with_margins"
+BREACH = "tests/test_prove.py::test_known_breach_is_refuted_with_its_time_enclosed"
+STRADDLE = "tests/test_prove.py::test_a_box_straddling_the_funnel_is_split_into_pieces"
+PEAK = "tests/test_prove_control.py::test_certified_peak_is_above_and_close_to_the_simulated_peak"
 
 MUTANTS: tuple[Mutant, ...] = (
     # --- the audit's list ------------------------------------------------------------------------
@@ -216,6 +225,39 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("transformation-zeta-from-one-half", "ppc_verify/theorem/_transformation.py",
            "                                for side in (1, -1)]", "                                for side in (1,)]",
            ("tests/test_transformations.py",)),
+    # --- the prover (proof/): enclosures, remainders, roundings, switches, certificates ---------------
+    Mutant("prove-lagrange-remainder-dropped", LH,
+           "y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]",
+           "y_end = [_horner(row + [arb(0)], hb) for row, e in zip(coeffs, rem, strict=True)]", (PIN_POINT,)),
+    Mutant("prove-picard-vector-field-sign", LH,
+           "xs = [x + fi.integral() for x, fi in zip(x0, f, strict=True)]",
+           "xs = [x - fi.integral() for x, fi in zip(x0, f, strict=True)]", (PIN_POINT,)),
+    Mutant("prove-variational-jacobian-sign", LH,
+           "        v.append(acc / (k + 1))", "        v.append(-acc / (k + 1))", (PIN_BOX,)),
+    Mutant("prove-mean-value-form-without-v", LH, "        vc = v_end * s.C\n", "        vc = s.C\n", (PIN_BOX,)),
+    Mutant("prove-taylor-polynomial-one-term-short", LH,
+           "xs, ys, zs = _picard(system, g, fraction_to_arb(t0), c, order + 1)",
+           "xs, ys, zs = _picard(system, g, fraction_to_arb(t0), c, order)", (PIN_POINT,)),
+    Mutant("prove-funnel-series-rate-sign", FN,
+           "arb_series([-rate * t, -rate], prec=EXACT)", "arb_series([-rate * t, rate], prec=EXACT)", (PIN_POINT,)),
+    Mutant("prove-margin-bound-lower-end", DC,
+           "    return (abs(value) + spread).upper()", "    return (abs(value) + spread).lower()", (SAFE,)),
+    Mutant("prove-switching-instants-missed", RN,
+           "bounds = [Fraction(0), *system.instants(horizon), horizon]", "bounds = [Fraction(0), horizon]",
+           (PIN_A3, SAFE)),
+    Mutant("prove-a3-only-at-t0", RN,
+           "        verdict, info = _decide_a3(system, g, t0q, s)\n",
+           "        verdict, info = _decide_a3(system, g, t0q, s) if t0q == 0 else (\"holds\", None)\n", (PIN_A3,)),
+    Mutant("prove-a3-decided-on-the-midpoint", RN,
+           "            if mag >= 1:\n", "            if float(mag.mid()) >= 1:\n", (STRADDLE,)),
+    Mutant("prove-escape-inequality-reversed", RN,
+           "if values_y[k + 1][edge].upper() - abs(y).lower() + integral.upper() < 0:",
+           "if values_y[k + 1][edge].upper() - abs(y).lower() + integral.upper() > 0:", (BREACH,)),
+    Mutant("prove-breach-threshold-1e-4", RN,
+           "BREACH_THRESHOLD = Fraction(1) - Fraction(1, 10**6)", "BREACH_THRESHOLD = Fraction(1) - Fraction(1, 10**4)",
+           (BREACH,)),
+    Mutant("prove-control-bound-lower-end", PC, "top = abs(value).upper()", "top = abs(value).lower()", (PEAK,)),
+    Mutant("prove-gronwall-w-dropped", LH, "    v_rem = m_rem * w\n", "    v_rem = m_rem\n", (PIN_BOX,)),
 )
 
 
