@@ -12,10 +12,11 @@ from fractions import Fraction
 from typing import Any
 
 import mpmath
-from flint import arb, ctx
+import pytest
+from flint import arb, arb_mat, ctx
 
 from ppc_verify.design import design_from_data
-from ppc_verify.proof import ProofSystem, prove, prove_piece
+from ppc_verify.proof import ProofSystem, ProverSettings, prove, prove_piece
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
 RHO_Y = (3, Fraction(1, 5), 1)  # ρ0, ρ∞, rate
@@ -86,12 +87,30 @@ def _start() -> list[Fraction]:
     return [Fraction(1, 2), Fraction(0), Fraction(1, 4), Fraction(-1, 4)]
 
 
-def _steps(lower: list[Fraction], upper: list[Fraction], horizon: Fraction) -> tuple[Any, list[Any]]:
+def _steps(lower: list[Fraction], upper: list[Fraction], horizon: Fraction,
+           settings: ProverSettings = ProverSettings()) -> tuple[Any, list[Any]]:
     system = ProofSystem(design_from_data(TWO))
     steps: list[Any] = []
-    outcome = prove_piece(system, lower, upper, horizon, time.time() + 120,
+    outcome = prove_piece(system, lower, upper, horizon, time.time() + 120, settings,
                           observer=lambda t, g, r: steps.append((t, g, r)))
     return outcome, steps
+
+
+def _in_doubleton_coordinates(s: Any, values: list[Any]) -> None:
+    """A point ``x = c + C r₀ + Q r`` of the set has ``C⁻¹ (x − c) = r₀ + C⁻¹ Q r``, so it lies in
+    ``[r₀] + (C⁻¹ Q) [r]`` (interval arithmetic): a sign error in ``V`` maps a corner there to
+    ``≈ (I + 2hA) r₀``, outside, while the interval hull (symmetric in r₀) cannot see it."""
+    old = ctx.prec
+    ctx.prec = 300
+    try:
+        c_inv = s.C.inv()
+        offset = arb_mat([[arb(mpmath.nstr(v, 40)) - c] for v, c in zip(values, s.c, strict=True)])
+        lhs = c_inv * offset
+        rhs = s.r0 + (c_inv * s.Q) * s.r
+        for i in range(lhs.nrows()):
+            assert rhs[i, 0].contains(lhs[i, 0]), (i, lhs[i, 0], rhs[i, 0])
+    finally:
+        ctx.prec = old
 
 
 def _check_entries(steps: list[Any], state: Any, times: int = 3) -> int:
@@ -116,10 +135,13 @@ def _check_entries(steps: list[Any], state: Any, times: int = 3) -> int:
     return checked
 
 
-def test_point_enclosures_contain_the_independent_solution() -> None:
+@pytest.mark.parametrize("settings", [ProverSettings(), ProverSettings(order=4, tolerance=1e-8)])
+def test_point_enclosures_contain_the_independent_solution(settings: ProverSettings) -> None:
+    # a low order with a loose tolerance makes the truncation (the order-p term, the Lagrange
+    # remainder) far larger than the balls' rounding: dropping either leaves the solution outside
     horizon = Fraction(3, 20)
     x0 = _start()
-    outcome, steps = _steps(x0, x0, horizon)
+    outcome, steps = _steps(x0, x0, horizon, settings)
     assert outcome.status == "proven", outcome.reason
     state = _solution(x0)
     for t0, _, r in steps:
@@ -127,7 +149,7 @@ def test_point_enclosures_contain_the_independent_solution() -> None:
             assert _contains(ball, value), (float(t0 + r.h), ball, value)
     assert _check_entries(steps, state) >= 6 * len(steps)
     # the enclosure is tight: a point start keeps a set far below the box test's radius
-    assert outcome.width < 1e-9
+    assert outcome.width < 1e-6
 
 
 def test_box_enclosures_contain_the_solutions_from_its_corners() -> None:
@@ -143,8 +165,10 @@ def test_box_enclosures_contain_the_solutions_from_its_corners() -> None:
     for corner in corners[::3]:
         state = _solution(corner)
         for t0, _, res in steps:
-            for ball, value in zip(res.state.hull(), state(t0 + res.h), strict=True):
+            values = state(t0 + res.h)
+            for ball, value in zip(res.state.hull(), values, strict=True):
                 assert _contains(ball, value), (corner, float(t0 + res.h), ball, value)
+            _in_doubleton_coordinates(res.state, values)
         _check_entries(steps, state, times=1)
     # the set spreads along y = x1 − x2 through z: at the end it is wider than the start's 2/1000
     assert outcome.width > 2 * float(r)
