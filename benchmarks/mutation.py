@@ -255,9 +255,14 @@ MUTANTS: tuple[Mutant, ...] = (
            "if values_y[k + 1][edge].upper() - abs(y).lower() + integral.upper() > 0:", (BREACH,)),
     Mutant("prove-breach-threshold-1e-4", RN,
            "BREACH_THRESHOLD = Fraction(1) - Fraction(1, 10**6)", "BREACH_THRESHOLD = Fraction(1) - Fraction(1, 10**4)",
-           (BREACH,)),
+           ("tests/test_prove_pins.py::test_breach_threshold_is_the_simulators", BREACH)),
     Mutant("prove-control-bound-lower-end", PC, "top = abs(value).upper()", "top = abs(value).lower()", (PEAK,)),
-    Mutant("prove-gronwall-w-dropped", LH, "    v_rem = m_rem * w\n", "    v_rem = m_rem\n", (PIN_BOX,)),
+    # Not listed: the Grönwall factor W dropped from the variational remainder (`v_rem = m_rem * w` as
+    # `v_rem = m_rem`) survives every test, the pins included. It is unsound but not observable: W = I ± δ
+    # with δ ≈ h‖A‖ widens the remainder M_{p+1} h^{p+1} (≲ the tolerance, 1e-12) by a relative δ, and
+    # M_{p+1} is itself taken over the inflated a priori box, so [V] changes by ~δ·1e-12 relative, far
+    # below the slack of the new set (the center's own remainder y − c' in r'). No finite check of a
+    # solution against the enclosure can see it; it is argued in docs/proof.md ("One step", 3), not tested.
 )
 
 

@@ -187,3 +187,14 @@ def test_assumption3_is_decided_at_the_switching_instant() -> None:
     expected = 10 / float(_rho(RHO_Y, mpmath.mpf(1) / 10))
     assert result.breach["abs_lower"] <= expected <= result.breach["abs_upper"]
     assert result.breach["abs_upper"] - result.breach["abs_lower"] < 1e-9
+
+
+def test_breach_threshold_is_the_simulators() -> None:
+    # docs/proof.md: a breach is |ŝ| crossing the simulator's threshold 1 − 10⁻⁶ (its breach_margin)
+    import inspect
+
+    import ppc_verify as pv
+    from ppc_verify.proof import BREACH_THRESHOLD
+
+    margin = inspect.signature(pv.simulate).parameters["breach_margin"].default
+    assert BREACH_THRESHOLD == 1 - Fraction(str(margin)) == 1 - Fraction(1, 10**6)
