@@ -88,10 +88,10 @@ def _start() -> list[Fraction]:
 
 
 def _steps(lower: list[Fraction], upper: list[Fraction], horizon: Fraction,
-           settings: ProverSettings = ProverSettings()) -> tuple[Any, list[Any]]:
+           settings: ProverSettings | None = None) -> tuple[Any, list[Any]]:
     system = ProofSystem(design_from_data(TWO))
     steps: list[Any] = []
-    outcome = prove_piece(system, lower, upper, horizon, time.time() + 120, settings,
+    outcome = prove_piece(system, lower, upper, horizon, time.time() + 120, settings or ProverSettings(),
                           observer=lambda t, g, r: steps.append((t, g, r)))
     return outcome, steps
 
