@@ -263,6 +263,10 @@ MUTANTS: tuple[Mutant, ...] = (
     # M_{p+1} is itself taken over the inflated a priori box, so [V] changes by ~δ·1e-12 relative, far
     # below the slack of the new set (the center's own remainder y − c' in r'). No finite check of a
     # solution against the enclosure can see it; it is argued in docs/proof.md ("One step", 3), not tested.
+    # Not listed either (a gap, not equivalent): the entries' spread taken with V at the step's end instead
+    # of V over [0, h] (`g.rows_y * v_end` for `* v_range`) survives the box pin, also with φ = 10: the sum
+    # of |rows V C| grows over each step there, so the end's spread covers the interior. Killing it needs a
+    # set that contracts within a step in that norm.
 )
 
 
