@@ -29,23 +29,10 @@ from ppc_verify.verdict import (
     failure_records,
     failures_of,
 )
+from tests.test_pins_verdict import GAINS, _data  # the same two-agent compatible design
 
 ROOT = Path(__file__).resolve().parent.parent
 LATE = ROOT / "tests" / "cases" / "pass-f1-fails-later-warning" / "design.json"
-GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
-# a compatible pair (ρ_z ≡ 5 ≥ −ρ̇_y = 0.5 e^{−t}: F1 holds)
-Y = {"family": "exponential", "rho0": 5, "rho_inf": 4.5, "rate": 1}
-Z = {"family": "exponential", "rho0": 5, "rho_inf": 5, "rate": 1}
-
-
-def _data(**fields: Any) -> dict[str, Any]:
-    data: dict[str, Any] = {
-        "schema_version": 1, "agents": 2, "graphs": {"G": [[1, 2]]},
-        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
-        "performance": {"y": Y, "z": Z}, "gains": GAINS,
-    }
-    data.update(fields)
-    return data
 
 
 def test_missing_gains_are_input_errors_naming_each() -> None:
