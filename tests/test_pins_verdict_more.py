@@ -7,6 +7,7 @@ which are ``ppc-verify check``'s (`CheckOptions`)."""
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -172,3 +173,23 @@ def test_check_file_passes_the_falsifier_its_time(monkeypatch: pytest.MonkeyPatc
     monkeypatch.setattr(falsification_face, "falsify", fake)
     report = check_file(LATE, simulate=False, falsify_seconds=0.5)
     assert asked == [0.5] and report.falsification is not None
+
+
+def test_an_unbounded_f1_window_is_never_asked_of_the_prover() -> None:
+    # ρ_y = 3 + sin 2t, ρ_z ≡ 1: ρ_z + ρ̇_y = 1 + 2 cos 2t < 0 for t in (π/3, 2π/3) + kπ, for
+    # every k ≥ 0: F1 holds at t = 0 (margin 3) and fails on a window without end (docs/theory.md:
+    # "an unbounded window is never covered")
+    data = json.loads(LATE.read_text(encoding="utf-8"))
+    data["performance"] = {"y": {"expr": "3 + sin(2*t)"},
+                           "z": {"family": "exponential", "rho0": 1, "rho_inf": 1, "rate": 1}}
+    design = pv.Design.model_validate(data)
+    prover = _Prover({"status": "proven", "horizon": 10**6, "margins": None})
+    report = check_design(design, CheckOptions(simulate=False, prove=True, prover=prover))
+    assert report.compatibility is not None and report.compatibility.holds is False
+    first = report.compatibility.window[0]
+    assert first[0] == pytest.approx(math.pi / 3, abs=1e-6) and first[1] == pytest.approx(2 * math.pi / 3, abs=1e-6)
+    assert any(end is None for _, end in report.compatibility.window)
+    assert prover.asked == []
+    assert report.proof == {"status": "unavailable", "horizon": None, "margins": None,
+                            "reason": "F1's window is unbounded: no proof over a finite horizon covers it"}
+    assert report.verdict == "fail"
