@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import _GeneratorContextManager, contextmanager
 from types import FrameType
 from typing import Any
 
@@ -57,6 +58,9 @@ _ACTIVE: list[float] = []
 # After a first alarm, keep re-raising at this interval: library code that swallows the first
 # exception (``except Exception``) must not be able to run on unbounded.
 _REARM_SECONDS = 0.05
+# The frames of the context manager machinery around `time_limit`'s generator: an alarm that
+# interrupts them is deferred (see the handler), never raised there.
+_CONTEXT_MANAGER_CODES = (_GeneratorContextManager.__enter__.__code__, _GeneratorContextManager.__exit__.__code__)
 
 
 def _in_finalizer(frame: FrameType | None) -> bool:
@@ -105,6 +109,14 @@ def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
         nonlocal fired
         if closing:
             return
+        if frame is not None and frame.f_code in own_codes:
+            # The alarm came while this context manager itself runs (arming, or its exit):
+            # an exception here would skip the clean-up and leave the timer armed. Try again
+            # shortly: the body is interrupted then, or the exit (which raises, as the limit
+            # has passed) has disarmed the timer.
+            fired = True
+            signal.setitimer(signal.ITIMER_REAL, _REARM_SECONDS)
+            return
         if time.monotonic() >= foreign_end and callable(old_handler):
             # A timer that was armed before us (not one of ours) is due: let its owner act.
             old_handler(signum, frame)
@@ -118,11 +130,14 @@ def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
         signal.setitimer(signal.ITIMER_REAL, _REARM_SECONDS)
         raise BudgetExceeded(f"time limit of {seconds:g} s exceeded{label}")
 
-    _ACTIVE.append(end)
-    signal.signal(signal.SIGALRM, handler)
-    delay = min(end, foreign_end) - time.monotonic()
-    signal.setitimer(signal.ITIMER_REAL, max(delay, 1e-6))
+    own_codes = {sys._getframe().f_code, *_CONTEXT_MANAGER_CODES}
+    depth = len(_ACTIVE)
     try:
+        # armed inside the try: an alarm that comes before the body still runs the clean-up
+        _ACTIVE.append(end)
+        signal.signal(signal.SIGALRM, handler)
+        delay = min(end, foreign_end) - time.monotonic()
+        signal.setitimer(signal.ITIMER_REAL, max(delay, 1e-6))
         yield
     except (BudgetExceeded, GeneratorExit, KeyboardInterrupt):
         # GeneratorExit: the context manager itself is being closed (abandoned); never turn
@@ -138,7 +153,7 @@ def time_limit(seconds: float | None, what: str = "") -> Iterator[None]:
         closing = True
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old_handler)
-        _ACTIVE.pop()
+        del _ACTIVE[depth:]
         left = time.monotonic()
         if _ACTIVE:
             # Re-arm the enclosing limit of ours (its handler is old_handler, restored above).
