@@ -110,6 +110,16 @@ class Doubleton:
             out = out + (rows * self.C) * self.r0
         return _entries(out)
 
+    def contributions(self) -> list[float]:
+        """How much each coordinate of ``r₀`` (each direction of the initial box) adds to the hull's
+        widths: ``Σ_i |C_ij| rad(r₀_j)`` (floats; a heuristic for where to split, docs/proof.md,
+        "Sets by subdivision"). All 0 for a point start."""
+        if self.C is None or self.r0 is None:
+            return []
+        n = self.C.nrows()
+        return [sum(float(self.C[i, j].abs_upper()) for i in range(n)) * float(self.r0[j, 0].rad())
+                for j in range(self.C.ncols())]
+
     def width(self) -> float:
         """The largest width of the hull (an upper bound, as a float)."""
         return max((2 * float(d.rad()) + 0.0 for d in self.hull()), default=0.0)
@@ -169,10 +179,13 @@ def _picard(
     ``x0``) of the solution, and of its normalized errors on ``g``."""
     ry, rz = system.rho_series(g, t, terms)
     xs: list[Any] = [arb_series([x], prec=EXACT) for x in x0]
-    for k in range(1, terms):
-        with series_length(k + 1):
-            f = g.loop_series.vector_field(SERIES, xs, ry, rz)
-            xs = [x + fi.integral() for x, fi in zip(x0, f, strict=True)]
+    try:
+        for k in range(1, terms):
+            with series_length(k + 1):
+                f = g.loop_series.vector_field(SERIES, xs, ry, rz)
+                xs = [x + fi.integral() for x, fi in zip(x0, f, strict=True)]
+    except (ValueError, ZeroDivisionError):  # a series divided by one whose leading ball contains 0
+        raise StepFailure("the set reaches the funnel boundary") from None
     if any(x.prec < terms for x in xs):
         raise StepFailure("a Taylor series came out shorter than its order")
     if not normalized:

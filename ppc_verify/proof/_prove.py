@@ -125,9 +125,19 @@ def prove_unit(payload: str, lower: list[str], upper: list[str], horizon: str, d
     return outcome, recorder.result() if recorder is not None else None
 
 
+def split_coordinate(lower: list[Fraction], upper: list[Fraction], contributions: list[float]) -> int:
+    """The coordinate along which an undecided piece is halved: the one of positive width whose
+    direction contributes most to the set's width where the piece stopped (``contributions``,
+    `Doubleton.contributions`), else the widest (the smallest index on ties). A heuristic: every
+    choice halves the piece into two that cover it exactly."""
+    widths = [hi - lo for lo, hi in zip(lower, upper, strict=True)]
+    if len(contributions) == len(widths) and any(w > 0 and c > 0 for w, c in zip(widths, contributions, strict=True)):
+        return max((i for i in range(len(widths)) if widths[i] > 0), key=lambda i: (contributions[i], -i))
+    return max(range(len(widths)), key=lambda i: (widths[i], -i))
+
+
 def _split(piece: PieceOutcome) -> list[tuple[list[Fraction], list[Fraction], int]]:
-    widths = [hi - lo for lo, hi in zip(piece.lower, piece.upper, strict=True)]
-    k = max(range(len(widths)), key=lambda i: (widths[i], -i))
+    k = split_coordinate(piece.lower, piece.upper, piece.contributions)
     mid = (piece.lower[k] + piece.upper[k]) / 2
     left_hi, right_lo = list(piece.upper), list(piece.lower)
     left_hi[k], right_lo[k] = mid, mid

@@ -94,6 +94,9 @@ class PieceOutcome:
     wall_time: float = 0.0
     depth: int = 0
     control: dict[str, Any] | None = None  # the certified peak |u| (proof/_control.py)
+    contributions: list[float] = field(default_factory=list)
+    """Each initial coordinate's share of the set's width where the piece stopped
+    (`Doubleton.contributions`): where `prove` splits an undecided piece (not in the JSON)."""
 
     @property
     def share(self) -> float:
@@ -369,6 +372,7 @@ def _undecided(out: PieceOutcome, track: _Tracker, s: Doubleton, t: Fraction, wh
 def _finish(out: PieceOutcome, track: _Tracker, s: Doubleton, t: float) -> None:
     out.t_reached = t
     out.width = s.width()
+    out.contributions = s.contributions()
     for w in ("y", "z"):
         closest = track.closest[w]
         out.closest[w] = closest.to_json() if closest is not None else None
