@@ -2,9 +2,9 @@
 into pieces, each proven, refuted or undecided, on a process pool or a Dask cluster (the
 falsifier's executors), with the same pieces on every engine; `find_region` bisects ``c``.
 
-A piece that is undecided for a reason other than the budget is halved along its widest
-coordinate, generation by generation, until it is decided or ``max_pieces`` is reached
-(docs/proof.md, "Sets by subdivision").
+A piece that is undecided for a reason other than the budget is halved along the initial
+coordinate contributing most to its width where it stopped (`split_coordinate`), generation by
+generation, until it is decided or ``max_pieces`` is reached (docs/proof.md, "Sets by subdivision").
 """
 
 from __future__ import annotations
