@@ -68,3 +68,13 @@ def test_a_box_undecided_whole_is_proven_after_splitting_and_the_pieces_tile_it(
     for p in split.pieces:
         assert Fraction(p.share) == _volume(p.lower, p.upper) / _volume(LOWER, UPPER)
     assert sum(p.share for p in split.pieces) == 1
+
+
+def test_a_box_whose_series_divide_by_zero_is_undecided_not_an_error() -> None:
+    # ± 2/5 in every coordinate: the Picard series of the a priori candidate box divide by a
+    # series whose leading ball contains 0 (1 − ẑ² reaching 0); that is a failed step, and the
+    # piece ends undecided with the enclosure's reason (it used to raise ValueError)
+    result = prove(_path3(), horizon=1, radius="2/5", max_pieces=1, budget=120)
+    assert result.status == "undecided" and len(result.pieces) == 1
+    where = result.pieces[0].where or {}
+    assert where.get("why") != "budget" and where.get("t") is not None and where["t"] < 1
