@@ -51,6 +51,7 @@ from scipy.optimize import minimize_scalar
 THRESHOLD = 1.0 - 1e-6
 TOL = 1e-8
 METHODS = ("LSODA", "Radau")
+MAX_PIECES = 16
 
 # --------------------------------------------------------------------------------------------
 # The reference: funnels, switching, closed loop (independent of ppc_verify)
@@ -454,7 +455,7 @@ def straddle(seed: int) -> tuple[dict[str, Any], dict[str, Any], float] | None:
     s = at(a_star)
     exact = [Fraction(repr(float(c))) for c in s]
     data["initial_state"] = {"x": [str(c) for c in exact[:n]], "v": [str(c) for c in exact[n:]]}
-    call["radius"] = "1/200"
+    call["radius"] = ["1/200", "1/50", "1/20"][seed % 3]
     data["name"] = f"adv-straddle-{seed}"
     return data, call, a_star
 
@@ -568,7 +569,7 @@ def run_one(data: dict[str, Any], call: dict[str, Any], kind: str, budget: float
     try:
         design = load_design(path)
         result = pv.prove(design, horizon=call["horizon"], radius=call.get("radius"), budget=budget,
-                          max_pieces=16)
+                          max_pieces=MAX_PIECES)
     except Exception as exc:  # the harness records a refusal; a refusal is right only for hair-out
         used = time.process_time() - cpu
         wrong = [] if kind == "hair-out" else [f"refused: {type(exc).__name__}: {exc}"]
@@ -618,7 +619,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=25.0, help="prove budget per design, seconds")
     ap.add_argument("--kinds", nargs="*", default=list(KINDS), choices=KINDS)
     ap.add_argument("--json", type=Path, help="write every verdict here")
+    ap.add_argument("--max-pieces", type=int, default=MAX_PIECES, help="prove's max_pieces (default 16)")
     args = ap.parse_args(argv)
+    globals()["MAX_PIECES"] = args.max_pieces
     t_cpu, t_wall = time.process_time(), time.perf_counter()
     verdicts: list[Verdict] = []
     with tempfile.TemporaryDirectory() as tmpd:

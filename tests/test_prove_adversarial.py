@@ -80,3 +80,20 @@ def test_prove_agrees_with_the_reference(kind: str, seed: int, tmp_path: Path) -
     assert verdict.wrong == []
     if kind == "hair-out":
         assert verdict.status in ("refuted", "refused")
+
+
+CRASH = ROOT / "tests" / "prove_cases" / "crash-series-division" / "design.json"
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=ValueError, reason="prove raises ValueError('leading term in denominator is not nonzero') from "
+                   "python-flint's arb_series division in closed_loop log_force_slope (the remainder series' "
+                   "1 − ŝ² ball contains 0) instead of leaving the piece undecided; the CLI then exits 1, "
+                   "the code of 'refuted'")
+def test_prove_never_raises_on_a_valid_box() -> None:
+    """A valid design and box: the answer is a ProofResult (here undecided or better), never an exception."""
+    import ppc_verify as pv
+    from ppc_verify.design import load_design
+
+    result = pv.prove(load_design(CRASH), horizon="1/20", radius="1/100", budget=25, max_pieces=16)
+    assert result.status in ("proven", "refuted", "undecided")
