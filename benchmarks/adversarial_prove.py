@@ -570,10 +570,13 @@ def run_one(data: dict[str, Any], call: dict[str, Any], kind: str, budget: float
         design = load_design(path)
         result = pv.prove(design, horizon=call["horizon"], radius=call.get("radius"), budget=budget,
                           max_pieces=MAX_PIECES)
-    except Exception as exc:  # the harness records a refusal; a refusal is right only for hair-out
+    except pv.InputError as exc:  # a refusal is right only for hair-out
         used = time.process_time() - cpu
-        wrong = [] if kind == "hair-out" else [f"refused: {type(exc).__name__}: {exc}"]
-        return Verdict(data["name"], kind, "refused", wrong, [f"{type(exc).__name__}: {str(exc)[:120]}"], used)
+        wrong = [] if kind == "hair-out" else [f"refused a valid design: {exc}"]
+        return Verdict(data["name"], kind, "refused", wrong, [f"InputError: {str(exc)[:120]}"], used)
+    except Exception as exc:  # a crash is not an answer: counted apart from wrong answers
+        used = time.process_time() - cpu
+        return Verdict(data["name"], kind, "crashed", [], [f"CRASH {type(exc).__name__}: {str(exc)[:160]}"], used)
     used = time.process_time() - cpu
     js = result.to_json()
     rng = random.Random(data["name"])
@@ -640,7 +643,7 @@ def main(argv: list[str] | None = None) -> int:
                     data, call = generate(seed, kind)
                 v = run_one(data, call, kind, args.budget, tmp)
                 verdicts.append(v)
-                flag = "WRONG" if v.wrong else "ok"
+                flag = "WRONG" if v.wrong else ("CRASH" if v.status == "crashed" else "ok")
                 print(f"{v.name:<22} {v.status:<9} {flag:<5} cpu {v.cpu:6.1f}s {v.detail}", file=sys.stderr)
                 for line in v.wrong:
                     print(f"    WRONG: {line}", file=sys.stderr)
@@ -649,24 +652,24 @@ def main(argv: list[str] | None = None) -> int:
     counts: dict[str, dict[str, int]] = {}
     for v in verdicts:
         row = counts.setdefault(v.kind, {"designs": 0, "proven": 0, "refuted": 0, "undecided": 0, "refused": 0,
-                                         "wrong": 0})
+                                         "crashed": 0, "wrong": 0})
         row["designs"] += 1
         row[v.status] += 1
         row["wrong"] += bool(v.wrong)
-    print(f"{'kind':<10} {'designs':>7} {'proven':>6} {'refuted':>7} {'undec.':>6} {'refused':>7} {'wrong':>5}")
-    tot = {"designs": 0, "proven": 0, "refuted": 0, "undecided": 0, "refused": 0, "wrong": 0}
+    cols = ("designs", "proven", "refuted", "undecided", "refused", "crashed", "wrong")
+    print(f"{'kind':<10} " + " ".join(f"{c:>9}" for c in cols))
+    tot = dict.fromkeys(cols, 0)
     for kind, row in counts.items():
-        print(f"{kind:<10} {row['designs']:>7} {row['proven']:>6} {row['refuted']:>7} {row['undecided']:>6} "
-              f"{row['refused']:>7} {row['wrong']:>5}")
+        print(f"{kind:<10} " + " ".join(f"{row[c]:>9}" for c in cols))
         for k in tot:
             tot[k] += row[k]
-    print(f"{'total':<10} {tot['designs']:>7} {tot['proven']:>6} {tot['refuted']:>7} {tot['undecided']:>6} "
-          f"{tot['refused']:>7} {tot['wrong']:>5}")
-    print(f"wrong = 0? {'yes' if tot['wrong'] == 0 else 'NO'}; CPU {time.process_time() - t_cpu:.0f} s "
+    print(f"{'total':<10} " + " ".join(f"{tot[c]:>9}" for c in cols))
+    print(f"wrong = 0? {'yes' if tot['wrong'] == 0 else 'NO'}; crashes {tot['crashed']}; "
+          f"CPU {time.process_time() - t_cpu:.0f} s "
           f"(prover {sum(v.cpu for v in verdicts):.0f} s), wall {time.perf_counter() - t_wall:.0f} s")
     if args.json:
         args.json.write_text(json.dumps([v.__dict__ for v in verdicts], indent=1), encoding="utf-8")
-    return 1 if tot["wrong"] else 0
+    return 1 if tot["wrong"] or tot["crashed"] else 0
 
 
 if __name__ == "__main__":

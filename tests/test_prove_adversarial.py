@@ -86,8 +86,9 @@ CRASH = ROOT / "tests" / "prove_cases" / "crash-series-division" / "design.json"
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=ValueError, reason="prove raises ValueError('leading term in denominator is not nonzero') from "
-                   "python-flint's arb_series division in closed_loop log_force_slope (the remainder series' "
+@pytest.mark.xfail(strict=True, raises=ValueError,
+                   reason="prove raises ValueError('leading term in denominator is not nonzero') from python-flint's "
+                   " arb_series division in closed_loop log_force_slope (the remainder series' "
                    "1 − ŝ² ball contains 0) instead of leaving the piece undecided; the CLI then exits 1, "
                    "the code of 'refuted'")
 def test_prove_never_raises_on_a_valid_box() -> None:
