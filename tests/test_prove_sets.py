@@ -215,8 +215,8 @@ def test_html_page_of_check_prove_shows_the_proof_and_its_bands() -> None:
     report = pv.check(design_from_data(data), prove=True)
     assert report.proof is not None and report.proof["status"] == "proven"
     html = check_report_html(report)
-    assert 'id="proof-0"' in html and "proven" in html and "[0, " in html
-    assert f"{report.proof['margins']['y']:.9g}" in html
+    assert 'id="proof-0"' in html and 'data-status="proven"' in html
+    assert f">{report.proof['margins']['y']}<" in html
     figure = html[html.index('id="proof-bands-0"'):]
     assert figure.index("<svg") < figure.index("</svg>")
     no_proof = check_report_html(pv.check(design_from_data(data)))

@@ -4,8 +4,10 @@ The set of states at ``t₀`` is ``S = {c + C r₀ + Q r}`` (`Doubleton`): ``c``
 and ``Q`` matrices, ``r₀`` and ``r`` boxes containing 0. One `step` over ``[t₀, t₀ + h]``
 (docs/proof.md, "One step" gives the argument for each part):
 
-1. a priori enclosure ``X``: if ``P(X̃) = [S] + [0, h] f([t₀, t₀ + h], X̃) ⊆ X̃`` then every
-   solution from ``S`` stays in ``X̃`` on the step, hence in ``X = P(X̃)``;
+1. a priori enclosure ``X`` (high order): with ``[S]_k`` the Taylor coefficients of the solutions
+   through ``(t₀, [S])`` (`start_series`) and ``R`` the coefficient p + 1 over ``([t₀, t₀ + h], X̃)``,
+   if ``X = Σ_{k≤p} [S]_k [0, h]^k + R [0, h]^{p+1}`` lies in the interior of ``X̃`` (on which
+   ``|ŝ| < 1``), every solution from ``S`` stays in ``X`` on the step;
 2. the Taylor polynomial of order p of the solution through ``(t₀, c)`` (series Picard iteration
    in `SERIES`: after k iterations the first k + 1 coefficients are exact) and the Lagrange
    remainder from the coefficient p + 1 of the series through ``([t₀, t₀ + h], X)``;
@@ -35,12 +37,19 @@ from ._funnels import FunnelUndefined
 from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
 
-__all__ = ["Doubleton", "Entry", "StepFailure", "StepResult", "initial_doubleton", "step"]
+__all__ = [
+    "Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult", "initial_doubleton", "start_series", "step",
+]
 
 
 class StepFailure(Exception):
     """A step that could not be validated (the a priori enclosure, a non-finite ball, ρ), or
-    whose remainders are too large for the requested accuracy (a shorter step will do)."""
+    whose remainders are too large for the requested accuracy (a shorter step will do).
+    ``ratio``: the remainder's estimate of a factor for the step size (a heuristic), or None."""
+
+    def __init__(self, message: str, ratio: float | None = None) -> None:
+        super().__init__(message)
+        self.ratio = ratio
 
 
 def _ball(lo: arb, hi: arb) -> arb:
@@ -150,6 +159,7 @@ class StepResult:
     h: Fraction
     state: Doubleton
     entries: tuple[Entry, ...]
+    box: tuple[arb, ...] = ()  # the a priori enclosure X of every solution on the whole step
 
 
 def _picard(
@@ -195,11 +205,13 @@ def _variational(system: ProofSystem, g: GraphLoop, t: arb, xs: list[Any], terms
     with series_length(terms - 1):
         jac = g.loop_series.jacobian(SERIES, xs, ry, rz)
     pattern = _pattern(system, g)
-    a_coeffs = [arb_mat(n, n) for _ in range(terms - 1)]
+    zero = arb(0)
+    rows: list[list[list[arb]]] = [[[zero] * n for _ in range(n)] for _ in range(terms - 1)]
     for i in range(n):
         for j in pattern[i]:
-            for k, c in enumerate(list(jac[i][j].coeffs())[: terms - 1]):
-                a_coeffs[k][i, j] = c
+            for k, c in enumerate(jac[i][j].coeffs()[: terms - 1]):
+                rows[k][i][j] = c
+    a_coeffs = [arb_mat(m) for m in rows]
     v = [_identity(n)]
     for k in range(terms - 1):
         acc = a_coeffs[0] * v[k]
@@ -248,6 +260,70 @@ def center_series(system: ProofSystem, g: GraphLoop, t0: Fraction, c: list[arb],
     return out, yc, zc
 
 
+@dataclass(frozen=True)
+class StartSeries:
+    """What a step needs from its start ``(t₀, S)`` whatever its length: the Taylor coefficients
+    0..p of the solutions through ``(t₀, [S])`` (every start in the hull) and of their
+    fundamental matrix."""
+
+    hull_coefficients: list[list[arb]]
+    v_coefficients: list[arb_mat]
+
+
+def start_series(system: ProofSystem, g: GraphLoop, t0: Fraction, s: Doubleton, order: int) -> StartSeries:
+    """`StartSeries` of the set ``s`` at ``t₀`` (raises `StepFailure`)."""
+    from ._bounds_adapter import fraction_to_arb
+
+    t0b = fraction_to_arb(t0)
+    try:
+        xs_h, _, _ = _picard(system, g, t0b, s.hull(), order + 1, normalized=False)
+        v_coeffs = _variational(system, g, t0b, xs_h, order + 1)
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    except (ValueError, ZeroDivisionError):  # a series divided by one whose leading ball contains 0
+        raise StepFailure("the set reaches the funnel boundary") from None
+    rows = [_coeffs(x, order + 1) for x in xs_h]
+    for row in rows:
+        _finite(row, "the Taylor coefficients of the set")
+    return StartSeries(rows, v_coeffs)
+
+
+_APRIORI_TRIES = 3
+"""Tries of the high-order a priori enclosure before the step is shortened."""
+
+
+def _pm(x: arb) -> arb:
+    """The ball ``[−x, x]``."""
+    return (-x).union(x)
+
+
+def _inside_funnels(loop: Any, box: list[arb], ry: list[arb], rz: list[arb]) -> None:
+    """``|ŝ| < 1`` for every active edge on ``box`` (else `StepFailure`): the box lies in the
+    closed loop's domain."""
+    ys, zs = loop.normalized(box, ry, rz)
+    for v in (*ys, *zs):
+        if not abs(v) < 1:
+            raise StepFailure("the a priori enclosure reaches the funnel boundary")
+
+
+def _first_order_box(loop: Any, hull: list[arb], span: arb, ry: list[arb], rz: list[arb]) -> list[arb]:
+    """``X = P(X̃)`` with ``P(X̃) = [S] + [0, h] f(T, X̃) ⊆ X̃`` (Picard iteration with inflation, at
+    most 8 tries; raises `StepFailure`)."""
+    f = loop.vector_field(ARB, hull, ry, rz)
+    _finite(f, "the vector field on the set")
+    x_tilde = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+    for _ in range(8):
+        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-15 * float(x.mid().abs_upper()) + 1e-300) for x in x_tilde]
+        f = loop.vector_field(ARB, x_tilde, ry, rz)
+        if not all(v.is_finite() for v in f):
+            raise StepFailure("the a priori enclosure reaches the funnel boundary")
+        image = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+        if all(big.contains(small) for big, small in zip(x_tilde, image, strict=True)):
+            return image
+        x_tilde = [a.union(b) for a, b in zip(x_tilde, image, strict=True)]
+    raise StepFailure("no a priori enclosure")
+
+
 def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
     """``h`` with ``|x_k| h^k ≈ tol`` for the two highest orders (a heuristic: soundness never
     depends on it)."""
@@ -261,9 +337,10 @@ def suggested_step(coeffs: list[list[arb]], order: int, tol: float) -> float:
 
 def step(
     system: ProofSystem, g: GraphLoop, t0: Fraction, h: Fraction, s: Doubleton, order: int,
-    center: Coefficients, accuracy: float = math.inf,
+    center: Coefficients, accuracy: float = math.inf, start: StartSeries | None = None,
 ) -> StepResult:
-    """One validated step from ``t₀`` of length ``h`` (raises `StepFailure`; halve ``h`` then)."""
+    """One validated step from ``t₀`` of length ``h`` (raises `StepFailure`; halve ``h`` then).
+    ``start``: `start_series` of ``(t₀, s)`` (computed here when not given; it does not depend on ``h``)."""
     from ._bounds_adapter import fraction_to_arb
 
     n = system.size
@@ -271,40 +348,60 @@ def step(
     tb = _ball(t0b.lower(), t1b.upper())
     hb = fraction_to_arb(h)
     span = _ball(arb(0), hb.upper())
-    hull = s.hull()
     try:
         ry, rz = system.rho_balls(g, tb)
     except FunnelUndefined as exc:
         raise StepFailure(str(exc)) from None
     loop = g.loop_arb
-    # 1. a priori enclosure
-    f = loop.vector_field(ARB, hull, ry, rz)
-    _finite(f, "the vector field on the set")
-    x_tilde = [x + span * fi for x, fi in zip(hull, f, strict=True)]
+    if start is None:
+        start = start_series(system, g, t0, s, order)
+    # 1. a priori enclosure (high order): X_new = Σ_{k≤p} [S]_k [0, h]^k + R_{p+1}(T, X_old) [0, h]^{p+1}
+    #    strictly inside X_old (docs/proof.md, "One step", 1)
+    hull_poly = start.hull_coefficients
+    guess = [_horner(row, span) for row in hull_poly]
+    hpow_p = hb ** order
+    last = [(row[order] * hpow_p).abs_upper() for row in hull_poly]
+    x_old = [x + _pm(arb(0.25 * float(x.rad()) + 4.0 * float(e) + 1e-15 * float(x.mid().abs_upper()) + 1e-300))
+             for x, e in zip(guess, last, strict=True)]
     x_box: list[arb] | None = None
-    for _ in range(8):
-        x_tilde = [x + arb(0, 0.5 * float(x.rad()) + 1e-15 * float(x.mid().abs_upper()) + 1e-300) for x in x_tilde]
-        f = loop.vector_field(ARB, x_tilde, ry, rz)
-        if not all(v.is_finite() for v in f):
-            raise StepFailure("the a priori enclosure reaches the funnel boundary")
-        image = [x + span * fi for x, fi in zip(hull, f, strict=True)]
-        if all(big.contains(small) for big, small in zip(x_tilde, image, strict=True)):
-            x_box = image
-            break
-        x_tilde = [a.union(b) for a, b in zip(x_tilde, image, strict=True)]
-    if x_box is None:
-        raise StepFailure("no a priori enclosure")
-    # 2. remainder from the series through ([t0, t0 + h], X)
-    try:
-        xs_r, ys_r, zs_r = _picard(system, g, tb, x_box, order + 2)
-    except FunnelUndefined as exc:
-        raise StepFailure(str(exc)) from None
-    rem = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
-    _finite(rem, "the Lagrange remainder")
-    coeffs, yc, zc = center
+    xs_r: list[Any] = []
+    ys_r: Any = None
+    zs_r: Any = None
+    rem_old: list[arb] = []
     hpow = hb ** (order + 1)
-    if max(float((e * hpow).abs_upper()) for e in rem) > accuracy:
-        raise StepFailure("the Lagrange remainder exceeds the accuracy")
+    span_pow = span ** (order + 1)
+    for _ in range(_APRIORI_TRIES):
+        _inside_funnels(loop, x_old, ry, rz)
+        try:
+            xs_r, ys_r, zs_r = _picard(system, g, tb, x_old, order + 2)
+        except FunnelUndefined as exc:
+            raise StepFailure(str(exc)) from None
+        rem_old = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
+        _finite(rem_old, "the Lagrange remainder")
+        x_new = [gs + r * span_pow for gs, r in zip(guess, rem_old, strict=True)]
+        if all(big.lower() < small.lower() and small.upper() < big.upper()
+               for big, small in zip(x_old, x_new, strict=True)):
+            x_box = x_new
+            break
+        x_old = [a.union(b) for a, b in zip(x_old, x_new, strict=True)]
+        x_old = [x + _pm(arb(0.5 * float(x.rad()) + 1e-300)) for x in x_old]
+    if x_box is None:
+        # the first-order enclosure (docs/proof.md, "One step", 1): for wide sets, whose series blow up
+        x_box = _first_order_box(loop, s.hull(), span, ry, rz)
+        _inside_funnels(loop, x_box, ry, rz)
+        try:
+            xs_r, ys_r, zs_r = _picard(system, g, tb, x_box, order + 2)
+        except FunnelUndefined as exc:
+            raise StepFailure(str(exc)) from None
+        rem_old = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
+        _finite(rem_old, "the Lagrange remainder")
+    # 2. the Lagrange remainder from the series through ([t0, t0 + h], X_old) ⊇ ([t0, t0 + h], X)
+    rem = rem_old
+    coeffs, yc, zc = center
+    size = max(float((e * hpow).abs_upper()) for e in rem)
+    if size > accuracy:
+        ratio = 0.9 * (accuracy / size) ** (1.0 / (order + 1)) if math.isfinite(size) else 0.5
+        raise StepFailure("the Lagrange remainder exceeds the accuracy", min(max(ratio, 0.25), 0.9))
     y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]
     _finite(y_end, "the solution at the step's end")
     # 3. variational equation: Taylor series through (t0, [S]), remainder through ([t0, t0 + h], X)
@@ -323,12 +420,13 @@ def step(
     for i in range(n):
         for j in range(n):
             w[i, j] = w[i, j] + pm_delta
+    v_coeffs = start.v_coefficients
     try:
-        xs_h, _, _ = _picard(system, g, t0b, hull, order + 1, normalized=False)
-        v_coeffs = _variational(system, g, t0b, xs_h, order + 1)
         m_rem = _variational(system, g, tb, xs_r, order + 2)[order + 1]
     except FunnelUndefined as exc:
         raise StepFailure(str(exc)) from None
+    except (ValueError, ZeroDivisionError):  # a series divided by one whose leading ball contains 0
+        raise StepFailure("the a priori enclosure reaches the funnel boundary") from None
     v_rem = m_rem * w
     if accuracy < math.inf:
         # the remainder's width reaches the set through V (C r0 + Q r): bound that, and keep V sane
@@ -377,7 +475,7 @@ def step(
             entries.append(Entry(which, pos // d, pos % d, tuple(row + [e]), bound, bounds[pos].abs_upper()))
     for en in entries:
         _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
-    return StepResult(h, new, tuple(entries))
+    return StepResult(h, new, tuple(entries), tuple(x_box))
 
 
 def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:

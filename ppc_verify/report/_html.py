@@ -214,6 +214,41 @@ def _compatibility_section(report: CheckReport, k: str) -> str:
                       f"compatibility-edges-{k}") if pairs else ""))
 
 
+def _transformation_section(report: CheckReport, k: str) -> str:
+    """ε of y and z with ζ1, ζ2 and how they were obtained (the report's ``transformation``),
+    when one of them is not the paper's ``log`` (as in the text report: the paper's adds nothing)."""
+    from ..closed_loop import LOG
+
+    blocks = report.transformation or {}
+    if all(t.name == LOG.name for t in blocks.values()):
+        return ""
+    rows = [[f"ε<sub>{_e(which)}</sub>", f'<span class="mono">{_e(t.epsilon)}</span>', _e(t.name),
+             f'<span class="mono">{_e(t.zeta1)}</span>', f'<span class="mono">{_e(t.zeta2)}</span>', _e(t.method)]
+            for which, t in blocks.items()]
+    return ("<h3>transformation ε</h3>"
+            + _table(["error", "ε(s)", "name", "ζ1", "ζ2", "how"], rows, f"transformation-{k}"))
+
+
+def _proof_section(report: CheckReport, k: str) -> str:
+    """``check --prove``: the proof block's status, horizon and margins (and its reason)."""
+    proof = report.proof
+    if proof is None:
+        return ""
+    status, horizon, margins = proof.get("status"), proof.get("horizon"), proof.get("margins")
+    rows = [["status", f'<span data-status="{_e(status)}">{_e(status)}</span>'],
+            ["horizon", f'<span class="mono">{_e("—" if horizon is None else horizon)}</span>']]
+    if isinstance(margins, dict):
+        rows += [[f"margin {_e(w)}", f'<span class="mono">{_e("none" if m is None else m)}</span>']
+                 for w, m in margins.items()]
+    elif margins is not None:
+        rows.append(["margins", f'<span class="mono">{_e(margins)}</span>'])
+    if proof.get("reason"):
+        rows.append(["reason", _e(proof["reason"])])
+    from ._proof_html import proof_bands_html
+
+    return "<h3>proof</h3>" + _table(["proof", ""], rows, f"proof-{k}") + proof_bands_html(proof, k)
+
+
 def _extra_sections(report: CheckReport) -> str:
     """Report fields beyond the ones drawn above (funnel compatibility, counterexamples …)."""
     data = report.model_dump(mode="json")
@@ -283,9 +318,8 @@ def check_report_html(
         items = "".join(f"<li>{_e(line)}</li>" for line in report.failures)
         parts.append(f'<h3>what failed</h3><ul id="failures-{k}">{items}</ul>')
     parts.append(_compatibility_section(report, k))
-    from ._proof_html import proof_section_html
-
-    parts.append(proof_section_html(report.proof, k))
+    parts.append(_transformation_section(report, k))
+    parts.append(_proof_section(report, k))
     parts.append(_extra_sections(report))
     if usage_plot:
         parts.append(usage_svg(report))
@@ -343,13 +377,24 @@ def simulation_html(result: SimulationResult, design: Design | None = None, *, s
     return f'<div class="simulation">{_table(["simulation", ""], rows)}{plot}</div>'
 
 
-def html_page(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report") -> str:
-    """The whole report page: a summary, then one section per design."""
+NO_PLOTS = ("this page was written by ppc-verify check (--format html, --write html=…, the GitHub "
+            "Action's html input), which draws none; ppc-verify report draws them (it needs matplotlib: "
+            "pip install 'ppc-verify[plot]')")
+"""What a page without funnel plots says about them (`HtmlReporter.render`)."""
+
+
+def html_page(
+    entries: Sequence[ReportEntry], *, title: str = "ppc-verify report", no_plots: str | None = None
+) -> str:
+    """The whole report page: a summary, then one section per design. ``no_plots``: why the page
+    has no funnel plots, said under the summary; an entry without a plot shows its note."""
     from .._version import __version__
 
     counts = {v: sum(e.report.verdict == v for e in entries) for v in ("pass", "fail", "error")}
     summary = (f'<p id="summary">{len(entries)} design{"s" if len(entries) != 1 else ""}: '
                f'{counts["pass"]} pass, {counts["fail"]} fail, {counts["error"]} invalid</p>')
+    if no_plots:
+        summary += f'<p id="no-plots"><strong>No funnel plots</strong>: {_e(no_plots)}</p>'
     sections = []
     for k, entry in enumerate(entries):
         section = check_report_html(entry.report, index=k)
@@ -357,6 +402,8 @@ def html_page(entries: Sequence[ReportEntry], *, title: str = "ppc-verify report
         if entry.plot_svg:
             extra += (f'<h3>funnels</h3><div class="plot" id="plot-{k}">{entry.plot_svg}</div>'
                       f"<p><small>{_e(entry.plot_note)}</small></p>")
+        elif entry.plot_note:  # a plot that could not be drawn (no matplotlib): said, not left out silently
+            extra += f'<h3>funnels</h3><p class="no-plot" id="plot-{k}">{_e(entry.plot_note)}</p>'
         if entry.design is not None and entry.design.certificate is not None:
             extra += "<h3>certificate</h3>" + certificate_html(entry.design.certificate, index=k)
         sections.append(section.replace("</section>", extra + "</section>") if extra else section)
