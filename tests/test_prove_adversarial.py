@@ -86,13 +86,12 @@ CRASH = ROOT / "tests" / "prove_cases" / "crash-series-division" / "design.json"
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="prove raises ValueError('leading term in denominator is not nonzero') from python-flint's "
-                   " arb_series division in closed_loop log_force_slope (the remainder series' "
-                   "1 − ŝ² ball contains 0) instead of leaving the piece undecided; the CLI then exits 1, "
-                   "the code of 'refuted'")
 def test_prove_never_raises_on_a_valid_box() -> None:
-    """A valid design and box: the answer is a ProofResult (here undecided or better), never an exception."""
+    """A valid design and box: the answer is a ProofResult, never an exception.  Before the merge of
+    t-prove-speed (at 19c4109) this raised ValueError('leading term in denominator is not nonzero')
+    from python-flint's arb_series division in closed_loop log_force_slope (the remainder series'
+    1 − ŝ² ball containing 0) in the third generation of pieces, and the CLI exited 1 (the code of
+    'refuted'); found by benchmarks/adversarial_prove.py (kind box, seed 0)."""
     import ppc_verify as pv
     from ppc_verify.design import load_design
 
