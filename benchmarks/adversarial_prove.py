@@ -311,8 +311,8 @@ def _edge_rho(data: dict[str, Any], edge: list[int], which: str) -> float:
 def generate(seed: int, kind: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """A design dict and the prove call's arguments (``horizon``, optional ``radius``)."""
     rng = random.Random(f"{kind}-{seed}")
-    n = rng.randint(2, 4) if kind not in ("breach", "straddle") else rng.randint(2, 3)
-    d = rng.choice([1, 2]) if kind not in ("straddle",) else 1
+    n = rng.randint(2, 4) if kind not in ("breach", "straddle", "leave") else rng.randint(2, 3)
+    d = rng.choice([1, 2]) if kind not in ("straddle", "leave") else 1
     ng = rng.randint(2, 3)
     graphs = {f"G{g + 1}": _random_graph(rng, n) for g in range(ng)}
     data: dict[str, Any] = {"schema_version": 1, "name": f"adv-{kind}-{seed}", "agents": n, "dimension": d,
@@ -333,7 +333,7 @@ def generate(seed: int, kind: str) -> tuple[dict[str, Any], dict[str, Any]]:
               "rho_inf": "1/20", "rate": _frac(rng, lz * 1.5, lz * 3, 53)}
         data["performance"] = {"y": ry, "z": rz}
         horizon = "2"
-    elif kind in ("breach", "straddle"):
+    elif kind in ("breach", "straddle", "leave"):
         data["graphs"] = {"G1": [[1, 2]], "G2": [[2, 1]] + ([[1, 3]] if n == 3 else [])}
         if n == 3:
             data["graphs"]["G1"].append([2, 3])
@@ -364,7 +364,7 @@ def generate(seed: int, kind: str) -> tuple[dict[str, Any], dict[str, Any]]:
         peak_z = 1 + 1e-9 if peak_y < 1 else peak_z
     if kind == "f1late":
         peak_y, peak_z = rng.uniform(0.5, 0.9), rng.uniform(0.1, 0.5)
-    if kind == "breach":
+    if kind in ("breach", "leave"):
         peak_y, peak_z = rng.uniform(0.85, 0.95), rng.uniform(0.0, 0.3)
     data["initial_state"] = {"x": _place(rng, n, d, first, ry0, peak_y), "v": _place(rng, n, d, first, rz0, peak_z)}
     if kind == "box":
@@ -417,6 +417,34 @@ def a3switch(seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
     data["initial_state"] = {"x": [str(q) for q in x], "v": [str(q) for q in v]}
     call = {"horizon": str(tau + Fraction(1, 50)), "a3_truth": truth, "a3_gap": gap, "a3_at": float(tau)}
     return data, call
+
+
+def leave(seed: int) -> tuple[dict[str, Any], dict[str, Any]] | None:
+    """A ``breach`` start whose edge [1, 2] is switched off before the reference's breach: G1 =
+    {[1, 2]} for ``τ = 0.6 t_b``, then G2 = {[2, 3]} with agent 3 (free until then) placed by the
+    reference next to agent 2 at ``τ``.  A funnel-exit certificate that looked past the end of the
+    dwell segment would refute it; the truth (the reference) is no breach."""
+    data, call = generate(seed, "leave")
+    data["name"] = f"adv-leave-{seed}"
+    data["agents"] = 3
+    data["graphs"] = {"G1": [[1, 2]], "G2": [[2, 3]]}
+    x, v = data["initial_state"]["x"][:2], data["initial_state"]["v"][:2]
+    two = dict(data, agents=2, graphs={"G1": [[1, 2]]},
+               switching={"sequence": ["G1"], "dwell_time": "1", "repeat": False},
+               initial_state={"x": x, "v": v})
+    sys2 = RefSystem.from_data(two)
+    r = reference(sys2, state_of(two), 1.0)
+    if r.breach_t is None:
+        return None
+    tau = Fraction(r.breach_t * 0.6).limit_denominator(10**6)
+    at = reference(sys2, state_of(two), float(tau))
+    seg = at._dense[-1]
+    s2 = seg[3](float(tau))
+    v3 = Fraction(repr(float(s2[3])))
+    x3 = Fraction(repr(float(s2[1]))) - v3 * tau
+    data["initial_state"] = {"x": [*x, str(x3)], "v": [*v, str(v3)]}
+    data["switching"] = {"sequence": ["G1", "G2"], "dwell_time": str(tau), "repeat": False}
+    return data, {"horizon": "1/5"}
 
 
 def state_of(data: dict[str, Any]) -> np.ndarray:
@@ -612,7 +640,7 @@ def run_one(data: dict[str, Any], call: dict[str, Any], kind: str, budget: float
     return Verdict(data["name"], kind, js["status"], wrong, notes, used, detail)
 
 
-KINDS = ("inside", "hair-in", "hair-out", "f1late", "breach", "straddle", "box", "a3switch")
+KINDS = ("inside", "hair-in", "hair-out", "f1late", "breach", "straddle", "box", "a3switch", "leave")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -639,6 +667,12 @@ def main(argv: list[str] | None = None) -> int:
                     data, call, _a = made
                 elif kind == "a3switch":
                     data, call = a3switch(seed)
+                elif kind == "leave":
+                    made2 = leave(seed)
+                    if made2 is None:
+                        print(f"{kind}-{seed}: the start does not breach; skipped", file=sys.stderr)
+                        continue
+                    data, call = made2
                 else:
                     data, call = generate(seed, kind)
                 v = run_one(data, call, kind, args.budget, tmp)
