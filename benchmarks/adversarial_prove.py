@@ -600,8 +600,8 @@ def run_one(data: dict[str, Any], call: dict[str, Any], kind: str, budget: float
                           max_pieces=MAX_PIECES)
     except pv.InputError as exc:  # a refusal is right only for hair-out
         used = time.process_time() - cpu
-        wrong = [] if kind == "hair-out" else [f"refused a valid design: {exc}"]
-        return Verdict(data["name"], kind, "refused", wrong, [f"InputError: {str(exc)[:120]}"], used)
+        refused = [] if kind == "hair-out" else [f"refused a valid design: {exc}"]
+        return Verdict(data["name"], kind, "refused", refused, [f"InputError: {str(exc)[:120]}"], used)
     except Exception as exc:  # a crash is not an answer: counted apart from wrong answers
         used = time.process_time() - cpu
         return Verdict(data["name"], kind, "crashed", [], [f"CRASH {type(exc).__name__}: {str(exc)[:160]}"], used)
