@@ -38,6 +38,7 @@ TWO = {"schema_version": 1, "name": "two", "agents": 2, "graphs": {"G1": [[1, 2]
        "jacobian": "chain-rule", "gains": {"phi": "3/2"}, "initial_state": {"x": ["1", "-1/4"], "v": ["-1/2", "1"]}}
 
 
+@pytest.mark.slow
 def test_reference_matches_an_mpmath_taylor_integration() -> None:
     """Two agents: the reference's y, z agree with mpmath's Taylor method to 1e-10 (30 digits)."""
     mp.mp.dps = 30
