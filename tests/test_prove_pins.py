@@ -198,3 +198,14 @@ def test_breach_threshold_is_the_simulators() -> None:
 
     margin = inspect.signature(pv.simulate).parameters["breach_margin"].default
     assert BREACH_THRESHOLD == 1 - Fraction(str(margin)) == 1 - Fraction(1, 10**6)
+
+
+def test_a_start_past_the_breach_threshold_is_refuted_at_a_time_not_below_zero() -> None:
+    """ŷ(0) = 1 − 5·10⁻⁷ (inside the funnel, past the threshold 1 − 10⁻⁶): refuted at once, and the
+    breach time's enclosure lies in [0, T] (was [−5e−324, …])."""
+    y0 = Fraction(3) * (1 - Fraction(1, 2 * 10**6))  # ρ_y(0) = 3
+    data = _data([y0, 0], [0, 0], {"A": [[1, 2]]}, ["A"])
+    result = prove(design_from_data(data), horizon=Fraction(1, 100), budget=60)
+    assert result.status == "refuted" and result.breach is not None
+    lo, hi = result.breach["t"]
+    assert 0.0 <= lo <= hi <= 0.01

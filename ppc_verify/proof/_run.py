@@ -284,10 +284,10 @@ def _check_step(
             continue
         possible, certain = first_crossing(e.coefficients, e.spread, hb, threshold)
         if possible is not None and track.possible is None:
-            track.possible = _down(t0 + possible)
+            track.possible = max(0.0, _down(t0 + possible))  # times are >= 0
         if certain is not None:
             t_hi = _up(t0 + certain)
-            t_lo = track.possible if track.possible is not None else _down(t0)
+            t_lo = track.possible if track.possible is not None else max(0.0, _down(t0))
             symbol = "ŷ" if e.which == "y" else "ẑ"
             out.status, out.refutation = "refuted", "breach"
             out.breach = {"kind": "breach", "t": [t_lo, t_hi], "edge": list(g.written[e.edge]), "graph": g.name,
