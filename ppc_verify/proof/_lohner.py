@@ -246,6 +246,20 @@ def _coeffs(s: Any, terms: int) -> list[arb]:
     return c + [arb(0)] * (terms - len(c))
 
 
+def _remainder_series(
+    system: ProofSystem, g: GraphLoop, t: arb, box: list[arb], order: int,
+) -> tuple[list[Any], Any, Any, list[arb]]:
+    """The series through ``(t, box)`` (``order + 2`` coefficients) and their coefficient
+    ``order + 1``, the Lagrange remainder's, finite or the step fails."""
+    try:
+        xs, ys, zs = _picard(system, g, t, box, order + 2)
+    except FunnelUndefined as exc:
+        raise StepFailure(str(exc)) from None
+    rem = [_coeffs(x, order + 2)[order + 1] for x in xs]
+    _finite(rem, "the Lagrange remainder")
+    return xs, ys, zs, rem
+
+
 def _finite(values: list[arb], what: str) -> None:
     for v in values:
         if not v.is_finite():
@@ -385,12 +399,7 @@ def step(
     span_pow = span ** (order + 1)
     for _ in range(_APRIORI_TRIES):
         _inside_funnels(loop, x_old, ry, rz)
-        try:
-            xs_r, ys_r, zs_r = _picard(system, g, tb, x_old, order + 2)
-        except FunnelUndefined as exc:
-            raise StepFailure(str(exc)) from None
-        rem_old = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
-        _finite(rem_old, "the Lagrange remainder")
+        xs_r, ys_r, zs_r, rem_old = _remainder_series(system, g, tb, x_old, order)
         x_new = [gs + r * span_pow for gs, r in zip(guess, rem_old, strict=True)]
         if all(big.lower() < small.lower() and small.upper() < big.upper()
                for big, small in zip(x_old, x_new, strict=True)):
@@ -402,12 +411,7 @@ def step(
         # the first-order enclosure (docs/proof.md, "One step", 1): for wide sets, whose series blow up
         x_box = _first_order_box(loop, s.hull(), span, ry, rz)
         _inside_funnels(loop, x_box, ry, rz)
-        try:
-            xs_r, ys_r, zs_r = _picard(system, g, tb, x_box, order + 2)
-        except FunnelUndefined as exc:
-            raise StepFailure(str(exc)) from None
-        rem_old = [_coeffs(x, order + 2)[order + 1] for x in xs_r]
-        _finite(rem_old, "the Lagrange remainder")
+        xs_r, ys_r, zs_r, rem_old = _remainder_series(system, g, tb, x_box, order)
     # 2. the Lagrange remainder from the series through ([t0, t0 + h], X_old) ⊇ ([t0, t0 + h], X)
     rem = rem_old
     coeffs, yc, zc = center
