@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -141,7 +142,10 @@ def test_report_command_page_is_the_html_reporters(tmp_path: Path, capsys: pytes
     assert main(["report", "--no-plots", "--no-simulate", "-o", str(page), str(EXAMPLE)]) == 1
     assert main(["check", "--no-simulate", "--format", "html", "--output", str(checked), str(EXAMPLE)]) == 1
     capsys.readouterr()
-    assert page.read_text() == checked.read_text()
+    # check's page says where the funnel plots are (it draws none); report --no-plots was asked not to
+    note = re.compile(r'<p id="no-plots">.*?</p>')
+    assert note.search(checked.read_text()) and not note.search(page.read_text())
+    assert page.read_text() == note.sub("", checked.read_text(), count=1)
 
 
 # ---------------------------------------------------------------------------------------------
