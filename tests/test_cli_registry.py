@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import math
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
