@@ -165,11 +165,11 @@ def test_the_prover_is_looked_up_in_ppc_verify_proof(late: pv.Design, monkeypatc
     assert _proof.default_prover() is None
 
 
-def test_the_shipped_tree_has_no_prover_yet() -> None:
-    # ImportError -> None (the day ppc_verify.proof is merged, this test goes with it)
-    if (Path(pv.__file__).parent / "proof").exists():
-        pytest.skip("ppc_verify.proof exists")
-    assert _proof.default_prover() is None
+def test_the_shipped_tree_proves_with_its_own_prover() -> None:
+    """``check --prove`` asks ``ppc_verify.proof.prove_initial_state`` (the prover is shipped)."""
+    import ppc_verify.proof as proof_face
+
+    assert _proof.default_prover() is proof_face.prove_initial_state
 
 
 def _with_proof(horizon: Any, window: list[tuple[float, float | None]], status: str = "proven") -> CheckReport:
