@@ -16,20 +16,9 @@ import pytest
 
 import ppc_verify as pv
 from ppc_verify.simulation import SimulationStatus, simulate
+from tests.test_pins_breach import _design  # the same three-agent path design
 
 PAPER = Path(__file__).resolve().parent / "cases" / "fail-f1-paper-counterexample" / "design.json"
-GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
-EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
-
-
-def _design(**fields: Any) -> pv.Design:
-    data: dict[str, Any] = {
-        "schema_version": 1, "agents": 3, "graphs": {"G": [[1, 2], [2, 3]]},
-        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
-        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
-    }
-    data.update(fields)
-    return pv.Design.model_validate(data)
 
 
 @pytest.mark.parametrize(("x1", "threshold"), [
