@@ -227,8 +227,8 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/test_transformations.py",)),
     # --- the prover (proof/): enclosures, remainders, roundings, switches, certificates ---------------
     Mutant("prove-lagrange-remainder-dropped", LH,
-           "y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]",
-           "y_end = [_horner(row + [arb(0)], hb) for row, e in zip(coeffs, rem, strict=True)]", (PIN_POINT,)),
+           "y_end = [horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]",
+           "y_end = [horner(row + [arb(0)], hb) for row, e in zip(coeffs, rem, strict=True)]", (PIN_POINT,)),
     Mutant("prove-picard-vector-field-sign", LH,
            "xs = [x + fi.integral() for x, fi in zip(x0, f, strict=True)]",
            "xs = [x - fi.integral() for x, fi in zip(x0, f, strict=True)]", (PIN_POINT,)),

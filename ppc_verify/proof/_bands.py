@@ -16,6 +16,7 @@ from typing import Any
 from flint import arb
 
 from ._bounds_adapter import fraction_to_arb
+from ._decide import centered, derivative
 from ._lohner import StepResult
 from ._system import GraphLoop
 
@@ -31,20 +32,11 @@ _PARTS = 4
 
 def _range(coefficients: tuple[arb, ...], spread: arb, bound: arb, h: arb) -> tuple[float, float]:
     """Floats ``lo ≤ ŝ ≤ hi`` over ``τ ∈ [0, h]``."""
-    deriv = [c * k for k, c in enumerate(coefficients)][1:] or [arb(0)]
-
-    def horner(cs: list[arb] | tuple[arb, ...], x: arb) -> arb:
-        acc = cs[-1]
-        for c in reversed(cs[:-1]):
-            acc = acc * x + c
-        return acc
-
+    deriv = derivative(coefficients)
     hull: arb | None = None
     for k in range(_PARTS):
         a, b = h * k / _PARTS, h * (k + 1) / _PARTS
-        m, w = (a + b) / 2, (b - a) / 2
-        value = horner(coefficients, m) + horner(deriv, a.union(b)) * w.union(-w)
-        value = value + spread.union(-spread)
+        value = centered(coefficients, deriv, a, b) + spread.union(-spread)
         hull = value if hull is None else hull.union(value)
     assert hull is not None
     lo = math.nextafter(float(hull.lower()), -math.inf)

@@ -14,32 +14,39 @@ from collections.abc import Sequence
 
 from flint import arb
 
-__all__ = ["first_crossing", "lower_at", "sup_abs", "upper_on"]
+__all__ = ["centered", "derivative", "first_crossing", "horner", "lower_at", "sup_abs", "upper_on"]
 
 
-def _horner(coeffs: Sequence[arb], x: arb) -> arb:
+def horner(coeffs: Sequence[arb], x: arb) -> arb:
+    """The polynomial ``Σ coeffs[k] x^k``, in balls."""
     acc = coeffs[-1]
     for c in reversed(coeffs[:-1]):
         acc = acc * x + c
     return acc
 
 
-def _derivative(coeffs: Sequence[arb]) -> list[arb]:
+def derivative(coeffs: Sequence[arb]) -> list[arb]:
+    """The coefficients of the polynomial's derivative (``[0]`` for a constant)."""
     return [c * k for k, c in enumerate(coeffs)][1:] or [arb(0)]
+
+
+def centered(coeffs: Sequence[arb], deriv: Sequence[arb], a: arb, b: arb) -> arb:
+    """A ball containing ``q(τ)`` for every τ ∈ [a, b]: the centered (mean-value) form
+    ``q(m) + q'([a, b]) [−w, w]``."""
+    m = (a + b) / 2
+    w = (b - a) / 2
+    return horner(coeffs, m) + horner(deriv, a.union(b)) * w.union(-w)
 
 
 def upper_on(coeffs: Sequence[arb], deriv: Sequence[arb], spread: arb, a: arb, b: arb) -> arb:
     """An upper bound of ``|q(τ)| + spread`` for τ ∈ [a, b] (centered form)."""
-    m = (a + b) / 2
-    w = (b - a) / 2
-    box = a.union(b)
-    value = _horner(coeffs, m) + _horner(deriv, box) * w.union(-w)
+    value = centered(coeffs, deriv, a, b)
     return (abs(value) + spread).upper()
 
 
 def lower_at(coeffs: Sequence[arb], spread: arb, tau: arb) -> arb:
     """A lower bound of ``|ŝ(t₀ + τ)|`` for every state of the set: ``|q(τ)| − spread``."""
-    return (abs(_horner(coeffs, tau)).lower() - spread).lower()
+    return (abs(horner(coeffs, tau)).lower() - spread).lower()
 
 
 def sup_abs(
@@ -49,7 +56,7 @@ def sup_abs(
     """``(ub, a, b, lb)``: ``|ŝ| ≤ ub`` on ``[0, h]`` (ub attained, as a bound, on ``[a, b]``) and
     ``lb`` a certified value of ``max |ŝ|`` from below (at least ``known``). ``cap``: an upper
     bound valid on the whole step (the a priori box's), used when smaller."""
-    deriv = _derivative(coeffs)
+    deriv = derivative(coeffs)
     best = known
     for tau in (arb(0), h):
         lb = lower_at(coeffs, spread, tau)
@@ -84,7 +91,7 @@ def first_crossing(
     """``(possible, certain)``: the start of the first of ``parts`` sub-intervals of ``[0, h]`` on
     which ``|ŝ|`` may reach ``threshold``, and the first grid point where every state of the set
     has ``|ŝ| ≥ threshold`` (None when there is none)."""
-    deriv = _derivative(coeffs)
+    deriv = derivative(coeffs)
     possible: arb | None = None
     for k in range(parts):
         a, b = h * k / parts, h * (k + 1) / parts

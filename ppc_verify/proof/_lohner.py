@@ -33,6 +33,7 @@ import numpy as np
 from flint import arb, arb_mat, arb_series
 
 from ..closed_loop import ARB
+from ._decide import horner
 from ._funnels import FunnelUndefined
 from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
@@ -385,7 +386,7 @@ def step(
     # 1. a priori enclosure (high order): X_new = Σ_{k≤p} [S]_k [0, h]^k + R_{p+1}(T, X_old) [0, h]^{p+1}
     #    strictly inside X_old (docs/proof.md, "One step", 1)
     hull_poly = start.hull_coefficients
-    guess = [_horner(row, span) for row in hull_poly]
+    guess = [horner(row, span) for row in hull_poly]
     hpow_p = hb ** order
     last = [(row[order] * hpow_p).abs_upper() for row in hull_poly]
     x_old = [x + _pm(arb(0.25 * float(x.rad()) + 4.0 * float(e) + 1e-15 * float(x.mid().abs_upper()) + 1e-300))
@@ -419,7 +420,7 @@ def step(
     if size > accuracy:
         ratio = 0.9 * (accuracy / size) ** (1.0 / (order + 1)) if math.isfinite(size) else 0.5
         raise StepFailure("the Lagrange remainder exceeds the accuracy", min(max(ratio, 0.25), 0.9))
-    y_end = [_horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]
+    y_end = [horner(row + [e], hb) for row, e in zip(coeffs, rem, strict=True)]
     _finite(y_end, "the solution at the step's end")
     # 3. variational equation: Taylor series through (t0, [S]), remainder through ([t0, t0 + h], X)
     jac = arb_mat(loop.jacobian(ARB, x_box, ry, rz))
@@ -502,9 +503,3 @@ def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:
         out = out + (rows * s.C) * s.r0
     return _entries(out)
 
-
-def _horner(coeffs: list[arb], x: arb) -> arb:
-    acc = coeffs[-1]
-    for c in reversed(coeffs[:-1]):
-        acc = acc * x + c
-    return acc
