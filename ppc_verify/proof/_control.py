@@ -12,7 +12,6 @@ the coordinates bounds the peak ``|u|`` on the time the steps cover; once they c
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
@@ -22,6 +21,7 @@ from flint import arb
 from .._numbers import format_exact
 from ..closed_loop import ARB
 from ._bounds_adapter import fraction_to_arb
+from ._decide import float_up as _up
 from ._funnels import FunnelUndefined
 
 if TYPE_CHECKING:
@@ -33,11 +33,6 @@ if TYPE_CHECKING:
 __all__ = ["ControlBound", "control_summary"]
 
 Observer = Callable[[Fraction, "GraphLoop", "StepResult"], None]
-
-
-def _up(x: arb) -> float:
-    """A float ≥ every point of ``x``."""
-    return math.nextafter(float(x.upper()), math.inf)
 
 
 class ControlBound:

@@ -10,11 +10,23 @@ threshold and the earliest point where it certainly has.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from flint import arb
 
-__all__ = ["centered", "derivative", "first_crossing", "horner", "lower_at", "sup_abs", "upper_on"]
+__all__ = ["centered", "derivative", "first_crossing", "float_down", "float_up", "horner", "lower_at", "sup_abs",
+           "upper_on"]
+
+
+def float_down(x: arb) -> float:
+    """A float ≤ every point of ``x``."""
+    return math.nextafter(float(x.lower()), -math.inf)
+
+
+def float_up(x: arb) -> float:
+    """A float ≥ every point of ``x``."""
+    return math.nextafter(float(x.upper()), math.inf)
 
 
 def horner(coeffs: Sequence[arb], x: arb) -> arb:

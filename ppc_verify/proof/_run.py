@@ -21,6 +21,8 @@ from flint import arb
 from ._bounds_adapter import fraction_to_arb
 from ._control import ControlBound
 from ._decide import first_crossing, sup_abs
+from ._decide import float_down as _down
+from ._decide import float_up as _up
 from ._funnels import FunnelUndefined
 from ._lohner import (
     Doubleton,
@@ -50,16 +52,6 @@ class ProverSettings:
     min_step: float = 1e-12
     bisection_tolerance: float = 1e-10
     remainder: float = 10.0  # a step's remainders may reach this many tolerances (else it is shortened)
-
-
-def _down(x: arb) -> float:
-    """A float ≤ every point of ``x``."""
-    return math.nextafter(float(x.lower()), -math.inf)
-
-
-def _up(x: arb) -> float:
-    """A float ≥ every point of ``x``."""
-    return math.nextafter(float(x.upper()), math.inf)
 
 
 @dataclass
