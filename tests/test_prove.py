@@ -194,7 +194,7 @@ def _check_reference(data: dict[str, Any], horizon: Fraction, per_step: int = 3)
     checked = 0
     # the set at every step's end contains the true state
     for (_, _, r), t_end in zip(steps, ends, strict=True):
-        for ball, value in zip(r.state.hull(), truth[t_end], strict=True):
+        for ball, value in zip(r.state.states(), truth[t_end], strict=True):
             assert _contains(ball, value), (float(t_end), ball.mid().str(30, radius=False), ball.rad(), value)
         checked += 1
     # the active edges' normalized errors inside each step lie in the polynomial enclosures
@@ -317,8 +317,8 @@ def test_an_expression_equal_to_rational_gives_the_same_enclosures() -> None:
     state = [arb_series([arb(v, 1e-9), arb(v) / 3, arb(1) / 7], prec=EXACT) for v in values]
     rho = [arb_series([arb(2), arb(-1), arb(1) / 2], prec=EXACT)] * len(gn.index)
     with series_length(3):
-        fn, fw = (g.loop_series.vector_field(SERIES, state, rho, rho) for g in (gn, gw))
-        jn, jw = (g.loop_series.jacobian(SERIES, state, rho, rho) for g in (gn, gw))
+        fn, fw = (g.loop_series.loop.vector_field(SERIES, state, rho, rho) for g in (gn, gw))
+        jn, jw = (g.loop_series.loop.jacobian(SERIES, state, rho, rho) for g in (gn, gw))
     for a, b in [*zip(fn, fw, strict=True), *zip((x for r in jn for x in r), (x for r in jw for x in r),
                                                   strict=True)]:
         for p, q in zip(a.coeffs(), b.coeffs(), strict=True):

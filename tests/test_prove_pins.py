@@ -97,16 +97,22 @@ def _steps(lower: list[Fraction], upper: list[Fraction], horizon: Fraction,
 
 
 def _in_doubleton_coordinates(s: Any, values: list[Any]) -> None:
-    """A point ``x = c + C r₀ + Q r`` of the set has ``C⁻¹ (x − c) = r₀ + C⁻¹ Q r``, so it lies in
-    ``[r₀] + (C⁻¹ Q) [r]`` (interval arithmetic): a sign error in ``V`` maps a corner there to
+    """A point ``ξ = P x = c + C r₀ + Q r`` of the set (``P``, the prover's coordinates: the mean
+    and the deviations from it, so ``C`` is a tall matrix) has ``L (ξ − c) = L C r₀ + L Q r`` for a left
+    inverse ``L = (CᵀC)⁻¹Cᵀ`` of ``C`` (balls), so ``L (ξ − c)`` lies in
+    ``(L C) [r₀] + (L Q) [r]`` (interval arithmetic, ``L C ≈ I``): a sign error in ``V`` maps a corner there to
     ``≈ (I + 2hA) r₀``, outside, while the interval hull (symmetric in r₀) cannot see it."""
     old = ctx.prec
     ctx.prec = 300
     try:
-        c_inv = s.C.inv()
-        offset = arb_mat([[arb(mpmath.nstr(v, 40)) - c] for v, c in zip(values, s.c, strict=True)])
+        c_t = s.C.transpose()
+        c_inv = (c_t * s.C).inv() * c_t
+        into = ProofSystem(design_from_data(TWO)).into
+        xi = [mpmath.fsum(mpmath.mpf(q.numerator) / q.denominator * v for q, v in zip(row, values, strict=True))
+              for row in into]
+        offset = arb_mat([[arb(mpmath.nstr(v, 40)) - c] for v, c in zip(xi, s.c, strict=True)])
         lhs = c_inv * offset
-        rhs = s.r0 + (c_inv * s.Q) * s.r
+        rhs = (c_inv * s.C) * s.r0 + (c_inv * s.Q) * s.r
         for i in range(lhs.nrows()):
             assert rhs[i, 0].contains(lhs[i, 0]), (i, lhs[i, 0], rhs[i, 0])
     finally:
@@ -145,7 +151,7 @@ def test_point_enclosures_contain_the_independent_solution(settings: ProverSetti
     assert outcome.status == "proven", outcome.reason
     state = _solution(x0)
     for t0, _, r in steps:
-        for ball, value in zip(r.state.hull(), state(t0 + r.h), strict=True):
+        for ball, value in zip(r.state.states(), state(t0 + r.h), strict=True):
             assert _contains(ball, value), (float(t0 + r.h), ball, value)
     assert _check_entries(steps, state) >= 6 * len(steps)
     # the enclosure is tight: a point start keeps a set far below the box test's radius
@@ -166,7 +172,7 @@ def test_box_enclosures_contain_the_solutions_from_its_corners() -> None:
         state = _solution(corner)
         for t0, _, res in steps:
             values = state(t0 + res.h)
-            for ball, value in zip(res.state.hull(), values, strict=True):
+            for ball, value in zip(res.state.states(), values, strict=True):
                 assert _contains(ball, value), (corner, float(t0 + res.h), ball, value)
             _in_doubleton_coordinates(res.state, values)
         _check_entries(steps, state, times=1)

@@ -92,6 +92,11 @@ class Doubleton:
     r0: arb_mat | None
     Q: arb_mat
     r: arb_mat
+    back: arb_mat | None = None  # the design's state from these coordinates (x = back · ξ); None: the same
+
+    def states(self) -> list[arb]:
+        """A box containing the design's states (positions, then velocities) of the set."""
+        return self.hull() if self.back is None else self.linear(self.back)
 
     def deviation(self) -> arb_mat:
         """``C r₀ + Q r`` (a box)."""
@@ -122,31 +127,41 @@ class Doubleton:
                 for j in range(self.C.ncols())]
 
     def width(self) -> float:
-        """The largest width of the hull (an upper bound, as a float)."""
-        return max((2 * float(d.rad()) + 0.0 for d in self.hull()), default=0.0)
+        """The largest width of the box of the design's states (`states`; an upper bound, as a float)."""
+        return max((2 * float(d.rad()) + 0.0 for d in self.states()), default=0.0)
 
 
-def initial_doubleton(lower: list[Fraction], upper: list[Fraction]) -> Doubleton:
-    """The box ``[lower, upper]`` as a doubleton (``c`` the float midpoints; their rounding in ``r``)."""
+def initial_doubleton(
+    lower: list[Fraction], upper: list[Fraction], into: list[list[Fraction]] | None = None,
+    back: arb_mat | None = None,
+) -> Doubleton:
+    """The box ``[lower, upper]`` of states ``x`` as a doubleton of ``ξ = P x`` (``P = into``, exact,
+    the identity when None; ``back`` maps ξ back to x): with ``m`` the float midpoints and
+    ``r₀ = x − m``, ``ξ = P m + P r₀``; ``c`` is ``P m`` rounded to floats, the rounding and the
+    offsets of the coordinates of width 0 go into ``r``, and ``C`` is ``P`` as balls."""
     from ._bounds_adapter import fraction_to_arb
 
-    n = len(lower)
-    c: list[arb] = []
+    p = into if into is not None else [[Fraction(int(i == j)) for j in range(len(lower))] for i in range(len(lower))]
+    n = len(p)
+    mids = [Fraction(float((lo + hi) / 2)) for lo, hi in zip(lower, upper, strict=True)]
+    boxed = [lo != hi for lo, hi in zip(lower, upper, strict=True)]
     r0: list[arb] = []
+    for lo, hi, mid, wide in zip(lower, upper, mids, boxed, strict=True):
+        half = _ball((fraction_to_arb(lo - mid)).lower(), (fraction_to_arb(hi - mid)).upper()).union(arb(0))
+        r0.append(half if wide else arb(0))
+    c: list[arb] = []
     r: list[arb] = []
-    for lo, hi in zip(lower, upper, strict=True):
-        mid = arb(float((lo + hi) / 2))
-        c.append(mid)
-        lo_b, hi_b = fraction_to_arb(lo) - mid, fraction_to_arb(hi) - mid
-        half = _ball(lo_b.lower(), hi_b.upper())
-        if lo == hi:
-            r.append(half.union(arb(0)))
-            r0.append(arb(0))
-        else:
-            r0.append(half.union(arb(0)))
-            r.append(arb(0))
-    boxed = any(lo != hi for lo, hi in zip(lower, upper, strict=True))
-    return Doubleton(c, _identity(n) if boxed else None, _column(r0) if boxed else None, _identity(n), _column(r))
+    for row in p:
+        exact = sum((q * m for q, m in zip(row, mids, strict=True)), Fraction(0))
+        centre = arb(float(exact))
+        c.append(centre)
+        off = fraction_to_arb(exact) - centre  # the rounding of c
+        for q, lo, mid, wide in zip(row, lower, mids, boxed, strict=True):
+            if q and not wide:  # a coordinate of width 0: its offset from the float midpoint
+                off = off + fraction_to_arb(q * (lo - mid))
+        r.append(off.union(arb(0)))
+    c_mat = arb_mat([[fraction_to_arb(q) for q in row] for row in p]) if any(boxed) else None
+    return Doubleton(c, c_mat, _column(r0) if any(boxed) else None, _identity(n), _column(r), back)
 
 
 @dataclass(frozen=True)
@@ -196,20 +211,6 @@ def _picard(
     return xs, ys, zs
 
 
-def _pattern(system: ProofSystem, g: GraphLoop) -> list[list[int]]:
-    """The columns of the Jacobian's structurally nonzero entries, row by row."""
-    d, nd = system.dimension, system.agents * system.dimension
-    cols: list[set[int]] = [set() for _ in range(system.size)]
-    for p in range(nd):
-        cols[p].add(nd + p)
-    for i, j in zip(g.loop_arb.tail, g.loop_arb.head, strict=True):
-        for k in range(d):
-            p, q = i * d + k, j * d + k
-            for row in (nd + p, nd + q):
-                cols[row].update((p, q, nd + p, nd + q))
-    return [sorted(c) for c in cols]
-
-
 def _variational(system: ProofSystem, g: GraphLoop, t: arb, xs: list[Any], terms: int) -> list[arb_mat]:
     """Taylor coefficients (``terms`` of them) of the fundamental matrix ``V`` (``V' = A V``,
     ``V(0) = I``) along the series ``xs``: ``A = ClosedLoop.jacobian`` in series arithmetic, then
@@ -218,7 +219,7 @@ def _variational(system: ProofSystem, g: GraphLoop, t: arb, xs: list[Any], terms
     ry, rz = system.rho_series(g, t, terms - 1)
     with series_length(terms - 1):
         jac = g.loop_series.jacobian(SERIES, xs, ry, rz)
-    pattern = _pattern(system, g)
+    pattern = g.loop_series.pattern()
     zero = arb(0)
     rows: list[list[list[arb]]] = [[[zero] * n for _ in range(n)] for _ in range(terms - 1)]
     for i in range(n):
@@ -472,11 +473,11 @@ def step(
     c_mat = r0 = None
     if s.C is not None and s.r0 is not None:
         vc = v_end * s.C
-        c_mat = arb_mat([[vc[i, j].mid() for j in range(n)] for i in range(n)])
+        c_mat = arb_mat([[vc[i, j].mid() for j in range(vc.ncols())] for i in range(n)])
         r_new = r_new + (q_inv * (vc - c_mat)) * s.r0
         r0 = s.r0
     _finite(_entries(r_new), "the new set")
-    new = Doubleton(c_new, c_mat, r0, q_new, r_new)
+    new = Doubleton(c_new, c_mat, r0, q_new, r_new, s.back)
     # the active edges' normalized errors over the step
     spread_y = [v.abs_upper() for v in _deviation_rows(s, g.rows_y * v_range)]
     spread_z = [v.abs_upper() for v in _deviation_rows(s, g.rows_z * v_range)]

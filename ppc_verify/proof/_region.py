@@ -164,9 +164,8 @@ def region_of(system: ProofSystem, scale: Fraction) -> Region:
     n, d = system.agents, system.dimension
     g = system.graph_at(Fraction(0))
     edges: list[tuple[int, int]] = []
-    for row in range(len(g.index)):
-        cols = [col for col in range(n * d) if g.rows_y[row * d, col] != 0]
-        edges.append((cols[0] // d, cols[1] // d))
+    for i, j in zip(g.loop_arb.tail, g.loop_arb.head, strict=True):
+        edges.append((min(i, j), max(i, j)))
     all_y = [_at_zero(f) for f in system.funnels_y]
     all_z = [_at_zero(f) for f in system.funnels_z]
     rho_y = [all_y[system.codes_y[e]] for e in g.index]

@@ -152,7 +152,8 @@ def prove_piece(
     out = PieceOutcome(list(lower), list(upper), depth=depth)
     peak = ControlBound(system)
     try:
-        _walk(system, initial_doubleton(lower, upper), horizon, deadline, settings, out, peak.chained(observer))
+        start = initial_doubleton(lower, upper, system.into, system.back)
+        _walk(system, start, horizon, deadline, settings, out, peak.chained(observer))
     finally:
         out.wall_time = time.monotonic() - started
         out.control = peak.to_json()
@@ -205,7 +206,7 @@ def _walk(
             except StepFailure as exc:
                 _undecided(out, track, s, t, str(exc))
                 return
-            scale = 1.0 + max(float(c.abs_upper()) for c in s.c)
+            scale = 1.0 + max(float(c.abs_upper()) for c in s.states())  # the design's coordinates
             h_float = min(factor * suggested_step(center[0], order, settings.tolerance * scale),
                           settings.max_step, 2 * last_h)
             first = True

@@ -16,6 +16,7 @@ derivatives of it: `ppc_verify.proof._series.SeriesFunction` over series, the bo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -30,20 +31,127 @@ from ._bounds_adapter import Undefined, UnsupportedExpression, fraction_to_arb
 from ._funnels import FunnelEnclosure, funnel_enclosure
 from ._series import SERIES
 
-__all__ = ["GraphLoop", "ProofSystem"]
+Values = Sequence[Any]
+"""A state or the funnels' values of every edge, in one arithmetic."""
+
+__all__ = ["GraphLoop", "ProofSystem", "RelativeLoop", "coordinate_change"]
+
+
+@dataclass(frozen=True)
+class RelativeLoop:
+    """`ClosedLoop` in the prover's coordinates ``ξ = P x`` (docs/proof.md, "Coordinates"): the
+    positions ``(x̄, e_0, …, e_{N−1})`` — the agents' mean and each agent's deviation from it,
+    ``e_k = x_k − x̄`` — then the velocities ``(v̄, w_0, …, w_{N−1})`` alike (``d`` values each).
+    Protocol (u1) sees only differences (``x_i − x_j = e_i − e_j``), so ``u`` is `ClosedLoop.control`
+    at the state ``(e, w)``, and ``Σ_i u_i = 0`` (every edge takes ``f`` from its tail and gives it
+    to its head): ``ξ̇ = (v̄, w, 0, u)``. Nothing is approximated; the mean, which drifts with
+    ``v̄``, never enters the force, so its uncertainty does not widen the edges' errors."""
+
+    loop: ClosedLoop
+
+    @property
+    def tail(self) -> Any:
+        return self.loop.tail
+
+    @property
+    def head(self) -> Any:
+        return self.loop.head
+
+    @property
+    def size(self) -> int:
+        """``2 (N + 1) d``."""
+        return 2 * (self.loop.agents + 1) * self.loop.dimension
+
+    def _deviations(self, state: Values) -> list[Any]:
+        d, half = self.loop.dimension, (self.loop.agents + 1) * self.loop.dimension
+        return list(state[d:half]) + list(state[half + d:])
+
+    def _position(self, q: int) -> int:
+        """The index in ``ξ`` of entry ``q`` of the loop's state ``(e, w)``."""
+        d, nd = self.loop.dimension, self.loop.agents * self.loop.dimension
+        return d + q if q < nd else 2 * d + q
+
+    def normalized(self, state: Values, rho_y: Values, rho_z: Values) -> tuple[list[Any], list[Any]]:
+        """``ŷ``, ``ẑ`` of every edge (`ClosedLoop.normalized` at ``(e, w)``)."""
+        return self.loop.normalized(self._deviations(state), rho_y, rho_z)
+
+    def control(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
+        """``u`` of every agent (`ClosedLoop.control` at ``(e, w)``: the same as at ``P⁻¹ ξ``)."""
+        return self.loop.control(a, self._deviations(state), rho_y, rho_z)
+
+    def vector_field(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
+        """``ξ̇ = P f(P⁻¹ ξ) = (v̄, w, 0, u)``."""
+        d, half = self.loop.dimension, (self.loop.agents + 1) * self.loop.dimension
+        u = self.control(a, state, rho_y, rho_z)
+        return list(state[half:]) + [a.constant(0) for _ in range(d)] + u
+
+    def jacobian(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[list[Any]]:
+        """``∂ξ̇/∂ξ``: ``ClosedLoop.jacobian`` at ``(e, w)`` moved to ξ's layout; the mean's rows are
+        ``ẋ̄ = v̄`` and ``v̄̇ = 0``, and nothing depends on the mean."""
+        d, nd = self.loop.dimension, self.loop.agents * self.loop.dimension
+        half, n = nd + d, self.size
+        jac = self.loop.jacobian(a, self._deviations(state), rho_y, rho_z)
+        zero = a.constant(0)
+        out: list[list[Any]] = [[zero] * n for _ in range(n)]
+        for k in range(d):
+            out[k][half + k] = a.constant(1)
+        for q, row in enumerate(jac):
+            target = out[self._position(q)]
+            for col, value in enumerate(row):
+                target[self._position(col)] = value
+        return out
+
+    def pattern(self) -> list[list[int]]:
+        """The columns of `jacobian`'s structurally nonzero entries, row by row."""
+        d, nd = self.loop.dimension, self.loop.agents * self.loop.dimension
+        half = nd + d
+        rows: list[set[int]] = [set() for _ in range(self.size)]
+        for k in range(d):
+            rows[k].add(half + k)
+        for p in range(nd):
+            rows[self._position(p)].add(self._position(nd + p))
+        for i, j in zip(self.loop.tail, self.loop.head, strict=True):
+            for k in range(d):
+                p, q = i * d + k, j * d + k
+                for row in (nd + p, nd + q):
+                    rows[self._position(row)].update(self._position(c) for c in (p, q, nd + p, nd + q))
+        return [sorted(r) for r in rows]
+
+
+def coordinate_change(agents: int, dimension: int) -> tuple[list[list[Fraction]], arb_mat]:
+    """``P`` (``ξ = P x``, `RelativeLoop`'s layout: ``x̄ = Σ x_i / N``, ``e_k = x_k − x̄``, the same
+    for the velocities; ``2 (N + 1) d × 2 N d``, exact Fractions) and ``P⁻¹`` on its image
+    (``x_k = x̄ + e_k``: integers, exact as balls)."""
+    d, nd = dimension, agents * dimension
+    half = nd + d
+    n_xi, n = 2 * half, 2 * nd
+    forward = [[Fraction(0)] * n for _ in range(n_xi)]
+    back = arb_mat(n, n_xi)
+    inv_n = Fraction(1, agents)
+    for block in (0, 1):
+        src, dst = block * nd, block * half
+        for k in range(d):
+            for i in range(agents):
+                forward[dst + k][src + i * d + k] = inv_n
+                for j in range(agents):
+                    forward[dst + d + i * d + k][src + j * d + k] = (1 if i == j else 0) - inv_n
+                back[src + i * d + k, dst + k] = 1
+                back[src + i * d + k, dst + d + i * d + k] = 1
+    return forward, back
 
 
 @dataclass(frozen=True)
 class GraphLoop:
     """One graph: its edges (union indices, written form), the closed loop in arb and in series
-    arithmetic, and the difference rows that give ``y`` and ``z`` of its edges from a state."""
+    arithmetic in the prover's coordinates (`RelativeLoop`), and the difference rows that give
+    ``y`` and ``z`` of its edges from a state in those coordinates."""
 
     name: str
     index: tuple[int, ...]
     written: tuple[tuple[int, int], ...]
-    loop_arb: ClosedLoop
-    loop_series: ClosedLoop
-    rows_y: arb_mat  # (M·d, 2Nd): y = rows_y · state
+    loop_arb: RelativeLoop
+    loop_series: RelativeLoop
+    rows_y: arb_mat  # (M·d, 2Nd): y = rows_y · ξ
     rows_z: arb_mat
 
 
@@ -99,7 +207,7 @@ class ProofSystem:
         eps_y, eps_z = _BallGuard(model.eps_y.name, model.eps_y), _BallGuard(model.eps_z.name, model.eps_z)
         self.design = design
         self.agents, self.dimension = model.n, model.d
-        self.size = 2 * model.n * model.d
+        self.size = 2 * (model.n + 1) * model.d  # the prover's coordinates (`RelativeLoop`)
         assert design.gains.phi is not None  # _Model raises an InputError otherwise
         self.phi = Fraction(design.gains.phi)
         self.chain = model.chain
@@ -111,21 +219,22 @@ class ProofSystem:
         self.signal: SwitchingSignal = signal_of(design)
         phi_arb = fraction_to_arb(self.phi)
         self.graphs: dict[str, GraphLoop] = {}
+        self.into, self.back = coordinate_change(self.agents, self.dimension)  # ξ = P x, x = P⁻¹ ξ
         d, nd = self.dimension, self.agents * self.dimension
         for name, g in model.graphs.items():
             tail, head = [int(a) for a in g.tail], [int(b) for b in g.head]
             rows_y = arb_mat(len(tail) * d, self.size)
             rows_z = arb_mat(len(tail) * d, self.size)
             for row, (i, j) in enumerate(zip(tail, head, strict=True)):
-                for k in range(d):
-                    rows_y[row * d + k, i * d + k] = 1
-                    rows_y[row * d + k, j * d + k] = -1
-                    rows_z[row * d + k, nd + i * d + k] = 1
-                    rows_z[row * d + k, nd + j * d + k] = -1
+                for k in range(d):  # y = e_i − e_j, z = w_i − w_j (`RelativeLoop`'s layout)
+                    rows_y[row * d + k, d + i * d + k] = 1
+                    rows_y[row * d + k, d + j * d + k] = -1
+                    rows_z[row * d + k, nd + 2 * d + i * d + k] = 1
+                    rows_z[row * d + k, nd + 2 * d + j * d + k] = -1
             self.graphs[name] = GraphLoop(
                 name, tuple(int(e) for e in g.index), tuple((int(a), int(b)) for a, b in g.written),
-                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, eps_y, eps_z),
-                ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, model.eps_y, model.eps_z),
+                RelativeLoop(ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, eps_y, eps_z)),
+                RelativeLoop(ClosedLoop(self.agents, d, tail, head, phi_arb, self.chain, model.eps_y, model.eps_z)),
                 rows_y, rows_z,
             )
 
