@@ -1,5 +1,5 @@
 """``ppc-verify prove`` beside ``simulate`` (docs/proof.md): the compatible example at T = 5 from its
-initial state and with radius 1e-3, the paper's counterexample, and rings of N agents.
+initial state and with radius 1e-5, 1e-4 and 1e-3, the paper's counterexample, and rings of N agents.
 
     python benchmarks/bench_prove.py                  # everything (minutes on a shared machine)
     python benchmarks/bench_prove.py --only compatible ring --ring 5 10 --ring-horizon 1
@@ -49,11 +49,12 @@ def compatible(horizon: str, max_pieces: int) -> None:
           f"max|ẑ|={sim.max_abs_zhat:.9f} {sim_wall:.2f} s wall / {sim_cpu:.2f} s CPU")
     result, wall, cpu = _timed(lambda: pv.prove(design, horizon=horizon, budget=3600))
     print(_line(f"compatible T={horizon}", result, wall, cpu, sim_wall, sim_cpu))
-    boxed, wall, cpu = _timed(lambda: pv.prove(design, horizon=horizon, radius="1/1000", budget=3600,
-                                               max_pieces=max_pieces))
-    reached = min(p.t_reached for p in boxed.pieces)
-    print(_line(f"compatible T={horizon} radius 1e-3", boxed, wall, cpu, sim_wall, sim_cpu)
-          + f" pieces={len(boxed.pieces)} reached t={reached:.4g}")
+    for radius, label in (("1/100000", "1e-5"), ("1/10000", "1e-4"), ("1/1000", "1e-3")):
+        boxed, wall, cpu = _timed(lambda r=radius: pv.prove(design, horizon=horizon, radius=r, budget=3600,
+                                                             max_pieces=max_pieces))
+        reached = min(p.t_reached for p in boxed.pieces)
+        print(_line(f"compatible T={horizon} radius {label}", boxed, wall, cpu, sim_wall, sim_cpu)
+              + f" pieces={len(boxed.pieces)} reached t={reached:.4g}", flush=True)
 
 
 def counterexample() -> None:

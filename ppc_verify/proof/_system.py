@@ -151,7 +151,7 @@ class GraphLoop:
     written: tuple[tuple[int, int], ...]
     loop_arb: RelativeLoop
     loop_series: RelativeLoop
-    rows_y: arb_mat  # (M·d, 2Nd): y = rows_y · ξ
+    rows_y: arb_mat  # (M·d, 2(N + 1)d): y = rows_y · ξ
     rows_z: arb_mat
 
 
