@@ -105,3 +105,24 @@ def test_a_wrong_mean_rate_breaks_the_law() -> None:
     mean_row = system.into[(system.agents + 1) * system.dimension]  # v̄'s row of P
     expected = sum((_ball(q) * fv for q, fv in zip(mean_row, f, strict=True) if q), arb(0))
     assert _close(expected, arb(0)) and not _close(u0, arb(0))
+
+
+@pytest.mark.parametrize("name", sorted(DESIGNS))
+def test_off_the_image_the_jacobian_is_the_derivative_of_the_vector_field(name: str) -> None:
+    # the hull of a set holds states off the image of P (Σ e ≠ 0): there the integrated field is
+    # (v̄, w, 0, u(e, w)) and its Jacobian must still be its derivative (central differences)
+    system = ProofSystem(design_from_data(DESIGNS[name]))
+    rng = random.Random(11)
+    g = system.graph_at(Fraction(0))
+    loop = g.loop_arb
+    rho = [arb(3)] * len(g.index)
+    xi = [arb(rng.uniform(-0.3, 0.3)) for _ in range(system.size)]
+    jac = loop.jacobian(ARB, xi, rho, rho)
+    step = 1e-6
+    for c in range(system.size):
+        up = [v + (step if k == c else 0) for k, v in enumerate(xi)]
+        down = [v - (step if k == c else 0) for k, v in enumerate(xi)]
+        f_up, f_down = loop.vector_field(ARB, up, rho, rho), loop.vector_field(ARB, down, rho, rho)
+        for r in range(system.size):
+            slope = float(((f_up[r] - f_down[r]) / (2 * step)).mid())
+            assert abs(slope - float(jac[r][c].mid())) < 1e-5 * (1 + abs(slope)), (name, r, c)

@@ -11,7 +11,7 @@ and ``Q`` matrices, ``r₀`` and ``r`` boxes containing 0. One `step` over ``[t�
 2. the Taylor polynomial of order p of the solution through ``(t₀, c)`` (series Picard iteration
    in `SERIES`: after k iterations the first k + 1 coefficients are exact) and the Lagrange
    remainder from the coefficient p + 1 of the series through ``([t₀, t₀ + h], X)``;
-3. the variational equation ``V' = A(t) V`` with ``A`` enclosed by `ClosedLoop.jacobian` over
+3. the variational equation ``V' = A(t) V`` with ``A`` enclosed by the loop's Jacobian (`RelativeLoop.jacobian`) over
    ``X``: ``‖V(τ) − I‖∞ ≤ e^{τ‖A‖∞} − 1 = δ`` (Grönwall) and ``V(h) ∈ I + h A (I + [±δ])``;
 4. the mean-value form ``x(h; x₀) ∈ x(h; c) + V̄ (C r₀ + Q r)`` and the new doubleton with
    ``C' = mid(V C)``, ``Q'`` the orthogonal factor of a float QR of ``mid(V Q)`` (columns
@@ -213,7 +213,7 @@ def _picard(
 
 def _variational(system: ProofSystem, g: GraphLoop, t: arb, xs: list[Any], terms: int) -> list[arb_mat]:
     """Taylor coefficients (``terms`` of them) of the fundamental matrix ``V`` (``V' = A V``,
-    ``V(0) = I``) along the series ``xs``: ``A = ClosedLoop.jacobian`` in series arithmetic, then
+    ``V(0) = I``) along the series ``xs``: ``A = RelativeLoop.jacobian`` in series arithmetic, then
     the recurrence ``(k + 1) V_{k+1} = Σ_{i ≤ k} A_i V_{k−i}`` on ball matrices."""
     n = system.size
     ry, rz = system.rho_series(g, t, terms - 1)

@@ -240,8 +240,8 @@ class _Job:
         described = {"kind": "region", "scale": str(scale), "lower": [str(q) for q in lower],
                      "upper": [str(q) for q in upper]}
         # the first component's root is pinned at 0 (x and v): a box with some coordinates of
-        # width 0 and others not is not enclosed by the integrator today, so those are widened by
-        # a negligible pad (a larger set: sound for proven; refutations are checked by `meets`)
+        # width 0 and others not was not enclosed by an earlier integrator, so those are widened
+        # by a negligible pad (kept: a larger set, sound for proven; refutations are checked by `meets`)
         widths = [hi - lo for lo, hi in zip(lower, upper, strict=True) if hi > lo]
         if widths and len(widths) < len(lower):
             pad = min(widths) / 2**21

@@ -80,7 +80,8 @@ class RelativeLoop:
         return self.loop.control(a, self._deviations(state), rho_y, rho_z)
 
     def vector_field(self, a: Arithmetic, state: Values, rho_y: Values, rho_z: Values) -> list[Any]:
-        """``ξ̇ = P f(P⁻¹ ξ) = (v̄, w, 0, u)``."""
+        """``ξ̇ = (v̄, w, 0, u)``: ``P f(P⁻¹ ξ)`` on the image of ``P``, where every solution from a
+        design's state stays (``Σ e`` moves with ``Σ w``, which stays 0)."""
         d, half = self.loop.dimension, (self.loop.agents + 1) * self.loop.dimension
         u = self.control(a, state, rho_y, rho_z)
         return list(state[half:]) + [a.constant(0) for _ in range(d)] + u
