@@ -48,7 +48,8 @@ TARGETS: dict[str, Target] = {
                            "tests/test_pins_simulation.py")),
     "breach": Target(("ppc_verify/simulation/_step_checks.py", "ppc_verify/simulation/_events.py"),
                      ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py",
-                      "tests/test_pins_breach.py")),
+                      "tests/test_pins_breach.py", "tests/test_pins_breach_more.py",
+                      "tests/test_pins_breach_whitebox.py")),
     "theorem": Target(
         ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py"),
         ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py",
