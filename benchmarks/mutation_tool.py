@@ -45,7 +45,7 @@ TARGETS: dict[str, Target] = {
     "sarif": Target(("ppc_verify/report/_sarif.py",), ("tests/test_pins_sarif.py", "tests/test_sarif.py")),
     "assumption3": Target(("ppc_verify/theorem/_assumption3.py",),
                           ("tests/test_pins_theorem.py", "tests/test_pins_theorem_a3.py",
-                           "tests/test_pins_simulation.py")),
+                           "tests/test_pins_simulation.py", "tests/test_pins_a3_zero.py")),
     "breach": Target(("ppc_verify/simulation/_step_checks.py", "ppc_verify/simulation/_events.py"),
                      ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py",
                       "tests/test_pins_breach.py", "tests/test_pins_breach_more.py",

@@ -78,7 +78,7 @@ def assumption3_at_zero(
         rho = func.exact_rational_at_zero() or (Fraction(lo[row, 0]) if lo[row, 0] > 0 else None)
         shown = None if rho is None or rho <= 0 else finite_float(magnitude / rho)
         ratio[row, k] = np.inf if shown is None else shown
-    return A3Decision(decided, np.nan_to_num(ratio, nan=np.inf), len(open_rows),
+    return A3Decision(decided, np.nan_to_num(ratio, nan=np.inf, posinf=np.inf), len(open_rows),
                       int(bad_rho[0]) if len(bad_rho) else None)
 
 
