@@ -188,6 +188,14 @@ def test_an_overflowing_ratio_is_a_huge_value() -> None:
     assert a3.max_abs_yhat is None
 
 
+def test_no_ratio_is_shown_over_an_enclosure_that_starts_at_zero() -> None:
+    # ρ(0) = e^{−745} ≈ 4.9·10⁻³²⁴, enclosure [0, 10⁻³²³]: |x1 − x2| = 10⁻²⁰ is outside by the
+    # floats, but no ratio over a lower bound of 0 is a number to show
+    a3 = assumption3_initial(design({"expr": "exp(-745 - t)"}, [0, "1e-20"]))
+    assert a3.holds is False and a3.reason == "|ŷ| = a huge value ≥ 1 on edge [1, 2] of G at t = 0"
+    assert a3.max_abs_yhat is None
+
+
 def test_an_overflowing_difference_is_shown_from_the_exact_numbers() -> None:
     # x1 − x2 = 2·10³⁰⁸ overflows the floats; exactly, |ŷ| = 2·10³⁰⁸/5 = 4·10³⁰⁷
     a3 = assumption3_initial(design(EXP, ["1e308", "-1e308"]))
