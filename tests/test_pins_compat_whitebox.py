@@ -24,7 +24,6 @@ from ppc_verify.theorem._compatibility import (
     _float_down,
     _float_up,
     _sign,
-    arb_ball,
     enclosure_text,
     lower_end,
     upper_end,
