@@ -10,7 +10,9 @@ import re
 from fractions import Fraction
 from typing import Any
 
-from ppc_verify.expressions import parse_expression
+import sympy
+
+from ppc_verify.expressions import T, parse_expression
 from ppc_verify.theorem import decide_exponential, exponential_sum
 
 Q = Fraction
@@ -21,7 +23,7 @@ CLOSE = Q(1, 2**50)
 
 
 def closed(text: str) -> Any:
-    f = exponential_sum(parse_expression(text))
+    f = exponential_sum(parse_expression(text) if "10**" not in text else sympy.sympify(text, locals={"t": T}))
     assert f is not None
     return decide_exponential(f)
 
@@ -84,3 +86,39 @@ def test_a_crossing_beyond_2_to_the_40_is_not_searched_for() -> None:
     d = closed("-1 + 2*exp(-t/2199023255552)")
     assert d.holds is None and d.window == [] and d.method == METHOD
     assert d.reason == "a crossing time could not be bracketed"
+
+
+def test_a_dip_with_a_small_curvature_is_not_taken_for_a_peak() -> None:
+    # the first margin divided by 20: m = 41/400 − e^{−2t}/4 + 3e^{−4t}/20; its critical point is
+    # a minimum (f''(t*) has the sign of c1 (λ1 − λ2) = (−1/4)(2 − 4) = 1/2 > 0, below 1), with
+    # m(0) = 1/400 > 0 and the constant 41/400 > 0: the same window as above
+    d = closed("41/400 - exp(-2*t)/4 + 3*exp(-4*t)/20")
+    t1, t2 = (-math.log((5 + s * math.sqrt(0.4)) / 6) / 2 for s in (1, -1))
+    assert d.holds is False
+    ((lo, hi),) = d.window
+    assert near(lo, t1) and near(hi, t2)
+
+
+C = 10**400
+"""Beyond the float range (the margins below are given to sympy directly: the parser limits literals):
+margins are ranked by their floats (±inf there), and reports carry none."""
+
+
+def test_beyond_the_float_range_the_smallest_margin_is_still_at_the_minimum() -> None:
+    # C·(1/2 − e^{−2t}/4 + 3e^{−4t}/20): u = e^{−2t}, smallest at u* = 5/6 (t* = ln(6/5)/2) with
+    # value C·(1/2 − 5/48) = 19C/48 > 0 (m(0) = 2C/5, m -> C/2): F1 holds, the worst point is t*
+    d = closed("10**400/2 - 10**400/4*exp(-2*t) + 3*10**400/20*exp(-4*t)")
+    assert d.holds is True and d.window == [] and d.margin_value is None
+    assert d.worst_t is not None and near(d.worst_t, math.log(6 / 5) / 2)
+    a, b = (Q(x) for x in re.findall(r"-?[0-9.]+(?:E[-+]?[0-9]+)?", d.margin))
+    assert a <= Q(19 * C, 48) <= b
+    # and C·(41/400 − …): the minimum −C/1200 is negative, F1 fails around it
+    d = closed("41*10**400/400 - 10**400/4*exp(-2*t) + 3*10**400/20*exp(-4*t)")
+    assert d.holds is False and d.margin_value is None
+    assert d.worst_t is not None and near(d.worst_t, math.log(6 / 5) / 2)
+
+
+def test_a_huge_constant_margin_value_is_not_a_float() -> None:
+    # m = 10^400 + e^{−t}: positive, but no float holds its value
+    d = closed("10**400 + exp(-t)")
+    assert d.holds is True and d.window == [] and d.margin_value is None
