@@ -122,3 +122,12 @@ def test_a_huge_constant_margin_value_is_not_a_float() -> None:
     # m = 10^400 + e^{−t}: positive, but no float holds its value
     d = closed("10**400 + exp(-t)")
     assert d.holds is True and d.window == [] and d.margin_value is None
+
+
+def test_a_huge_negative_limit_is_the_smallest_margin() -> None:
+    # m = −10^400 + 2·10^400 e^{−t}: m(0) = 10^400, zero at ln 2, limit −10^400 (t -> ∞): both
+    # beyond the float range, yet the limit is the smallest
+    d = closed("-10**400 + 2*10**400*exp(-t)")
+    assert d.holds is False and d.worst_t is None and d.margin_value is None
+    ((lo, hi),) = d.window
+    assert hi is None and near(lo, math.log(2))

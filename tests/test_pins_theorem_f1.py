@@ -42,6 +42,7 @@ def test_a_window_from_the_infimum_has_ends_within_2_to_the_minus_42() -> None:
     assert worst is not None and worst.t == 0.5
     a, b = (Q(x) for x in re.findall(r"-?[0-9.]+(?:e-?[0-9]+)?", worst.margin))
     assert a <= Q(-5, 108) <= b
+    assert worst.margin_value is not None and a <= Q(worst.margin_value) <= b  # the enclosure's midpoint
 
 
 def _closed(text: str) -> Any:
