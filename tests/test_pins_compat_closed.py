@@ -29,7 +29,7 @@ def closed(text: str) -> Any:
 
 
 def near(x: Fraction | None, root: float) -> bool:
-    return x is not None and abs(x - Q(root)) <= CLOSE * max(1, abs(Q(root)))
+    return x is not None and abs(x - Q(root)) <= CLOSE * max(Q(1), abs(Q(root)))
 
 
 def test_a_dip_below_zero_between_two_crossings_with_rates_2_and_4() -> None:

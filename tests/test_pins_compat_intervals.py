@@ -76,7 +76,7 @@ def test_four_tangent_zeros_are_four_suspects_and_the_reason_names_three() -> No
     assert d.holds is None and d.method == METHOD
     assert len(d.window) == 4
     for (lo, hi), square in zip(d.window, (2, 3, 5, 6), strict=True):
-        assert hi is not None and lo * lo <= square <= hi * hi and hi - lo <= 4 * BOX * max(1, hi)
+        assert hi is not None and lo * lo <= square <= hi * hi and hi - lo <= 4 * BOX * max(Q(1), hi)
     assert d.reason == ("rho_z + d/dt rho_y could not be shown positive on [1.41421, 1.41421], "
                         f"[1.73205, 1.73205], [2.23607, 2.23607]; smallest enclosure {d.margin}")
     lo, hi = enclosure(d.margin)
