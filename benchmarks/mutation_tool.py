@@ -58,7 +58,7 @@ TARGETS: dict[str, Target] = {
         ("tests/test_pins_theorem.py", "tests/test_pins_theorem_f1.py", "tests/test_compatibility.py",
          "tests/test_counterexample.py", "tests/test_pins_compat_intervals.py",
          "tests/test_pins_compat_closed.py", "tests/test_pins_compat_whitebox.py",
-         "tests/test_pins_compat_counterexample.py",
+         "tests/test_pins_compat_counterexample.py", "tests/test_pins_compat_report.py",
          # the slow ones (simulations, a long branch-and-bound) are left out: seconds per mutant
          "--deselect=tests/test_compatibility.py::test_closed_form_agrees_with_branch_and_bound",
          "--deselect=tests/test_counterexample.py::test_paper_counterexample_breaches_and_an_independent_integrator_agrees",
