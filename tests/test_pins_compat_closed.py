@@ -131,3 +131,39 @@ def test_a_huge_negative_limit_is_the_smallest_margin() -> None:
     assert d.holds is False and d.worst_t is None and d.margin_value is None
     ((lo, hi),) = d.window
     assert hi is None and near(lo, math.log(2))
+
+
+def test_a_critical_point_before_t0_does_not_count() -> None:
+    # m = 1 − 3e^{−t} + e^{−2t} = 1 − 3u + u² (u = e^{−t} in (0, 1]): its vertex u = 3/2 lies at
+    # t = −ln(3/2) < 0, so m increases on [0, ∞) from m(0) = −1 to 1; zero at u = (3 − √5)/2:
+    # the window is [0, ln(2/(3 − √5))], the worst point t = 0
+    d = closed("1 - 3*exp(-t) + exp(-2*t)")
+    assert d.holds is False and d.worst_t == 0 and d.margin == "-1"
+    ((lo, hi),) = d.window
+    assert lo == 0 and near(hi, math.log(2 / (3 - math.sqrt(5))))
+
+
+def test_two_positive_exponentials_have_no_critical_point() -> None:
+    # m = 1 + 2e^{−t} + e^{−2t} = (1 + u)² > 1 (u = e^{−t} > 0), decreasing to its limit 1
+    d = closed("1 + 2*exp(-t) + exp(-2*t)")
+    assert d.holds is True and d.window == [] and d.worst_t is None and d.margin == "1"
+
+
+def test_no_constant_and_a_small_slow_coefficient() -> None:
+    # m = e^{−t}/2 − e^{−2t}/4 = u(2 − u)/4 > 0 for u in (0, 1], decreasing to 0 (the slow term
+    # e^{−t}/2 > 0 decides the tail)
+    d = closed("exp(-t)/2 - exp(-2*t)/4")
+    assert d.holds is True and d.window == [] and d.worst_t is None and d.margin == "0"
+
+
+def test_constant_margins() -> None:
+    for text, value in (("1/2", Q(1, 2)), ("1", Q(1)), ("-3", Q(-3))):
+        d = closed(text)
+        assert d.margin == str(value) and d.worst_t == 0
+        assert d.holds is (value > 0) and d.window == ([] if value > 0 else [(Q(0), None)])
+    assert exponential_sum(sympy.Integer(0)) is None  # m ≡ 0: no sum of that shape
+
+
+def test_three_exponentials_are_not_a_closed_form() -> None:
+    for text in ("1 + exp(-t) + exp(-2*t) + exp(-3*t)", "exp(-t) - exp(-2*t) + exp(-3*t)"):
+        assert exponential_sum(parse_expression(text)) is None
