@@ -50,9 +50,15 @@ TARGETS: dict[str, Target] = {
                      ("tests/test_pins_simulation.py", "tests/test_simulation_near_miss.py",
                       "tests/test_pins_breach.py")),
     "theorem": Target(
-        ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py"),
+        ("ppc_verify/theorem/_conditions.py", "ppc_verify/theorem/_theorem1.py", "ppc_verify/theorem/_topology.py",
+         "ppc_verify/theorem/_transformation.py", "ppc_verify/theorem/_alpha_bars.py"),
         ("tests/test_conditions.py", "tests/test_theorem1.py", "tests/test_topology.py",
-         "tests/test_pins_theorem_conditions.py")),
+         "tests/test_pins_theorem_conditions.py", "tests/test_transformations.py",
+         # the simulations of non-log transformations take seconds each: the qualification tests stay
+         "--deselect=tests/test_transformations.py::test_a_non_log_simulation_matches_an_independent_integrator",
+         "--deselect=tests/test_transformations.py::test_the_batch_integrates_a_non_log_transformation_in_numpy",
+         "--deselect=tests/test_transformations.py::test_the_example_with_a_non_log_transformation_passes_check",
+         "--deselect=tests/test_transformations.py::test_the_counterexample_holds_whatever_the_transformation")),
     "compatibility": Target(
         ("ppc_verify/theorem/_compatibility.py", "ppc_verify/theorem/_counterexample.py"),
         ("tests/test_pins_theorem.py", "tests/test_pins_theorem_f1.py", "tests/test_compatibility.py",
