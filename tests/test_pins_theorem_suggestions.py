@@ -30,7 +30,7 @@ HALF = bar(2, 1, 1)  # 1 · (2 − 1)/2 = 1/2
 ZERO = bar(1, 2, 1)  # ρ0 < ρ∞: 0
 
 
-def suggestion(cid: str, alpha: AlphaBar = HALF, **gains: Fraction | int) -> str | None:
+def suggestion(cid: str, alpha: AlphaBar = HALF, /, **gains: Fraction | int) -> str | None:
     g = {**BASE, **{k: Q(v) for k, v in gains.items()}}
     report = THEOREM_1[cid].evaluate(g, {"y": alpha, "z": alpha})
     assert report.holds is False, (cid, gains)
