@@ -61,3 +61,33 @@ def test_two_large_graphs_in_one_run() -> None:
     a2 = joint_connectivity(periodic({"N": big_n, "L": big_l, "M": big_m}, ["N", "L", "M"], agents=100,
                                      dwell="1"))
     assert (a2.holds, a2.nu, a2.nu_shortest) == (True, Q(3), Q(3))
+
+
+def test_a_large_graph_then_a_small_one() -> None:
+    # 100 agents, the period [L S]: L (4851 edges, agent 1 alone) goes to the labels, then the one
+    # edge S = {1-2} joins agent 1: one run of 2 segments, ν = 2 (the order [S L] is in
+    # tests/test_pins_theorem_conditions.py)
+    big_l = [[i, j] for i in range(2, 101) for j in range(i + 1, 101)]
+    a2 = joint_connectivity(periodic({"L": big_l, "S": [[1, 2]]}, ["L", "S"], agents=100, dwell="1"))
+    assert (a2.holds, a2.nu, a2.nu_shortest) == (True, Q(2), Q(2))
+
+
+def test_more_agents_than_the_small_union_find() -> None:
+    # 2100 agents (beyond 2000: the labels from the start), A: the path 1..1050, B: the path
+    # 1050..2100 (each fewer than 2000 edges); neither is connected alone, the run [A B] is: ν = 2 τ
+    a = [[i, i + 1] for i in range(1, 1050)]
+    b = [[i, i + 1] for i in range(1050, 2100)]
+    a2 = joint_connectivity(periodic({"A": a, "B": b}, ["A", "B"], agents=2100))
+    assert (a2.holds, a2.nu, a2.nu_shortest, a2.dwell_time) == (True, Q(2, 10), Q(2, 10), Q(1, 10))
+    # without B agent 2100 stays alone: a static A is not connected
+    lone = joint_connectivity(periodic({"A": a, "B": b}, ["A"], agents=2100))
+    assert lone.holds is False
+
+
+def test_a_disconnected_union_keeps_the_dwell_time_and_names_the_graphs() -> None:
+    # 4 agents, the period [P R] with P = {1-2}, R = {3-4}: {1, 2} and {3, 4} are never joined
+    # (the graph that would join them is declared but not switched to)
+    graphs = {"P": [[1, 2]], "R": [[3, 4]], "Unused": [[2, 3]]}
+    a2 = joint_connectivity(periodic(graphs, ["P", "R"], agents=4, dwell="1/4"))
+    assert (a2.holds, a2.nu, a2.nu_shortest, a2.dwell_time) == (False, None, None, Q(1, 4))
+    assert a2.reason == "the union of the graphs of one period (P, R) is not connected"
