@@ -123,3 +123,13 @@ def test_a_budget_too_small_for_the_limits_is_a_reason() -> None:
     text = reason("tan(pi*s/2) + s", budget=0.01)
     assert text.startswith("could not prove eps -> +oo as s -> 1 (could not be proven within the time budget "
                            "of 0.005 s"), text
+
+
+def test_checks_budget_reaches_the_qualification() -> None:
+    # the same ε in a design: `check`'s budget (1/100 s) is the one the qualification splits
+    with pytest.raises(InputError) as info:
+        transformation_reports(with_transformation({"z": {"expr": "tan(pi*s/2) + s"}}), budget_seconds=0.01)
+    (problem,) = info.value.problems
+    assert problem.path == "transformation.z"
+    assert problem.message.startswith("not an admissible transformation: could not prove eps -> +oo as s -> 1 "
+                                      "(could not be proven within the time budget of 0.005 s"), problem.message
