@@ -87,19 +87,19 @@ def test_a_graph_never_switched_to_does_not_enter() -> None:
 
 
 def test_the_design_budget_is_shared_in_turn(monkeypatch: pytest.MonkeyPatch) -> None:
-    # three distinct ρ_y and one ρ_z; a scripted clock: the design's budget ends at
-    # 0 + DESIGN_BUDGET_FACTOR · 1 = 2 s; each function gets min(budget, max(left, 1/2))
+    # three distinct ρ_y and one ρ_z, the budget 2 s; a scripted clock: the design's budget ends at
+    # 0 + DESIGN_BUDGET_FACTOR · 2 = 4 s; each function gets min(budget, max(left, 1/2))
     assert DESIGN_BUDGET_FACTOR == 2.0
     design = with_edges({"1-2": {"y": FAST}, "2-3": {"y": SLOW}})
-    clock = iter([0.0, 0.0, 1.25, 1.875, 3.0])  # the start, then before each of the four functions
+    clock = iter([0.0, 0.0, 2.5, 3.75, 5.0])  # the start, then before each of the four functions
     monkeypatch.setattr(time, "monotonic", lambda: next(clock))
     seen: list[float] = []
     for kind in {type(design.performance.y), type(design.performance.z)}:  # an exponential, an expression
         monkeypatch.setattr(kind, "alpha_bar", spying(kind.alpha_bar, seen))
-    bars = design_alpha_bars(design, budget_seconds=1.0)
+    bars = design_alpha_bars(design, budget_seconds=2.0)
     monkeypatch.undo()
-    # 2 − 0 = 2 s left: the budget, 1; 0.75 s left: 0.75; 0.125 s left: the floor 1/2; spent: 1/2
-    assert seen == [1.0, 0.75, 0.5, 0.5]
+    # 4 s left: the budget, 2; 1.5 s left: 1.5; 0.25 s left: the floor 1/2; spent: 1/2
+    assert seen == [2.0, 1.5, 0.5, 0.5]
     assert uppers(bars) == (Q(29, 15), PAPER_Z)
 
 

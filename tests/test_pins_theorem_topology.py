@@ -47,6 +47,15 @@ def test_the_longest_greedy_run_is_the_one_from_t_zero() -> None:
     assert (a2.holds, a2.nu, a2.nu_shortest) == (True, Q(4), Q(3))
 
 
+def test_a_later_greedy_run_spans_the_whole_period() -> None:
+    # 4 agents, the period E F G H: E = {2-3}, F = {2-4, 3-4}, G = {1-3, 2-3}, H = {2-4}
+    # runs from t = 0: [E F G] (E ∪ F leaves 1 alone, G joins it) → 3; then [H E F G] (1 is alone
+    # until G) → 4; then H again. ν_shortest = 4 τ, a whole period, the second run's
+    graphs = {"E": [[2, 3]], "F": [[2, 4], [3, 4]], "G": [[1, 3], [2, 3]], "H": [[2, 4]]}
+    a2 = joint_connectivity(periodic(graphs, ["E", "F", "G", "H"], agents=4, dwell="1"))
+    assert (a2.holds, a2.nu, a2.nu_shortest) == (True, Q(4), Q(4))
+
+
 def test_two_large_graphs_in_one_run() -> None:
     # 100 agents; L: every edge among agents 2..100 and M: every edge among 1..99 (4851 edges each,
     # beyond the small union-find): L leaves agent 1 alone, L ∪ M is connected; the run [L M]: ν = 2
