@@ -63,6 +63,10 @@ def test_c0_names_the_gains_that_are_not_positive() -> None:
     ({"h1": Q(1, 2), "h2": 4, "h3": 1, "h4": 3},
      "increase h1 above (h3 - h2)^2/(4 h4) = 3/4, or h4 above (h3 - h2)^2/(4 h1) = 9/2, "
      "or reduce h3 - h2 below 2 sqrt(h1 h4)"),
+    # h4 = 1/2 (below 1), d = 3: 4 · 1 · 1/2 = 2 ≤ 9; h1 > 9/2, h4 > 9/4
+    ({"h1": 1, "h2": 1, "h3": 4, "h4": Q(1, 2)},
+     "increase h1 above (h3 - h2)^2/(4 h4) = 9/2, or h4 above (h3 - h2)^2/(4 h1) = 9/4, "
+     "or reduce h3 - h2 below 2 sqrt(h1 h4)"),
     # h4 = 0: no threshold for h1 (it would divide by 0)
     ({"h1": 1, "h2": 1, "h3": 5, "h4": 0},
      "or h4 above (h3 - h2)^2/(4 h1) = 4, or reduce h3 - h2 below 2 sqrt(h1 h4)"),
@@ -86,6 +90,10 @@ def test_c2_repairs() -> None:
     assert suggestion("C2", h2=2, h3=1, h5=3) == (
         "increase h3 - h2 = -1 above 2 h5 alpha_y = 3 (e.g. h3 > 5), "
         "or reduce h5 below (h3 - h2)/(2 alpha_y) = -1 while keeping h5 > h4")
+    # ᾱ_y = 3/4 (ρ0 = 4, ρ∞ = 1, g = 1): d = 1, h5 = 2: need 3, h3 > 4; h5 < 1/(3/2) = 2/3
+    assert suggestion("C2", bar(4, 1, 1), h2=1, h3=2, h5=2) == (
+        "increase h3 - h2 = 1 above 2 h5 alpha_y = 3 (e.g. h3 > 4), "
+        "or reduce h5 below (h3 - h2)/(2 alpha_y) = 2/3 while keeping h5 > h4")
     # ᾱ_y = 0 and d = 0: 0 ≤ 0; no threshold for h5 (it would divide by 0)
     assert suggestion("C2", ZERO, h2=1, h3=1) == "increase h3 - h2 = 0 above 2 h5 alpha_y = 0 (e.g. h3 > 1)"
 
@@ -160,6 +168,12 @@ def test_c4_with_a_negative_phi_names_no_a2_threshold() -> None:
     # needs φ > 0: none; the a4 bound −1 · (2 + 2)/2 = −2: none; h6 > a2 φ |d|/(2 (φ − a4)) = 2/1 = 2
     assert suggestion("C4", h2=1, h3=2, h6=1, phi=-1, a2=-2, a4=Q(-3, 2)) == (
         "increase h6 above a2 phi |h3 - h2|/(2 (phi - a4)) = 2")
+
+
+def test_c4_with_phi_zero_and_a_negative_a4_names_nothing() -> None:
+    # φ = 0 > a4 = −1, h6 = −1, |d| = 1, a2 = 1: 0 − 0 − 2 · (−1)(−1) = −2 ≤ 0. a2's threshold needs
+    # φ > 0 (it divides by φ |d|); the a4 bound needs h6 > 0; h6's needs a2 φ |d| > 0: none applies
+    assert suggestion("C4", h2=1, h3=2, h6=-1, phi=0, a2=1, a4=-1) == "make a2 and a4 small relative to h6 and phi"
 
 
 def test_c5_repair() -> None:
