@@ -56,6 +56,7 @@ TARGETS: dict[str, Target] = {
          "tests/test_pins_theorem_conditions.py", "tests/test_pins_theorem_bars.py",
          "tests/test_pins_theorem_suggestions.py", "tests/test_pins_theorem_topology.py",
          "tests/test_pins_theorem_transformation.py", "tests/test_pins_theorem_undecided.py",
+         "tests/test_pins_theorem_zero_slopes.py",
          "tests/test_transformations.py",
          # the simulations of non-log transformations take seconds each: the qualification tests stay
          "--deselect=tests/test_transformations.py::test_a_non_log_simulation_matches_an_independent_integrator",
