@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import types
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,7 @@ import ppc_verify as pv
 import ppc_verify.falsification as falsification_face  # what the verdict calls
 import ppc_verify.proof as proof_face  # where the verdict looks for its prover
 from ppc_verify import CheckReport
-from ppc_verify.verdict import CheckOptions, check, check_design, check_file, failure_records
+from ppc_verify.verdict import CheckOptions, check, check_design, check_file, check_files, failure_records
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "tests" / "cases" / "fail-f1-paper-counterexample" / "design.json"
@@ -135,6 +136,30 @@ def test_without_a_prover_the_block_says_so(late: pv.Design, monkeypatch: pytest
     assert report.proof == {"status": "unavailable", "horizon": None, "margins": None,
                             "reason": "no prover is available: ppc_verify.proof is not installed in this version"}
     assert report.verdict == "fail"
+
+
+def test_the_default_prover_is_the_proof_subpackages(late: pv.Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    # CheckOptions.prover None: ppc_verify.proof's prove_initial_state (docs/cli.md, --prove)
+    prover = _Prover({"status": "proven", "horizon": 8, "margins": None})
+    monkeypatch.setattr(proof_face, "prove_initial_state", prover)
+    report = check_design(late, CheckOptions(simulate=False, prove=True))
+    assert prover.asked == [(late.name, 8.0)] and report.verdict == "pass" and report.assurance == "proven"
+    no_prover = {"status": "unavailable", "horizon": None, "margins": None,
+                 "reason": "no prover is available: ppc_verify.proof is not installed in this version"}
+    # something there that is not callable is no prover (never called)
+    monkeypatch.setattr(proof_face, "prove_initial_state", "not a prover")
+    assert check_design(late, CheckOptions(simulate=False, prove=True)).proof == no_prover
+    # a proof subpackage without the entry at all
+    monkeypatch.setattr(pv, "proof", types.ModuleType("ppc_verify.proof"))
+    assert check_design(late, CheckOptions(simulate=False, prove=True)).proof == no_prover
+
+
+def test_check_files_passes_its_options_on(tmp_path: Path) -> None:
+    path = tmp_path / "late.json"
+    path.write_text(LATE.read_text(encoding="utf-8"), encoding="utf-8")
+    reports = check_files([str(path)], CheckOptions(simulate=False, allow_f1_warning=True))
+    assert [(r.verdict, r.simulation.status) for r in reports] == [("pass", "skipped")]
+    assert reports[0].warnings
 
 
 def test_check_file_defaults_are_the_defaults_of_check(late: pv.Design) -> None:
