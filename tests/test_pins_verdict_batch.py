@@ -31,9 +31,12 @@ _PIDS = "PPC_TEST_PID_DIR"
 
 def _facts(design: pv.Design, *, horizon: float, budget_seconds: float) -> Mapping[str, Any]:
     """A prover that proves nothing and says where it ran; ``die`` ends a worker abruptly and
-    ``slow`` writes its process id and sleeps (both only in a worker: never this process)."""
+    ``slow`` writes its process id and sleeps, ``nap`` sleeps half a second (all only in a
+    worker: never this process)."""
     if os.getpid() != PARENT and design.name == "die":
         os._exit(3)
+    if os.getpid() != PARENT and design.name == "nap":
+        time.sleep(0.5)
     if os.getpid() != PARENT and design.name == "slow":
         Path(os.environ[_PIDS], f"{os.getpid()}").write_text("", encoding="utf-8")
         time.sleep(60)
@@ -117,7 +120,16 @@ def test_closing_early_stops_the_running_workers(tmp_path: Path, monkeypatch: py
         time.sleep(0.05)
     started = [int(p.name) for p in pids.iterdir()]
     assert started
+    start = time.monotonic()
     results.close()   # as Ctrl-C in the caller's loop does
+    assert time.monotonic() - start < 30   # not waiting for the minute the workers sleep
     for pid in started:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)   # terminated and reaped, not left sleeping for a minute
+
+
+def test_no_more_workers_than_jobs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(os, "cpu_count", lambda: 8)   # a pool of the default size would have 8
+    reports = list(check_inputs(_files(tmp_path, "nap", "nap", "nap", "nap"), _options(jobs=2)))
+    assert [r.name for r in reports] == ["nap"] * 4
+    assert len({_pid(r) for r in reports}) <= 2 and PARENT not in {_pid(r) for r in reports}

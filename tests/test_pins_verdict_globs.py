@@ -162,3 +162,22 @@ def test_exclusions_are_relative_to_the_working_directory_by_default(
     monkeypatch.chdir(root)
     assert expand_inputs([str(root)], exclude=["sub"]) == _ok(a)
     assert expand_inputs([str(root)], exclude=[]) == _ok(a, x)
+
+
+def test_a_named_file_is_kept_as_given_even_with_glob_characters(tmp_path: Path) -> None:
+    odd = _touch(tmp_path / "x[1].json")      # exists: a file, not the glob matching x1.json
+    _touch(tmp_path / "x1.json")
+    assert expand_inputs([str(odd)]) == _ok(odd)
+    assert expand_inputs([str(odd)], exclude=["*"], exclude_root=tmp_path) == _ok(odd)
+    # a missing file is kept too: reading it reports why (not a glob, never excluded)
+    missing = tmp_path / "none.json"
+    assert expand_inputs([str(missing)]) == _ok(missing)
+    assert expand_inputs([str(missing)], exclude=["*"], exclude_root=tmp_path) == _ok(missing)
+
+
+def test_a_file_reached_twice_is_listed_once_in_its_first_place(tmp_path: Path) -> None:
+    a, b = _touch(tmp_path / "d" / "a.json"), _touch(tmp_path / "d" / "b.json")
+    os.symlink(a, tmp_path / "link.json")
+    spelled = f"{tmp_path}/d/./a.json"         # the same file, another spelling
+    assert expand_inputs([str(b), spelled, str(tmp_path / "d"), str(tmp_path / "link.json")]) == [
+        InputItem(str(b)), InputItem(spelled)]
