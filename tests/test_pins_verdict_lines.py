@@ -1,0 +1,89 @@
+"""Pins of the F1 counterexample line in the forms no shipped design reaches, through the
+verdict's face: a report read back from its JSON has no failure records, and
+`ppc_verify.verdict.failure_records` computes them from its results (docs/api.md), so the
+paper's report with its counterexample, or its worst margin, changed field by field gives
+each form of the line. The line's format is docs/cli.md's (the F1 line of the paper's
+example): "… the closed loop {leaves its y funnel at t = …|must leave a funnel}[, provably
+before t = … whatever the control][; min rho_z + d/dt rho_y = … at {t = …|t -> inf}] (funnel
+compatibility, not part of the paper)"."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import ppc_verify as pv
+from ppc_verify import CheckReport
+from ppc_verify.verdict import check, failure_records
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "tests" / "cases" / "fail-f1-paper-counterexample" / "design.json"
+
+_HEAD = ("F1 fails: the conditions of Theorem 1 hold, its conclusion does not: from an initial state inside "
+         "both funnels (edge [1, 2] at y^ = 1 - 0.01, z^ = 0; see compatibility.counterexample), the closed loop ")
+_TAIL = " (funnel compatibility, not part of the paper)"
+_WORST = "; min rho_z + d/dt rho_y = -47/20 at t = 0"   # ρ_z(0) + ρ̇_y(0) = 5 − 7.35 (docs/paper-example.md)
+
+
+@pytest.fixture(scope="module")
+def paper() -> dict[str, Any]:
+    report = check(pv.load_design(PAPER), simulate=False)
+    data: dict[str, Any] = json.loads(report.model_dump_json())
+    return data
+
+
+def _f1(data: dict[str, Any], counterexample: dict[str, Any], worst: Any = "keep") -> list[str]:
+    changed = json.loads(json.dumps(data))
+    changed["compatibility"]["counterexample"].update(counterexample)
+    if worst != "keep":
+        changed["compatibility"]["worst"] = worst
+    report = CheckReport.model_validate(changed)
+    return [f.text for f in failure_records(report) if f.id == "F1"]
+
+
+def test_the_read_back_line_is_the_line_check_wrote(paper: dict[str, Any]) -> None:
+    t_bound = paper["compatibility"]["counterexample"]["t_bound"]
+    assert 0 < t_bound < 0.1
+    line = _HEAD + f"must leave a funnel, provably before t = {t_bound:.4g} whatever the control" + _WORST + _TAIL
+    assert paper["failures"] == [line]
+    assert _f1(paper, {}) == [line]
+
+
+def test_a_simulated_breach_names_its_funnel_and_time(paper: dict[str, Any]) -> None:
+    breach = {"status": "funnel-breach", "t_event": 0.0123456, "which": "z", "t_bound": None}
+    assert _f1(paper, breach) == [_HEAD + "leaves its z funnel at t = 0.01235" + _WORST + _TAIL]
+    bound = {**breach, "which": "y", "t_bound": 0.0262621}
+    assert _f1(paper, bound) == [
+        _HEAD + "leaves its y funnel at t = 0.01235, provably before t = 0.02626 whatever the control" + _WORST + _TAIL]
+
+
+@pytest.mark.parametrize("counterexample", [
+    {"status": "funnel-breach", "t_event": 0.5, "which": None},        # no funnel named
+    {"status": "funnel-breach", "t_event": None, "which": "y"},        # no time
+    {"status": "assumption3-violated", "t_event": 0.5, "which": "y"},  # another ending
+    {"status": "error", "t_event": 0.5, "which": "z"},
+])
+def test_without_a_simulated_breach_the_loop_must_leave_a_funnel(
+    paper: dict[str, Any], counterexample: dict[str, Any]
+) -> None:
+    line = _HEAD + "must leave a funnel, provably before t = 0.5 whatever the control" + _WORST + _TAIL
+    assert _f1(paper, {**counterexample, "t_bound": 0.5}) == [line]
+
+
+def test_the_worst_margin_at_a_time_at_infinity_or_none(paper: dict[str, Any]) -> None:
+    cx = {"status": "funnel-breach", "t_event": 0.25, "which": "y", "t_bound": None}
+    lead = _HEAD + "leaves its y funnel at t = 0.25"
+    at = {"t": 1.23456789, "margin": "-1/3", "margin_value": -1 / 3}
+    assert _f1(paper, cx, worst=at) == [lead + "; min rho_z + d/dt rho_y = -1/3 at t = 1.23457" + _TAIL]
+    assert _f1(paper, cx, worst={**at, "t": None}) == [lead + "; min rho_z + d/dt rho_y = -1/3 at t -> inf" + _TAIL]
+    assert _f1(paper, cx, worst=None) == [lead + _TAIL]
+
+
+def test_a_counterexample_neither_simulated_nor_bounded_is_not_demonstrated(paper: dict[str, Any]) -> None:
+    # F1 fails at t = 0 but nothing shows the breach: the fail-closed F1 line (no proof covers it)
+    lines = _f1(paper, {"status": "skipped", "t_bound": None})
+    assert len(lines) == 1 and lines[0].startswith(
+        "F1 (funnel compatibility, not part of the paper) fails for t in [0, 0.535187], and no proof covers it")
