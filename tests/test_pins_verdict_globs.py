@@ -181,3 +181,17 @@ def test_a_file_reached_twice_is_listed_once_in_its_first_place(tmp_path: Path) 
     spelled = f"{tmp_path}/d/./a.json"         # the same file, another spelling
     assert expand_inputs([str(b), spelled, str(tmp_path / "d"), str(tmp_path / "link.json")]) == [
         InputItem(str(b)), InputItem(spelled)]
+
+
+def test_two_double_stars_enter_a_folder_once_per_pattern_left(tmp_path: Path) -> None:
+    # **/a/**/*.json: a folder entered by the first ** (a/**/*.json left) must still be
+    # entered by the second (*.json left below it). Each of p/ and x/ holds a link to the other's
+    # a/d, so whichever the file system lists first, the first ** meets one a/d through a link
+    # before the second ** reaches it directly.
+    root = tmp_path / "two"
+    found = []
+    for here, there in (("p", "x"), ("x", "p")):
+        found += [_touch(root / here / "a" / "d" / "y.json"), _touch(root / here / "a" / "d" / "e" / "z.json")]
+        (root / there).mkdir(exist_ok=True)
+        os.symlink(root / here / "a" / "d", root / there / "L")
+    assert expand_inputs([str(root / "**" / "a" / "**" / "*.json")]) == _ok(*sorted(found, key=str))
