@@ -195,3 +195,14 @@ def test_two_double_stars_enter_a_folder_once_per_pattern_left(tmp_path: Path) -
         (root / there).mkdir(exist_ok=True)
         os.symlink(root / here / "a" / "d", root / there / "L")
     assert expand_inputs([str(root / "**" / "a" / "**" / "*.json")]) == _ok(*sorted(found, key=str))
+
+
+def test_an_exclusion_pattern_matches_path_components_not_the_folder_itself(tmp_path: Path) -> None:
+    root = tmp_path / "cx"
+    a, q = _touch(root / "a.json"), _touch(root / "oldX" / "q.json")
+    # `?` matches one character: no path below root is that short (the root itself, ".", is no candidate)
+    assert expand_inputs([str(root)], exclude=["?"], exclude_root=root) == _ok(a, q)
+    assert expand_inputs([str(root)], exclude=["."], exclude_root=root) == _ok(a, q)
+    # only a trailing "/" is dropped from a pattern
+    assert expand_inputs([str(root)], exclude=["oldX"], exclude_root=root) == _ok(a)
+    assert expand_inputs([str(root)], exclude=["oldX/"], exclude_root=root) == _ok(a)
