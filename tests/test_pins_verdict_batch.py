@@ -13,7 +13,7 @@ import json
 import os
 import signal
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +78,18 @@ def test_one_job_or_one_file_runs_here_in_input_order(tmp_path: Path) -> None:
     assert next(iter(check_inputs([bad]))).failures == ["no design file matches 'x'"]
 
 
+@pytest.fixture
+def ctrl_c_handled() -> Iterator[None]:
+    """Python's own SIGINT handler here while the test runs (a process started in the background
+    inherits SIGINT ignored, and so would its workers, whatever the pool does)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.usefixtures("ctrl_c_handled")
 def test_jobs_run_in_workers_that_ignore_ctrl_c_and_keep_the_input_order(tmp_path: Path) -> None:
     a, b, c = _files(tmp_path, "a", "b", "c")
     bad = InputItem(str(tmp_path / "none.json"), "cannot read folder x")
@@ -88,10 +100,10 @@ def test_jobs_run_in_workers_that_ignore_ctrl_c_and_keep_the_input_order(tmp_pat
     workers = {_pid(r) for r in reports if r.proof is not None}
     assert PARENT not in workers and 1 <= len(workers) <= 2
     assert all(r.proof["sigint_ignored"] is True for r in reports if r.proof is not None)
-    # the same designs in this process: the same verdicts, and SIGINT is not ignored here
+    # the same designs in this process: the same verdicts, and SIGINT is still handled here
     here = list(check_inputs([c, bad, a, b], _options(jobs=1)))
     assert [r.failures for r in here] == [r.failures for r in reports]
-    assert signal.getsignal(signal.SIGINT) != signal.SIG_IGN
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert all(r.proof["sigint_ignored"] is False for r in here if r.proof is not None)
 
 
