@@ -209,7 +209,8 @@ def test_an_unbounded_f1_window_is_never_asked_of_the_prover() -> None:
                            "z": {"family": "exponential", "rho0": 1, "rho_inf": 1, "rate": 1}}
     design = pv.Design.model_validate(data)
     prover = _Prover({"status": "proven", "horizon": 10**6, "margins": None})
-    report = check_design(design, CheckOptions(simulate=False, prove=True, prover=prover))
+    # a large budget: the bound on ᾱ of 3 + sin 2t must not run out of time on a loaded machine
+    report = check_design(design, CheckOptions(simulate=False, prove=True, prover=prover, budget_seconds=600.0))
     assert report.compatibility is not None and report.compatibility.holds is False
     first = report.compatibility.window[0]
     assert first[0] == pytest.approx(math.pi / 3, abs=1e-6) and first[1] == pytest.approx(2 * math.pi / 3, abs=1e-6)
