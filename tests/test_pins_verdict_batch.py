@@ -13,9 +13,9 @@ import json
 import os
 import signal
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Generator, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import pytest
 
@@ -124,7 +124,7 @@ def test_closing_early_stops_the_running_workers(tmp_path: Path, monkeypatch: py
     pids.mkdir()
     monkeypatch.setenv(_PIDS, str(pids))
     items = _files(tmp_path, "a", "slow", "slow")
-    results = check_inputs(items, _options(jobs=2))
+    results = cast("Generator[pv.CheckReport, None, None]", check_inputs(items, _options(jobs=2)))  # a generator
     first = next(results)
     assert first.name == "a" and _pid(first) != PARENT
     deadline = time.monotonic() + 60
