@@ -1,0 +1,87 @@
+"""Pins of the counterexample's simulation in ``check`` through the faces (`ppc_verify.verdict`,
+`ppc_verify.simulation.simulate`, which the verdict asks): the construction's design is simulated
+over the first graph's dwell time with the theorem's wall time, the run's ending is copied into
+``compatibility.counterexample``, an integrator that raises is an outcome (status ``error``), and
+an input error is still raised (docs/report-format.md, the counterexample block)."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import ppc_verify as pv
+import ppc_verify.simulation as simulation_face  # what the verdict calls
+from ppc_verify.theorem import SIMULATION_SECONDS
+from ppc_verify.verdict import check
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "tests" / "cases" / "fail-f1-paper-counterexample" / "design.json"
+
+
+class _Run:
+    def __init__(self, edge: list[int] | None) -> None:
+        self.status, self.t_event, self.which, self.edge, self.message = "funnel-breach", 0.0175, "z", edge, "left"
+
+
+@pytest.fixture(scope="module")
+def paper() -> pv.Design:
+    return pv.load_design(PAPER)
+
+
+def _patched(monkeypatch: pytest.MonkeyPatch, outcome: Any) -> list[dict[str, Any]]:
+    asked: list[dict[str, Any]] = []
+
+    def fake(design: pv.Design, **kw: Any) -> Any:
+        asked.append({"x": getattr(design.initial_state, "x", None), **kw})
+        if isinstance(outcome, BaseException):
+            raise outcome
+        return outcome
+
+    monkeypatch.setattr(simulation_face, "simulate", fake)
+    # the validation simulation is not what these tests are about: the block of a run without it
+    skipped = check(pv.load_design(PAPER), simulate=False).simulation
+    monkeypatch.setattr(simulation_face, "validation_report", lambda design: skipped)
+    return asked
+
+
+def test_the_construction_is_simulated_over_the_first_dwell(paper: pv.Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    asked = _patched(monkeypatch, _Run(edge=[2, 3]))
+    report = check(paper, simulate=True)
+    # agent 1 at (1 − 0.01)·ρ_y(0) = 0.99·5 = 4.95 (docs/paper-example.md); G1 is active for the
+    # dwell time 0.1 < the horizon 5, and the wall time is the theorem's
+    first = asked[0]   # the counterexample's run (the validation simulation is another call)
+    assert [float(v) for v in first["x"]] == [4.95, 0, 0, 0, 0]
+    assert first["horizon"] == Fraction(1, 10) and first["wall_time"] == SIMULATION_SECONDS
+    assert report.compatibility is not None and report.compatibility.counterexample is not None
+    found = report.compatibility.counterexample
+    assert (found.status, found.t_event, found.which, found.edge, found.message) == (
+        "funnel-breach", 0.0175, "z", [2, 3], "left")
+    f1 = next(f.text for f in report.failure_records if f.id == "F1")
+    assert "the closed loop leaves its z funnel at t = 0.0175, provably before t = " in f1
+
+
+def test_a_run_without_an_edge_keeps_the_constructed_one(paper: pv.Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    _patched(monkeypatch, _Run(edge=None))
+    report = check(paper, simulate=True)
+    assert report.compatibility is not None and report.compatibility.counterexample is not None
+    assert report.compatibility.counterexample.edge == [1, 2]
+
+
+def test_an_integrator_that_raises_is_an_outcome(paper: pv.Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    _patched(monkeypatch, RuntimeError("boom"))
+    report = check(paper, simulate=True)
+    assert report.compatibility is not None and report.compatibility.counterexample is not None
+    found = report.compatibility.counterexample
+    assert (found.status, found.message) == ("error", "simulation failed: RuntimeError: boom")
+    # still demonstrated by its proven bound: F1 fails
+    f1 = next(f.text for f in report.failure_records if f.id == "F1")
+    assert "the closed loop must leave a funnel, provably before t = " in f1
+
+
+def test_an_input_error_of_the_simulation_is_raised(paper: pv.Design, monkeypatch: pytest.MonkeyPatch) -> None:
+    _patched(monkeypatch, pv.InputError([pv.Problem("simulation", "refused")]))
+    with pytest.raises(pv.InputError):
+        check(paper, simulate=True)
