@@ -70,7 +70,7 @@ TARGETS: dict[str, Target] = {
                        "tests/test_pins_verdict_check.py", "tests/test_pins_verdict_inputs.py",
                        "tests/test_pins_verdict_more.py", "tests/test_pins_verdict_globs.py",
                        "tests/test_pins_verdict_batch.py", "tests/test_pins_verdict_lines.py",
-                       "tests/test_pins_verdict_sim.py")),
+                       "tests/test_pins_verdict_sim.py", "tests/test_pins_verdict_name.py")),
     "falsification": Target(("ppc_verify/falsification/*.py",),
                             ("tests/test_pins_falsify.py", "tests/test_pins_falsify_search.py",
                              "tests/test_falsify.py::test_tree_coordinates_are_the_normalized_errors",
