@@ -1,5 +1,5 @@
-"""Pin of the file name ``check`` hands on to its report (``file``, docs/api.md: "The file name the
-report names"), through the verdict's face."""
+"""Pin of the file name ``check`` hands on to its report (``pv.check(design, *, …, file=None, …)``,
+docs/api.md; the parameter's docstring: "The file name the report names"), through the verdict's face."""
 
 from __future__ import annotations
 
