@@ -80,7 +80,10 @@ TARGETS: dict[str, Target] = {
     # these selections are the pins and the fast unit tests
     "verdict": Target(("ppc_verify/verdict/*.py",),
                       ("tests/test_pins_verdict.py", "tests/test_verdict_paths.py",
-                       "tests/test_pins_verdict_check.py")),
+                       "tests/test_pins_verdict_check.py", "tests/test_pins_verdict_inputs.py",
+                       "tests/test_pins_verdict_more.py", "tests/test_pins_verdict_globs.py",
+                       "tests/test_pins_verdict_batch.py", "tests/test_pins_verdict_lines.py",
+                       "tests/test_pins_verdict_sim.py", "tests/test_pins_verdict_name.py")),
     "falsification": Target(("ppc_verify/falsification/*.py",),
                             ("tests/test_pins_falsify.py", "tests/test_pins_falsify_search.py",
                              "tests/test_falsify.py::test_tree_coordinates_are_the_normalized_errors",
