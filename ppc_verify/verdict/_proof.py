@@ -119,11 +119,3 @@ def proof_covers(report: CheckReport) -> bool:
         if end is None or not math.isfinite(end) or Fraction(end) > proven:
             return False
     return True
-
-
-def proven_horizon_text(report: CheckReport) -> str | None:
-    """``[0, T]`` of a proven proof block (for the PASS line), else ``None``."""
-    block = report.proof
-    if _proven_horizon(block) is None or block is None:
-        return None
-    return f"[0, {block['horizon']}]"
