@@ -42,7 +42,8 @@ def _switching_design() -> pv.Design:
     # agent 3 is a free component on G; H brings in edge [2, 3] at t = 1/10, where its funnel has
     # shrunk to 0.001 + 5 e^{−20} ≈ 0.001: almost every start switches it in outside
     return design_from_data(_data(
-        graphs={"G": [[1, 2]], "H": [[2, 3]]}, switching={"sequence": ["G", "H"], "dwell_time": "1/10", "repeat": False},
+        graphs={"G": [[1, 2]], "H": [[2, 3]]},
+        switching={"sequence": ["G", "H"], "dwell_time": "1/10", "repeat": False},
         performance={"y": EXP, "z": EXP, "edges": {"2-3": {"y": NARROW, "z": NARROW}}},
         simulation={"horizon": "3/20"}))
 
