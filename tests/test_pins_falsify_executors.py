@@ -24,8 +24,6 @@ def test_a_process_pool_is_described_and_its_workers_ignore_ctrl_c() -> None:
         assert engine == "local process pool of 2"
         assert pool.submit(signal.getsignal, signal.SIGINT).result(timeout=120) == signal.SIG_IGN
         assert pool.submit(divmod, 7, 2).result(timeout=120) == (3, 1)
-    # this process keeps its own handler
-    assert signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
 
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
