@@ -1,0 +1,71 @@
+"""Pins of the re-simulation of a violation through the falsifier's face: a violation a batch
+reports is re-simulated alone and *its own* verdict is the one kept and counted (docs/falsify.md:
+"Every counterexample is re-simulated alone by `pv.simulate` before it is reported"), up to 20
+of each kind. The objective (registered in `OBJECTIVES`) judges a batch run and a lone run
+differently, as a batch and `simulate` could."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+import pytest
+
+import ppc_verify as pv
+from ppc_verify.design import design_from_data
+from ppc_verify.falsification import OBJECTIVES, FalsifyStatus, Objective, RunKind, evaluate, falsify
+
+GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
+EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
+STATUS = {RunKind.OK: "ok", RunKind.COUNTEREXAMPLE: "funnel-breach",
+          RunKind.ASSUMPTION3_VIOLATION: "assumption3-violated"}
+
+
+def _design() -> pv.Design:
+    return design_from_data({
+        "schema_version": 1, "agents": 3, "graphs": {"G": [[1, 2], [2, 3]]},
+        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
+        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
+    })
+
+
+class _Disagreeing(Objective):
+    """Every batch run is of kind ``batch``; every lone re-simulation of kind ``alone``."""
+
+    batch: RunKind = RunKind.OK
+    alone: RunKind = RunKind.OK
+
+    def simulate(self, design: pv.Design, starts: Any, wall_time: float) -> list[Any]:
+        return [SimpleNamespace(batched=True) for _ in starts]
+
+    def judge(self, design: pv.Design, result: Any) -> Any:
+        kind = self.batch if getattr(result, "batched", False) else self.alone
+        run: Any = SimpleNamespace(status=STATUS[kind], max_abs_yhat=0.5, max_abs_zhat=0.0, t_event=0.05,
+                                   t_final=0.1, horizon=0.1, value=1.5, edge=[1, 2], which="y", graph="G",
+                                   message=f"alone: {kind}" if kind is self.alone else "batch")
+        return evaluate(run)
+
+
+def _search(monkeypatch: pytest.MonkeyPatch, batch: RunKind, alone: RunKind, **options: Any) -> Any:
+    objective = _Disagreeing("disagreeing", "test", "counterexample: {message}")
+    object.__setattr__(objective, "batch", batch)
+    object.__setattr__(objective, "alone", alone)
+    monkeypatch.setitem(OBJECTIVES, "disagreeing", objective)
+    return falsify(_design(), region=0.5, objective="disagreeing", **options)
+
+
+def test_a_violation_the_lone_run_does_not_confirm_is_not_reported(monkeypatch: pytest.MonkeyPatch) -> None:
+    result = _search(monkeypatch, RunKind.ASSUMPTION3_VIOLATION, RunKind.OK, max_sims=4, population=4)
+    assert result.status is FalsifyStatus.NONE_FOUND and result.assumption3_violations == []
+    assert result.counts[RunKind.OK] == 4 and result.counts[RunKind.ASSUMPTION3_VIOLATION] == 0
+
+
+def test_the_lone_verdict_is_kept_under_its_own_kind_twenty_at_most(monkeypatch: pytest.MonkeyPatch) -> None:
+    # 24 batch counterexamples, each re-simulated alone as an assumption-3 violation: none is a
+    # counterexample, and 20 (not 21, not 24) assumption-3 violations are kept
+    result = _search(monkeypatch, RunKind.COUNTEREXAMPLE, RunKind.ASSUMPTION3_VIOLATION, max_sims=24,
+                     population=24, all_violations=True)
+    assert result.counterexamples == [] and len(result.assumption3_violations) == 20
+    assert result.status is FalsifyStatus.ASSUMPTION3_VIOLATION
+    assert result.counts[RunKind.ASSUMPTION3_VIOLATION] == 24 and result.counts[RunKind.COUNTEREXAMPLE] == 0
+    assert all(f.message == "alone: assumption3-violation" for f in result.assumption3_violations)
