@@ -1,4 +1,5 @@
-"""Pins of the re-simulation of a violation through the falsifier's face: a violation a batch
+"""Pins of the re-simulation of a violation through the falsifier's face (and of a batch's own
+wall time): a violation a batch
 reports is re-simulated alone and *its own* verdict is the one kept and counted (docs/falsify.md:
 "Every counterexample is re-simulated alone by `pv.simulate` before it is reported"), up to 20
 of each kind. The objective (registered in `OBJECTIVES`) judges a batch run and a lone run
@@ -9,11 +10,22 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
+import numpy as np
 import pytest
 
 import ppc_verify as pv
 from ppc_verify.design import design_from_data
-from ppc_verify.falsification import OBJECTIVES, FalsifyStatus, Objective, RunKind, evaluate, falsify
+from ppc_verify.falsification import (
+    OBJECTIVES,
+    FalsifyStatus,
+    Objective,
+    RunKind,
+    design_payload,
+    evaluate,
+    evaluate_population,
+    falsify,
+    open_executor,
+)
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
 EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
@@ -69,3 +81,16 @@ def test_the_lone_verdict_is_kept_under_its_own_kind_twenty_at_most(monkeypatch:
     assert result.status is FalsifyStatus.ASSUMPTION3_VIOLATION
     assert result.counts[RunKind.ASSUMPTION3_VIOLATION] == 24 and result.counts[RunKind.COUNTEREXAMPLE] == 0
     assert all(f.message == "alone: assumption3-violation" for f in result.assumption3_violations)
+
+
+def test_a_batch_gets_the_wall_time_of_its_unit() -> None:
+    # docs/falsify.md: "a batch that runs out of it reports its unfinished runs as 'not
+    # completed'": no time at all, so neither run of the unit finishes (the design's own wall
+    # time would let both finish)
+    design = _design()
+    starts = [(np.array([[2.0], [0.0], [0.0]]), np.zeros((3, 1)))] * 2
+    with open_executor(1) as (executor, _):
+        cut = evaluate_population(executor, design_payload(design), starts, 2, 1e-9)
+        whole = evaluate_population(executor, design_payload(design), starts, 2, None)
+    assert [e.kind for e in cut] == [RunKind.ERROR, RunKind.ERROR]
+    assert [e.kind for e in whole] == [RunKind.OK, RunKind.OK]
