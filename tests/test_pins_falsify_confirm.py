@@ -20,6 +20,8 @@ from ppc_verify.falsification import (
     FalsifyStatus,
     Objective,
     RunKind,
+    SearchSpace,
+    StopReason,
     design_payload,
     evaluate,
     evaluate_population,
@@ -94,3 +96,31 @@ def test_a_batch_gets_the_wall_time_of_its_unit() -> None:
         whole = evaluate_population(executor, design_payload(design), starts, 2, None)
     assert [e.kind for e in cut] == [RunKind.ERROR, RunKind.ERROR]
     assert [e.kind for e in whole] == [RunKind.OK, RunKind.OK]
+
+
+def test_one_agent_has_one_admissible_state_and_the_search_is_exhausted() -> None:
+    # D = 2 · dimension · (agents − 1) = 0 normalized coordinates: the start tries the one state
+    # (up to translation) and the search stops, though the count allows more
+    single = design_from_data({
+        "schema_version": 1, "agents": 1, "graphs": {"G": []},
+        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
+        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
+    })
+    result = falsify(single, max_sims=10, population=2)
+    assert result.stopped is StopReason.EXHAUSTED and result.coordinates == 0
+    assert result.simulations == 2 and [h["phase"] for h in result.history] == ["start"]
+
+
+def test_a_first_graph_without_edges_leaves_every_agent_free() -> None:
+    # no edge at t = 0: agent 1 (the first root) at 0, agents 2 and 3 free components shifted
+    # by u · max ρ(0) = u · 5 (ρ of graph P's edges); D = 2 · 1 · (0 + 3 − 1) = 4
+    design = design_from_data({
+        "schema_version": 1, "agents": 3, "graphs": {"E": [], "P": [[1, 2], [2, 3]]},
+        "switching": {"sequence": ["E", "P"], "dwell_time": 1, "repeat": False},
+        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
+    })
+    space = SearchSpace(design, 0.5)
+    x, v = space.state(np.array([1.0, -0.5, 0.5, 1.0]))
+    assert space.dimension == 4 and x[:, 0].tolist() == [0.0, 5.0, -2.5] and v[:, 0].tolist() == [0.0, 2.5, 5.0]
+    result = falsify(design, max_sims=2, population=2)
+    assert result.simulations == 2 and result.stopped is StopReason.MAX_SIMS

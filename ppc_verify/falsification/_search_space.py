@@ -102,7 +102,8 @@ class SearchSpace:
         rel[f.tree_edges] = self.region * u[:t] * rho[f.tree_edges]
         roots = np.zeros(self.n)
         roots[f.extra_roots] = u[t:] * self._shift[which]
-        values: np.ndarray = roots[self._tree.root] + self._tree.sums(rel)
+        # a first graph without edges: every agent is a root (nothing to sum down a tree)
+        values: np.ndarray = roots[self._tree.root] + (self._tree.sums(rel) if len(rel) else 0.0)
         if len(f.off):
             diff = np.abs(values[f.tail[f.off]] - values[f.head[f.off]]) / rho[f.off]
             worst = float(diff.max())
