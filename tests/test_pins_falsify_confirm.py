@@ -124,3 +124,12 @@ def test_a_first_graph_without_edges_leaves_every_agent_free() -> None:
     assert space.dimension == 4 and x[:, 0].tolist() == [0.0, 5.0, -2.5] and v[:, 0].tolist() == [0.0, 2.5, 5.0]
     result = falsify(design, max_sims=2, population=2)
     assert result.simulations == 2 and result.stopped is StopReason.MAX_SIMS
+
+
+def test_the_least_robust_run_is_reported_as_an_ok_run() -> None:
+    result = falsify(_design(), max_sims=2, population=2, region=0.5)
+    worst = result.worst
+    assert result.status is FalsifyStatus.NONE_FOUND and worst is not None
+    assert worst.kind is RunKind.OK and worst.robustness == result.min_robustness
+    assert (worst.t_event, worst.edge, worst.which, worst.graph) == (None, None, None, None)
+    assert worst.message == "the least robust run found" and worst.simulation == -1  # not a violation's index
