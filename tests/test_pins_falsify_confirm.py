@@ -7,6 +7,8 @@ differently, as a batch and `simulate` could."""
 
 from __future__ import annotations
 
+import json
+import time
 from types import SimpleNamespace
 from typing import Any
 
@@ -31,7 +33,7 @@ from ppc_verify.falsification import (
 
 GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
 EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
-STATUS = {RunKind.OK: "ok", RunKind.COUNTEREXAMPLE: "funnel-breach",
+STATUS = {RunKind.OK: "ok", RunKind.ERROR: "error", RunKind.COUNTEREXAMPLE: "funnel-breach",
           RunKind.ASSUMPTION3_VIOLATION: "assumption3-violated"}
 
 
@@ -133,3 +135,53 @@ def test_the_least_robust_run_is_reported_as_an_ok_run() -> None:
     assert worst.kind is RunKind.OK and worst.robustness == result.min_robustness
     assert (worst.t_event, worst.edge, worst.which, worst.graph) == (None, None, None, None)
     assert worst.message == "the least robust run found" and worst.simulation == -1  # not a violation's index
+
+
+class _Timed(Objective):
+    """Records the wall time each work unit gets; every run stays inside (robustness 1/2)."""
+
+    units: list[float] = []
+
+    def simulate(self, design: pv.Design, starts: Any, wall_time: float) -> list[Any]:
+        self.units.append(wall_time)
+        return [SimpleNamespace(status="ok", max_abs_yhat=0.5, max_abs_zhat=0.0, t_event=None, t_final=0.1,
+                                horizon=0.1, value=None, edge=None, which=None, graph=None, message="")
+                for _ in starts]
+
+
+def test_a_search_to_a_count_has_no_time_limit_and_a_budget_bounds_each_unit(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # docs/falsify.md: --max-sims without --budget: each run keeps the design's own
+    # simulation.wall_time; with --budget S a unit gets what is left of S
+    timed = _Timed("timed", "test", "counterexample: {message}")
+    object.__setattr__(timed, "units", [])
+    monkeypatch.setitem(OBJECTIVES, "timed", timed)
+    design = _design()
+    started = time.monotonic()
+    counted = falsify(design, max_sims=4, population=2, batch=2, objective="timed")
+    assert timed.units == [2 * float(design.simulation.wall_time)] * 2
+    assert 0 <= counted.seconds <= time.monotonic() - started
+    timed.units.clear()
+    falsify(design, budget=30.0, max_sims=4, population=2, batch=2, objective="timed")
+    assert len(timed.units) == 2 and all(0.5 <= w <= 30.0 for w in timed.units)
+    # and the result names its search space as the space itself describes it
+    assert counted.to_json()["search"]["space"] == SearchSpace(design, counted.region).describe()
+    assert counted.search_space.startswith("4 normalized coordinates")
+
+
+def test_a_search_whose_runs_all_fail_has_no_robustness(monkeypatch: pytest.MonkeyPatch) -> None:
+    result = _search(monkeypatch, RunKind.ERROR, RunKind.ERROR, max_sims=4, population=2)
+    assert result.counts[RunKind.ERROR] == 4 and result.min_robustness is None
+    assert all(h["best_robustness"] is None for h in result.history)
+    json.dumps(result.to_json(), allow_nan=False)  # no inf in the JSON
+
+
+def test_a_missing_phi_names_its_path() -> None:
+    gains = {k: v for k, v in GAINS.items() if k != "phi"}
+    design = design_from_data({
+        "schema_version": 1, "agents": 3, "graphs": {"G": [[1, 2], [2, 3]]},
+        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
+        "performance": {"y": EXP, "z": EXP}, "gains": gains})
+    with pytest.raises(pv.InputError) as caught:
+        falsify(design, max_sims=2)
+    assert [p.path for p in caught.value.problems] == ["gains.phi"]
