@@ -185,3 +185,4 @@ def test_a_missing_phi_names_its_path() -> None:
     with pytest.raises(pv.InputError) as caught:
         falsify(design, max_sims=2)
     assert [p.path for p in caught.value.problems] == ["gains.phi"]
+    assert str(caught.value) == "gains.phi: gains.phi is required to simulate protocol (u1)"
