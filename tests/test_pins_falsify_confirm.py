@@ -186,3 +186,12 @@ def test_a_missing_phi_names_its_path() -> None:
         falsify(design, max_sims=2)
     assert [p.path for p in caught.value.problems] == ["gains.phi"]
     assert str(caught.value) == "gains.phi: gains.phi is required to simulate protocol (u1)"
+
+
+def test_all_violations_goes_on_after_the_first_counterexample(monkeypatch: pytest.MonkeyPatch) -> None:
+    # docs/falsify.md: "The search stops at the first counterexample (--all: goes on …)"
+    first = _search(monkeypatch, RunKind.COUNTEREXAMPLE, RunKind.COUNTEREXAMPLE, max_sims=8, population=4)
+    assert first.stopped is StopReason.COUNTEREXAMPLE and first.simulations == 4
+    every = _search(monkeypatch, RunKind.COUNTEREXAMPLE, RunKind.COUNTEREXAMPLE, max_sims=8, population=4,
+                    all_violations=True)
+    assert every.stopped is StopReason.MAX_SIMS and every.simulations == 8 and len(every.counterexamples) == 8
