@@ -164,6 +164,10 @@ def test_a_search_to_a_count_has_no_time_limit_and_a_budget_bounds_each_unit(
     timed.units.clear()
     falsify(design, budget=30.0, max_sims=4, population=2, batch=2, objective="timed")
     assert len(timed.units) == 2 and all(0.5 <= w <= 30.0 for w in timed.units)
+    # a budget of 0.3 s: a unit still gets at least half a second; the history records the time
+    timed.units.clear()
+    short = falsify(design, budget=0.3, population=2, batch=2, objective="timed")
+    assert timed.units[0] == 0.5 and short.history[-1]["seconds"] > 0.1  # in seconds, to the millisecond
     # and the result names its search space as the space itself describes it
     assert counted.to_json()["search"]["space"] == SearchSpace(design, counted.region).describe()
     assert counted.search_space.startswith("4 normalized coordinates")
@@ -195,3 +199,9 @@ def test_all_violations_goes_on_after_the_first_counterexample(monkeypatch: pyte
     every = _search(monkeypatch, RunKind.COUNTEREXAMPLE, RunKind.COUNTEREXAMPLE, max_sims=8, population=4,
                     all_violations=True)
     assert every.stopped is StopReason.MAX_SIMS and every.simulations == 8 and len(every.counterexamples) == 8
+
+
+def test_a_dask_scheduler_is_asked_for(monkeypatch: pytest.MonkeyPatch) -> None:
+    # docs/falsify.md: an unreachable Dask scheduler is invalid input
+    with pytest.raises(pv.InputError, match="cannot connect to the Dask scheduler at nowhere"):
+        falsify(_design(), max_sims=2, population=2, dask_scheduler="nowhere")
