@@ -22,6 +22,7 @@ from ppc_verify.falsification import (
     FalsifyStatus,
     Objective,
     RunKind,
+    SearchInterrupted,
     SearchSpace,
     StopReason,
     design_payload,
@@ -167,7 +168,11 @@ def test_a_search_to_a_count_has_no_time_limit_and_a_budget_bounds_each_unit(
     # a budget of 0.3 s: a unit still gets at least half a second; the history records the time
     timed.units.clear()
     short = falsify(design, budget=0.3, population=2, batch=2, objective="timed")
-    assert timed.units[0] == 0.5 and short.history[-1]["seconds"] > 0.1  # in seconds, to the millisecond
+    assert timed.units[0] == 0.5 and 0.1 < short.history[-1]["seconds"] <= short.seconds + 1e-3
+    assert all(h["seconds"] == round(h["seconds"], 3) for h in short.history)  # to the millisecond
+    seen: list[Any] = []
+    timed_out = falsify(design, budget=0.3, population=2, batch=2, objective="timed", progress=seen.append)
+    assert seen and all(0 < p.seconds <= timed_out.seconds for p in seen)
     # and the result names its search space as the space itself describes it
     assert counted.to_json()["search"]["space"] == SearchSpace(design, counted.region).describe()
     assert counted.search_space.startswith("4 normalized coordinates")
@@ -205,3 +210,13 @@ def test_a_dask_scheduler_is_asked_for(monkeypatch: pytest.MonkeyPatch) -> None:
     # docs/falsify.md: an unreachable Dask scheduler is invalid input
     with pytest.raises(pv.InputError, match="cannot connect to the Dask scheduler at nowhere"):
         falsify(_design(), max_sims=2, population=2, dask_scheduler="nowhere")
+
+
+def test_an_interrupted_search_keeps_its_settings(monkeypatch: pytest.MonkeyPatch) -> None:
+    def interrupt(progress: Any) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(SearchInterrupted) as caught:
+        _search(monkeypatch, RunKind.OK, RunKind.OK, max_sims=8, population=3, seed=7, progress=interrupt)
+    partial = caught.value.result
+    assert (partial.seed, partial.population, partial.workers, partial.simulations) == (7, 3, 1, 3)
