@@ -220,3 +220,4 @@ def test_an_interrupted_search_keeps_its_settings(monkeypatch: pytest.MonkeyPatc
         _search(monkeypatch, RunKind.OK, RunKind.OK, max_sims=8, population=3, seed=7, progress=interrupt)
     partial = caught.value.result
     assert (partial.seed, partial.population, partial.workers, partial.simulations) == (7, 3, 1, 3)
+    assert partial.engine == "this process" and [h["phase"] for h in partial.history] == ["start"]
