@@ -17,6 +17,7 @@ import ppc_verify as pv
 from ppc_verify import simulation
 from ppc_verify.design import design_from_data
 from ppc_verify.falsification import Progress, falsify, open_executor
+from tests.test_pins_falsify_search import _data  # the three-agent path design, ρ = 4.9 e^{−1.5t} + 0.1
 
 
 def test_a_process_pool_is_described_and_its_workers_ignore_ctrl_c() -> None:
@@ -26,18 +27,10 @@ def test_a_process_pool_is_described_and_its_workers_ignore_ctrl_c() -> None:
         assert pool.submit(divmod, 7, 2).result(timeout=120) == (3, 1)
 
 
-GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
-EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
 
 
 def _design(**fields: Any) -> pv.Design:
-    data: dict[str, Any] = {
-        "schema_version": 1, "agents": 3, "graphs": {"G": [[1, 2], [2, 3]]},
-        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
-        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
-    }
-    data.update(fields)
-    return design_from_data(data)
+    return design_from_data(_data(**fields))
 
 
 def test_a_first_compilation_is_announced_and_kept_out_of_the_search(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -22,20 +22,15 @@ from scipy.stats import qmc
 import ppc_verify as pv
 from ppc_verify.design import design_from_data
 from ppc_verify.falsification import OBJECTIVES, FalsifyResult, Objective, SearchSpace, StopReason, falsify
+from tests.test_pins_falsify_search import _data  # the three-agent path design, ρ = 4.9 e^{−1.5t} + 0.1
 
-GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
-EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
 REGION = 0.9
 INSIDE = np.array([0.2, -0.3, 0.1, 0.4])  # a target (ŷ12, ŷ23, ẑ12, ẑ23) inside the region
 CORNER = np.array([1.5, -1.5, 1.5, -1.5])  # beyond the region: the optimum is on the box's corner
 
 
 def _design() -> pv.Design:
-    return design_from_data({
-        "schema_version": 1, "agents": 3, "graphs": {"G": [[1, 2], [2, 3]]},
-        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
-        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
-    })
+    return design_from_data(_data())
 
 
 def _hats(x: Any, v: Any) -> np.ndarray:

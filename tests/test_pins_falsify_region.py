@@ -30,19 +30,14 @@ from ppc_verify.falsification import (
     falsify,
     find_region,
 )
+from tests.test_pins_falsify_search import _data  # the three-agent path design, ρ = 4.9 e^{−1.5t} + 0.1
 
-GAINS = {"h1": 10, "h2": 1, "h3": 6, "h4": 1.5, "h5": 1.6, "h6": 1.5, "a2": 0.1, "a3": 0.5, "a4": 0.1, "phi": 1}
-EXP = {"family": "exponential", "rho0": 5, "rho_inf": 0.1, "rate": 1.5}
 THRESHOLD = 0.3
 RHO0 = 5.0  # ρ(0) of every funnel of the design below
 
 
 def _design() -> pv.Design:
-    return design_from_data({
-        "schema_version": 1, "agents": 3, "graphs": {"G": [[1, 2], [2, 3]]},
-        "switching": {"sequence": ["G"], "dwell_time": 1, "repeat": False},
-        "performance": {"y": EXP, "z": EXP}, "gains": GAINS, "simulation": {"horizon": "1/10"},
-    })
+    return design_from_data(_data())
 
 
 def _start_peak(x: Any, v: Any) -> float:
