@@ -92,11 +92,11 @@ class Doubleton:
     r0: arb_mat | None
     Q: arb_mat
     r: arb_mat
-    back: arb_mat | None = None  # the design's state from these coordinates (x = back · ξ); None: the same
+    back: arb_mat  # the design's state from these coordinates: x = back · ξ
 
     def states(self) -> list[arb]:
         """A box containing the design's states (positions, then velocities) of the set."""
-        return self.hull() if self.back is None else self.linear(self.back)
+        return self.linear(self.back)
 
     def deviation(self) -> arb_mat:
         """``C r₀ + Q r`` (a box)."""
@@ -132,17 +132,15 @@ class Doubleton:
 
 
 def initial_doubleton(
-    lower: list[Fraction], upper: list[Fraction], into: list[list[Fraction]] | None = None,
-    back: arb_mat | None = None,
+    lower: list[Fraction], upper: list[Fraction], into: list[list[Fraction]], back: arb_mat,
 ) -> Doubleton:
-    """The box ``[lower, upper]`` of states ``x`` as a doubleton of ``ξ = P x`` (``P = into``, exact,
-    the identity when None; ``back`` maps ξ back to x): with ``m`` the float midpoints and
+    """The box ``[lower, upper]`` of states ``x`` as a doubleton of ``ξ = P x`` (``P = into``, exact;
+    ``back`` maps ξ back to x): with ``m`` the float midpoints and
     ``r₀ = x − m``, ``ξ = P m + P r₀``; ``c`` is ``P m`` rounded to floats, the rounding and the
     offsets of the coordinates of width 0 go into ``r``, and ``C`` is ``P`` as balls."""
     from ._bounds_adapter import fraction_to_arb
 
-    p = into if into is not None else [[Fraction(int(i == j)) for j in range(len(lower))] for i in range(len(lower))]
-    n = len(p)
+    n = len(into)
     mids = [Fraction(float((lo + hi) / 2)) for lo, hi in zip(lower, upper, strict=True)]
     boxed = [lo != hi for lo, hi in zip(lower, upper, strict=True)]
     r0: list[arb] = []
@@ -151,7 +149,7 @@ def initial_doubleton(
         r0.append(half if wide else arb(0))
     c: list[arb] = []
     r: list[arb] = []
-    for row in p:
+    for row in into:
         exact = sum((q * m for q, m in zip(row, mids, strict=True)), Fraction(0))
         centre = arb(float(exact))
         c.append(centre)
@@ -160,7 +158,7 @@ def initial_doubleton(
             if q and not wide:  # a coordinate of width 0: its offset from the float midpoint
                 off = off + fraction_to_arb(q * (lo - mid))
         r.append(off.union(arb(0)))
-    c_mat = arb_mat([[fraction_to_arb(q) for q in row] for row in p]) if any(boxed) else None
+    c_mat = arb_mat([[fraction_to_arb(q) for q in row] for row in into]) if any(boxed) else None
     return Doubleton(c, c_mat, _column(r0) if any(boxed) else None, _identity(n), _column(r), back)
 
 
