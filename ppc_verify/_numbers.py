@@ -83,12 +83,9 @@ def parse_exact(value: object) -> Fraction:
             if den == 0:
                 raise ValueError(f"{value!r}: division by zero")
             return Fraction(int(match.group(1)), den)
-        try:
-            return parse_decimal(value)
-        except ValueError:
-            raise ValueError(
-                f"{value!r} is not a number (write a decimal like 0.1 or a rational like \"1/10\")"
-            ) from None
+        if _DECIMAL.fullmatch(value.strip()):
+            return parse_decimal(value)  # a decimal: its own error (an exponent out of range)
+        raise ValueError(f"{value!r} is not a number (write a decimal like 0.1 or a rational like \"1/10\")")
     raise ValueError(f"expected a number, got {type(value).__name__}")
 
 

@@ -90,6 +90,8 @@ def test_parse_exact(value: object, exact: Fraction) -> None:
     (math.inf, "inf is not a finite number"), (math.nan, "nan is not a finite number"),
     (np.float32("inf"), "inf is not a finite number"), ("1/0", "'1/0': division by zero"),
     ("abc", "'abc' is not a number (write a decimal like 0.1 or a rational like \"1/10\")"),
+    ("1e-401", "'1e-401' is out of range (decimal exponent beyond ±400)"),
+    (" 2.5E+999 ", "'2.5E+999' is out of range (decimal exponent beyond ±400)"),
     (None, "expected a number, got NoneType"), ([1], "expected a number, got list"),
     (np.complex128(1), "expected a real number, got complex128"),
     (BadNumber("1e999", "why not"), "why not"),

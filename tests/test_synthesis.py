@@ -432,7 +432,7 @@ def test_parse_fix_and_bound() -> None:
     assert parse_bound("h1=:100") == ("h1", (None, F(100)))
     assert parse_bound("h6=2:") == ("h6", (F(2), None))
     for bad, message in [("phi", "NAME=VALUE"), ("phi=", "NAME=VALUE"), ("x=1", "unknown gain"),
-                         ("phi=1e999", "not a number")]:
+                         ("phi=1e999", r"out of range \(decimal exponent beyond ±400\)"), ("phi=abc", "not a number")]:
         with pytest.raises(InputError, match=message):
             parse_fix(bad)
     for bad, message in [("h1=1", "NAME=LO:HI"), ("h1=3:2", "above upper bound"), ("a1=1:2", "a1 enters"),
