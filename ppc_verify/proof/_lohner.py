@@ -39,7 +39,8 @@ from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
 
 __all__ = [
-    "Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult", "initial_doubleton", "start_series", "step",
+    "GENERATORS", "MAX_GENERATORS", "Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult",
+    "generator_limit", "initial_doubleton", "reduce_generators", "start_series", "step",
 ]
 
 
@@ -75,14 +76,6 @@ def _identity(n: int) -> arb_mat:
     return m
 
 
-def _from_numpy(a: np.ndarray) -> arb_mat:
-    return arb_mat([[float(v) for v in row] for row in a])
-
-
-def _mid_numpy(m: arb_mat) -> np.ndarray:
-    return np.array([[float(m[i, j].mid()) for j in range(m.ncols())] for i in range(m.nrows())])
-
-
 @dataclass
 class Doubleton:
     """``{c + C r₀ + Q r}``: ``c`` exact, ``r₀`` and ``r`` boxes containing 0 (columns)."""
@@ -93,6 +86,7 @@ class Doubleton:
     Q: arb_mat
     r: arb_mat
     back: arb_mat  # the design's state from these coordinates: x = back · ξ
+    project: arb_mat | None  # Π with ξ = Π ξ on every solution (`ProofSystem.projector`), or None
 
     def states(self) -> list[arb]:
         """A box containing the design's states (positions, then velocities) of the set."""
@@ -106,8 +100,15 @@ class Doubleton:
         return dev
 
     def hull(self) -> list[arb]:
-        """A box containing the set."""
-        return [ci + di for ci, di in zip(self.c, _entries(self.deviation()), strict=True)]
+        """A box containing the set's points in Π's image (where the solutions are) and every segment
+        from ``c`` to one of them (the mean-value form's): with ``project``, ``Π c + (Π C) r₀ + (Π Q) r``
+        without wrapping, widened by ``[0, 1] (I − Π) c`` (``c`` is a float point, a rounding off Π's
+        image: a point ``p = c + s (x₀ − c)`` is ``Π p + (1 − s)(I − Π) c``); else the set's own box."""
+        if self.project is None:
+            return [ci + di for ci, di in zip(self.c, _entries(self.deviation()), strict=True)]
+        centre = _column(self.c)
+        offset = _entries(centre - self.project * centre)
+        return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]
 
     def linear(self, rows: arb_mat) -> list[arb]:
         """``rows · x`` over the set, without wrapping: ``rows c + (rows C) r₀ + (rows Q) r``."""
@@ -132,7 +133,7 @@ class Doubleton:
 
 
 def initial_doubleton(
-    lower: list[Fraction], upper: list[Fraction], into: list[list[Fraction]], back: arb_mat,
+    lower: list[Fraction], upper: list[Fraction], into: list[list[Fraction]], back: arb_mat, project: arb_mat,
 ) -> Doubleton:
     """The box ``[lower, upper]`` of states ``x`` as a doubleton of ``ξ = P x`` (``P = into``, exact;
     ``back`` maps ξ back to x): with ``m`` the float midpoints and
@@ -159,7 +160,7 @@ def initial_doubleton(
                 off = off + fraction_to_arb(q * (lo - mid))
         r.append(off.union(arb(0)))
     c_mat = arb_mat([[fraction_to_arb(q) for q in row] for row in into]) if any(boxed) else None
-    return Doubleton(c, c_mat, _column(r0) if any(boxed) else None, _identity(n), _column(r), back)
+    return Doubleton(c, c_mat, _column(r0) if any(boxed) else None, _identity(n), _column(r), back, project)
 
 
 @dataclass(frozen=True)
@@ -454,28 +455,23 @@ def step(
     v_end = _matrix_horner(v_coeffs + [v_rem], hb)
     v_range = _matrix_horner(v_coeffs + [v_rem], span)
     _finite([v_end[i, j] for i in range(n) for j in range(n)], "the variational equation")
-    # 4. the new doubleton
+    # 4. the new set (docs/proof.md, "One step", 4): every point is y + V̄ C r₀ + V̄ Q r; the
+    #    generators are carried by mid([V]), what the midpoints leave out is a box, the smallest are boxed
     c_new = [arb(float(y.mid())) for y in y_end]
-    dy = [y - c for y, c in zip(y_end, c_new, strict=True)]
+    fresh = _column([y - c for y, c in zip(y_end, c_new, strict=True)])
     vq = v_end * s.Q
-    p_mid = _mid_numpy(vq)
-    sizes = np.linalg.norm(p_mid, axis=0) * np.array([float(s.r[j, 0].rad()) + 1e-300 for j in range(n)])
-    order_cols = np.argsort(-sizes, kind="stable")
-    q_float, _ = np.linalg.qr(p_mid[:, order_cols])
-    q_new = _from_numpy(q_float)
-    try:
-        q_inv = q_new.inv()
-    except ZeroDivisionError:
-        q_new, q_inv = _identity(n), _identity(n)
-    r_new = (q_inv * vq) * s.r + q_inv * _column(dy)
+    q_mid = _mid(vq)
+    fresh = fresh + (vq - q_mid) * s.r
     c_mat = r0 = None
     if s.C is not None and s.r0 is not None:
         vc = v_end * s.C
-        c_mat = arb_mat([[vc[i, j].mid() for j in range(vc.ncols())] for i in range(n)])
-        r_new = r_new + (q_inv * (vc - c_mat)) * s.r0
+        c_mat = _mid(vc)
+        fresh = fresh + (vc - c_mat) * s.r0
         r0 = s.r0
+    most = generator_limit(n) if s.C is not None else 2 * n  # a point start's errors are roundings
+    q_new, r_new = reduce_generators(_hstack(q_mid, _identity(n)), _stack(s.r, fresh), most)
     _finite(_entries(r_new), "the new set")
-    new = Doubleton(c_new, c_mat, r0, q_new, r_new, s.back)
+    new = Doubleton(c_new, c_mat, r0, q_new, r_new, s.back, s.project)
     # the active edges' normalized errors over the step
     spread_y = [v.abs_upper() for v in _deviation_rows(s, g.rows_y * v_range)]
     spread_z = [v.abs_upper() for v in _deviation_rows(s, g.rows_z * v_range)]
@@ -494,6 +490,53 @@ def step(
         _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
     return StepResult(h, new, tuple(entries), tuple(x_box))
 
+
+
+
+def _mid(m: arb_mat) -> arb_mat:
+    """The exact midpoints of a ball matrix."""
+    return m.mid()
+
+
+def _hstack(a: arb_mat, b: arb_mat) -> arb_mat:
+    return arb_mat([ra + rb for ra, rb in zip(a.tolist(), b.tolist(), strict=True)])
+
+
+def _stack(a: arb_mat, b: arb_mat) -> arb_mat:
+    return _column(_entries(a) + _entries(b))
+
+
+GENERATORS = 20
+"""The error part ``Q r`` of a set keeps at most this many generators (columns of ``Q``) per
+coordinate, and at most `MAX_GENERATORS` (`generator_limit`); the rest are boxed."""
+MAX_GENERATORS = 240
+
+
+def generator_limit(n: int) -> int:
+    """How many generators the error part of a set of ``n`` coordinates keeps (more than ``n``)."""
+    return max(2 * n, min(GENERATORS * n, MAX_GENERATORS))
+
+
+def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_mat]:
+    """``{Q r : r ∈ [r]}`` with at most ``most`` generators (columns), enclosed. When there are more,
+    the columns ``g_j = Q_j [r_j]`` with the smallest ``‖g_j‖₁ − ‖g_j‖∞`` (what boxing them costs;
+    Girard's order reduction) are summed into one box ``B = Σ_j Q_j [r_j]`` (ball arithmetic: it
+    contains the sum for every choice of the ``r_j``), kept as the identity's ``n`` columns with
+    the coefficients ``[B] ∪ 0``; the coefficients of the others are ``[r_j] ∪ 0``. ``most > n``."""
+    n, k = q.nrows(), q.ncols()
+    if k <= most:
+        return q, _column([x.union(arb(0)) for x in _entries(r)])
+    rows = q.tolist()
+    coefficients = _entries(r)
+    sizes = np.abs(np.array(q.mid().tolist(), dtype=float)) * np.array([float(c.abs_upper()) for c in coefficients])
+    cost = sizes.sum(axis=0) - sizes.max(axis=0)  # a heuristic: it never affects soundness
+    keep = sorted(int(j) for j in np.argsort(-cost, kind="stable")[: most - n])
+    dropped = sorted(set(range(k)) - set(keep))
+    box = _entries(arb_mat([[row[j] for j in dropped] for row in rows]) * _column([coefficients[j] for j in dropped]))
+    out_q = arb_mat([[row[j] for j in keep] + [arb(1) if i == m else arb(0) for m in range(n)]
+                     for i, row in enumerate(rows)])
+    out_r = _column([coefficients[j].union(arb(0)) for j in keep] + [b.union(arb(0)) for b in box])
+    return out_q, out_r
 
 def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:
     """``rows (C r₀ + Q r)`` without wrapping."""

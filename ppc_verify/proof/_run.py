@@ -152,7 +152,7 @@ def prove_piece(
     out = PieceOutcome(list(lower), list(upper), depth=depth)
     peak = ControlBound(system)
     try:
-        start = initial_doubleton(lower, upper, system.into, system.back)
+        start = initial_doubleton(lower, upper, system.into, system.back, system.projector)
         _walk(system, start, horizon, deadline, settings, out, peak.chained(observer))
     finally:
         out.wall_time = time.monotonic() - started

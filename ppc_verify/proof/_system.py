@@ -34,7 +34,7 @@ from ._series import SERIES
 Values = Sequence[Any]
 """A state or the funnels' values of every edge, in one arithmetic."""
 
-__all__ = ["GraphLoop", "ProofSystem", "RelativeLoop", "coordinate_change"]
+__all__ = ["GraphLoop", "ProofSystem", "RelativeLoop", "coordinate_change", "physical_projector"]
 
 
 @dataclass(frozen=True)
@@ -141,6 +141,24 @@ def coordinate_change(agents: int, dimension: int) -> tuple[list[list[Fraction]]
     return forward, back
 
 
+def physical_projector(agents: int, dimension: int) -> arb_mat:
+    """The orthogonal projector ``Π`` onto ``L = {ξ : Σ_k e_k = 0, Σ_k w_k = 0}`` (balls around its exact
+    entries ``δ_ij − 1/N`` on the deviations, 1 on the means). ``L`` is the image of ``P``, and every
+    solution from a design's state stays in it (``d/dt Σ e = Σ w``, ``d/dt Σ w = Σ u = 0``), so
+    ``ξ = Π ξ`` for every solution the prover encloses (docs/proof.md, "One step", 4)."""
+    d, nd = dimension, agents * dimension
+    half = nd + d
+    out = arb_mat(2 * half, 2 * half)
+    off = fraction_to_arb(Fraction(-1, agents))
+    on = fraction_to_arb(Fraction(agents - 1, agents))
+    for start in (0, half):
+        for k in range(d):
+            out[start + k, start + k] = 1
+            for i in range(agents):
+                for j in range(agents):
+                    out[start + d + i * d + k, start + d + j * d + k] = on if i == j else off
+    return out
+
 @dataclass(frozen=True)
 class GraphLoop:
     """One graph: its edges (union indices, written form), the closed loop in arb and in series
@@ -221,6 +239,7 @@ class ProofSystem:
         phi_arb = fraction_to_arb(self.phi)
         self.graphs: dict[str, GraphLoop] = {}
         self.into, self.back = coordinate_change(self.agents, self.dimension)  # ξ = P x, x = P⁻¹ ξ
+        self.projector = physical_projector(self.agents, self.dimension)  # ξ = Π ξ on every solution
         d, nd = self.dimension, self.agents * self.dimension
         for name, g in model.graphs.items():
             tail, head = [int(a) for a in g.tail], [int(b) for b in g.head]
