@@ -20,6 +20,7 @@ from ppc_verify.proof import ProofSystem
 from ppc_verify.proof._lohner import (
     GENERATORS,
     MAX_GENERATORS,
+    POINT_GENERATORS,
     Doubleton,
     generator_limit,
     initial_doubleton,
@@ -108,7 +109,8 @@ def test_nothing_is_reduced_within_the_limit() -> None:
 def test_the_generator_limit() -> None:
     assert generator_limit(12) == min(GENERATORS * 12, MAX_GENERATORS)
     assert generator_limit(82) == max(2 * 82, min(GENERATORS * 82, MAX_GENERATORS))
-    assert all(generator_limit(n) > n for n in range(1, 300))
+    assert generator_limit(12, point=True) == POINT_GENERATORS * 12 < generator_limit(12)
+    assert all(generator_limit(n, point) > n for n in range(1, 300) for point in (False, True))
 
 
 @pytest.mark.parametrize(("agents", "dimension"), [(1, 1), (3, 1), (5, 1), (4, 2), (2, 3)])

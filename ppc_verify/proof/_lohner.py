@@ -39,8 +39,8 @@ from ._series import EXACT, SERIES, series_length
 from ._system import GraphLoop, ProofSystem
 
 __all__ = [
-    "GENERATORS", "MAX_GENERATORS", "Doubleton", "Entry", "StartSeries", "StepFailure", "StepResult",
-    "generator_limit", "initial_doubleton", "reduce_generators", "start_series", "step",
+    "GENERATORS", "MAX_GENERATORS", "POINT_GENERATORS", "Doubleton", "Entry", "StartSeries", "StepFailure",
+    "StepResult", "generator_limit", "initial_doubleton", "reduce_generators", "start_series", "step",
 ]
 
 
@@ -468,7 +468,7 @@ def step(
         c_mat = _mid(vc)
         fresh = fresh + (vc - c_mat) * s.r0
         r0 = s.r0
-    most = generator_limit(n) if s.C is not None else 2 * n  # a point start's errors are roundings
+    most = generator_limit(n, point=s.C is None)
     q_new, r_new = reduce_generators(_hstack(q_mid, _identity(n)), _stack(s.r, fresh), most)
     _finite(_entries(r_new), "the new set")
     new = Doubleton(c_new, c_mat, r0, q_new, r_new, s.back, s.project)
@@ -508,13 +508,16 @@ def _stack(a: arb_mat, b: arb_mat) -> arb_mat:
 
 GENERATORS = 20
 """The error part ``Q r`` of a set keeps at most this many generators (columns of ``Q``) per
-coordinate, and at most `MAX_GENERATORS` (`generator_limit`); the rest are boxed."""
+coordinate, `POINT_GENERATORS` for a point start (whose errors are roundings), and at most
+`MAX_GENERATORS` (`generator_limit`); the rest are boxed. Measured on the compatible example
+(docs/proof.md, "One step", 4)."""
+POINT_GENERATORS = 8
 MAX_GENERATORS = 240
 
 
-def generator_limit(n: int) -> int:
+def generator_limit(n: int, point: bool = False) -> int:
     """How many generators the error part of a set of ``n`` coordinates keeps (more than ``n``)."""
-    return max(2 * n, min(GENERATORS * n, MAX_GENERATORS))
+    return max(2 * n, min((POINT_GENERATORS if point else GENERATORS) * n, MAX_GENERATORS))
 
 
 def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_mat]:
