@@ -89,6 +89,7 @@ TARGETS: dict[str, Target] = {
                              "tests/test_pins_falsify_objectives.py", "tests/test_pins_falsify_region.py",
                              "tests/test_pins_falsify_optimizer.py", "tests/test_pins_falsify_found.py",
                              "tests/test_pins_falsify_executors.py", "tests/test_pins_falsify_budgets.py",
+                             "tests/test_pins_falsify_confirm.py",
                              "tests/test_falsify.py::test_tree_coordinates_are_the_normalized_errors",
                              "tests/test_falsify.py::test_a_cycle_in_the_first_graph_is_scaled_inside",
                              "tests/test_falsify.py::test_robustness_of_each_kind",
