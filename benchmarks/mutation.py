@@ -65,6 +65,8 @@ LH, FN, DC = "ppc_verify/proof/_lohner.py", "ppc_verify/proof/_funnels.py", "ppc
 RN, PC = "ppc_verify/proof/_run.py", "ppc_verify/proof/_control.py"
 PIN_POINT = "tests/test_prove_pins.py::test_point_enclosures_contain_the_independent_solution"
 PIN_BOX = "tests/test_prove_pins.py::test_box_enclosures_contain_the_solutions_from_its_corners"
+ZONO = "tests/test_prove_zonotope.py"
+ZONO_SOUND = "tests/test_prove_zonotope_soundness.py"
 PIN_A3 = "tests/test_prove_pins.py::test_assumption3_is_decided_at_the_switching_instant"
 SAFE = "tests/test_prove.py::test_known_safe_start_is_proven_with_margins"
 BREACH = "tests/test_prove.py::test_known_breach_is_refuted_with_its_time_enclosed"
@@ -238,6 +240,21 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("prove-taylor-polynomial-one-term-short", LH,
            "xs, ys, zs = _picard(system, g, fraction_to_arb(t0), c, order + 1)",
            "xs, ys, zs = _picard(system, g, fraction_to_arb(t0), c, order)", (PIN_POINT,)),
+    Mutant("prove-zonotope-fresh-without-v-spread-on-r", LH, "    fresh = fresh + (vq - q_mid) * s.r\n", "",
+           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+    Mutant("prove-zonotope-fresh-without-v-spread-on-r0", LH, "        fresh = fresh + (vc - c_mat) * s.r0\n", "",
+           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+    Mutant("prove-zonotope-without-the-fresh-columns", LH,
+           "reduce_generators(_hstack(q_mid, _identity(n)), _stack(s.r, fresh), most)",
+           "reduce_generators(q_mid, s.r, most)", (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+    Mutant("prove-reduction-forgets-the-box", LH, "[b.union(arb(0)) for b in box]", "[arb(0) for b in box]",
+           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+    Mutant("prove-hull-without-the-centres-offset", LH,
+           "return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]",
+           "return [v for v, off in zip(self.linear(self.project), offset, strict=True)]", (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+    Mutant("prove-hull-offset-without-its-segment", LH,
+           "return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]",
+           "return [v + off for v, off in zip(self.linear(self.project), offset, strict=True)]", (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
     Mutant("prove-funnel-series-rate-sign", FN,
            "arb_series([-rate * t, -rate], prec=EXACT)", "arb_series([-rate * t, rate], prec=EXACT)", (PIN_POINT,)),
     Mutant("prove-margin-bound-lower-end", DC,
