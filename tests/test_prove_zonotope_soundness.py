@@ -1,4 +1,4 @@
-"""Soundness of the prover's new set and of the hull its series start from (docs/proof.md, "One
+"""White-box: soundness of the prover's new set and of the hull its series start from (docs/proof.md, "One
 step", 4), where the end-to-end pins cannot see it: a box of starts carried by the generators
 ``Q r`` (not by ``C r₀``), so that what ``mid([V])`` leaves out of ``[V] Q r`` is as large as the
 nonlinearity over the box, checked at every corner against the 30-digit solution of
