@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 from flint import arb, arb_mat
 
+from ppc_verify.bounds import arb_to_fraction
 from ppc_verify.design import design_from_data
 from ppc_verify.proof import ProofSystem
 from ppc_verify.proof._lohner import (
@@ -32,16 +33,10 @@ ROOT = Path(__file__).resolve().parent.parent
 COMPATIBLE = json.loads((ROOT / "examples" / "hou-cheng-2024-compatible.json").read_text())
 
 
-def _q(b: arb) -> Fraction:
-    """The midpoint of a ball, exactly (a dyadic)."""
-    man, exp = b.mid().man_exp()
-    return Fraction(int(man)) * (Fraction(2) ** int(exp))
-
-
 def _in_ball(value: Fraction, ball: arb) -> bool:
     """``value`` inside ``ball``, decided exactly (the ball's ends are dyadic)."""
     lo, hi = ball.lower(), ball.upper()
-    return _q(lo) <= value <= _q(hi)
+    return arb_to_fraction(lo) <= value <= arb_to_fraction(hi)
 
 
 def _random_case(rng: random.Random, n: int, k: int) -> tuple[arb_mat, arb_mat]:
@@ -77,10 +72,10 @@ def test_a_reduced_error_part_contains_every_point_of_the_original(seed: int) ->
     dropped = [j for j in range(k) if j not in kept]
     assert len(dropped) == k - (most - n)
     for _ in range(50):  # a point of the original: the kept coefficients stay, the dropped sum lies in the box
-        choice = {j: _q(r[j, 0].lower()) + Fraction(rng.random()) * (_q(r[j, 0].upper()) - _q(r[j, 0].lower()))
-                  for j in range(k)}
+        ends = {j: (arb_to_fraction(r[j, 0].lower()), arb_to_fraction(r[j, 0].upper())) for j in range(k)}
+        choice = {j: lo + Fraction(rng.random()) * (hi - lo) for j, (lo, hi) in ends.items()}
         for i in range(n):
-            rest = sum((_q(q[i, j]) * choice[j] for j in dropped), Fraction(0))
+            rest = sum((arb_to_fraction(q[i, j]) * choice[j] for j in dropped), Fraction(0))
             assert _in_ball(rest, r2[most - n + i, 0])
 
 

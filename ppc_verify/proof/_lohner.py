@@ -461,12 +461,12 @@ def step(
     c_new = [arb(float(y.mid())) for y in y_end]
     fresh = _column([y - c for y, c in zip(y_end, c_new, strict=True)])
     vq = v_end * s.Q
-    q_mid = _mid(vq)
+    q_mid = vq.mid()  # exact midpoints
     fresh = fresh + (vq - q_mid) * s.r
     c_mat = r0 = None
     if s.C is not None and s.r0 is not None:
         vc = v_end * s.C
-        c_mat = _mid(vc)
+        c_mat = vc.mid()
         fresh = fresh + (vc - c_mat) * s.r0
         r0 = s.r0
     most = generator_limit(n, point=s.C is None)
@@ -490,13 +490,6 @@ def step(
     for en in entries:
         _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
     return StepResult(h, new, tuple(entries), tuple(x_box))
-
-
-
-
-def _mid(m: arb_mat) -> arb_mat:
-    """The exact midpoints of a ball matrix."""
-    return m.mid()
 
 
 def _hstack(a: arb_mat, b: arb_mat) -> arb_mat:
@@ -541,6 +534,7 @@ def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_m
                      for i, row in enumerate(rows)])
     out_r = _column([coefficients[j].union(arb(0)) for j in keep] + [b.union(arb(0)) for b in box])
     return out_q, out_r
+
 
 def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:
     """``rows (C r₀ + Q r)`` without wrapping."""
