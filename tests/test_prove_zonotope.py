@@ -165,3 +165,47 @@ def test_the_hull_holds_the_sets_points_on_the_image_and_the_segments_from_the_c
     # without the projector the hull is the set's own box, which holds every point of the set
     own = Doubleton(c, c_mat, s.r0, q, r, s.back, None).hull()
     assert all(o.contains(ci) for o, ci in zip(own, c, strict=True))
+
+
+def test_the_offsets_on_the_subspace_hold_every_solution_and_drop_the_components_across_it() -> None:
+    # x₀ a point of L (Π x₀ = x₀), the set's centre c off L; with Q = [G | I] and the last
+    # coefficients chosen so that c + C r₀ + Q r = x₀ exactly, `on_solutions` must give
+    # (Π C) r₀ + (Π Q) r − (I − Π) c ∋ x₀ − c (checked in Fractions); and a generator across L
+    # (all position deviations moved together) must vanish from Π Q
+    system = ProofSystem(design_from_data(COMPATIBLE))
+    rng = random.Random(11)
+    n, k = system.size, 4
+    exact_proj = [[arb_to_fraction(system.projector[i, j].mid()) for j in range(n)] for i in range(n)]
+    into, _ = coordinate_change(COMPATIBLE["agents"], 1)
+    for _ in range(20):
+        x = [Fraction(rng.randint(-1000, 1000), 256) for _ in range(len(into[0]))]
+        x0 = [sum((q * v for q, v in zip(row, x, strict=True)), Fraction(0)) for row in into]  # in L
+        c = [Fraction(float(v + Fraction(rng.randint(-1000, 1000), 2**30))) for v in x0]  # off L
+        c_cols = [[Fraction(rng.uniform(-1, 1)) for _ in range(n)] for _ in range(n)]
+        g_cols = [[Fraction(rng.uniform(-1, 1)) for _ in range(k)] for _ in range(n)]
+        g_cols[1] = [Fraction(1)] * k  # e_1 .. e_5 all move with the first generators: across L
+        for i in range(2, 6):
+            g_cols[i] = [Fraction(1)] * k
+        r0 = [Fraction(rng.uniform(-1e-3, 1e-3)) for _ in range(n)]
+        rg = [Fraction(rng.uniform(-1e-3, 1e-3)) for _ in range(k)]
+        rest = [x0[i] - c[i] - sum((c_cols[i][j] * r0[j] for j in range(n)), Fraction(0))
+                - sum((g_cols[i][j] * rg[j] for j in range(k)), Fraction(0)) for i in range(n)]
+        q = arb_mat([[arb(float(v)) for v in g_cols[i]] + [arb(1) if i == m else arb(0) for m in range(n)]
+                     for i in range(n)])
+        boxes = [*rg, *rest]
+        r = arb_mat([[arb(float(v), abs(float(v)) * 1e-15 + 1e-300)] for v in boxes])
+        assert all(_in_ball(v, r[j, 0]) for j, v in enumerate(boxes))
+        c_mat = arb_mat([[arb(float(v)) for v in row] for row in c_cols])
+        r0_ball = arb_mat([[arb(float(v))] for v in r0])
+        s = Doubleton([arb(float(v)) for v in c], c_mat, r0_ball, q, r, arb_mat(1, n), system.projector)
+        c_on, q_on, off = s.on_solutions()
+        assert c_on is not None and off is not None
+        offsets = (c_on * r0_ball + q_on * r - off).tolist()
+        for i in range(n):
+            assert _in_ball(x0[i] - c[i], offsets[i][0]), i
+            assert _in_ball(sum((exact_proj[i][m] * c[m] for m in range(n)), Fraction(0)) - c[i], -off[i, 0])
+        for j in range(k):  # G's columns are 1 on every position deviation plus a part in L
+            assert all(abs(q_on[i, j]) < 1e-12 for i in range(1, 6))  # Π removes their common part
+    # without the projector: the set's own offsets
+    plain = Doubleton(s.c, s.C, s.r0, s.Q, s.r, s.back, None).on_solutions()
+    assert plain[0] is s.C and plain[1] is s.Q and plain[2] is None

@@ -111,6 +111,16 @@ class Doubleton:
         offset = _entries(centre - self.project * centre)
         return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]
 
+    def on_solutions(self) -> tuple[arb_mat | None, arb_mat, arb_mat | None]:
+        """``(Π C, Π Q, (I − Π) c)``: the offset ``x₀ − c`` of every point ``x₀`` of the set in Π's
+        image (every solution's state) is ``(Π C) r₀ + (Π Q) r − (I − Π) c`` (``Π x₀ = x₀``). Without
+        ``project``, ``(C, Q, None)``."""
+        if self.project is None:
+            return self.C, self.Q, None
+        centre = _column(self.c)
+        c_on = self.project * self.C if self.C is not None else None
+        return c_on, self.project * self.Q, centre - self.project * centre
+
     def linear(self, rows: arb_mat) -> list[arb]:
         """``rows · x`` over the set, without wrapping: ``rows c + (rows C) r₀ + (rows Q) r``."""
         out = rows * _column(self.c) + (rows * self.Q) * self.r
@@ -458,16 +468,23 @@ def step(
     _finite([v_end[i, j] for i in range(n) for j in range(n)], "the variational equation")
     # 4. the new set (docs/proof.md, "One step", 4): every point is y + V̄ C r₀ + V̄ Q r; the
     #    generators are carried by mid([V]), what the midpoints leave out is a box, the smallest are boxed
+    #    V̄ (x₀ − c) = M (C r₀ + Q r) + (V̄ − M)((Π C) r₀ + (Π Q) r − (I − Π) c) with M = mid([V]): the
+    #    spread of [V] multiplies only the set's offsets on the solutions' subspace (`on_solutions`)
     c_new = [arb(float(y.mid())) for y in y_end]
     fresh = _column([y - c for y, c in zip(y_end, c_new, strict=True)])
-    vq = v_end * s.Q
-    q_mid = vq.mid()  # exact midpoints
-    fresh = fresh + (vq - q_mid) * s.r
+    v_mid = v_end.mid()
+    v_spread = v_end - v_mid
+    c_on, q_on, off = s.on_solutions()
+    mq = v_mid * s.Q
+    q_mid = mq.mid()  # exact midpoints
+    fresh = fresh + (mq - q_mid) * s.r + (v_spread * q_on) * s.r
+    if off is not None:
+        fresh = fresh - v_spread * off
     c_mat = r0 = None
-    if s.C is not None and s.r0 is not None:
-        vc = v_end * s.C
-        c_mat = vc.mid()
-        fresh = fresh + (vc - c_mat) * s.r0
+    if s.C is not None and s.r0 is not None and c_on is not None:
+        mc = v_mid * s.C
+        c_mat = mc.mid()
+        fresh = fresh + (mc - c_mat) * s.r0 + (v_spread * c_on) * s.r0
         r0 = s.r0
     most = generator_limit(n, point=s.C is None)
     q_new, r_new = reduce_generators(_hstack(q_mid, _identity(n)), _stack(s.r, fresh), most)
@@ -537,9 +554,13 @@ def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_m
 
 
 def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:
-    """``rows (C r₀ + Q r)`` without wrapping."""
-    out = (rows * s.Q) * s.r
-    if s.C is not None and s.r0 is not None:
-        out = out + (rows * s.C) * s.r0
+    """``rows (x₀ − c)`` over the set's points on the solutions' subspace, without wrapping:
+    ``rows ((Π C) r₀ + (Π Q) r − (I − Π) c)`` (`Doubleton.on_solutions`)."""
+    c_on, q_on, off = s.on_solutions()
+    out = (rows * q_on) * s.r
+    if c_on is not None and s.r0 is not None:
+        out = out + (rows * c_on) * s.r0
+    if off is not None:
+        out = out - rows * off
     return _entries(out)
 
