@@ -249,8 +249,12 @@ MUTANTS: tuple[Mutant, ...] = (
            "        fresh = fresh + (mc - c_mat) * s.r0\n",
            (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
     Mutant("prove-zonotope-without-the-fresh-columns", LH,
-           "reduce_generators(_hstack(q_mid, _identity(n)), _stack(s.r, fresh), most)",
-           "reduce_generators(q_mid, s.r, most)", (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           "_reduce_rows(generators, _entries(s.r) + _entries(fresh), most)",
+           "_reduce_rows(q_mid.tolist(), _entries(s.r), most)", (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+    Mutant("prove-entries-spread-without-the-error-part", LH, "    out = (rows * q_on) * s.r\n",
+           "    out = (rows * q_on) * (s.r * 0)\n", (PIN_POINT, PIN_BOX, SAFE)),
+    Mutant("prove-entries-spread-without-the-box-part", LH, "        out = out + (rows * c_on) * s.r0\n", "",
+           (PIN_POINT, PIN_BOX, SAFE)),
     Mutant("prove-reduction-forgets-the-box", LH, "[b.union(arb(0)) for b in box]", "[arb(0) for b in box]",
            (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
     Mutant("prove-hull-without-the-centres-offset", LH,
@@ -286,6 +290,10 @@ MUTANTS: tuple[Mutant, ...] = (
     # M_{p+1} is itself taken over the inflated a priori box, so [V] changes by ~δ·1e-12 relative, far
     # below the slack of the new set (the center's own remainder y − c' in r'). No finite check of a
     # solution against the enclosure can see it; it is argued in docs/proof.md ("One step", 3), not tested.
+    # Not listed: the term (I − Π) c of the offsets on the solutions' subspace (`Doubleton.on_solutions`) dropped
+    # or with its sign flipped, in the new set's boxes or in the entries' spread. c is off L by a rounding of
+    # its float entries (~1e-16 relative), so the term is a rounding times the spread of [V]: unsound to drop,
+    # but below every slack a finite check can see (docs/proof.md, "One step", 4 argues it).
     # Not listed either (a gap, not equivalent): the entries' spread taken with V at the step's end instead
     # of V over [0, h] (`g.rows_y * v_end` for `* v_range`) survives the box pin, also with φ = 10: the sum
     # of |rows V C| grows over each step there, so the end's spread covers the interior. Killing it needs a

@@ -487,12 +487,14 @@ def step(
         fresh = fresh + (mc - c_mat) * s.r0 + (v_spread * c_on) * s.r0
         r0 = s.r0
     most = generator_limit(n, point=s.C is None)
-    q_new, r_new = reduce_generators(_hstack(q_mid, _identity(n)), _stack(s.r, fresh), most)
+    one, zero = arb(1), arb(0)
+    generators = [row + [one if i == m else zero for m in range(n)] for i, row in enumerate(q_mid.tolist())]
+    q_new, r_new = _reduce_rows(generators, _entries(s.r) + _entries(fresh), most)
     _finite(_entries(r_new), "the new set")
     new = Doubleton(c_new, c_mat, r0, q_new, r_new, s.back, s.project)
     # the active edges' normalized errors over the step
-    spread_y = [v.abs_upper() for v in _deviation_rows(s, g.rows_y * v_range)]
-    spread_z = [v.abs_upper() for v in _deviation_rows(s, g.rows_z * v_range)]
+    spread_y = [v.abs_upper() for v in _deviation_rows(s, g.rows_y * v_range, (c_on, q_on, off))]
+    spread_z = [v.abs_upper() for v in _deviation_rows(s, g.rows_z * v_range, (c_on, q_on, off))]
     ys_x, zs_x = loop.normalized(x_box, ry, rz)
     d = system.dimension
     entries: list[Entry] = []
@@ -507,14 +509,6 @@ def step(
     for en in entries:
         _finite([*en.coefficients, en.spread, en.bound], "the normalized errors")
     return StepResult(h, new, tuple(entries), tuple(x_box))
-
-
-def _hstack(a: arb_mat, b: arb_mat) -> arb_mat:
-    return arb_mat([ra + rb for ra, rb in zip(a.tolist(), b.tolist(), strict=True)])
-
-
-def _stack(a: arb_mat, b: arb_mat) -> arb_mat:
-    return _column(_entries(a) + _entries(b))
 
 
 GENERATORS = 20
@@ -537,12 +531,18 @@ def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_m
     Girard's order reduction) are summed into one box ``B = Σ_j Q_j [r_j]`` (ball arithmetic: it
     contains the sum for every choice of the ``r_j``), kept as the identity's ``n`` columns with
     the coefficients ``[B] ∪ 0``; the coefficients of the others are ``[r_j] ∪ 0``. ``most > n``."""
-    n, k = q.nrows(), q.ncols()
-    if k <= most:
+    if q.ncols() <= most:
         return q, _column([x.union(arb(0)) for x in _entries(r)])
-    rows = q.tolist()
-    coefficients = _entries(r)
-    sizes = np.abs(np.array(q.mid().tolist(), dtype=float)) * np.array([float(c.abs_upper()) for c in coefficients])
+    return _reduce_rows(q.tolist(), _entries(r), most)
+
+
+def _reduce_rows(rows: list[list[arb]], coefficients: list[arb], most: int) -> tuple[arb_mat, arb_mat]:
+    """`reduce_generators` of the matrix with these rows and these coefficients."""
+    n, k = len(rows), len(coefficients)
+    if k <= most:
+        return arb_mat(rows), _column([x.union(arb(0)) for x in coefficients])
+    mids = np.array([[float(x.mid()) for x in row] for row in rows], dtype=float)
+    sizes = np.abs(mids) * np.array([float(c.abs_upper()) for c in coefficients])
     cost = sizes.sum(axis=0) - sizes.max(axis=0)  # a heuristic: it never affects soundness
     keep = sorted(int(j) for j in np.argsort(-cost, kind="stable")[: most - n])
     dropped = sorted(set(range(k)) - set(keep))
@@ -553,10 +553,12 @@ def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_m
     return out_q, out_r
 
 
-def _deviation_rows(s: Doubleton, rows: arb_mat) -> list[arb]:
+def _deviation_rows(
+    s: Doubleton, rows: arb_mat, offsets: tuple[arb_mat | None, arb_mat, arb_mat | None],
+) -> list[arb]:
     """``rows (x₀ − c)`` over the set's points on the solutions' subspace, without wrapping:
-    ``rows ((Π C) r₀ + (Π Q) r − (I − Π) c)`` (`Doubleton.on_solutions`)."""
-    c_on, q_on, off = s.on_solutions()
+    ``rows ((Π C) r₀ + (Π Q) r − (I − Π) c)`` with ``offsets`` = `Doubleton.on_solutions`."""
+    c_on, q_on, off = offsets
     out = (rows * q_on) * s.r
     if c_on is not None and s.r0 is not None:
         out = out + (rows * c_on) * s.r0
