@@ -13,9 +13,9 @@ else a random sample) and random interior points. Checked:
   reference state at that time, and the step's a priori box ``X`` (``StepResult.box``, in the
   prover's coordinates ``ξ = P x``) holds them at 5 times of the step — for every accepted step,
   whatever the proof's outcome;
-- for the compatible example, when ``pv.prove`` proves the box: the reference's largest ``|ŷ|``,
-  ``|ẑ|`` (on a grid of every dwell segment, the switching instants included) stay at most
-  ``1 − margin``.
+- when the box is proven as one piece: the reference's largest ``|ŷ|``, ``|ẑ|`` (on a grid of every
+  dwell segment, the switching instants included) stay at most ``1 − margin`` (the piece's, and for
+  the compatible example also ``pv.prove``'s).
 
 The compatible example's z funnel is written as an expression; the reference knows the exponential
 family only, so it gets the same function as ``rho0 5, rho_inf 0.1, rate 0.8``. Exit 1 on a
@@ -176,6 +176,11 @@ def check(data: dict[str, Any], ref_data: dict[str, Any], radius: Fraction, hori
     report.update(starts=k, t_reached=t_end, step_ends_inside=end_in, step_ends=k * len(steps),
                   box_samples_inside=box_in, box_samples=5 * k * len(steps), min_relative_slack=slack,
                   reference_max=worst)
+    if out.status == "proven":  # the piece's certified margins (the whole box as one piece)
+        report["piece_bounds"] = {w: 1 - out.margins[w] for w in ("y", "z")}
+        for w in ("y", "z"):
+            if worst[w] > 1 - out.margins[w]:
+                report["violations"].append(f"max |{w}̂| = {worst[w]:.12g} > 1 − the piece's margin")
     if with_margins and out.status == "proven":
         res = pv.prove(design, horizon=str(horizon), radius=str(radius), budget=budget)
         report["prove_status"] = res.to_json()["status"]
