@@ -13,11 +13,13 @@ and ``Q`` matrices, ``r₀`` and ``r`` boxes containing 0. One `step` over ``[t�
    remainder from the coefficient p + 1 of the series through ``([t₀, t₀ + h], X)``;
 3. the variational equation ``V' = A(t) V`` with ``A`` enclosed by the loop's Jacobian (`RelativeLoop.jacobian`) over
    ``X``: ``‖V(τ) − I‖∞ ≤ e^{τ‖A‖∞} − 1 = δ`` (Grönwall) and ``V(h) ∈ I + h A (I + [±δ])``;
-4. the mean-value form ``x(h; x₀) ∈ x(h; c) + V̄ (C r₀ + Q r)`` for the starts on the solutions'
-   subspace (the hull holds the segments from ``c`` to them, `Doubleton.hull`) and the new set
-   with ``C' = mid(V C)`` and the generators ``[mid(V Q) | I]`` on ``[r ; f]``,
-   ``f = (y − c') + (V Q − mid(V Q)) r + (V C − C') r₀``, reduced to at most `generator_limit`
-   columns (`reduce_generators`).
+4. the mean-value form ``x(h; x₀) ∈ x(h; c) + V̄ (x₀ − c)`` for the starts on the solutions'
+   subspace (the hull holds the segments from ``c`` to them, `Doubleton.hull`), split as
+   ``M (C r₀ + Q r) + (V̄ − M)(offsets)`` with ``M = mid(V)`` and the offsets on the subspace
+   (`Doubleton.on_solutions`), and the new set with ``C' = mid(M C)`` and the generators
+   ``[mid(M Q) | I]`` on ``[r ; f]``, ``f = (y − c') + (M Q − mid) r + (M C − C') r₀ +
+   (V − M)((Π C) r₀ + (Π Q) r − (I − Π) c)``, reduced to at most `generator_limit` columns
+   (`reduce_generators`).
 
 The normalized errors of the active edges come out of the same computation as Taylor
 polynomials in τ with a remainder, plus the spread of the set (`Entry`).
