@@ -11,7 +11,8 @@ coordinate ``k``, ``ŷ = (x_ik − x_jk)/ρ_y,l(t)``, ``ẑ = (v_ik − v_jk)/ρ
 (``paper``) or ``2/(ρ (1 − s²))`` (``chain-rule``, each error's own ρ), and ``u_i −= f_l``,
 ``u_j += f_l`` (incidence ``b_il = +1, −1``; the orientation does not matter since ε is odd).
 The switching signal is computed here from the design's ``switching`` block (sequence/dwell or
-schedule/period), segment by segment, with scipy's LSODA at rtol 1e-12 (Radau if it fails; DOP853 agrees to 3e-13)
+schedule/period), segment by segment, with scipy's LSODA at rtol 1e-12 (Radau if it fails or stalls,
+each within `MAX_RHS` evaluations a segment; DOP853 agrees to 3e-13)
 and a terminal event at ``|ŝ| = 1 − 10⁻⁶``; the maximum of every ``|ŝ|`` is located on the dense
 output and refined by a bounded scalar search.
 
@@ -51,6 +52,14 @@ from scipy.optimize import minimize_scalar
 THRESHOLD = 1.0 - 1e-6
 TOL = 1e-8
 METHODS = ("LSODA", "Radau")
+MAX_RHS = 400_000
+"""Vector field evaluations per method and dwell segment before the reference gives up (near the
+funnel boundary the loop is stiff enough to stall the integrators; their dense output then grows
+without bound)."""
+
+
+class ReferenceBudget(Exception):
+    """The reference integrator used up `MAX_RHS` on one segment."""
 MAX_PIECES = 16
 
 # --------------------------------------------------------------------------------------------
@@ -233,14 +242,28 @@ def reference(sysm: RefSystem, state: np.ndarray, horizon: float) -> RefResult:
             e.direction = -1  # type: ignore[attr-defined]
             events.append(e)
         sol = None
+        failures = []
         for method in METHODS:
-            sol = solve_ivp(lambda t, y, g=g: sysm.rhs(t, y, g), (t0, t1), s, method=method, rtol=1e-12,
-                            atol=1e-14, dense_output=True, events=events or None)
+            calls = [0]
+
+            def rhs(t: float, y: np.ndarray, g: str = g, calls: list[int] = calls) -> np.ndarray:
+                calls[0] += 1
+                if calls[0] > MAX_RHS:
+                    raise ReferenceBudget(f"more than {MAX_RHS} evaluations")
+                return sysm.rhs(t, y, g)
+
+            try:
+                sol = solve_ivp(rhs, (t0, t1), s, method=method, rtol=1e-12, atol=1e-14, dense_output=True,
+                                events=events or None)
+            except (ValueError, ReferenceBudget) as exc:  # e.g. LSODA's steps stalling near |ŝ| = 1
+                sol = None
+                failures.append(f"{method}: {exc}")
+                continue
             if sol.status >= 0:
                 break
-        assert sol is not None
-        if sol.status < 0:
-            res.ok, res.note = False, f"reference integrator failed on [{t0}, {t1}]: {sol.message}"
+            failures.append(f"{method}: {sol.message}")
+        if sol is None or sol.status < 0:
+            res.ok, res.note = False, f"reference integrator failed on [{t0}, {t1}]: {'; '.join(failures)}"
             return res
         tend = float(sol.t[-1])
         res._dense.append((t0, tend, g, sol.sol))
@@ -471,14 +494,20 @@ def straddle(seed: int) -> tuple[dict[str, Any], dict[str, Any], float] | None:
 
     def breaches(a: float) -> bool:
         r = reference(sysm, at(a), horizon)
+        if not r.ok:  # the boundary cannot be located without the reference
+            raise ReferenceBudget(r.note)
         return r.breach_t is not None or r.a3_fail is not None
 
     lo, hi = 0.0, 0.99
-    if breaches(lo) or not breaches(hi):
+    try:
+        if breaches(lo) or not breaches(hi):
+            return None
+        for _ in range(30):
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if breaches(mid) else (mid, hi)
+    except ReferenceBudget as exc:
+        print(f"straddle-{seed}: the reference failed while locating the breach boundary ({exc})", file=sys.stderr)
         return None
-    for _ in range(30):
-        mid = (lo + hi) / 2
-        lo, hi = (lo, mid) if breaches(mid) else (mid, hi)
     a_star = (lo + hi) / 2
     s = at(a_star)
     exact = [Fraction(repr(float(c))) for c in s]
