@@ -52,15 +52,15 @@ from scipy.optimize import minimize_scalar
 THRESHOLD = 1.0 - 1e-6
 TOL = 1e-8
 METHODS = ("LSODA", "Radau")
+MAX_PIECES = 16
 MAX_RHS = 400_000
 """Vector field evaluations per method and dwell segment before the reference gives up (near the
 funnel boundary the loop is stiff enough to stall the integrators; their dense output then grows
 without bound)."""
 
 
-class ReferenceBudget(Exception):
-    """The reference integrator used up `MAX_RHS` on one segment."""
-MAX_PIECES = 16
+class ReferenceFailure(Exception):
+    """The reference could not integrate: `MAX_RHS` used up on one segment, or every method failed."""
 
 # --------------------------------------------------------------------------------------------
 # The reference: funnels, switching, closed loop (independent of ppc_verify)
@@ -249,13 +249,13 @@ def reference(sysm: RefSystem, state: np.ndarray, horizon: float) -> RefResult:
             def rhs(t: float, y: np.ndarray, g: str = g, calls: list[int] = calls) -> np.ndarray:
                 calls[0] += 1
                 if calls[0] > MAX_RHS:
-                    raise ReferenceBudget(f"more than {MAX_RHS} evaluations")
+                    raise ReferenceFailure(f"more than {MAX_RHS} evaluations")
                 return sysm.rhs(t, y, g)
 
             try:
                 sol = solve_ivp(rhs, (t0, t1), s, method=method, rtol=1e-12, atol=1e-14, dense_output=True,
                                 events=events or None)
-            except (ValueError, ReferenceBudget) as exc:  # e.g. LSODA's steps stalling near |ŝ| = 1
+            except (ValueError, ReferenceFailure) as exc:  # e.g. LSODA's steps stalling near |ŝ| = 1
                 sol = None
                 failures.append(f"{method}: {exc}")
                 continue
@@ -495,7 +495,7 @@ def straddle(seed: int) -> tuple[dict[str, Any], dict[str, Any], float] | None:
     def breaches(a: float) -> bool:
         r = reference(sysm, at(a), horizon)
         if not r.ok:  # the boundary cannot be located without the reference
-            raise ReferenceBudget(r.note)
+            raise ReferenceFailure(r.note)
         return r.breach_t is not None or r.a3_fail is not None
 
     lo, hi = 0.0, 0.99
@@ -505,7 +505,7 @@ def straddle(seed: int) -> tuple[dict[str, Any], dict[str, Any], float] | None:
         for _ in range(30):
             mid = (lo + hi) / 2
             lo, hi = (lo, mid) if breaches(mid) else (mid, hi)
-    except ReferenceBudget as exc:
+    except ReferenceFailure as exc:
         print(f"straddle-{seed}: the reference failed while locating the breach boundary ({exc})", file=sys.stderr)
         return None
     a_star = (lo + hi) / 2

@@ -67,6 +67,8 @@ PIN_POINT = "tests/test_prove_pins.py::test_point_enclosures_contain_the_indepen
 PIN_BOX = "tests/test_prove_pins.py::test_box_enclosures_contain_the_solutions_from_its_corners"
 ZONO = "tests/test_prove_zonotope.py"
 ZONO_SOUND = "tests/test_prove_zonotope_soundness.py"
+SET_AFTER_STEP = (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)
+"""The tests of the set a step leaves (the zonotope, its reduction, the hull): laws, then the pins."""
 PIN_A3 = "tests/test_prove_pins.py::test_assumption3_is_decided_at_the_switching_instant"
 SAFE = "tests/test_prove.py::test_known_safe_start_is_proven_with_margins"
 BREACH = "tests/test_prove.py::test_known_breach_is_refuted_with_its_time_enclosed"
@@ -243,29 +245,29 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("prove-zonotope-fresh-without-v-spread-on-r", LH,
            "    fresh = fresh + (mq - q_mid) * s.r + (v_spread * q_on) * s.r\n",
            "    fresh = fresh + (mq - q_mid) * s.r\n",
-           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           SET_AFTER_STEP),
     Mutant("prove-zonotope-fresh-without-v-spread-on-r0", LH,
            "        fresh = fresh + (mc - c_mat) * s.r0 + (v_spread * c_on) * s.r0\n",
            "        fresh = fresh + (mc - c_mat) * s.r0\n",
-           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           SET_AFTER_STEP),
     Mutant("prove-zonotope-without-the-fresh-columns", LH,
            "_reduce_rows(generators, _entries(s.r) + _entries(fresh), most)",
-           "_reduce_rows(q_mid.tolist(), _entries(s.r), most)", (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           "_reduce_rows(q_mid.tolist(), _entries(s.r), most)", SET_AFTER_STEP),
     Mutant("prove-entries-spread-without-the-error-part", LH, "    out = (rows * q_on) * s.r\n",
            "    out = (rows * q_on) * (s.r * 0)\n", (PIN_POINT, PIN_BOX, SAFE)),
     Mutant("prove-entries-spread-without-the-box-part", LH, "        out = out + (rows * c_on) * s.r0\n",
            "        pass  # the r₀ part dropped\n",
            (PIN_POINT, PIN_BOX, SAFE)),
     Mutant("prove-reduction-forgets-the-box", LH, "[b.union(arb(0)) for b in box]", "[arb(0) for b in box]",
-           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           SET_AFTER_STEP),
     Mutant("prove-hull-without-the-centres-offset", LH,
            "return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]",
            "return [v for v, off in zip(self.linear(self.project), offset, strict=True)]",
-           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           SET_AFTER_STEP),
     Mutant("prove-hull-offset-without-its-segment", LH,
            "return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]",
            "return [v + off for v, off in zip(self.linear(self.project), offset, strict=True)]",
-           (ZONO, ZONO_SOUND, PIN_POINT, PIN_BOX)),
+           SET_AFTER_STEP),
     Mutant("prove-funnel-series-rate-sign", FN,
            "arb_series([-rate * t, -rate], prec=EXACT)", "arb_series([-rate * t, rate], prec=EXACT)", (PIN_POINT,)),
     Mutant("prove-margin-bound-lower-end", DC,

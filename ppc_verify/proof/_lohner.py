@@ -109,9 +109,13 @@ class Doubleton:
         image: a point ``p = c + s (x₀ − c)`` is ``Π p + (1 − s)(I − Π) c``); else the set's own box."""
         if self.project is None:
             return [ci + di for ci, di in zip(self.c, _entries(self.deviation()), strict=True)]
-        centre = _column(self.c)
-        offset = _entries(centre - self.project * centre)
+        offset = _entries(self._across(self.project))
         return [v + off.union(arb(0)) for v, off in zip(self.linear(self.project), offset, strict=True)]
+
+    def _across(self, project: arb_mat) -> arb_mat:
+        """``(I − Π) c``: how far the float centre is off Π's image (a column of balls)."""
+        centre = _column(self.c)
+        return centre - project * centre
 
     def on_solutions(self) -> tuple[arb_mat | None, arb_mat, arb_mat | None]:
         """``(Π C, Π Q, (I − Π) c)``: the offset ``x₀ − c`` of every point ``x₀`` of the set in Π's
@@ -119,9 +123,8 @@ class Doubleton:
         ``project``, ``(C, Q, None)``."""
         if self.project is None:
             return self.C, self.Q, None
-        centre = _column(self.c)
         c_on = self.project * self.C if self.C is not None else None
-        return c_on, self.project * self.Q, centre - self.project * centre
+        return c_on, self.project * self.Q, self._across(self.project)
 
     def linear(self, rows: arb_mat) -> list[arb]:
         """``rows · x`` over the set, without wrapping: ``rows c + (rows C) r₀ + (rows Q) r``."""
@@ -489,8 +492,7 @@ def step(
         fresh = fresh + (mc - c_mat) * s.r0 + (v_spread * c_on) * s.r0
         r0 = s.r0
     most = generator_limit(n, point=s.C is None)
-    one, zero = arb(1), arb(0)
-    generators = [row + [one if i == m else zero for m in range(n)] for i, row in enumerate(q_mid.tolist())]
+    generators = [row + unit for row, unit in zip(q_mid.tolist(), _identity(n).tolist(), strict=True)]
     q_new, r_new = _reduce_rows(generators, _entries(s.r) + _entries(fresh), most)
     _finite(_entries(r_new), "the new set")
     new = Doubleton(c_new, c_mat, r0, q_new, r_new, s.back, s.project)
@@ -533,8 +535,6 @@ def reduce_generators(q: arb_mat, r: arb_mat, most: int) -> tuple[arb_mat, arb_m
     Girard's order reduction) are summed into one box ``B = Σ_j Q_j [r_j]`` (ball arithmetic: it
     contains the sum for every choice of the ``r_j``), kept as the identity's ``n`` columns with
     the coefficients ``[B] ∪ 0``; the coefficients of the others are ``[r_j] ∪ 0``. ``most > n``."""
-    if q.ncols() <= most:
-        return q, _column([x.union(arb(0)) for x in _entries(r)])
     return _reduce_rows(q.tolist(), _entries(r), most)
 
 
@@ -549,8 +549,7 @@ def _reduce_rows(rows: list[list[arb]], coefficients: list[arb], most: int) -> t
     keep = sorted(int(j) for j in np.argsort(-cost, kind="stable")[: most - n])
     dropped = sorted(set(range(k)) - set(keep))
     box = _entries(arb_mat([[row[j] for j in dropped] for row in rows]) * _column([coefficients[j] for j in dropped]))
-    out_q = arb_mat([[row[j] for j in keep] + [arb(1) if i == m else arb(0) for m in range(n)]
-                     for i, row in enumerate(rows)])
+    out_q = arb_mat([[row[j] for j in keep] + unit for row, unit in zip(rows, _identity(n).tolist(), strict=True)])
     out_r = _column([coefficients[j].union(arb(0)) for j in keep] + [b.union(arb(0)) for b in box])
     return out_q, out_r
 

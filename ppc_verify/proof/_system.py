@@ -159,6 +159,7 @@ def physical_projector(agents: int, dimension: int) -> arb_mat:
                     out[start + d + i * d + k, start + d + j * d + k] = on if i == j else off
     return out
 
+
 @dataclass(frozen=True)
 class GraphLoop:
     """One graph: its edges (union indices, written form), the closed loop in arb and in series
